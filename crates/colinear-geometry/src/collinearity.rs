@@ -1,0 +1,203 @@
+//! The collinearity equations: photo from object (with Jacobians), object
+//! from photo at a given height, and the ray of a photo point.
+//!
+//! Chapter 4 (`../shared/reference/seed-notes.md`, §1, §2, §4):
+//!
+//! ```text
+//! (Nx, Ny, D) = Rᵀ (X − X0)
+//! x = x0 − c · Nx / D,     y = y0 − c · Ny / D
+//! ```
+//!
+//! extended by lens distortion: `−c (Nx, Ny)/D` are the *ideal* reduced
+//! coordinates `x_u`; the predicted measurement is `(x0, y0) + x_d` with
+//! `x_d + Δ(x_d) = x_u` ([`BrownDistortion`](crate::BrownDistortion)). With
+//! zero distortion this is the chapter's formula exactly. The derivation of
+//! every Jacobian is in `docs/derivations/collinearity.md`.
+
+use crate::rotation::{Matrix3, RotationParameterisation, Vector3};
+use crate::{GeometryError, InteriorOrientation};
+use nalgebra::{Matrix2, SMatrix, Vector2};
+
+/// Jacobians of the predicted photo point `(x, y)` of [`project`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ProjectionJacobians<const N: usize> {
+    /// `∂(x, y)/∂(c, x0, y0)`.
+    pub d_xy_d_io: SMatrix<f64, 2, 3>,
+    /// `∂(x, y)/∂(k1, k2, k3, p1, p2)`.
+    pub d_xy_d_distortion: SMatrix<f64, 2, 5>,
+    /// `∂(x, y)/∂δ` of the rotation's update rule (e.g. omega, phi, kappa).
+    pub d_xy_d_rotation: SMatrix<f64, 2, N>,
+    /// `∂(x, y)/∂(X0, Y0, Z0)`.
+    pub d_xy_d_centre: SMatrix<f64, 2, 3>,
+    /// `∂(x, y)/∂(X, Y, Z)` (= −`d_xy_d_centre`).
+    pub d_xy_d_point: SMatrix<f64, 2, 3>,
+}
+
+impl<const N: usize> Default for ProjectionJacobians<N> {
+    fn default() -> Self {
+        ProjectionJacobians {
+            d_xy_d_io: SMatrix::zeros(),
+            d_xy_d_distortion: SMatrix::zeros(),
+            d_xy_d_rotation: SMatrix::zeros(),
+            d_xy_d_centre: SMatrix::zeros(),
+            d_xy_d_point: SMatrix::zeros(),
+        }
+    }
+}
+
+/// The point in photo space, `p = (Nx, Ny, D) = Rᵀ (X − X0)`; the depth D is
+/// negative in front of the camera (photo z points back to the centre).
+pub fn point_in_photo_space(cam_to_object: &Matrix3, centre_in_object: &Vector3, point_in_object: &Vector3) -> Vector3 {
+    cam_to_object.transpose() * (point_in_object - centre_in_object)
+}
+
+/// Photo coordinates of an object point, given the rotation matrix only (no
+/// Jacobians). See [`project`].
+pub fn project_with_matrix(
+    io: &InteriorOrientation,
+    cam_to_object: &Matrix3,
+    centre_in_object: &Vector3,
+    point_in_object: &Vector3,
+) -> Result<Vector2<f64>, GeometryError> {
+    let p = point_in_photo_space(cam_to_object, centre_in_object, point_in_object);
+    let (xy, _, _) = project_photo_space(io, &p)?;
+    Ok(xy)
+}
+
+/// `(x, y)`, `∂(x, y)/∂p` and `∂(x, y)/∂(c, x0, y0, k1..p2)` from the photo-space point p.
+fn project_photo_space(
+    io: &InteriorOrientation,
+    p: &Vector3,
+) -> Result<(Vector2<f64>, SMatrix<f64, 2, 3>, SMatrix<f64, 2, 8>), GeometryError> {
+    let d = p.z;
+    if !(d < 0.0) || !d.is_finite() {
+        return Err(GeometryError::PointBehindCamera { depth: d });
+    }
+    let c = io.c;
+    let xu = Vector2::new(-c * p.x / d, -c * p.y / d);
+    let du_dp = SMatrix::<f64, 2, 3>::new(-c / d, 0.0, c * p.x / (d * d), 0.0, -c / d, c * p.y / (d * d));
+    let du_dc = Vector2::new(-p.x / d, -p.y / d);
+    let (xd, dxy_du, dxy_dk) = if io.distortion.is_zero() {
+        // Zero coefficients still have derivatives (they may be unknowns).
+        let dk = io.distortion.correction(&xu).d_undistorted_d_params;
+        (xu, Matrix2::identity(), -dk)
+    } else {
+        let xd = io.distortion.distort(&xu)?;
+        let corr = io.distortion.correction(&xd);
+        // Implicit differentiation of x_d + Δ(x_d; k) = x_u.
+        let inv = corr
+            .d_undistorted_d_distorted
+            .try_inverse()
+            .ok_or(GeometryError::DistortionNotInvertible { x: xu.x, y: xu.y, iterations: 0 })?;
+        (xd, inv, -(inv * corr.d_undistorted_d_params))
+    };
+    let mut d_io = SMatrix::<f64, 2, 8>::zeros();
+    d_io.fixed_view_mut::<2, 1>(0, 0).copy_from(&(dxy_du * du_dc));
+    d_io[(0, 1)] = 1.0;
+    d_io[(1, 2)] = 1.0;
+    d_io.fixed_view_mut::<2, 5>(0, 3).copy_from(&dxy_dk);
+    Ok((Vector2::new(io.x0, io.y0) + xd, dxy_du * du_dp, d_io))
+}
+
+/// Photo coordinates `(x, y)` of `point_in_object` seen from a photo with
+/// interior orientation `io`, rotation `rotation` (photo → object) and
+/// projection centre `centre_in_object`; optionally all Jacobians, from the
+/// same computation so that value and derivatives cannot drift apart.
+///
+/// `x = x0 + x_d`, `x_d + Δ(x_d) = −c (Nx, Ny)/D`, `(Nx, Ny, D) = Rᵀ (X − X0)`.
+/// Rotation Jacobians: `∂p/∂δᵢ = (∂R/∂δᵢ)ᵀ (X − X0)`, chained through
+/// `∂(x, y)/∂p`. A point with `D ≥ 0` (behind the camera or in its principal
+/// plane) is [`GeometryError::PointBehindCamera`].
+///
+/// ```
+/// use colinear_geometry::{project, InteriorOrientation, rotation::Opk, Vector3};
+/// let io = InteriorOrientation::new(152.0, 0.0, 0.0).unwrap();
+/// let xy = project(&io, &Opk::new(0.0, 0.0, 0.0), &Vector3::new(0.0, 0.0, 1520.0),
+///                  &Vector3::new(100.0, 50.0, 0.0), None).unwrap();
+/// assert!((xy.x - 10.0).abs() < 1e-12 && (xy.y - 5.0).abs() < 1e-12);
+/// ```
+pub fn project<const N: usize, R: RotationParameterisation<N>>(
+    io: &InteriorOrientation,
+    rotation: &R,
+    centre_in_object: &Vector3,
+    point_in_object: &Vector3,
+    jac: Option<&mut ProjectionJacobians<N>>,
+) -> Result<Vector2<f64>, GeometryError> {
+    let r = rotation.matrix();
+    let d_object = point_in_object - centre_in_object;
+    let p = r.transpose() * d_object;
+    let (xy, dxy_dp, d_io) = project_photo_space(io, &p)?;
+    if let Some(j) = jac {
+        let d_point = dxy_dp * r.transpose();
+        j.d_xy_d_point = d_point;
+        j.d_xy_d_centre = -d_point;
+        j.d_xy_d_io = d_io.fixed_view::<2, 3>(0, 0).into_owned();
+        j.d_xy_d_distortion = d_io.fixed_view::<2, 5>(0, 3).into_owned();
+        for (i, dr) in rotation.d_matrix_d_params().iter().enumerate() {
+            let dp = dr.transpose() * d_object;
+            j.d_xy_d_rotation.set_column(i, &(dxy_dp * dp));
+        }
+    }
+    Ok(xy)
+}
+
+/// A ray in object space: `origin + t · direction`, t ≥ 0 in front of the camera.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Ray {
+    /// The projection centre.
+    pub origin: Vector3,
+    /// Unit direction in object space.
+    pub direction: Vector3,
+}
+
+impl Ray {
+    /// The point at parameter t.
+    pub fn at(&self, t: f64) -> Vector3 {
+        self.origin + self.direction * t
+    }
+}
+
+/// The object-space ray of a measured photo point: direction
+/// `R · (x', y', −c)` normalised, `(x', y')` the reduced ideal coordinates
+/// (principal point subtracted, distortion corrected).
+pub fn photo_ray(
+    io: &InteriorOrientation,
+    cam_to_object: &Matrix3,
+    centre_in_object: &Vector3,
+    xy_in_photo: &Vector2<f64>,
+) -> Ray {
+    let red = io.reduced_ideal_from_photo(xy_in_photo);
+    let dir = cam_to_object * Vector3::new(red.x, red.y, -io.c);
+    Ray { origin: *centre_in_object, direction: dir.normalize() }
+}
+
+/// Object point of a photo point at a given height Z: the chapter's second
+/// form of the collinearity equations (§2),
+///
+/// ```text
+/// X = X0 + (Z − Z0) (r11 x' + r12 y' − r13 c) / (r31 x' + r32 y' − r33 c)
+/// Y = Y0 + (Z − Z0) (r21 x' + r22 y' − r23 c) / (r31 x' + r32 y' − r33 c)
+/// ```
+///
+/// Fails if the ray is parallel to the plane or meets it behind the camera.
+pub fn object_from_photo_at_z(
+    io: &InteriorOrientation,
+    cam_to_object: &Matrix3,
+    centre_in_object: &Vector3,
+    xy_in_photo: &Vector2<f64>,
+    z: f64,
+) -> Result<Vector3, GeometryError> {
+    if !z.is_finite() {
+        return Err(GeometryError::NonFinite { what: "height Z", value: z });
+    }
+    let red = io.reduced_ideal_from_photo(xy_in_photo);
+    let dir = cam_to_object * Vector3::new(red.x, red.y, -io.c);
+    if dir.z.abs() <= 1e-12 * dir.norm() {
+        return Err(GeometryError::RayParallelToPlane { z });
+    }
+    let m = (z - centre_in_object.z) / dir.z;
+    if m <= 0.0 {
+        return Err(GeometryError::IntersectionBehindCamera { z });
+    }
+    Ok(Vector3::new(centre_in_object.x + m * dir.x, centre_in_object.y + m * dir.y, z))
+}

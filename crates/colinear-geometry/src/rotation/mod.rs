@@ -1,0 +1,130 @@
+//! Rotations of photo space into object space.
+//!
+//! Convention (see `docs/conventions.md`, the one authority): every rotation
+//! here stands for the matrix **R that maps photo-space vectors into object
+//! space**, `X − X0 = m · R · (x − x0, y − y0, −c)ᵀ`. Its transpose maps object
+//! into photo space (`(Nx, Ny, D) = Rᵀ (X − X0)`). The elementary rotations are
+//! the right-handed ones:
+//!
+//! ```text
+//! R_x(w) = [[1, 0, 0], [0, cos w, −sin w], [0, sin w, cos w]]
+//! R_y(p) = [[cos p, 0, sin p], [0, 1, 0], [−sin p, 0, cos p]]
+//! R_z(k) = [[cos k, −sin k, 0], [sin k, cos k, 0], [0, 0, 1]]
+//! ```
+//!
+//! Wolf/ASPRS' M is Rᵀ for the same three angles; the computer-vision
+//! `cam_from_world` rotation is `diag(1, −1, −1) · Rᵀ` (camera z forward, y down).
+
+mod angle_axis;
+mod matrix;
+mod opk;
+mod pok;
+mod quaternion;
+
+pub use angle_axis::AngleAxis;
+pub use matrix::RotationMatrix;
+pub use opk::Opk;
+pub use pok::Pok;
+pub use quaternion::UnitQuaternion;
+
+use crate::GeometryError;
+use nalgebra::SVector;
+
+/// 3×3 matrix of f64.
+pub type Matrix3 = nalgebra::Matrix3<f64>;
+/// 3-vector of f64.
+pub type Vector3 = nalgebra::Vector3<f64>;
+
+/// Below this |cos| of the middle Cardan angle the outer two angles are
+/// reported as not separable. At 1e-9 the outer angles would carry errors of
+/// ~1e-7 rad from rounding alone, larger than any photogrammetric precision.
+pub const GIMBAL_LOCK_COS: f64 = 1e-9;
+
+/// The skew-symmetric matrix `[v]×` with `[v]× u = v × u`.
+pub fn skew(v: &Vector3) -> Matrix3 {
+    Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
+}
+
+/// `R_x(w)`, right-handed rotation about the x axis.
+pub fn rot_x(w: f64) -> Matrix3 {
+    let (s, c) = w.sin_cos();
+    Matrix3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c)
+}
+
+/// `R_y(p)`, right-handed rotation about the y axis.
+pub fn rot_y(p: f64) -> Matrix3 {
+    let (s, c) = p.sin_cos();
+    Matrix3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c)
+}
+
+/// `R_z(k)`, right-handed rotation about the z axis.
+pub fn rot_z(k: f64) -> Matrix3 {
+    let (s, c) = k.sin_cos();
+    Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
+}
+
+/// A way of writing the rotation R (photo space → object space).
+///
+/// Conversions between any two parameterisations go through the matrix:
+/// [`convert`].
+pub trait Rotation: Sized + Copy {
+    /// The rotation matrix R (photo → object).
+    fn matrix(&self) -> Matrix3;
+
+    /// The parameters of a rotation matrix. Fails where the parameterisation
+    /// is singular (gimbal lock) or the matrix is not a rotation.
+    fn try_from_matrix(r: &Matrix3) -> Result<Self, GeometryError>;
+}
+
+/// A rotation whose N parameters are unknowns of an adjustment: the update
+/// rule `θ ⊕ δ` and the derivatives `∂R/∂δᵢ` at δ = 0 that go with it.
+pub trait RotationParameterisation<const N: usize>: Rotation {
+    /// `∂R/∂δᵢ` at δ = 0 of `self.plus(δ).matrix()`, for i = 0..N.
+    fn d_matrix_d_params(&self) -> [Matrix3; N];
+
+    /// The update rule θ ⊕ δ (additive for angles and the chapter's
+    /// quaternion, multiplicative `Exp(δ) R` for [`RotationMatrix`]).
+    fn plus(&self, delta: &SVector<f64, N>) -> Self;
+
+    /// The parameters as a vector (radians for angles).
+    fn params(&self) -> SVector<f64, N>;
+}
+
+/// Converts between parameterisations through the rotation matrix.
+///
+/// ```
+/// use colinear_geometry::rotation::{convert, Opk, UnitQuaternion, Rotation};
+/// let opk = Opk::new(0.1, -0.2, 1.3);
+/// let q: UnitQuaternion = convert(&opk).unwrap();
+/// let back: Opk = convert(&q).unwrap();
+/// assert!((back.kappa - 1.3).abs() < 1e-12);
+/// ```
+pub fn convert<A: Rotation, B: Rotation>(a: &A) -> Result<B, GeometryError> {
+    B::try_from_matrix(&a.matrix())
+}
+
+/// Checks that `r` is a rotation (orthonormal to 1e-9, det = +1).
+pub fn check_rotation(r: &Matrix3) -> Result<(), GeometryError> {
+    if r.iter().any(|v| !v.is_finite()) {
+        return Err(GeometryError::NonFinite {
+            what: "rotation matrix",
+            value: f64::NAN,
+        });
+    }
+    let err = (r * r.transpose() - Matrix3::identity()).abs().max();
+    let det = r.determinant();
+    if err > 1e-9 || (det - 1.0).abs() > 1e-9 {
+        return Err(GeometryError::NotARotation {
+            orthogonality_error: err,
+            det,
+        });
+    }
+    Ok(())
+}
+
+fn check_finite(what: &'static str, values: &[f64]) -> Result<(), GeometryError> {
+    match values.iter().find(|v| !v.is_finite()) {
+        Some(&value) => Err(GeometryError::NonFinite { what, value }),
+        None => Ok(()),
+    }
+}

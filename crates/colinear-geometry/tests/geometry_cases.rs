@@ -1,0 +1,130 @@
+//! Round trips and the named singular cases of projection, distortion,
+//! pixel grid and object-from-photo.
+#![allow(clippy::unwrap_used)]
+
+mod common;
+
+use colinear_geometry::{
+    object_from_photo_at_z, photo_ray, project, project_with_matrix, AngleUnit, BrownDistortion, GeometryError,
+    InteriorOrientation, Opk, PixelGrid, Rotation, Vector2, Vector3,
+};
+use common::config;
+use proptest::prelude::*;
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(500))]
+
+    /// Projection followed by object-from-photo at the true Z returns the point.
+    #[test]
+    fn object_from_photo_at_true_z_returns_the_point(cfg in config()) {
+        let r = cfg.opk.matrix();
+        let xy = project(&cfg.io, &cfg.opk, &cfg.centre, &cfg.point, None).unwrap();
+        let back = object_from_photo_at_z(&cfg.io, &r, &cfg.centre, &xy, cfg.point.z);
+        // Rays nearly parallel to the plane Z = const are correctly refused.
+        prop_assume!(!matches!(back, Err(GeometryError::RayParallelToPlane { .. })));
+        let back = back.unwrap();
+        let dist = (cfg.point - cfg.centre).norm();
+        prop_assert!((back - cfg.point).norm() < 1e-9 * dist.max(1.0) / (cfg.point - cfg.centre).normalize().z.abs().max(1e-3));
+        // The ray passes through the point.
+        let ray = photo_ray(&cfg.io, &r, &cfg.centre, &xy);
+        let t = (cfg.point - ray.origin).dot(&ray.direction);
+        prop_assert!(t > 0.0);
+        prop_assert!((ray.at(t) - cfg.point).norm() < 1e-9 * dist);
+    }
+
+    #[test]
+    fn distort_inverts_undistort(x in -25.0..25.0f64, y in -25.0..25.0f64, k1 in -5e-5..5e-5f64, p1 in -2e-5..2e-5f64) {
+        let d = BrownDistortion { k1, k2: 1e-8, k3: -1e-12, p1, p2: -p1 * 0.5 };
+        let xu = Vector2::new(x, y);
+        let xd = d.distort(&xu).unwrap();
+        prop_assert!((d.undistort(&xd) - xu).norm() <= 1e-12 * (1.0 + xu.norm()));
+    }
+
+    #[test]
+    fn pixel_and_photo_round_trip(u in 0.0..6000.0f64, v in 0.0..4000.0f64, ps in 0.001..0.02f64) {
+        let g = PixelGrid::centred(6000.0, 4000.0, ps).unwrap();
+        let uv = Vector2::new(u, v);
+        prop_assert!((g.pixel_from_photo(&g.photo_from_pixel(&uv)) - uv).norm() < 1e-9);
+    }
+}
+
+#[test]
+fn project_rejects_point_behind_camera() {
+    let io = InteriorOrientation::new(100.0, 0.0, 0.0).unwrap();
+    let centre = Vector3::new(0.0, 0.0, 1000.0);
+    let vertical = Opk::new(0.0, 0.0, 0.0);
+    // Above a camera looking down: behind it.
+    let above = Vector3::new(10.0, 0.0, 1500.0);
+    assert!(matches!(project(&io, &vertical, &centre, &above, None), Err(GeometryError::PointBehindCamera { depth }) if depth > 0.0));
+    // In the principal plane (D = 0): no image.
+    let level = Vector3::new(10.0, 0.0, 1000.0);
+    assert!(matches!(project_with_matrix(&io, &vertical.matrix(), &centre, &level), Err(GeometryError::PointBehindCamera { .. })));
+    // NaN coordinates never become a number.
+    let nan = Vector3::new(f64::NAN, 0.0, 0.0);
+    assert!(project(&io, &vertical, &centre, &nan, None).is_err());
+}
+
+#[test]
+fn vertical_photo_projects_by_the_scale() {
+    // c = 150 mm at 1500 m: scale 1:10000, x = X / 10 (mm per m).
+    let io = InteriorOrientation::new(150.0, 0.0, 0.0).unwrap();
+    let xy = project(&io, &Opk::new(0.0, 0.0, 0.0), &Vector3::new(0.0, 0.0, 1500.0), &Vector3::new(300.0, -200.0, 0.0), None).unwrap();
+    assert!((xy - Vector2::new(30.0, -20.0)).norm() < 1e-12);
+    // kappa = 90°: the photo x axis points along object Y.
+    let xy = project(&io, &Opk::new(0.0, 0.0, std::f64::consts::FRAC_PI_2), &Vector3::new(0.0, 0.0, 1500.0), &Vector3::new(0.0, 300.0, 0.0), None).unwrap();
+    assert!((xy - Vector2::new(30.0, 0.0)).norm() < 1e-12);
+}
+
+#[test]
+fn object_from_photo_rejects_parallel_and_backward_rays() {
+    let io = InteriorOrientation::new(100.0, 0.0, 0.0).unwrap();
+    let centre = Vector3::new(0.0, 0.0, 100.0);
+    // Horizontal camera (omega = 90°) looking along +Y; principal ray parallel to Z planes.
+    let r = Opk::new(std::f64::consts::FRAC_PI_2, 0.0, 0.0).matrix();
+    assert!(matches!(object_from_photo_at_z(&io, &r, &centre, &Vector2::new(0.0, 0.0), 0.0), Err(GeometryError::RayParallelToPlane { .. })));
+    // Vertical camera looking down cannot see the plane above it.
+    let down = Opk::new(0.0, 0.0, 0.0).matrix();
+    assert!(matches!(object_from_photo_at_z(&io, &down, &centre, &Vector2::new(1.0, 2.0), 200.0), Err(GeometryError::IntersectionBehindCamera { .. })));
+    assert!(matches!(object_from_photo_at_z(&io, &down, &centre, &Vector2::new(1.0, 2.0), f64::INFINITY), Err(GeometryError::NonFinite { .. })));
+}
+
+#[test]
+fn interior_orientation_rejects_bad_values() {
+    assert!(matches!(InteriorOrientation::new(0.0, 0.0, 0.0), Err(GeometryError::InvalidPrincipalDistance { .. })));
+    assert!(matches!(InteriorOrientation::new(-150.0, 0.0, 0.0), Err(GeometryError::InvalidPrincipalDistance { .. })));
+    assert!(matches!(InteriorOrientation::new(f64::NAN, 0.0, 0.0), Err(GeometryError::InvalidPrincipalDistance { .. })));
+    assert!(matches!(InteriorOrientation::new(150.0, f64::INFINITY, 0.0), Err(GeometryError::NonFinite { .. })));
+    let bad = BrownDistortion { k1: f64::NAN, ..BrownDistortion::none() };
+    assert!(matches!(InteriorOrientation::with_distortion(150.0, 0.0, 0.0, bad), Err(GeometryError::NonFinite { .. })));
+    assert!(matches!(PixelGrid::centred(100.0, 100.0, 0.0), Err(GeometryError::InvalidPixelSize { .. })));
+}
+
+#[test]
+fn distortion_beyond_the_fold_radius_is_an_error() {
+    // k1 < 0: x_u = x_d (1 + k1 r²) peaks at r = 1/sqrt(−3 k1) ≈ 57.7 mm
+    // (x_u ≈ 38.5 mm); larger ideal radii have no distorted preimage.
+    let d = BrownDistortion { k1: -1e-4, ..BrownDistortion::none() };
+    assert!(matches!(d.distort(&Vector2::new(45.0, 0.0)), Err(GeometryError::DistortionNotInvertible { .. })));
+    assert!(d.distort(&Vector2::new(30.0, 0.0)).is_ok());
+}
+
+#[test]
+fn pixel_grid_centre_and_corner_convention() {
+    // 4000 × 3000 px of 5 µm: the image centre is photo (0, 0), the top-left
+    // corner is (−10, +7.5) mm, and pixel (0, 0)'s centre is half a pixel in.
+    let g = PixelGrid::centred(4000.0, 3000.0, 0.005).unwrap();
+    assert_eq!(g.photo_from_pixel(&Vector2::new(2000.0, 1500.0)), Vector2::new(0.0, 0.0));
+    assert_eq!(g.photo_from_pixel(&Vector2::new(0.0, 0.0)), Vector2::new(-10.0, 7.5));
+    let c = g.photo_from_pixel(&Vector2::new(0.5, 0.5));
+    assert!((c - Vector2::new(-9.9975, 7.4975)).norm() < 1e-12);
+}
+
+#[test]
+fn angle_units_convert_at_the_edges() {
+    assert!((AngleUnit::Deg.to_rad(180.0) - std::f64::consts::PI).abs() < 1e-15);
+    assert!((AngleUnit::Gon.from_rad(std::f64::consts::PI) - 200.0).abs() < 1e-12);
+    assert_eq!(AngleUnit::Rad.to_rad(0.25), 0.25);
+    assert_eq!("GON".parse::<AngleUnit>().unwrap(), AngleUnit::Gon);
+    assert_eq!(" degrees ".parse::<AngleUnit>().unwrap(), AngleUnit::Deg);
+    assert!(matches!("mil".parse::<AngleUnit>(), Err(GeometryError::UnknownAngleUnit(s)) if s == "mil"));
+}
