@@ -81,4 +81,17 @@ pub enum GeometryError {
     /// An angle unit name that is none of rad, deg, gon.
     #[error("unknown angle unit {0:?} (expected rad, deg or gon)")]
     UnknownAngleUnit(String),
+    /// A rotation kind name that is none of opk, pok, quaternion, angle_axis.
+    #[error("unknown rotation {0:?} (expected opk, pok, quaternion or angle_axis)")]
+    UnknownRotationKind(String),
+    /// A rotation given with the wrong number of parameters.
+    #[error("{kind} rotation takes {expected} parameters, got {got}")]
+    WrongParameterCount {
+        /// The rotation kind.
+        kind: &'static str,
+        /// Its number of parameters.
+        expected: usize,
+        /// The number given.
+        got: usize,
+    },
 }

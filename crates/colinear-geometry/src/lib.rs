@@ -26,4 +26,6 @@ pub use distortion::BrownDistortion;
 pub use error::GeometryError;
 pub use interior::{InteriorOrientation, PixelGrid};
 pub use nalgebra::Vector2;
-pub use rotation::{AngleAxis, Matrix3, Opk, Pok, Rotation, RotationMatrix, RotationParameterisation, UnitQuaternion, Vector3};
+pub use rotation::{
+    AngleAxis, Matrix3, Opk, Pok, Rotation, RotationKind, RotationMatrix, RotationParameterisation, UnitQuaternion, Vector3,
+};

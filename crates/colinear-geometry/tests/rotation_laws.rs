@@ -232,3 +232,21 @@ fn identity_converts_to_zero_everything() {
     assert_eq!(UnitQuaternion::try_from_matrix(&i).unwrap(), UnitQuaternion::identity());
     assert_eq!(AngleAxis::try_from_matrix(&i).unwrap().vector, Vector3::zeros());
 }
+
+#[test]
+fn rotation_kinds_convert_with_units() {
+    use colinear_geometry::{AngleUnit, RotationKind};
+    let r = RotationKind::Opk.matrix_from_params(&[10.0, -20.0, 100.0], AngleUnit::Gon).unwrap();
+    let opk = Opk::new(AngleUnit::Gon.to_rad(10.0), AngleUnit::Gon.to_rad(-20.0), AngleUnit::Gon.to_rad(100.0));
+    assert_same_matrix(&r, &opk.matrix(), 1e-15);
+    for kind in [RotationKind::Opk, RotationKind::Pok, RotationKind::Quaternion, RotationKind::AngleAxis] {
+        for unit in [AngleUnit::Rad, AngleUnit::Deg, AngleUnit::Gon] {
+            let p = kind.params_from_matrix(&r, unit).unwrap();
+            assert_eq!(p.len(), kind.len());
+            assert_same_matrix(&kind.matrix_from_params(&p, unit).unwrap(), &r, 1e-13);
+            assert_eq!(kind.name().parse::<RotationKind>().unwrap(), kind);
+        }
+    }
+    assert!(matches!(RotationKind::Opk.matrix_from_params(&[1.0, 2.0], AngleUnit::Rad), Err(GeometryError::WrongParameterCount { expected: 3, got: 2, .. })));
+    assert!(matches!("ypr".parse::<RotationKind>(), Err(GeometryError::UnknownRotationKind(_))));
+}

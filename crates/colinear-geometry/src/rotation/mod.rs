@@ -128,3 +128,112 @@ fn check_finite(what: &'static str, values: &[f64]) -> Result<(), GeometryError>
         None => Ok(()),
     }
 }
+
+/// The parameterisations accepted at colinear's edges (files, CLI, Python).
+///
+/// | kind | parameters | matrix |
+/// |---|---|---|
+/// | `opk` | omega, phi, kappa | `R_x(omega) R_y(phi) R_z(kappa)` |
+/// | `pok` | phi, omega, kappa | `R_y(phi) R_x(omega) R_z(kappa)` |
+/// | `quaternion` | q0, q1, q2, q3 | the chapter's `R(q)` ([`UnitQuaternion`]) |
+/// | `angle_axis` | vx, vy, vz | `exp([v]×)` ([`AngleAxis`]) |
+///
+/// Angles are in the given [`AngleUnit`](crate::AngleUnit); quaternions have none.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum RotationKind {
+    /// omega-phi-kappa.
+    #[default]
+    Opk,
+    /// phi-omega-kappa.
+    Pok,
+    /// The chapter's unit quaternion.
+    Quaternion,
+    /// Rotation vector (Rodrigues).
+    AngleAxis,
+}
+
+impl RotationKind {
+    /// Number of parameters (3, or 4 for the quaternion).
+    pub fn len(self) -> usize {
+        match self {
+            RotationKind::Quaternion => 4,
+            _ => 3,
+        }
+    }
+
+    /// Always false; a parameterisation has parameters.
+    pub fn is_empty(self) -> bool {
+        false
+    }
+
+    /// Names of the parameters in order, as used in project files.
+    pub fn param_names(self) -> &'static [&'static str] {
+        match self {
+            RotationKind::Opk => &["omega", "phi", "kappa"],
+            RotationKind::Pok => &["phi", "omega", "kappa"],
+            RotationKind::Quaternion => &["q0", "q1", "q2", "q3"],
+            RotationKind::AngleAxis => &["vx", "vy", "vz"],
+        }
+    }
+
+    /// `opk`, `pok`, `quaternion` or `angle_axis`.
+    pub fn name(self) -> &'static str {
+        match self {
+            RotationKind::Opk => "opk",
+            RotationKind::Pok => "pok",
+            RotationKind::Quaternion => "quaternion",
+            RotationKind::AngleAxis => "angle_axis",
+        }
+    }
+
+    /// The matrix R of parameters in this kind (angles in `unit`).
+    pub fn matrix_from_params(self, params: &[f64], unit: crate::AngleUnit) -> Result<Matrix3, GeometryError> {
+        if params.len() != self.len() {
+            return Err(GeometryError::WrongParameterCount { kind: self.name(), expected: self.len(), got: params.len() });
+        }
+        let a = |i: usize| unit.to_rad(params[i]);
+        Ok(match self {
+            RotationKind::Opk => Opk::try_new(a(0), a(1), a(2))?.matrix(),
+            RotationKind::Pok => Pok::try_new(a(0), a(1), a(2))?.matrix(),
+            RotationKind::Quaternion => UnitQuaternion::new(params[0], params[1], params[2], params[3])?.matrix(),
+            RotationKind::AngleAxis => AngleAxis::try_from_vector(Vector3::new(a(0), a(1), a(2)))?.matrix(),
+        })
+    }
+
+    /// The parameters in this kind of a rotation matrix (angles in `unit`).
+    pub fn params_from_matrix(self, r: &Matrix3, unit: crate::AngleUnit) -> Result<Vec<f64>, GeometryError> {
+        let u = |v: f64| unit.from_rad(v);
+        Ok(match self {
+            RotationKind::Opk => {
+                let o = Opk::try_from_matrix(r)?;
+                vec![u(o.omega), u(o.phi), u(o.kappa)]
+            }
+            RotationKind::Pok => {
+                let p = Pok::try_from_matrix(r)?;
+                vec![u(p.phi), u(p.omega), u(p.kappa)]
+            }
+            RotationKind::Quaternion => UnitQuaternion::try_from_matrix(r)?.as_array().to_vec(),
+            RotationKind::AngleAxis => AngleAxis::try_from_matrix(r)?.vector.iter().map(|&v| u(v)).collect(),
+        })
+    }
+}
+
+impl std::fmt::Display for RotationKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for RotationKind {
+    type Err = GeometryError;
+    /// `opk`, `pok`, `quaternion` (or `quat`), `angle_axis` (or `rodrigues`).
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "opk" | "omega-phi-kappa" => Ok(RotationKind::Opk),
+            "pok" | "phi-omega-kappa" => Ok(RotationKind::Pok),
+            "quaternion" | "quat" => Ok(RotationKind::Quaternion),
+            "angle_axis" | "angle-axis" | "rodrigues" => Ok(RotationKind::AngleAxis),
+            _ => Err(GeometryError::UnknownRotationKind(s.to_string())),
+        }
+    }
+}

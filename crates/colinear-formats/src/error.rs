@@ -1,0 +1,84 @@
+//! Errors of the readers and writers: each names the file and, where it
+//! can be found, the line and the id concerned.
+
+use colinear_geometry::GeometryError;
+use colinear_photogrammetry::PhotogrammetryError;
+use std::fmt;
+use std::path::PathBuf;
+use thiserror::Error;
+
+/// Where in an input something is: file and, when known, 1-based line.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Location {
+    /// The file.
+    pub path: PathBuf,
+    /// 1-based line, when known.
+    pub line: Option<usize>,
+}
+
+impl fmt::Display for Location {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.line {
+            Some(l) => write!(f, "{}:{}", self.path.display(), l),
+            None => write!(f, "{}", self.path.display()),
+        }
+    }
+}
+
+/// A reading or writing failure.
+#[derive(Debug, Error)]
+pub enum FormatError {
+    /// The file could not be read or written.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The OS error.
+        source: std::io::Error,
+    },
+    /// The file is not valid TOML, JSON or CSV, or lacks a required field.
+    #[error("{at}: {message}")]
+    Syntax {
+        /// Where.
+        at: Location,
+        /// The parser's words.
+        message: String,
+    },
+    /// A value that is not allowed (non-finite, out of range, unknown name).
+    #[error("{at}: {entry} {id}: {field} {problem}")]
+    InvalidValue {
+        /// Where.
+        at: Location,
+        /// What kind of entry: `camera`, `photo`, `point`, `observation`.
+        entry: &'static str,
+        /// Its id.
+        id: String,
+        /// Which field.
+        field: String,
+        /// What is wrong with it.
+        problem: String,
+    },
+    /// A geometric impossibility in one entry (c ≤ 0, a bad rotation, ...).
+    #[error("{at}: {entry} {id}: {source}")]
+    Geometry {
+        /// Where.
+        at: Location,
+        /// What kind of entry.
+        entry: &'static str,
+        /// Its id.
+        id: String,
+        /// What failed.
+        source: GeometryError,
+    },
+    /// An inconsistency of the image block (duplicate or dangling ids).
+    #[error("{at}: {source}")]
+    Block {
+        /// Where.
+        at: Location,
+        /// What is inconsistent.
+        source: PhotogrammetryError,
+    },
+    /// The file's extension names no format colinear reads.
+    #[error("{0}: unknown file type (expected .toml or .json)")]
+    UnknownFileType(PathBuf),
+}

@@ -1,0 +1,178 @@
+//! The project reader: a good file, and bad ones whose errors must name the
+//! file, the line and the id.
+#![allow(clippy::unwrap_used)]
+
+use colinear_formats::project::parse_project;
+use colinear_formats::{read_project, write_atomic, FormatError};
+use colinear_geometry::{AngleUnit, GeometryError, RotationKind};
+use colinear_photogrammetry::{PhotoId, PhotogrammetryError};
+use std::path::{Path, PathBuf};
+
+const GOOD: &str = r#"
+[project]
+angle_unit = "gon"
+rotation = "opk"
+
+[[camera]]
+id = "rmk"
+c = 152.916
+
+[[photo]]
+id = 101
+camera = "rmk"
+known = { X0 = 1.0, Y0 = 2.0, Z0 = 1500.0, omega = 0.0, phi = 0.0, kappa = 100.0 }
+
+[[point]]
+id = "A"
+X = 1.0
+Y = 2.0
+Z = 3.0
+"#;
+
+fn toml_path() -> &'static Path {
+    Path::new("test.toml")
+}
+
+fn err(text: &str) -> FormatError {
+    parse_project(text, toml_path()).unwrap_err()
+}
+
+fn example() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/projection/project.toml")
+}
+
+#[test]
+fn reads_a_good_project() {
+    let p = parse_project(GOOD, toml_path()).unwrap();
+    assert_eq!(p.settings.angle_unit, AngleUnit::Gon);
+    assert_eq!(p.settings.rotation, RotationKind::Opk);
+    let photo = p.block.photo(&PhotoId("101".into())).unwrap();
+    let r = photo.orientation.unwrap().cam_to_object;
+    // kappa = 100 gon: photo x along object Y.
+    assert!((r.as_matrix()[(1, 0)] - 1.0).abs() < 1e-15);
+}
+
+#[test]
+fn reads_the_bundled_example_with_its_csv() {
+    let p = read_project(&example()).unwrap();
+    assert_eq!(p.block.photos().len(), 2);
+    assert_eq!(p.block.points().len(), 5);
+}
+
+#[test]
+fn json_of_the_same_structure_is_accepted() {
+    let json = r#"{"project": {"angle_unit": "deg"}, "camera": [{"id": "k", "c": 35.0}],
+        "photo": [{"id": "1", "camera": "k", "known": {"X0": 0, "Y0": 0, "Z0": 10, "omega": 0, "phi": 0, "kappa": 90}}]}"#;
+    let p = parse_project(json, Path::new("p.json")).unwrap();
+    assert_eq!(p.block.cameras().len(), 1);
+}
+
+#[test]
+fn syntax_error_names_file_and_line() {
+    let e = err("[project]\nangle_unit = \"deg\"\n[[camera]]\nid = \"k\"\nc = 15x\n");
+    match e {
+        FormatError::Syntax { at, .. } => {
+            assert_eq!(at.path, toml_path());
+            assert_eq!(at.line, Some(5));
+        }
+        other => panic!("{other:?}"),
+    }
+    let msg = err("[[camera]]\nid = \"k\"\nc = 15x\n").to_string();
+    assert!(msg.starts_with("test.toml:3:"), "{msg}");
+}
+
+#[test]
+fn unknown_field_is_a_syntax_error_with_line() {
+    let e = err("[[camera]]\nid = \"k\"\nc = 15.0\nfocal = 3\n");
+    assert!(matches!(e, FormatError::Syntax { ref at, ref message } if at.line == Some(4) && message.contains("focal")), "{e:?}");
+}
+
+#[test]
+fn unknown_camera_names_photo_and_line() {
+    let text = GOOD.replace("camera = \"rmk\"", "camera = \"wild\"");
+    match err(&text) {
+        FormatError::Block { at, source: PhotogrammetryError::UnknownCamera { photo, camera } } => {
+            assert_eq!(at.line, Some(10));
+            assert_eq!(photo.as_str(), "101");
+            assert_eq!(camera.as_str(), "wild");
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn duplicate_ids_are_errors() {
+    let text = format!("{GOOD}\n[[point]]\nid = \"A\"\nX = 0.0\nY = 0.0\nZ = 0.0\n");
+    match err(&text) {
+        FormatError::Block { at, source: PhotogrammetryError::DuplicatePoint(id) } => {
+            assert_eq!(id.as_str(), "A");
+            assert_eq!(at.line, Some(21));
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn bad_values_name_entry_and_field() {
+    let cases = [
+        (GOOD.replace("c = 152.916", "c = -152.916"), "camera"),
+        (GOOD.replace("kappa = 100.0 }", "kappa = nan }"), "photo"),
+        (GOOD.replace("omega = 0.0, ", ""), "photo"),
+        (GOOD.replace("Z = 3.0", "Z = inf"), "point"),
+        (GOOD.replace("Z = 3.0", ""), "point"),
+        (GOOD.replace("Z = 3.0", "Z = 3.0\nrole = \"ground\""), "point"),
+        (GOOD.replace("Z = 3.0", "Z = 3.0\nsigma = [0.1, -1, 0.1]"), "point"),
+        (GOOD.replace("id = \"rmk\"", "id = \"rmk\"\nestimate = [\"f\"]").replace("camera = \"rmk\"", "camera = \"rmk\""), "camera"),
+    ];
+    for (text, what) in cases {
+        let e = err(&text);
+        let msg = e.to_string();
+        assert!(msg.starts_with("test.toml:"), "{msg}");
+        assert!(msg.contains(what), "{what}: {msg}");
+        assert!(matches!(e, FormatError::InvalidValue { .. } | FormatError::Geometry { .. }), "{e:?}");
+    }
+}
+
+#[test]
+fn bad_units_and_rotations_are_errors() {
+    let e = err(&GOOD.replace("angle_unit = \"gon\"", "angle_unit = \"mil\""));
+    assert!(matches!(e, FormatError::Geometry { source: GeometryError::UnknownAngleUnit(_), .. }));
+    let e = err(&GOOD.replace("rotation = \"opk\"", "rotation = \"ypr\""));
+    assert!(matches!(e, FormatError::Geometry { source: GeometryError::UnknownRotationKind(_), .. }));
+}
+
+#[test]
+fn unknown_extension_and_missing_file() {
+    assert!(matches!(parse_project(GOOD, Path::new("p.yaml")), Err(FormatError::UnknownFileType(_))));
+    let e = read_project(Path::new("/nonexistent/p.toml")).unwrap_err();
+    assert!(matches!(e, FormatError::Io { .. }));
+    assert!(e.to_string().contains("/nonexistent/p.toml"));
+}
+
+#[test]
+fn bad_points_csv_names_its_line() {
+    use colinear_formats::points_csv::parse_points_csv;
+    let e = parse_points_csv("id,X,Y,Z\nA,1,2,3\nB,1,zwei,3\n", Path::new("pts.csv")).unwrap_err();
+    assert_eq!(e.to_string(), "pts.csv:3: point B: Y \"zwei\" is not a finite number");
+    let e = parse_points_csv("name,E,N,H\n", Path::new("pts.csv")).unwrap_err();
+    assert!(e.to_string().starts_with("pts.csv:1:"));
+    let e = parse_points_csv("id,X,Y,Z\nA,1,2\n", Path::new("pts.csv")).unwrap_err();
+    assert!(e.to_string().starts_with("pts.csv:2:"), "{e}");
+    let e = parse_points_csv("id,X,Y,Z\nA,1,2,NaN\n", Path::new("pts.csv")).unwrap_err();
+    assert!(e.to_string().contains("not a finite number"));
+}
+
+#[test]
+fn atomic_write_replaces_whole_files_only() {
+    let dir = std::env::temp_dir().join(format!("colinear-atomic-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let target = dir.join("out.csv");
+    write_atomic(&target, b"first\n").unwrap();
+    write_atomic(&target, b"second\n").unwrap();
+    assert_eq!(std::fs::read_to_string(&target).unwrap(), "second\n");
+    // A failed write (directory missing) leaves no temporary file behind.
+    assert!(write_atomic(&dir.join("missing/out.csv"), b"x").is_err());
+    let leftovers: Vec<_> = std::fs::read_dir(&dir).unwrap().filter_map(|e| e.ok()).filter(|e| e.file_name().to_string_lossy().ends_with(".tmp")).collect();
+    assert!(leftovers.is_empty());
+    std::fs::remove_dir_all(&dir).unwrap();
+}

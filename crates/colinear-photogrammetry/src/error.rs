@@ -1,0 +1,41 @@
+//! Errors of the photogrammetric layer: geometry errors with the photo and
+//! point they concern, and inconsistencies of the image block.
+
+use crate::{CameraId, PhotoId, PointId};
+use colinear_geometry::GeometryError;
+use thiserror::Error;
+
+/// What went wrong, naming the cameras, photos and points involved.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum PhotogrammetryError {
+    /// Two cameras share an id.
+    #[error("duplicate camera id {0}")]
+    DuplicateCamera(CameraId),
+    /// Two photos share an id.
+    #[error("duplicate photo id {0}")]
+    DuplicatePhoto(PhotoId),
+    /// Two object points share an id.
+    #[error("duplicate point id {0}")]
+    DuplicatePoint(PointId),
+    /// A photo names a camera that does not exist.
+    #[error("photo {photo}: unknown camera {camera}")]
+    UnknownCamera {
+        /// The photo.
+        photo: PhotoId,
+        /// The camera it names.
+        camera: CameraId,
+    },
+    /// A task needs the exterior orientation of a photo that has none.
+    #[error("photo {0} has no exterior orientation")]
+    PhotoNotOriented(PhotoId),
+    /// A geometric failure for one photo and point.
+    #[error("photo {photo}, point {point}: {source}")]
+    Geometry {
+        /// The photo.
+        photo: PhotoId,
+        /// The point.
+        point: PointId,
+        /// What failed.
+        source: GeometryError,
+    },
+}
