@@ -1,1 +1,20 @@
-//! stub
+//! `colinear._native`: the compiled core behind the `colinear` Python
+//! package. A thin mirror of the Rust crates, one file per core module;
+//! shapes, dtypes and defaults are handled by the Python layer, which passes
+//! C-contiguous float64 arrays.
+#![cfg_attr(test, allow(clippy::unwrap_used))]
+
+mod errors;
+mod geometry;
+mod rotation;
+
+use pyo3::prelude::*;
+
+/// The native module.
+#[pymodule]
+fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    rotation::register(m)?;
+    geometry::register(m)?;
+    Ok(())
+}

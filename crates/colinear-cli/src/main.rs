@@ -14,7 +14,11 @@ mod exit {
 }
 
 #[derive(Parser)]
-#[command(name = "colinear", version, about = "Photogrammetric adjustment on the collinearity equations")]
+#[command(
+    name = "colinear",
+    version,
+    about = "Photogrammetric adjustment on the collinearity equations"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -46,7 +50,7 @@ enum OutputFormat {
 
 #[derive(Debug)]
 enum CliError {
-    Format(FormatError),
+    Format(Box<FormatError>),
     Photogrammetry(PhotogrammetryError),
 }
 
@@ -60,7 +64,7 @@ impl std::fmt::Display for CliError {
 }
 
 fn run_project(project: PathBuf, output: Option<PathBuf>, format: OutputFormat) -> Result<(), CliError> {
-    let project = read_project(&project).map_err(CliError::Format)?;
+    let project = read_project(&project).map_err(|e| CliError::Format(Box::new(e)))?;
     let result = project_block(&project.block).map_err(CliError::Photogrammetry)?;
     for (photo, point) in &result.behind {
         eprintln!("warning: point {point} lies behind photo {photo}; not projected");
@@ -69,7 +73,10 @@ fn run_project(project: PathBuf, output: Option<PathBuf>, format: OutputFormat) 
         OutputFormat::Csv => {
             let mut s = String::from("photo,point,x,y\n");
             for p in &result.projected {
-                s.push_str(&format!("{},{},{:.6},{:.6}\n", p.photo, p.point, p.xy_in_photo.x, p.xy_in_photo.y));
+                s.push_str(&format!(
+                    "{},{},{:.6},{:.6}\n",
+                    p.photo, p.point, p.xy_in_photo.x, p.xy_in_photo.y
+                ));
             }
             s
         }
@@ -79,14 +86,19 @@ fn run_project(project: PathBuf, output: Option<PathBuf>, format: OutputFormat) 
                 .iter()
                 .map(|p| serde_json::json!({"photo": p.photo.as_str(), "point": p.point.as_str(), "x": p.xy_in_photo.x, "y": p.xy_in_photo.y}))
                 .collect();
-            let behind: Vec<_> = result.behind.iter().map(|(ph, pt)| serde_json::json!({"photo": ph.as_str(), "point": pt.as_str()})).collect();
-            let mut s = serde_json::to_string_pretty(&serde_json::json!({"projected": projected, "behind": behind})).unwrap_or_default();
+            let behind: Vec<_> = result
+                .behind
+                .iter()
+                .map(|(ph, pt)| serde_json::json!({"photo": ph.as_str(), "point": pt.as_str()}))
+                .collect();
+            let mut s = serde_json::to_string_pretty(&serde_json::json!({"projected": projected, "behind": behind}))
+                .unwrap_or_default();
             s.push('\n');
             s
         }
     };
     match output {
-        Some(path) => write_atomic(&path, text.as_bytes()).map_err(CliError::Format),
+        Some(path) => write_atomic(&path, text.as_bytes()).map_err(|e| CliError::Format(Box::new(e))),
         None => {
             print!("{text}");
             Ok(())
@@ -97,7 +109,11 @@ fn run_project(project: PathBuf, output: Option<PathBuf>, format: OutputFormat) 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Project { project, output, format } => run_project(project, output, format),
+        Command::Project {
+            project,
+            output,
+            format,
+        } => run_project(project, output, format),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,6 +1,6 @@
 //! The command line as a user meets it: the README's example, bad input,
 //! exit statuses, atomic output.
-#![allow(clippy::unwrap_used)]
+#![allow(clippy::unwrap_used, clippy::needless_range_loop)]
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -21,7 +21,11 @@ fn tmpdir(name: &str) -> PathBuf {
 
 #[test]
 fn readme_example_projects_every_point_into_both_photos() {
-    let out = colinear().arg("project").arg(repo().join("examples/projection/project.toml")).output().unwrap();
+    let out = colinear()
+        .arg("project")
+        .arg(repo().join("examples/projection/project.toml"))
+        .output()
+        .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let text = String::from_utf8(out.stdout).unwrap();
     let lines: Vec<_> = text.lines().collect();
@@ -58,7 +62,13 @@ fn bad_input_exits_2_with_file_line_and_id_and_writes_nothing() {
     std::fs::write(&project, "[[camera]]\nid = \"k\"\nc = -1.0\n").unwrap();
     let target = d.join("out.csv");
     std::fs::write(&target, "previous\n").unwrap();
-    let out = colinear().arg("project").arg(&project).arg("-o").arg(&target).output().unwrap();
+    let out = colinear()
+        .arg("project")
+        .arg(&project)
+        .arg("-o")
+        .arg(&target)
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8(out.stderr).unwrap();
     assert!(err.contains("p.toml:1") && err.contains("camera k"), "{err}");

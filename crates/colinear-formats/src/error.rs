@@ -75,8 +75,8 @@ pub enum FormatError {
     Block {
         /// Where.
         at: Location,
-        /// What is inconsistent.
-        source: PhotogrammetryError,
+        /// What is inconsistent (boxed: it carries several ids).
+        source: Box<PhotogrammetryError>,
     },
     /// The file's extension names no format colinear reads.
     #[error("{0}: unknown file type (expected .toml or .json)")]

@@ -4,11 +4,14 @@
 //! of the same structure; `docs/project-file.md`), CSV point lists, and
 //! atomic output. Errors name the file, the line and the id.
 #![cfg_attr(test, allow(clippy::unwrap_used))]
+// Errors here carry file, line, id and field by design; they are cold paths,
+// so their size (~128 bytes) costs nothing worth boxing for.
+#![allow(clippy::result_large_err)]
 
 pub mod atomic;
 pub mod error;
-pub mod project;
 pub mod points_csv;
+pub mod project;
 
 pub use atomic::write_atomic;
 pub use error::{FormatError, Location};

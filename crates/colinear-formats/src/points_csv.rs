@@ -18,34 +18,56 @@ pub struct PointRow {
 
 /// Reads a point list; every bad row is an error with its line.
 pub fn read_points_csv(path: &Path) -> Result<Vec<PointRow>, FormatError> {
-    let text = std::fs::read_to_string(path).map_err(|source| FormatError::Io { path: path.to_path_buf(), source })?;
+    let text = std::fs::read_to_string(path).map_err(|source| FormatError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
     parse_points_csv(&text, path)
 }
 
 /// Parses the text of a point list (`path` only names it in errors).
 pub fn parse_points_csv(text: &str, path: &Path) -> Result<Vec<PointRow>, FormatError> {
-    let at = |line: Option<usize>| Location { path: path.to_path_buf(), line };
-    let mut reader = csv::ReaderBuilder::new().trim(csv::Trim::All).comment(Some(b'#')).flexible(true).from_reader(text.as_bytes());
+    let at = |line: Option<usize>| Location {
+        path: path.to_path_buf(),
+        line,
+    };
+    let mut reader = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .comment(Some(b'#'))
+        .flexible(true)
+        .from_reader(text.as_bytes());
     let headers = reader
         .headers()
-        .map_err(|e| FormatError::Syntax { at: at(Some(1)), message: e.to_string() })?
+        .map_err(|e| FormatError::Syntax {
+            at: at(Some(1)),
+            message: e.to_string(),
+        })?
         .iter()
         .map(|h| h.to_ascii_lowercase())
         .collect::<Vec<_>>();
     let col = |name: &str| headers.iter().position(|h| h == name);
     let (Some(ci), Some(cx), Some(cy), Some(cz)) = (col("id"), col("x"), col("y"), col("z")) else {
-        return Err(FormatError::Syntax { at: at(Some(1)), message: format!("header must name the columns id, X, Y, Z (found {headers:?})") });
+        return Err(FormatError::Syntax {
+            at: at(Some(1)),
+            message: format!("header must name the columns id, X, Y, Z (found {headers:?})"),
+        });
     };
     let mut rows = Vec::new();
     for record in reader.records() {
         let record = record.map_err(|e| {
             let line = e.position().map(|p| p.line() as usize);
-            FormatError::Syntax { at: at(line), message: e.to_string() }
+            FormatError::Syntax {
+                at: at(line),
+                message: e.to_string(),
+            }
         })?;
         let line = record.position().map(|p| p.line() as usize).unwrap_or(0);
         let id = record.get(ci).unwrap_or("").to_string();
         if id.is_empty() {
-            return Err(FormatError::Syntax { at: at(Some(line)), message: "empty point id".into() });
+            return Err(FormatError::Syntax {
+                at: at(Some(line)),
+                message: "empty point id".into(),
+            });
         }
         let mut xyz = [0.0; 3];
         for (k, (&c, name)) in [cx, cy, cz].iter().zip(["X", "Y", "Z"]).enumerate() {
@@ -61,7 +83,11 @@ pub fn parse_points_csv(text: &str, path: &Path) -> Result<Vec<PointRow>, Format
                 problem: format!("{raw:?} is not a finite number"),
             })?;
         }
-        rows.push(PointRow { line, id, point_in_object: Vector3::from(xyz) });
+        rows.push(PointRow {
+            line,
+            id,
+            point_in_object: Vector3::from(xyz),
+        });
     }
     Ok(rows)
 }

@@ -1,6 +1,6 @@
 //! The project reader: a good file, and bad ones whose errors must name the
 //! file, the line and the id.
-#![allow(clippy::unwrap_used)]
+#![allow(clippy::unwrap_used, clippy::needless_range_loop)]
 
 use colinear_formats::project::parse_project;
 use colinear_formats::{read_project, write_atomic, FormatError};
@@ -84,14 +84,20 @@ fn syntax_error_names_file_and_line() {
 #[test]
 fn unknown_field_is_a_syntax_error_with_line() {
     let e = err("[[camera]]\nid = \"k\"\nc = 15.0\nfocal = 3\n");
-    assert!(matches!(e, FormatError::Syntax { ref at, ref message } if at.line == Some(4) && message.contains("focal")), "{e:?}");
+    assert!(
+        matches!(e, FormatError::Syntax { ref at, ref message } if at.line == Some(4) && message.contains("focal")),
+        "{e:?}"
+    );
 }
 
 #[test]
 fn unknown_camera_names_photo_and_line() {
     let text = GOOD.replace("camera = \"rmk\"", "camera = \"wild\"");
     match err(&text) {
-        FormatError::Block { at, source: PhotogrammetryError::UnknownCamera { photo, camera } } => {
+        FormatError::Block { at, source } => {
+            let PhotogrammetryError::UnknownCamera { photo, camera } = *source else {
+                panic!("{source:?}")
+            };
             assert_eq!(at.line, Some(10));
             assert_eq!(photo.as_str(), "101");
             assert_eq!(camera.as_str(), "wild");
@@ -104,7 +110,10 @@ fn unknown_camera_names_photo_and_line() {
 fn duplicate_ids_are_errors() {
     let text = format!("{GOOD}\n[[point]]\nid = \"A\"\nX = 0.0\nY = 0.0\nZ = 0.0\n");
     match err(&text) {
-        FormatError::Block { at, source: PhotogrammetryError::DuplicatePoint(id) } => {
+        FormatError::Block { at, source } => {
+            let PhotogrammetryError::DuplicatePoint(id) = *source else {
+                panic!("{source:?}")
+            };
             assert_eq!(id.as_str(), "A");
             assert_eq!(at.line, Some(21));
         }
@@ -122,28 +131,49 @@ fn bad_values_name_entry_and_field() {
         (GOOD.replace("Z = 3.0", ""), "point"),
         (GOOD.replace("Z = 3.0", "Z = 3.0\nrole = \"ground\""), "point"),
         (GOOD.replace("Z = 3.0", "Z = 3.0\nsigma = [0.1, -1, 0.1]"), "point"),
-        (GOOD.replace("id = \"rmk\"", "id = \"rmk\"\nestimate = [\"f\"]").replace("camera = \"rmk\"", "camera = \"rmk\""), "camera"),
+        (
+            GOOD.replace("id = \"rmk\"", "id = \"rmk\"\nestimate = [\"f\"]"),
+            "camera",
+        ),
     ];
     for (text, what) in cases {
         let e = err(&text);
         let msg = e.to_string();
         assert!(msg.starts_with("test.toml:"), "{msg}");
         assert!(msg.contains(what), "{what}: {msg}");
-        assert!(matches!(e, FormatError::InvalidValue { .. } | FormatError::Geometry { .. }), "{e:?}");
+        assert!(
+            matches!(e, FormatError::InvalidValue { .. } | FormatError::Geometry { .. }),
+            "{e:?}"
+        );
     }
 }
 
 #[test]
 fn bad_units_and_rotations_are_errors() {
     let e = err(&GOOD.replace("angle_unit = \"gon\"", "angle_unit = \"mil\""));
-    assert!(matches!(e, FormatError::Geometry { source: GeometryError::UnknownAngleUnit(_), .. }));
+    assert!(matches!(
+        e,
+        FormatError::Geometry {
+            source: GeometryError::UnknownAngleUnit(_),
+            ..
+        }
+    ));
     let e = err(&GOOD.replace("rotation = \"opk\"", "rotation = \"ypr\""));
-    assert!(matches!(e, FormatError::Geometry { source: GeometryError::UnknownRotationKind(_), .. }));
+    assert!(matches!(
+        e,
+        FormatError::Geometry {
+            source: GeometryError::UnknownRotationKind(_),
+            ..
+        }
+    ));
 }
 
 #[test]
 fn unknown_extension_and_missing_file() {
-    assert!(matches!(parse_project(GOOD, Path::new("p.yaml")), Err(FormatError::UnknownFileType(_))));
+    assert!(matches!(
+        parse_project(GOOD, Path::new("p.yaml")),
+        Err(FormatError::UnknownFileType(_))
+    ));
     let e = read_project(Path::new("/nonexistent/p.toml")).unwrap_err();
     assert!(matches!(e, FormatError::Io { .. }));
     assert!(e.to_string().contains("/nonexistent/p.toml"));
@@ -172,7 +202,11 @@ fn atomic_write_replaces_whole_files_only() {
     assert_eq!(std::fs::read_to_string(&target).unwrap(), "second\n");
     // A failed write (directory missing) leaves no temporary file behind.
     assert!(write_atomic(&dir.join("missing/out.csv"), b"x").is_err());
-    let leftovers: Vec<_> = std::fs::read_dir(&dir).unwrap().filter_map(|e| e.ok()).filter(|e| e.file_name().to_string_lossy().ends_with(".tmp")).collect();
+    let leftovers: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
+        .collect();
     assert!(leftovers.is_empty());
     std::fs::remove_dir_all(&dir).unwrap();
 }

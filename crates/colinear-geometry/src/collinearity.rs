@@ -64,13 +64,14 @@ pub fn project_with_matrix(
     Ok(xy)
 }
 
-/// `(x, y)`, `∂(x, y)/∂p` and `∂(x, y)/∂(c, x0, y0, k1..p2)` from the photo-space point p.
-fn project_photo_space(
-    io: &InteriorOrientation,
-    p: &Vector3,
-) -> Result<(Vector2<f64>, SMatrix<f64, 2, 3>, SMatrix<f64, 2, 8>), GeometryError> {
+/// `(x, y)`, `∂(x, y)/∂p` and `∂(x, y)/∂(c, x0, y0, k1..p2)`.
+type PhotoSpaceProjection = (Vector2<f64>, SMatrix<f64, 2, 3>, SMatrix<f64, 2, 8>);
+
+/// Projection of the photo-space point p, with its derivatives.
+fn project_photo_space(io: &InteriorOrientation, p: &Vector3) -> Result<PhotoSpaceProjection, GeometryError> {
     let d = p.z;
-    if !(d < 0.0) || !d.is_finite() {
+    // Written so that NaN fails too.
+    if d.is_nan() || d >= 0.0 || !d.is_finite() {
         return Err(GeometryError::PointBehindCamera { depth: d });
     }
     let c = io.c;
@@ -88,7 +89,11 @@ fn project_photo_space(
         let inv = corr
             .d_undistorted_d_distorted
             .try_inverse()
-            .ok_or(GeometryError::DistortionNotInvertible { x: xu.x, y: xu.y, iterations: 0 })?;
+            .ok_or(GeometryError::DistortionNotInvertible {
+                x: xu.x,
+                y: xu.y,
+                iterations: 0,
+            })?;
         (xd, inv, -(inv * corr.d_undistorted_d_params))
     };
     let mut d_io = SMatrix::<f64, 2, 8>::zeros();
@@ -168,7 +173,10 @@ pub fn photo_ray(
 ) -> Ray {
     let red = io.reduced_ideal_from_photo(xy_in_photo);
     let dir = cam_to_object * Vector3::new(red.x, red.y, -io.c);
-    Ray { origin: *centre_in_object, direction: dir.normalize() }
+    Ray {
+        origin: *centre_in_object,
+        direction: dir.normalize(),
+    }
 }
 
 /// Object point of a photo point at a given height Z: the chapter's second
@@ -188,7 +196,10 @@ pub fn object_from_photo_at_z(
     z: f64,
 ) -> Result<Vector3, GeometryError> {
     if !z.is_finite() {
-        return Err(GeometryError::NonFinite { what: "height Z", value: z });
+        return Err(GeometryError::NonFinite {
+            what: "height Z",
+            value: z,
+        });
     }
     let red = io.reduced_ideal_from_photo(xy_in_photo);
     let dir = cam_to_object * Vector3::new(red.x, red.y, -io.c);
@@ -199,5 +210,9 @@ pub fn object_from_photo_at_z(
     if m <= 0.0 {
         return Err(GeometryError::IntersectionBehindCamera { z });
     }
-    Ok(Vector3::new(centre_in_object.x + m * dir.x, centre_in_object.y + m * dir.y, z))
+    Ok(Vector3::new(
+        centre_in_object.x + m * dir.x,
+        centre_in_object.y + m * dir.y,
+        z,
+    ))
 }

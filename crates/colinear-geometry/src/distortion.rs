@@ -60,7 +60,13 @@ impl BrownDistortion {
 
     /// From (k1, k2, k3, p1, p2).
     pub fn from_array(a: [f64; 5]) -> Self {
-        BrownDistortion { k1: a[0], k2: a[1], k3: a[2], p1: a[3], p2: a[4] }
+        BrownDistortion {
+            k1: a[0],
+            k2: a[1],
+            k3: a[2],
+            p1: a[3],
+            p2: a[4],
+        }
     }
 
     /// (k1, k2, k3, p1, p2).
@@ -90,8 +96,16 @@ impl BrownDistortion {
         let dyy = 1.0 + radial + 2.0 * y * y * d_radial + 6.0 * self.p2 * y + 2.0 * self.p1 * x;
         let (r4, r6) = (r2 * r2, r2 * r2 * r2);
         let d_params = SMatrix::<f64, 2, 5>::new(
-            x * r2, x * r4, x * r6, r2 + 2.0 * x * x, 2.0 * x * y,
-            y * r2, y * r4, y * r6, 2.0 * x * y, r2 + 2.0 * y * y,
+            x * r2,
+            x * r4,
+            x * r6,
+            r2 + 2.0 * x * x,
+            2.0 * x * y,
+            y * r2,
+            y * r4,
+            y * r6,
+            2.0 * x * y,
+            r2 + 2.0 * y * y,
         );
         DistortionCorrection {
             delta,
@@ -129,10 +143,7 @@ impl BrownDistortion {
                 }
                 break;
             }
-            let step = corr
-                .d_undistorted_d_distorted
-                .try_inverse()
-                .map(|inv| inv * residual);
+            let step = corr.d_undistorted_d_distorted.try_inverse().map(|inv| inv * residual);
             match step {
                 Some(s) if s.iter().all(|v| v.is_finite()) => xd -= s,
                 _ => break,

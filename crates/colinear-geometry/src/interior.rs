@@ -38,7 +38,10 @@ impl InteriorOrientation {
             }
         }
         if let Some(&value) = distortion.to_array().iter().find(|v| !v.is_finite()) {
-            return Err(GeometryError::NonFinite { what: "distortion coefficient", value });
+            return Err(GeometryError::NonFinite {
+                what: "distortion coefficient",
+                value,
+            });
         }
         Ok(InteriorOrientation { c, x0, y0, distortion })
     }
@@ -89,14 +92,22 @@ impl PixelGrid {
     /// Any origin and pixel size; checks the sizes are finite and > 0.
     pub fn new(pixel_size_x: f64, pixel_size_y: f64, u_origin: f64, v_origin: f64) -> Result<Self, GeometryError> {
         if !(pixel_size_x.is_finite() && pixel_size_x > 0.0 && pixel_size_y.is_finite() && pixel_size_y > 0.0) {
-            return Err(GeometryError::InvalidPixelSize { x: pixel_size_x, y: pixel_size_y });
+            return Err(GeometryError::InvalidPixelSize {
+                x: pixel_size_x,
+                y: pixel_size_y,
+            });
         }
         for (what, v) in [("pixel origin u", u_origin), ("pixel origin v", v_origin)] {
             if !v.is_finite() {
                 return Err(GeometryError::NonFinite { what, value: v });
             }
         }
-        Ok(PixelGrid { pixel_size_x, pixel_size_y, u_origin, v_origin })
+        Ok(PixelGrid {
+            pixel_size_x,
+            pixel_size_y,
+            u_origin,
+            v_origin,
+        })
     }
 
     /// Photo coordinates (y up) of pixel coordinates (v down).

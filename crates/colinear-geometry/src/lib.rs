@@ -27,5 +27,6 @@ pub use error::GeometryError;
 pub use interior::{InteriorOrientation, PixelGrid};
 pub use nalgebra::Vector2;
 pub use rotation::{
-    AngleAxis, Matrix3, Opk, Pok, Rotation, RotationKind, RotationMatrix, RotationParameterisation, UnitQuaternion, Vector3,
+    AngleAxis, Matrix3, Opk, Pok, Rotation, RotationKind, RotationMatrix, RotationParameterisation, UnitQuaternion,
+    Vector3,
 };

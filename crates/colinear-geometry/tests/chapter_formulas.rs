@@ -2,10 +2,12 @@
 //! conventions of `docs/conventions.md` and compared with colinear's
 //! analytic Jacobians (which the property tests check numerically). The one
 //! printed error, the sign of dx/dphi, is pinned down in its own test.
-#![allow(clippy::unwrap_used)]
+#![allow(clippy::unwrap_used, clippy::needless_range_loop)]
 
 use colinear_geometry::numdiff::jacobian;
-use colinear_geometry::{project, InteriorOrientation, Opk, ProjectionJacobians, Rotation, RotationParameterisation, UnitQuaternion, Vector3};
+use colinear_geometry::{
+    project, InteriorOrientation, Opk, ProjectionJacobians, Rotation, RotationParameterisation, UnitQuaternion, Vector3,
+};
 use nalgebra::SVector;
 
 struct Case {
@@ -41,7 +43,10 @@ fn cases() -> Vec<Case> {
 }
 
 fn close(name: &str, printed: f64, ours: f64) {
-    assert!((printed - ours).abs() <= 1e-10 * ours.abs().max(1e-6), "{name}: printed {printed:e}, colinear {ours:e}");
+    assert!(
+        (printed - ours).abs() <= 1e-10 * ours.abs().max(1e-6),
+        "{name}: printed {printed:e}, colinear {ours:e}"
+    );
 }
 
 #[test]
@@ -54,25 +59,65 @@ fn chapter_opk_derivatives_match_colinear() {
         let (r21, r22, r23) = (r[(1, 0)], r[(1, 1)], r[(1, 2)]);
         let (r31, r32, r33) = (r[(2, 0)], r[(2, 1)], r[(2, 2)]);
         let d = k.point - k.centre;
-        let (dx, dy, dz) = (d.x, d.y, d.z);
+        let (dy, dz) = (d.y, d.z);
         let p = r.transpose() * d;
         let (nx, ny, dd) = (p.x, p.y, p.z);
         let c = k.io.c;
         let (ck, sk) = (k.opk.kappa.cos(), k.opk.kappa.sin());
         // omega, with the brackets the OCR lost.
-        close("dx/domega", -c / dd * ((dy * r33 - dz * r23) * nx / dd - dy * r31 + dz * r21), j.d_xy_d_rotation[(0, 0)]);
-        close("dy/domega", -c / dd * ((dy * r33 - dz * r23) * ny / dd - dy * r32 + dz * r22), j.d_xy_d_rotation[(1, 0)]);
+        close(
+            "dx/domega",
+            -c / dd * ((dy * r33 - dz * r23) * nx / dd - dy * r31 + dz * r21),
+            j.d_xy_d_rotation[(0, 0)],
+        );
+        close(
+            "dy/domega",
+            -c / dd * ((dy * r33 - dz * r23) * ny / dd - dy * r32 + dz * r22),
+            j.d_xy_d_rotation[(1, 0)],
+        );
         // phi: dx/dphi with the corrected leading sign (+c/D).
-        close("dx/dphi", c / dd * ((nx * ck - ny * sk) * nx / dd + dd * ck), j.d_xy_d_rotation[(0, 1)]);
-        close("dy/dphi", c / dd * ((nx * ck - ny * sk) * ny / dd - dd * sk), j.d_xy_d_rotation[(1, 1)]);
+        close(
+            "dx/dphi",
+            c / dd * ((nx * ck - ny * sk) * nx / dd + dd * ck),
+            j.d_xy_d_rotation[(0, 1)],
+        );
+        close(
+            "dy/dphi",
+            c / dd * ((nx * ck - ny * sk) * ny / dd - dd * sk),
+            j.d_xy_d_rotation[(1, 1)],
+        );
         close("dx/dkappa", -c / dd * ny, j.d_xy_d_rotation[(0, 2)]);
         close("dy/dkappa", c / dd * nx, j.d_xy_d_rotation[(1, 2)]);
-        close("dx/dX0", -c / (dd * dd) * (r13 * nx - r11 * dd), j.d_xy_d_centre[(0, 0)]);
-        close("dy/dX0", -c / (dd * dd) * (r13 * ny - r12 * dd), j.d_xy_d_centre[(1, 0)]);
-        close("dx/dY0", -c / (dd * dd) * (r23 * nx - r21 * dd), j.d_xy_d_centre[(0, 1)]);
-        close("dy/dY0", -c / (dd * dd) * (r23 * ny - r22 * dd), j.d_xy_d_centre[(1, 1)]);
-        close("dx/dZ0", -c / (dd * dd) * (r33 * nx - r31 * dd), j.d_xy_d_centre[(0, 2)]);
-        close("dy/dZ0", -c / (dd * dd) * (r33 * ny - r32 * dd), j.d_xy_d_centre[(1, 2)]);
+        close(
+            "dx/dX0",
+            -c / (dd * dd) * (r13 * nx - r11 * dd),
+            j.d_xy_d_centre[(0, 0)],
+        );
+        close(
+            "dy/dX0",
+            -c / (dd * dd) * (r13 * ny - r12 * dd),
+            j.d_xy_d_centre[(1, 0)],
+        );
+        close(
+            "dx/dY0",
+            -c / (dd * dd) * (r23 * nx - r21 * dd),
+            j.d_xy_d_centre[(0, 1)],
+        );
+        close(
+            "dy/dY0",
+            -c / (dd * dd) * (r23 * ny - r22 * dd),
+            j.d_xy_d_centre[(1, 1)],
+        );
+        close(
+            "dx/dZ0",
+            -c / (dd * dd) * (r33 * nx - r31 * dd),
+            j.d_xy_d_centre[(0, 2)],
+        );
+        close(
+            "dy/dZ0",
+            -c / (dd * dd) * (r33 * ny - r32 * dd),
+            j.d_xy_d_centre[(1, 2)],
+        );
         close("dx/dc", -nx / dd, j.d_xy_d_io[(0, 0)]);
         close("dy/dc", -ny / dd, j.d_xy_d_io[(1, 0)]);
         // dX = −dX0 for the object point (same for Y, Z and y).
@@ -100,7 +145,10 @@ fn chapter_dx_dphi_printed_sign_is_wrong() {
         let printed = -c / dd * bracket;
         let corrected = c / dd * bracket;
         assert!((corrected - numeric).abs() < 1e-8 * numeric.abs().max(1.0));
-        assert!((printed - numeric).abs() > 1e-3 * numeric.abs(), "printed sign unexpectedly right");
+        assert!(
+            (printed - numeric).abs() > 1e-3 * numeric.abs(),
+            "printed sign unexpectedly right"
+        );
     }
 }
 

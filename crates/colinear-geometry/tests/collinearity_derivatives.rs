@@ -1,7 +1,7 @@
 //! Every analytic derivative of the projection against Richardson central
 //! differences through each parameter's update rule, at hundreds of random
 //! near-vertical, oblique, distorted and 1e6 m configurations.
-#![allow(clippy::unwrap_used)]
+#![allow(clippy::unwrap_used, clippy::needless_range_loop)]
 
 mod common;
 
@@ -15,7 +15,13 @@ use common::{assert_jacobian, config, Config};
 use nalgebra::{SVector, Vector2};
 use proptest::prelude::*;
 
-fn xy<const N: usize, R: RotationParameterisation<N>>(cfg: &Config, io: &InteriorOrientation, r: &R, centre: &Vector3, point: &Vector3) -> Vector2<f64> {
+fn xy<const N: usize, R: RotationParameterisation<N>>(
+    cfg: &Config,
+    io: &InteriorOrientation,
+    r: &R,
+    centre: &Vector3,
+    point: &Vector3,
+) -> Vector2<f64> {
     let _ = cfg;
     project(io, r, centre, point, None).unwrap()
 }
@@ -24,15 +30,28 @@ fn xy<const N: usize, R: RotationParameterisation<N>>(cfg: &Config, io: &Interio
 fn check_all<const N: usize, R: RotationParameterisation<N>>(cfg: &Config, rot: R, rot_step: f64) {
     let mut jac = ProjectionJacobians::<N>::default();
     let value = project(&cfg.io, &rot, &cfg.centre, &cfg.point, Some(&mut jac)).unwrap();
-    assert_eq!(value, xy(cfg, &cfg.io, &rot, &cfg.centre, &cfg.point), "value with and without Jacobians");
+    assert_eq!(
+        value,
+        xy(cfg, &cfg.io, &rot, &cfg.centre, &cfg.point),
+        "value with and without Jacobians"
+    );
 
-    let n_rot = jacobian(|d: &SVector<f64, N>| xy(cfg, &cfg.io, &rot.plus(d), &cfg.centre, &cfg.point), rot_step);
+    let n_rot = jacobian(
+        |d: &SVector<f64, N>| xy(cfg, &cfg.io, &rot.plus(d), &cfg.centre, &cfg.point),
+        rot_step,
+    );
     assert_jacobian("d_xy_d_rotation", &jac.d_xy_d_rotation, &n_rot);
 
-    let n_centre = jacobian(|d: &SVector<f64, 3>| xy(cfg, &cfg.io, &rot, &(cfg.centre + d), &cfg.point), 1e-2);
+    let n_centre = jacobian(
+        |d: &SVector<f64, 3>| xy(cfg, &cfg.io, &rot, &(cfg.centre + d), &cfg.point),
+        1e-2,
+    );
     assert_jacobian("d_xy_d_centre", &jac.d_xy_d_centre, &n_centre);
 
-    let n_point = jacobian(|d: &SVector<f64, 3>| xy(cfg, &cfg.io, &rot, &cfg.centre, &(cfg.point + d)), 1e-2);
+    let n_point = jacobian(
+        |d: &SVector<f64, 3>| xy(cfg, &cfg.io, &rot, &cfg.centre, &(cfg.point + d)),
+        1e-2,
+    );
     assert_jacobian("d_xy_d_point", &jac.d_xy_d_point, &n_point);
 
     let n_io = jacobian(

@@ -1,6 +1,6 @@
 //! Round trips and the named singular cases of projection, distortion,
 //! pixel grid and object-from-photo.
-#![allow(clippy::unwrap_used)]
+#![allow(clippy::unwrap_used, clippy::needless_range_loop)]
 
 mod common;
 
@@ -55,10 +55,15 @@ fn project_rejects_point_behind_camera() {
     let vertical = Opk::new(0.0, 0.0, 0.0);
     // Above a camera looking down: behind it.
     let above = Vector3::new(10.0, 0.0, 1500.0);
-    assert!(matches!(project(&io, &vertical, &centre, &above, None), Err(GeometryError::PointBehindCamera { depth }) if depth > 0.0));
+    assert!(
+        matches!(project(&io, &vertical, &centre, &above, None), Err(GeometryError::PointBehindCamera { depth }) if depth > 0.0)
+    );
     // In the principal plane (D = 0): no image.
     let level = Vector3::new(10.0, 0.0, 1000.0);
-    assert!(matches!(project_with_matrix(&io, &vertical.matrix(), &centre, &level), Err(GeometryError::PointBehindCamera { .. })));
+    assert!(matches!(
+        project_with_matrix(&io, &vertical.matrix(), &centre, &level),
+        Err(GeometryError::PointBehindCamera { .. })
+    ));
     // NaN coordinates never become a number.
     let nan = Vector3::new(f64::NAN, 0.0, 0.0);
     assert!(project(&io, &vertical, &centre, &nan, None).is_err());
@@ -68,10 +73,24 @@ fn project_rejects_point_behind_camera() {
 fn vertical_photo_projects_by_the_scale() {
     // c = 150 mm at 1500 m: scale 1:10000, x = X / 10 (mm per m).
     let io = InteriorOrientation::new(150.0, 0.0, 0.0).unwrap();
-    let xy = project(&io, &Opk::new(0.0, 0.0, 0.0), &Vector3::new(0.0, 0.0, 1500.0), &Vector3::new(300.0, -200.0, 0.0), None).unwrap();
+    let xy = project(
+        &io,
+        &Opk::new(0.0, 0.0, 0.0),
+        &Vector3::new(0.0, 0.0, 1500.0),
+        &Vector3::new(300.0, -200.0, 0.0),
+        None,
+    )
+    .unwrap();
     assert!((xy - Vector2::new(30.0, -20.0)).norm() < 1e-12);
     // kappa = 90°: the photo x axis points along object Y.
-    let xy = project(&io, &Opk::new(0.0, 0.0, std::f64::consts::FRAC_PI_2), &Vector3::new(0.0, 0.0, 1500.0), &Vector3::new(0.0, 300.0, 0.0), None).unwrap();
+    let xy = project(
+        &io,
+        &Opk::new(0.0, 0.0, std::f64::consts::FRAC_PI_2),
+        &Vector3::new(0.0, 0.0, 1500.0),
+        &Vector3::new(0.0, 300.0, 0.0),
+        None,
+    )
+    .unwrap();
     assert!((xy - Vector2::new(30.0, 0.0)).norm() < 1e-12);
 }
 
@@ -81,30 +100,66 @@ fn object_from_photo_rejects_parallel_and_backward_rays() {
     let centre = Vector3::new(0.0, 0.0, 100.0);
     // Horizontal camera (omega = 90°) looking along +Y; principal ray parallel to Z planes.
     let r = Opk::new(std::f64::consts::FRAC_PI_2, 0.0, 0.0).matrix();
-    assert!(matches!(object_from_photo_at_z(&io, &r, &centre, &Vector2::new(0.0, 0.0), 0.0), Err(GeometryError::RayParallelToPlane { .. })));
+    assert!(matches!(
+        object_from_photo_at_z(&io, &r, &centre, &Vector2::new(0.0, 0.0), 0.0),
+        Err(GeometryError::RayParallelToPlane { .. })
+    ));
     // Vertical camera looking down cannot see the plane above it.
     let down = Opk::new(0.0, 0.0, 0.0).matrix();
-    assert!(matches!(object_from_photo_at_z(&io, &down, &centre, &Vector2::new(1.0, 2.0), 200.0), Err(GeometryError::IntersectionBehindCamera { .. })));
-    assert!(matches!(object_from_photo_at_z(&io, &down, &centre, &Vector2::new(1.0, 2.0), f64::INFINITY), Err(GeometryError::NonFinite { .. })));
+    assert!(matches!(
+        object_from_photo_at_z(&io, &down, &centre, &Vector2::new(1.0, 2.0), 200.0),
+        Err(GeometryError::IntersectionBehindCamera { .. })
+    ));
+    assert!(matches!(
+        object_from_photo_at_z(&io, &down, &centre, &Vector2::new(1.0, 2.0), f64::INFINITY),
+        Err(GeometryError::NonFinite { .. })
+    ));
 }
 
 #[test]
 fn interior_orientation_rejects_bad_values() {
-    assert!(matches!(InteriorOrientation::new(0.0, 0.0, 0.0), Err(GeometryError::InvalidPrincipalDistance { .. })));
-    assert!(matches!(InteriorOrientation::new(-150.0, 0.0, 0.0), Err(GeometryError::InvalidPrincipalDistance { .. })));
-    assert!(matches!(InteriorOrientation::new(f64::NAN, 0.0, 0.0), Err(GeometryError::InvalidPrincipalDistance { .. })));
-    assert!(matches!(InteriorOrientation::new(150.0, f64::INFINITY, 0.0), Err(GeometryError::NonFinite { .. })));
-    let bad = BrownDistortion { k1: f64::NAN, ..BrownDistortion::none() };
-    assert!(matches!(InteriorOrientation::with_distortion(150.0, 0.0, 0.0, bad), Err(GeometryError::NonFinite { .. })));
-    assert!(matches!(PixelGrid::centred(100.0, 100.0, 0.0), Err(GeometryError::InvalidPixelSize { .. })));
+    assert!(matches!(
+        InteriorOrientation::new(0.0, 0.0, 0.0),
+        Err(GeometryError::InvalidPrincipalDistance { .. })
+    ));
+    assert!(matches!(
+        InteriorOrientation::new(-150.0, 0.0, 0.0),
+        Err(GeometryError::InvalidPrincipalDistance { .. })
+    ));
+    assert!(matches!(
+        InteriorOrientation::new(f64::NAN, 0.0, 0.0),
+        Err(GeometryError::InvalidPrincipalDistance { .. })
+    ));
+    assert!(matches!(
+        InteriorOrientation::new(150.0, f64::INFINITY, 0.0),
+        Err(GeometryError::NonFinite { .. })
+    ));
+    let bad = BrownDistortion {
+        k1: f64::NAN,
+        ..BrownDistortion::none()
+    };
+    assert!(matches!(
+        InteriorOrientation::with_distortion(150.0, 0.0, 0.0, bad),
+        Err(GeometryError::NonFinite { .. })
+    ));
+    assert!(matches!(
+        PixelGrid::centred(100.0, 100.0, 0.0),
+        Err(GeometryError::InvalidPixelSize { .. })
+    ));
 }
 
 #[test]
 fn distortion_beyond_the_fold_radius_is_an_error() {
     // k1 < 0: x_u = x_d (1 + k1 r²) peaks at r = 1/sqrt(−3 k1) ≈ 57.7 mm
     // (x_u ≈ 38.5 mm); larger ideal radii have no distorted preimage.
-    let d = BrownDistortion { k1: -1e-4, ..BrownDistortion::none() };
-    assert!(matches!(d.distort(&Vector2::new(45.0, 0.0)), Err(GeometryError::DistortionNotInvertible { .. })));
+    let d = BrownDistortion {
+        k1: -1e-4,
+        ..BrownDistortion::none()
+    };
+    assert!(matches!(
+        d.distort(&Vector2::new(45.0, 0.0)),
+        Err(GeometryError::DistortionNotInvertible { .. })
+    ));
     assert!(d.distort(&Vector2::new(30.0, 0.0)).is_ok());
 }
 
@@ -113,7 +168,10 @@ fn pixel_grid_centre_and_corner_convention() {
     // 4000 × 3000 px of 5 µm: the image centre is photo (0, 0), the top-left
     // corner is (−10, +7.5) mm, and pixel (0, 0)'s centre is half a pixel in.
     let g = PixelGrid::centred(4000.0, 3000.0, 0.005).unwrap();
-    assert_eq!(g.photo_from_pixel(&Vector2::new(2000.0, 1500.0)), Vector2::new(0.0, 0.0));
+    assert_eq!(
+        g.photo_from_pixel(&Vector2::new(2000.0, 1500.0)),
+        Vector2::new(0.0, 0.0)
+    );
     assert_eq!(g.photo_from_pixel(&Vector2::new(0.0, 0.0)), Vector2::new(-10.0, 7.5));
     let c = g.photo_from_pixel(&Vector2::new(0.5, 0.5));
     assert!((c - Vector2::new(-9.9975, 7.4975)).norm() < 1e-12);
@@ -127,4 +185,30 @@ fn angle_units_convert_at_the_edges() {
     assert_eq!("GON".parse::<AngleUnit>().unwrap(), AngleUnit::Gon);
     assert_eq!(" degrees ".parse::<AngleUnit>().unwrap(), AngleUnit::Deg);
     assert!(matches!("mil".parse::<AngleUnit>(), Err(GeometryError::UnknownAngleUnit(s)) if s == "mil"));
+}
+
+/// docs/conventions.md: BAL's camera (P = R_bal X + t, p = −P/P.z, x = f p)
+/// is the photo frame, R_bal = Rᵀ, t = −Rᵀ X0, f = c; OpenCV's camera
+/// (z forward, y down) has R_cv = diag(1, −1, −1) Rᵀ and image y = −photo y.
+#[test]
+fn bal_and_opencv_conventions_relate_as_documented() {
+    let io = InteriorOrientation::new(50.0, 0.0, 0.0).unwrap();
+    let opk = Opk::new(0.2, -0.3, 1.1);
+    let centre = Vector3::new(10.0, -4.0, 30.0);
+    let r = opk.matrix();
+    let target = centre + r * Vector3::new(3.0, -2.0, -50.0) * 0.4;
+    let xy = project(&io, &opk, &centre, &target, None).unwrap();
+
+    let r_bal = r.transpose();
+    let t_bal = -(r_bal * centre);
+    let p = r_bal * target + t_bal;
+    let bal = Vector2::new(-p.x / p.z, -p.y / p.z) * io.c;
+    assert!((bal - xy).norm() < 1e-12);
+
+    let flip = colinear_geometry::Matrix3::from_diagonal(&Vector3::new(1.0, -1.0, -1.0));
+    let r_cv = flip * r.transpose();
+    let p = r_cv * (target - centre);
+    assert!(p.z > 0.0, "OpenCV: in front means z > 0");
+    let cv = Vector2::new(p.x / p.z, p.y / p.z) * io.c;
+    assert!((cv - Vector2::new(xy.x, -xy.y)).norm() < 1e-12);
 }

@@ -2,13 +2,15 @@
 //! Sophus does): orthonormality, det = +1, round trips through the matrix,
 //! conversions between every pair, composition, and ∂R/∂δ through the
 //! update rule.
-#![allow(clippy::unwrap_used)]
+#![allow(clippy::unwrap_used, clippy::needless_range_loop)]
 
 mod common;
 
 use colinear_geometry::numdiff::{jacobian, max_relative_error};
 use colinear_geometry::rotation::{convert, rot_x, rot_y, rot_z, Matrix3};
-use colinear_geometry::{AngleAxis, GeometryError, Opk, Pok, Rotation, RotationMatrix, RotationParameterisation, UnitQuaternion, Vector3};
+use colinear_geometry::{
+    AngleAxis, GeometryError, Opk, Pok, Rotation, RotationMatrix, RotationParameterisation, UnitQuaternion, Vector3,
+};
 use nalgebra::{SMatrix, SVector};
 use proptest::prelude::*;
 
@@ -116,7 +118,7 @@ proptest! {
     }
 
     #[test]
-    fn angle_axis_round_trip(x in -1.0..1.0f64, y in -1.0..1.0f64, z in -1.0..1.0f64, t in 0.0..3.14f64) {
+    fn angle_axis_round_trip(x in -1.0..1.0f64, y in -1.0..1.0f64, z in -1.0..1.0f64, t in 0.0..3.1f64) {
         let axis = Vector3::new(x, y, z);
         prop_assume!(axis.norm() > 1e-3);
         let v = axis.normalize() * t;
@@ -165,7 +167,13 @@ fn wolf_m_is_r_transposed_for_the_same_angles() {
 #[test]
 fn opk_at_phi_90_deg_reports_gimbal_lock() {
     let r = Opk::new(0.3, std::f64::consts::FRAC_PI_2, 0.2).matrix();
-    assert!(matches!(Opk::try_from_matrix(&r), Err(GeometryError::GimbalLock { parameterisation: "opk", .. })));
+    assert!(matches!(
+        Opk::try_from_matrix(&r),
+        Err(GeometryError::GimbalLock {
+            parameterisation: "opk",
+            ..
+        })
+    ));
     assert!(Opk::new(0.3, std::f64::consts::FRAC_PI_2, 0.2).is_near_gimbal_lock(1e-9));
     // Other parameterisations have no trouble there.
     assert!(UnitQuaternion::try_from_matrix(&r).is_ok());
@@ -175,7 +183,13 @@ fn opk_at_phi_90_deg_reports_gimbal_lock() {
 #[test]
 fn pok_at_omega_90_deg_reports_gimbal_lock() {
     let r = Pok::new(0.3, -std::f64::consts::FRAC_PI_2, 0.2).matrix();
-    assert!(matches!(Pok::try_from_matrix(&r), Err(GeometryError::GimbalLock { parameterisation: "pok", .. })));
+    assert!(matches!(
+        Pok::try_from_matrix(&r),
+        Err(GeometryError::GimbalLock {
+            parameterisation: "pok",
+            ..
+        })
+    ));
 }
 
 #[test]
@@ -187,18 +201,33 @@ fn opk_near_gimbal_lock_keeps_phi_accurate() {
 
 #[test]
 fn zero_quaternion_is_an_error() {
-    assert_eq!(UnitQuaternion::new(0.0, 0.0, 0.0, 0.0), Err(GeometryError::ZeroQuaternion));
-    assert!(matches!(UnitQuaternion::new(f64::NAN, 0.0, 0.0, 1.0), Err(GeometryError::NonFinite { .. })));
+    assert_eq!(
+        UnitQuaternion::new(0.0, 0.0, 0.0, 0.0),
+        Err(GeometryError::ZeroQuaternion)
+    );
+    assert!(matches!(
+        UnitQuaternion::new(f64::NAN, 0.0, 0.0, 1.0),
+        Err(GeometryError::NonFinite { .. })
+    ));
 }
 
 #[test]
 fn non_rotation_matrix_is_rejected() {
     let m = Matrix3::identity() * 2.0;
-    assert!(matches!(Opk::try_from_matrix(&m), Err(GeometryError::NotARotation { .. })));
+    assert!(matches!(
+        Opk::try_from_matrix(&m),
+        Err(GeometryError::NotARotation { .. })
+    ));
     let reflection = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, -1.0));
-    assert!(matches!(RotationMatrix::new(reflection), Err(GeometryError::NotARotation { .. })));
+    assert!(matches!(
+        RotationMatrix::new(reflection),
+        Err(GeometryError::NotARotation { .. })
+    ));
     let nan = Matrix3::from_element(f64::NAN);
-    assert!(matches!(UnitQuaternion::try_from_matrix(&nan), Err(GeometryError::NonFinite { .. })));
+    assert!(matches!(
+        UnitQuaternion::try_from_matrix(&nan),
+        Err(GeometryError::NonFinite { .. })
+    ));
 }
 
 #[test]
@@ -217,7 +246,11 @@ fn angle_axis_small_angle_branch_is_continuous() {
 #[test]
 fn angle_axis_near_pi_recovers_axis() {
     let axis = Vector3::new(0.2, 0.9, -0.4).normalize();
-    for t in [std::f64::consts::PI, std::f64::consts::PI - 1e-7, std::f64::consts::PI - 0.3] {
+    for t in [
+        std::f64::consts::PI,
+        std::f64::consts::PI - 1e-7,
+        std::f64::consts::PI - 0.3,
+    ] {
         let r = AngleAxis::from_vector(axis * t).matrix();
         let back = AngleAxis::try_from_matrix(&r).unwrap();
         assert_same_matrix(&back.matrix(), &r, 1e-13);
@@ -236,10 +269,21 @@ fn identity_converts_to_zero_everything() {
 #[test]
 fn rotation_kinds_convert_with_units() {
     use colinear_geometry::{AngleUnit, RotationKind};
-    let r = RotationKind::Opk.matrix_from_params(&[10.0, -20.0, 100.0], AngleUnit::Gon).unwrap();
-    let opk = Opk::new(AngleUnit::Gon.to_rad(10.0), AngleUnit::Gon.to_rad(-20.0), AngleUnit::Gon.to_rad(100.0));
+    let r = RotationKind::Opk
+        .matrix_from_params(&[10.0, -20.0, 100.0], AngleUnit::Gon)
+        .unwrap();
+    let opk = Opk::new(
+        AngleUnit::Gon.to_rad(10.0),
+        AngleUnit::Gon.to_rad(-20.0),
+        AngleUnit::Gon.to_rad(100.0),
+    );
     assert_same_matrix(&r, &opk.matrix(), 1e-15);
-    for kind in [RotationKind::Opk, RotationKind::Pok, RotationKind::Quaternion, RotationKind::AngleAxis] {
+    for kind in [
+        RotationKind::Opk,
+        RotationKind::Pok,
+        RotationKind::Quaternion,
+        RotationKind::AngleAxis,
+    ] {
         for unit in [AngleUnit::Rad, AngleUnit::Deg, AngleUnit::Gon] {
             let p = kind.params_from_matrix(&r, unit).unwrap();
             assert_eq!(p.len(), kind.len());
@@ -247,6 +291,16 @@ fn rotation_kinds_convert_with_units() {
             assert_eq!(kind.name().parse::<RotationKind>().unwrap(), kind);
         }
     }
-    assert!(matches!(RotationKind::Opk.matrix_from_params(&[1.0, 2.0], AngleUnit::Rad), Err(GeometryError::WrongParameterCount { expected: 3, got: 2, .. })));
-    assert!(matches!("ypr".parse::<RotationKind>(), Err(GeometryError::UnknownRotationKind(_))));
+    assert!(matches!(
+        RotationKind::Opk.matrix_from_params(&[1.0, 2.0], AngleUnit::Rad),
+        Err(GeometryError::WrongParameterCount {
+            expected: 3,
+            got: 2,
+            ..
+        })
+    ));
+    assert!(matches!(
+        "ypr".parse::<RotationKind>(),
+        Err(GeometryError::UnknownRotationKind(_))
+    ));
 }

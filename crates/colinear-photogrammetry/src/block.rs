@@ -1,6 +1,6 @@
 //! The image block: cameras, photos and object points.
 
-use crate::{CameraId, PhotoId, PointId, PhotogrammetryError};
+use crate::{CameraId, PhotoId, PhotogrammetryError, PointId};
 use colinear_geometry::{InteriorOrientation, RotationMatrix, Vector3};
 use std::collections::HashMap;
 
@@ -89,7 +89,10 @@ impl ImageBlock {
             return Err(PhotogrammetryError::DuplicatePhoto(photo.id));
         }
         if !self.camera_index.contains_key(&photo.camera) {
-            return Err(PhotogrammetryError::UnknownCamera { photo: photo.id, camera: photo.camera });
+            return Err(PhotogrammetryError::UnknownCamera {
+                photo: photo.id,
+                camera: photo.camera,
+            });
         }
         self.photo_index.insert(photo.id.clone(), self.photos.len());
         self.photos.push(photo);

@@ -37,14 +37,25 @@ pub fn project_block(block: &ImageBlock) -> Result<BlockProjection, Photogrammet
             .ok_or_else(|| PhotogrammetryError::PhotoNotOriented(photo.id.clone()))?;
         let camera = block
             .camera(&photo.camera)
-            .ok_or_else(|| PhotogrammetryError::UnknownCamera { photo: photo.id.clone(), camera: photo.camera.clone() })?;
+            .ok_or_else(|| PhotogrammetryError::UnknownCamera {
+                photo: photo.id.clone(),
+                camera: photo.camera.clone(),
+            })?;
         for point in block.points() {
             let Some(x) = point.point_in_object else { continue };
             match project_with_matrix(&camera.io, eo.cam_to_object.as_matrix(), &eo.centre_in_object, &x) {
-                Ok(xy) => out.projected.push(ProjectedPoint { photo: photo.id.clone(), point: point.id.clone(), xy_in_photo: xy }),
+                Ok(xy) => out.projected.push(ProjectedPoint {
+                    photo: photo.id.clone(),
+                    point: point.id.clone(),
+                    xy_in_photo: xy,
+                }),
                 Err(GeometryError::PointBehindCamera { .. }) => out.behind.push((photo.id.clone(), point.id.clone())),
                 Err(source) => {
-                    return Err(PhotogrammetryError::Geometry { photo: photo.id.clone(), point: point.id.clone(), source })
+                    return Err(PhotogrammetryError::Geometry {
+                        photo: photo.id.clone(),
+                        point: point.id.clone(),
+                        source,
+                    })
                 }
             }
         }

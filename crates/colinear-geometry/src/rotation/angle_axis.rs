@@ -12,8 +12,9 @@ const SMALL_ANGLE: f64 = 1e-4;
 /// matrix `R = exp([v]×) = I + (sin θ/θ) [v]× + ((1 − cos θ)/θ²) [v]×²`.
 ///
 /// Like every rotation in colinear it stands for R (photo → object) unless a
-/// name says otherwise; BAL and COLMAP store `cam_from_world`, whose
-/// rotation vector is that of `diag(1, −1, −1) · Rᵀ` (see `docs/conventions.md`).
+/// name says otherwise. BAL stores `Rᵀ` (its camera frame is the photo
+/// frame: looking down −z); OpenCV and COLMAP store `diag(1, −1, −1) · Rᵀ`
+/// (z forward, y down). See `docs/conventions.md`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AngleAxis {
     /// The rotation vector θ a (radians).
@@ -66,9 +67,7 @@ impl Rotation for AngleAxis {
             return Ok(AngleAxis::from_vector(w * (0.5 * t / sin_t)));
         }
         let s = (r + r.transpose() - Matrix3::identity() * (2.0 * cos_t)) / (2.0 * (1.0 - cos_t));
-        let i = (0..3)
-            .max_by(|&a, &b| s[(a, a)].total_cmp(&s[(b, b)]))
-            .unwrap_or(0);
+        let i = (0..3).max_by(|&a, &b| s[(a, a)].total_cmp(&s[(b, b)])).unwrap_or(0);
         let mut axis: Vector3 = s.column(i).into_owned() / s[(i, i)].max(f64::MIN_POSITIVE).sqrt();
         axis.normalize_mut();
         if axis.dot(&w) < 0.0 {

@@ -12,8 +12,9 @@
 //! R_z(k) = [[cos k, −sin k, 0], [sin k, cos k, 0], [0, 0, 1]]
 //! ```
 //!
-//! Wolf/ASPRS' M is Rᵀ for the same three angles; the computer-vision
-//! `cam_from_world` rotation is `diag(1, −1, −1) · Rᵀ` (camera z forward, y down).
+//! Wolf/ASPRS' M is Rᵀ for the same three angles; BAL's rotation is Rᵀ; the
+//! OpenCV/COLMAP `cam_from_world` rotation is `diag(1, −1, −1) · Rᵀ` (camera
+//! z forward, y down).
 
 mod angle_axis;
 mod matrix;
@@ -189,7 +190,11 @@ impl RotationKind {
     /// The matrix R of parameters in this kind (angles in `unit`).
     pub fn matrix_from_params(self, params: &[f64], unit: crate::AngleUnit) -> Result<Matrix3, GeometryError> {
         if params.len() != self.len() {
-            return Err(GeometryError::WrongParameterCount { kind: self.name(), expected: self.len(), got: params.len() });
+            return Err(GeometryError::WrongParameterCount {
+                kind: self.name(),
+                expected: self.len(),
+                got: params.len(),
+            });
         }
         let a = |i: usize| unit.to_rad(params[i]);
         Ok(match self {

@@ -1,6 +1,9 @@
 //! omega-phi-kappa, the chapter's (and Kraus') primary rotation.
 
-use super::{check_finite, check_rotation, rot_x, rot_y, rot_z, skew, Matrix3, Rotation, RotationParameterisation, Vector3, GIMBAL_LOCK_COS};
+use super::{
+    check_finite, check_rotation, rot_x, rot_y, rot_z, skew, Matrix3, Rotation, RotationParameterisation, Vector3,
+    GIMBAL_LOCK_COS,
+};
 use crate::GeometryError;
 use nalgebra::SVector;
 
@@ -75,11 +78,7 @@ impl RotationParameterisation<3> for Opk {
     fn d_matrix_d_params(&self) -> [Matrix3; 3] {
         let r = self.matrix();
         let axis_phi = rot_x(self.omega) * Vector3::y();
-        [
-            skew(&Vector3::x()) * r,
-            skew(&axis_phi) * r,
-            r * skew(&Vector3::z()),
-        ]
+        [skew(&Vector3::x()) * r, skew(&axis_phi) * r, r * skew(&Vector3::z())]
     }
     fn plus(&self, d: &SVector<f64, 3>) -> Self {
         Opk::new(self.omega + d[0], self.phi + d[1], self.kappa + d[2])

@@ -1,7 +1,10 @@
 //! phi-omega-kappa, the alternative sequence of the chapter (common for
 //! close-range and terrestrial photos, where phi is the primary swing).
 
-use super::{check_finite, check_rotation, rot_x, rot_y, skew, Matrix3, Rotation, RotationParameterisation, Vector3, GIMBAL_LOCK_COS};
+use super::{
+    check_finite, check_rotation, rot_x, rot_y, skew, Matrix3, Rotation, RotationParameterisation, Vector3,
+    GIMBAL_LOCK_COS,
+};
 use crate::GeometryError;
 use nalgebra::SVector;
 
@@ -62,11 +65,7 @@ impl RotationParameterisation<3> for Pok {
     fn d_matrix_d_params(&self) -> [Matrix3; 3] {
         let r = self.matrix();
         let axis_omega = rot_y(self.phi) * Vector3::x();
-        [
-            skew(&Vector3::y()) * r,
-            skew(&axis_omega) * r,
-            r * skew(&Vector3::z()),
-        ]
+        [skew(&Vector3::y()) * r, skew(&axis_omega) * r, r * skew(&Vector3::z())]
     }
     fn plus(&self, d: &SVector<f64, 3>) -> Self {
         Pok::new(self.phi + d[0], self.omega + d[1], self.kappa + d[2])

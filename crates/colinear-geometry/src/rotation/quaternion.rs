@@ -30,7 +30,9 @@ pub struct UnitQuaternion {
 impl UnitQuaternion {
     /// The identity rotation (1, 0, 0, 0).
     pub fn identity() -> Self {
-        UnitQuaternion { q: [1.0, 0.0, 0.0, 0.0] }
+        UnitQuaternion {
+            q: [1.0, 0.0, 0.0, 0.0],
+        }
     }
 
     /// Normalises (q0, q1, q2, q3). Fails on zero norm or non-finite input.
@@ -119,16 +121,36 @@ impl Rotation for UnitQuaternion {
         let tr = m.trace();
         let q = if tr > 0.0 {
             let s = 2.0 * (tr + 1.0).sqrt();
-            [0.25 * s, (m[(2, 1)] - m[(1, 2)]) / s, (m[(0, 2)] - m[(2, 0)]) / s, (m[(1, 0)] - m[(0, 1)]) / s]
+            [
+                0.25 * s,
+                (m[(2, 1)] - m[(1, 2)]) / s,
+                (m[(0, 2)] - m[(2, 0)]) / s,
+                (m[(1, 0)] - m[(0, 1)]) / s,
+            ]
         } else if m[(0, 0)] > m[(1, 1)] && m[(0, 0)] > m[(2, 2)] {
             let s = 2.0 * (1.0 + m[(0, 0)] - m[(1, 1)] - m[(2, 2)]).sqrt();
-            [(m[(2, 1)] - m[(1, 2)]) / s, 0.25 * s, (m[(0, 1)] + m[(1, 0)]) / s, (m[(0, 2)] + m[(2, 0)]) / s]
+            [
+                (m[(2, 1)] - m[(1, 2)]) / s,
+                0.25 * s,
+                (m[(0, 1)] + m[(1, 0)]) / s,
+                (m[(0, 2)] + m[(2, 0)]) / s,
+            ]
         } else if m[(1, 1)] > m[(2, 2)] {
             let s = 2.0 * (1.0 + m[(1, 1)] - m[(0, 0)] - m[(2, 2)]).sqrt();
-            [(m[(0, 2)] - m[(2, 0)]) / s, (m[(0, 1)] + m[(1, 0)]) / s, 0.25 * s, (m[(1, 2)] + m[(2, 1)]) / s]
+            [
+                (m[(0, 2)] - m[(2, 0)]) / s,
+                (m[(0, 1)] + m[(1, 0)]) / s,
+                0.25 * s,
+                (m[(1, 2)] + m[(2, 1)]) / s,
+            ]
         } else {
             let s = 2.0 * (1.0 + m[(2, 2)] - m[(0, 0)] - m[(1, 1)]).sqrt();
-            [(m[(1, 0)] - m[(0, 1)]) / s, (m[(0, 2)] + m[(2, 0)]) / s, (m[(1, 2)] + m[(2, 1)]) / s, 0.25 * s]
+            [
+                (m[(1, 0)] - m[(0, 1)]) / s,
+                (m[(0, 2)] + m[(2, 0)]) / s,
+                (m[(1, 2)] + m[(2, 1)]) / s,
+                0.25 * s,
+            ]
         };
         let sign = if q[0] < 0.0 { -1.0 } else { 1.0 };
         UnitQuaternion::new(sign * q[0], sign * q[1], sign * q[2], sign * q[3])

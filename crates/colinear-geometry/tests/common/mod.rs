@@ -19,7 +19,13 @@ pub struct Config {
 fn distortion() -> impl Strategy<Value = BrownDistortion> {
     prop_oneof![
         Just(BrownDistortion::none()),
-        (-5e-5..5e-5f64, -5e-8..5e-8f64, -1e-11..1e-11f64, -2e-5..2e-5f64, -2e-5..2e-5f64)
+        (
+            -5e-5..5e-5f64,
+            -5e-8..5e-8f64,
+            -1e-11..1e-11f64,
+            -2e-5..2e-5f64,
+            -2e-5..2e-5f64
+        )
             .prop_map(|(k1, k2, k3, p1, p2)| BrownDistortion { k1, k2, k3, p1, p2 }),
     ]
 }
@@ -27,7 +33,7 @@ fn distortion() -> impl Strategy<Value = BrownDistortion> {
 /// Attitude: near-vertical aerial (|omega|, |phi| < 6°) or oblique and
 /// close-range (up to ±70°); kappa anywhere.
 fn attitude() -> impl Strategy<Value = Opk> {
-    let k = -3.14..3.14f64;
+    let k = -std::f64::consts::PI..std::f64::consts::PI;
     prop_oneof![
         (-0.1..0.1f64, -0.1..0.1f64, k.clone()).prop_map(|(w, p, k)| Opk::new(w, p, k)),
         (-1.2..1.2f64, -1.2..1.2f64, k).prop_map(|(w, p, k)| Opk::new(w, p, k)),
@@ -36,7 +42,12 @@ fn attitude() -> impl Strategy<Value = Opk> {
 
 /// Projection centres near the origin or at 1e6 m (national grids).
 fn centre() -> impl Strategy<Value = Vector3> {
-    (prop_oneof![Just(0.0), Just(1.0e6)], -1000.0..1000.0f64, -1000.0..1000.0f64, 200.0..3000.0f64)
+    (
+        prop_oneof![Just(0.0), Just(1.0e6)],
+        -1000.0..1000.0f64,
+        -1000.0..1000.0f64,
+        200.0..3000.0f64,
+    )
         .prop_map(|(off, x, y, z)| Vector3::new(off + x, off * 0.1 + y, z))
 }
 

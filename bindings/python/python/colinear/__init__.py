@@ -1,0 +1,54 @@
+"""colinear: photogrammetric adjustment on the collinearity equations.
+
+Conventions (docs/conventions.md): R maps photo-space vectors into object
+space; photo coordinates have x right, y up, c > 0; angles are radians
+unless a function takes an ``angle_unit`` / ``unit`` (rad, deg, gon).
+"""
+
+from __future__ import annotations
+
+from . import errors
+from ._native import __version__
+from .errors import (
+    ColinearError,
+    GeometryError,
+    GimbalLockError,
+    InputError,
+    InternalError,
+    PointBehindCameraError,
+    RayError,
+)
+from .geometry import (
+    distort,
+    object_from_photo,
+    photo_from_pixel,
+    pixel_from_photo,
+    project,
+    project_jacobians,
+    undistort,
+)
+from .rotation import convert_rotation, from_rad, rotation_matrix, rotation_params, to_rad
+
+__all__ = [
+    "__version__",
+    "errors",
+    "ColinearError",
+    "GeometryError",
+    "GimbalLockError",
+    "InputError",
+    "InternalError",
+    "PointBehindCameraError",
+    "RayError",
+    "project",
+    "project_jacobians",
+    "object_from_photo",
+    "distort",
+    "undistort",
+    "photo_from_pixel",
+    "pixel_from_photo",
+    "rotation_matrix",
+    "rotation_params",
+    "convert_rotation",
+    "to_rad",
+    "from_rad",
+]

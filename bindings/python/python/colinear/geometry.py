@@ -1,0 +1,190 @@
+"""The collinearity equations, lens distortion and pixel grids, vectorised.
+
+Photo coordinates: origin at the fiducial centre, x right, y up, photo units
+(normally mm); ``c > 0``; ``(x0, y0)`` the principal point. The projection is
+
+    (Nx, Ny, D) = R^T (X - X0),   x = x0 - c Nx / D,   y = y0 - c Ny / D
+
+with D < 0 in front of the photo, extended by Brown's distortion in its
+correction form (``x_u = x_d + Delta(x_d)``, as PhotoModeler and DBAT).
+See docs/conventions.md.
+"""
+
+from __future__ import annotations
+
+from typing import Dict, Optional, Sequence, Tuple, Union
+
+import numpy as np
+import numpy.typing as npt
+
+from . import _native
+from ._util import guard_panics, rows, vector
+from .rotation import param_count
+
+__all__ = [
+    "project",
+    "project_jacobians",
+    "object_from_photo",
+    "distort",
+    "undistort",
+    "photo_from_pixel",
+    "pixel_from_photo",
+]
+
+Distortion = Optional[Sequence[float]]
+
+
+def _io(c: float, x0: float, y0: float, distortion: Distortion) -> np.ndarray:
+    d = (0.0,) * 5 if distortion is None else tuple(distortion)
+    return vector([c, x0, y0, *d], 8, "interior orientation (c, x0, y0, k1, k2, k3, p1, p2)")
+
+
+@guard_panics
+def project(
+    points_in_object: npt.ArrayLike,
+    *,
+    c: float,
+    centre: npt.ArrayLike,
+    rotation: npt.ArrayLike,
+    rotation_kind: str = "opk",
+    angle_unit: str = "rad",
+    x0: float = 0.0,
+    y0: float = 0.0,
+    distortion: Distortion = None,
+) -> np.ndarray:
+    """Photo coordinates of object points seen from one photo.
+
+    ``points_in_object``: (3,) or (N, 3) object coordinates X, Y, Z.
+    ``centre``: projection centre (X0, Y0, Z0). ``rotation``: parameters of R
+    (photo -> object) in ``rotation_kind`` and ``angle_unit``.
+    ``distortion``: (k1, k2, k3, p1, p2) in photo units, or None.
+    Returns (2,) or (N, 2) photo coordinates (x, y), float64.
+
+    Raises :class:`~colinear.errors.PointBehindCameraError` (``index`` = row)
+    for a point with D >= 0.
+    """
+    pts, single = rows(points_in_object, 3, "points_in_object")
+    rot = vector(rotation, param_count(rotation_kind), f"{rotation_kind} rotation")
+    xy = _native.project_points(pts, _io(c, x0, y0, distortion), vector(centre, 3, "centre"), rot, rotation_kind, angle_unit)
+    return xy[0] if single else xy
+
+
+@guard_panics
+def project_jacobians(
+    points_in_object: npt.ArrayLike,
+    *,
+    c: float,
+    centre: npt.ArrayLike,
+    rotation: npt.ArrayLike,
+    rotation_kind: str = "opk",
+    angle_unit: str = "rad",
+    x0: float = 0.0,
+    y0: float = 0.0,
+    distortion: Distortion = None,
+) -> Tuple[np.ndarray, Dict[str, np.ndarray]]:
+    """Photo coordinates (N, 2) and their Jacobians, from one computation.
+
+    Returns ``(xy, jac)`` with ``jac`` holding ``d_xy_d_io`` (N, 2, 3: c, x0,
+    y0), ``d_xy_d_distortion`` (N, 2, 5), ``d_xy_d_rotation`` (N, 2, k: per
+    *radian* of the ``rotation_kind`` angles, or per quaternion component),
+    ``d_xy_d_centre`` (N, 2, 3) and ``d_xy_d_point`` (N, 2, 3).
+    ``rotation_kind`` must be opk, pok or quaternion.
+    """
+    pts, _ = rows(points_in_object, 3, "points_in_object")
+    rot = vector(rotation, param_count(rotation_kind), f"{rotation_kind} rotation")
+    xy, d_io, d_dist, d_rot, d_centre, d_point = _native.project_jacobians(
+        pts, _io(c, x0, y0, distortion), vector(centre, 3, "centre"), rot, rotation_kind, angle_unit
+    )
+    return xy, {
+        "d_xy_d_io": d_io,
+        "d_xy_d_distortion": d_dist,
+        "d_xy_d_rotation": d_rot,
+        "d_xy_d_centre": d_centre,
+        "d_xy_d_point": d_point,
+    }
+
+
+@guard_panics
+def object_from_photo(
+    xy_in_photo: npt.ArrayLike,
+    z: Union[float, npt.ArrayLike],
+    *,
+    c: float,
+    centre: npt.ArrayLike,
+    rotation: npt.ArrayLike,
+    rotation_kind: str = "opk",
+    angle_unit: str = "rad",
+    x0: float = 0.0,
+    y0: float = 0.0,
+    distortion: Distortion = None,
+) -> np.ndarray:
+    """Object points of photo points at given heights Z (the chapter's second
+    form of the collinearity equations).
+
+    ``xy_in_photo``: (2,) or (N, 2); ``z``: a scalar or (N,). Returns (3,) or
+    (N, 3). Raises :class:`~colinear.errors.RayError` where a ray is parallel
+    to the plane or meets it behind the photo.
+    """
+    xy, single = rows(xy_in_photo, 2, "xy_in_photo")
+    zz = np.ascontiguousarray(np.broadcast_to(np.asarray(z, dtype=np.float64), (xy.shape[0],)))
+    rot = vector(rotation, param_count(rotation_kind), f"{rotation_kind} rotation")
+    out = _native.object_from_photo(xy, zz, _io(c, x0, y0, distortion), vector(centre, 3, "centre"), rot, rotation_kind, angle_unit)
+    return out[0] if single else out
+
+
+@guard_panics
+def undistort(xy_reduced: npt.ArrayLike, distortion: Sequence[float]) -> np.ndarray:
+    """Ideal reduced coordinates ``x_d + Delta(x_d)`` of measured ones.
+
+    Coordinates are reduced to the principal point; ``distortion`` is
+    (k1, k2, k3, p1, p2). Shapes (2,) or (N, 2).
+    """
+    xy, single = rows(xy_reduced, 2, "xy_reduced")
+    out = _native.undistort(xy, vector(distortion, 5, "distortion"))
+    return out[0] if single else out
+
+
+@guard_panics
+def distort(xy_reduced: npt.ArrayLike, distortion: Sequence[float]) -> np.ndarray:
+    """Measured (distorted) reduced coordinates of ideal ones: the inverse of
+    :func:`undistort`, by Newton's method to 1e-12 photo units.
+
+    Raises :class:`~colinear.errors.GeometryError` beyond the lens' fold radius.
+    """
+    xy, single = rows(xy_reduced, 2, "xy_reduced")
+    out = _native.distort(xy, vector(distortion, 5, "distortion"))
+    return out[0] if single else out
+
+
+def _grid(pixel_size: Union[float, Tuple[float, float]], origin: Tuple[float, float]) -> np.ndarray:
+    if isinstance(pixel_size, tuple):
+        sx, sy = float(pixel_size[0]), float(pixel_size[1])
+    else:
+        sx = sy = float(pixel_size)
+    return vector([sx, sy, float(origin[0]), float(origin[1])], 4, "pixel grid")
+
+
+@guard_panics
+def photo_from_pixel(
+    uv: npt.ArrayLike, *, pixel_size: Union[float, Tuple[float, float]], origin: Tuple[float, float]
+) -> np.ndarray:
+    """Photo coordinates (y up) of pixel coordinates (u right, v down; origin
+    at the top-left corner of the top-left pixel, so pixel (i, j)'s centre is
+    (i + 0.5, j + 0.5)). ``origin``: where photo (0, 0) lies, in pixels
+    (the image centre ``(width/2, height/2)`` for the fiducial centre).
+
+    ``x = (u - u0) * sx``, ``y = (v0 - v) * sy``.
+    """
+    a, single = rows(uv, 2, "uv")
+    out = _native.photo_from_pixel(a, _grid(pixel_size, origin))
+    return out[0] if single else out
+
+
+@guard_panics
+def pixel_from_photo(
+    xy: npt.ArrayLike, *, pixel_size: Union[float, Tuple[float, float]], origin: Tuple[float, float]
+) -> np.ndarray:
+    """Pixel coordinates of photo coordinates; inverse of :func:`photo_from_pixel`."""
+    a, single = rows(xy, 2, "xy")
+    out = _native.pixel_from_photo(a, _grid(pixel_size, origin))
+    return out[0] if single else out
