@@ -1,52 +1,33 @@
 //! # colinear-lsq
 //!
-//! The generic iterated least-squares engine of colinear: parameter blocks,
-//! residual blocks, normal equations with the Schur complement, Gauss–Newton
-//! with Levenberg–Marquardt safeguarding, and the statistics of the
-//! adjustment (sigma0, cofactor blocks, redundancy numbers). It knows
-//! nothing of cameras or photos: the photogrammetric crate maps the
-//! collinearity equations onto it.
+//! The generic iterated least-squares engine of colinear: parameter blocks
+//! with update rules ([`Manifold`]), residual blocks with weights
+//! ([`CostFunction`]), block normal equations with the Schur complement
+//! (`normal.rs` derives it), Gauss–Newton with Levenberg–Marquardt
+//! safeguarding ([`solve`]), and the statistics of the adjustment: sigma0,
+//! cofactor blocks, redundancy numbers, standardised residuals
+//! ([`Covariance`]), χ² and normal quantiles ([`stats`]).
 //!
-//! This crate is the foundation's placeholder: its engine arrives with the
-//! adjustment issue (see `docs/architecture.md`). It holds only the types
-//! every engine front end will share.
+//! It knows nothing of cameras or photos: `colinear-photogrammetry` maps
+//! the collinearity equations onto it. Residuals are `r = f(x) − observation`
+//! (the correction v that, added to the observation, gives the adjusted one);
+//! the engine minimises `vᵀPv = Σ |L r|²` with `Lᵀ L = P`.
 #![cfg_attr(test, allow(clippy::unwrap_used))]
 
-/// How an adjustment ended. Shared by every task built on the engine.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Verdict {
-    /// Fewer equations than unknowns (or a datum defect): no unique solution.
-    NotSolvable,
-    /// As many equations as unknowns (redundancy r = 0): a solution, but
-    /// sigma0 and the residuals cannot be estimated or checked.
-    SolvableNotControllable,
-    /// Redundancy r > 0: the solution can be checked.
-    Controllable,
-}
+mod covariance;
+mod error;
+mod linearize;
+mod manifold;
+mod normal;
+mod problem;
+pub mod rank;
+mod solve;
+pub mod stats;
+mod verdict;
 
-impl Verdict {
-    /// The chapter's classification by counts: `equations` n, `unknowns` u.
-    ///
-    /// ```
-    /// use colinear_lsq::Verdict;
-    /// assert_eq!(Verdict::from_counts(24, 27), Verdict::NotSolvable);
-    /// assert_eq!(Verdict::from_counts(12, 12), Verdict::SolvableNotControllable);
-    /// assert_eq!(Verdict::from_counts(16, 15), Verdict::Controllable);
-    /// ```
-    pub fn from_counts(equations: usize, unknowns: usize) -> Self {
-        match equations.cmp(&unknowns) {
-            std::cmp::Ordering::Less => Verdict::NotSolvable,
-            std::cmp::Ordering::Equal => Verdict::SolvableNotControllable,
-            std::cmp::Ordering::Greater => Verdict::Controllable,
-        }
-    }
-
-    /// `not_solvable`, `solvable_not_controllable` or `controllable`.
-    pub fn name(self) -> &'static str {
-        match self {
-            Verdict::NotSolvable => "not_solvable",
-            Verdict::SolvableNotControllable => "solvable_not_controllable",
-            Verdict::Controllable => "controllable",
-        }
-    }
-}
+pub use covariance::{Covariance, ResidualStatistics, MIN_REDUNDANCY};
+pub use error::{LsqError, NullDirection};
+pub use manifold::Manifold;
+pub use problem::{BlockId, CostFunction, ParameterBlock, Problem, ResidualBlock, ResidualId};
+pub use solve::{solve, Iteration, LinearSolver, Options, Solution, Summary, Termination};
+pub use verdict::Verdict;
