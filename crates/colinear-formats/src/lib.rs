@@ -10,6 +10,7 @@
 
 pub mod atomic;
 pub mod error;
+pub mod observations_csv;
 pub mod points_csv;
 pub mod project;
 

@@ -3,11 +3,15 @@
 //! fields), then validation into the image block (values, ids), every error
 //! naming file, line and id.
 
+use crate::observations_csv::read_observations_csv;
 use crate::points_csv::read_points_csv;
 use crate::{FormatError, Location};
-use colinear_geometry::{AngleUnit, BrownDistortion, InteriorOrientation, RotationKind, RotationMatrix, Vector3};
+use colinear_geometry::{
+    AngleUnit, BrownDistortion, InteriorOrientation, RotationKind, RotationMatrix, Vector2, Vector3,
+};
 use colinear_photogrammetry::{
-    Camera, CameraId, ExteriorOrientation, ImageBlock, ObjectPoint, Photo, PhotoId, PointId, PointRole,
+    Camera, CameraId, ExteriorOrientation, ImageBlock, ImageObservation, ObjectPoint, ObservationPrecision,
+    OrientationPrior, OrientationState, Photo, PhotoId, PointId, PointRole, Treatment, CAMERA_PARAMETERS,
 };
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -31,7 +35,7 @@ pub struct Project {
     pub path: PathBuf,
     /// `[project]` settings.
     pub settings: ProjectSettings,
-    /// Cameras, photos and points.
+    /// Cameras, photos, points and observations.
     pub block: ImageBlock,
 }
 
@@ -57,7 +61,6 @@ struct RawHeader {
     angle_unit: Option<String>,
     rotation: Option<String>,
     photo_sigma: Option<f64>,
-    #[allow(dead_code)] // read by the adjustment, accepted here so one file serves every command
     observations: Option<String>,
     points: Option<String>,
 }
@@ -83,6 +86,18 @@ struct RawCamera {
     p2: f64,
     #[serde(default)]
     estimate: Vec<String>,
+    #[serde(default)]
+    sigma: BTreeMap<String, f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(non_snake_case)]
+struct RawGnss {
+    X0: f64,
+    Y0: f64,
+    Z0: f64,
+    sigma: Vec<f64>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -94,6 +109,8 @@ struct RawPhoto {
     known: Option<BTreeMap<String, f64>>,
     #[serde(default)]
     fixed: Vec<String>,
+    gnss: Option<RawGnss>,
+    imu: Option<BTreeMap<String, toml::Value>>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -111,15 +128,10 @@ struct RawPoint {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawObservation {
-    #[allow(dead_code)]
     photo: RawId,
-    #[allow(dead_code)]
     point: RawId,
-    #[allow(dead_code)]
     x: f64,
-    #[allow(dead_code)]
     y: f64,
-    #[allow(dead_code)]
     sigma: Option<f64>,
 }
 
@@ -135,7 +147,6 @@ struct RawProject {
     #[serde(default)]
     point: Vec<RawPoint>,
     #[serde(default)]
-    #[allow(dead_code)]
     observation: Vec<RawObservation>,
 }
 
@@ -165,6 +176,40 @@ pub fn read_project(path: &Path) -> Result<Project, FormatError> {
         source,
     })?;
     parse_project(&text, path)
+}
+
+/// The context of one entry being validated: where it is, what it is.
+struct Entry<'a> {
+    at: Location,
+    entry: &'static str,
+    id: &'a str,
+}
+
+impl Entry<'_> {
+    fn invalid(&self, field: impl Into<String>, problem: impl Into<String>) -> FormatError {
+        FormatError::InvalidValue {
+            at: self.at.clone(),
+            entry: self.entry,
+            id: self.id.to_string(),
+            field: field.into(),
+            problem: problem.into(),
+        }
+    }
+    fn geometry(&self, source: colinear_geometry::GeometryError) -> FormatError {
+        FormatError::Geometry {
+            at: self.at.clone(),
+            entry: self.entry,
+            id: self.id.to_string(),
+            source,
+        }
+    }
+    fn positive(&self, field: &str, v: f64) -> Result<f64, FormatError> {
+        if v.is_finite() && v > 0.0 {
+            Ok(v)
+        } else {
+            Err(self.invalid(field, format!("{v} must be finite and > 0")))
+        }
+    }
 }
 
 /// Parses the text of a project file; `path` names it in errors and
@@ -198,47 +243,49 @@ pub fn parse_project(text: &str, path: &Path) -> Result<Project, FormatError> {
             None
         }
     };
+    let block_err = |line: Option<usize>| {
+        move |source| FormatError::Block {
+            at: Location {
+                path: path.to_path_buf(),
+                line,
+            },
+            source: Box::new(source),
+        }
+    };
 
     let header = &raw.project;
+    let project_entry = Entry {
+        at: at(None),
+        entry: "project",
+        id: "",
+    };
     let angle_unit = match &header.angle_unit {
         None => AngleUnit::Rad,
-        Some(s) => s.parse().map_err(|source| FormatError::Geometry {
-            at: at(None),
-            entry: "project",
-            id: "angle_unit".into(),
-            source,
-        })?,
+        Some(s) => s.parse().map_err(|e| project_entry.geometry(e))?,
     };
     let rotation = match &header.rotation {
         None => RotationKind::Opk,
-        Some(s) => s.parse().map_err(|source| FormatError::Geometry {
-            at: at(None),
-            entry: "project",
-            id: "rotation".into(),
-            source,
-        })?,
+        Some(s) => s.parse().map_err(|e| project_entry.geometry(e))?,
     };
-    if let Some(s) = header.photo_sigma {
-        if !(s.is_finite() && s > 0.0) {
-            return Err(FormatError::InvalidValue {
-                at: at(None),
-                entry: "project",
-                id: String::new(),
-                field: "photo_sigma".into(),
-                problem: format!("{s} must be > 0"),
-            });
-        }
-    }
+    let photo_sigma = header
+        .photo_sigma
+        .map(|s| project_entry.positive("photo_sigma", s))
+        .transpose()?;
     let settings = ProjectSettings {
         angle_unit,
         rotation,
-        photo_sigma: header.photo_sigma,
+        photo_sigma,
     };
 
     let mut block = ImageBlock::new();
     for (i, cam) in raw.camera.into_iter().enumerate() {
         let line = lines("camera", i);
         let id = cam.id.into_string();
+        let e = Entry {
+            at: at(line),
+            entry: "camera",
+            id: &id,
+        };
         let distortion = BrownDistortion {
             k1: cam.k1,
             k2: cam.k2,
@@ -246,159 +293,175 @@ pub fn parse_project(text: &str, path: &Path) -> Result<Project, FormatError> {
             p1: cam.p1,
             p2: cam.p2,
         };
-        let io = InteriorOrientation::with_distortion(cam.c, cam.x0, cam.y0, distortion).map_err(|source| {
-            FormatError::Geometry {
-                at: at(line),
-                entry: "camera",
-                id: id.clone(),
-                source,
-            }
-        })?;
-        for e in &cam.estimate {
-            if !["c", "x0", "y0", "k1", "k2", "k3", "p1", "p2"].contains(&e.as_str()) {
-                return Err(FormatError::InvalidValue {
-                    at: at(line),
-                    entry: "camera",
-                    id,
-                    field: "estimate".into(),
-                    problem: format!("names {e:?}, not one of c, x0, y0, k1, k2, k3, p1, p2"),
-                });
-            }
+        let io = InteriorOrientation::with_distortion(cam.c, cam.x0, cam.y0, distortion).map_err(|x| e.geometry(x))?;
+        let mut treatment = [Treatment::Fixed; 8];
+        let index = |name: &str, field: &str| {
+            CAMERA_PARAMETERS.iter().position(|p| *p == name).ok_or_else(|| {
+                e.invalid(
+                    field,
+                    format!("names {name:?}, not one of {}", CAMERA_PARAMETERS.join(", ")),
+                )
+            })
+        };
+        for name in &cam.estimate {
+            treatment[index(name, "estimate")?] = Treatment::Free;
+        }
+        for (name, &s) in &cam.sigma {
+            let k = index(name, "sigma")?;
+            treatment[k] = Treatment::Observed {
+                sigma: e.positive(&format!("sigma.{name}"), s)?,
+            };
         }
         block
-            .add_camera(Camera { id: CameraId(id), io })
-            .map_err(|source| FormatError::Block {
-                at: at(line),
-                source: Box::new(source),
-            })?;
+            .add_camera(Camera {
+                id: CameraId(id.clone()),
+                io,
+                treatment,
+            })
+            .map_err(block_err(line))?;
     }
     for (i, ph) in raw.photo.into_iter().enumerate() {
         let line = lines("photo", i);
         let id = ph.id.into_string();
+        let e = Entry {
+            at: at(line),
+            entry: "photo",
+            id: &id,
+        };
         let orientation = match (&ph.known, &ph.approx) {
-            (Some(_), Some(_)) => {
-                return Err(FormatError::InvalidValue {
-                    at: at(line),
-                    entry: "photo",
-                    id,
-                    field: "known".into(),
-                    problem: "and approx are both given; give one".into(),
-                })
-            }
-            (Some(t), None) | (None, Some(t)) => Some(orientation_from_table(t, &settings, &at(line), &id)?),
+            (Some(_), Some(_)) => return Err(e.invalid("known", "and approx are both given; give one")),
+            (Some(t), None) => Some(OrientationState::Known(orientation_from_table(t, &settings, &e)?)),
+            (None, Some(t)) => Some(OrientationState::Approximate(orientation_from_table(t, &settings, &e)?)),
             (None, None) => None,
         };
         for f in &ph.fixed {
-            let allowed =
-                ["X0", "Y0", "Z0"].contains(&f.as_str()) || settings.rotation.param_names().contains(&f.as_str());
-            if !allowed {
-                return Err(FormatError::InvalidValue {
-                    at: at(line),
-                    entry: "photo",
-                    id,
-                    field: "fixed".into(),
-                    problem: format!("names {f:?}, not a parameter of a {} orientation", settings.rotation),
-                });
+            if !["X0", "Y0", "Z0"].contains(&f.as_str()) && !settings.rotation.param_names().contains(&f.as_str()) {
+                return Err(e.invalid(
+                    "fixed",
+                    format!("names {f:?}, not a parameter of a {} orientation", settings.rotation),
+                ));
             }
         }
-        block
-            .add_photo(Photo {
-                id: PhotoId(id),
-                camera: CameraId(ph.camera.into_string()),
-                orientation,
-            })
-            .map_err(|source| FormatError::Block {
-                at: at(line),
-                source: Box::new(source),
-            })?;
+        let mut prior = OrientationPrior {
+            centre: None,
+            angles: None,
+        };
+        if let Some(g) = &ph.gnss {
+            if g.sigma.len() != 3 {
+                return Err(e.invalid("gnss.sigma", "must be three numbers [sX0, sY0, sZ0]"));
+            }
+            let s = Vector3::new(
+                e.positive("gnss.sigma", g.sigma[0])?,
+                e.positive("gnss.sigma", g.sigma[1])?,
+                e.positive("gnss.sigma", g.sigma[2])?,
+            );
+            let c = Vector3::new(g.X0, g.Y0, g.Z0);
+            if c.iter().any(|v| !v.is_finite()) {
+                return Err(e.invalid("gnss", "coordinates must be finite"));
+            }
+            prior.centre = Some((c, s));
+        }
+        if let Some(imu) = &ph.imu {
+            prior.angles = Some(imu_prior(imu, &settings, &e)?);
+        }
+        let prior = (prior.centre.is_some() || prior.angles.is_some()).then_some(prior);
+        let photo = Photo {
+            id: PhotoId(id.clone()),
+            camera: CameraId(ph.camera.into_string()),
+            orientation,
+            fixed: ph.fixed,
+            prior,
+        };
+        block.add_photo(photo).map_err(block_err(line))?;
     }
     for (i, pt) in raw.point.into_iter().enumerate() {
         let line = lines("point", i);
         let id = pt.id.into_string();
+        let e = Entry {
+            at: at(line),
+            entry: "point",
+            id: &id,
+        };
         let role = match pt.role.as_deref() {
             None | Some("control") => PointRole::Control,
             Some("check") => PointRole::Check,
             Some("tie") => PointRole::Tie,
-            Some(other) => {
-                return Err(FormatError::InvalidValue {
-                    at: at(line),
-                    entry: "point",
-                    id,
-                    field: "role".into(),
-                    problem: format!("{other:?} is not control, check or tie"),
-                })
-            }
+            Some(other) => return Err(e.invalid("role", format!("{other:?} is not control, check or tie"))),
         };
         let coords = match (pt.X, pt.Y, pt.Z) {
             (Some(x), Some(y), Some(z)) => Some(Vector3::new(x, y, z)),
             (None, None, None) => None,
-            _ => {
-                return Err(FormatError::InvalidValue {
-                    at: at(line),
-                    entry: "point",
-                    id,
-                    field: "X, Y, Z".into(),
-                    problem: "must be given all three or none".into(),
-                })
-            }
+            _ => return Err(e.invalid("X, Y, Z", "must be given all three or none")),
         };
         if let Some(c) = coords {
             if let Some((k, v)) = c.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-                return Err(FormatError::InvalidValue {
-                    at: at(line),
-                    entry: "point",
-                    id,
-                    field: ["X", "Y", "Z"][k].into(),
-                    problem: format!("{v} is not finite"),
-                });
+                return Err(e.invalid(["X", "Y", "Z"][k], format!("{v} is not finite")));
             }
         } else if role != PointRole::Tie {
-            return Err(FormatError::InvalidValue {
-                at: at(line),
-                entry: "point",
-                id,
-                field: "X, Y, Z".into(),
-                problem: "are required for control and check points".into(),
-            });
+            return Err(e.invalid("X, Y, Z", "are required for control and check points"));
         }
-        if let Some(s) = &pt.sigma {
-            if s.len() != 3 || s.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
-                return Err(FormatError::InvalidValue {
-                    at: at(line),
-                    entry: "point",
-                    id,
-                    field: "sigma".into(),
-                    problem: format!("{s:?} must be three positive numbers"),
-                });
+        let sigma = match &pt.sigma {
+            None => None,
+            Some(s) if s.len() == 3 && s.iter().all(|v| v.is_finite() && *v > 0.0) => {
+                if role != PointRole::Control {
+                    return Err(e.invalid("sigma", "applies to control points only"));
+                }
+                Some(Vector3::new(s[0], s[1], s[2]))
             }
-        }
+            Some(s) => return Err(e.invalid("sigma", format!("{s:?} must be three positive numbers"))),
+        };
         block
             .add_point(ObjectPoint {
-                id: PointId(id),
+                id: PointId(id.clone()),
                 point_in_object: coords,
                 role,
+                sigma,
             })
-            .map_err(|source| FormatError::Block {
-                at: at(line),
+            .map_err(block_err(line))?;
+    }
+    let dir = path.parent().unwrap_or(Path::new("."));
+    if let Some(file) = &header.points {
+        let csv_path = dir.join(file);
+        for row in read_points_csv(&csv_path)? {
+            let point = ObjectPoint {
+                id: PointId(row.id),
+                point_in_object: Some(row.point_in_object),
+                role: PointRole::Control,
+                sigma: None,
+            };
+            block.add_point(point).map_err(|source| FormatError::Block {
+                at: Location {
+                    path: csv_path.clone(),
+                    line: Some(row.line),
+                },
                 source: Box::new(source),
             })?;
+        }
     }
-    if let Some(file) = &header.points {
-        let csv_path = path.parent().unwrap_or(Path::new(".")).join(file);
-        for row in read_points_csv(&csv_path)? {
-            block
-                .add_point(ObjectPoint {
-                    id: PointId(row.id),
-                    point_in_object: Some(row.point_in_object),
-                    role: PointRole::Control,
-                })
-                .map_err(|source| FormatError::Block {
-                    at: Location {
-                        path: csv_path.clone(),
-                        line: Some(row.line),
-                    },
-                    source: Box::new(source),
-                })?;
+    for (i, o) in raw.observation.into_iter().enumerate() {
+        let line = lines("observation", i);
+        let (photo, point) = (o.photo.into_string(), o.point.into_string());
+        let id = format!("{photo}/{point}");
+        let e = Entry {
+            at: at(line),
+            entry: "observation",
+            id: &id,
+        };
+        add_observation(&mut block, &e, photo, point, Vector2::new(o.x, o.y), o.sigma)?;
+    }
+    if let Some(file) = &header.observations {
+        let csv_path = dir.join(file);
+        for row in read_observations_csv(&csv_path)? {
+            let id = format!("{}/{}", row.photo, row.point);
+            let e = Entry {
+                at: Location {
+                    path: csv_path.clone(),
+                    line: Some(row.line),
+                },
+                entry: "observation",
+                id: &id,
+            };
+            add_observation(&mut block, &e, row.photo, row.point, row.xy, row.sigma)?;
         }
     }
     Ok(Project {
@@ -408,64 +471,117 @@ pub fn parse_project(text: &str, path: &Path) -> Result<Project, FormatError> {
     })
 }
 
+fn add_observation(
+    block: &mut ImageBlock,
+    e: &Entry<'_>,
+    photo: String,
+    point: String,
+    xy: Vector2<f64>,
+    sigma: Option<f64>,
+) -> Result<(), FormatError> {
+    if !(xy.x.is_finite() && xy.y.is_finite()) {
+        return Err(e.invalid("x, y", "must be finite"));
+    }
+    let precision = match sigma {
+        None => ObservationPrecision::Default,
+        Some(s) => ObservationPrecision::Sigma(e.positive("sigma", s)?),
+    };
+    block
+        .add_observation(ImageObservation {
+            photo: PhotoId(photo),
+            point: PointId(point),
+            xy_in_photo: xy,
+            precision,
+        })
+        .map_err(|source| FormatError::Block {
+            at: e.at.clone(),
+            source: Box::new(source),
+        })
+}
+
+/// `imu = { omega = …, phi = …, kappa = …, sigma = [sω, sφ, sκ] }` (angle
+/// unit of the file; opk or pok rotations only).
+fn imu_prior(
+    t: &BTreeMap<String, toml::Value>,
+    settings: &ProjectSettings,
+    e: &Entry<'_>,
+) -> Result<([f64; 3], [f64; 3]), FormatError> {
+    if !matches!(settings.rotation, RotationKind::Opk | RotationKind::Pok) {
+        return Err(e.invalid(
+            "imu",
+            format!(
+                "priors on {} rotations are not supported; use opk or pok",
+                settings.rotation
+            ),
+        ));
+    }
+    let names = settings.rotation.param_names();
+    let num = |v: &toml::Value| v.as_float().or_else(|| v.as_integer().map(|i| i as f64));
+    let mut angles = [0.0; 3];
+    for (k, n) in names.iter().enumerate() {
+        let v = t
+            .get(*n)
+            .and_then(num)
+            .ok_or_else(|| e.invalid(format!("imu.{n}"), "is missing or not a number"))?;
+        if !v.is_finite() {
+            return Err(e.invalid(format!("imu.{n}"), "is not finite"));
+        }
+        angles[k] = settings.angle_unit.to_rad(v);
+    }
+    let sigma: Vec<f64> = t
+        .get("sigma")
+        .and_then(|v| v.as_array())
+        .map(|a| a.iter().filter_map(num).collect())
+        .unwrap_or_default();
+    if sigma.len() != 3 {
+        return Err(e.invalid("imu.sigma", "must be three numbers"));
+    }
+    let mut s = [0.0; 3];
+    for k in 0..3 {
+        s[k] = settings.angle_unit.to_rad(e.positive("imu.sigma", sigma[k])?);
+    }
+    if let Some(k) = t.keys().find(|k| k.as_str() != "sigma" && !names.contains(&k.as_str())) {
+        return Err(e.invalid(format!("imu.{k}"), format!("is not one of {}, sigma", names.join(", "))));
+    }
+    Ok((angles, s))
+}
+
 /// X0, Y0, Z0 and the rotation parameters of `settings.rotation`, in
 /// `settings.angle_unit`; unknown or missing keys are errors.
 fn orientation_from_table(
     t: &BTreeMap<String, f64>,
     settings: &ProjectSettings,
-    at: &Location,
-    id: &str,
+    e: &Entry<'_>,
 ) -> Result<ExteriorOrientation, FormatError> {
     let names = settings.rotation.param_names();
     if let Some(k) = t
         .keys()
         .find(|k| !["X0", "Y0", "Z0"].contains(&k.as_str()) && !names.contains(&k.as_str()))
     {
-        return Err(FormatError::InvalidValue {
-            at: at.clone(),
-            entry: "photo",
-            id: id.into(),
-            field: k.clone(),
-            problem: format!(
+        return Err(e.invalid(
+            k.clone(),
+            format!(
                 "is not a parameter of a {} orientation (X0, Y0, Z0, {})",
                 settings.rotation,
                 names.join(", ")
             ),
-        });
+        ));
     }
     let get = |k: &str| -> Result<f64, FormatError> {
-        let v = *t.get(k).ok_or_else(|| FormatError::InvalidValue {
-            at: at.clone(),
-            entry: "photo",
-            id: id.into(),
-            field: k.into(),
-            problem: "is missing".into(),
-        })?;
+        let v = *t.get(k).ok_or_else(|| e.invalid(k, "is missing"))?;
         if v.is_finite() {
             Ok(v)
         } else {
-            Err(FormatError::InvalidValue {
-                at: at.clone(),
-                entry: "photo",
-                id: id.into(),
-                field: k.into(),
-                problem: format!("{v} is not finite"),
-            })
+            Err(e.invalid(k, format!("{v} is not finite")))
         }
     };
     let centre = Vector3::new(get("X0")?, get("Y0")?, get("Z0")?);
     let params = names.iter().map(|n| get(n)).collect::<Result<Vec<_>, _>>()?;
-    let geo = |source| FormatError::Geometry {
-        at: at.clone(),
-        entry: "photo",
-        id: id.into(),
-        source,
-    };
     let r = settings
         .rotation
         .matrix_from_params(&params, settings.angle_unit)
-        .map_err(geo)?;
-    let cam_to_object = RotationMatrix::new(r).map_err(geo)?;
+        .map_err(|x| e.geometry(x))?;
+    let cam_to_object = RotationMatrix::new(r).map_err(|x| e.geometry(x))?;
     Ok(ExteriorOrientation {
         centre_in_object: centre,
         cam_to_object,

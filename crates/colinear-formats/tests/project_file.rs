@@ -47,7 +47,7 @@ fn reads_a_good_project() {
     assert_eq!(p.settings.angle_unit, AngleUnit::Gon);
     assert_eq!(p.settings.rotation, RotationKind::Opk);
     let photo = p.block.photo(&PhotoId("101".into())).unwrap();
-    let r = photo.orientation.unwrap().cam_to_object;
+    let r = photo.orientation.unwrap().orientation().cam_to_object;
     // kappa = 100 gon: photo x along object Y.
     assert!((r.as_matrix()[(1, 0)] - 1.0).abs() < 1e-15);
 }

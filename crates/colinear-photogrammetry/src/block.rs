@@ -1,8 +1,35 @@
-//! The image block: cameras, photos and object points.
+//! The image block: cameras, photos, object points and image observations.
 
 use crate::{CameraId, PhotoId, PhotogrammetryError, PointId};
-use colinear_geometry::{InteriorOrientation, RotationMatrix, Vector3};
+use colinear_geometry::{InteriorOrientation, RotationMatrix, Vector2, Vector3};
+use nalgebra::Matrix2;
 use std::collections::HashMap;
+
+/// How a parameter enters an adjustment.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum Treatment {
+    /// Held at its given value.
+    #[default]
+    Fixed,
+    /// An unknown, its given value only a starting value.
+    Free,
+    /// An unknown observed with a prior: its given value with this sigma
+    /// (same unit as the value; radians for angles).
+    Observed {
+        /// A-priori standard deviation.
+        sigma: f64,
+    },
+}
+
+impl Treatment {
+    /// Is it an unknown?
+    pub fn is_unknown(self) -> bool {
+        !matches!(self, Treatment::Fixed)
+    }
+}
+
+/// Names of a camera's parameters, in the order of [`Camera::treatment`].
+pub const CAMERA_PARAMETERS: [&str; 8] = ["c", "x0", "y0", "k1", "k2", "k3", "p1", "p2"];
 
 /// A camera: the interior orientation shared by its photos.
 #[derive(Debug, Clone, PartialEq)]
@@ -11,6 +38,25 @@ pub struct Camera {
     pub id: CameraId,
     /// c, x0, y0 and distortion (photo units, normally mm).
     pub io: InteriorOrientation,
+    /// Per parameter (c, x0, y0, k1, k2, k3, p1, p2): fixed, free or observed.
+    pub treatment: [Treatment; 8],
+}
+
+impl Camera {
+    /// A calibrated (fully fixed) camera.
+    pub fn calibrated(id: CameraId, io: InteriorOrientation) -> Self {
+        Camera {
+            id,
+            io,
+            treatment: [Treatment::Fixed; 8],
+        }
+    }
+
+    /// The parameter values in the order of [`CAMERA_PARAMETERS`].
+    pub fn values(&self) -> [f64; 8] {
+        let d = self.io.distortion.to_array();
+        [self.io.c, self.io.x0, self.io.y0, d[0], d[1], d[2], d[3], d[4]]
+    }
 }
 
 /// Exterior orientation of a photo: projection centre `centre_in_object`
@@ -23,6 +69,34 @@ pub struct ExteriorOrientation {
     pub cam_to_object: RotationMatrix,
 }
 
+/// How much of a photo's exterior orientation is known.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum OrientationState {
+    /// Known: every component held fixed.
+    Known(ExteriorOrientation),
+    /// Approximate: starting values of the unknowns.
+    Approximate(ExteriorOrientation),
+}
+
+impl OrientationState {
+    /// The orientation, known or approximate.
+    pub fn orientation(&self) -> &ExteriorOrientation {
+        match self {
+            OrientationState::Known(e) | OrientationState::Approximate(e) => e,
+        }
+    }
+}
+
+/// A prior observation of exterior orientation (GNSS/IMU): values and sigmas.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OrientationPrior {
+    /// Observed projection centre and its per-axis sigmas (object units).
+    pub centre: Option<(Vector3, Vector3)>,
+    /// Observed rotation (the adjustment's parameterisation, radians) and
+    /// sigmas (radians); three angles (opk or pok).
+    pub angles: Option<([f64; 3], [f64; 3])>,
+}
+
 /// A photo taken with a camera.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Photo {
@@ -30,14 +104,32 @@ pub struct Photo {
     pub id: PhotoId,
     /// The camera it was taken with.
     pub camera: CameraId,
-    /// Its exterior orientation, where known.
-    pub orientation: Option<ExteriorOrientation>,
+    /// Its exterior orientation, known or approximate, if given.
+    pub orientation: Option<OrientationState>,
+    /// Components held fixed although the orientation is approximate:
+    /// X0, Y0, Z0, then the three (or four) rotation parameters.
+    pub fixed: Vec<String>,
+    /// Prior observations of the orientation.
+    pub prior: Option<OrientationPrior>,
+}
+
+impl Photo {
+    /// A photo of known orientation.
+    pub fn known(id: PhotoId, camera: CameraId, eo: ExteriorOrientation) -> Self {
+        Photo {
+            id,
+            camera,
+            orientation: Some(OrientationState::Known(eo)),
+            fixed: Vec::new(),
+            prior: None,
+        }
+    }
 }
 
 /// What an object point's known coordinates mean.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum PointRole {
-    /// Coordinates known and used as control.
+    /// Coordinates known and used as control (fixed, or weighted by `sigma`).
     Control,
     /// Coordinates known, adjusted as a tie point and compared afterwards.
     Check,
@@ -45,26 +137,68 @@ pub enum PointRole {
     Tie,
 }
 
+impl PointRole {
+    /// `control`, `check` or `tie`.
+    pub fn name(self) -> &'static str {
+        match self {
+            PointRole::Control => "control",
+            PointRole::Check => "check",
+            PointRole::Tie => "tie",
+        }
+    }
+}
+
 /// An object point.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ObjectPoint {
     /// Its id.
     pub id: PointId,
-    /// Object coordinates (X, Y, Z), where known.
+    /// Object coordinates (X, Y, Z): known for control and check points,
+    /// approximate (or absent) for tie points.
     pub point_in_object: Option<Vector3>,
     /// Its role.
     pub role: PointRole,
+    /// Per-axis sigmas of weighted control; None: fixed control.
+    pub sigma: Option<Vector3>,
 }
 
-/// An image block: cameras, photos and object points, looked up by id.
+/// The precision of an image observation.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum ObservationPrecision {
+    /// The project's default photo sigma.
+    #[default]
+    Default,
+    /// The same sigma for x and y (photo units).
+    Sigma(f64),
+    /// A full 2×2 covariance (photo units²).
+    Covariance(Matrix2<f64>),
+}
+
+/// A measured photo point.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ImageObservation {
+    /// The photo.
+    pub photo: PhotoId,
+    /// The object point.
+    pub point: PointId,
+    /// Measured photo coordinates (photo units, y up).
+    pub xy_in_photo: Vector2<f64>,
+    /// Its precision.
+    pub precision: ObservationPrecision,
+}
+
+/// An image block: cameras, photos, object points and observations, looked
+/// up by id.
 #[derive(Debug, Clone, Default)]
 pub struct ImageBlock {
     cameras: Vec<Camera>,
     photos: Vec<Photo>,
     points: Vec<ObjectPoint>,
+    observations: Vec<ImageObservation>,
     camera_index: HashMap<CameraId, usize>,
     photo_index: HashMap<PhotoId, usize>,
     point_index: HashMap<PointId, usize>,
+    observation_index: HashMap<(PhotoId, PointId), usize>,
 }
 
 impl ImageBlock {
@@ -109,6 +243,32 @@ impl ImageBlock {
         Ok(())
     }
 
+    /// Adds an observation; photo and point must exist, and the pair must be new.
+    pub fn add_observation(&mut self, obs: ImageObservation) -> Result<(), PhotogrammetryError> {
+        if !self.photo_index.contains_key(&obs.photo) {
+            return Err(PhotogrammetryError::UnknownPhoto {
+                photo: obs.photo,
+                point: obs.point,
+            });
+        }
+        if !self.point_index.contains_key(&obs.point) {
+            return Err(PhotogrammetryError::UnknownPoint {
+                photo: obs.photo,
+                point: obs.point,
+            });
+        }
+        let key = (obs.photo.clone(), obs.point.clone());
+        if self.observation_index.contains_key(&key) {
+            return Err(PhotogrammetryError::DuplicateObservation {
+                photo: obs.photo,
+                point: obs.point,
+            });
+        }
+        self.observation_index.insert(key, self.observations.len());
+        self.observations.push(obs);
+        Ok(())
+    }
+
     /// Cameras in input order.
     pub fn cameras(&self) -> &[Camera] {
         &self.cameras
@@ -121,16 +281,32 @@ impl ImageBlock {
     pub fn points(&self) -> &[ObjectPoint] {
         &self.points
     }
+    /// Observations in input order.
+    pub fn observations(&self) -> &[ImageObservation] {
+        &self.observations
+    }
+    /// Index of a camera in [`cameras`](Self::cameras).
+    pub fn camera_index(&self, id: &CameraId) -> Option<usize> {
+        self.camera_index.get(id).copied()
+    }
+    /// Index of a photo in [`photos`](Self::photos).
+    pub fn photo_index(&self, id: &PhotoId) -> Option<usize> {
+        self.photo_index.get(id).copied()
+    }
+    /// Index of a point in [`points`](Self::points).
+    pub fn point_index(&self, id: &PointId) -> Option<usize> {
+        self.point_index.get(id).copied()
+    }
     /// The camera of an id.
     pub fn camera(&self, id: &CameraId) -> Option<&Camera> {
-        self.camera_index.get(id).map(|&i| &self.cameras[i])
+        self.camera_index(id).map(|i| &self.cameras[i])
     }
     /// The photo of an id.
     pub fn photo(&self, id: &PhotoId) -> Option<&Photo> {
-        self.photo_index.get(id).map(|&i| &self.photos[i])
+        self.photo_index(id).map(|i| &self.photos[i])
     }
     /// The object point of an id.
     pub fn point(&self, id: &PointId) -> Option<&ObjectPoint> {
-        self.point_index.get(id).map(|&i| &self.points[i])
+        self.point_index(id).map(|i| &self.points[i])
     }
 }

@@ -25,6 +25,30 @@ pub enum PhotogrammetryError {
         /// The camera it names.
         camera: CameraId,
     },
+    /// An observation names a photo that does not exist.
+    #[error("observation of point {point}: unknown photo {photo}")]
+    UnknownPhoto {
+        /// The photo named.
+        photo: PhotoId,
+        /// The point.
+        point: PointId,
+    },
+    /// An observation names a point that does not exist.
+    #[error("observation in photo {photo}: unknown point {point}")]
+    UnknownPoint {
+        /// The photo.
+        photo: PhotoId,
+        /// The point named.
+        point: PointId,
+    },
+    /// The same point is measured twice in the same photo.
+    #[error("point {point} is measured twice in photo {photo}")]
+    DuplicateObservation {
+        /// The photo.
+        photo: PhotoId,
+        /// The point.
+        point: PointId,
+    },
     /// A task needs the exterior orientation of a photo that has none.
     #[error("photo {0} has no exterior orientation")]
     PhotoNotOriented(PhotoId),

@@ -8,12 +8,17 @@
 //! newtypes [`CameraId`], [`PhotoId`], [`PointId`] here.
 #![cfg_attr(test, allow(clippy::unwrap_used))]
 
+pub mod adjust;
 pub mod block;
 pub mod error;
 pub mod ids;
 pub mod projection;
+pub mod synthetic;
 
-pub use block::{Camera, ExteriorOrientation, ImageBlock, ObjectPoint, Photo, PointRole};
+pub use block::{
+    Camera, ExteriorOrientation, ImageBlock, ImageObservation, ObjectPoint, ObservationPrecision, OrientationPrior,
+    OrientationState, Photo, PointRole, Treatment, CAMERA_PARAMETERS,
+};
 pub use error::PhotogrammetryError;
 pub use ids::{CameraId, PhotoId, PointId};
 pub use projection::{project_block, BlockProjection, ProjectedPoint};

@@ -34,6 +34,7 @@ pub fn project_block(block: &ImageBlock) -> Result<BlockProjection, Photogrammet
         let eo = photo
             .orientation
             .as_ref()
+            .map(|o| o.orientation())
             .ok_or_else(|| PhotogrammetryError::PhotoNotOriented(photo.id.clone()))?;
         let camera = block
             .camera(&photo.camera)

@@ -1,0 +1,328 @@
+//! The verdict before solving: the chapter's count of equations against
+//! unknowns, and the structural defects that make a block unsolvable.
+
+use crate::{ImageBlock, OrientationState, PhotoId, PointId, PointRole, Treatment};
+use colinear_geometry::RotationKind;
+use colinear_lsq::Verdict;
+use std::fmt;
+
+/// How serious a finding is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Severity {
+    /// The block cannot be solved as it stands.
+    Error,
+    /// The block can be solved, but something deserves a look.
+    Warning,
+}
+
+/// Something the check found, with the ids involved.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Finding {
+    /// More unknowns than equations.
+    TooFewEquations {
+        /// n.
+        equations: usize,
+        /// u − conditions.
+        unknowns: usize,
+    },
+    /// Redundancy zero: a solution exists but nothing checks it.
+    NotControllable,
+    /// A tie or check point measured in fewer than two photos cannot be
+    /// intersected.
+    PointInFewerThanTwoPhotos {
+        /// The point.
+        point: PointId,
+        /// How many photos see it.
+        photos: usize,
+    },
+    /// A point no photo measures; it is left out.
+    PointNotObserved {
+        /// The point.
+        point: PointId,
+    },
+    /// A photo with orientation unknowns measures fewer than 3 points.
+    PhotoWithTooFewPoints {
+        /// The photo.
+        photo: PhotoId,
+        /// How many points it measures.
+        points: usize,
+    },
+    /// A photo with no measurements; it is left out.
+    PhotoNotObserved {
+        /// The photo.
+        photo: PhotoId,
+    },
+    /// A photo without approximate orientation.
+    MissingApproximation {
+        /// The photo.
+        photo: PhotoId,
+    },
+    /// Nothing fixes the block in object space: no control point, no photo
+    /// of known orientation, no orientation prior.
+    NoDatum,
+    /// The rotation parameterisation cannot be adjusted.
+    RotationNotAdjustable {
+        /// The kind.
+        kind: RotationKind,
+    },
+    /// After factorisation: unknowns the observations cannot separate.
+    RankDefect {
+        /// The parameters involved, named (`photo 12 kappa`), largest share first.
+        parameters: Vec<String>,
+        /// The photogrammetric reading of the defect.
+        explanation: String,
+    },
+}
+
+impl Finding {
+    /// Error or warning.
+    pub fn severity(&self) -> Severity {
+        match self {
+            Finding::NotControllable | Finding::PointNotObserved { .. } | Finding::PhotoNotObserved { .. } => {
+                Severity::Warning
+            }
+            _ => Severity::Error,
+        }
+    }
+
+    /// A stable machine-readable code.
+    pub fn code(&self) -> &'static str {
+        match self {
+            Finding::TooFewEquations { .. } => "too_few_equations",
+            Finding::NotControllable => "not_controllable",
+            Finding::PointInFewerThanTwoPhotos { .. } => "point_in_fewer_than_two_photos",
+            Finding::PointNotObserved { .. } => "point_not_observed",
+            Finding::PhotoWithTooFewPoints { .. } => "photo_with_too_few_points",
+            Finding::PhotoNotObserved { .. } => "photo_not_observed",
+            Finding::MissingApproximation { .. } => "missing_approximation",
+            Finding::NoDatum => "no_datum",
+            Finding::RotationNotAdjustable { .. } => "rotation_not_adjustable",
+            Finding::RankDefect { .. } => "rank_defect",
+        }
+    }
+}
+
+impl fmt::Display for Finding {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Finding::TooFewEquations { equations, unknowns } => {
+                write!(f, "not solvable: {equations} equations, {unknowns} unknowns")
+            }
+            Finding::NotControllable => {
+                write!(f, "solvable but not controllable: redundancy 0, sigma0 and residuals cannot be checked")
+            }
+            Finding::PointInFewerThanTwoPhotos { point, photos } => {
+                write!(f, "point {point} is measured in {photos} photo(s): it cannot be intersected")
+            }
+            Finding::PointNotObserved { point } => write!(f, "point {point} is measured in no photo: left out"),
+            Finding::PhotoWithTooFewPoints { photo, points } => write!(
+                f,
+                "photo {photo} measures {points} point(s): its exterior orientation (6 unknowns) needs at least 3"
+            ),
+            Finding::PhotoNotObserved { photo } => write!(f, "photo {photo} has no measurements: left out"),
+            Finding::MissingApproximation { photo } => write!(
+                f,
+                "photo {photo} has no approximate orientation (give approx = {{...}} or known = {{...}})"
+            ),
+            Finding::NoDatum => write!(
+                f,
+                "no datum: no control point, no photo of known orientation and no orientation prior fix the block in object space"
+            ),
+            Finding::RotationNotAdjustable { kind } => {
+                write!(f, "rotation = {kind} cannot be adjusted; use opk, pok or quaternion")
+            }
+            Finding::RankDefect { parameters, explanation } => {
+                write!(f, "{explanation} (involved: {})", parameters.join(", "))
+            }
+        }
+    }
+}
+
+/// The result of the check.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CheckReport {
+    /// not solvable / solvable but not controllable / controllable.
+    pub verdict: Verdict,
+    /// n: observation equations (2 per measured photo point, 3 per weighted
+    /// control point, one per prior component).
+    pub equations: usize,
+    /// u: unknowns (a free quaternion counts 4).
+    pub unknowns: usize,
+    /// Conditions between the unknowns (1 per free quaternion).
+    pub conditions: usize,
+    /// r = n − u + conditions.
+    pub redundancy: i64,
+    /// What the check found.
+    pub findings: Vec<Finding>,
+}
+
+impl CheckReport {
+    /// Recomputes the verdict from counts and findings.
+    pub(crate) fn settle(&mut self) {
+        let dof = self.unknowns - self.conditions;
+        let by_counts = Verdict::from_counts(self.equations, dof);
+        if by_counts == Verdict::NotSolvable
+            && !self
+                .findings
+                .iter()
+                .any(|f| matches!(f, Finding::TooFewEquations { .. }))
+        {
+            self.findings.insert(
+                0,
+                Finding::TooFewEquations {
+                    equations: self.equations,
+                    unknowns: dof,
+                },
+            );
+        }
+        if by_counts == Verdict::SolvableNotControllable && !self.findings.contains(&Finding::NotControllable) {
+            self.findings.push(Finding::NotControllable);
+        }
+        let error = self.findings.iter().any(|f| f.severity() == Severity::Error);
+        self.verdict = if error { Verdict::NotSolvable } else { by_counts };
+    }
+}
+
+/// Which photos and points take part, and how many rays each has.
+pub(crate) struct Participation {
+    /// Per point: number of photos measuring it.
+    pub point_rays: Vec<usize>,
+    /// Per photo: number of points it measures.
+    pub photo_points: Vec<usize>,
+}
+
+pub(crate) fn participation(block: &ImageBlock) -> Participation {
+    let mut point_rays = vec![0; block.points().len()];
+    let mut photo_points = vec![0; block.photos().len()];
+    for o in block.observations() {
+        if let (Some(p), Some(q)) = (block.point_index(&o.point), block.photo_index(&o.photo)) {
+            point_rays[p] += 1;
+            photo_points[q] += 1;
+        }
+    }
+    Participation {
+        point_rays,
+        photo_points,
+    }
+}
+
+/// Does the photo's orientation contain unknowns?
+pub(crate) fn photo_has_unknowns(photo: &crate::Photo, kind: RotationKind) -> bool {
+    match photo.orientation {
+        Some(OrientationState::Known(_)) => false,
+        _ => photo.fixed.len() < 3 + kind.len(),
+    }
+}
+
+/// The verdict before solving: counts and structural findings.
+pub fn check(block: &ImageBlock, kind: RotationKind) -> CheckReport {
+    let part = participation(block);
+    let mut findings = Vec::new();
+    if kind == RotationKind::AngleAxis {
+        findings.push(Finding::RotationNotAdjustable { kind });
+    }
+    let mut equations = 0;
+    let mut unknowns = 0;
+    let mut conditions = 0;
+    let mut datum = false;
+    for (i, p) in block.points().iter().enumerate() {
+        let rays = part.point_rays[i];
+        if rays == 0 {
+            findings.push(Finding::PointNotObserved { point: p.id.clone() });
+            continue;
+        }
+        match (p.role, p.sigma) {
+            (PointRole::Control, None) => datum = true,
+            (PointRole::Control, Some(_)) => {
+                datum = true;
+                equations += 3;
+                unknowns += 3;
+            }
+            _ => {
+                unknowns += 3;
+                if rays < 2 {
+                    findings.push(Finding::PointInFewerThanTwoPhotos {
+                        point: p.id.clone(),
+                        photos: rays,
+                    });
+                }
+            }
+        }
+    }
+    equations += 2 * block.observations().len();
+    for (i, ph) in block.photos().iter().enumerate() {
+        if part.photo_points[i] == 0 {
+            findings.push(Finding::PhotoNotObserved { photo: ph.id.clone() });
+            continue;
+        }
+        if ph.orientation.is_none() {
+            findings.push(Finding::MissingApproximation { photo: ph.id.clone() });
+        }
+        if matches!(ph.orientation, Some(OrientationState::Known(_))) {
+            datum = true;
+            continue;
+        }
+        let n = 3 + kind.len();
+        let fixed_rotation = kind
+            .param_names()
+            .iter()
+            .filter(|c| ph.fixed.iter().any(|f| f == *c))
+            .count();
+        let fixed = ph.fixed.len();
+        unknowns += n - fixed;
+        if kind == RotationKind::Quaternion && fixed_rotation == 0 {
+            conditions += 1;
+        }
+        if fixed > 0 {
+            datum = true;
+        }
+        if let Some(prior) = &ph.prior {
+            if let Some(_c) = prior.centre {
+                equations += 3;
+                datum = true;
+            }
+            if prior.angles.is_some() {
+                equations += 3;
+            }
+        }
+        if photo_has_unknowns(ph, kind) && part.photo_points[i] < 3 {
+            findings.push(Finding::PhotoWithTooFewPoints {
+                photo: ph.id.clone(),
+                points: part.photo_points[i],
+            });
+        }
+    }
+    for cam in block.cameras() {
+        let used = block
+            .photos()
+            .iter()
+            .enumerate()
+            .any(|(i, p)| p.camera == cam.id && part.photo_points[i] > 0);
+        if !used {
+            continue;
+        }
+        for t in cam.treatment {
+            match t {
+                Treatment::Fixed => {}
+                Treatment::Free => unknowns += 1,
+                Treatment::Observed { .. } => {
+                    unknowns += 1;
+                    equations += 1;
+                }
+            }
+        }
+    }
+    if !datum && !block.observations().is_empty() {
+        findings.push(Finding::NoDatum);
+    }
+    let mut report = CheckReport {
+        verdict: Verdict::NotSolvable,
+        equations,
+        unknowns,
+        conditions,
+        redundancy: equations as i64 - unknowns as i64 + conditions as i64,
+        findings,
+    };
+    report.settle();
+    report
+}

@@ -1,0 +1,555 @@
+//! The rigorous adjustment of an image block: every task of the chapter is
+//! this one model with different knowns and unknowns (`docs/adjustment.md`).
+//!
+//! The block is mapped onto the generic engine of `colinear-lsq`: one
+//! parameter block per photo (`X0, Y0, Z0` and the rotation), per camera
+//! (`c, x0, y0, k1, k2, k3, p1, p2`) and per object point (`X, Y, Z`,
+//! eliminated by the Schur complement); one residual block per measured
+//! photo point (the collinearity equations) and per prior (weighted control,
+//! GNSS/IMU, calibration). Object coordinates are reduced to a local origin
+//! (the centroid of the control) so that 1e6 m coordinates lose no digits.
+
+pub mod check;
+pub mod cost;
+pub mod intersect;
+mod result;
+
+pub use check::{check, CheckReport, Finding, Severity};
+pub use result::{Adjustment, CameraResult, Chi2Test, ObservationResult, PhotoResult, PointResult};
+
+use crate::{
+    CameraId, ImageBlock, ObservationPrecision, OrientationState, PhotoId, PointId, PointRole, Treatment,
+    CAMERA_PARAMETERS,
+};
+use check::participation;
+use colinear_geometry::{GeometryError, Matrix3, Opk, Pok, Rotation, RotationKind, UnitQuaternion, Vector3};
+use colinear_lsq::{solve, BlockId, LsqError, Manifold, NullDirection, Options, Problem};
+use cost::{ImageObservationCost, PriorCost};
+use intersect::{intersect_rays, IntersectionFailure, RayInput};
+use nalgebra::{DMatrix, DVector};
+use thiserror::Error;
+
+/// What varies between adjustments of the same block (defaults in brackets).
+#[derive(Debug, Clone)]
+pub struct AdjustmentSettings {
+    /// Rotation parameterisation of the photos [opk].
+    pub rotation: RotationKind,
+    /// A-priori sigma of photo coordinates where an observation gives none.
+    pub photo_sigma: Option<f64>,
+    /// How the engine iterates.
+    pub options: Options,
+    /// Significance level of Baarda's data snooping per observation
+    /// component [0.001: critical |w| = 3.29].
+    pub snooping_alpha: f64,
+    /// Significance level of the two-sided global χ² test of sigma0 [0.05].
+    pub test_alpha: f64,
+}
+
+impl Default for AdjustmentSettings {
+    fn default() -> Self {
+        AdjustmentSettings {
+            rotation: RotationKind::Opk,
+            photo_sigma: None,
+            options: Options::default(),
+            snooping_alpha: 0.001,
+            test_alpha: 0.05,
+        }
+    }
+}
+
+/// Why an adjustment produced no result.
+#[derive(Debug, Error)]
+pub enum AdjustError {
+    /// The check (or the factorisation) found the block not solvable.
+    #[error("not solvable: {}", .0.findings.iter().filter(|f| f.severity() == Severity::Error).map(|f| f.to_string()).collect::<Vec<_>>().join("; "))]
+    NotSolvable(Box<CheckReport>),
+    /// An observation has no sigma and the project sets no `photo_sigma`.
+    #[error("photo {photo}, point {point}: observation has no sigma and the project sets no photo_sigma")]
+    NoPhotoSigma {
+        /// The photo.
+        photo: PhotoId,
+        /// The point.
+        point: PointId,
+    },
+    /// A 2×2 observation covariance that is not positive definite.
+    #[error("photo {photo}, point {point}: observation covariance is not positive definite")]
+    BadCovariance {
+        /// The photo.
+        photo: PhotoId,
+        /// The point.
+        point: PointId,
+    },
+    /// Geometry failed for a photo (and point).
+    #[error("{}{}: {source}", photo.as_ref().map(|p| format!("photo {p}")).unwrap_or_default(), point.as_ref().map(|p| format!(", point {p}")).unwrap_or_default())]
+    Geometry {
+        /// The photo.
+        photo: Option<PhotoId>,
+        /// The point.
+        point: Option<PointId>,
+        /// What failed.
+        source: GeometryError,
+    },
+    /// A tie point could not be intersected from the approximate orientations.
+    #[error("point {point}: cannot be intersected from the approximate orientations ({failure:?})")]
+    TiePoint {
+        /// The point.
+        point: PointId,
+        /// Why.
+        failure: IntersectionFailure,
+    },
+    /// Only some quaternion components are fixed.
+    #[error("photo {0}: fix all four quaternion components or none")]
+    PartlyFixedQuaternion(PhotoId),
+    /// Any other engine failure.
+    #[error("adjustment engine: {0}")]
+    Engine(LsqError),
+}
+
+/// What each parameter block of the engine stands for.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Owner {
+    Photo(usize),
+    Camera(usize),
+    Point(usize),
+}
+
+/// What each residual block of the engine stands for.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum ResidualOwner {
+    Observation(usize),
+    PointPrior(usize),
+    CentrePrior(usize),
+    AnglePrior(usize),
+    CameraPrior(usize),
+}
+
+/// The engine problem built from a block, with its bookkeeping.
+pub(crate) struct Built {
+    pub problem: Problem,
+    pub owners: Vec<Owner>,
+    pub residual_owners: Vec<ResidualOwner>,
+    pub photo_blocks: Vec<Option<BlockId>>,
+    pub camera_blocks: Vec<Option<BlockId>>,
+    pub point_blocks: Vec<Option<BlockId>>,
+    pub origin: Vector3,
+}
+
+fn rotation_values(kind: RotationKind, r: &Matrix3) -> Result<Vec<f64>, GeometryError> {
+    Ok(match kind {
+        RotationKind::Opk => {
+            let o = Opk::try_from_matrix(r)?;
+            vec![o.omega, o.phi, o.kappa]
+        }
+        RotationKind::Pok => {
+            let p = Pok::try_from_matrix(r)?;
+            vec![p.phi, p.omega, p.kappa]
+        }
+        RotationKind::Quaternion | RotationKind::AngleAxis => UnitQuaternion::try_from_matrix(r)?.as_array().to_vec(),
+    })
+}
+
+/// The rotation matrix of a photo block's values.
+pub(crate) fn rotation_matrix(kind: RotationKind, v: &[f64]) -> Matrix3 {
+    match kind {
+        RotationKind::Opk => Opk::new(v[0], v[1], v[2]).matrix(),
+        RotationKind::Pok => Pok::new(v[0], v[1], v[2]).matrix(),
+        _ => UnitQuaternion::new(v[0], v[1], v[2], v[3])
+            .map(|q| q.matrix())
+            .unwrap_or_else(|_| Matrix3::identity()),
+    }
+}
+
+fn sqrt_information(
+    precision: ObservationPrecision,
+    default: Option<f64>,
+    photo: &PhotoId,
+    point: &PointId,
+) -> Result<DMatrix<f64>, AdjustError> {
+    let diag = |s: f64| DMatrix::from_diagonal(&DVector::from_element(2, 1.0 / s));
+    match precision {
+        ObservationPrecision::Sigma(s) => Ok(diag(s)),
+        ObservationPrecision::Default => default.map(diag).ok_or_else(|| AdjustError::NoPhotoSigma {
+            photo: photo.clone(),
+            point: point.clone(),
+        }),
+        ObservationPrecision::Covariance(c) => {
+            let bad = || AdjustError::BadCovariance {
+                photo: photo.clone(),
+                point: point.clone(),
+            };
+            let p = c.try_inverse().ok_or_else(bad)?;
+            let g = p.cholesky().ok_or_else(bad)?.l();
+            let l = g.transpose();
+            Ok(DMatrix::from_fn(2, 2, |i, j| l[(i, j)]))
+        }
+    }
+}
+
+/// The local origin: centroid of the known coordinates of measured points,
+/// else of the approximate projection centres.
+fn local_origin(block: &ImageBlock, point_rays: &[usize]) -> Vector3 {
+    let known: Vec<Vector3> = block
+        .points()
+        .iter()
+        .zip(point_rays)
+        .filter(|(p, &n)| n > 0 && p.role != PointRole::Tie)
+        .filter_map(|(p, _)| p.point_in_object)
+        .collect();
+    let centres: Vec<Vector3> = block
+        .photos()
+        .iter()
+        .filter_map(|p| p.orientation.map(|o| o.orientation().centre_in_object))
+        .collect();
+    let pick = if known.is_empty() { centres } else { known };
+    if pick.is_empty() {
+        return Vector3::zeros();
+    }
+    // Rounded to whole units: the offset is then exact in the output.
+    (pick.iter().sum::<Vector3>() / pick.len() as f64).map(f64::round)
+}
+
+pub(crate) fn build(block: &ImageBlock, settings: &AdjustmentSettings) -> Result<Built, AdjustError> {
+    let kind = settings.rotation;
+    let part = participation(block);
+    let origin = local_origin(block, &part.point_rays);
+    let mut problem = Problem::new();
+    let mut owners = Vec::new();
+    let mut residual_owners = Vec::new();
+
+    let mut camera_blocks = vec![None; block.cameras().len()];
+    for (ci, cam) in block.cameras().iter().enumerate() {
+        let used = block
+            .photos()
+            .iter()
+            .enumerate()
+            .any(|(i, p)| p.camera == cam.id && part.photo_points[i] > 0);
+        if !used {
+            continue;
+        }
+        let fixed = cam.treatment.iter().map(|t| !t.is_unknown()).collect();
+        camera_blocks[ci] = Some(problem.add_block(cam.values().to_vec(), Manifold::Euclidean { fixed }, false));
+        owners.push(Owner::Camera(ci));
+    }
+
+    let mut photo_blocks = vec![None; block.photos().len()];
+    for (pi, ph) in block.photos().iter().enumerate() {
+        if part.photo_points[pi] == 0 {
+            continue;
+        }
+        let Some(state) = ph.orientation else { continue };
+        let eo = state.orientation();
+        let geo = |source| AdjustError::Geometry {
+            photo: Some(ph.id.clone()),
+            point: None,
+            source,
+        };
+        let rot = rotation_values(kind, eo.cam_to_object.as_matrix()).map_err(geo)?;
+        let c = eo.centre_in_object - origin;
+        let mut values = vec![c.x, c.y, c.z];
+        values.extend(&rot);
+        let known = matches!(state, OrientationState::Known(_));
+        let is_fixed = |name: &str| known || ph.fixed.iter().any(|f| f == name);
+        let centre_fixed: Vec<bool> = ["X0", "Y0", "Z0"].iter().map(|n| is_fixed(n)).collect();
+        let rot_fixed: Vec<bool> = kind.param_names().iter().map(|n| is_fixed(n)).collect();
+        let manifold = if kind == RotationKind::Quaternion {
+            let n = rot_fixed.iter().filter(|f| **f).count();
+            if n != 0 && n != 4 {
+                return Err(AdjustError::PartlyFixedQuaternion(ph.id.clone()));
+            }
+            Manifold::EuclideanQuaternion {
+                fixed: centre_fixed,
+                quaternion_fixed: n == 4,
+            }
+        } else {
+            Manifold::Euclidean {
+                fixed: centre_fixed.into_iter().chain(rot_fixed).collect(),
+            }
+        };
+        photo_blocks[pi] = Some(problem.add_block(values, manifold, false));
+        owners.push(Owner::Photo(pi));
+    }
+
+    // Observations per point, for the intersection of tie points.
+    let mut per_point: Vec<Vec<usize>> = vec![Vec::new(); block.points().len()];
+    for (oi, o) in block.observations().iter().enumerate() {
+        if let Some(p) = block.point_index(&o.point) {
+            per_point[p].push(oi);
+        }
+    }
+    let mut point_blocks = vec![None; block.points().len()];
+    for (qi, pt) in block.points().iter().enumerate() {
+        if part.point_rays[qi] == 0 {
+            continue;
+        }
+        let fixed = pt.role == PointRole::Control && pt.sigma.is_none();
+        let approx = match (pt.role, pt.point_in_object) {
+            (_, Some(x)) => x - origin,
+            (_, None) => {
+                let mut rays = Vec::new();
+                for &oi in &per_point[qi] {
+                    let o = &block.observations()[oi];
+                    let Some(pi) = block.photo_index(&o.photo) else {
+                        continue;
+                    };
+                    let (Some(pb), Some(ph)) = (photo_blocks[pi], block.photos().get(pi)) else {
+                        continue;
+                    };
+                    let v = problem.values(pb);
+                    let r = rotation_matrix(kind, &v[3..]);
+                    let Some(cam) = block.camera(&ph.camera) else { continue };
+                    rays.push((cam.io, r, Vector3::new(v[0], v[1], v[2]), o.xy_in_photo));
+                }
+                let inputs: Vec<RayInput<'_>> = rays
+                    .iter()
+                    .map(|(io, r, c, xy)| RayInput {
+                        io,
+                        cam_to_object: r,
+                        centre: *c,
+                        xy: *xy,
+                    })
+                    .collect();
+                intersect_rays(&inputs).map_err(|failure| AdjustError::TiePoint {
+                    point: pt.id.clone(),
+                    failure,
+                })?
+            }
+        };
+        let manifold = Manifold::Euclidean { fixed: vec![fixed; 3] };
+        let b = problem.add_block(vec![approx.x, approx.y, approx.z], manifold, true);
+        point_blocks[qi] = Some(b);
+        owners.push(Owner::Point(qi));
+        if let (PointRole::Control, Some(s), Some(x)) = (pt.role, pt.sigma, pt.point_in_object) {
+            let l = x - origin;
+            let cost = PriorCost {
+                components: vec![0, 1, 2],
+                values: vec![l.x, l.y, l.z],
+                angle: vec![false; 3],
+                block_len: 3,
+            };
+            let info = DMatrix::from_diagonal(&DVector::from_vec(vec![1.0 / s.x, 1.0 / s.y, 1.0 / s.z]));
+            problem.add_residual(Box::new(cost), vec![b], info);
+            residual_owners.push(ResidualOwner::PointPrior(qi));
+        }
+    }
+
+    for (oi, o) in block.observations().iter().enumerate() {
+        let (Some(pi), Some(qi)) = (block.photo_index(&o.photo), block.point_index(&o.point)) else {
+            continue;
+        };
+        let (Some(pb), Some(qb)) = (photo_blocks[pi], point_blocks[qi]) else {
+            continue;
+        };
+        let Some(ci) = block.camera_index(&block.photos()[pi].camera) else {
+            continue;
+        };
+        let Some(cb) = camera_blocks[ci] else { continue };
+        let info = sqrt_information(o.precision, settings.photo_sigma, &o.photo, &o.point)?;
+        let cost = ImageObservationCost {
+            measured: o.xy_in_photo,
+            kind,
+        };
+        problem.add_residual(Box::new(cost), vec![pb, cb, qb], info);
+        residual_owners.push(ResidualOwner::Observation(oi));
+    }
+
+    for (pi, ph) in block.photos().iter().enumerate() {
+        let (Some(pb), Some(prior)) = (photo_blocks[pi], ph.prior) else {
+            continue;
+        };
+        let n = 3 + kind.len();
+        if let Some((c, s)) = prior.centre {
+            let l = c - origin;
+            let cost = PriorCost {
+                components: vec![0, 1, 2],
+                values: vec![l.x, l.y, l.z],
+                angle: vec![false; 3],
+                block_len: n,
+            };
+            let info = DMatrix::from_diagonal(&DVector::from_vec(vec![1.0 / s.x, 1.0 / s.y, 1.0 / s.z]));
+            problem.add_residual(Box::new(cost), vec![pb], info);
+            residual_owners.push(ResidualOwner::CentrePrior(pi));
+        }
+        if let Some((a, s)) = prior.angles {
+            let cost = PriorCost {
+                components: vec![3, 4, 5],
+                values: a.to_vec(),
+                angle: vec![true; 3],
+                block_len: n,
+            };
+            let info = DMatrix::from_diagonal(&DVector::from_vec(s.iter().map(|v| 1.0 / v).collect()));
+            problem.add_residual(Box::new(cost), vec![pb], info);
+            residual_owners.push(ResidualOwner::AnglePrior(pi));
+        }
+    }
+    for (ci, cam) in block.cameras().iter().enumerate() {
+        let Some(cb) = camera_blocks[ci] else { continue };
+        let observed: Vec<(usize, f64)> = cam
+            .treatment
+            .iter()
+            .enumerate()
+            .filter_map(|(i, t)| match t {
+                Treatment::Observed { sigma } => Some((i, *sigma)),
+                _ => None,
+            })
+            .collect();
+        if observed.is_empty() {
+            continue;
+        }
+        let values = cam.values();
+        let cost = PriorCost {
+            components: observed.iter().map(|o| o.0).collect(),
+            values: observed.iter().map(|o| values[o.0]).collect(),
+            angle: vec![false; observed.len()],
+            block_len: 8,
+        };
+        let info = DMatrix::from_diagonal(&DVector::from_vec(observed.iter().map(|o| 1.0 / o.1).collect()));
+        problem.add_residual(Box::new(cost), vec![cb], info);
+        residual_owners.push(ResidualOwner::CameraPrior(ci));
+    }
+    Ok(Built {
+        problem,
+        owners,
+        residual_owners,
+        photo_blocks,
+        camera_blocks,
+        point_blocks,
+        origin,
+    })
+}
+
+/// The name of one unknown: `photo 12 kappa`, `camera rmk c`, `point A Z`.
+pub(crate) fn parameter_name(
+    block: &ImageBlock,
+    built: &Built,
+    b: BlockId,
+    tangent: usize,
+    kind: RotationKind,
+) -> String {
+    let ambient = built.problem.blocks()[b.0]
+        .manifold
+        .tangent_to_ambient()
+        .get(tangent)
+        .copied()
+        .unwrap_or(0);
+    match built.owners[b.0] {
+        Owner::Photo(i) => {
+            let names: Vec<&str> = ["X0", "Y0", "Z0"]
+                .into_iter()
+                .chain(kind.param_names().iter().copied())
+                .collect();
+            let name = if kind == RotationKind::Quaternion && ambient >= 3 {
+                "rotation"
+            } else {
+                names[ambient]
+            };
+            format!("photo {} {name}", block.photos()[i].id)
+        }
+        Owner::Camera(i) => format!("camera {} {}", block.cameras()[i].id, CAMERA_PARAMETERS[ambient]),
+        Owner::Point(i) => format!("point {} {}", block.points()[i].id, ["X", "Y", "Z"][ambient]),
+    }
+}
+
+/// Explains a null direction in photogrammetric terms.
+fn explain(block: &ImageBlock, built: &Built, dir: &NullDirection, kind: RotationKind) -> Finding {
+    let parameters: Vec<String> = dir
+        .parameters
+        .iter()
+        .map(|(b, t, _)| parameter_name(block, built, *b, *t, kind))
+        .collect();
+    let owners: Vec<Owner> = dir.parameters.iter().map(|(b, _, _)| built.owners[b.0]).collect();
+    let cameras: Vec<&CameraId> = owners
+        .iter()
+        .filter_map(|o| {
+            if let Owner::Camera(i) = o {
+                Some(&block.cameras()[*i].id)
+            } else {
+                None
+            }
+        })
+        .collect();
+    let photos: Vec<&PhotoId> = owners
+        .iter()
+        .filter_map(|o| {
+            if let Owner::Photo(i) = o {
+                Some(&block.photos()[*i].id)
+            } else {
+                None
+            }
+        })
+        .collect();
+    let points = owners.iter().filter(|o| matches!(o, Owner::Point(_))).count();
+    let explanation = if !cameras.is_empty() && !photos.is_empty() {
+        format!(
+            "interior orientation of camera {} not separable from the exterior orientation of photo {} (control points coplanar or too few?)",
+            cameras[0], photos[0]
+        )
+    } else if !cameras.is_empty() {
+        format!("interior orientation of camera {} undetermined", cameras[0])
+    } else if photos.len() > 1 || (points > 0 && !photos.is_empty()) {
+        "datum defect: the block is not fixed in object space (too few, or collinear, control points)".to_string()
+    } else if let Some(p) = photos.first() {
+        format!("exterior orientation of photo {p} undetermined (its points are too few or collinear)")
+    } else {
+        "object point coordinates undetermined (rays parallel)".to_string()
+    };
+    Finding::RankDefect {
+        parameters,
+        explanation,
+    }
+}
+
+/// Checks, builds and solves the block; see the module docs.
+pub fn adjust(block: &ImageBlock, settings: &AdjustmentSettings) -> Result<Adjustment, AdjustError> {
+    let mut report = check(block, settings.rotation);
+    if report.findings.iter().any(|f| f.severity() == Severity::Error) {
+        return Err(AdjustError::NotSolvable(Box::new(report)));
+    }
+    let mut built = build(block, settings)?;
+    debug_assert_eq!(built.problem.num_observations(), report.equations);
+    debug_assert_eq!(built.problem.num_unknowns(), report.unknowns);
+    let solution = match solve(&mut built.problem, &settings.options) {
+        Ok(s) => s,
+        Err(LsqError::RankDeficient { directions }) => {
+            for d in &directions {
+                report.findings.push(explain(block, &built, d, settings.rotation));
+            }
+            report.settle();
+            return Err(AdjustError::NotSolvable(Box::new(report)));
+        }
+        Err(LsqError::EliminatedBlockSingular { block: b }) => {
+            if let Owner::Point(i) = built.owners[b.0] {
+                report.findings.push(Finding::RankDefect {
+                    parameters: vec![format!("point {}", block.points()[i].id)],
+                    explanation: format!(
+                        "point {} undetermined: its rays are (nearly) parallel",
+                        block.points()[i].id
+                    ),
+                });
+            }
+            report.settle();
+            return Err(AdjustError::NotSolvable(Box::new(report)));
+        }
+        Err(LsqError::Evaluation { residual, source }) => {
+            let (photo, point) = match built.residual_owners[residual.0] {
+                ResidualOwner::Observation(o) => {
+                    let o = &block.observations()[o];
+                    (Some(o.photo.clone()), Some(o.point.clone()))
+                }
+                _ => (None, None),
+            };
+            return match source.downcast::<GeometryError>() {
+                Ok(g) => Err(AdjustError::Geometry {
+                    photo,
+                    point,
+                    source: *g,
+                }),
+                Err(other) => Err(AdjustError::Engine(LsqError::Evaluation {
+                    residual,
+                    source: other,
+                })),
+            };
+        }
+        Err(e) => return Err(AdjustError::Engine(e)),
+    };
+    Ok(result::assemble(block, settings, &built, report, solution))
+}
