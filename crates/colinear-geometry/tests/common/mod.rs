@@ -71,16 +71,17 @@ pub fn config() -> impl Strategy<Value = Config> {
 }
 
 /// Asserts that an analytic Jacobian matches the numeric one. Entries are
-/// compared relative to themselves, with a floor of 1e-6 of the block's
-/// largest entry (an exact zero cannot be matched relatively). 1e-6: the
-/// Richardson differences are good to ~1e-9 here; 1e-6 leaves room for
-/// ill-conditioned draws without letting a wrong term (error ≥ 1e-3) pass.
+/// compared relative to themselves, with a floor of 1e-4 of the block's
+/// largest entry: the Richardson differences are good to ~1e-11 of the
+/// largest entry in absolute terms, so smaller entries can only be compared
+/// absolutely. The tolerance 1e-6 leaves room for ill-conditioned draws
+/// without letting a wrong term (error ≥ 1e-3) pass.
 pub fn assert_jacobian<const M: usize, const N: usize>(
     what: &str,
     analytic: &SMatrix<f64, M, N>,
     numeric: &SMatrix<f64, M, N>,
 ) {
-    let floor = numeric.abs().max().max(1e-300) * 1e-6;
+    let floor = numeric.abs().max().max(1e-300) * 1e-4;
     let err = max_relative_error(analytic, numeric, floor);
     assert!(
         err < 1e-6,
