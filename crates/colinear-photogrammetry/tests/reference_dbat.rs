@@ -1,0 +1,369 @@
+//! The reference projects of `../shared/data/cases` (PhotoModeler and DBAT
+//! results on real blocks, Börlin & Grussenmeyer 2016), reproduced to the
+//! tolerances each case publishes. Tie points start from colinear's own
+//! intersection, not from the approximations in the files.
+#![allow(clippy::unwrap_used, clippy::needless_range_loop)]
+
+use colinear_geometry::{AngleUnit, Opk, Rotation, RotationMatrix, Vector2, Vector3};
+use colinear_photogrammetry::adjust::{adjust, Adjustment, AdjustmentSettings};
+use colinear_photogrammetry::{
+    Camera, CameraId, ExteriorOrientation, ImageBlock, ImageObservation, ObjectPoint, ObservationPrecision,
+    OrientationState, Photo, PhotoId, PointId, PointRole, Treatment,
+};
+use serde_json::Value;
+use std::path::PathBuf;
+
+fn case(name: &str) -> Value {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../../shared/data/cases")
+        .join(name);
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| {
+        panic!(
+            "{}: {e} (the reference data lives in ../shared beside the repository)",
+            path.display()
+        )
+    });
+    serde_json::from_str(&text).unwrap()
+}
+
+fn f(v: &Value) -> f64 {
+    v.as_f64().unwrap()
+}
+
+fn id(v: &Value) -> String {
+    match v {
+        Value::String(s) => s.clone(),
+        other => other.to_string(),
+    }
+}
+
+/// The case's Wolf omega, phi, kappa (deg) and XL, YL, ZL as an orientation.
+fn eo(v: &Value) -> ExteriorOrientation {
+    let d = AngleUnit::Deg;
+    let r = Opk::new(
+        d.to_rad(f(&v["omega_deg"])),
+        d.to_rad(f(&v["phi_deg"])),
+        d.to_rad(f(&v["kappa_deg"])),
+    )
+    .matrix();
+    ExteriorOrientation {
+        centre_in_object: Vector3::new(f(&v["XL"]), f(&v["YL"]), f(&v["ZL"])),
+        cam_to_object: RotationMatrix::new(r).unwrap(),
+    }
+}
+
+fn block_of(c: &Value) -> ImageBlock {
+    let cam = &c["camera"];
+    let mut b = ImageBlock::new();
+    let mut treatment = [Treatment::Fixed; 8];
+    let mut io =
+        colinear_geometry::InteriorOrientation::new(f(&cam["c_mm"]), f(&cam["x0_mm"]), f(&cam["y0_mm"])).unwrap();
+    if let Some(est) = cam.get("estimate").and_then(|e| e.as_array()) {
+        for e in est {
+            let k = ["c", "x0", "y0"]
+                .iter()
+                .position(|n| *n == e.as_str().unwrap())
+                .unwrap();
+            treatment[k] = Treatment::Free;
+        }
+        if let Some(c0) = cam.get("approx_c_mm") {
+            io.c = f(c0);
+        }
+    }
+    // x_mm, y_mm are already corrected for distortion: the camera has none.
+    b.add_camera(Camera {
+        id: CameraId("cam".into()),
+        io,
+        treatment,
+    })
+    .unwrap();
+    for im in c["images"].as_array().unwrap() {
+        let orientation = match im.get("fixed_eo") {
+            Some(k) => OrientationState::Known(eo(k)),
+            None => OrientationState::Approximate(eo(&im["approx"])),
+        };
+        b.add_photo(Photo {
+            id: PhotoId(id(&im["id"])),
+            camera: CameraId("cam".into()),
+            orientation: Some(orientation),
+            fixed: Vec::new(),
+            prior: None,
+        })
+        .unwrap();
+    }
+    for p in c["points"].as_array().unwrap() {
+        let xyz = || Some(Vector3::new(f(&p["X"]), f(&p["Y"]), f(&p["Z"])));
+        let (role, coords, sigma) = match p["type"].as_str().unwrap() {
+            "control_fixed" => (PointRole::Control, xyz(), None),
+            "control_weighted" => {
+                let s = p["sigma"].as_array().unwrap();
+                (
+                    PointRole::Control,
+                    xyz(),
+                    Some(Vector3::new(f(&s[0]), f(&s[1]), f(&s[2]))),
+                )
+            }
+            "tie" | "control_fixed_not_used" => (PointRole::Tie, None, None),
+            other => panic!("point type {other}"),
+        };
+        b.add_point(ObjectPoint {
+            id: PointId(id(&p["id"])),
+            point_in_object: coords,
+            role,
+            sigma,
+        })
+        .unwrap();
+    }
+    let ps = f(&cam["pixel_size_mm"]);
+    for o in c["observations"].as_array().unwrap() {
+        let sigma = o.get("sigma_mm").map(f).unwrap_or_else(|| f(&o["sigma_px"]) * ps);
+        b.add_observation(ImageObservation {
+            photo: PhotoId(id(&o["image"])),
+            point: PointId(id(&o["point"])),
+            xy_in_photo: Vector2::new(f(&o["x_mm"]), f(&o["y_mm"])),
+            precision: ObservationPrecision::Sigma(sigma),
+        })
+        .unwrap();
+    }
+    b
+}
+
+fn run(c: &Value) -> Adjustment {
+    let b = block_of(c);
+    let a = adjust(&b, &AdjustmentSettings::default()).unwrap_or_else(|e| panic!("{}: {e}", c["name"]));
+    assert!(a.converged(), "{}: {:?}", c["name"], a.summary.termination);
+    a
+}
+
+/// Compares exterior orientations with the reference `which` (dbat, …).
+fn compare_images(c: &Value, a: &Adjustment, which: &str, tol: &Value) {
+    let d = AngleUnit::Deg;
+    let angle_tol = tol["angle_deg"].as_f64().unwrap();
+    let pos_tol = tol["position_m"].as_f64().unwrap();
+    let std_tol = tol.get("std_rel").and_then(|v| v.as_f64());
+    let mut worst = (0.0f64, 0.0f64, 0.0f64);
+    for e in c["expected"]["images"].as_array().unwrap() {
+        let Some(r) = e.get(which) else { continue };
+        let photo = a.photos.iter().find(|p| p.id.as_str() == id(&e["id"])).unwrap();
+        let got = Opk::new(photo.rotation[0], photo.rotation[1], photo.rotation[2]);
+        let want = eo(r);
+        let diff = got.matrix().transpose() * want.cam_to_object.as_matrix();
+        let angle = d.from_rad(colinear_geometry::AngleAxis::try_from_matrix(&diff).unwrap().angle());
+        let pos = (photo.centre_in_object - want.centre_in_object).abs().max();
+        worst.0 = worst.0.max(angle);
+        worst.1 = worst.1.max(pos);
+        assert!(
+            angle < angle_tol,
+            "{} photo {}: angles differ by {angle:e} deg from {which}",
+            c["name"],
+            photo.id
+        );
+        assert!(
+            pos < pos_tol,
+            "{} photo {}: centre differs by {pos:e} m from {which}",
+            c["name"],
+            photo.id
+        );
+        if let (Some(t), Some(s)) = (std_tol, r.get("std")) {
+            let std = photo.std();
+            let pairs = [
+                (std[0], f(&s["XL"])),
+                (std[1], f(&s["YL"])),
+                (std[2], f(&s["ZL"])),
+                (d.from_rad(std[3]), f(&s["omega_deg"])),
+                (d.from_rad(std[4]), f(&s["phi_deg"])),
+                (d.from_rad(std[5]), f(&s["kappa_deg"])),
+            ];
+            for (got, want) in pairs {
+                // References print few digits: allow the rounding of the last one.
+                let decimals = format!("{want}").split('.').nth(1).map_or(0, |d| d.len()) as i32;
+                let rounding = 0.5 * 10f64.powi(-decimals) * (1.0 + 1e-9);
+                let rel = (got - want).abs() / want.abs();
+                worst.2 = worst.2.max(rel);
+                assert!(
+                    rel < t || (got - want).abs() <= rounding,
+                    "{} photo {}: std {got} vs {which} {want}",
+                    c["name"],
+                    photo.id
+                );
+            }
+        }
+    }
+    eprintln!(
+        "{} vs {which}: max angle diff {:.2e} deg, max centre diff {:.2e} m, max std rel diff {:.2e}",
+        c["name"], worst.0, worst.1, worst.2
+    );
+}
+
+fn compare_points(c: &Value, a: &Adjustment, which: &str, tol_m: f64) {
+    let mut worst = 0.0f64;
+    for e in c["expected"]["points"].as_array().unwrap() {
+        let Some(r) = e.get(which) else { continue };
+        if r.get("X").is_none() {
+            continue;
+        }
+        let p = a.points.iter().find(|p| p.id.as_str() == id(&e["id"])).unwrap();
+        let want = Vector3::new(f(&r["X"]), f(&r["Y"]), f(&r["Z"]));
+        let d = (p.point_in_object - want).abs().max();
+        worst = worst.max(d);
+        assert!(
+            d < tol_m,
+            "{} point {}: differs by {d:e} m from {which}",
+            c["name"],
+            p.id
+        );
+    }
+    eprintln!("{} vs {which}: max point diff {worst:.2e} m", c["name"]);
+}
+
+fn compare_statistics(c: &Value, a: &Adjustment, key: &str, rel: f64) {
+    let s = &c["expected"]["statistics"];
+    assert_eq!(
+        a.summary.redundancy,
+        s["redundancy"].as_i64().unwrap(),
+        "{} redundancy",
+        c["name"]
+    );
+    let want = f(&s[key]);
+    let got = a.summary.sigma0.unwrap();
+    assert!(
+        (got - want).abs() <= rel * want,
+        "{}: sigma0 {got} vs {key} {want}",
+        c["name"]
+    );
+    eprintln!(
+        "{}: sigma0 {got:.6} ({key} {want}), r = {}",
+        c["name"], a.summary.redundancy
+    );
+}
+
+#[test]
+fn sxb_s1_fixed_control_matches_dbat() {
+    let c = case("dbat_sxb_s1_fixed_cp.json");
+    let a = run(&c);
+    assert_eq!(
+        a.summary.unknowns as i64,
+        c["expected"]["statistics"]["n_unknowns"].as_i64().unwrap()
+    );
+    compare_statistics(&c, &a, "sigma0_dbat", f(&c["tolerances"]["vs_dbat"]["sigma0_rel"]));
+    compare_images(&c, &a, "dbat", &c["tolerances"]["vs_dbat"]);
+}
+
+#[test]
+fn sxb_s2_weighted_control_matches_dbat_and_photomodeler() {
+    let c = case("dbat_sxb_s2_weighted_cp.json");
+    let a = run(&c);
+    assert_eq!(
+        a.summary.unknowns as i64,
+        c["expected"]["statistics"]["n_unknowns"].as_i64().unwrap()
+    );
+    compare_statistics(&c, &a, "sigma0_dbat", f(&c["tolerances"]["vs_dbat"]["sigma0_rel"]));
+    compare_images(&c, &a, "dbat", &c["tolerances"]["vs_dbat"]);
+    compare_images(&c, &a, "photomodeler", &c["tolerances"]["vs_photomodeler"]);
+    compare_points(
+        &c,
+        &a,
+        "photomodeler",
+        f(&c["tolerances"]["vs_photomodeler"]["cp_m"]).max(1e-5),
+    );
+}
+
+#[test]
+fn sxb_s3_weighted_control_and_tie_matches_dbat() {
+    let c = case("dbat_sxb_s3_weighted_cp_tie.json");
+    let a = run(&c);
+    compare_statistics(&c, &a, "sigma0_dbat", f(&c["tolerances"]["vs_dbat"]["sigma0_rel"]));
+    compare_images(&c, &a, "dbat", &c["tolerances"]["vs_dbat"]);
+    compare_points(
+        &c,
+        &a,
+        "photomodeler",
+        f(&c["tolerances"]["vs_photomodeler"]["point_m"]),
+    );
+}
+
+#[test]
+fn sxb_s4_smartpoints_matches_dbat() {
+    let c = case("dbat_sxb_s4_smartpoints.json");
+    let a = run(&c);
+    assert_eq!(
+        a.summary.unknowns as i64,
+        c["expected"]["statistics"]["n_unknowns"].as_i64().unwrap()
+    );
+    compare_statistics(&c, &a, "sigma0_dbat", f(&c["tolerances"]["vs_dbat"]["sigma0_rel"]));
+    compare_images(&c, &a, "dbat", &c["tolerances"]["vs_dbat"]);
+    compare_points(&c, &a, "this_reproduction", f(&c["tolerances"]["vs_dbat"]["point_m"]));
+}
+
+#[test]
+fn cam_c1_fixed_control_matches_dbat() {
+    let c = case("dbat_cam_c1_fixed_cp.json");
+    let a = run(&c);
+    assert_eq!(
+        a.summary.unknowns as i64,
+        c["expected"]["statistics"]["n_unknowns"].as_i64().unwrap()
+    );
+    compare_statistics(&c, &a, "sigma0_dbat", f(&c["tolerances"]["vs_dbat"]["sigma0_rel"]));
+    compare_images(&c, &a, "dbat", &c["tolerances"]["vs_dbat"]);
+    compare_points(
+        &c,
+        &a,
+        "photomodeler",
+        f(&c["tolerances"]["vs_photomodeler"]["point_m"]),
+    );
+}
+
+#[test]
+fn cam_c2_weighted_control_matches_dbat() {
+    let c = case("dbat_cam_c2_weighted_cp.json");
+    let a = run(&c);
+    compare_statistics(&c, &a, "sigma0_dbat", f(&c["tolerances"]["vs_dbat"]["sigma0_rel"]));
+    compare_images(&c, &a, "dbat", &c["tolerances"]["vs_dbat"]);
+    compare_points(
+        &c,
+        &a,
+        "photomodeler",
+        f(&c["tolerances"]["vs_photomodeler"]["point_m"]),
+    );
+}
+
+#[test]
+fn cam_c1_space_intersection_matches_photomodeler() {
+    let c = case("dbat_cam_c1_space_intersection.json");
+    let a = run(&c);
+    compare_statistics(&c, &a, "sigma0_this_reproduction", 1e-4);
+    compare_points(
+        &c,
+        &a,
+        "photomodeler",
+        f(&c["tolerances"]["vs_photomodeler"]["point_m"]),
+    );
+}
+
+#[test]
+fn cam_c1_resections_with_common_io_recover_the_calibration() {
+    let c = case("dbat_cam_c1_resection_common_io.json");
+    let a = run(&c);
+    let t = &c["tolerances"]["vs_this_reproduction"];
+    compare_statistics(&c, &a, "sigma0_this_reproduction", f(&t["sigma0_rel"]));
+    compare_images(&c, &a, "this_reproduction", t);
+    let cam = &a.cameras[0];
+    let io = &c["expected"]["interior_orientation"];
+    let cal = &io["published_pm_calibration"];
+    let tc = &c["tolerances"]["vs_published_calibration"];
+    for (k, name) in ["c_mm", "x0_mm", "y0_mm"].iter().enumerate() {
+        assert!(
+            (cam.values[k] - f(&io["this_reproduction"][name])).abs() < f(&t[name]),
+            "{name}: {}",
+            cam.values[k]
+        );
+        assert!(
+            (cam.values[k] - f(&cal[name])).abs() < f(&tc[name]),
+            "{name} vs calibration: {}",
+            cam.values[k]
+        );
+        let std = cam.covariance[(k, k)].sqrt();
+        let want = f(&io["this_reproduction"]["std"][k]);
+        assert!((std - want).abs() < 0.01 * want, "{name} std {std} vs {want}");
+    }
+}
