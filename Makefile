@@ -5,13 +5,13 @@ PYTHON ?= python3
 VENV   ?= .venv
 VPY    := $(VENV)/bin/python
 CARGO  ?= cargo
-EXAMPLE := examples/projection/project.toml
+EXAMPLE := examples/aerial/project.toml
 
 .PHONY: example test lint rust-test python-test venv stubtest clean
 
 ## Run the main job on the bundled example.
 example:
-	$(CARGO) run -q -p colinear-cli -- project $(EXAMPLE)
+	$(CARGO) run -q -p colinear-cli -- adjust $(EXAMPLE)
 
 ## The whole test suite: formatting, lints, Rust tests, Python tests.
 test: lint rust-test python-test

@@ -1,16 +1,22 @@
 //! `colinear`: the command-line front end. Thin: it parses arguments, calls
-//! the library crates, prints, and maps errors to exit statuses.
+//! the library crates, prints, and maps errors to exit statuses (README.md).
+
+mod adjust;
+mod project;
+mod summary;
 
 use clap::{Parser, Subcommand, ValueEnum};
-use colinear_formats::{read_project, write_atomic, FormatError};
-use colinear_photogrammetry::{project_block, PhotogrammetryError};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Exit statuses, documented in README.md.
-mod exit {
-    /// Bad input: unreadable or invalid files, unknown ids.
+pub mod exit {
+    /// Bad input: unreadable or invalid files, unknown ids, bad approximations.
     pub const BAD_INPUT: u8 = 2;
+    /// The block is not solvable (counts, structure or rank).
+    pub const NOT_SOLVABLE: u8 = 3;
+    /// The iteration did not converge.
+    pub const NOT_CONVERGED: u8 = 4;
 }
 
 #[derive(Parser)]
@@ -24,8 +30,49 @@ struct Cli {
     command: Command,
 }
 
+/// How each iteration's linear system is solved.
+#[derive(Clone, Copy, ValueEnum, Debug)]
+pub enum Solver {
+    /// Schur complement on the object points, dense Cholesky.
+    DenseSchur,
+    /// Full normal equations, dense Cholesky (the reference; small blocks).
+    DenseNormal,
+}
+
 #[derive(Subcommand)]
 enum Command {
+    /// Adjust the image block of a project and write the results (JSON).
+    Adjust {
+        /// Project file (.toml or .json).
+        project: PathBuf,
+        /// Results file [default: beside the project, NAME.results.json].
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        /// Print the results JSON on stdout instead of the text summary.
+        #[arg(long)]
+        json: bool,
+        /// Print nothing on success (errors still go to stderr).
+        #[arg(short, long)]
+        quiet: bool,
+        /// Iteration limit.
+        #[arg(long, default_value_t = 50)]
+        max_iterations: usize,
+        /// Linear solver.
+        #[arg(long, value_enum, default_value_t = Solver::DenseSchur)]
+        solver: Solver,
+        /// Print the effective configuration and exit.
+        #[arg(long)]
+        show_config: bool,
+    },
+    /// The verdict before solving: counts of equations and unknowns, and
+    /// structural defects.
+    Check {
+        /// Project file (.toml or .json).
+        project: PathBuf,
+        /// Print JSON (verdict, equations, unknowns, redundancy, findings).
+        #[arg(long)]
+        json: bool,
+    },
     /// Photo coordinates of the project's known object points in its
     /// oriented photos (the collinearity equations, photo from object).
     Project {
@@ -35,73 +82,25 @@ enum Command {
         #[arg(short, long)]
         output: Option<PathBuf>,
         /// Output format.
-        #[arg(long, value_enum, default_value_t = OutputFormat::Csv)]
-        format: OutputFormat,
+        #[arg(long, value_enum, default_value_t = project::OutputFormat::Csv)]
+        format: project::OutputFormat,
     },
 }
 
-#[derive(Clone, Copy, ValueEnum)]
-enum OutputFormat {
-    /// `photo,point,x,y`, photo units, y up.
-    Csv,
-    /// `{"projected": [...], "behind": [...]}`.
-    Json,
+/// A failure with its exit status; the message is one line for stderr.
+pub struct Failure {
+    /// Exit status.
+    pub status: u8,
+    /// One-line reason.
+    pub message: String,
 }
 
-#[derive(Debug)]
-enum CliError {
-    Format(Box<FormatError>),
-    Photogrammetry(PhotogrammetryError),
-}
-
-impl std::fmt::Display for CliError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            CliError::Format(e) => write!(f, "{e}"),
-            CliError::Photogrammetry(e) => write!(f, "{e}"),
-        }
-    }
-}
-
-fn run_project(project: PathBuf, output: Option<PathBuf>, format: OutputFormat) -> Result<(), CliError> {
-    let project = read_project(&project).map_err(|e| CliError::Format(Box::new(e)))?;
-    let result = project_block(&project.block).map_err(CliError::Photogrammetry)?;
-    for (photo, point) in &result.behind {
-        eprintln!("warning: point {point} lies behind photo {photo}; not projected");
-    }
-    let text = match format {
-        OutputFormat::Csv => {
-            let mut s = String::from("photo,point,x,y\n");
-            for p in &result.projected {
-                s.push_str(&format!(
-                    "{},{},{:.6},{:.6}\n",
-                    p.photo, p.point, p.xy_in_photo.x, p.xy_in_photo.y
-                ));
-            }
-            s
-        }
-        OutputFormat::Json => {
-            let projected: Vec<_> = result
-                .projected
-                .iter()
-                .map(|p| serde_json::json!({"photo": p.photo.as_str(), "point": p.point.as_str(), "x": p.xy_in_photo.x, "y": p.xy_in_photo.y}))
-                .collect();
-            let behind: Vec<_> = result
-                .behind
-                .iter()
-                .map(|(ph, pt)| serde_json::json!({"photo": ph.as_str(), "point": pt.as_str()}))
-                .collect();
-            let mut s = serde_json::to_string_pretty(&serde_json::json!({"projected": projected, "behind": behind}))
-                .unwrap_or_default();
-            s.push('\n');
-            s
-        }
-    };
-    match output {
-        Some(path) => write_atomic(&path, text.as_bytes()).map_err(|e| CliError::Format(Box::new(e))),
-        None => {
-            print!("{text}");
-            Ok(())
+impl Failure {
+    /// Bad input.
+    pub fn input(e: impl std::fmt::Display) -> Self {
+        Failure {
+            status: exit::BAD_INPUT,
+            message: e.to_string(),
         }
     }
 }
@@ -113,13 +112,31 @@ fn main() -> ExitCode {
             project,
             output,
             format,
-        } => run_project(project, output, format),
+        } => project::run(project, output, format),
+        Command::Check { project, json } => adjust::check(project, json),
+        Command::Adjust {
+            project,
+            output,
+            json,
+            quiet,
+            max_iterations,
+            solver,
+            show_config,
+        } => adjust::adjust(adjust::AdjustArgs {
+            project,
+            output,
+            json,
+            quiet,
+            max_iterations,
+            solver,
+            show_config,
+        }),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("colinear: error: {e}");
-            ExitCode::from(exit::BAD_INPUT)
+        Err(f) => {
+            eprintln!("colinear: {}", f.message.replace('\n', " "));
+            ExitCode::from(f.status)
         }
     }
 }

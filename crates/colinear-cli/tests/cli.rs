@@ -89,3 +89,146 @@ fn missing_file_and_garbage_are_errors_not_panics() {
     assert!(!String::from_utf8_lossy(&out.stderr).contains("panicked"));
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+fn copy_example(name: &str) -> PathBuf {
+    let d = tmpdir(name);
+    for f in ["project.toml", "observations.csv"] {
+        std::fs::copy(repo().join("examples/aerial").join(f), d.join(f)).unwrap();
+    }
+    d
+}
+
+#[test]
+fn adjust_writes_results_beside_the_project() {
+    let d = copy_example("adjust");
+    let out = colinear().arg("adjust").arg(d.join("project.toml")).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        text.contains("SIGMA0") && text.contains("VERDICT   controllable"),
+        "{text}"
+    );
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("project.results.json")).unwrap()).unwrap();
+    assert_eq!(v["schema"], "colinear.results/1");
+    assert_eq!(v["converged"], true);
+    assert_eq!(v["verdict"], "controllable");
+    assert_eq!(v["angle_unit"], "gon");
+    assert_eq!(v["rotation"], "opk");
+    let (n, u, r) = (
+        v["equations"].as_i64().unwrap(),
+        v["unknowns"].as_i64().unwrap(),
+        v["redundancy"].as_i64().unwrap(),
+    );
+    assert_eq!(r, n - u);
+    assert!(v["sigma0"].as_f64().unwrap() > 0.8 && v["sigma0"].as_f64().unwrap() < 1.2);
+    let p = &v["photos"]["101"];
+    for k in ["X0", "Y0", "Z0", "omega", "phi", "kappa"] {
+        assert!(p[k].is_number() && p["std"][k].as_f64().unwrap() > 0.0, "{k}");
+    }
+    let obs = v["observations"].as_array().unwrap();
+    assert_eq!(
+        obs.len() as i64 * 2 + 3 * 7,
+        n,
+        "2 per observation + 3 per weighted control point"
+    );
+    for o in obs {
+        assert!(o["vx"].is_number() && o["redundancy"][0].as_f64().unwrap() <= 1.0 && o["flagged"].is_boolean());
+    }
+    assert!(v["check_rmse"]["Z"].as_f64().unwrap() > 0.0);
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn check_prints_the_verdict_as_json() {
+    let d = copy_example("check");
+    let out = colinear()
+        .args(["check", "--json"])
+        .arg(d.join("project.toml"))
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["verdict"], "controllable");
+    for k in ["equations", "unknowns", "redundancy", "findings"] {
+        assert!(!v[k].is_null(), "{k}");
+    }
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn not_solvable_exits_3_and_writes_nothing() {
+    let d = copy_example("unsolvable");
+    // Drop all control: no datum.
+    let text = std::fs::read_to_string(d.join("project.toml")).unwrap();
+    let no_control = text.replace("sigma = [0.02, 0.02, 0.04]", "role = \"check\"");
+    std::fs::write(d.join("project.toml"), no_control).unwrap();
+    let out = colinear().arg("adjust").arg(d.join("project.toml")).output().unwrap();
+    assert_eq!(out.status.code(), Some(3), "{}", String::from_utf8_lossy(&out.stderr));
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(err.contains("no datum"), "{err}");
+    assert_eq!(err.lines().count(), 1);
+    assert!(!d.join("project.results.json").exists());
+    let out = colinear().args(["check"]).arg(d.join("project.toml")).output().unwrap();
+    assert_eq!(out.status.code(), Some(3));
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn not_converged_exits_4_with_the_history() {
+    let d = copy_example("noconv");
+    let out = colinear()
+        .args(["adjust", "--max-iterations", "1", "--quiet"])
+        .arg(d.join("project.toml"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(4));
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("project.results.json")).unwrap()).unwrap();
+    assert_eq!(v["converged"], false);
+    assert_eq!(v["history"].as_array().unwrap().len(), 1);
+    assert!(
+        v.get("photos").is_none(),
+        "no estimates from a run that did not converge"
+    );
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn bad_observations_name_file_line_and_ids() {
+    let cases = [
+        ("101,NOPE,1.0,2.0,0.005\n", "unknown point NOPE", 2),
+        ("999,P000,1.0,2.0,0.005\n", "unknown photo 999", 2),
+        ("101,P003,abc,2.0,0.005\n", "\"abc\" is not a finite number", 2),
+        ("101,P003,NaN,2.0,0.005\n", "is not a finite number", 2),
+    ];
+    for (row, want, status) in cases {
+        let d = copy_example("badobs");
+        std::fs::write(d.join("observations.csv"), format!("photo,point,x,y,sigma\n{row}")).unwrap();
+        let out = colinear().arg("adjust").arg(d.join("project.toml")).output().unwrap();
+        assert_eq!(out.status.code(), Some(status));
+        let err = String::from_utf8(out.stderr).unwrap();
+        assert!(err.contains("observations.csv:2") && err.contains(want), "{row}: {err}");
+        assert!(!d.join("project.results.json").exists());
+        std::fs::remove_dir_all(&d).unwrap();
+    }
+    // A point measured twice in one photo.
+    let d = copy_example("dupobs");
+    let csv = std::fs::read_to_string(d.join("observations.csv")).unwrap();
+    let second = csv.lines().nth(1).unwrap().to_string();
+    std::fs::write(d.join("observations.csv"), format!("{csv}{second}\n")).unwrap();
+    let out = colinear().arg("adjust").arg(d.join("project.toml")).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("measured twice"));
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn empty_project_is_not_solvable_not_a_panic() {
+    let d = tmpdir("empty");
+    std::fs::write(d.join("p.toml"), "").unwrap();
+    let out = colinear().arg("adjust").arg(d.join("p.toml")).output().unwrap();
+    assert!(matches!(out.status.code(), Some(2) | Some(3)), "{:?}", out.status);
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("panicked"));
+    std::fs::remove_dir_all(&d).unwrap();
+}

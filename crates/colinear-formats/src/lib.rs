@@ -13,6 +13,8 @@ pub mod error;
 pub mod observations_csv;
 pub mod points_csv;
 pub mod project;
+pub mod project_writer;
+pub mod results;
 
 pub use atomic::write_atomic;
 pub use error::{FormatError, Location};

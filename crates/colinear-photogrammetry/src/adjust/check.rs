@@ -27,6 +27,8 @@ pub enum Finding {
     },
     /// Redundancy zero: a solution exists but nothing checks it.
     NotControllable,
+    /// No image observations at all: nothing to adjust.
+    EmptyBlock,
     /// A tie or check point measured in fewer than two photos cannot be
     /// intersected.
     PointInFewerThanTwoPhotos {
@@ -90,6 +92,7 @@ impl Finding {
         match self {
             Finding::TooFewEquations { .. } => "too_few_equations",
             Finding::NotControllable => "not_controllable",
+            Finding::EmptyBlock => "empty_block",
             Finding::PointInFewerThanTwoPhotos { .. } => "point_in_fewer_than_two_photos",
             Finding::PointNotObserved { .. } => "point_not_observed",
             Finding::PhotoWithTooFewPoints { .. } => "photo_with_too_few_points",
@@ -111,6 +114,7 @@ impl fmt::Display for Finding {
             Finding::NotControllable => {
                 write!(f, "solvable but not controllable: redundancy 0, sigma0 and residuals cannot be checked")
             }
+            Finding::EmptyBlock => write!(f, "empty block: the project has no image observations"),
             Finding::PointInFewerThanTwoPhotos { point, photos } => {
                 write!(f, "point {point} is measured in {photos} photo(s): it cannot be intersected")
             }
@@ -218,6 +222,9 @@ pub(crate) fn photo_has_unknowns(photo: &crate::Photo, kind: RotationKind) -> bo
 pub fn check(block: &ImageBlock, kind: RotationKind) -> CheckReport {
     let part = participation(block);
     let mut findings = Vec::new();
+    if block.observations().is_empty() {
+        findings.push(Finding::EmptyBlock);
+    }
     if kind == RotationKind::AngleAxis {
         findings.push(Finding::RotationNotAdjustable { kind });
     }

@@ -1,0 +1,171 @@
+//! The text printed on stdout: a compact summary in the tradition of the
+//! aerial-triangulation programs (sections, aligned columns, units).
+
+use colinear_formats::Project;
+use colinear_geometry::RotationKind;
+use colinear_photogrammetry::adjust::{Adjustment, AdjustmentSettings, CheckReport, Severity};
+use std::fmt::Write;
+
+pub fn check_text(r: &CheckReport) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "VERDICT   {}", r.verdict.name().replace('_', " "));
+    let _ = writeln!(
+        s,
+        "COUNTS    {} equations, {} unknowns, {} conditions, redundancy {}",
+        r.equations, r.unknowns, r.conditions, r.redundancy
+    );
+    for f in &r.findings {
+        let tag = match f.severity() {
+            Severity::Error => "ERROR  ",
+            Severity::Warning => "WARNING",
+        };
+        let _ = writeln!(s, "{tag}   {f}");
+    }
+    s
+}
+
+pub fn config_text(project: &Project, st: &AdjustmentSettings) -> String {
+    let o = &st.options;
+    format!(
+        "project            {}\nangle_unit         {}\nrotation           {}\nphoto_sigma        {}\nmax_iterations     {}\nfunction_tolerance {:e}\nparameter_tolerance {:e}\ninitial_lambda     {}\nlinear_solver      {:?}\nsnooping_alpha     {}\ntest_alpha         {}",
+        project.path.display(),
+        project.settings.angle_unit,
+        st.rotation,
+        st.photo_sigma.map(|s| s.to_string()).unwrap_or_else(|| "(per observation)".into()),
+        o.max_iterations,
+        o.function_tolerance,
+        o.parameter_tolerance,
+        o.initial_lambda,
+        o.linear_solver,
+        st.snooping_alpha,
+        st.test_alpha
+    )
+}
+
+pub fn adjustment_text(project: &Project, a: &Adjustment) -> String {
+    let unit = project.settings.angle_unit;
+    let mut s = check_text(&a.check);
+    let sum = &a.summary;
+    let _ = writeln!(s, "\nITERATIONS  (vTPv, largest correction |dx|/(|x|+1))");
+    for it in &sum.iterations {
+        let _ = writeln!(
+            s,
+            "  {:>3}  {:>16.6}  {:>10.3e}  {}",
+            it.iteration,
+            it.vtpv,
+            it.max_correction,
+            if it.accepted { "" } else { "rejected (damping raised)" }
+        );
+    }
+    let _ = writeln!(s, "  termination: {:?}", sum.termination);
+    match sum.sigma0 {
+        Some(s0) => {
+            let _ = writeln!(
+                s,
+                "\nSIGMA0    {s0:.6}   (a priori 1; vTPv = {:.6}, r = {})",
+                sum.vtpv, sum.redundancy
+            );
+        }
+        None => {
+            let _ = writeln!(
+                s,
+                "\nSIGMA0    not estimable (r = 0): covariances use the a-priori sigmas"
+            );
+        }
+    }
+    if let Some(t) = a.chi2 {
+        let _ = writeln!(
+            s,
+            "CHI2 TEST vTPv = {:.3} in [{:.3}, {:.3}] (alpha {}): {}",
+            t.statistic,
+            t.lower,
+            t.upper,
+            t.alpha,
+            if t.passed { "passed" } else { "REJECTED" }
+        );
+    }
+    let angle_names: Vec<&str> = a.rotation.param_names().to_vec();
+    let _ = writeln!(
+        s,
+        "\nEXTERIOR ORIENTATION  (X0 Y0 Z0 [m], {} [{}], std below)",
+        angle_names.join(" "),
+        if a.rotation == RotationKind::Quaternion {
+            "-"
+        } else {
+            unit.name()
+        }
+    );
+    for p in &a.photos {
+        let conv = |v: f64| {
+            if a.rotation == RotationKind::Quaternion {
+                v
+            } else {
+                unit.from_rad(v)
+            }
+        };
+        let std = p.std();
+        let mut line = format!(
+            "  {:<10} {:>14.4} {:>14.4} {:>10.4}",
+            p.id.as_str(),
+            p.centre_in_object.x,
+            p.centre_in_object.y,
+            p.centre_in_object.z
+        );
+        let mut sline = format!("  {:<10} {:>14.4} {:>14.4} {:>10.4}", "", std[0], std[1], std[2]);
+        for (i, v) in p.rotation.iter().enumerate() {
+            line.push_str(&format!(" {:>12.6}", conv(*v)));
+            sline.push_str(&format!(" {:>12.6}", conv(std[3 + i])));
+        }
+        let _ = writeln!(s, "{line}\n{sline}");
+    }
+    let est: Vec<_> = a.cameras.iter().filter(|c| c.estimated.iter().any(|e| *e)).collect();
+    if !est.is_empty() {
+        let _ = writeln!(s, "\nINTERIOR ORIENTATION  (value ± std, photo units)");
+        for c in est {
+            for (i, n) in colinear_photogrammetry::CAMERA_PARAMETERS.iter().enumerate() {
+                if c.estimated[i] {
+                    let _ = writeln!(
+                        s,
+                        "  {:<10} {:<3} {:>14.6e} ± {:.3e}",
+                        c.id.as_str(),
+                        n,
+                        c.values[i],
+                        c.covariance[(i, i)].max(0.0).sqrt()
+                    );
+                }
+            }
+        }
+    }
+    let mut worst: Vec<_> = a
+        .observations
+        .iter()
+        .filter_map(|o| {
+            let w = o.standardized.iter().flatten().fold(0.0f64, |m, w| m.max(w.abs()));
+            (w > 0.0).then_some((w, o))
+        })
+        .collect();
+    worst.sort_by(|x, y| y.0.total_cmp(&x.0));
+    let _ = writeln!(
+        s,
+        "\nDATA SNOOPING  (alpha {}, critical |w| {:.2}; worst standardised residuals)",
+        a.snooping_alpha, a.snooping_critical
+    );
+    for (w, o) in worst.iter().take(5) {
+        let _ = writeln!(
+            s,
+            "  photo {:<8} point {:<10} vx {:>10.4} vy {:>10.4}  |w| {:>6.2} {}",
+            o.photo.as_str(),
+            o.point.as_str(),
+            o.v.x,
+            o.v.y,
+            w,
+            if o.flagged { "SUSPECT" } else { "" }
+        );
+    }
+    let flagged = a.observations.iter().filter(|o| o.flagged).count();
+    let _ = writeln!(s, "  {flagged} observation(s) flagged");
+    if let Some(r) = a.check_rmse {
+        let _ = writeln!(s, "\nCHECK POINTS  RMSE X {:.4}  Y {:.4}  Z {:.4} [m]", r.x, r.y, r.z);
+    }
+    s
+}

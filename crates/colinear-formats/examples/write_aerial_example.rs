@@ -1,0 +1,48 @@
+//! Writes `examples/aerial/` (the README's bundled example): a synthetic
+//! two-strip aerial block with known truth, weighted control, check points
+//! and tie points without coordinates, at national-grid coordinates.
+//!
+//! `cargo run -p colinear-formats --example write_aerial_example`
+
+use colinear_formats::project_writer::project_texts;
+use colinear_formats::ProjectSettings;
+use colinear_geometry::{AngleUnit, RotationKind, Vector3};
+use colinear_photogrammetry::synthetic::{aerial, AerialConfig};
+use std::path::Path;
+
+fn main() -> std::io::Result<()> {
+    let cfg = AerialConfig {
+        strips: 2,
+        photos_per_strip: 5,
+        point_spacing: 300.0,
+        control_sigma: Some(Vector3::new(0.02, 0.02, 0.04)),
+        check_points: true,
+        offset: Vector3::new(500_000.0, 5_400_000.0, 200.0),
+        ..AerialConfig::default()
+    };
+    let s = aerial(&cfg, 2026);
+    let settings = ProjectSettings {
+        angle_unit: AngleUnit::Gon,
+        rotation: RotationKind::Opk,
+        photo_sigma: Some(cfg.sigma),
+    };
+    let comment = "A synthetic aerial block: 2 strips x 5 photos (c = 153 mm, 1:10 000, 60 % / 30 % overlap),\n\
+                   weighted control (0.02/0.02/0.04 m), check points and tie points without coordinates.\n\
+                   Photo coordinates carry 5 um noise. Written by\n\
+                   `cargo run -p colinear-formats --example write_aerial_example`.";
+    let (toml, csv) = project_texts(&s.block, &settings, "observations.csv", comment);
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/aerial");
+    std::fs::create_dir_all(&dir)?;
+    std::fs::write(dir.join("project.toml"), toml)?;
+    std::fs::write(dir.join("observations.csv"), csv)?;
+    let mut truth = String::from(
+        "# true orientations (the adjustment should find them within its standard deviations)\nphoto,X0,Y0,Z0\n",
+    );
+    for (p, t) in s.block.photos().iter().zip(&s.truth.photos) {
+        let c = t.centre_in_object;
+        truth.push_str(&format!("{},{:.4},{:.4},{:.4}\n", p.id, c.x, c.y, c.z));
+    }
+    std::fs::write(dir.join("truth.csv"), truth)?;
+    println!("wrote {}", dir.display());
+    Ok(())
+}

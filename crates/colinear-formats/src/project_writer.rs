@@ -1,0 +1,99 @@
+//! Writes an image block as a project: the TOML file and its observation
+//! CSV (the inverse of [`read_project`](crate::read_project)).
+
+use crate::ProjectSettings;
+use colinear_photogrammetry::{
+    ImageBlock, ObservationPrecision, OrientationState, PointRole, Treatment, CAMERA_PARAMETERS,
+};
+use std::fmt::Write;
+
+/// The TOML text of a project whose observations are in `observations_file`,
+/// and the text of that CSV file.
+pub fn project_texts(
+    block: &ImageBlock,
+    settings: &ProjectSettings,
+    observations_file: &str,
+    comment: &str,
+) -> (String, String) {
+    let unit = settings.angle_unit;
+    let mut t = String::new();
+    for line in comment.lines() {
+        let _ = writeln!(t, "# {line}");
+    }
+    let _ = writeln!(
+        t,
+        "[project]\nangle_unit = \"{}\"\nrotation = \"{}\"",
+        unit.name(),
+        settings.rotation.name()
+    );
+    if let Some(s) = settings.photo_sigma {
+        let _ = writeln!(t, "photo_sigma = {s}");
+    }
+    let _ = writeln!(t, "observations = \"{observations_file}\"");
+    for c in block.cameras() {
+        let v = c.values();
+        let _ = writeln!(t, "\n[[camera]]\nid = \"{}\"", c.id);
+        for (i, n) in CAMERA_PARAMETERS.iter().enumerate() {
+            if i < 3 || v[i] != 0.0 {
+                let _ = writeln!(t, "{n} = {}", v[i]);
+            }
+        }
+        let est: Vec<String> = CAMERA_PARAMETERS
+            .iter()
+            .zip(c.treatment)
+            .filter(|(_, t)| matches!(t, Treatment::Free))
+            .map(|(n, _)| format!("\"{n}\""))
+            .collect();
+        if !est.is_empty() {
+            let _ = writeln!(t, "estimate = [{}]", est.join(", "));
+        }
+    }
+    for p in block.photos() {
+        let _ = writeln!(t, "\n[[photo]]\nid = \"{}\"\ncamera = \"{}\"", p.id, p.camera);
+        if let Some(o) = p.orientation {
+            let (key, eo) = match o {
+                OrientationState::Known(e) => ("known", e),
+                OrientationState::Approximate(e) => ("approx", e),
+            };
+            let params = settings
+                .rotation
+                .params_from_matrix(eo.cam_to_object.as_matrix(), unit)
+                .unwrap_or_default();
+            let c = eo.centre_in_object;
+            let mut fields = vec![
+                format!("X0 = {:.3}", c.x),
+                format!("Y0 = {:.3}", c.y),
+                format!("Z0 = {:.3}", c.z),
+            ];
+            for (n, v) in settings.rotation.param_names().iter().zip(params) {
+                fields.push(format!("{n} = {v:.4}"));
+            }
+            let _ = writeln!(t, "{key} = {{ {} }}", fields.join(", "));
+        }
+    }
+    for p in block.points() {
+        let _ = writeln!(t, "\n[[point]]\nid = \"{}\"", p.id);
+        if let Some(x) = p.point_in_object {
+            let _ = writeln!(t, "X = {:.4}\nY = {:.4}\nZ = {:.4}", x.x, x.y, x.z);
+        }
+        if p.role != PointRole::Control {
+            let _ = writeln!(t, "role = \"{}\"", p.role.name());
+        }
+        if let Some(s) = p.sigma {
+            let _ = writeln!(t, "sigma = [{}, {}, {}]", s.x, s.y, s.z);
+        }
+    }
+    let mut csv = String::from("photo,point,x,y,sigma\n");
+    for o in block.observations() {
+        let sigma = match o.precision {
+            ObservationPrecision::Sigma(s) => s.to_string(),
+            _ => String::new(),
+        };
+        let _ = writeln!(
+            csv,
+            "{},{},{:.6},{:.6},{}",
+            o.photo, o.point, o.xy_in_photo.x, o.xy_in_photo.y, sigma
+        );
+    }
+    (t, csv)
+}

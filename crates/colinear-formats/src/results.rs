@@ -1,0 +1,195 @@
+//! The results JSON of `colinear adjust` and the JSON of `colinear check`
+//! (schema in `docs/results.md`). Angles are written in the project's
+//! angle unit, with standard deviations in the same units as the values.
+
+use crate::Project;
+use colinear_geometry::RotationKind;
+use colinear_photogrammetry::adjust::{Adjustment, CheckReport, Severity};
+use colinear_photogrammetry::CAMERA_PARAMETERS;
+use serde_json::{json, Map, Value};
+
+/// Version of the results schema; bumped on any incompatible change.
+pub const RESULTS_SCHEMA: &str = "colinear.results/1";
+
+/// Numbers that are not finite are written as null (JSON has no NaN).
+fn num(v: f64) -> Value {
+    if v.is_finite() {
+        json!(v)
+    } else {
+        Value::Null
+    }
+}
+
+/// The verdict and findings as JSON.
+pub fn check_json(report: &CheckReport) -> Value {
+    let findings: Vec<Value> = report
+        .findings
+        .iter()
+        .map(|f| {
+            json!({
+                "severity": match f.severity() { Severity::Error => "error", Severity::Warning => "warning" },
+                "code": f.code(),
+                "message": f.to_string(),
+            })
+        })
+        .collect();
+    json!({
+        "verdict": report.verdict.name(),
+        "equations": report.equations,
+        "unknowns": report.unknowns,
+        "conditions": report.conditions,
+        "redundancy": report.redundancy,
+        "findings": findings,
+    })
+}
+
+/// The full results of an adjustment as JSON.
+pub fn results_json(project: &Project, a: &Adjustment) -> Value {
+    let unit = project.settings.angle_unit;
+    let kind = a.rotation;
+    let mut out = Map::new();
+    out.insert("schema".into(), json!(RESULTS_SCHEMA));
+    out.insert("converged".into(), json!(a.converged()));
+    out.insert("termination".into(), json!(format!("{:?}", a.summary.termination)));
+    out.insert(
+        "iterations".into(),
+        json!(a.summary.iterations.iter().filter(|i| i.accepted).count()),
+    );
+    let check = check_json(&a.check);
+    for k in [
+        "verdict",
+        "equations",
+        "unknowns",
+        "conditions",
+        "redundancy",
+        "findings",
+    ] {
+        out.insert(k.into(), check[k].clone());
+    }
+    out.insert("sigma0".into(), a.summary.sigma0.map(num).unwrap_or(Value::Null));
+    out.insert("vtpv".into(), num(a.summary.vtpv));
+    out.insert(
+        "covariance_scale".into(),
+        json!(if a.summary.sigma0.is_some() {
+            "a_posteriori"
+        } else {
+            "a_priori"
+        }),
+    );
+    out.insert("angle_unit".into(), json!(unit.name()));
+    out.insert("rotation".into(), json!(kind.name()));
+    out.insert(
+        "history".into(),
+        Value::Array(
+            a.summary
+                .iterations
+                .iter()
+                .map(|i| json!({"iteration": i.iteration, "vtpv": num(i.vtpv), "max_correction": num(i.max_correction), "lambda": i.lambda, "accepted": i.accepted}))
+                .collect(),
+        ),
+    );
+    out.insert(
+        "chi2_test".into(),
+        a.chi2
+            .map(|t| json!({"statistic": num(t.statistic), "dof": t.dof, "alpha": t.alpha, "lower": num(t.lower), "upper": num(t.upper), "passed": t.passed}))
+            .unwrap_or(Value::Null),
+    );
+    out.insert(
+        "snooping".into(),
+        json!({"alpha": a.snooping_alpha, "critical_w": num(a.snooping_critical)}),
+    );
+    if !a.converged() {
+        return Value::Object(out);
+    }
+
+    let mut photos = Map::new();
+    for p in &a.photos {
+        let names: Vec<&str> = ["X0", "Y0", "Z0"]
+            .into_iter()
+            .chain(kind.param_names().iter().copied())
+            .collect();
+        let is_angle = |i: usize| i >= 3 && kind != RotationKind::Quaternion;
+        let conv = |i: usize, v: f64| if is_angle(i) { unit.from_rad(v) } else { v };
+        let values: Vec<f64> = p
+            .centre_in_object
+            .iter()
+            .copied()
+            .chain(p.rotation.iter().copied())
+            .collect();
+        let std = p.std();
+        let mut m = Map::new();
+        let mut s = Map::new();
+        for (i, n) in names.iter().enumerate() {
+            m.insert((*n).into(), num(conv(i, values[i])));
+            s.insert((*n).into(), num(conv(i, std[i])));
+        }
+        m.insert("std".into(), Value::Object(s));
+        photos.insert(p.id.to_string(), Value::Object(m));
+    }
+    out.insert("photos".into(), Value::Object(photos));
+
+    let mut cameras = Map::new();
+    for c in &a.cameras {
+        let mut m = Map::new();
+        let mut s = Map::new();
+        for (i, n) in CAMERA_PARAMETERS.iter().enumerate() {
+            m.insert((*n).into(), num(c.values[i]));
+            s.insert(
+                (*n).into(),
+                if c.estimated[i] {
+                    num(c.covariance[(i, i)].max(0.0).sqrt())
+                } else {
+                    Value::Null
+                },
+            );
+        }
+        m.insert(
+            "estimated".into(),
+            json!(CAMERA_PARAMETERS
+                .iter()
+                .zip(c.estimated)
+                .filter(|(_, e)| *e)
+                .map(|(n, _)| *n)
+                .collect::<Vec<_>>()),
+        );
+        m.insert("std".into(), Value::Object(s));
+        cameras.insert(c.id.to_string(), Value::Object(m));
+    }
+    out.insert("cameras".into(), Value::Object(cameras));
+
+    let mut points = Map::new();
+    for p in &a.points {
+        let x = p.point_in_object;
+        let std: Vec<Value> = (0..3).map(|i| num(p.covariance[(i, i)].max(0.0).sqrt())).collect();
+        let mut m =
+            json!({"role": p.role.name(), "X": num(x.x), "Y": num(x.y), "Z": num(x.z), "std": std, "rays": p.rays});
+        if let Some(d) = p.check_difference {
+            m["check_difference"] = json!({"dX": num(d.x), "dY": num(d.y), "dZ": num(d.z)});
+        }
+        points.insert(p.id.to_string(), m);
+    }
+    out.insert("points".into(), Value::Object(points));
+    out.insert(
+        "check_rmse".into(),
+        a.check_rmse
+            .map(|r| json!({"X": num(r.x), "Y": num(r.y), "Z": num(r.z)}))
+            .unwrap_or(Value::Null),
+    );
+    let obs: Vec<Value> = a
+        .observations
+        .iter()
+        .map(|o| {
+            json!({
+                "photo": o.photo.as_str(),
+                "point": o.point.as_str(),
+                "vx": num(o.v.x),
+                "vy": num(o.v.y),
+                "redundancy": [num(o.redundancy[0]), num(o.redundancy[1])],
+                "w": [o.standardized[0].map(num).unwrap_or(Value::Null), o.standardized[1].map(num).unwrap_or(Value::Null)],
+                "flagged": o.flagged,
+            })
+        })
+        .collect();
+    out.insert("observations".into(), Value::Array(obs));
+    Value::Object(out)
+}
