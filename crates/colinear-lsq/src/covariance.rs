@@ -16,7 +16,8 @@
 
 use crate::linearize::{Layout, Linearization};
 use crate::normal::NormalEquations;
-use crate::solve::{full_params, rank_error, LinearSolver};
+use crate::rank::factor;
+use crate::solve::{full_params, LinearSolver};
 use crate::{BlockId, LsqError, Problem};
 use nalgebra::{DMatrix, DVector};
 use std::collections::BTreeMap;
@@ -65,7 +66,7 @@ impl Covariance {
         let (q_rr, q_ee, q_er, ys) = match solver {
             LinearSolver::DenseSchur => {
                 let (s, _, yinv) = ne.schur(0.0, layout)?;
-                let chol = s.clone().cholesky().ok_or_else(|| rank_error(&s, layout))?;
+                let chol = factor(&s, &layout.reduced_params)?;
                 let q_rr = chol.inverse();
                 let mut q_ee = Vec::new();
                 let mut q_er = Vec::new();
@@ -91,9 +92,7 @@ impl Covariance {
             LinearSolver::DenseNormal => {
                 let (m, _) = ne.full(0.0, layout);
                 let params = full_params(layout);
-                let chol = m.clone().cholesky().ok_or_else(|| LsqError::RankDeficient {
-                    directions: crate::rank::null_directions(&m, &params),
-                })?;
+                let chol = factor(&m, &params)?;
                 let q = chol.inverse();
                 let q_rr = q.view((0, 0), (nr, nr)).into_owned();
                 let mut off = nr;

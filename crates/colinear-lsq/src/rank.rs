@@ -46,3 +46,48 @@ pub fn null_directions(m: &DMatrix<f64>, params: &[(usize, usize)]) -> Vec<NullD
     }
     out
 }
+
+/// Smallest accepted Cholesky pivot relative to its diagonal entry,
+/// `L_ii² / M_ii = 1 − R²` of parameter i regressed on the earlier ones.
+/// Below 1e-10 a parameter is a combination of others to ~10 digits:
+/// whatever the rounding let through, it is not determined.
+pub const PIVOT_TOLERANCE: f64 = 1e-10;
+
+/// Cholesky factor of a normal matrix, or the rank defect explained.
+pub(crate) fn factor(
+    m: &DMatrix<f64>,
+    params: &[(usize, usize)],
+) -> Result<nalgebra::Cholesky<f64, nalgebra::Dyn>, crate::LsqError> {
+    let defect = || {
+        let mut directions = null_directions(m, params);
+        if directions.is_empty() {
+            directions = weakest_direction(m, params).into_iter().collect();
+        }
+        crate::LsqError::RankDeficient { directions }
+    };
+    let chol = m.clone().cholesky().ok_or_else(defect)?;
+    let l = chol.l_dirty();
+    for i in 0..m.nrows() {
+        if l[(i, i)] * l[(i, i)] < PIVOT_TOLERANCE * m[(i, i)] {
+            return Err(defect());
+        }
+    }
+    Ok(chol)
+}
+
+/// The direction of the smallest scaled eigenvalue, whatever its size.
+fn weakest_direction(m: &DMatrix<f64>, params: &[(usize, usize)]) -> Option<NullDirection> {
+    let n = m.nrows();
+    let d: Vec<f64> = (0..n).map(|i| m[(i, i)].max(f64::MIN_POSITIVE)).collect();
+    let s = DMatrix::from_fn(n, n, |a, b| m[(a, b)] / (d[a] * d[b]).sqrt());
+    let eig = s.symmetric_eigen();
+    let j = (0..n).min_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]))?;
+    let v = eig.eigenvectors.column(j);
+    let max = v.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+    let mut parameters: Vec<(BlockId, usize, f64)> = (0..n)
+        .filter(|&a| v[a].abs() >= 0.1 * max)
+        .map(|a| (BlockId(params[a].0), params[a].1, v[a] / max))
+        .collect();
+    parameters.sort_by(|a, b| b.2.abs().total_cmp(&a.2.abs()));
+    Some(NullDirection { parameters })
+}

@@ -4,9 +4,9 @@
 use crate::covariance::Covariance;
 use crate::linearize::{linearize, Layout, Linearization};
 use crate::normal::NormalEquations;
-use crate::rank::null_directions;
+use crate::rank::factor;
 use crate::{LsqError, Problem};
-use nalgebra::{DMatrix, DVector};
+use nalgebra::DVector;
 
 /// How the linear system of each iteration is solved.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -136,7 +136,7 @@ fn solve_step(
     match solver {
         LinearSolver::DenseSchur => {
             let (s, rhs, ys) = ne.schur(lambda, layout)?;
-            let chol = s.clone().cholesky().ok_or_else(|| rank_error(&s, layout))?;
+            let chol = factor(&s, &layout.reduced_params)?;
             let dr = chol.solve(&rhs);
             let de = ne.back_substitute(&dr, &ys, layout);
             Ok((dr, de))
@@ -144,9 +144,7 @@ fn solve_step(
         LinearSolver::DenseNormal => {
             let (m, rhs) = ne.full(lambda, layout);
             let params = full_params(layout);
-            let chol = m.clone().cholesky().ok_or_else(|| LsqError::RankDeficient {
-                directions: null_directions(&m, &params),
-            })?;
+            let chol = factor(&m, &params)?;
             let d = chol.solve(&rhs);
             let dr = d.rows(0, layout.nr).into_owned();
             let mut off = layout.nr;
@@ -171,12 +169,6 @@ pub(crate) fn full_params(layout: &Layout) -> Vec<(usize, usize)> {
         p.extend((0..layout.tangent[b]).map(|c| (b, c)));
     }
     p
-}
-
-pub(crate) fn rank_error(s: &DMatrix<f64>, layout: &Layout) -> LsqError {
-    LsqError::RankDeficient {
-        directions: null_directions(s, &layout.reduced_params),
-    }
 }
 
 /// Applies the step to a copy of the values; returns the new values and

@@ -477,6 +477,9 @@ fn explain(block: &ImageBlock, built: &Built, dir: &NullDirection, kind: Rotatio
             }
         })
         .collect();
+    let mut photos = photos;
+    photos.sort();
+    photos.dedup();
     let points = owners.iter().filter(|o| matches!(o, Owner::Point(_))).count();
     let explanation = if !cameras.is_empty() && !photos.is_empty() {
         format!(
@@ -488,7 +491,7 @@ fn explain(block: &ImageBlock, built: &Built, dir: &NullDirection, kind: Rotatio
     } else if photos.len() > 1 || (points > 0 && !photos.is_empty()) {
         "datum defect: the block is not fixed in object space (too few, or collinear, control points)".to_string()
     } else if let Some(p) = photos.first() {
-        format!("exterior orientation of photo {p} undetermined (its points are too few or collinear)")
+        format!("exterior orientation of photo {p} undetermined (its control points are too few or collinear)")
     } else {
         "object point coordinates undetermined (rays parallel)".to_string()
     };

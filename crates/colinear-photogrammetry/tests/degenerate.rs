@@ -1,0 +1,126 @@
+//! Named degenerate geometries: each gets a clear verdict naming what
+//! cannot be determined, never a garbage solution.
+#![allow(clippy::unwrap_used)]
+
+use colinear_geometry::{project_with_matrix, InteriorOrientation, Opk, Rotation, RotationMatrix, Vector3};
+use colinear_photogrammetry::adjust::{adjust, AdjustError, AdjustmentSettings, Finding};
+use colinear_photogrammetry::{
+    Camera, CameraId, ExteriorOrientation, ImageBlock, ImageObservation, ObjectPoint, ObservationPrecision,
+    OrientationState, Photo, PhotoId, PointId, PointRole, Treatment,
+};
+
+/// One photo over control points `pts`, camera parameters `free` unknown.
+fn single_photo(pts: &[Vector3], free: &[usize]) -> ImageBlock {
+    let io = InteriorOrientation::new(100.0, 0.0, 0.0).unwrap();
+    let truth = ExteriorOrientation {
+        centre_in_object: Vector3::new(10.0, -20.0, 1000.0),
+        cam_to_object: RotationMatrix::new(Opk::new(0.02, -0.03, 0.4).matrix()).unwrap(),
+    };
+    let mut t = [Treatment::Fixed; 8];
+    for &i in free {
+        t[i] = Treatment::Free;
+    }
+    let mut b = ImageBlock::new();
+    let mut start = io;
+    start.c = 101.0;
+    b.add_camera(Camera {
+        id: CameraId("k".into()),
+        io: start,
+        treatment: t,
+    })
+    .unwrap();
+    let approx = ExteriorOrientation {
+        centre_in_object: truth.centre_in_object + Vector3::new(5.0, 5.0, 10.0),
+        cam_to_object: RotationMatrix::new(Opk::new(0.0, 0.0, 0.38).matrix()).unwrap(),
+    };
+    b.add_photo(Photo {
+        id: PhotoId("12".into()),
+        camera: CameraId("k".into()),
+        orientation: Some(OrientationState::Approximate(approx)),
+        fixed: vec![],
+        prior: None,
+    })
+    .unwrap();
+    for (i, x) in pts.iter().enumerate() {
+        let id = PointId(format!("C{i}"));
+        b.add_point(ObjectPoint {
+            id: id.clone(),
+            point_in_object: Some(*x),
+            role: PointRole::Control,
+            sigma: None,
+        })
+        .unwrap();
+        let xy = project_with_matrix(&io, truth.cam_to_object.as_matrix(), &truth.centre_in_object, x).unwrap();
+        b.add_observation(ImageObservation {
+            photo: PhotoId("12".into()),
+            point: id,
+            xy_in_photo: xy,
+            precision: ObservationPrecision::Sigma(0.005),
+        })
+        .unwrap();
+    }
+    b
+}
+
+fn grid(z: impl Fn(usize) -> f64) -> Vec<Vector3> {
+    (0..9)
+        .map(|i| Vector3::new(-300.0 + 300.0 * (i % 3) as f64, -300.0 + 300.0 * (i / 3) as f64, z(i)))
+        .collect()
+}
+
+fn rank_defects(r: Result<colinear_photogrammetry::adjust::Adjustment, AdjustError>) -> Vec<(Vec<String>, String)> {
+    match r {
+        Err(AdjustError::NotSolvable(report)) => report
+            .findings
+            .iter()
+            .filter_map(|f| match f {
+                Finding::RankDefect {
+                    parameters,
+                    explanation,
+                } => Some((parameters.clone(), explanation.clone())),
+                _ => None,
+            })
+            .collect(),
+        Err(e) => panic!("unexpected error {e}"),
+        Ok(_) => panic!("a degenerate block was solved"),
+    }
+}
+
+#[test]
+fn resection_with_io_rejects_coplanar_control() {
+    let b = single_photo(&grid(|_| 0.0), &[0, 1, 2]);
+    let defects = rank_defects(adjust(&b, &AdjustmentSettings::default()));
+    assert!(!defects.is_empty());
+    let (params, why) = &defects[0];
+    assert!(
+        why.contains("interior orientation of camera k") && why.contains("photo 12"),
+        "{why}"
+    );
+    assert!(params.iter().any(|p| p == "camera k c"), "{params:?}");
+}
+
+#[test]
+fn resection_with_io_from_non_coplanar_control_is_solved() {
+    let b = single_photo(
+        &grid(|i| [0.0, 80.0, -40.0, 120.0, 10.0, -90.0, 60.0, 150.0, -120.0][i]),
+        &[0, 1, 2],
+    );
+    let a = adjust(&b, &AdjustmentSettings::default()).unwrap();
+    assert!(a.converged());
+    assert!(
+        (a.cameras[0].values[0] - 100.0).abs() < 1e-6,
+        "c = {}",
+        a.cameras[0].values[0]
+    );
+    assert_eq!(a.summary.redundancy, 18 - 9);
+}
+
+#[test]
+fn resection_rejects_collinear_control() {
+    let pts: Vec<Vector3> = (0..6)
+        .map(|i| Vector3::new(-250.0 + 100.0 * i as f64, 30.0 + 40.0 * i as f64, 5.0 * i as f64))
+        .collect();
+    let b = single_photo(&pts, &[]);
+    let defects = rank_defects(adjust(&b, &AdjustmentSettings::default()));
+    assert!(defects.iter().any(|(_, why)| why.contains("photo 12")), "{defects:?}");
+}
