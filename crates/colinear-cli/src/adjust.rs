@@ -26,7 +26,9 @@ fn settings(project: &Project, args: &AdjustArgs) -> AdjustmentSettings {
         options: Options {
             max_iterations: args.max_iterations,
             linear_solver: match args.solver {
+                Solver::Auto => LinearSolver::Auto,
                 Solver::DenseSchur => LinearSolver::DenseSchur,
+                Solver::SparseSchur => LinearSolver::SparseSchur,
                 Solver::DenseNormal => LinearSolver::DenseNormal,
             },
             ..Options::default()

@@ -33,8 +33,12 @@ struct Cli {
 /// How each iteration's linear system is solved.
 #[derive(Clone, Copy, ValueEnum, Debug)]
 pub enum Solver {
+    /// Dense Schur up to 1000 reduced unknowns, sparse above.
+    Auto,
     /// Schur complement on the object points, dense Cholesky.
     DenseSchur,
+    /// Schur complement, sparse Cholesky (faer), symbolic analysis once.
+    SparseSchur,
     /// Full normal equations, dense Cholesky (the reference; small blocks).
     DenseNormal,
 }
@@ -58,7 +62,7 @@ enum Command {
         #[arg(long, default_value_t = 50)]
         max_iterations: usize,
         /// Linear solver.
-        #[arg(long, value_enum, default_value_t = Solver::DenseSchur)]
+        #[arg(long, value_enum, default_value_t = Solver::Auto)]
         solver: Solver,
         /// Print the effective configuration and exit.
         #[arg(long)]

@@ -17,7 +17,8 @@
 use crate::linearize::{Layout, Linearization};
 use crate::normal::NormalEquations;
 use crate::rank::factor;
-use crate::solve::{full_params, LinearSolver};
+use crate::solve::{factor_reduced, full_params, LinearSolver};
+use crate::sparse::SparseStructure;
 use crate::{BlockId, LsqError, Problem};
 use nalgebra::{DMatrix, DVector};
 use std::collections::BTreeMap;
@@ -61,13 +62,13 @@ impl Covariance {
         layout: &Layout,
         lin: Linearization,
         solver: LinearSolver,
+        structure: &mut Option<SparseStructure>,
     ) -> Result<Self, LsqError> {
         let nr = layout.nr;
         let (q_rr, q_ee, q_er, ys) = match solver {
-            LinearSolver::DenseSchur => {
+            LinearSolver::DenseSchur | LinearSolver::SparseSchur | LinearSolver::Auto => {
                 let (s, _, yinv) = ne.schur(0.0, layout)?;
-                let chol = factor(&s, &layout.reduced_params)?;
-                let q_rr = chol.inverse();
+                let q_rr = factor_reduced(&s, layout, solver, structure)?.inverse(nr);
                 let mut q_ee = Vec::new();
                 let mut q_er = Vec::new();
                 let mut ys = Vec::new();

@@ -45,6 +45,12 @@ pub enum LsqError {
         /// The block.
         block: BlockId,
     },
+    /// The sparse linear algebra failed for a reason other than the matrix.
+    #[error("linear algebra: {what}")]
+    LinearAlgebra {
+        /// What failed.
+        what: String,
+    },
     /// The cost became NaN or infinite.
     #[error("cost not finite at iteration {iteration}")]
     NonFiniteCost {

@@ -22,6 +22,7 @@ mod normal;
 mod problem;
 pub mod rank;
 mod solve;
+mod sparse;
 pub mod stats;
 mod verdict;
 

@@ -39,9 +39,45 @@ pub(crate) struct EliminatedBlock {
 /// Per eliminated block: `N_ee⁻¹` and the blocks `Y = W N_ee⁻¹` by reduced block.
 pub(crate) type Eliminations = Vec<(DMatrix<f64>, BTreeMap<usize, DMatrix<f64>>)>;
 
+/// A symmetric matrix over the reduced blocks, stored by block pairs
+/// `(a, b)` with `a ≤ b` (block indices of the problem).
+#[derive(Debug, Clone, Default)]
+pub(crate) struct BlockMatrix {
+    pub blocks: BTreeMap<(usize, usize), DMatrix<f64>>,
+}
+
+impl BlockMatrix {
+    /// Adds `m` (tangent_a × tangent_b) at (a, b), keeping only a ≤ b.
+    pub fn add(&mut self, a: usize, b: usize, m: &DMatrix<f64>, sign: f64) {
+        if a <= b {
+            let e = self
+                .blocks
+                .entry((a, b))
+                .or_insert_with(|| DMatrix::zeros(m.nrows(), m.ncols()));
+            *e += m * sign;
+        }
+    }
+
+    /// The dense matrix (reduced tangent order).
+    pub fn to_dense(&self, layout: &Layout) -> DMatrix<f64> {
+        let mut d = DMatrix::zeros(layout.nr, layout.nr);
+        for (&(a, b), m) in &self.blocks {
+            let (oa, ob) = (
+                layout.reduced_offset[a].unwrap_or(0),
+                layout.reduced_offset[b].unwrap_or(0),
+            );
+            d.view_mut((oa, ob), (m.nrows(), m.ncols())).copy_from(m);
+            if a != b {
+                d.view_mut((ob, oa), (m.ncols(), m.nrows())).copy_from(&m.transpose());
+            }
+        }
+        d
+    }
+}
+
 /// The block normal equations of one linearisation.
 pub(crate) struct NormalEquations {
-    pub n_rr: DMatrix<f64>,
+    pub n_rr: BlockMatrix,
     pub g_r: DVector<f64>,
     pub elim: Vec<EliminatedBlock>,
 }
@@ -51,9 +87,17 @@ fn damping(d: f64, lambda: f64) -> f64 {
     lambda * d.clamp(1e-6, 1e32)
 }
 
+fn damp_diagonal(m: &mut DMatrix<f64>, lambda: f64) {
+    if lambda > 0.0 {
+        for i in 0..m.nrows() {
+            m[(i, i)] += damping(m[(i, i)], lambda);
+        }
+    }
+}
+
 impl NormalEquations {
     pub fn build(problem: &Problem, layout: &Layout, lin: &Linearization) -> Result<Self, LsqError> {
-        let mut n_rr = DMatrix::zeros(layout.nr, layout.nr);
+        let mut n_rr = BlockMatrix::default();
         let mut g_r = DVector::zeros(layout.nr);
         let mut elim: Vec<EliminatedBlock> = layout
             .elim_blocks
@@ -64,6 +108,14 @@ impl NormalEquations {
                 couplings: BTreeMap::new(),
             })
             .collect();
+        // Every reduced block has a diagonal entry, observed or not, so that
+        // the sparsity pattern is that of the problem's structure.
+        for (i, o) in layout.reduced_offset.iter().enumerate() {
+            if o.is_some() {
+                let t = layout.tangent[i];
+                n_rr.add(i, i, &DMatrix::zeros(t, t), 1.0);
+            }
+        }
         for (ri, rb) in problem.residuals.iter().enumerate() {
             let jac = &lin.jacobians[ri];
             let r = &lin.residuals[ri];
@@ -86,9 +138,8 @@ impl NormalEquations {
                     g += &jt * r;
                     for (kb, b) in rb.blocks.iter().enumerate() {
                         let Some(jb) = &jac[kb] else { continue };
-                        if let Some(ob) = layout.reduced_offset[b.0] {
-                            let mut blk = n_rr.view_mut((oa, ob), (ja.ncols(), jb.ncols()));
-                            blk += &jt * jb;
+                        if layout.reduced_offset[b.0].is_some() {
+                            n_rr.add(a.0, b.0, &(&jt * jb), 1.0);
                         } else if let Some(e) = layout.elim_index[b.0] {
                             let w = elim[e]
                                 .couplings
@@ -106,19 +157,10 @@ impl NormalEquations {
         Ok(NormalEquations { n_rr, g_r, elim })
     }
 
-    fn damped_ee(&self, e: usize, lambda: f64) -> DMatrix<f64> {
-        let mut n = self.elim[e].n_ee.clone();
-        if lambda > 0.0 {
-            for i in 0..n.nrows() {
-                n[(i, i)] += damping(n[(i, i)], lambda);
-            }
-        }
-        n
-    }
-
     /// `N_ee⁻¹` (damped) of eliminated block e, or the error naming it.
     pub fn inverse_ee(&self, e: usize, lambda: f64, layout: &Layout) -> Result<DMatrix<f64>, LsqError> {
-        let n = self.damped_ee(e, lambda);
+        let mut n = self.elim[e].n_ee.clone();
+        damp_diagonal(&mut n, lambda);
         let singular = || LsqError::EliminatedBlockSingular {
             block: BlockId(layout.elim_blocks[e]),
         };
@@ -134,25 +176,15 @@ impl NormalEquations {
         Ok(chol.inverse())
     }
 
-    /// The (damped) reduced system `S`, right-hand side, and the per-block
-    /// `Y = W N_ee⁻¹` used for back-substitution and covariances.
-    #[allow(clippy::type_complexity)]
-    pub fn schur(
-        &self,
-        lambda: f64,
-        layout: &Layout,
-    ) -> Result<
-        (
-            DMatrix<f64>,
-            DVector<f64>,
-            Vec<(DMatrix<f64>, BTreeMap<usize, DMatrix<f64>>)>,
-        ),
-        LsqError,
-    > {
+    /// The (damped) reduced system `S` by blocks, right-hand side, and the
+    /// per-block `Y = W N_ee⁻¹` used for back-substitution and covariances.
+    pub fn schur(&self, lambda: f64, layout: &Layout) -> Result<(BlockMatrix, DVector<f64>, Eliminations), LsqError> {
         let mut s = self.n_rr.clone();
         if lambda > 0.0 {
-            for i in 0..s.nrows() {
-                s[(i, i)] += damping(s[(i, i)], lambda);
+            for (&(a, b), m) in s.blocks.iter_mut() {
+                if a == b {
+                    damp_diagonal(m, lambda);
+                }
             }
         }
         let mut rhs = -self.g_r.clone();
@@ -164,10 +196,8 @@ impl NormalEquations {
                 let oa = layout.reduced_offset[a].unwrap_or(0);
                 let mut r = rhs.rows_mut(oa, ya.nrows());
                 r += ya * &blk.g_e;
-                for (&b, wb) in &blk.couplings {
-                    let ob = layout.reduced_offset[b].unwrap_or(0);
-                    let mut sb = s.view_mut((oa, ob), (ya.nrows(), wb.nrows()));
-                    sb -= ya * wb.transpose();
+                for (&b, wb) in blk.couplings.range(a..) {
+                    s.add(a, b, &(ya * wb.transpose()), -1.0);
                 }
             }
             ys.push((inv, y));
@@ -198,7 +228,8 @@ impl NormalEquations {
         let n = layout.nr + ne;
         let mut m = DMatrix::zeros(n, n);
         let mut g = DVector::zeros(n);
-        m.view_mut((0, 0), (layout.nr, layout.nr)).copy_from(&self.n_rr);
+        m.view_mut((0, 0), (layout.nr, layout.nr))
+            .copy_from(&self.n_rr.to_dense(layout));
         g.rows_mut(0, layout.nr).copy_from(&self.g_r);
         let mut off = layout.nr;
         for blk in &self.elim {
@@ -212,11 +243,7 @@ impl NormalEquations {
             }
             off += k;
         }
-        if lambda > 0.0 {
-            for i in 0..n {
-                m[(i, i)] += damping(m[(i, i)], lambda);
-            }
-        }
+        damp_diagonal(&mut m, lambda);
         (m, -g)
     }
 }

@@ -5,19 +5,40 @@ use crate::covariance::Covariance;
 use crate::linearize::{linearize, Layout, Linearization};
 use crate::normal::NormalEquations;
 use crate::rank::factor;
+use crate::sparse::{self, SparseStructure};
 use crate::{LsqError, Problem};
 use nalgebra::DVector;
 
 /// How the linear system of each iteration is solved.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum LinearSolver {
-    /// Schur complement on the eliminated blocks, dense Cholesky of the
-    /// reduced system.
+    /// Dense Schur when the reduced system has at most
+    /// [`DENSE_LIMIT`] unknowns, sparse Schur above.
     #[default]
+    Auto,
+    /// Schur complement on the eliminated blocks, dense Cholesky of the
+    /// reduced system (with the pivot test of [`rank::factor`](crate::rank)).
     DenseSchur,
+    /// Schur complement, faer's supernodal sparse Cholesky of the reduced
+    /// system; the symbolic analysis is done once.
+    SparseSchur,
     /// The full normal equations by dense Cholesky, no elimination: the
     /// reference every other path is tested against (small problems only).
     DenseNormal,
+}
+
+/// Largest reduced system [`LinearSolver::Auto`] solves densely.
+pub const DENSE_LIMIT: usize = 1000;
+
+impl LinearSolver {
+    /// The concrete solver for a reduced system of `nr` unknowns.
+    pub fn resolve(self, nr: usize) -> LinearSolver {
+        match self {
+            LinearSolver::Auto if nr <= DENSE_LIMIT => LinearSolver::DenseSchur,
+            LinearSolver::Auto => LinearSolver::SparseSchur,
+            s => s,
+        }
+    }
 }
 
 /// How the adjustment iterates. Defaults in brackets.
@@ -35,7 +56,7 @@ pub struct Options {
     /// Initial Levenberg–Marquardt λ [0: a pure Gauss–Newton step, as the
     /// chapter iterates; λ grows only when a step increases the cost].
     pub initial_lambda: f64,
-    /// The linear solver [DenseSchur].
+    /// The linear solver [Auto].
     pub linear_solver: LinearSolver,
     /// Compute the covariance of the unknowns at the solution [true].
     pub compute_covariance: bool,
@@ -48,7 +69,7 @@ impl Default for Options {
             function_tolerance: 1e-12,
             parameter_tolerance: 1e-10,
             initial_lambda: 0.0,
-            linear_solver: LinearSolver::DenseSchur,
+            linear_solver: LinearSolver::Auto,
             compute_covariance: true,
         }
     }
@@ -127,16 +148,60 @@ pub struct Solution {
     pub covariance: Option<Covariance>,
 }
 
+/// The reduced system's factorisation, whichever solver made it.
+pub(crate) enum Factor {
+    Dense(nalgebra::Cholesky<f64, nalgebra::Dyn>),
+    Sparse(faer::sparse::linalg::solvers::Llt<usize, f64>),
+}
+
+impl Factor {
+    pub fn solve(&self, rhs: &DVector<f64>) -> DVector<f64> {
+        match self {
+            Factor::Dense(c) => c.solve(rhs),
+            Factor::Sparse(l) => sparse::solve(l, rhs),
+        }
+    }
+    pub fn inverse(&self, n: usize) -> nalgebra::DMatrix<f64> {
+        match self {
+            Factor::Dense(c) => c.inverse(),
+            Factor::Sparse(l) => sparse::inverse(l, n),
+        }
+    }
+}
+
+/// Factors the reduced system with the dense or the sparse solver; the
+/// sparse structure is analysed on first use and kept in `structure`.
+pub(crate) fn factor_reduced(
+    s: &crate::normal::BlockMatrix,
+    layout: &Layout,
+    solver: LinearSolver,
+    structure: &mut Option<SparseStructure>,
+) -> Result<Factor, LsqError> {
+    match solver {
+        LinearSolver::SparseSchur => {
+            if !structure.as_ref().is_some_and(|st| st.matches(s)) {
+                *structure = Some(SparseStructure::new(s, layout)?);
+            }
+            let st = structure.as_ref().ok_or(LsqError::LinearAlgebra {
+                what: "no sparse structure".into(),
+            })?;
+            Ok(Factor::Sparse(st.factor(s, layout)?))
+        }
+        _ => Ok(Factor::Dense(factor(&s.to_dense(layout), &layout.reduced_params)?)),
+    }
+}
+
 fn solve_step(
     ne: &NormalEquations,
     lambda: f64,
     layout: &Layout,
     solver: LinearSolver,
+    structure: &mut Option<SparseStructure>,
 ) -> Result<(DVector<f64>, Vec<DVector<f64>>), LsqError> {
     match solver {
-        LinearSolver::DenseSchur => {
+        LinearSolver::DenseSchur | LinearSolver::SparseSchur | LinearSolver::Auto => {
             let (s, rhs, ys) = ne.schur(lambda, layout)?;
-            let chol = factor(&s, &layout.reduced_params)?;
+            let chol = factor_reduced(&s, layout, solver, structure)?;
             let dr = chol.solve(&rhs);
             let de = ne.back_substitute(&dr, &ys, layout);
             Ok((dr, de))
@@ -211,6 +276,8 @@ fn apply(
 /// Iterates the problem to convergence (values are updated in place).
 pub fn solve(problem: &mut Problem, options: &Options) -> Result<Solution, LsqError> {
     let layout = Layout::new(problem);
+    let solver = options.linear_solver.resolve(layout.nr);
+    let mut structure: Option<SparseStructure> = None;
     let observations = problem.num_observations();
     let unknowns = problem.num_unknowns();
     let conditions = problem.num_conditions();
@@ -229,7 +296,7 @@ pub fn solve(problem: &mut Problem, options: &Options) -> Result<Solution, LsqEr
     while total_tangent > 0 && it < options.max_iterations {
         it += 1;
         let ne = NormalEquations::build(problem, &layout, &lin)?;
-        let (dr, de) = match solve_step(&ne, lambda, &layout, options.linear_solver) {
+        let (dr, de) = match solve_step(&ne, lambda, &layout, solver, &mut structure) {
             Ok(step) => step,
             // Undamped singularity is a property of the problem: report it.
             Err(e) if lambda == 0.0 => return Err(e),
@@ -308,7 +375,7 @@ pub fn solve(problem: &mut Problem, options: &Options) -> Result<Solution, LsqEr
     };
     let covariance = if options.compute_covariance && total_tangent > 0 {
         let ne = NormalEquations::build(problem, &layout, &lin)?;
-        let mut cov = Covariance::compute(&ne, &layout, lin, options.linear_solver)?;
+        let mut cov = Covariance::compute(&ne, &layout, lin, solver, &mut structure)?;
         cov.bind(problem);
         Some(cov)
     } else {

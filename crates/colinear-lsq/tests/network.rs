@@ -230,3 +230,94 @@ fn monte_carlo_sigma0_and_covariance() {
     // Mahalanobis² ~ χ²(2): mean 2; 6000 correlated draws, allow 5 %.
     assert!((mean_maha - 2.0).abs() < 0.1, "E[eᵀQ⁻¹e] = {mean_maha}");
 }
+
+#[test]
+fn sparse_schur_equals_dense_reference() {
+    let t = truth();
+    let opts = |s| Options {
+        linear_solver: s,
+        ..Options::default()
+    };
+    for lambda in [0.0, 1e-2] {
+        let (mut a, st, pts) = problem(&t, &mut Lcg(11), 1.0);
+        let (mut b, _, _) = problem(&t, &mut Lcg(11), 1.0);
+        let sa = solve(
+            &mut a,
+            &Options {
+                initial_lambda: lambda,
+                ..opts(LinearSolver::SparseSchur)
+            },
+        )
+        .unwrap();
+        let sb = solve(
+            &mut b,
+            &Options {
+                initial_lambda: lambda,
+                ..opts(LinearSolver::DenseNormal)
+            },
+        )
+        .unwrap();
+        for (x, y) in sa.summary.iterations.iter().zip(&sb.summary.iterations) {
+            assert!((x.vtpv - y.vtpv).abs() <= 1e-9 * y.vtpv);
+        }
+        for blk in st.iter().chain(&pts) {
+            for (x, y) in a.values(*blk).iter().zip(b.values(*blk)) {
+                assert!((x - y).abs() < 1e-10 * (1.0 + y.abs()));
+            }
+        }
+        let (fa, fb) = (sa.covariance.unwrap().full(), sb.covariance.unwrap().full());
+        assert!((&fa - &fb).abs().max() < 1e-9 * fb.abs().max());
+    }
+}
+
+#[test]
+fn singular_problem_is_reported_by_every_solver() {
+    // Free the fixed station: the network can translate and rotate.
+    let t = truth();
+    for s in [
+        LinearSolver::DenseSchur,
+        LinearSolver::SparseSchur,
+        LinearSolver::DenseNormal,
+    ] {
+        // All stations free, noise-free observations.
+        let mut p2 = {
+            let mut pr = Problem::new();
+            let st: Vec<BlockId> = t
+                .stations
+                .iter()
+                .map(|s| pr.add_block(s.to_vec(), Manifold::euclidean(3), false))
+                .collect();
+            let pts: Vec<BlockId> = t
+                .points
+                .iter()
+                .map(|q| pr.add_block(q.to_vec(), Manifold::euclidean(2), true))
+                .collect();
+            let info = DMatrix::from_diagonal(&DVector::from_vec(vec![1.0 / SIGMA_RANGE, 1.0 / SIGMA_BEARING]));
+            for (si, s) in t.stations.iter().enumerate() {
+                for (qi, q) in t.points.iter().enumerate() {
+                    let (dx, dy) = (q[0] - s[0], q[1] - s[1]);
+                    let cost = RangeBearing {
+                        range: (dx * dx + dy * dy).sqrt(),
+                        bearing: dy.atan2(dx) - s[2],
+                    };
+                    pr.add_residual(Box::new(cost), vec![st[si], pts[qi]], info.clone());
+                }
+            }
+            pr
+        };
+        let r = solve(
+            &mut p2,
+            &Options {
+                linear_solver: s,
+                ..Options::default()
+            },
+        );
+        match r {
+            Err(colinear_lsq::LsqError::RankDeficient { directions }) => {
+                assert!(!directions.is_empty(), "{s:?}: defect not named");
+            }
+            Err(e) => panic!("{s:?}: {e}"),
+            Ok(_) => panic!("{s:?}: a singular problem was solved"),
+        }
+    }
+}

@@ -107,6 +107,20 @@ fn schur_and_dense_reference_agree_on_a_block() {
     for (x, y) in a.observations.iter().zip(&b.observations) {
         assert!((x.redundancy[0] - y.redundancy[0]).abs() < 1e-9);
     }
+    let mut sparse = settings();
+    sparse.options = Options {
+        linear_solver: LinearSolver::SparseSchur,
+        ..Options::default()
+    };
+    let c = adjust(&s.block, &sparse).unwrap();
+    assert!((c.summary.sigma0.unwrap() - b.summary.sigma0.unwrap()).abs() < 1e-10);
+    for (x, y) in c.photos.iter().zip(&b.photos) {
+        assert!((x.centre_in_object - y.centre_in_object).norm() < 1e-8);
+        assert!((&x.covariance - &y.covariance).abs().max() < 1e-9 * y.covariance.abs().max());
+    }
+    for (x, y) in c.points.iter().zip(&b.points) {
+        assert!((&x.covariance - &y.covariance).abs().max() < 1e-9 * y.covariance.abs().max().max(1e-12));
+    }
 }
 
 /// Monte-Carlo on a small aerial block: E[σ0²] ≈ 1, and the reported

@@ -1,0 +1,126 @@
+//! The reduced system by faer's supernodal sparse Cholesky. The pattern of
+//! `S` depends only on which photos and cameras share points, so the
+//! symbolic analysis (AMD ordering, elimination tree, supernodes) is done
+//! once per problem and reused by every iteration's numeric factorisation.
+
+use crate::linearize::Layout;
+use crate::normal::BlockMatrix;
+use crate::LsqError;
+use faer::linalg::solvers::Solve;
+use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
+use faer::sparse::{Argsort, Pair, SparseColMat, SymbolicSparseColMat};
+use faer::{Mat, Side};
+use nalgebra::{DMatrix, DVector};
+
+/// The symbolic structure of `S` (lower triangle) and its analysis.
+pub(crate) struct SparseStructure {
+    keys: Vec<(usize, usize)>,
+    symbolic: SymbolicSparseColMat<usize>,
+    argsort: Argsort<usize>,
+    llt: SymbolicLlt<usize>,
+    /// Per reduced tangent index: (block, component), for error reports.
+    params: Vec<(usize, usize)>,
+}
+
+/// Visits the lower-triangle entries of `s` in a fixed order:
+/// `f(row, col, value)`.
+fn lower_entries(s: &BlockMatrix, layout: &Layout, mut f: impl FnMut(usize, usize, f64)) {
+    for (&(a, b), m) in &s.blocks {
+        let (oa, ob) = (
+            layout.reduced_offset[a].unwrap_or(0),
+            layout.reduced_offset[b].unwrap_or(0),
+        );
+        for j in 0..m.ncols() {
+            for i in 0..m.nrows() {
+                if a == b {
+                    if i >= j {
+                        f(oa + i, oa + j, m[(i, j)]);
+                    }
+                } else {
+                    // (oa + i, ob + j) is above the diagonal: its mirror.
+                    f(ob + j, oa + i, m[(i, j)]);
+                }
+            }
+        }
+    }
+}
+
+impl SparseStructure {
+    pub fn new(s: &BlockMatrix, layout: &Layout) -> Result<Self, LsqError> {
+        let mut idx = Vec::new();
+        lower_entries(s, layout, |r, c, _| idx.push(Pair::new(r, c)));
+        let n = layout.nr;
+        let (symbolic, argsort) =
+            SymbolicSparseColMat::try_new_from_indices(n, n, &idx).map_err(|e| LsqError::LinearAlgebra {
+                what: format!("sparse pattern: {e:?}"),
+            })?;
+        let llt = SymbolicLlt::try_new(symbolic.as_ref(), Side::Lower).map_err(|e| LsqError::LinearAlgebra {
+            what: format!("symbolic Cholesky: {e:?}"),
+        })?;
+        Ok(SparseStructure {
+            keys: s.blocks.keys().copied().collect(),
+            symbolic,
+            argsort,
+            llt,
+            params: layout.reduced_params.clone(),
+        })
+    }
+
+    /// Same block pattern as the one analysed?
+    pub fn matches(&self, s: &BlockMatrix) -> bool {
+        self.keys.len() == s.blocks.len() && self.keys.iter().zip(s.blocks.keys()).all(|(a, b)| a == b)
+    }
+
+    /// Numeric factorisation of `s`.
+    pub fn factor(&self, s: &BlockMatrix, layout: &Layout) -> Result<Llt<usize, f64>, LsqError> {
+        let mut vals = Vec::with_capacity(self.argsort_len_hint());
+        lower_entries(s, layout, |_, _, v| vals.push(v));
+        let mat = SparseColMat::new_from_argsort(self.symbolic.clone(), &self.argsort, &vals).map_err(|e| {
+            LsqError::LinearAlgebra {
+                what: format!("sparse values: {e:?}"),
+            }
+        })?;
+        Llt::try_new_with_symbolic(self.llt.clone(), mat.as_ref(), Side::Lower).map_err(|_| {
+            // Name the defect with the dense analysis where that is affordable.
+            let directions = if layout.nr <= 4000 {
+                match crate::rank::factor(&s.to_dense(layout), &self.params) {
+                    Err(LsqError::RankDeficient { directions }) => directions,
+                    _ => Vec::new(),
+                }
+            } else {
+                Vec::new()
+            };
+            LsqError::RankDeficient { directions }
+        })
+    }
+
+    fn argsort_len_hint(&self) -> usize {
+        self.symbolic.compute_nnz()
+    }
+}
+
+/// Solves `L Lᵀ x = rhs`.
+pub(crate) fn solve(llt: &Llt<usize, f64>, rhs: &DVector<f64>) -> DVector<f64> {
+    let mut b = Mat::<f64>::from_fn(rhs.len(), 1, |i, _| rhs[i]);
+    llt.solve_in_place(b.as_mut());
+    DVector::from_fn(rhs.len(), |i, _| b[(i, 0)])
+}
+
+/// `S⁻¹` by solves with the identity, in column chunks.
+pub(crate) fn inverse(llt: &Llt<usize, f64>, n: usize) -> DMatrix<f64> {
+    let mut out = DMatrix::zeros(n, n);
+    let chunk = 256;
+    let mut start = 0;
+    while start < n {
+        let k = chunk.min(n - start);
+        let mut b = Mat::<f64>::from_fn(n, k, |i, j| if i == start + j { 1.0 } else { 0.0 });
+        llt.solve_in_place(b.as_mut());
+        for j in 0..k {
+            for i in 0..n {
+                out[(i, start + j)] = b[(i, j)];
+            }
+        }
+        start += k;
+    }
+    out
+}
