@@ -17,6 +17,7 @@ pub struct AdjustArgs {
     pub max_iterations: usize,
     pub solver: Solver,
     pub show_config: bool,
+    pub full_covariance: bool,
 }
 
 fn settings(project: &Project, args: &AdjustArgs) -> AdjustmentSettings {
@@ -33,6 +34,7 @@ fn settings(project: &Project, args: &AdjustArgs) -> AdjustmentSettings {
             },
             ..Options::default()
         },
+        full_covariance: args.full_covariance,
         ..AdjustmentSettings::default()
     }
 }

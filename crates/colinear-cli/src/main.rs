@@ -67,6 +67,10 @@ enum Command {
         /// Print the effective configuration and exit.
         #[arg(long)]
         show_config: bool,
+        /// Add the full covariance matrix of all unknowns to the results
+        /// (small blocks: it has u² entries).
+        #[arg(long)]
+        full_covariance: bool,
     },
     /// The verdict before solving: counts of equations and unknowns, and
     /// structural defects.
@@ -126,6 +130,7 @@ fn main() -> ExitCode {
             max_iterations,
             solver,
             show_config,
+            full_covariance,
         } => adjust::adjust(adjust::AdjustArgs {
             project,
             output,
@@ -134,6 +139,7 @@ fn main() -> ExitCode {
             max_iterations,
             solver,
             show_config,
+            full_covariance,
         }),
     };
     match result {

@@ -232,3 +232,28 @@ fn empty_project_is_not_solvable_not_a_panic() {
     assert!(!String::from_utf8_lossy(&out.stderr).contains("panicked"));
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+#[test]
+fn full_covariance_on_request() {
+    let d = copy_example("fullcov");
+    let out = colinear()
+        .args(["adjust", "--quiet", "--full-covariance"])
+        .arg(d.join("project.toml"))
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("project.results.json")).unwrap()).unwrap();
+    let names = v["covariance"]["parameters"].as_array().unwrap();
+    let m = v["covariance"]["matrix"].as_array().unwrap();
+    assert_eq!(names.len() as i64, v["unknowns"].as_i64().unwrap());
+    assert_eq!(m.len(), names.len());
+    assert_eq!(names[0], "photo 101 X0");
+    // The diagonal agrees with the per-photo standard deviation.
+    let sd = v["photos"]["101"]["std"]["X0"].as_f64().unwrap();
+    assert!((m[0][0].as_f64().unwrap().sqrt() - sd).abs() < 1e-12 * sd.max(1.0));
+    let corr = v["photos"]["101"]["correlation"].as_array().unwrap();
+    assert_eq!(corr.len(), 6);
+    assert!((corr[2][2].as_f64().unwrap() - 1.0).abs() < 1e-12);
+    std::fs::remove_dir_all(&d).unwrap();
+}

@@ -20,6 +20,14 @@ fn num(v: f64) -> Value {
     }
 }
 
+fn matrix(m: &nalgebra::DMatrix<f64>) -> Value {
+    Value::Array(
+        (0..m.nrows())
+            .map(|i| Value::Array((0..m.ncols()).map(|j| num(m[(i, j)])).collect()))
+            .collect(),
+    )
+}
+
 /// The verdict and findings as JSON.
 pub fn check_json(report: &CheckReport) -> Value {
     let findings: Vec<Value> = report
@@ -124,6 +132,7 @@ pub fn results_json(project: &Project, a: &Adjustment) -> Value {
             s.insert((*n).into(), num(conv(i, std[i])));
         }
         m.insert("std".into(), Value::Object(s));
+        m.insert("correlation".into(), matrix(&p.correlation()));
         photos.insert(p.id.to_string(), Value::Object(m));
     }
     out.insert("photos".into(), Value::Object(photos));
@@ -191,5 +200,11 @@ pub fn results_json(project: &Project, a: &Adjustment) -> Value {
         })
         .collect();
     out.insert("observations".into(), Value::Array(obs));
+    if let Some((names, c)) = &a.full_covariance {
+        out.insert(
+            "covariance".into(),
+            json!({"parameters": names, "unit": "internal", "matrix": matrix(c)}),
+        );
+    }
     Value::Object(out)
 }

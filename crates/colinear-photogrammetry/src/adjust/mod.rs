@@ -15,7 +15,7 @@ pub mod intersect;
 mod result;
 
 pub use check::{check, CheckReport, Finding, Severity};
-pub use result::{Adjustment, CameraResult, Chi2Test, ObservationResult, PhotoResult, PointResult};
+pub use result::{correlation, Adjustment, CameraResult, Chi2Test, ObservationResult, PhotoResult, PointResult};
 
 use crate::{
     CameraId, ImageBlock, ObservationPrecision, OrientationState, PhotoId, PointId, PointRole, Treatment,
@@ -43,6 +43,9 @@ pub struct AdjustmentSettings {
     pub snooping_alpha: f64,
     /// Significance level of the two-sided global χ² test of sigma0 [0.05].
     pub test_alpha: f64,
+    /// Also return the full covariance matrix of all unknowns [false]
+    /// (n² memory: small blocks only).
+    pub full_covariance: bool,
 }
 
 impl Default for AdjustmentSettings {
@@ -53,6 +56,7 @@ impl Default for AdjustmentSettings {
             options: Options::default(),
             snooping_alpha: 0.001,
             test_alpha: 0.05,
+            full_covariance: false,
         }
     }
 }

@@ -29,6 +29,23 @@ impl PhotoResult {
             .map(|i| self.covariance[(i, i)].max(0.0).sqrt())
             .collect()
     }
+
+    /// Correlation matrix of `[X0, Y0, Z0, rotation…]` (0 for fixed components).
+    pub fn correlation(&self) -> DMatrix<f64> {
+        correlation(&self.covariance)
+    }
+}
+
+/// Correlations of a covariance matrix; 0 where a variance is 0 (fixed).
+pub fn correlation(c: &DMatrix<f64>) -> DMatrix<f64> {
+    DMatrix::from_fn(c.nrows(), c.ncols(), |i, j| {
+        let d = (c[(i, i)] * c[(j, j)]).sqrt();
+        if d > 0.0 {
+            c[(i, j)] / d
+        } else {
+            0.0
+        }
+    })
 }
 
 /// An adjusted camera.
@@ -125,6 +142,10 @@ pub struct Adjustment {
     pub check_rmse: Option<Vector3>,
     /// Local origin used internally.
     pub origin: Vector3,
+    /// With `full_covariance`: the names of all unknowns (tangent order)
+    /// and their covariance matrix (σ0²·Qxx, internal units: radians,
+    /// object units, photo units).
+    pub full_covariance: Option<(Vec<String>, DMatrix<f64>)>,
     covariance: Option<Covariance>,
     photo_blocks: Vec<Option<BlockId>>,
     camera_blocks: Vec<Option<BlockId>>,
@@ -278,7 +299,19 @@ pub(crate) fn assemble(
             passed: summary.vtpv >= lower && summary.vtpv <= upper,
         }
     });
+    let full_covariance = match (&cov, settings.full_covariance) {
+        (Some(c), true) => {
+            let names = c
+                .parameters()
+                .iter()
+                .map(|&(b, t)| super::parameter_name(block, built, BlockId(b), t, settings.rotation))
+                .collect();
+            Some((names, c.full() * scale))
+        }
+        _ => None,
+    };
     Adjustment {
+        full_covariance,
         check,
         summary,
         rotation: settings.rotation,
