@@ -5,7 +5,7 @@ use colinear_formats::results::{check_json, results_json};
 use colinear_formats::{read_project, write_atomic, Project};
 use colinear_lsq::{LinearSolver, Options, Verdict};
 use colinear_photogrammetry::adjust::{
-    adjust as run_adjustment, check as run_check, AdjustError, AdjustmentSettings, Severity,
+    adjust as run_adjustment, check_with_rank, AdjustError, AdjustmentSettings, Severity,
 };
 use std::path::PathBuf;
 
@@ -60,7 +60,12 @@ fn first_error(report: &colinear_photogrammetry::adjust::CheckReport) -> String 
 
 pub fn check(path: PathBuf, json: bool) -> Result<(), Failure> {
     let project = read_project(&path).map_err(Failure::input)?;
-    let report = run_check(&project.block, project.settings.rotation);
+    let st = AdjustmentSettings {
+        rotation: project.settings.rotation,
+        photo_sigma: project.settings.photo_sigma,
+        ..AdjustmentSettings::default()
+    };
+    let report = check_with_rank(&project.block, &st).map_err(Failure::input)?;
     if json {
         println!(
             "{}",

@@ -1,5 +1,5 @@
 //! CSV list of image observations: a header naming `photo`, `point`, `x`,
-//! `y` and optionally `sigma` (any case, any order, extra columns ignored),
+//! `y` and optionally `sigma` or `sxx, sxy, syy` (a 2×2 covariance; any case, any order, extra columns ignored),
 //! then one measured photo point a line (photo units, y up).
 
 use crate::{FormatError, Location};
@@ -19,6 +19,8 @@ pub struct ObservationRow {
     pub xy: Vector2<f64>,
     /// Its sigma, if given.
     pub sigma: Option<f64>,
+    /// Its covariance `[sxx, sxy, syy]`, if given (columns sxx, sxy, syy).
+    pub cov: Option<[f64; 3]>,
 }
 
 /// Reads an observation list; every bad row is an error with its line.
@@ -104,12 +106,19 @@ pub fn parse_observations_csv(text: &str, path: &Path) -> Result<Vec<Observation
                 Some(s)
             }
         };
+        let cov = match (col("sxx"), col("sxy"), col("syy")) {
+            (Some(a), Some(b), Some(c)) if record.get(a).is_some_and(|v| !v.is_empty()) => {
+                Some([num(a, "sxx")?, num(b, "sxy")?, num(c, "syy")?])
+            }
+            _ => None,
+        };
         rows.push(ObservationRow {
             line,
             photo,
             point,
             xy,
             sigma,
+            cov,
         });
     }
     Ok(rows)

@@ -133,6 +133,7 @@ struct RawObservation {
     x: f64,
     y: f64,
     sigma: Option<f64>,
+    cov: Option<Vec<f64>>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -447,7 +448,12 @@ pub fn parse_project(text: &str, path: &Path) -> Result<Project, FormatError> {
             entry: "observation",
             id: &id,
         };
-        add_observation(&mut block, &e, photo, point, Vector2::new(o.x, o.y), o.sigma)?;
+        let cov = match &o.cov {
+            None => None,
+            Some(c) if c.len() == 3 => Some([c[0], c[1], c[2]]),
+            Some(_) => return Err(e.invalid("cov", "must be three numbers [sxx, sxy, syy]")),
+        };
+        add_observation(&mut block, &e, photo, point, Vector2::new(o.x, o.y), o.sigma, cov)?;
     }
     if let Some(file) = &header.observations {
         let csv_path = dir.join(file);
@@ -461,7 +467,7 @@ pub fn parse_project(text: &str, path: &Path) -> Result<Project, FormatError> {
                 entry: "observation",
                 id: &id,
             };
-            add_observation(&mut block, &e, row.photo, row.point, row.xy, row.sigma)?;
+            add_observation(&mut block, &e, row.photo, row.point, row.xy, row.sigma, row.cov)?;
         }
     }
     Ok(Project {
@@ -471,6 +477,7 @@ pub fn parse_project(text: &str, path: &Path) -> Result<Project, FormatError> {
     })
 }
 
+#[allow(clippy::too_many_arguments)]
 fn add_observation(
     block: &mut ImageBlock,
     e: &Entry<'_>,
@@ -478,13 +485,25 @@ fn add_observation(
     point: String,
     xy: Vector2<f64>,
     sigma: Option<f64>,
+    cov: Option<[f64; 3]>,
 ) -> Result<(), FormatError> {
     if !(xy.x.is_finite() && xy.y.is_finite()) {
         return Err(e.invalid("x, y", "must be finite"));
     }
-    let precision = match sigma {
-        None => ObservationPrecision::Default,
-        Some(s) => ObservationPrecision::Sigma(e.positive("sigma", s)?),
+    let precision = match (sigma, cov) {
+        (Some(_), Some(_)) => return Err(e.invalid("sigma", "and cov are both given; give one")),
+        (None, None) => ObservationPrecision::Default,
+        (Some(s), None) => ObservationPrecision::Sigma(e.positive("sigma", s)?),
+        (None, Some([sxx, sxy, syy])) => {
+            let ok = [sxx, sxy, syy].iter().all(|v| v.is_finite()) && sxx > 0.0 && syy > 0.0 && sxx * syy > sxy * sxy;
+            if !ok {
+                return Err(e.invalid(
+                    "cov",
+                    format!("[{sxx}, {sxy}, {syy}] is not a positive definite covariance"),
+                ));
+            }
+            ObservationPrecision::Covariance(nalgebra::Matrix2::new(sxx, sxy, sxy, syy))
+        }
     };
     block
         .add_observation(ImageObservation {

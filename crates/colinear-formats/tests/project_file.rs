@@ -210,3 +210,49 @@ fn atomic_write_replaces_whole_files_only() {
     assert!(leftovers.is_empty());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn observations_inline_and_with_covariance() {
+    let text = format!(
+        "{GOOD}\n[[observation]]\nphoto = 101\npoint = \"A\"\nx = 1.0\ny = 2.0\ncov = [0.0001, 0.00002, 0.0002]\n\n[[observation]]\nphoto = 101\npoint = \"A\"\nx = 1.0\ny = 2.0\n"
+    );
+    // The second one measures the same point twice in the same photo.
+    let e = err(&text);
+    assert!(e.to_string().contains("measured twice"), "{e}");
+    let bad_cov = format!(
+        "{GOOD}\n[[observation]]\nphoto = 101\npoint = \"A\"\nx = 1.0\ny = 2.0\ncov = [0.0001, 0.001, 0.0002]\n"
+    );
+    assert!(err(&bad_cov).to_string().contains("not a positive definite covariance"));
+    let ok = format!(
+        "{GOOD}\n[[observation]]\nphoto = 101\npoint = \"A\"\nx = 1.0\ny = 2.0\ncov = [0.0001, 0.00002, 0.0002]\n"
+    );
+    let p = parse_project(&ok, toml_path()).unwrap();
+    assert!(matches!(
+        p.block.observations()[0].precision,
+        colinear_photogrammetry::ObservationPrecision::Covariance(_)
+    ));
+}
+
+#[test]
+fn camera_and_photo_adjustment_fields() {
+    let text = GOOD
+        .replace("c = 152.916", "c = 152.916\nestimate = [\"x0\", \"y0\"]\nsigma = { c = 0.01 }")
+        .replace("kappa = 100.0 }", "kappa = 100.0 }\ngnss = { X0 = 1.0, Y0 = 2.0, Z0 = 1500.0, sigma = [0.05, 0.05, 0.1] }\nimu = { omega = 0.0, phi = 0.0, kappa = 100.0, sigma = [0.01, 0.01, 0.02] }\nfixed = [\"Z0\"]");
+    let p = parse_project(&text, toml_path()).unwrap();
+    use colinear_photogrammetry::Treatment;
+    let cam = &p.block.cameras()[0];
+    assert_eq!(cam.treatment[0], Treatment::Observed { sigma: 0.01 });
+    assert_eq!(cam.treatment[1], Treatment::Free);
+    let ph = &p.block.photos()[0];
+    assert_eq!(ph.fixed, vec!["Z0".to_string()]);
+    let prior = ph.prior.unwrap();
+    assert!((prior.angles.unwrap().1[2] - AngleUnit::Gon.to_rad(0.02)).abs() < 1e-15);
+    assert_eq!(prior.centre.unwrap().1.z, 0.1);
+    let bad = GOOD.replace(
+        "kappa = 100.0 }",
+        "kappa = 100.0 }\ngnss = { X0 = 1.0, Y0 = 2.0, Z0 = 1500.0, sigma = [0.05, 0.1] }",
+    );
+    assert!(err(&bad).to_string().contains("gnss.sigma"));
+    let bad = GOOD.replace("kappa = 100.0 }", "kappa = 100.0 }\nfixed = [\"Q0\"]");
+    assert!(err(&bad).to_string().contains("fixed"));
+}

@@ -383,3 +383,14 @@ pub fn solve(problem: &mut Problem, options: &Options) -> Result<Solution, LsqEr
     };
     Ok(Solution { summary, covariance })
 }
+
+/// Linearises the problem at its current values and factors the normal
+/// equations, without iterating: `Err(RankDeficient)` names the directions
+/// the observations cannot determine, before any solving.
+pub fn check_rank(problem: &Problem, solver: LinearSolver) -> Result<(), LsqError> {
+    let layout = Layout::new(problem);
+    let lin = linearize(problem, &layout, true)?;
+    let ne = NormalEquations::build(problem, &layout, &lin)?;
+    let mut structure = None;
+    solve_step(&ne, 0.0, &layout, solver.resolve(layout.nr), &mut structure).map(|_| ())
+}

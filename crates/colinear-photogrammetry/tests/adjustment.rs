@@ -355,3 +355,41 @@ fn no_datum_is_not_solvable() {
     assert!(r.findings.contains(&Finding::NoDatum));
     assert!(matches!(adjust(&b, &settings()), Err(AdjustError::NotSolvable(_))));
 }
+
+/// GNSS-supported block without ground control: the priors give the datum,
+/// each adds 3 equations, and the centres come out near their priors.
+#[test]
+fn gnss_priors_replace_ground_control() {
+    use colinear_photogrammetry::{ImageBlock, OrientationPrior};
+    let s = aerial(&AerialConfig::default(), 9);
+    let mut b = ImageBlock::new();
+    for c in s.block.cameras() {
+        b.add_camera(c.clone()).unwrap();
+    }
+    let sig = Vector3::new(0.05, 0.05, 0.1);
+    for (p, t) in s.block.photos().iter().zip(&s.truth.photos) {
+        let mut p = p.clone();
+        p.prior = Some(OrientationPrior {
+            centre: Some((t.centre_in_object, sig)),
+            angles: None,
+        });
+        b.add_photo(p).unwrap();
+    }
+    for p in s.block.points() {
+        let mut p = p.clone();
+        p.role = PointRole::Tie;
+        p.point_in_object = None;
+        p.sigma = None;
+        b.add_point(p).unwrap();
+    }
+    for o in s.block.observations() {
+        b.add_observation(o.clone()).unwrap();
+    }
+    let r = check(&b, RotationKind::Opk);
+    assert_eq!(r.equations, 2 * b.observations().len() + 3 * b.photos().len());
+    let a = adjust(&b, &settings()).unwrap();
+    for (p, t) in a.photos.iter().zip(&s.truth.photos) {
+        let e = p.centre_in_object - t.centre_in_object;
+        assert!(e.norm() < 0.5, "photo {}: {e}", p.id);
+    }
+}

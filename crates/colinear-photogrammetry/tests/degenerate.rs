@@ -124,3 +124,17 @@ fn resection_rejects_collinear_control() {
     let defects = rank_defects(adjust(&b, &AdjustmentSettings::default()));
     assert!(defects.iter().any(|(_, why)| why.contains("photo 12")), "{defects:?}");
 }
+
+#[test]
+fn check_with_rank_reports_coplanar_control_before_solving() {
+    use colinear_photogrammetry::adjust::check_with_rank;
+    let b = single_photo(&grid(|_| 0.0), &[0, 1, 2]);
+    let r = check_with_rank(&b, &AdjustmentSettings::default()).unwrap();
+    assert_eq!(r.verdict, colinear_lsq::Verdict::NotSolvable);
+    assert!(r
+        .findings
+        .iter()
+        .any(|f| matches!(f, Finding::RankDefect { explanation, .. } if explanation.contains("interior orientation"))));
+    // By counts alone it looked solvable: 18 equations, 9 unknowns.
+    assert_eq!((r.equations, r.unknowns), (18, 9));
+}

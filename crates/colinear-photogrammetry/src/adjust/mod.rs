@@ -15,6 +15,7 @@ pub mod intersect;
 mod result;
 
 pub use check::{check, CheckReport, Finding, Severity};
+
 pub use result::{correlation, Adjustment, CameraResult, Chi2Test, ObservationResult, PhotoResult, PointResult};
 
 use crate::{
@@ -505,6 +506,76 @@ fn explain(block: &ImageBlock, built: &Built, dir: &NullDirection, kind: Rotatio
     }
 }
 
+/// The full verdict before solving: [`check`]'s counts and structure and,
+/// when those pass, the rank of the normal equations at the approximate
+/// values (one linearisation and factorisation, no iteration).
+pub fn check_with_rank(block: &ImageBlock, settings: &AdjustmentSettings) -> Result<CheckReport, AdjustError> {
+    let mut report = check(block, settings.rotation);
+    if report.findings.iter().any(|f| f.severity() == Severity::Error) {
+        return Ok(report);
+    }
+    let built = build(block, settings)?;
+    match colinear_lsq::check_rank(&built.problem, settings.options.linear_solver) {
+        Ok(()) => {}
+        Err(e) => {
+            if let Some(f) = rank_findings(block, &built, &e, settings.rotation) {
+                report.findings.extend(f);
+                report.settle();
+            } else {
+                return Err(map_engine_error(block, &built, e));
+            }
+        }
+    }
+    Ok(report)
+}
+
+/// The findings of a rank-defect error, or None for other errors.
+fn rank_findings(block: &ImageBlock, built: &Built, e: &LsqError, kind: RotationKind) -> Option<Vec<Finding>> {
+    match e {
+        LsqError::RankDeficient { directions } => {
+            Some(directions.iter().map(|d| explain(block, built, d, kind)).collect())
+        }
+        LsqError::EliminatedBlockSingular { block: b } => {
+            let Owner::Point(i) = built.owners[b.0] else {
+                return Some(Vec::new());
+            };
+            let id = &block.points()[i].id;
+            Some(vec![Finding::RankDefect {
+                parameters: vec![format!("point {id}")],
+                explanation: format!("point {id} undetermined: its rays are (nearly) parallel"),
+            }])
+        }
+        _ => None,
+    }
+}
+
+/// An engine error in photogrammetric terms.
+fn map_engine_error(block: &ImageBlock, built: &Built, e: LsqError) -> AdjustError {
+    match e {
+        LsqError::Evaluation { residual, source } => {
+            let (photo, point) = match built.residual_owners[residual.0] {
+                ResidualOwner::Observation(o) => {
+                    let o = &block.observations()[o];
+                    (Some(o.photo.clone()), Some(o.point.clone()))
+                }
+                _ => (None, None),
+            };
+            match source.downcast::<GeometryError>() {
+                Ok(g) => AdjustError::Geometry {
+                    photo,
+                    point,
+                    source: *g,
+                },
+                Err(other) => AdjustError::Engine(LsqError::Evaluation {
+                    residual,
+                    source: other,
+                }),
+            }
+        }
+        e => AdjustError::Engine(e),
+    }
+}
+
 /// Checks, builds and solves the block; see the module docs.
 pub fn adjust(block: &ImageBlock, settings: &AdjustmentSettings) -> Result<Adjustment, AdjustError> {
     let mut report = check(block, settings.rotation);
@@ -516,47 +587,14 @@ pub fn adjust(block: &ImageBlock, settings: &AdjustmentSettings) -> Result<Adjus
     debug_assert_eq!(built.problem.num_unknowns(), report.unknowns);
     let solution = match solve(&mut built.problem, &settings.options) {
         Ok(s) => s,
-        Err(LsqError::RankDeficient { directions }) => {
-            for d in &directions {
-                report.findings.push(explain(block, &built, d, settings.rotation));
+        Err(e) => {
+            if let Some(f) = rank_findings(block, &built, &e, settings.rotation) {
+                report.findings.extend(f);
+                report.settle();
+                return Err(AdjustError::NotSolvable(Box::new(report)));
             }
-            report.settle();
-            return Err(AdjustError::NotSolvable(Box::new(report)));
+            return Err(map_engine_error(block, &built, e));
         }
-        Err(LsqError::EliminatedBlockSingular { block: b }) => {
-            if let Owner::Point(i) = built.owners[b.0] {
-                report.findings.push(Finding::RankDefect {
-                    parameters: vec![format!("point {}", block.points()[i].id)],
-                    explanation: format!(
-                        "point {} undetermined: its rays are (nearly) parallel",
-                        block.points()[i].id
-                    ),
-                });
-            }
-            report.settle();
-            return Err(AdjustError::NotSolvable(Box::new(report)));
-        }
-        Err(LsqError::Evaluation { residual, source }) => {
-            let (photo, point) = match built.residual_owners[residual.0] {
-                ResidualOwner::Observation(o) => {
-                    let o = &block.observations()[o];
-                    (Some(o.photo.clone()), Some(o.point.clone()))
-                }
-                _ => (None, None),
-            };
-            return match source.downcast::<GeometryError>() {
-                Ok(g) => Err(AdjustError::Geometry {
-                    photo,
-                    point,
-                    source: *g,
-                }),
-                Err(other) => Err(AdjustError::Engine(LsqError::Evaluation {
-                    residual,
-                    source: other,
-                })),
-            };
-        }
-        Err(e) => return Err(AdjustError::Engine(e)),
     };
     Ok(result::assemble(block, settings, &built, report, solution))
 }
