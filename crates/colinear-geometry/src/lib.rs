@@ -16,6 +16,7 @@ pub mod angle;
 pub mod collinearity;
 pub mod distortion;
 pub mod error;
+pub mod estimate;
 pub mod interior;
 pub mod numdiff;
 pub mod rotation;

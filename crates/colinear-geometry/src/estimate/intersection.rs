@@ -1,0 +1,140 @@
+//! Intersection of photo rays: the chapter's closed form for two photos
+//! and the linear least-squares point nearest to n rays.
+
+use crate::{photo_ray, InteriorOrientation, Matrix3, Vector2, Vector3};
+
+/// Why an estimator has no answer.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum EstimateError {
+    /// Too few observations for the method (`needed` at least).
+    #[error("too few points: {got}, the method needs {needed}")]
+    TooFewPoints {
+        /// Given.
+        got: usize,
+        /// Needed.
+        needed: usize,
+    },
+    /// The rays are (nearly) parallel: no intersection.
+    #[error("rays (nearly) parallel")]
+    RaysParallel,
+    /// The solution lies behind a photo.
+    #[error("solution behind photo {index}")]
+    BehindPhoto {
+        /// Which ray or photo (input order).
+        index: usize,
+    },
+    /// The points are in a configuration the method cannot use (coplanar
+    /// for the DLT, collinear for the homography).
+    #[error("degenerate configuration: {0}")]
+    Degenerate(&'static str),
+}
+
+/// One measured photo point of an oriented photo.
+#[derive(Debug, Clone, Copy)]
+pub struct RayObservation<'a> {
+    /// Interior orientation of the photo.
+    pub io: &'a InteriorOrientation,
+    /// R (photo → object).
+    pub cam_to_object: &'a Matrix3,
+    /// Projection centre.
+    pub centre: Vector3,
+    /// Measured photo coordinates.
+    pub xy: Vector2<f64>,
+}
+
+/// `(Kx, Ky)`: the ratios `(r11 x' + r12 y' − r13 c) / (r31 x' + r32 y' − r33 c)`
+/// and `(r21 x' + …) / (…)` of the object-from-photo equations.
+fn ratios(o: &RayObservation<'_>) -> Option<(f64, f64)> {
+    let red = o.io.reduced_ideal_from_photo(&o.xy);
+    let d = o.cam_to_object * Vector3::new(red.x, red.y, -o.io.c);
+    (d.z.abs() > 1e-12 * d.norm()).then(|| (d.x / d.z, d.y / d.z))
+}
+
+/// The chapter's first approximation from two photos (§ space intersection):
+///
+/// ```text
+/// Z = (X02 − Z02 Kx2 + Z01 Kx1 − X01) / (Kx1 − Kx2)
+/// X = X01 + (Z − Z01) Kx1,     Y = mean of Y0i + (Z − Z0i) Kyi
+/// ```
+///
+/// The formula needs a base along X (`Kx1 ≠ Kx2`); where the base runs
+/// along Y the same formula with X and Y exchanged is used (the larger of
+/// |Kx1 − Kx2| and |Ky1 − Ky2| decides).
+pub fn intersect_two_rays(a: &RayObservation<'_>, b: &RayObservation<'_>) -> Result<Vector3, EstimateError> {
+    let (kx1, ky1) = ratios(a).ok_or(EstimateError::RaysParallel)?;
+    let (kx2, ky2) = ratios(b).ok_or(EstimateError::RaysParallel)?;
+    let (c1, c2) = (a.centre, b.centre);
+    let (dx, dy) = (kx1 - kx2, ky1 - ky2);
+    let scale = 1.0 + kx1.abs().max(kx2.abs()).max(ky1.abs()).max(ky2.abs());
+    if dx.abs().max(dy.abs()) < 1e-9 * scale {
+        return Err(EstimateError::RaysParallel);
+    }
+    let p = if dx.abs() >= dy.abs() {
+        let z = (c2.x - c2.z * kx2 + c1.z * kx1 - c1.x) / dx;
+        let x = c1.x + (z - c1.z) * kx1;
+        let y = 0.5 * ((c1.y + (z - c1.z) * ky1) + (c2.y + (z - c2.z) * ky2));
+        Vector3::new(x, y, z)
+    } else {
+        let z = (c2.y - c2.z * ky2 + c1.z * ky1 - c1.y) / dy;
+        let y = c1.y + (z - c1.z) * ky1;
+        let x = 0.5 * ((c1.x + (z - c1.z) * kx1) + (c2.x + (z - c2.z) * kx2));
+        Vector3::new(x, y, z)
+    };
+    check_in_front(&p, &[*a, *b])?;
+    Ok(p)
+}
+
+fn check_in_front(p: &Vector3, rays: &[RayObservation<'_>]) -> Result<(), EstimateError> {
+    for (i, r) in rays.iter().enumerate() {
+        let ray = photo_ray(r.io, r.cam_to_object, &r.centre, &r.xy);
+        if (p - ray.origin).dot(&ray.direction) <= 0.0 {
+            return Err(EstimateError::BehindPhoto { index: i });
+        }
+    }
+    Ok(())
+}
+
+/// The point nearest (in the least-squares sense of perpendicular
+/// distances) to n ≥ 2 rays: `Σ (I − dᵢdᵢᵀ)(X − Cᵢ) = 0`.
+pub fn intersect_n_rays(rays: &[RayObservation<'_>]) -> Result<Vector3, EstimateError> {
+    if rays.len() < 2 {
+        return Err(EstimateError::TooFewPoints {
+            got: rays.len(),
+            needed: 2,
+        });
+    }
+    let mut a = Matrix3::zeros();
+    let mut b = Vector3::zeros();
+    for r in rays {
+        let ray = photo_ray(r.io, r.cam_to_object, &r.centre, &r.xy);
+        let p = Matrix3::identity() - ray.direction * ray.direction.transpose();
+        a += p;
+        b += p * r.centre;
+    }
+    let eig = a.symmetric_eigen();
+    let (min, max) = eig
+        .eigenvalues
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+    // Eigenvalues of Σ(I − ddᵀ) are ~ n·sin²(angle between rays): below
+    // 1e-8 the rays meet at less than ~0.006°.
+    if min < 1e-8 * max.max(1.0) {
+        return Err(EstimateError::RaysParallel);
+    }
+    let x = a.try_inverse().ok_or(EstimateError::RaysParallel)? * b;
+    check_in_front(&x, rays)?;
+    Ok(x)
+}
+
+/// The largest angle (radians) between any two of the rays from their
+/// centres to `point`: the intersection angle of the point.
+pub fn intersection_angle(point: &Vector3, centres: &[Vector3]) -> f64 {
+    let mut best = 0.0f64;
+    for (i, a) in centres.iter().enumerate() {
+        for b in &centres[i + 1..] {
+            let (u, v) = ((a - point).normalize(), (b - point).normalize());
+            best = best.max(u.dot(&v).clamp(-1.0, 1.0).acos());
+        }
+    }
+    best
+}

@@ -1,0 +1,149 @@
+//! The closed-form estimators against truth on synthetic photos.
+#![allow(clippy::unwrap_used, clippy::needless_range_loop)]
+
+use colinear_geometry::estimate::{
+    dlt, homography_resection, intersect_n_rays, intersect_two_rays, intersection_angle, vertical_photo_similarity,
+    EstimateError, RayObservation,
+};
+use colinear_geometry::{project_with_matrix, InteriorOrientation, Matrix3, Opk, Rotation, Vector2, Vector3};
+
+struct Photo {
+    io: InteriorOrientation,
+    r: Matrix3,
+    c: Vector3,
+}
+
+fn photo(opk: Opk, c: Vector3, f: f64) -> Photo {
+    Photo {
+        io: InteriorOrientation::new(f, 0.12, -0.08).unwrap(),
+        r: opk.matrix(),
+        c,
+    }
+}
+
+fn observe(p: &Photo, pts: &[Vector3]) -> Vec<Vector2<f64>> {
+    pts.iter()
+        .map(|x| project_with_matrix(&p.io, &p.r, &p.c, x).unwrap())
+        .collect()
+}
+
+fn field(n: usize, relief: f64) -> Vec<Vector3> {
+    (0..n)
+        .map(|i| {
+            let t = i as f64;
+            Vector3::new(
+                500.0 * (t * 0.7).sin(),
+                400.0 * (t * 1.3).cos(),
+                relief * (t * 2.1).sin(),
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn dlt_recovers_interior_and_exterior_orientation() {
+    for (opk, c) in [
+        (Opk::new(0.02, -0.03, 1.7), Vector3::new(30.0, -40.0, 1500.0)),
+        (Opk::new(0.1, -0.9, -2.5), Vector3::new(-900.0, 50.0, 700.0)),
+    ] {
+        let p = photo(opk, c, 150.0);
+        let pts = field(12, 150.0);
+        let xy = observe(&p, &pts);
+        let d = dlt(&pts, &xy).unwrap();
+        assert!((d.c - 150.0).abs() < 1e-6, "c = {}", d.c);
+        assert!(
+            (d.x0 - 0.12).abs() < 1e-6 && (d.y0 + 0.08).abs() < 1e-6,
+            "{} {}",
+            d.x0,
+            d.y0
+        );
+        assert!((d.cam_to_object - p.r).abs().max() < 1e-9);
+        assert!((d.centre - c).norm() < 1e-6);
+    }
+}
+
+#[test]
+fn dlt_refuses_coplanar_control() {
+    let p = photo(Opk::new(0.0, 0.0, 0.0), Vector3::new(0.0, 0.0, 1500.0), 150.0);
+    let pts = field(10, 0.0);
+    let xy = observe(&p, &pts);
+    assert!(matches!(dlt(&pts, &xy), Err(EstimateError::Degenerate(_))));
+    assert!(matches!(
+        dlt(&pts[..5], &xy[..5]),
+        Err(EstimateError::TooFewPoints { needed: 6, .. })
+    ));
+}
+
+#[test]
+fn homography_resects_over_planar_control() {
+    for (opk, c) in [
+        (Opk::new(0.02, -0.03, 1.7), Vector3::new(30.0, -40.0, 1500.0)),
+        (Opk::new(-0.5, 0.0, -2.0), Vector3::new(0.0, -900.0, 1200.0)),
+    ] {
+        let p = photo(opk, c, 150.0);
+        let pts = field(6, 0.0);
+        let xy = observe(&p, &pts);
+        let (r, centre) = homography_resection(&pts, &xy, &p.io).unwrap();
+        assert!((r - p.r).abs().max() < 1e-9, "{r}");
+        assert!((centre - c).norm() < 1e-6);
+    }
+}
+
+#[test]
+fn vertical_similarity_is_exact_for_a_vertical_photo_of_flat_ground() {
+    let p = photo(Opk::new(0.0, 0.0, 2.2), Vector3::new(100.0, 200.0, 1500.0), 150.0);
+    let mut p = p;
+    p.io = InteriorOrientation::new(150.0, 0.0, 0.0).unwrap();
+    let pts = field(5, 0.0);
+    let xy = observe(&p, &pts);
+    let (r, c) = vertical_photo_similarity(&pts, &xy, &p.io).unwrap();
+    assert!((r - p.r).abs().max() < 1e-12);
+    assert!((c - p.c).norm() < 1e-9);
+}
+
+#[test]
+fn two_ray_closed_form_and_n_rays_recover_the_point() {
+    let a = photo(Opk::new(0.01, 0.02, 0.1), Vector3::new(0.0, 0.0, 1500.0), 150.0);
+    let b = photo(Opk::new(-0.02, 0.01, 0.05), Vector3::new(900.0, 20.0, 1510.0), 150.0);
+    let c = photo(Opk::new(0.0, -0.02, 1.6), Vector3::new(450.0, 800.0, 1490.0), 150.0);
+    // Base along Y too: the exchanged form.
+    let d = photo(Opk::new(0.0, 0.0, 1.57), Vector3::new(0.0, 900.0, 1500.0), 150.0);
+    for x in field(8, 100.0) {
+        fn obs<'a>(p: &'a Photo, x: &Vector3) -> RayObservation<'a> {
+            RayObservation {
+                io: &p.io,
+                cam_to_object: &p.r,
+                centre: p.c,
+                xy: observe(p, &[*x])[0],
+            }
+        }
+        let obs = |p| obs(p, &x);
+        let (oa, ob, oc, od) = (obs(&a), obs(&b), obs(&c), obs(&d));
+        assert!((intersect_two_rays(&oa, &ob).unwrap() - x).norm() < 1e-6);
+        assert!((intersect_two_rays(&oa, &od).unwrap() - x).norm() < 1e-6);
+        assert!((intersect_n_rays(&[oa, ob, oc]).unwrap() - x).norm() < 1e-6);
+        let angle = intersection_angle(&x, &[a.c, b.c]);
+        assert!(angle > 0.3 && angle < 0.9, "{angle}");
+    }
+}
+
+#[test]
+fn parallel_rays_are_refused() {
+    let a = photo(Opk::new(0.0, 0.0, 0.0), Vector3::new(0.0, 0.0, 1500.0), 150.0);
+    let b = photo(Opk::new(0.0, 0.0, 0.0), Vector3::new(0.0, 0.0, 1500.0 + 1e-9), 150.0);
+    let xy = Vector2::new(10.0, 5.0);
+    let oa = RayObservation {
+        io: &a.io,
+        cam_to_object: &a.r,
+        centre: a.c,
+        xy,
+    };
+    let ob = RayObservation {
+        io: &b.io,
+        cam_to_object: &b.r,
+        centre: b.c,
+        xy,
+    };
+    assert_eq!(intersect_n_rays(&[oa, ob]), Err(EstimateError::RaysParallel));
+    assert_eq!(intersect_two_rays(&oa, &ob), Err(EstimateError::RaysParallel));
+}
