@@ -367,3 +367,60 @@ fn cam_c1_resections_with_common_io_recover_the_calibration() {
         assert!((std - want).abs() < 0.01 * want, "{name} std {std} vs {want}");
     }
 }
+
+/// The same projects with every `approx` removed: colinear computes its own
+/// approximations (resection from control, intersection, alternating) and
+/// must arrive at the same solution.
+#[test]
+fn every_reference_case_converges_without_approximations() {
+    for name in [
+        "dbat_sxb_s1_fixed_cp.json",
+        "dbat_sxb_s2_weighted_cp.json",
+        "dbat_sxb_s3_weighted_cp_tie.json",
+        "dbat_sxb_s4_smartpoints.json",
+        "dbat_cam_c1_fixed_cp.json",
+        "dbat_cam_c2_weighted_cp.json",
+        "dbat_cam_c1_resection_common_io.json",
+    ] {
+        let c = case(name);
+        let with = run(&c);
+        let given = block_of(&c);
+        let mut bare = ImageBlock::new();
+        for cam in given.cameras() {
+            bare.add_camera(cam.clone()).unwrap();
+        }
+        for p in given.photos() {
+            let mut p = p.clone();
+            if matches!(p.orientation, Some(OrientationState::Approximate(_))) {
+                p.orientation = None;
+            }
+            bare.add_photo(p).unwrap();
+        }
+        for p in given.points() {
+            bare.add_point(p.clone()).unwrap();
+        }
+        for o in given.observations() {
+            bare.add_observation(o.clone()).unwrap();
+        }
+        let without = adjust(&bare, &AdjustmentSettings::default()).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert!(without.converged(), "{name}");
+        assert!(
+            (without.summary.sigma0.unwrap() - with.summary.sigma0.unwrap()).abs() < 1e-9,
+            "{name}"
+        );
+        for (a, b) in without.photos.iter().zip(&with.photos) {
+            // Both stop at the convergence tolerance: a few µm on metre-level sigmas.
+            assert!(
+                (a.centre_in_object - b.centre_in_object).norm() < 1e-5,
+                "{name} photo {}: {} vs {}",
+                a.id,
+                a.centre_in_object,
+                b.centre_in_object
+            );
+        }
+        eprintln!(
+            "{name}: converged without approximations, sigma0 {:.6}",
+            without.summary.sigma0.unwrap()
+        );
+    }
+}

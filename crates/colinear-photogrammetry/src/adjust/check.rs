@@ -80,9 +80,10 @@ impl Finding {
     /// Error or warning.
     pub fn severity(&self) -> Severity {
         match self {
-            Finding::NotControllable | Finding::PointNotObserved { .. } | Finding::PhotoNotObserved { .. } => {
-                Severity::Warning
-            }
+            Finding::NotControllable
+            | Finding::PointNotObserved { .. }
+            | Finding::PhotoNotObserved { .. }
+            | Finding::MissingApproximation { .. } => Severity::Warning,
             _ => Severity::Error,
         }
     }
@@ -126,7 +127,7 @@ impl fmt::Display for Finding {
             Finding::PhotoNotObserved { photo } => write!(f, "photo {photo} has no measurements: left out"),
             Finding::MissingApproximation { photo } => write!(
                 f,
-                "photo {photo} has no approximate orientation (give approx = {{...}} or known = {{...}})"
+                "photo {photo} has no approximate orientation: it is computed from the control (resection) and intersected points"
             ),
             Finding::NoDatum => write!(
                 f,

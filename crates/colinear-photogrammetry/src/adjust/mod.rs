@@ -9,6 +9,7 @@
 //! GNSS/IMU, calibration). Object coordinates are reduced to a local origin
 //! (the centroid of the control) so that 1e6 m coordinates lose no digits.
 
+pub mod approximate;
 pub mod check;
 pub mod cost;
 pub mod intersect;
@@ -101,6 +102,13 @@ pub enum AdjustError {
         point: PointId,
         /// Why.
         failure: IntersectionFailure,
+    },
+    /// A photo's approximate orientation could not be computed: it sees
+    /// too few points of known or intersectable coordinates.
+    #[error("photo {photo}: no approximate orientation given and none computable (it needs 3 or more control or intersected points; give approx = {{...}})")]
+    NoApproximation {
+        /// The photo.
+        photo: PhotoId,
     },
     /// Only some quaternion components are fixed.
     #[error("photo {0}: fix all four quaternion components or none")]
@@ -514,6 +522,13 @@ pub fn check_with_rank(block: &ImageBlock, settings: &AdjustmentSettings) -> Res
     if report.findings.iter().any(|f| f.severity() == Severity::Error) {
         return Ok(report);
     }
+    let completed;
+    let block = if block.photos().iter().any(|p| p.orientation.is_none()) {
+        completed = approximate::complete_approximations(block)?.0;
+        &completed
+    } else {
+        block
+    };
     let built = build(block, settings)?;
     match colinear_lsq::check_rank(&built.problem, settings.options.linear_solver) {
         Ok(()) => {}
@@ -578,6 +593,13 @@ fn map_engine_error(block: &ImageBlock, built: &Built, e: LsqError) -> AdjustErr
 
 /// Checks, builds and solves the block; see the module docs.
 pub fn adjust(block: &ImageBlock, settings: &AdjustmentSettings) -> Result<Adjustment, AdjustError> {
+    let completed;
+    let block = if block.photos().iter().any(|p| p.orientation.is_none()) {
+        completed = approximate::complete_approximations(block)?.0;
+        &completed
+    } else {
+        block
+    };
     let mut report = check(block, settings.rotation);
     if report.findings.iter().any(|f| f.severity() == Severity::Error) {
         return Err(AdjustError::NotSolvable(Box::new(report)));

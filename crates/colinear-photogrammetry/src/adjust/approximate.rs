@@ -1,0 +1,244 @@
+//! Approximate values computed from the block itself, so that no photo needs
+//! `approx`: the chapter allows values "computed from the control points".
+//!
+//! Photos are resected from the points of known (or already intersected)
+//! coordinates they measure — DLT with ≥ 6 non-coplanar points, the planar
+//! homography with ≥ 4, the 2D similarity of a near-vertical photo with
+//! ≥ 2 — and refined by a single-photo adjustment; tie points seen by two
+//! oriented photos are intersected; and the two alternate until nothing
+//! more can be oriented.
+
+use super::{adjust, AdjustError, AdjustmentSettings};
+use crate::{
+    Camera, ExteriorOrientation, ImageBlock, ImageObservation, ObjectPoint, OrientationState, Photo, PointRole,
+};
+use colinear_geometry::estimate::{
+    dlt, homography_resection, intersect_n_rays, vertical_photo_similarity, RayObservation,
+};
+use colinear_geometry::{InteriorOrientation, Matrix3, RotationMatrix, Vector2, Vector3};
+
+/// How a photo's approximate orientation was found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ApproximationMethod {
+    /// Given in the input.
+    Given,
+    /// DLT from ≥ 6 non-coplanar points.
+    Dlt,
+    /// Plane-to-photo homography from ≥ 4 points.
+    Homography,
+    /// 2D similarity of a near-vertical photo.
+    VerticalSimilarity,
+}
+
+/// The approximate exterior orientation of one photo from points of known
+/// coordinates, refined by a single-photo adjustment when that converges.
+pub fn resect_approximately(
+    io: &InteriorOrientation,
+    points: &[Vector3],
+    xy: &[Vector2<f64>],
+) -> Option<(ExteriorOrientation, ApproximationMethod)> {
+    let mut candidates: Vec<(Matrix3, Vector3, ApproximationMethod)> = Vec::new();
+    if let Ok(d) = dlt(points, xy) {
+        candidates.push((d.cam_to_object, d.centre, ApproximationMethod::Dlt));
+    }
+    if let Ok((r, c)) = homography_resection(points, xy, io) {
+        candidates.push((r, c, ApproximationMethod::Homography));
+    }
+    if let Ok((r, c)) = vertical_photo_similarity(points, xy, io) {
+        candidates.push((r, c, ApproximationMethod::VerticalSimilarity));
+    }
+    let mut fallback = None;
+    for (r, c, method) in candidates {
+        let Ok(rot) = RotationMatrix::new(r) else { continue };
+        let eo = ExteriorOrientation {
+            centre_in_object: c,
+            cam_to_object: rot,
+        };
+        if points.len() >= 3 {
+            if let Some(refined) = refine(io, points, xy, &eo) {
+                return Some((refined, method));
+            }
+        }
+        fallback.get_or_insert((eo, method));
+    }
+    fallback
+}
+
+/// Single-photo resection by the adjustment (IO fixed, points fixed).
+fn refine(
+    io: &InteriorOrientation,
+    points: &[Vector3],
+    xy: &[Vector2<f64>],
+    eo: &ExteriorOrientation,
+) -> Option<ExteriorOrientation> {
+    let mut b = ImageBlock::new();
+    let cam = crate::CameraId("c".into());
+    let photo = crate::PhotoId("p".into());
+    b.add_camera(Camera::calibrated(cam.clone(), *io)).ok()?;
+    b.add_photo(Photo {
+        id: photo.clone(),
+        camera: cam,
+        orientation: Some(OrientationState::Approximate(*eo)),
+        fixed: Vec::new(),
+        prior: None,
+    })
+    .ok()?;
+    for (i, (x, q)) in points.iter().zip(xy).enumerate() {
+        let id = crate::PointId(format!("{i}"));
+        b.add_point(ObjectPoint {
+            id: id.clone(),
+            point_in_object: Some(*x),
+            role: PointRole::Control,
+            sigma: None,
+        })
+        .ok()?;
+        b.add_observation(ImageObservation {
+            photo: photo.clone(),
+            point: id,
+            xy_in_photo: *q,
+            precision: crate::ObservationPrecision::Sigma(1.0),
+        })
+        .ok()?;
+    }
+    let settings = AdjustmentSettings {
+        options: colinear_lsq::Options {
+            compute_covariance: false,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let a = adjust(&b, &settings).ok()?;
+    if !a.converged() {
+        return None;
+    }
+    let p = a.photos.first()?;
+    let r = super::rotation_matrix(settings.rotation, &p.rotation);
+    Some(ExteriorOrientation {
+        centre_in_object: p.centre_in_object,
+        cam_to_object: RotationMatrix::new(r).ok()?,
+    })
+}
+
+/// A copy of the block with every measured photo given an approximate
+/// orientation, and the method used per photo (block order; None for photos
+/// without measurements).
+pub fn complete_approximations(
+    block: &ImageBlock,
+) -> Result<(ImageBlock, Vec<Option<ApproximationMethod>>), AdjustError> {
+    let n_photos = block.photos().len();
+    let mut eo: Vec<Option<ExteriorOrientation>> = block
+        .photos()
+        .iter()
+        .map(|p| p.orientation.map(|o| *o.orientation()))
+        .collect();
+    let mut method: Vec<Option<ApproximationMethod>> =
+        eo.iter().map(|e| e.map(|_| ApproximationMethod::Given)).collect();
+    // Coordinates usable for resection: control points, tie points with
+    // given approximations, and (as they come) intersected tie points.
+    // Check points are not used: they stay an independent check.
+    let mut xyz: Vec<Option<Vector3>> = block
+        .points()
+        .iter()
+        .map(|p| {
+            if p.role == PointRole::Check {
+                None
+            } else {
+                p.point_in_object
+            }
+        })
+        .collect();
+    let mut per_photo: Vec<Vec<usize>> = vec![Vec::new(); n_photos];
+    let mut per_point: Vec<Vec<usize>> = vec![Vec::new(); block.points().len()];
+    for (oi, o) in block.observations().iter().enumerate() {
+        if let (Some(p), Some(q)) = (block.photo_index(&o.photo), block.point_index(&o.point)) {
+            per_photo[p].push(oi);
+            per_point[q].push(oi);
+        }
+    }
+    let io_of = |pi: usize| block.camera(&block.photos()[pi].camera).map(|c| c.io);
+    loop {
+        let mut progress = false;
+        for pi in 0..n_photos {
+            if eo[pi].is_some() || per_photo[pi].is_empty() {
+                continue;
+            }
+            let Some(io) = io_of(pi) else { continue };
+            let (mut pts, mut xy) = (Vec::new(), Vec::new());
+            for &oi in &per_photo[pi] {
+                let o = &block.observations()[oi];
+                if let Some(Some(x)) = block.point_index(&o.point).map(|q| xyz[q]) {
+                    pts.push(x);
+                    xy.push(o.xy_in_photo);
+                }
+            }
+            if pts.len() < 3 {
+                continue;
+            }
+            if let Some((e, m)) = resect_approximately(&io, &pts, &xy) {
+                eo[pi] = Some(e);
+                method[pi] = Some(m);
+                progress = true;
+            }
+        }
+        for (qi, obs) in per_point.iter().enumerate() {
+            if xyz[qi].is_some() && block.points()[qi].role != PointRole::Check {
+                continue;
+            }
+            if xyz[qi].is_some() {
+                continue;
+            }
+            let rays: Vec<(InteriorOrientation, ExteriorOrientation, Vector2<f64>)> = obs
+                .iter()
+                .filter_map(|&oi| {
+                    let o = &block.observations()[oi];
+                    let pi = block.photo_index(&o.photo)?;
+                    Some((io_of(pi)?, eo[pi]?, o.xy_in_photo))
+                })
+                .collect();
+            if rays.len() < 2 {
+                continue;
+            }
+            let inputs: Vec<RayObservation<'_>> = rays
+                .iter()
+                .map(|(io, e, xy)| RayObservation {
+                    io,
+                    cam_to_object: e.cam_to_object.as_matrix(),
+                    centre: e.centre_in_object,
+                    xy: *xy,
+                })
+                .collect();
+            if let Ok(x) = intersect_n_rays(&inputs) {
+                xyz[qi] = Some(x);
+                progress = true;
+            }
+        }
+        if !progress {
+            break;
+        }
+    }
+    let mut out = ImageBlock::new();
+    let err = |e: crate::PhotogrammetryError| {
+        AdjustError::Engine(colinear_lsq::LsqError::LinearAlgebra { what: e.to_string() })
+    };
+    for c in block.cameras() {
+        out.add_camera(c.clone()).map_err(err)?;
+    }
+    for (pi, p) in block.photos().iter().enumerate() {
+        let mut p = p.clone();
+        if p.orientation.is_none() {
+            match eo[pi] {
+                Some(e) => p.orientation = Some(OrientationState::Approximate(e)),
+                None if !per_photo[pi].is_empty() => return Err(AdjustError::NoApproximation { photo: p.id.clone() }),
+                None => {}
+            }
+        }
+        out.add_photo(p).map_err(err)?;
+    }
+    for p in block.points() {
+        out.add_point(p.clone()).map_err(err)?;
+    }
+    for o in block.observations() {
+        out.add_observation(o.clone()).map_err(err)?;
+    }
+    Ok((out, method))
+}
