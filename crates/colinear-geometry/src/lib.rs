@@ -20,6 +20,7 @@ pub mod estimate;
 pub mod interior;
 pub mod numdiff;
 pub mod rotation;
+pub mod terrain;
 
 pub use angle::AngleUnit;
 pub use collinearity::{object_from_photo_at_z, photo_ray, project, project_with_matrix, ProjectionJacobians, Ray};

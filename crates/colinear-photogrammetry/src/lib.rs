@@ -14,6 +14,7 @@ pub mod error;
 pub mod ids;
 pub mod projection;
 pub mod synthetic;
+pub mod tasks;
 
 pub use block::{
     Camera, ExteriorOrientation, ImageBlock, ImageObservation, ObjectPoint, ObservationPrecision, OrientationPrior,

@@ -162,7 +162,7 @@ fn rotation_values(kind: RotationKind, r: &Matrix3) -> Result<Vec<f64>, Geometry
 }
 
 /// The rotation matrix of a photo block's values.
-pub(crate) fn rotation_matrix(kind: RotationKind, v: &[f64]) -> Matrix3 {
+pub fn rotation_matrix(kind: RotationKind, v: &[f64]) -> Matrix3 {
     match kind {
         RotationKind::Opk => Opk::new(v[0], v[1], v[2]).matrix(),
         RotationKind::Pok => Pok::new(v[0], v[1], v[2]).matrix(),

@@ -1,0 +1,150 @@
+//! Space intersection: object coordinates of a new point from 2..n oriented
+//! photos (chapter §6): the closed-form first approximation (two photos) or
+//! the linear n-ray solution, then least squares in dX, dY, dZ.
+
+use super::TaskError;
+use crate::adjust::cost::ImageObservationCost;
+use crate::ExteriorOrientation;
+use colinear_geometry::estimate::{intersect_n_rays, intersect_two_rays, intersection_angle, RayObservation};
+use colinear_geometry::{InteriorOrientation, Rotation, RotationKind, UnitQuaternion, Vector2, Vector3};
+use colinear_lsq::{solve, Manifold, Options, Problem};
+use nalgebra::{DMatrix, DVector, Matrix3};
+
+/// Below this intersection angle the point is reported as glancing: its
+/// depth is poorly determined (3°: depth sigma ≈ 20 × lateral sigma).
+pub const GLANCING_ANGLE: f64 = 3.0 * std::f64::consts::PI / 180.0;
+
+/// One measured photo point of an oriented photo.
+#[derive(Debug, Clone, Copy)]
+pub struct IntersectionRay {
+    /// Interior orientation.
+    pub io: InteriorOrientation,
+    /// Exterior orientation (held fixed).
+    pub eo: ExteriorOrientation,
+    /// Measured photo coordinates.
+    pub xy: Vector2<f64>,
+    /// Their sigma (photo units).
+    pub sigma: f64,
+}
+
+/// An intersected point.
+#[derive(Debug, Clone)]
+pub struct Intersection {
+    /// The adjusted point.
+    pub point_in_object: Vector3,
+    /// Its covariance (σ0² Qxx when r > 0, a priori when r = 0).
+    pub covariance: Matrix3<f64>,
+    /// sigma0 when r > 0.
+    pub sigma0: Option<f64>,
+    /// Redundancy r = 2n − 3.
+    pub redundancy: i64,
+    /// Largest angle between two of its rays (radians).
+    pub angle: f64,
+    /// `angle < GLANCING_ANGLE`.
+    pub glancing: bool,
+    /// The first approximation.
+    pub approximation: Vector3,
+    /// Residuals v = computed − measured per ray.
+    pub residuals: Vec<Vector2<f64>>,
+    /// Iterations of the adjustment.
+    pub iterations: usize,
+}
+
+/// Intersects one point from its rays.
+pub fn intersect(rays: &[IntersectionRay]) -> Result<Intersection, TaskError> {
+    if rays.len() < 2 {
+        return Err(TaskError::TooFewPoints {
+            got: rays.len(),
+            needed: 2,
+        });
+    }
+    let obs: Vec<RayObservation<'_>> = rays
+        .iter()
+        .map(|r| RayObservation {
+            io: &r.io,
+            cam_to_object: r.eo.cam_to_object.as_matrix(),
+            centre: r.eo.centre_in_object,
+            xy: r.xy,
+        })
+        .collect();
+    let approximation = if rays.len() == 2 {
+        intersect_two_rays(&obs[0], &obs[1])
+    } else {
+        intersect_n_rays(&obs)
+    }
+    .map_err(TaskError::Intersection)?;
+    // The point's neighbourhood as local origin keeps digits at 1e6 m.
+    let origin = approximation.map(f64::round);
+    let mut p = Problem::new();
+    let point = p.add_block(
+        (approximation - origin).as_slice().to_vec(),
+        Manifold::euclidean(3),
+        true,
+    );
+    for r in rays {
+        if !(r.sigma.is_finite() && r.sigma > 0.0) {
+            return Err(TaskError::Input(format!("sigma {} must be > 0", r.sigma)));
+        }
+        // Quaternions: held fixed, and free of gimbal lock whatever the attitude.
+        let q = UnitQuaternion::try_from_matrix(r.eo.cam_to_object.as_matrix())
+            .map_err(|e| TaskError::Input(e.to_string()))?;
+        let [q0, q1, q2, q3] = q.as_array();
+        let c = r.eo.centre_in_object - origin;
+        let photo = p.add_block(
+            vec![c.x, c.y, c.z, q0, q1, q2, q3],
+            Manifold::EuclideanQuaternion {
+                fixed: vec![true; 3],
+                quaternion_fixed: true,
+            },
+            false,
+        );
+        let d = r.io.distortion.to_array();
+        let cam = p.add_block(
+            vec![r.io.c, r.io.x0, r.io.y0, d[0], d[1], d[2], d[3], d[4]],
+            Manifold::Euclidean { fixed: vec![true; 8] },
+            false,
+        );
+        let info = DMatrix::from_diagonal(&DVector::from_element(2, 1.0 / r.sigma));
+        p.add_residual(
+            Box::new(ImageObservationCost {
+                measured: r.xy,
+                kind: RotationKind::Quaternion,
+            }),
+            vec![photo, cam, point],
+            info,
+        );
+    }
+    let sol =
+        solve(&mut p, &Options::default()).map_err(|e| TaskError::Adjust(crate::adjust::AdjustError::Engine(e)))?;
+    let v = p.values(point);
+    let x = Vector3::new(v[0], v[1], v[2]) + origin;
+    let scale = sol.summary.sigma0.map(|s| s * s).unwrap_or(1.0);
+    let cov = sol
+        .covariance
+        .as_ref()
+        .map(|c| c.block(point) * scale)
+        .unwrap_or_else(|| DMatrix::zeros(3, 3));
+    let residuals = sol
+        .covariance
+        .as_ref()
+        .map(|c| {
+            c.residual_statistics(&p)
+                .iter()
+                .map(|s| Vector2::new(s.residual[0], s.residual[1]))
+                .collect()
+        })
+        .unwrap_or_default();
+    let centres: Vec<Vector3> = rays.iter().map(|r| r.eo.centre_in_object).collect();
+    let angle = intersection_angle(&x, &centres);
+    Ok(Intersection {
+        point_in_object: x,
+        covariance: Matrix3::from_fn(|i, j| cov[(i, j)]),
+        sigma0: sol.summary.sigma0,
+        redundancy: sol.summary.redundancy,
+        angle,
+        glancing: angle < GLANCING_ANGLE,
+        approximation,
+        residuals,
+        iterations: sol.summary.iterations.iter().filter(|i| i.accepted).count(),
+    })
+}

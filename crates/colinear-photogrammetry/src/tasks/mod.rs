@@ -1,0 +1,66 @@
+//! The chapter's applications as named operations, each starting from
+//! nothing (approximate values computed) and ending with the rigorous
+//! adjustment and its statistics: space resection (with or without
+//! interior orientation), space intersection, monoplotting.
+
+mod intersection;
+mod monoplot;
+mod resection;
+
+pub use intersection::{intersect, Intersection, IntersectionRay, GLANCING_ANGLE};
+pub use monoplot::{monoplot, Monoplot, MonoplotSurface};
+pub use resection::{resect, Resection, ResectionOptions};
+
+use crate::adjust::AdjustError;
+use colinear_geometry::estimate::EstimateError;
+use thiserror::Error;
+
+/// Why a task has no result.
+#[derive(Debug, Error)]
+pub enum TaskError {
+    /// Too few points for the task (`needed` at least).
+    #[error("too few points: {got} given, {needed} needed")]
+    TooFewPoints {
+        /// Given.
+        got: usize,
+        /// Needed.
+        needed: usize,
+    },
+    /// Resection with interior orientation over coplanar control: c, x0, y0
+    /// cannot be separated from the exterior orientation.
+    #[error(
+        "control points coplanar: interior orientation undeterminable (use non-coplanar control, or fix c, x0, y0)"
+    )]
+    CoplanarControl,
+    /// The control points lie (nearly) on a line.
+    #[error("control points collinear: the photo can rotate about their line")]
+    CollinearControl,
+    /// No approximate value could be found.
+    #[error("no approximate orientation could be computed: {0}")]
+    NoApproximation(EstimateError),
+    /// Ray intersection failed.
+    #[error("intersection: {0}")]
+    Intersection(EstimateError),
+    /// Input arrays of different lengths or bad values.
+    #[error("input: {0}")]
+    Input(String),
+    /// The monoplot iteration did not settle on the surface.
+    #[error("ray and terrain did not converge after {iterations} iterations (last height change {last_change} m)")]
+    MonoplotNotConverged {
+        /// Iterations spent.
+        iterations: usize,
+        /// The last change of height.
+        last_change: f64,
+    },
+    /// The ray leaves the terrain model.
+    #[error("the ray leaves the terrain model at ({x}, {y})")]
+    OutsideTerrain {
+        /// Where.
+        x: f64,
+        /// Where.
+        y: f64,
+    },
+    /// The rigorous adjustment failed.
+    #[error(transparent)]
+    Adjust(#[from] AdjustError),
+}

@@ -1,0 +1,191 @@
+//! Space resection: the exterior orientation of one photo from ≥ 3 control
+//! points, or with interior orientation (c, x0, y0) from ≥ 5 (chapter §6).
+
+use super::TaskError;
+use crate::adjust::approximate::{resect_approximately, ApproximationMethod};
+use crate::adjust::{adjust, Adjustment, AdjustmentSettings};
+use crate::{
+    Camera, CameraId, ExteriorOrientation, ImageBlock, ImageObservation, ObjectPoint, ObservationPrecision,
+    OrientationState, Photo, PhotoId, PointId, PointRole, Treatment,
+};
+use colinear_geometry::estimate::{dlt, EstimateError};
+use colinear_geometry::{InteriorOrientation, RotationKind, RotationMatrix, Vector2, Vector3};
+
+/// What varies between resections.
+#[derive(Debug, Clone)]
+pub struct ResectionOptions {
+    /// Estimate c, x0, y0 too (≥ 5 non-coplanar points) [false].
+    pub estimate_io: bool,
+    /// Approximate orientation (e.g. GNSS/IMU or flight plan); computed when None.
+    pub approx: Option<ExteriorOrientation>,
+    /// Sigma of the photo coordinates (photo units) [0.005].
+    pub sigma: f64,
+    /// Rotation parameterisation of the result [opk].
+    pub rotation: RotationKind,
+}
+
+impl Default for ResectionOptions {
+    fn default() -> Self {
+        ResectionOptions {
+            estimate_io: false,
+            approx: None,
+            sigma: 0.005,
+            rotation: RotationKind::Opk,
+        }
+    }
+}
+
+/// A resected photo.
+pub struct Resection {
+    /// The adjusted exterior orientation.
+    pub eo: ExteriorOrientation,
+    /// The interior orientation (adjusted if estimated).
+    pub io: InteriorOrientation,
+    /// How the approximation was found.
+    pub method: ApproximationMethod,
+    /// The full adjustment: counts, verdict, sigma0, covariances, residuals.
+    pub adjustment: Adjustment,
+}
+
+/// Ratio of the smallest to the largest principal spread (0: coplanar).
+fn flatness(points: &[Vector3]) -> f64 {
+    let m = points.iter().sum::<Vector3>() / points.len() as f64;
+    let mut c = colinear_geometry::Matrix3::zeros();
+    for p in points {
+        c += (p - m) * (p - m).transpose();
+    }
+    let ev = c.symmetric_eigen().eigenvalues;
+    let (lo, hi) = ev
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(a, b), &v| (a.min(v), b.max(v)));
+    (lo.max(0.0) / hi.max(f64::MIN_POSITIVE)).sqrt()
+}
+
+/// Resects one photo from control points and their measured photo
+/// coordinates. Approximations: the given ones, else DLT / homography /
+/// vertical similarity; then the rigorous adjustment.
+pub fn resect(
+    io: &InteriorOrientation,
+    points: &[Vector3],
+    xy: &[Vector2<f64>],
+    options: &ResectionOptions,
+) -> Result<Resection, TaskError> {
+    if points.len() != xy.len() {
+        return Err(TaskError::Input(format!(
+            "{} points but {} photo points",
+            points.len(),
+            xy.len()
+        )));
+    }
+    let needed = if options.estimate_io { 5 } else { 3 };
+    if points.len() < needed {
+        return Err(TaskError::TooFewPoints {
+            got: points.len(),
+            needed,
+        });
+    }
+    if options.estimate_io && flatness(points) < 1e-3 {
+        return Err(TaskError::CoplanarControl);
+    }
+    let (approx, method, start_io) = match options.approx {
+        Some(a) => (a, ApproximationMethod::Given, *io),
+        None if options.estimate_io && points.len() >= 6 => {
+            // The DLT also gives c, x0, y0 to start from.
+            let d = dlt(points, xy).map_err(TaskError::NoApproximation)?;
+            let rot = RotationMatrix::new(d.cam_to_object)
+                .map_err(|_| TaskError::NoApproximation(EstimateError::Degenerate("DLT rotation")))?;
+            let start = InteriorOrientation {
+                c: d.c.abs(),
+                x0: d.x0,
+                y0: d.y0,
+                distortion: io.distortion,
+            };
+            (
+                ExteriorOrientation {
+                    centre_in_object: d.centre,
+                    cam_to_object: rot,
+                },
+                ApproximationMethod::Dlt,
+                start,
+            )
+        }
+        None => {
+            let (e, m) = resect_approximately(io, points, xy).ok_or(TaskError::NoApproximation(
+                EstimateError::Degenerate("no method applies"),
+            ))?;
+            (e, m, *io)
+        }
+    };
+    let mut treatment = [Treatment::Fixed; 8];
+    if options.estimate_io {
+        treatment[0] = Treatment::Free;
+        treatment[1] = Treatment::Free;
+        treatment[2] = Treatment::Free;
+    }
+    let mut b = ImageBlock::new();
+    let cam = CameraId("camera".into());
+    let photo = PhotoId("photo".into());
+    let internal = |e: crate::PhotogrammetryError| TaskError::Input(e.to_string());
+    b.add_camera(Camera {
+        id: cam.clone(),
+        io: start_io,
+        treatment,
+    })
+    .map_err(internal)?;
+    b.add_photo(Photo {
+        id: photo.clone(),
+        camera: cam,
+        orientation: Some(OrientationState::Approximate(approx)),
+        fixed: Vec::new(),
+        prior: None,
+    })
+    .map_err(internal)?;
+    for (i, (x, q)) in points.iter().zip(xy).enumerate() {
+        let id = PointId(format!("{i}"));
+        b.add_point(ObjectPoint {
+            id: id.clone(),
+            point_in_object: Some(*x),
+            role: PointRole::Control,
+            sigma: None,
+        })
+        .map_err(internal)?;
+        b.add_observation(ImageObservation {
+            photo: photo.clone(),
+            point: id,
+            xy_in_photo: *q,
+            precision: ObservationPrecision::Sigma(options.sigma),
+        })
+        .map_err(internal)?;
+    }
+    let settings = AdjustmentSettings {
+        rotation: options.rotation,
+        ..AdjustmentSettings::default()
+    };
+    let a = adjust(&b, &settings)?;
+    let p = a
+        .photos
+        .first()
+        .ok_or_else(|| TaskError::Input("no photo in the result".into()))?;
+    let r = crate::adjust::rotation_matrix(options.rotation, &p.rotation);
+    let eo = ExteriorOrientation {
+        centre_in_object: p.centre_in_object,
+        cam_to_object: RotationMatrix::new(r).map_err(|e| TaskError::Input(e.to_string()))?,
+    };
+    let v = a
+        .cameras
+        .first()
+        .map(|c| c.values)
+        .unwrap_or([io.c, io.x0, io.y0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+    let io_out = InteriorOrientation {
+        c: v[0],
+        x0: v[1],
+        y0: v[2],
+        distortion: io.distortion,
+    };
+    Ok(Resection {
+        eo,
+        io: io_out,
+        method,
+        adjustment: a,
+    })
+}

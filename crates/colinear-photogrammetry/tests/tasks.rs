@@ -1,0 +1,262 @@
+//! The chapter's tasks from nothing: resection, intersection, monoplotting.
+#![allow(clippy::unwrap_used, clippy::needless_range_loop)]
+
+use colinear_geometry::terrain::GridDtm;
+use colinear_geometry::{project_with_matrix, InteriorOrientation, Opk, Rotation, RotationMatrix, Vector2, Vector3};
+use colinear_lsq::Verdict;
+use colinear_photogrammetry::synthetic::Rng;
+use colinear_photogrammetry::tasks::{
+    intersect, monoplot, resect, IntersectionRay, MonoplotSurface, ResectionOptions, TaskError,
+};
+use colinear_photogrammetry::ExteriorOrientation;
+
+fn eo(opk: Opk, c: Vector3) -> ExteriorOrientation {
+    ExteriorOrientation {
+        centre_in_object: c,
+        cam_to_object: RotationMatrix::new(opk.matrix()).unwrap(),
+    }
+}
+
+fn io() -> InteriorOrientation {
+    InteriorOrientation::new(152.0, 0.02, -0.01).unwrap()
+}
+
+fn ground(n: usize, relief: f64, seed: u64) -> Vec<Vector3> {
+    let mut r = Rng::new(seed);
+    (0..n)
+        .map(|_| Vector3::new(r.range(-600.0, 600.0), r.range(-600.0, 600.0), r.range(-relief, relief)))
+        .collect()
+}
+
+fn observe(
+    io: &InteriorOrientation,
+    e: &ExteriorOrientation,
+    pts: &[Vector3],
+    noise: f64,
+    seed: u64,
+) -> Vec<Vector2<f64>> {
+    let mut r = Rng::new(seed);
+    pts.iter()
+        .map(|x| {
+            project_with_matrix(io, e.cam_to_object.as_matrix(), &e.centre_in_object, x).unwrap()
+                + Vector2::new(r.normal(), r.normal()) * noise
+        })
+        .collect()
+}
+
+#[test]
+fn resection_from_three_points_is_exact_and_not_controllable() {
+    let truth = eo(
+        Opk::new(0.03, -0.02, 1.9),
+        Vector3::new(1.0e6 + 120.0, 5.0e6 - 80.0, 1650.0),
+    );
+    let pts: Vec<Vector3> = ground(3, 50.0, 1)
+        .iter()
+        .map(|p| p + Vector3::new(1.0e6, 5.0e6, 0.0))
+        .collect();
+    let xy = observe(&io(), &truth, &pts, 0.0, 0);
+    let r = resect(&io(), &pts, &xy, &ResectionOptions::default()).unwrap();
+    assert_eq!(r.adjustment.check.verdict, Verdict::SolvableNotControllable);
+    assert_eq!(
+        (r.adjustment.summary.observations, r.adjustment.summary.unknowns),
+        (6, 6)
+    );
+    assert!(
+        (r.eo.centre_in_object - truth.centre_in_object).norm() < 1e-9 * 1e6,
+        "{}",
+        r.eo.centre_in_object - truth.centre_in_object
+    );
+    assert!(
+        (r.eo.cam_to_object.as_matrix() - truth.cam_to_object.as_matrix())
+            .abs()
+            .max()
+            < 1e-9
+    );
+}
+
+#[test]
+fn resection_with_noise_lies_within_its_covariance() {
+    let truth = eo(Opk::new(0.6, -0.3, -2.4), Vector3::new(-900.0, 300.0, 900.0));
+    let pts = ground(15, 80.0, 2);
+    let xy = observe(&io(), &truth, &pts, 0.005, 3);
+    let r = resect(&io(), &pts, &xy, &ResectionOptions::default()).unwrap();
+    let a = &r.adjustment;
+    assert_eq!(a.summary.redundancy, 30 - 6);
+    let e = r.eo.centre_in_object - truth.centre_in_object;
+    let c = a.photos[0].covariance.view((0, 0), (3, 3)).into_owned();
+    let m = (e.transpose() * c.try_inverse().unwrap() * e)[(0, 0)];
+    assert!(m < 16.3, "Mahalanobis² {m} beyond the 99.9 % quantile of χ²(3)");
+}
+
+#[test]
+fn resection_with_interior_orientation_recovers_c_x0_y0() {
+    let truth = eo(Opk::new(0.05, 0.04, 0.3), Vector3::new(50.0, -20.0, 1600.0));
+    let pts = ground(10, 300.0, 4);
+    let xy = observe(&io(), &truth, &pts, 0.0, 0);
+    let mut nominal = io();
+    nominal.c = 150.0;
+    nominal.x0 = 0.0;
+    nominal.y0 = 0.0;
+    let r = resect(
+        &nominal,
+        &pts,
+        &xy,
+        &ResectionOptions {
+            estimate_io: true,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert!(
+        (r.io.c - 152.0).abs() < 1e-7 && (r.io.x0 - 0.02).abs() < 1e-7 && (r.io.y0 + 0.01).abs() < 1e-7,
+        "{:?}",
+        r.io
+    );
+    assert_eq!(r.adjustment.summary.unknowns, 9);
+    // Five points: 10 equations, 9 unknowns.
+    let r5 = resect(
+        &nominal,
+        &pts[..5],
+        &xy[..5],
+        &ResectionOptions {
+            estimate_io: true,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(r5.adjustment.summary.redundancy, 1);
+    assert!((r5.io.c - 152.0).abs() < 1e-6, "c = {}", r5.io.c);
+}
+
+#[test]
+fn resection_with_io_rejects_coplanar_control() {
+    let truth = eo(Opk::new(0.05, 0.04, 0.3), Vector3::new(50.0, -20.0, 1600.0));
+    let pts = ground(8, 0.0, 5);
+    let xy = observe(&io(), &truth, &pts, 0.0, 0);
+    let r = resect(
+        &io(),
+        &pts,
+        &xy,
+        &ResectionOptions {
+            estimate_io: true,
+            ..Default::default()
+        },
+    );
+    assert!(matches!(r, Err(TaskError::CoplanarControl)));
+    assert!(matches!(
+        resect(&io(), &pts[..2], &xy[..2], &ResectionOptions::default()),
+        Err(TaskError::TooFewPoints { needed: 3, .. })
+    ));
+}
+
+fn rays(x: &Vector3, photos: &[ExteriorOrientation], noise: f64, seed: u64) -> Vec<IntersectionRay> {
+    let mut r = Rng::new(seed);
+    photos
+        .iter()
+        .map(|e| IntersectionRay {
+            io: io(),
+            eo: *e,
+            xy: project_with_matrix(&io(), e.cam_to_object.as_matrix(), &e.centre_in_object, x).unwrap()
+                + Vector2::new(r.normal(), r.normal()) * noise,
+            sigma: 0.005,
+        })
+        .collect()
+}
+
+#[test]
+fn two_photo_intersection_matches_the_closed_form_without_noise() {
+    let a = eo(Opk::new(0.01, 0.02, 0.1), Vector3::new(0.0, 0.0, 1500.0));
+    let b = eo(Opk::new(-0.02, 0.01, 0.05), Vector3::new(900.0, 20.0, 1510.0));
+    for x in ground(10, 60.0, 6) {
+        let i = intersect(&rays(&x, &[a, b], 0.0, 0)).unwrap();
+        assert_eq!(i.redundancy, 1);
+        assert!(
+            (i.approximation - x).norm() < 1e-6,
+            "closed form {}",
+            (i.approximation - x).norm()
+        );
+        assert!((i.point_in_object - x).norm() < 1e-8);
+        assert!(!i.glancing);
+    }
+}
+
+#[test]
+fn n_ray_intersection_with_noise_lies_within_its_covariance() {
+    let photos: Vec<ExteriorOrientation> = (0..6)
+        .map(|k| {
+            eo(
+                Opk::new(0.01 * k as f64, -0.01, 0.2 * k as f64),
+                Vector3::new(300.0 * (k as f64 - 2.5), 150.0 * (k % 2) as f64, 1500.0),
+            )
+        })
+        .collect();
+    let mut total = 0.0;
+    let pts = ground(200, 50.0, 7);
+    let pts: Vec<Vector3> = pts.into_iter().map(|p| p * 0.4).collect();
+    for (k, x) in pts.iter().enumerate() {
+        let i = intersect(&rays(x, &photos, 0.005, 100 + k as u64)).unwrap();
+        assert_eq!(i.redundancy, 12 - 3);
+        let e = i.point_in_object - x;
+        // Against the a-priori covariance (σ0 = 1 by construction).
+        let q = i.covariance / i.sigma0.unwrap().powi(2);
+        total += (e.transpose() * q.try_inverse().unwrap() * e)[(0, 0)];
+    }
+    let mean = total / pts.len() as f64;
+    assert!((mean - 3.0).abs() < 0.5, "mean Mahalanobis² {mean}");
+}
+
+#[test]
+fn glancing_rays_are_flagged_and_parallel_rays_refused() {
+    let a = eo(Opk::new(0.0, 0.0, 0.0), Vector3::new(0.0, 0.0, 1500.0));
+    let b = eo(Opk::new(0.0, 0.0, 0.0), Vector3::new(40.0, 0.0, 1500.0));
+    let i = intersect(&rays(&Vector3::new(10.0, 20.0, 0.0), &[a, b], 0.0, 0)).unwrap();
+    assert!(i.glancing, "angle {}", i.angle.to_degrees());
+    let c = eo(Opk::new(0.0, 0.0, 0.0), Vector3::new(0.0, 0.0, 1500.0));
+    let r = rays(&Vector3::new(10.0, 20.0, 0.0), &[a, c], 0.0, 0);
+    assert!(matches!(intersect(&r), Err(TaskError::Intersection(_))));
+    assert!(matches!(intersect(&r[..1]), Err(TaskError::TooFewPoints { .. })));
+}
+
+#[test]
+fn monoplot_at_a_height_and_on_terrain() {
+    let e = eo(Opk::new(0.02, -0.03, 0.7), Vector3::new(500.0, 400.0, 1500.0));
+    // A tilted plane Z = 100 + 0.05 X − 0.02 Y, on a 10 m grid: bilinear is exact.
+    let (ncols, nrows, cell) = (120, 100, 10.0);
+    let z = |x: f64, y: f64| 100.0 + 0.05 * x - 0.02 * y;
+    let heights = (0..nrows)
+        .flat_map(|i| (0..ncols).map(move |j| (i, j)))
+        .map(|(i, j)| Some(z((j as f64 + 0.5) * cell, (nrows as f64 - i as f64 - 0.5) * cell)))
+        .collect();
+    let dtm = GridDtm {
+        ncols,
+        nrows,
+        x_ll: 0.0,
+        y_ll: 0.0,
+        cell,
+        heights,
+    };
+    let x = Vector3::new(620.0, 330.0, z(620.0, 330.0));
+    let xy = project_with_matrix(&io(), e.cam_to_object.as_matrix(), &e.centre_in_object, &x).unwrap();
+    let m = monoplot(&io(), &e, &xy, &MonoplotSurface::Terrain(&dtm, 0.1), 0.005, None).unwrap();
+    assert!((m.point_in_object - x).norm() < 1e-3, "{}", m.point_in_object - x);
+    assert!(m.iterations > 1);
+    let h = monoplot(&io(), &e, &xy, &MonoplotSurface::Height(x.z), 0.005, None).unwrap();
+    assert!((h.point_in_object - x).norm() < 1e-9);
+    // Photo sigma only: planimetric sigma ≈ scale number × sigma.
+    let scale = (1500.0 - x.z) / 152.0;
+    let sx = h.covariance[(0, 0)].sqrt();
+    assert!((sx / (scale * 0.005) - 1.0).abs() < 0.1, "σX {sx}");
+    assert_eq!(h.covariance[(2, 2)], 0.0);
+    // Off the terrain model: a clear error.
+    let far = project_with_matrix(
+        &io(),
+        e.cam_to_object.as_matrix(),
+        &e.centre_in_object,
+        &Vector3::new(-500.0, 400.0, 100.0),
+    )
+    .unwrap();
+    assert!(matches!(
+        monoplot(&io(), &e, &far, &MonoplotSurface::Terrain(&dtm, 0.1), 0.005, None),
+        Err(TaskError::OutsideTerrain { .. })
+    ));
+}
