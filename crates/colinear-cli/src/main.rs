@@ -4,6 +4,7 @@
 mod adjust;
 mod project;
 mod summary;
+mod tasks;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
@@ -81,6 +82,45 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Space resection of every photo in PHOTO_POINTS from the control points
+    /// it measures (approximations computed; ≥ 3 points, ≥ 5 with --estimate-io).
+    Resect {
+        #[command(flatten)]
+        common: TaskArgs,
+        /// Control points, CSV id,X,Y,Z.
+        #[arg(long)]
+        control: PathBuf,
+        /// Estimate c, x0, y0 too.
+        #[arg(long)]
+        estimate_io: bool,
+    },
+    /// Space intersection of every point in PHOTO_POINTS from the oriented
+    /// photos that measure it.
+    Intersect {
+        #[command(flatten)]
+        common: TaskArgs,
+        /// Orientations, CSV photo,X0,Y0,Z0,omega,phi,kappa.
+        #[arg(long)]
+        orientations: PathBuf,
+    },
+    /// Object coordinates of every photo point in PHOTO_POINTS on a height
+    /// (--z) or a terrain model (--dtm, ESRI ASCII grid).
+    Monoplot {
+        #[command(flatten)]
+        common: TaskArgs,
+        /// Orientations, CSV photo,X0,Y0,Z0,omega,phi,kappa.
+        #[arg(long)]
+        orientations: PathBuf,
+        /// The height of the plane to cut the rays with.
+        #[arg(long, allow_hyphen_values = true)]
+        z: Option<f64>,
+        /// Terrain model (ESRI ASCII grid).
+        #[arg(long)]
+        dtm: Option<PathBuf>,
+        /// Sigma of the terrain heights.
+        #[arg(long, default_value_t = 0.0)]
+        dtm_sigma: f64,
+    },
     /// Photo coordinates of the project's known object points in its
     /// oriented photos (the collinearity equations, photo from object).
     Project {
@@ -93,6 +133,56 @@ enum Command {
         #[arg(long, value_enum, default_value_t = project::OutputFormat::Csv)]
         format: project::OutputFormat,
     },
+}
+
+/// Output format of the task commands.
+#[derive(Clone, Copy, ValueEnum)]
+pub enum OutputFormat {
+    /// One row per result.
+    Csv,
+    /// A list of objects.
+    Json,
+}
+
+/// Arguments shared by resect, intersect and monoplot.
+#[derive(clap::Args)]
+struct TaskArgs {
+    /// Interior orientation: c=…,x0=…,y0=…[,k1=…,k2=…,k3=…,p1=…,p2=…] (photo units).
+    #[arg(long)]
+    camera: String,
+    /// Measured photo points, CSV photo,point,x,y[,sigma].
+    #[arg(long)]
+    photo_points: PathBuf,
+    /// Unit of every angle in and out.
+    #[arg(long, default_value = "deg")]
+    angle_unit: String,
+    /// Photo-coordinate sigma where the CSV gives none.
+    #[arg(long, default_value_t = 0.005)]
+    sigma: f64,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = OutputFormat::Csv)]
+    format: OutputFormat,
+    /// Write here (atomically) instead of standard output.
+    #[arg(short, long)]
+    output: Option<PathBuf>,
+}
+
+impl TaskArgs {
+    fn common(self) -> Result<tasks::Common, Failure> {
+        let camera = tasks::parse_camera(&self.camera).map_err(Failure::input)?;
+        let angle_unit = self.angle_unit.parse().map_err(Failure::input)?;
+        if !(self.sigma.is_finite() && self.sigma > 0.0) {
+            return Err(Failure::input(format!("--sigma {} must be > 0", self.sigma)));
+        }
+        Ok(tasks::Common {
+            camera,
+            photo_points: self.photo_points,
+            angle_unit,
+            sigma: self.sigma,
+            format: self.format,
+            output: self.output,
+        })
+    }
 }
 
 /// A failure with its exit status; the message is one line for stderr.
@@ -122,6 +212,25 @@ fn main() -> ExitCode {
             format,
         } => project::run(project, output, format),
         Command::Check { project, json } => adjust::check(project, json),
+        Command::Resect {
+            common,
+            control,
+            estimate_io,
+        } => common
+            .common()
+            .and_then(|c| tasks::run_resect(c, &control, estimate_io)),
+        Command::Intersect { common, orientations } => {
+            common.common().and_then(|c| tasks::run_intersect(c, &orientations))
+        }
+        Command::Monoplot {
+            common,
+            orientations,
+            z,
+            dtm,
+            dtm_sigma,
+        } => common
+            .common()
+            .and_then(|c| tasks::run_monoplot(c, &orientations, z, dtm, dtm_sigma)),
         Command::Adjust {
             project,
             output,

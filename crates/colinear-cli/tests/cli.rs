@@ -257,3 +257,127 @@ fn full_covariance_on_request() {
     assert!((corr[2][2].as_f64().unwrap() - 1.0).abs() < 1e-12);
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// Writes CSV inputs for the task commands from a noise-free synthetic block.
+fn task_inputs(name: &str) -> (PathBuf, colinear_photogrammetry::synthetic::Synthetic) {
+    use colinear_photogrammetry::synthetic::{aerial, AerialConfig};
+    use colinear_photogrammetry::PointRole;
+    let d = tmpdir(name);
+    let s = aerial(
+        &AerialConfig {
+            noise: 0.0,
+            strips: 1,
+            photos_per_strip: 3,
+            point_spacing: 200.0,
+            ..AerialConfig::default()
+        },
+        3,
+    );
+    let mut control = String::from("id,X,Y,Z\n");
+    for (p, t) in s.block.points().iter().zip(&s.truth.points) {
+        if p.role == PointRole::Control || p.id.as_str().ends_with('0') {
+            control.push_str(&format!("{},{},{},{}\n", p.id, t.x, t.y, t.z));
+        }
+    }
+    std::fs::write(d.join("control.csv"), control).unwrap();
+    let mut obs = String::from("photo,point,x,y\n");
+    for o in s.block.observations() {
+        obs.push_str(&format!(
+            "{},{},{},{}\n",
+            o.photo, o.point, o.xy_in_photo.x, o.xy_in_photo.y
+        ));
+    }
+    std::fs::write(d.join("obs.csv"), obs).unwrap();
+    let mut orient = String::from("photo,X0,Y0,Z0,omega,phi,kappa\n");
+    for (p, t) in s.block.photos().iter().zip(&s.truth.photos) {
+        use colinear_geometry::Rotation;
+        let o = colinear_geometry::Opk::try_from_matrix(t.cam_to_object.as_matrix()).unwrap();
+        let c = t.centre_in_object;
+        orient.push_str(&format!(
+            "{},{},{},{},{},{},{}\n",
+            p.id,
+            c.x,
+            c.y,
+            c.z,
+            o.omega.to_degrees(),
+            o.phi.to_degrees(),
+            o.kappa.to_degrees()
+        ));
+    }
+    std::fs::write(d.join("orient.csv"), orient).unwrap();
+    (d, s)
+}
+
+#[test]
+fn resect_intersect_and_monoplot_commands() {
+    let (d, s) = task_inputs("tasks");
+    let cam = "c=153,x0=0,y0=0";
+    let out = colinear()
+        .args(["resect", "--camera", cam, "--format", "json", "--control"])
+        .arg(d.join("control.csv"))
+        .arg("--photo-points")
+        .arg(d.join("obs.csv"))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let rows = v.as_array().unwrap();
+    assert_eq!(rows.len(), 3);
+    for (row, t) in rows.iter().zip(&s.truth.photos) {
+        assert!(
+            (row["X0"].as_f64().unwrap() - t.centre_in_object.x).abs() < 1e-5,
+            "{row}"
+        );
+        assert!(row["verdict"].as_str().unwrap().contains("control"));
+    }
+    let out = colinear()
+        .args(["intersect", "--camera", cam, "--orientations"])
+        .arg(d.join("orient.csv"))
+        .arg("--photo-points")
+        .arg(d.join("obs.csv"))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.starts_with("point,rays,X,Y,Z,sX,sY,sZ"));
+    let first = text.lines().nth(1).unwrap();
+    let id = first.split(',').next().unwrap();
+    let k = s.block.points().iter().position(|p| p.id.as_str() == id).unwrap();
+    let x: f64 = first.split(',').nth(2).unwrap().parse().unwrap();
+    assert!((x - s.truth.points[k].x).abs() < 1e-5, "{first}");
+    let out = colinear()
+        .args([
+            "monoplot",
+            "--camera",
+            cam,
+            "--z",
+            "-10",
+            "--format",
+            "json",
+            "--orientations",
+        ])
+        .arg(d.join("orient.csv"))
+        .arg("--photo-points")
+        .arg(d.join("obs.csv"))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v[0]["Z"].as_f64().unwrap(), -10.0);
+    // Bad camera argument: exit 2 with the reason.
+    let out = colinear()
+        .args([
+            "intersect",
+            "--camera",
+            "f=153",
+            "--orientations",
+            "x",
+            "--photo-points",
+            "y",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--camera"));
+    std::fs::remove_dir_all(&d).unwrap();
+}

@@ -10,7 +10,9 @@
 
 pub mod atomic;
 pub mod error;
+pub mod esri_grid;
 pub mod observations_csv;
+pub mod orientations_csv;
 pub mod points_csv;
 pub mod project;
 pub mod project_writer;

@@ -256,3 +256,30 @@ fn camera_and_photo_adjustment_fields() {
     let bad = GOOD.replace("kappa = 100.0 }", "kappa = 100.0 }\nfixed = [\"Q0\"]");
     assert!(err(&bad).to_string().contains("fixed"));
 }
+
+#[test]
+fn esri_grid_reads_and_refuses_bad_headers() {
+    use colinear_formats::esri_grid::parse_esri_grid;
+    let p = Path::new("dtm.asc");
+    let g = parse_esri_grid(
+        "ncols 3\nnrows 2\nxllcorner 100\nyllcorner 200\ncellsize 10\nNODATA_value -9999\n1 2 3\n4 5 -9999\n",
+        p,
+    )
+    .unwrap();
+    assert_eq!((g.ncols, g.nrows), (3, 2));
+    // Cell centres: row 0 (north) at y = 215, row 1 at 205.
+    assert!((g.height(105.0, 215.0).unwrap() - 1.0).abs() < 1e-12);
+    assert!((g.height(110.0, 210.0).unwrap() - 3.0).abs() < 1e-12);
+    assert!(g.height(125.0, 205.0).is_none(), "next to no-data");
+    let e = parse_esri_grid(
+        "ncols 100000\nnrows 100000\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 2\n",
+        p,
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("do not fit the file"), "{e}");
+    let e = parse_esri_grid("ncols 2\nnrows 2\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 2\n3\n", p).unwrap_err();
+    assert!(e.to_string().contains("3 values, the header announces 4"), "{e}");
+    let e = parse_esri_grid("ncols 2\nnrows 2\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 2\n3 x\n", p).unwrap_err();
+    assert!(e.to_string().starts_with("dtm.asc:7:"), "{e}");
+    assert!(parse_esri_grid("", p).is_err());
+}

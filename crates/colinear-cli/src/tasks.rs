@@ -1,0 +1,322 @@
+//! `colinear resect`, `colinear intersect`, `colinear monoplot`: the
+//! chapter's tasks on CSV inputs, CSV or JSON out.
+
+use crate::{Failure, OutputFormat};
+use colinear_formats::esri_grid::read_esri_grid;
+use colinear_formats::observations_csv::{read_observations_csv, ObservationRow};
+use colinear_formats::orientations_csv::read_orientations_csv;
+use colinear_formats::points_csv::read_points_csv;
+use colinear_formats::write_atomic;
+use colinear_geometry::{AngleUnit, BrownDistortion, InteriorOrientation, Opk, Rotation, RotationKind, Vector3};
+use colinear_photogrammetry::tasks::{intersect, monoplot, resect, IntersectionRay, MonoplotSurface, ResectionOptions};
+use colinear_photogrammetry::ExteriorOrientation;
+use serde_json::{json, Value};
+use std::collections::{BTreeMap, HashMap};
+use std::path::{Path, PathBuf};
+
+/// `c=152.9,x0=0,y0=0[,k1=…,k2=…,k3=…,p1=…,p2=…]`.
+pub fn parse_camera(s: &str) -> Result<InteriorOrientation, String> {
+    let mut v: HashMap<&str, f64> = HashMap::new();
+    for part in s.split(',').map(str::trim).filter(|p| !p.is_empty()) {
+        let (k, x) = part
+            .split_once('=')
+            .ok_or_else(|| format!("--camera: {part:?} is not name=value"))?;
+        let k = k.trim();
+        if !["c", "x0", "y0", "k1", "k2", "k3", "p1", "p2"].contains(&k) {
+            return Err(format!(
+                "--camera: unknown parameter {k:?} (c, x0, y0, k1, k2, k3, p1, p2)"
+            ));
+        }
+        let x: f64 = x
+            .trim()
+            .parse()
+            .map_err(|_| format!("--camera: {k} = {x:?} is not a number"))?;
+        v.insert(k, x);
+    }
+    let c = *v.get("c").ok_or("--camera needs c=…")?;
+    let g = |k: &str| v.get(k).copied().unwrap_or(0.0);
+    let d = BrownDistortion {
+        k1: g("k1"),
+        k2: g("k2"),
+        k3: g("k3"),
+        p1: g("p1"),
+        p2: g("p2"),
+    };
+    InteriorOrientation::with_distortion(c, g("x0"), g("y0"), d).map_err(|e| format!("--camera: {e}"))
+}
+
+fn write(
+    rows: Vec<BTreeMap<&'static str, Value>>,
+    columns: &[&'static str],
+    format: OutputFormat,
+    output: Option<PathBuf>,
+) -> Result<(), Failure> {
+    let text = match format {
+        OutputFormat::Json => {
+            let mut s = serde_json::to_string_pretty(&rows).unwrap_or_default();
+            s.push('\n');
+            s
+        }
+        OutputFormat::Csv => {
+            let mut s = columns.join(",");
+            s.push('\n');
+            for r in &rows {
+                let cells: Vec<String> = columns
+                    .iter()
+                    .map(|c| match r.get(c) {
+                        Some(Value::String(t)) => t.clone(),
+                        Some(Value::Null) | None => String::new(),
+                        Some(v) => v.to_string(),
+                    })
+                    .collect();
+                s.push_str(&cells.join(","));
+                s.push('\n');
+            }
+            s
+        }
+    };
+    match output {
+        Some(p) => write_atomic(&p, text.as_bytes()).map_err(Failure::input),
+        None => {
+            print!("{text}");
+            Ok(())
+        }
+    }
+}
+
+fn num(v: f64) -> Value {
+    if v.is_finite() {
+        json!(v)
+    } else {
+        Value::Null
+    }
+}
+
+fn group_by_photo(rows: Vec<ObservationRow>) -> BTreeMap<String, Vec<ObservationRow>> {
+    let mut m: BTreeMap<String, Vec<ObservationRow>> = BTreeMap::new();
+    for r in rows {
+        m.entry(r.photo.clone()).or_default().push(r);
+    }
+    m
+}
+
+/// Arguments shared by the tasks.
+pub struct Common {
+    pub camera: InteriorOrientation,
+    pub photo_points: PathBuf,
+    pub angle_unit: AngleUnit,
+    pub sigma: f64,
+    pub format: OutputFormat,
+    pub output: Option<PathBuf>,
+}
+
+fn opk_row(eo: &ExteriorOrientation, unit: AngleUnit) -> [f64; 6] {
+    let o = Opk::try_from_matrix(eo.cam_to_object.as_matrix()).unwrap_or(Opk::new(f64::NAN, f64::NAN, f64::NAN));
+    let c = eo.centre_in_object;
+    [
+        c.x,
+        c.y,
+        c.z,
+        unit.from_rad(o.omega),
+        unit.from_rad(o.phi),
+        unit.from_rad(o.kappa),
+    ]
+}
+
+pub fn run_resect(common: Common, control: &Path, estimate_io: bool) -> Result<(), Failure> {
+    let pts: HashMap<String, Vector3> = read_points_csv(control)
+        .map_err(Failure::input)?
+        .into_iter()
+        .map(|r| (r.id, r.point_in_object))
+        .collect();
+    let obs = read_observations_csv(&common.photo_points).map_err(Failure::input)?;
+    let unit = common.angle_unit;
+    let mut rows = Vec::new();
+    for (photo, list) in group_by_photo(obs) {
+        let used: Vec<&ObservationRow> = list.iter().filter(|o| pts.contains_key(&o.point)).collect();
+        let x: Vec<Vector3> = used.iter().map(|o| pts[&o.point]).collect();
+        let xy: Vec<_> = used.iter().map(|o| o.xy).collect();
+        let sigma = used.iter().find_map(|o| o.sigma).unwrap_or(common.sigma);
+        let opts = ResectionOptions {
+            estimate_io,
+            sigma,
+            ..Default::default()
+        };
+        let mut row: BTreeMap<&'static str, Value> = BTreeMap::new();
+        row.insert("photo", json!(photo));
+        row.insert("points", json!(x.len()));
+        match resect(&common.camera, &x, &xy, &opts) {
+            Ok(r) => {
+                let v = opk_row(&r.eo, unit);
+                let std = r.adjustment.photos[0].std();
+                for (k, name) in ["X0", "Y0", "Z0", "omega", "phi", "kappa"].iter().enumerate() {
+                    row.insert(name, num(v[k]));
+                }
+                for (k, name) in ["sX0", "sY0", "sZ0", "somega", "sphi", "skappa"].iter().enumerate() {
+                    row.insert(name, num(if k < 3 { std[k] } else { unit.from_rad(std[k]) }));
+                }
+                if estimate_io {
+                    let cam = &r.adjustment.cameras[0];
+                    for (k, (n, s)) in [("c", "sc"), ("x0", "sx0"), ("y0", "sy0")].iter().enumerate() {
+                        row.insert(n, num(cam.values[k]));
+                        row.insert(s, num(cam.covariance[(k, k)].sqrt()));
+                    }
+                }
+                row.insert("sigma0", r.adjustment.summary.sigma0.map(num).unwrap_or(Value::Null));
+                row.insert("redundancy", json!(r.adjustment.summary.redundancy));
+                row.insert("verdict", json!(r.adjustment.check.verdict.name()));
+                row.insert("approximation", json!(format!("{:?}", r.method).to_lowercase()));
+            }
+            Err(e) => {
+                row.insert("verdict", json!("not_solvable"));
+                row.insert("error", json!(e.to_string()));
+            }
+        }
+        rows.push(row);
+    }
+    let mut cols = vec![
+        "photo", "points", "X0", "Y0", "Z0", "omega", "phi", "kappa", "sX0", "sY0", "sZ0", "somega", "sphi", "skappa",
+    ];
+    if estimate_io {
+        cols.extend(["c", "sc", "x0", "sx0", "y0", "sy0"]);
+    }
+    cols.extend(["sigma0", "redundancy", "verdict", "approximation", "error"]);
+    write(rows, &cols, common.format, common.output)
+}
+
+fn orientations(path: &Path, unit: AngleUnit) -> Result<HashMap<String, ExteriorOrientation>, Failure> {
+    Ok(read_orientations_csv(path, RotationKind::Opk, unit)
+        .map_err(Failure::input)?
+        .into_iter()
+        .map(|(_, id, eo)| (id, eo))
+        .collect())
+}
+
+pub fn run_intersect(common: Common, orient: &Path) -> Result<(), Failure> {
+    let eos = orientations(orient, common.angle_unit)?;
+    let obs = read_observations_csv(&common.photo_points).map_err(Failure::input)?;
+    let mut by_point: BTreeMap<String, Vec<ObservationRow>> = BTreeMap::new();
+    for o in obs {
+        if !eos.contains_key(&o.photo) {
+            return Err(Failure::input(format!(
+                "{}:{}: photo {} has no orientation in {}",
+                common.photo_points.display(),
+                o.line,
+                o.photo,
+                orient.display()
+            )));
+        }
+        by_point.entry(o.point.clone()).or_default().push(o);
+    }
+    let mut rows = Vec::new();
+    for (point, list) in by_point {
+        let rays: Vec<IntersectionRay> = list
+            .iter()
+            .map(|o| IntersectionRay {
+                io: common.camera,
+                eo: eos[&o.photo],
+                xy: o.xy,
+                sigma: o.sigma.unwrap_or(common.sigma),
+            })
+            .collect();
+        let mut row: BTreeMap<&'static str, Value> = BTreeMap::new();
+        row.insert("point", json!(point));
+        row.insert("rays", json!(rays.len()));
+        match intersect(&rays) {
+            Ok(i) => {
+                let x = i.point_in_object;
+                for (k, n) in ["X", "Y", "Z"].iter().enumerate() {
+                    row.insert(n, num(x[k]));
+                }
+                for (k, n) in ["sX", "sY", "sZ"].iter().enumerate() {
+                    row.insert(n, num(i.covariance[(k, k)].sqrt()));
+                }
+                row.insert("sigma0", i.sigma0.map(num).unwrap_or(Value::Null));
+                row.insert("redundancy", json!(i.redundancy));
+                row.insert("angle", num(common.angle_unit.from_rad(i.angle)));
+                row.insert("glancing", json!(i.glancing));
+            }
+            Err(e) => {
+                row.insert("error", json!(e.to_string()));
+            }
+        }
+        rows.push(row);
+    }
+    let cols = [
+        "point",
+        "rays",
+        "X",
+        "Y",
+        "Z",
+        "sX",
+        "sY",
+        "sZ",
+        "sigma0",
+        "redundancy",
+        "angle",
+        "glancing",
+        "error",
+    ];
+    write(rows, &cols, common.format, common.output)
+}
+
+pub fn run_monoplot(
+    common: Common,
+    orient: &Path,
+    z: Option<f64>,
+    dtm: Option<PathBuf>,
+    dtm_sigma: f64,
+) -> Result<(), Failure> {
+    let eos = orientations(orient, common.angle_unit)?;
+    let obs = read_observations_csv(&common.photo_points).map_err(Failure::input)?;
+    let grid = match (&dtm, z) {
+        (Some(p), None) => Some(read_esri_grid(p).map_err(Failure::input)?),
+        (None, Some(_)) => None,
+        _ => return Err(Failure::input("monoplot needs exactly one of --z and --dtm")),
+    };
+    let mut rows = Vec::new();
+    for o in obs {
+        let eo = eos.get(&o.photo).ok_or_else(|| {
+            Failure::input(format!(
+                "{}:{}: photo {} has no orientation in {}",
+                common.photo_points.display(),
+                o.line,
+                o.photo,
+                orient.display()
+            ))
+        })?;
+        let surface = match (&grid, z) {
+            (Some(g), _) => MonoplotSurface::Terrain(g, dtm_sigma),
+            (None, Some(h)) => MonoplotSurface::Height(h),
+            _ => return Err(Failure::input("monoplot needs --z or --dtm")),
+        };
+        let mut row: BTreeMap<&'static str, Value> = BTreeMap::new();
+        row.insert("photo", json!(o.photo));
+        row.insert("point", json!(o.point));
+        match monoplot(
+            &common.camera,
+            eo,
+            &o.xy,
+            &surface,
+            o.sigma.unwrap_or(common.sigma),
+            None,
+        ) {
+            Ok(m) => {
+                let x = m.point_in_object;
+                for (k, n) in ["X", "Y", "Z"].iter().enumerate() {
+                    row.insert(n, num(x[k]));
+                }
+                for (k, n) in ["sX", "sY", "sZ"].iter().enumerate() {
+                    row.insert(n, num(m.covariance[(k, k)].sqrt()));
+                }
+                row.insert("iterations", json!(m.iterations));
+            }
+            Err(e) => {
+                row.insert("error", json!(e.to_string()));
+            }
+        }
+        rows.push(row);
+    }
+    let cols = ["photo", "point", "X", "Y", "Z", "sX", "sY", "sZ", "iterations", "error"];
+    write(rows, &cols, common.format, common.output)
+}
