@@ -61,9 +61,9 @@ pub fn parse_esri_grid(text: &str, path: &Path) -> Result<GridDtm, FormatError> 
             .ok_or_else(|| syntax(1, format!("header {k} missing")))
     };
     let (ncols, nrows, cell) = (get("ncols")?, get("nrows")?, get("cellsize")?);
-    if !(ncols >= 2.0 && nrows >= 2.0 && ncols.fract() == 0.0 && nrows.fract() == 0.0)
-        || !(cell > 0.0 && cell.is_finite())
-    {
+    let valid =
+        ncols >= 2.0 && nrows >= 2.0 && ncols.fract() == 0.0 && nrows.fract() == 0.0 && cell > 0.0 && cell.is_finite();
+    if !valid {
         return Err(syntax(
             1,
             format!("ncols {ncols}, nrows {nrows} must be integers ≥ 2 and cellsize {cell} > 0"),
