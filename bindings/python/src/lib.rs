@@ -7,6 +7,7 @@
 mod errors;
 mod geometry;
 mod rotation;
+mod tasks;
 
 use pyo3::prelude::*;
 
@@ -16,5 +17,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     rotation::register(m)?;
     geometry::register(m)?;
+    tasks::register(m)?;
     Ok(())
 }

@@ -15,6 +15,8 @@ from .errors import (
     GimbalLockError,
     InputError,
     InternalError,
+    NotConvergedError,
+    NotSolvableError,
     PointBehindCameraError,
     RayError,
 )
@@ -28,6 +30,7 @@ from .geometry import (
     undistort,
 )
 from .rotation import convert_rotation, from_rad, rotation_matrix, rotation_params, to_rad
+from .tasks import Intersection, Resection, intersect, monoplot, resect
 
 __all__ = [
     "__version__",
@@ -37,6 +40,8 @@ __all__ = [
     "GimbalLockError",
     "InputError",
     "InternalError",
+    "NotConvergedError",
+    "NotSolvableError",
     "PointBehindCameraError",
     "RayError",
     "project",
@@ -51,4 +56,9 @@ __all__ = [
     "convert_rotation",
     "to_rad",
     "from_rad",
+    "Resection",
+    "Intersection",
+    "resect",
+    "intersect",
+    "monoplot",
 ]

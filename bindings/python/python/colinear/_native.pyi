@@ -1,6 +1,6 @@
 """Type stubs of the compiled core (checked against it by mypy stubtest)."""
 
-from typing import Tuple
+from typing import Any, Dict, Optional, Tuple
 
 import numpy as np
 
@@ -17,6 +17,9 @@ __all__ = [
     "rotation_matrices",
     "rotation_params",
     "undistort",
+    "resect_photo",
+    "intersect_point",
+    "monoplot_points",
 ]
 
 __version__: str
@@ -44,3 +47,23 @@ def distort(xy: np.ndarray, coeffs: np.ndarray) -> np.ndarray: ...
 def photo_from_pixel(uv: np.ndarray, g: np.ndarray) -> np.ndarray: ...
 def pixel_from_photo(xy: np.ndarray, g: np.ndarray) -> np.ndarray: ...
 def _panic_for_test() -> None: ...
+def resect_photo(
+    points: np.ndarray, xy: np.ndarray, io: np.ndarray, sigma: float, estimate_io: bool, kind: str, unit: str
+) -> Dict[str, Any]: ...
+def intersect_point(
+    xy: np.ndarray, centres: np.ndarray, rotations: np.ndarray, kind: str, unit: str, io: np.ndarray, sigma: float
+) -> Dict[str, Any]: ...
+def monoplot_points(
+    xy: np.ndarray,
+    centre: np.ndarray,
+    rotation: np.ndarray,
+    kind: str,
+    unit: str,
+    io: np.ndarray,
+    sigma: float,
+    z: Optional[np.ndarray] = None,
+    dtm: Optional[np.ndarray] = None,
+    dtm_origin: Optional[Tuple[float, float]] = None,
+    dtm_cell: Optional[float] = None,
+    dtm_sigma: float = 0.0,
+) -> Tuple[np.ndarray, np.ndarray]: ...

@@ -17,6 +17,8 @@ __all__ = [
     "PointBehindCameraError",
     "GimbalLockError",
     "RayError",
+    "NotSolvableError",
+    "NotConvergedError",
     "InternalError",
 ]
 
@@ -60,6 +62,15 @@ class RayError(GeometryError):
     """
 
     z: float = float("nan")
+
+
+class NotSolvableError(ColinearError):
+    """The task or block is not solvable: too few observations, coplanar control
+    with interior unknowns, a rank defect."""
+
+
+class NotConvergedError(ColinearError):
+    """An iteration did not converge."""
 
 
 class InternalError(ColinearError):

@@ -1,0 +1,162 @@
+"""The chapter's tasks on numpy arrays: space resection, space intersection,
+monoplotting. Each computes its own approximate values and ends with the
+rigorous least-squares solution and its statistics.
+
+Conventions (docs/conventions.md): photo coordinates x right, y up, photo
+units (mm); R maps photo space into object space; angles in ``angle_unit``
+(rad, deg, gon), covariances of angles in the same unit squared.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Optional, Sequence, Tuple, Union
+
+import numpy as np
+import numpy.typing as npt
+
+from . import _native
+from ._util import guard_panics, rows, vector
+from .rotation import param_count
+
+__all__ = ["Resection", "Intersection", "resect", "intersect", "monoplot"]
+
+
+def _io(c: float, x0: float, y0: float, distortion: Optional[Sequence[float]]) -> np.ndarray:
+    d = (0.0,) * 5 if distortion is None else tuple(distortion)
+    return vector([c, x0, y0, *d], 8, "interior orientation (c, x0, y0, k1, k2, k3, p1, p2)")
+
+
+@dataclass(frozen=True)
+class Resection:
+    """A resected photo.
+
+    ``centre`` (3,), ``rotation`` (k,) in ``angle_unit``; ``covariance``
+    (3+k, 3+k) of [X0, Y0, Z0, rotation]; ``interior`` (c, x0, y0) and its
+    ``interior_covariance`` (3, 3, zero when not estimated); ``sigma0`` (None
+    when r = 0), ``redundancy``, ``equations``, ``unknowns``, ``verdict``
+    (the chapter's), ``approximation`` (how it started: dlt, homography,
+    verticalsimilarity, given), ``residuals`` (n, 2) computed − measured.
+    """
+
+    centre: np.ndarray
+    rotation: np.ndarray
+    covariance: np.ndarray
+    interior: np.ndarray
+    interior_covariance: np.ndarray
+    sigma0: Optional[float]
+    redundancy: int
+    equations: int
+    unknowns: int
+    verdict: str
+    approximation: str
+    residuals: np.ndarray
+
+    @property
+    def std(self) -> np.ndarray:
+        """Standard deviations of [X0, Y0, Z0, rotation]."""
+        return np.sqrt(np.maximum(np.diag(self.covariance), 0.0))
+
+
+@dataclass(frozen=True)
+class Intersection:
+    """An intersected point: ``point`` (3,), ``covariance`` (3, 3),
+    ``sigma0`` (None when r = 0), ``redundancy`` (2n − 3), ``angle`` (largest
+    angle between two rays, in ``angle_unit``), ``glancing`` (angle < 3°)."""
+
+    point: np.ndarray
+    covariance: np.ndarray
+    sigma0: Optional[float]
+    redundancy: int
+    angle: float
+    glancing: bool
+
+
+@guard_panics
+def resect(
+    points_in_object: npt.ArrayLike,
+    xy_in_photo: npt.ArrayLike,
+    *,
+    c: float,
+    x0: float = 0.0,
+    y0: float = 0.0,
+    distortion: Optional[Sequence[float]] = None,
+    sigma: float = 0.005,
+    estimate_interior: bool = False,
+    rotation_kind: str = "opk",
+    angle_unit: str = "rad",
+) -> Resection:
+    """Space resection of one photo from n >= 3 control points (n >= 5 with
+    ``estimate_interior``: c, x0, y0 unknown too; coplanar control is then
+    refused with :class:`~colinear.errors.NotSolvableError`).
+
+    ``points_in_object`` (n, 3), ``xy_in_photo`` (n, 2) measured photo
+    coordinates with ``sigma``. No approximate values are needed.
+    """
+    pts, _ = rows(points_in_object, 3, "points_in_object")
+    xy, _ = rows(xy_in_photo, 2, "xy_in_photo")
+    d = _native.resect_photo(pts, xy, _io(c, x0, y0, distortion), float(sigma), bool(estimate_interior), rotation_kind, angle_unit)
+    return Resection(**d)
+
+
+@guard_panics
+def intersect(
+    xy_in_photo: npt.ArrayLike,
+    centres: npt.ArrayLike,
+    rotations: npt.ArrayLike,
+    *,
+    c: float,
+    x0: float = 0.0,
+    y0: float = 0.0,
+    distortion: Optional[Sequence[float]] = None,
+    sigma: float = 0.005,
+    rotation_kind: str = "opk",
+    angle_unit: str = "rad",
+) -> Intersection:
+    """Space intersection of one point from n >= 2 oriented photos (one camera).
+
+    ``xy_in_photo`` (n, 2), ``centres`` (n, 3), ``rotations`` (n, k) of the
+    photos. The first approximation is the chapter's closed form (n = 2) or
+    the linear n-ray solution, then least squares in dX, dY, dZ.
+    """
+    xy, _ = rows(xy_in_photo, 2, "xy_in_photo")
+    cen, _ = rows(centres, 3, "centres")
+    rot, _ = rows(rotations, param_count(rotation_kind), "rotations")
+    d = _native.intersect_point(xy, cen, rot, rotation_kind, angle_unit, _io(c, x0, y0, distortion), float(sigma))
+    return Intersection(**d)
+
+
+@guard_panics
+def monoplot(
+    xy_in_photo: npt.ArrayLike,
+    *,
+    c: float,
+    centre: npt.ArrayLike,
+    rotation: npt.ArrayLike,
+    z: Union[float, npt.ArrayLike, None] = None,
+    dtm: Optional[npt.ArrayLike] = None,
+    dtm_origin: Optional[Tuple[float, float]] = None,
+    dtm_cell: Optional[float] = None,
+    dtm_sigma: float = 0.0,
+    x0: float = 0.0,
+    y0: float = 0.0,
+    distortion: Optional[Sequence[float]] = None,
+    sigma: float = 0.005,
+    rotation_kind: str = "opk",
+    angle_unit: str = "rad",
+) -> Tuple[np.ndarray, np.ndarray]:
+    """Object points of photo points on heights ``z`` (scalar or (n,)) or on a
+    terrain model ``dtm`` (rows from the north; ``dtm_origin`` = lower-left
+    corner (x, y), ``dtm_cell`` = cell size; NaN = no data), iterating ray and
+    surface. Returns points (n, 3) and their covariances (n, 3, 3) from the
+    photo-point ``sigma`` and ``dtm_sigma``.
+    """
+    xy, _ = rows(xy_in_photo, 2, "xy_in_photo")
+    rot = vector(rotation, param_count(rotation_kind), f"{rotation_kind} rotation")
+    zz = None if z is None else np.ascontiguousarray(np.broadcast_to(np.asarray(z, dtype=np.float64), (xy.shape[0],)))
+    grid = None if dtm is None else np.ascontiguousarray(np.asarray(dtm, dtype=np.float64))
+    pts, cov = _native.monoplot_points(
+        xy, vector(centre, 3, "centre"), rot, rotation_kind, angle_unit, _io(c, x0, y0, distortion), float(sigma),
+        z=zz, dtm=grid, dtm_origin=dtm_origin, dtm_cell=dtm_cell, dtm_sigma=float(dtm_sigma),
+    )
+    return pts, cov

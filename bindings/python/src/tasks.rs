@@ -1,0 +1,273 @@
+//! Mirror of `colinear_photogrammetry::tasks`: resection, intersection,
+//! monoplotting on flat float64 arrays; results as dicts of numpy arrays
+//! that the Python layer wraps in dataclasses.
+
+use crate::errors::{input_error, raise};
+use crate::rotation::{parse_kind, parse_unit};
+use colinear_geometry::terrain::GridDtm;
+use colinear_geometry::{BrownDistortion, InteriorOrientation, RotationMatrix, Vector2, Vector3};
+use colinear_photogrammetry::adjust::AdjustError;
+use colinear_photogrammetry::tasks::{
+    intersect, monoplot, resect, IntersectionRay, MonoplotSurface, ResectionOptions, TaskError,
+};
+use colinear_photogrammetry::ExteriorOrientation;
+use numpy::ndarray::{Array1, Array2, Array3};
+use numpy::{IntoPyArray, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+fn task_error(py: Python<'_>, e: TaskError) -> PyErr {
+    let class = match &e {
+        TaskError::TooFewPoints { .. } | TaskError::Input(_) => "InputError",
+        TaskError::CoplanarControl | TaskError::CollinearControl => "NotSolvableError",
+        TaskError::Adjust(AdjustError::NotSolvable(_)) => "NotSolvableError",
+        TaskError::MonoplotNotConverged { .. } => "NotConvergedError",
+        _ => "GeometryError",
+    };
+    raise(py, class, e.to_string(), &[])
+}
+
+fn interior(py: Python<'_>, io: &[f64]) -> PyResult<InteriorOrientation> {
+    if io.len() != 8 {
+        return Err(input_error(
+            py,
+            "interior orientation takes 8 values (c, x0, y0, k1, k2, k3, p1, p2)".into(),
+        ));
+    }
+    InteriorOrientation::with_distortion(
+        io[0],
+        io[1],
+        io[2],
+        BrownDistortion::from_array([io[3], io[4], io[5], io[6], io[7]]),
+    )
+    .map_err(|e| crate::errors::geometry_error(py, &e, None))
+}
+
+fn rows<const N: usize>(py: Python<'_>, a: &PyReadonlyArray2<'_, f64>, what: &str) -> PyResult<Vec<[f64; N]>> {
+    if a.shape()[1] != N {
+        return Err(input_error(py, format!("{what} must have shape (n, {N})")));
+    }
+    let s = a
+        .as_slice()
+        .map_err(|_| input_error(py, format!("{what} must be C-contiguous")))?;
+    Ok(s.chunks_exact(N).map(|c| std::array::from_fn(|i| c[i])).collect())
+}
+
+fn eo_of(py: Python<'_>, centre: &[f64], rotation: &[f64], kind: &str, unit: &str) -> PyResult<ExteriorOrientation> {
+    let r = parse_kind(py, kind)?
+        .matrix_from_params(rotation, parse_unit(py, unit)?)
+        .map_err(|e| crate::errors::geometry_error(py, &e, None))?;
+    if centre.len() != 3 || centre.iter().any(|v| !v.is_finite()) {
+        return Err(input_error(py, "centre must be 3 finite numbers".into()));
+    }
+    Ok(ExteriorOrientation {
+        centre_in_object: Vector3::new(centre[0], centre[1], centre[2]),
+        cam_to_object: RotationMatrix::new(r).map_err(|e| crate::errors::geometry_error(py, &e, None))?,
+    })
+}
+
+/// Space resection; returns a dict (see `colinear.resect`).
+#[pyfunction]
+#[allow(clippy::too_many_arguments)]
+fn resect_photo<'py>(
+    py: Python<'py>,
+    points: PyReadonlyArray2<'py, f64>,
+    xy: PyReadonlyArray2<'py, f64>,
+    io: PyReadonlyArray1<'py, f64>,
+    sigma: f64,
+    estimate_io: bool,
+    kind: &str,
+    unit: &str,
+) -> PyResult<Bound<'py, PyDict>> {
+    let pts: Vec<Vector3> = rows::<3>(py, &points, "points_in_object")?
+        .into_iter()
+        .map(Vector3::from)
+        .collect();
+    let q: Vec<Vector2<f64>> = rows::<2>(py, &xy, "xy_in_photo")?
+        .into_iter()
+        .map(Vector2::from)
+        .collect();
+    let io = interior(py, io.as_slice()?)?;
+    let rotation = parse_kind(py, kind)?;
+    let unit = parse_unit(py, unit)?;
+    let opts = ResectionOptions {
+        estimate_io,
+        sigma,
+        rotation,
+        approx: None,
+    };
+    let r = py
+        .detach(|| resect(&io, &pts, &q, &opts))
+        .map_err(|e| task_error(py, e))?;
+    let a = &r.adjustment;
+    let p = &a.photos[0];
+    let d = PyDict::new(py);
+    d.set_item(
+        "centre",
+        Array1::from(vec![p.centre_in_object.x, p.centre_in_object.y, p.centre_in_object.z]).into_pyarray(py),
+    )?;
+    let is_angle = rotation != colinear_geometry::RotationKind::Quaternion;
+    let conv = |v: f64| if is_angle { unit.from_rad(v) } else { v };
+    d.set_item(
+        "rotation",
+        Array1::from(p.rotation.iter().map(|v| conv(*v)).collect::<Vec<_>>()).into_pyarray(py),
+    )?;
+    let n = p.covariance.nrows();
+    // Covariance in the output units: angles converted.
+    let f = |i: usize| if i >= 3 && is_angle { unit.from_rad(1.0) } else { 1.0 };
+    let cov = Array2::from_shape_fn((n, n), |(i, j)| p.covariance[(i, j)] * f(i) * f(j));
+    d.set_item("covariance", cov.into_pyarray(py))?;
+    let cam = &a.cameras[0];
+    d.set_item(
+        "interior",
+        Array1::from(vec![cam.values[0], cam.values[1], cam.values[2]]).into_pyarray(py),
+    )?;
+    d.set_item(
+        "interior_covariance",
+        Array2::from_shape_fn((3, 3), |(i, j)| cam.covariance[(i, j)]).into_pyarray(py),
+    )?;
+    d.set_item("sigma0", a.summary.sigma0)?;
+    d.set_item("redundancy", a.summary.redundancy)?;
+    d.set_item("equations", a.check.equations)?;
+    d.set_item("unknowns", a.check.unknowns)?;
+    d.set_item("verdict", a.check.verdict.name())?;
+    d.set_item("approximation", format!("{:?}", r.method).to_lowercase())?;
+    let res: Vec<f64> = a.observations.iter().flat_map(|o| [o.v.x, o.v.y]).collect();
+    d.set_item(
+        "residuals",
+        Array2::from_shape_vec((a.observations.len(), 2), res)
+            .map_err(|e| input_error(py, e.to_string()))?
+            .into_pyarray(py),
+    )?;
+    Ok(d)
+}
+
+/// Space intersection of one point; returns a dict (see `colinear.intersect`).
+#[pyfunction]
+#[allow(clippy::too_many_arguments)]
+fn intersect_point<'py>(
+    py: Python<'py>,
+    xy: PyReadonlyArray2<'py, f64>,
+    centres: PyReadonlyArray2<'py, f64>,
+    rotations: PyReadonlyArray2<'py, f64>,
+    kind: &str,
+    unit: &str,
+    io: PyReadonlyArray1<'py, f64>,
+    sigma: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let q = rows::<2>(py, &xy, "xy_in_photo")?;
+    let c = rows::<3>(py, &centres, "centres")?;
+    let k = parse_kind(py, kind)?.len();
+    if rotations.shape()[1] != k || rotations.shape()[0] != q.len() || c.len() != q.len() {
+        return Err(input_error(
+            py,
+            format!("xy (n, 2), centres (n, 3) and rotations (n, {k}) must have the same n"),
+        ));
+    }
+    let rot = rotations
+        .as_slice()
+        .map_err(|_| input_error(py, "rotations must be C-contiguous".into()))?;
+    let io = interior(py, io.as_slice()?)?;
+    let mut rays = Vec::with_capacity(q.len());
+    for i in 0..q.len() {
+        let eo = eo_of(py, &c[i], &rot[i * k..(i + 1) * k], kind, unit)?;
+        rays.push(IntersectionRay {
+            io,
+            eo,
+            xy: Vector2::from(q[i]),
+            sigma,
+        });
+    }
+    let r = py.detach(|| intersect(&rays)).map_err(|e| task_error(py, e))?;
+    let d = PyDict::new(py);
+    let x = r.point_in_object;
+    d.set_item("point", Array1::from(vec![x.x, x.y, x.z]).into_pyarray(py))?;
+    d.set_item(
+        "covariance",
+        Array2::from_shape_fn((3, 3), |(i, j)| r.covariance[(i, j)]).into_pyarray(py),
+    )?;
+    d.set_item("sigma0", r.sigma0)?;
+    d.set_item("redundancy", r.redundancy)?;
+    d.set_item("angle", parse_unit(py, unit)?.from_rad(r.angle))?;
+    d.set_item("glancing", r.glancing)?;
+    Ok(d)
+}
+
+/// Monoplotting of photo points on heights z or a grid DTM.
+#[pyfunction]
+#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (xy, centre, rotation, kind, unit, io, sigma, z=None, dtm=None, dtm_origin=None, dtm_cell=None, dtm_sigma=0.0))]
+fn monoplot_points<'py>(
+    py: Python<'py>,
+    xy: PyReadonlyArray2<'py, f64>,
+    centre: PyReadonlyArray1<'py, f64>,
+    rotation: PyReadonlyArray1<'py, f64>,
+    kind: &str,
+    unit: &str,
+    io: PyReadonlyArray1<'py, f64>,
+    sigma: f64,
+    z: Option<PyReadonlyArray1<'py, f64>>,
+    dtm: Option<PyReadonlyArray2<'py, f64>>,
+    dtm_origin: Option<(f64, f64)>,
+    dtm_cell: Option<f64>,
+    dtm_sigma: f64,
+) -> PyResult<(Bound<'py, numpy::PyArray2<f64>>, Bound<'py, numpy::PyArray3<f64>>)> {
+    let q = rows::<2>(py, &xy, "xy_in_photo")?;
+    let io = interior(py, io.as_slice()?)?;
+    let eo = eo_of(py, centre.as_slice()?, rotation.as_slice()?, kind, unit)?;
+    let grid = match (&dtm, dtm_origin, dtm_cell) {
+        (Some(h), Some((x_ll, y_ll)), Some(cell)) => {
+            let (nrows, ncols) = (h.shape()[0], h.shape()[1]);
+            let v = h
+                .as_slice()
+                .map_err(|_| input_error(py, "dtm must be C-contiguous".into()))?;
+            Some(GridDtm {
+                ncols,
+                nrows,
+                x_ll,
+                y_ll,
+                cell,
+                heights: v.iter().map(|x| x.is_finite().then_some(*x)).collect(),
+            })
+        }
+        (None, _, _) => None,
+        _ => return Err(input_error(py, "a dtm needs dtm_origin and dtm_cell".into())),
+    };
+    let zs: Option<Vec<f64>> = z.map(|z| z.as_slice().map(|s| s.to_vec())).transpose()?;
+    if grid.is_none() && zs.as_ref().is_none_or(|z| z.len() != q.len()) {
+        return Err(input_error(py, "give z (one height per point) or a dtm".into()));
+    }
+    let result = py.detach(|| -> Result<(Vec<f64>, Vec<f64>), (usize, TaskError)> {
+        let mut pts = Vec::with_capacity(q.len() * 3);
+        let mut covs = Vec::with_capacity(q.len() * 9);
+        for (i, p) in q.iter().enumerate() {
+            let surface = match (&grid, &zs) {
+                (Some(g), _) => MonoplotSurface::Terrain(g, dtm_sigma),
+                (None, Some(z)) => MonoplotSurface::Height(z[i]),
+                _ => MonoplotSurface::Height(0.0),
+            };
+            let m = monoplot(&io, &eo, &Vector2::from(*p), &surface, sigma, None).map_err(|e| (i, e))?;
+            pts.extend(m.point_in_object.iter());
+            covs.extend((0..9).map(|k| m.covariance[(k / 3, k % 3)]));
+        }
+        Ok((pts, covs))
+    });
+    let (pts, covs) = result.map_err(|(i, e)| {
+        let err = task_error(py, e);
+        let _ = err.value(py).setattr("index", i);
+        err
+    })?;
+    let n = q.len();
+    let shape = |e: numpy::ndarray::ShapeError| input_error(py, e.to_string());
+    Ok((
+        Array2::from_shape_vec((n, 3), pts).map_err(shape)?.into_pyarray(py),
+        Array3::from_shape_vec((n, 3, 3), covs).map_err(shape)?.into_pyarray(py),
+    ))
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(resect_photo, m)?)?;
+    m.add_function(wrap_pyfunction!(intersect_point, m)?)?;
+    m.add_function(wrap_pyfunction!(monoplot_points, m)?)?;
+    Ok(())
+}

@@ -1,0 +1,71 @@
+"""Mirror of crates/colinear-photogrammetry/tests/tasks.rs."""
+
+import numpy as np
+import pytest
+
+import colinear
+
+CAM = dict(c=152.0, x0=0.02, y0=-0.01)
+
+
+def scene(rng, n, relief, opk=(0.03, -0.02, 1.9), centre=(120.0, -80.0, 1650.0)):
+    pts = np.column_stack([rng.uniform(-600, 600, n), rng.uniform(-600, 600, n), rng.uniform(-relief, relief, n)])
+    xy = colinear.project(pts, centre=centre, rotation=opk, **CAM)
+    return pts, xy, np.array(opk), np.array(centre)
+
+
+def test_resection_from_three_points_is_exact(rng):
+    pts, xy, opk, centre = scene(rng, 3, 50.0)
+    r = colinear.resect(pts, xy, **CAM)
+    assert r.verdict == "solvable_not_controllable"
+    assert (r.equations, r.unknowns, r.redundancy) == (6, 6, 0)
+    assert r.sigma0 is None
+    np.testing.assert_allclose(r.centre, centre, atol=1e-6)
+    np.testing.assert_allclose(r.rotation, opk, atol=1e-10)
+
+
+def test_resection_with_interior_orientation_and_units(rng):
+    pts, xy, opk, centre = scene(rng, 10, 300.0)
+    r = colinear.resect(pts, xy, c=150.0, estimate_interior=True, angle_unit="deg")
+    np.testing.assert_allclose(r.interior, [152.0, 0.02, -0.01], atol=1e-6)
+    np.testing.assert_allclose(r.rotation, np.degrees(opk), atol=1e-7)
+    assert r.covariance.shape == (6, 6) and r.std.shape == (6,)
+    flat = pts.copy()
+    flat[:, 2] = 0.0
+    with pytest.raises(colinear.NotSolvableError):
+        colinear.resect(flat, colinear.project(flat, centre=centre, rotation=opk, **CAM), c=150.0, estimate_interior=True)
+    with pytest.raises(colinear.InputError):
+        colinear.resect(pts[:2], xy[:2], **CAM)
+
+
+def test_intersection_two_and_n_rays(rng):
+    x = np.array([50.0, 30.0, 10.0])
+    centres = np.array([[0.0, 0.0, 1500.0], [900.0, 20.0, 1510.0], [450.0, 700.0, 1490.0]])
+    rots = np.array([[0.01, 0.02, 0.1], [-0.02, 0.01, 0.05], [0.0, -0.02, 1.6]])
+    xy = np.array([colinear.project(x, centre=c, rotation=r, **CAM) for c, r in zip(centres, rots)])
+    i2 = colinear.intersect(xy[:2], centres[:2], rots[:2], **CAM)
+    assert i2.redundancy == 1
+    np.testing.assert_allclose(i2.point, x, atol=1e-7)
+    i3 = colinear.intersect(xy, centres, rots, angle_unit="rad", **CAM)
+    assert i3.redundancy == 3 and not i3.glancing and i3.angle > 0.3
+    assert i3.covariance.shape == (3, 3)
+    with pytest.raises(colinear.InputError):
+        colinear.intersect(xy[:1], centres[:1], rots[:1], **CAM)
+
+
+def test_monoplot_height_and_terrain():
+    centre, opk = np.array([500.0, 400.0, 1500.0]), np.array([0.02, -0.03, 0.7])
+    cell, nrows, ncols = 10.0, 100, 120
+    xs = (np.arange(ncols) + 0.5) * cell
+    ys = (nrows - np.arange(nrows) - 0.5) * cell
+    dtm = 100.0 + 0.05 * xs[None, :] - 0.02 * ys[:, None]
+    x = np.array([620.0, 330.0, 100.0 + 0.05 * 620.0 - 0.02 * 330.0])
+    xy = colinear.project(x, centre=centre, rotation=opk, **CAM)
+    pts, cov = colinear.monoplot([xy], centre=centre, rotation=opk, dtm=dtm, dtm_origin=(0.0, 0.0), dtm_cell=cell, **CAM)
+    np.testing.assert_allclose(pts[0], x, atol=1e-3)
+    pts, cov = colinear.monoplot([xy, xy], centre=centre, rotation=opk, z=x[2], **CAM)
+    np.testing.assert_allclose(pts[1], x, atol=1e-8)
+    assert cov.shape == (2, 3, 3)
+    far = colinear.project([-500.0, 400.0, 100.0], centre=centre, rotation=opk, **CAM)
+    with pytest.raises(colinear.GeometryError):
+        colinear.monoplot([far], centre=centre, rotation=opk, dtm=dtm, dtm_origin=(0.0, 0.0), dtm_cell=cell, **CAM)
