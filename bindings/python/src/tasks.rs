@@ -193,6 +193,9 @@ fn intersect_point<'py>(
     Ok(d)
 }
 
+/// Points (n, 3) and covariances (n, 3, 3).
+type Monoplotted<'py> = (Bound<'py, numpy::PyArray2<f64>>, Bound<'py, numpy::PyArray3<f64>>);
+
 /// Monoplotting of photo points on heights z or a grid DTM.
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
@@ -211,7 +214,7 @@ fn monoplot_points<'py>(
     dtm_origin: Option<(f64, f64)>,
     dtm_cell: Option<f64>,
     dtm_sigma: f64,
-) -> PyResult<(Bound<'py, numpy::PyArray2<f64>>, Bound<'py, numpy::PyArray3<f64>>)> {
+) -> PyResult<Monoplotted<'py>> {
     let q = rows::<2>(py, &xy, "xy_in_photo")?;
     let io = interior(py, io.as_slice()?)?;
     let eo = eo_of(py, centre.as_slice()?, rotation.as_slice()?, kind, unit)?;
