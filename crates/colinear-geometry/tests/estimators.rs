@@ -147,3 +147,45 @@ fn parallel_rays_are_refused() {
     assert_eq!(intersect_n_rays(&[oa, ob]), Err(EstimateError::RaysParallel));
     assert_eq!(intersect_two_rays(&oa, &ob), Err(EstimateError::RaysParallel));
 }
+
+#[test]
+fn relative_orientation_recovers_rotation_and_base_direction() {
+    use colinear_geometry::estimate::relative_orientation;
+    for (o1, c1, o2, c2) in [
+        (
+            Opk::new(0.01, 0.02, 0.1),
+            Vector3::new(0.0, 0.0, 1500.0),
+            Opk::new(-0.02, 0.01, 0.05),
+            Vector3::new(900.0, 20.0, 1510.0),
+        ),
+        (
+            Opk::new(0.1, -0.9, -2.5),
+            Vector3::new(-900.0, 50.0, 700.0),
+            Opk::new(-0.3, 0.6, 1.0),
+            Vector3::new(500.0, -600.0, 800.0),
+        ),
+    ] {
+        let (a, b) = (photo(o1, c1, 150.0), photo(o2, c2, 120.0));
+        let pts = field(20, 150.0);
+        let (xa, xb) = (observe(&a, &pts), observe(&b, &pts));
+        let (r2, base) = relative_orientation(&a.io, &xa, &b.io, &xb).unwrap();
+        // In photo 1's frame: R₂ = R₁ᵀ R₂(true), base ∝ R₁ᵀ (C₂ − C₁).
+        let want_r = a.r.transpose() * b.r;
+        let want_b = (a.r.transpose() * (c2 - c1)).normalize();
+        assert!((r2 - want_r).abs().max() < 1e-8, "{r2}\n{want_r}");
+        assert!((base - want_b).norm() < 1e-8, "{base} {want_b}");
+    }
+}
+
+#[test]
+fn similarity_3d_is_exact_and_refuses_collinear_points() {
+    use colinear_geometry::estimate::similarity_3d;
+    let r = Opk::new(0.3, -0.2, 1.1).matrix();
+    let (s, t) = (2.5, Vector3::new(1.0e6, 5.0e6, 200.0));
+    let from = field(6, 100.0);
+    let to: Vec<Vector3> = from.iter().map(|x| r * x * s + t).collect();
+    let (s2, r2, t2) = similarity_3d(&from, &to).unwrap();
+    assert!((s2 - s).abs() < 1e-12 && (r2 - r).abs().max() < 1e-12 && (t2 - t).norm() < 1e-6);
+    let line: Vec<Vector3> = (0..5).map(|i| Vector3::new(i as f64, 2.0 * i as f64, 0.0)).collect();
+    assert!(similarity_3d(&line, &line).is_err());
+}

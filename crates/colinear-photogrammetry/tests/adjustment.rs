@@ -393,3 +393,73 @@ fn gnss_priors_replace_ground_control() {
         assert!(e.norm() < 0.5, "photo {}: {e}", p.id);
     }
 }
+
+/// Drops every approximate orientation.
+fn without_approx(b: &colinear_photogrammetry::ImageBlock) -> colinear_photogrammetry::ImageBlock {
+    let mut out = colinear_photogrammetry::ImageBlock::new();
+    for c in b.cameras() {
+        out.add_camera(c.clone()).unwrap();
+    }
+    for p in b.photos() {
+        let mut p = p.clone();
+        p.orientation = None;
+        out.add_photo(p).unwrap();
+    }
+    for p in b.points() {
+        out.add_point(p.clone()).unwrap();
+    }
+    for o in b.observations() {
+        out.add_observation(o.clone()).unwrap();
+    }
+    out
+}
+
+/// A convergent network with only 3 control points (too few to resect any
+/// photo reliably): oriented through relative orientation, a model and a
+/// 3D similarity, then adjusted rigorously.
+#[test]
+fn convergent_block_with_three_control_points_needs_no_approximations() {
+    let cfg = ConvergentConfig {
+        control: 3,
+        photos: 6,
+        targets: 40,
+        ..ConvergentConfig::default()
+    };
+    let s = convergent(&cfg, 11);
+    let st = AdjustmentSettings {
+        photo_sigma: Some(cfg.sigma),
+        ..AdjustmentSettings::default()
+    };
+    let with = adjust(&s.block, &st).unwrap();
+    let without = adjust(&without_approx(&s.block), &st).unwrap();
+    assert!(without.converged());
+    assert!((without.summary.sigma0.unwrap() - with.summary.sigma0.unwrap()).abs() < 1e-9);
+    for (a, t) in without.photos.iter().zip(&s.truth.photos) {
+        assert!(
+            (a.centre_in_object - t.centre_in_object).norm() < 0.01,
+            "photo {}",
+            a.id
+        );
+    }
+    let (_, methods) =
+        colinear_photogrammetry::adjust::approximate::complete_approximations(&without_approx(&s.block)).unwrap();
+    assert!(methods
+        .iter()
+        .flatten()
+        .any(|m| *m == colinear_photogrammetry::adjust::approximate::ApproximationMethod::RelativeOrientation));
+}
+
+#[test]
+fn aerial_block_needs_no_approximations() {
+    let s = aerial(
+        &AerialConfig {
+            strips: 2,
+            photos_per_strip: 5,
+            ..AerialConfig::default()
+        },
+        12,
+    );
+    let a = adjust(&without_approx(&s.block), &settings()).unwrap();
+    let b = adjust(&s.block, &settings()).unwrap();
+    assert!((a.summary.sigma0.unwrap() - b.summary.sigma0.unwrap()).abs() < 1e-9);
+}

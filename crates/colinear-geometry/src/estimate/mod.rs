@@ -6,8 +6,10 @@
 
 mod dlt;
 mod intersection;
+mod relative;
 mod similarity;
 
 pub use dlt::{dlt, homography_resection, DltResult};
 pub use intersection::{intersect_n_rays, intersect_two_rays, intersection_angle, EstimateError, RayObservation};
+pub use relative::{relative_orientation, similarity_3d};
 pub use similarity::vertical_photo_similarity;

@@ -13,7 +13,8 @@ use crate::{
     Camera, ExteriorOrientation, ImageBlock, ImageObservation, ObjectPoint, OrientationState, Photo, PointRole,
 };
 use colinear_geometry::estimate::{
-    dlt, homography_resection, intersect_n_rays, vertical_photo_similarity, RayObservation,
+    dlt, homography_resection, intersect_n_rays, relative_orientation, similarity_3d, vertical_photo_similarity,
+    RayObservation,
 };
 use colinear_geometry::{InteriorOrientation, Matrix3, RotationMatrix, Vector2, Vector3};
 
@@ -28,6 +29,158 @@ pub enum ApproximationMethod {
     Homography,
     /// 2D similarity of a near-vertical photo.
     VerticalSimilarity,
+    /// Relative orientation of a pair, grown into a model and brought onto
+    /// the control by a 3D similarity.
+    RelativeOrientation,
+}
+
+/// The block's observations indexed by photo and by point.
+struct Context<'a> {
+    block: &'a ImageBlock,
+    per_photo: &'a [Vec<usize>],
+    per_point: &'a [Vec<usize>],
+}
+
+/// Alternates resection of unoriented photos (from ≥ `min_points` points of
+/// known coordinates) and intersection of points seen by two oriented
+/// photos until neither makes progress.
+fn grow(
+    ctx: &Context<'_>,
+    eo: &mut [Option<ExteriorOrientation>],
+    method: &mut [Option<ApproximationMethod>],
+    xyz: &mut [Option<Vector3>],
+    min_points: usize,
+) {
+    let block = ctx.block;
+    let io_of = |pi: usize| block.camera(&block.photos()[pi].camera).map(|c| c.io);
+    loop {
+        let mut progress = false;
+        for pi in 0..eo.len() {
+            if eo[pi].is_some() || ctx.per_photo[pi].is_empty() {
+                continue;
+            }
+            let Some(io) = io_of(pi) else { continue };
+            let (mut pts, mut xy) = (Vec::new(), Vec::new());
+            for &oi in &ctx.per_photo[pi] {
+                let o = &block.observations()[oi];
+                if let Some(Some(x)) = block.point_index(&o.point).map(|q| xyz[q]) {
+                    pts.push(x);
+                    xy.push(o.xy_in_photo);
+                }
+            }
+            if pts.len() < min_points.max(3) {
+                continue;
+            }
+            if let Some((e, m)) = resect_approximately(&io, &pts, &xy) {
+                eo[pi] = Some(e);
+                method[pi] = Some(m);
+                progress = true;
+            }
+        }
+        for (qi, obs) in ctx.per_point.iter().enumerate() {
+            if xyz[qi].is_some() {
+                continue;
+            }
+            let rays: Vec<(InteriorOrientation, ExteriorOrientation, Vector2<f64>)> = obs
+                .iter()
+                .filter_map(|&oi| {
+                    let o = &block.observations()[oi];
+                    let pi = block.photo_index(&o.photo)?;
+                    Some((io_of(pi)?, eo[pi]?, o.xy_in_photo))
+                })
+                .collect();
+            if rays.len() < 2 {
+                continue;
+            }
+            let inputs: Vec<RayObservation<'_>> = rays
+                .iter()
+                .map(|(io, e, xy)| RayObservation {
+                    io,
+                    cam_to_object: e.cam_to_object.as_matrix(),
+                    centre: e.centre_in_object,
+                    xy: *xy,
+                })
+                .collect();
+            if let Ok(x) = intersect_n_rays(&inputs) {
+                xyz[qi] = Some(x);
+                progress = true;
+            }
+        }
+        if !progress {
+            break;
+        }
+    }
+}
+
+/// Orientations of every photo the model reaches, in the object frame.
+fn model_approximations(
+    ctx: &Context<'_>,
+    io_of: &dyn Fn(usize) -> Option<InteriorOrientation>,
+) -> Option<Vec<Option<ExteriorOrientation>>> {
+    let block = ctx.block;
+    let n = block.photos().len();
+    // The seed: the pair sharing the most points (≥ 8).
+    let mut common = std::collections::HashMap::<(usize, usize), Vec<(usize, usize)>>::new();
+    for obs in ctx.per_point {
+        let photos: Vec<(usize, usize)> = obs
+            .iter()
+            .filter_map(|&oi| block.photo_index(&block.observations()[oi].photo).map(|p| (p, oi)))
+            .collect();
+        for (i, &(pa, oa)) in photos.iter().enumerate() {
+            for &(pb, ob) in &photos[i + 1..] {
+                let key = if pa < pb { (pa, pb) } else { (pb, pa) };
+                let pair = if pa < pb { (oa, ob) } else { (ob, oa) };
+                common.entry(key).or_default().push(pair);
+            }
+        }
+    }
+    let ((pa, pb), pairs) = common
+        .into_iter()
+        .filter(|(_, v)| v.len() >= 8)
+        .max_by_key(|(k, v)| (v.len(), std::cmp::Reverse(*k)))?;
+    let (ioa, iob) = (io_of(pa)?, io_of(pb)?);
+    let xa: Vec<Vector2<f64>> = pairs
+        .iter()
+        .map(|&(oa, _)| block.observations()[oa].xy_in_photo)
+        .collect();
+    let xb: Vec<Vector2<f64>> = pairs
+        .iter()
+        .map(|&(_, ob)| block.observations()[ob].xy_in_photo)
+        .collect();
+    let (r2, base) = relative_orientation(&ioa, &xa, &iob, &xb).ok()?;
+    let mut eo: Vec<Option<ExteriorOrientation>> = vec![None; n];
+    eo[pa] = Some(ExteriorOrientation {
+        centre_in_object: Vector3::zeros(),
+        cam_to_object: RotationMatrix::identity(),
+    });
+    eo[pb] = Some(ExteriorOrientation {
+        centre_in_object: base,
+        cam_to_object: RotationMatrix::new(r2).ok()?,
+    });
+    let mut method = vec![None; n];
+    let mut xyz: Vec<Option<Vector3>> = vec![None; block.points().len()];
+    grow(ctx, &mut eo, &mut method, &mut xyz, 6);
+    // The similarity onto the control points the model reached.
+    let (mut from, mut to) = (Vec::new(), Vec::new());
+    for (qi, p) in block.points().iter().enumerate() {
+        if let (PointRole::Control, Some(x), Some(m)) = (p.role, p.point_in_object, xyz[qi]) {
+            from.push(m);
+            to.push(x);
+        }
+    }
+    let (s, r, t) = similarity_3d(&from, &to).ok()?;
+    Some(
+        eo.into_iter()
+            .map(|e| {
+                let e = e?;
+                let rot = RotationMatrix::new(r * e.cam_to_object.as_matrix()).ok()?;
+                Some(ExteriorOrientation {
+                    centre_in_object: r * e.centre_in_object * s + t,
+                    cam_to_object: rot,
+                })
+            })
+            .collect(),
+    )
 }
 
 /// The approximate exterior orientation of one photo from points of known
@@ -156,66 +309,33 @@ pub fn complete_approximations(
         }
     }
     let io_of = |pi: usize| block.camera(&block.photos()[pi].camera).map(|c| c.io);
-    loop {
-        let mut progress = false;
-        for pi in 0..n_photos {
-            if eo[pi].is_some() || per_photo[pi].is_empty() {
-                continue;
-            }
-            let Some(io) = io_of(pi) else { continue };
-            let (mut pts, mut xy) = (Vec::new(), Vec::new());
-            for &oi in &per_photo[pi] {
-                let o = &block.observations()[oi];
-                if let Some(Some(x)) = block.point_index(&o.point).map(|q| xyz[q]) {
-                    pts.push(x);
-                    xy.push(o.xy_in_photo);
+    let ctx = Context {
+        block,
+        per_photo: &per_photo,
+        per_point: &per_point,
+    };
+    // A: resection from ≥ 6 known points (DLT or homography: reliable at
+    // any attitude), alternating with intersection.
+    grow(&ctx, &mut eo, &mut method, &mut xyz, 6);
+    // B: photos left over are oriented through a model: relative
+    // orientation of the best pair, grown by resection and intersection in
+    // the model frame, brought onto the control by a 3D similarity.
+    if (0..n_photos).any(|pi| eo[pi].is_none() && !per_photo[pi].is_empty()) {
+        if let Some(model) = model_approximations(&ctx, &io_of) {
+            for pi in 0..n_photos {
+                if eo[pi].is_none() {
+                    if let Some(e) = model[pi] {
+                        eo[pi] = Some(e);
+                        method[pi] = Some(ApproximationMethod::RelativeOrientation);
+                    }
                 }
             }
-            if pts.len() < 3 {
-                continue;
-            }
-            if let Some((e, m)) = resect_approximately(&io, &pts, &xy) {
-                eo[pi] = Some(e);
-                method[pi] = Some(m);
-                progress = true;
-            }
-        }
-        for (qi, obs) in per_point.iter().enumerate() {
-            if xyz[qi].is_some() && block.points()[qi].role != PointRole::Check {
-                continue;
-            }
-            if xyz[qi].is_some() {
-                continue;
-            }
-            let rays: Vec<(InteriorOrientation, ExteriorOrientation, Vector2<f64>)> = obs
-                .iter()
-                .filter_map(|&oi| {
-                    let o = &block.observations()[oi];
-                    let pi = block.photo_index(&o.photo)?;
-                    Some((io_of(pi)?, eo[pi]?, o.xy_in_photo))
-                })
-                .collect();
-            if rays.len() < 2 {
-                continue;
-            }
-            let inputs: Vec<RayObservation<'_>> = rays
-                .iter()
-                .map(|(io, e, xy)| RayObservation {
-                    io,
-                    cam_to_object: e.cam_to_object.as_matrix(),
-                    centre: e.centre_in_object,
-                    xy: *xy,
-                })
-                .collect();
-            if let Ok(x) = intersect_n_rays(&inputs) {
-                xyz[qi] = Some(x);
-                progress = true;
-            }
-        }
-        if !progress {
-            break;
+            grow(&ctx, &mut eo, &mut method, &mut xyz, 6);
         }
     }
+    // C: whatever is left, from ≥ 3 points (the similarity of a
+    // near-vertical photo included).
+    grow(&ctx, &mut eo, &mut method, &mut xyz, 3);
     let mut out = ImageBlock::new();
     let err = |e: crate::PhotogrammetryError| {
         AdjustError::Engine(colinear_lsq::LsqError::LinearAlgebra { what: e.to_string() })
