@@ -189,3 +189,35 @@ fn similarity_3d_is_exact_and_refuses_collinear_points() {
     let line: Vec<Vector3> = (0..5).map(|i| Vector3::new(i as f64, 2.0 * i as f64, 0.0)).collect();
     assert!(similarity_3d(&line, &line).is_err());
 }
+
+#[test]
+fn p3p_finds_the_true_orientation_among_its_solutions() {
+    use colinear_geometry::estimate::{p3p, p3p_resection};
+    for (opk, c) in [
+        (Opk::new(0.02, -0.03, 1.7), Vector3::new(30.0, -40.0, 1500.0)),
+        (Opk::new(0.1, -0.9, -2.5), Vector3::new(-900.0, 50.0, 700.0)),
+        (Opk::new(-0.5, 0.0, -2.0), Vector3::new(0.0, -900.0, 1200.0)),
+    ] {
+        let p = photo(opk, c, 150.0);
+        let pts = field(5, 120.0);
+        let xy = observe(&p, &pts);
+        let sols = p3p(&p.io, &[pts[0], pts[1], pts[2]], &[xy[0], xy[1], xy[2]]);
+        assert!(!sols.is_empty() && sols.len() <= 4);
+        assert!(
+            sols.iter()
+                .any(|(r, x)| (r - p.r).abs().max() < 1e-8 && (x - c).norm() < 1e-5),
+            "{} solutions, none true",
+            sols.len()
+        );
+        // Every solution reprojects the three points exactly.
+        for (r, x) in &sols {
+            for i in 0..3 {
+                let q = project_with_matrix(&p.io, r, x, &pts[i]).unwrap();
+                assert!((q - xy[i]).norm() < 1e-7);
+            }
+        }
+        // A fourth (and fifth) point picks the true one.
+        let (r, x) = p3p_resection(&p.io, &pts, &xy).unwrap();
+        assert!((r - p.r).abs().max() < 1e-8 && (x - c).norm() < 1e-5);
+    }
+}

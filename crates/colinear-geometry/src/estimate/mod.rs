@@ -6,10 +6,12 @@
 
 mod dlt;
 mod intersection;
+mod p3p;
 mod relative;
 mod similarity;
 
 pub use dlt::{dlt, homography_resection, DltResult};
 pub use intersection::{intersect_n_rays, intersect_two_rays, intersection_angle, EstimateError, RayObservation};
+pub use p3p::{p3p, p3p_resection};
 pub use relative::{relative_orientation, similarity_3d};
 pub use similarity::vertical_photo_similarity;

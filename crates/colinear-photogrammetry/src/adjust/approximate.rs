@@ -2,19 +2,22 @@
 //! `approx`: the chapter allows values "computed from the control points".
 //!
 //! Photos are resected from the points of known (or already intersected)
-//! coordinates they measure — DLT with ≥ 6 non-coplanar points, the planar
-//! homography with ≥ 4, the 2D similarity of a near-vertical photo with
-//! ≥ 2 — and refined by a single-photo adjustment; tie points seen by two
-//! oriented photos are intersected; and the two alternate until nothing
-//! more can be oriented.
+//! coordinates they measure — DLT with ≥ 6 non-coplanar points, Grunert's
+//! P3P with ≥ 3 (a fourth choosing among its solutions), the planar
+//! homography with ≥ 4, the 2D similarity of a near-vertical photo — and
+//! refined by a single-photo adjustment; tie points seen by two oriented
+//! photos are intersected; and the two alternate until nothing more can be
+//! oriented. Photos that see too little control are oriented through a
+//! model: relative orientation of the best pair (essential matrix), grown by
+//! the same alternation, brought onto the control by a 3D similarity.
 
 use super::{adjust, AdjustError, AdjustmentSettings};
 use crate::{
     Camera, ExteriorOrientation, ImageBlock, ImageObservation, ObjectPoint, OrientationState, Photo, PointRole,
 };
 use colinear_geometry::estimate::{
-    dlt, homography_resection, intersect_n_rays, relative_orientation, similarity_3d, vertical_photo_similarity,
-    RayObservation,
+    dlt, homography_resection, intersect_n_rays, p3p_resection, relative_orientation, similarity_3d,
+    vertical_photo_similarity, RayObservation,
 };
 use colinear_geometry::{InteriorOrientation, Matrix3, RotationMatrix, Vector2, Vector3};
 
@@ -25,6 +28,8 @@ pub enum ApproximationMethod {
     Given,
     /// DLT from ≥ 6 non-coplanar points.
     Dlt,
+    /// Grunert's three-point resection, the fourth point choosing.
+    P3p,
     /// Plane-to-photo homography from ≥ 4 points.
     Homography,
     /// 2D similarity of a near-vertical photo.
@@ -193,6 +198,9 @@ pub fn resect_approximately(
     let mut candidates: Vec<(Matrix3, Vector3, ApproximationMethod)> = Vec::new();
     if let Ok(d) = dlt(points, xy) {
         candidates.push((d.cam_to_object, d.centre, ApproximationMethod::Dlt));
+    }
+    if let Ok((r, c)) = p3p_resection(io, points, xy) {
+        candidates.push((r, c, ApproximationMethod::P3p));
     }
     if let Ok((r, c)) = homography_resection(points, xy, io) {
         candidates.push((r, c, ApproximationMethod::Homography));
