@@ -16,7 +16,7 @@ use crate::{
     Camera, ExteriorOrientation, ImageBlock, ImageObservation, ObjectPoint, OrientationState, Photo, PointRole,
 };
 use colinear_geometry::estimate::{
-    dlt, homography_resection, intersect_n_rays, p3p_resection, relative_orientation, similarity_3d,
+    dlt, homography_resection, intersect_n_rays, p3p, p3p_resection, relative_orientation, similarity_3d,
     vertical_photo_similarity, RayObservation,
 };
 use colinear_geometry::{InteriorOrientation, Matrix3, RotationMatrix, Vector2, Vector3};
@@ -199,7 +199,20 @@ pub fn resect_approximately(
     if let Ok(d) = dlt(points, xy) {
         candidates.push((d.cam_to_object, d.centre, ApproximationMethod::Dlt));
     }
-    if let Ok((r, c)) = p3p_resection(io, points, xy) {
+    if points.len() == 3 {
+        // Three points admit up to four exact solutions and nothing in the
+        // data chooses: take the one nearest the near-vertical similarity
+        // (the chapter's aerial case), else the first in front.
+        let reference = vertical_photo_similarity(points, xy, io).ok();
+        let mut sols = p3p(io, &[points[0], points[1], points[2]], &[xy[0], xy[1], xy[2]]);
+        if let Some((rr, _)) = reference {
+            let angle = |r: &Matrix3| (rr.transpose() * r).trace();
+            sols.sort_by(|a, b| angle(&b.0).total_cmp(&angle(&a.0)));
+        }
+        if let Some((r, c)) = sols.first() {
+            candidates.push((*r, *c, ApproximationMethod::P3p));
+        }
+    } else if let Ok((r, c)) = p3p_resection(io, points, xy) {
         candidates.push((r, c, ApproximationMethod::P3p));
     }
     if let Ok((r, c)) = homography_resection(points, xy, io) {
