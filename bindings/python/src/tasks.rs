@@ -268,7 +268,96 @@ fn monoplot_points<'py>(
     ))
 }
 
+/// Many points at once (parallel, GIL released): observations `xy` (m, 2)
+/// with their photo and point indices; photos' `centres` (p, 3) and
+/// `rotations` (p, k). Returns a dict of arrays over points 0..n.
+#[pyfunction]
+#[allow(clippy::too_many_arguments)]
+fn intersect_many<'py>(
+    py: Python<'py>,
+    xy: PyReadonlyArray2<'py, f64>,
+    photo_index: PyReadonlyArray1<'py, i64>,
+    point_index: PyReadonlyArray1<'py, i64>,
+    centres: PyReadonlyArray2<'py, f64>,
+    rotations: PyReadonlyArray2<'py, f64>,
+    kind: &str,
+    unit: &str,
+    io: PyReadonlyArray1<'py, f64>,
+    sigma: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let q = rows::<2>(py, &xy, "xy_in_photo")?;
+    let (ph, pt) = (photo_index.as_slice()?, point_index.as_slice()?);
+    if ph.len() != q.len() || pt.len() != q.len() {
+        return Err(input_error(
+            py,
+            "xy, photo_index and point_index must have the same length".into(),
+        ));
+    }
+    let c = rows::<3>(py, &centres, "centres")?;
+    let k = parse_kind(py, kind)?.len();
+    if rotations.shape()[1] != k || rotations.shape()[0] != c.len() {
+        return Err(input_error(py, format!("rotations must have shape ({}, {k})", c.len())));
+    }
+    let rot = rotations
+        .as_slice()
+        .map_err(|_| input_error(py, "rotations must be C-contiguous".into()))?;
+    let io = interior(py, io.as_slice()?)?;
+    let eos = (0..c.len())
+        .map(|i| eo_of(py, &c[i], &rot[i * k..(i + 1) * k], kind, unit))
+        .collect::<PyResult<Vec<_>>>()?;
+    let n = pt.iter().copied().max().map_or(0, |m| (m + 1).max(0) as usize);
+    let mut per_point: Vec<Vec<IntersectionRay>> = vec![Vec::new(); n];
+    for (i, (&a, &b)) in ph.iter().zip(pt).enumerate() {
+        let (Ok(a), Ok(b)) = (usize::try_from(a), usize::try_from(b)) else {
+            return Err(input_error(py, format!("observation {i}: negative index")));
+        };
+        let eo = *eos
+            .get(a)
+            .ok_or_else(|| input_error(py, format!("observation {i}: photo index {a} out of range")))?;
+        per_point[b].push(IntersectionRay {
+            io,
+            eo,
+            xy: Vector2::from(q[i]),
+            sigma,
+        });
+    }
+    let results = py.detach(|| colinear_photogrammetry::tasks::intersect_batch(&per_point));
+    let unit = parse_unit(py, unit)?;
+    let (mut pts, mut covs): (Vec<f64>, Vec<f64>) = (Vec::new(), Vec::new());
+    let (mut s0, mut red, mut ang, mut gl): (Vec<f64>, Vec<i64>, Vec<f64>, Vec<bool>) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    for (i, r) in results.into_iter().enumerate() {
+        let r = r.map_err(|e| {
+            let err = task_error(py, e);
+            let _ = err.value(py).setattr("index", i);
+            err
+        })?;
+        pts.extend(r.point_in_object.iter());
+        covs.extend((0..9).map(|k| r.covariance[(k / 3, k % 3)]));
+        s0.push(r.sigma0.unwrap_or(1.0));
+        red.push(r.redundancy);
+        ang.push(unit.from_rad(r.angle));
+        gl.push(r.glancing);
+    }
+    let shape = |e: numpy::ndarray::ShapeError| input_error(py, e.to_string());
+    let d = PyDict::new(py);
+    d.set_item(
+        "points",
+        Array2::from_shape_vec((n, 3), pts).map_err(shape)?.into_pyarray(py),
+    )?;
+    d.set_item(
+        "covariances",
+        Array3::from_shape_vec((n, 3, 3), covs).map_err(shape)?.into_pyarray(py),
+    )?;
+    d.set_item("sigma0", Array1::from(s0).into_pyarray(py))?;
+    d.set_item("redundancy", Array1::from(red).into_pyarray(py))?;
+    d.set_item("angle", Array1::from(ang).into_pyarray(py))?;
+    d.set_item("glancing", Array1::from(gl).into_pyarray(py))?;
+    Ok(d)
+}
+
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(intersect_many, m)?)?;
     m.add_function(wrap_pyfunction!(resect_photo, m)?)?;
     m.add_function(wrap_pyfunction!(intersect_point, m)?)?;
     m.add_function(wrap_pyfunction!(monoplot_points, m)?)?;

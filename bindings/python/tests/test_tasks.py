@@ -69,3 +69,24 @@ def test_monoplot_height_and_terrain():
     far = colinear.project([-500.0, 400.0, 100.0], centre=centre, rotation=opk, **CAM)
     with pytest.raises(colinear.GeometryError):
         colinear.monoplot([far], centre=centre, rotation=opk, dtm=dtm, dtm_origin=(0.0, 0.0), dtm_cell=cell, **CAM)
+
+
+def test_intersect_many_equals_one_by_one(rng):
+    centres = np.array([[0.0, 0.0, 1500.0], [900.0, 20.0, 1510.0], [450.0, 700.0, 1490.0]])
+    rots = np.array([[0.01, 0.02, 0.1], [-0.02, 0.01, 0.05], [0.0, -0.02, 1.6]])
+    pts = np.column_stack([rng.uniform(200, 600, 50), rng.uniform(0, 500, 50), rng.uniform(-20, 20, 50)])
+    xy, ph, pt = [], [], []
+    for j, (c, r) in enumerate(zip(centres, rots)):
+        q = colinear.project(pts, centre=c, rotation=r, **CAM) + rng.normal(0, 0.005, (50, 2))
+        xy.append(q)
+        ph += [j] * 50
+        pt += list(range(50))
+    xy = np.vstack(xy)
+    out = colinear.intersect_many(xy, ph, pt, centres, rots, **CAM)
+    assert out["points"].shape == (50, 3) and out["covariances"].shape == (50, 3, 3)
+    one = colinear.intersect(xy[[7, 57, 107]], centres, rots, **CAM)
+    np.testing.assert_allclose(out["points"][7], one.point, atol=1e-9)
+    assert (out["redundancy"] == 3).all()
+    with pytest.raises(colinear.InputError) as e:
+        colinear.intersect_many(xy[:51], ph[:51], pt[:51], centres, rots, **CAM)
+    assert e.value.index == 1

@@ -260,3 +260,57 @@ fn monoplot_at_a_height_and_on_terrain() {
         Err(TaskError::OutsideTerrain { .. })
     ));
 }
+
+#[test]
+fn batch_forms_equal_one_by_one() {
+    use colinear_photogrammetry::tasks::{intersect_batch, resect_batch, ResectionInput};
+    let photos: Vec<ExteriorOrientation> = (0..4)
+        .map(|k| {
+            eo(
+                Opk::new(0.01 * k as f64, -0.01, 0.3 * k as f64),
+                Vector3::new(400.0 * k as f64, 50.0 * k as f64, 1500.0),
+            )
+        })
+        .collect();
+    let pts = ground(30, 60.0, 8);
+    let xys: Vec<Vec<Vector2<f64>>> = photos
+        .iter()
+        .enumerate()
+        .map(|(k, e)| observe(&io(), e, &pts, 0.005, 50 + k as u64))
+        .collect();
+    let cam = io();
+    let inputs: Vec<ResectionInput<'_>> = xys
+        .iter()
+        .map(|xy| ResectionInput {
+            io: &cam,
+            points: &pts,
+            xy,
+        })
+        .collect();
+    let batch = resect_batch(&inputs, &ResectionOptions::default());
+    for (b, xy) in batch.iter().zip(&xys) {
+        let one = resect(&cam, &pts, xy, &ResectionOptions::default()).unwrap();
+        assert_eq!(b.as_ref().unwrap().eo.centre_in_object, one.eo.centre_in_object);
+    }
+    let per_point: Vec<Vec<IntersectionRay>> = (0..pts.len())
+        .map(|i| {
+            photos
+                .iter()
+                .zip(&xys)
+                .map(|(e, xy)| IntersectionRay {
+                    io: cam,
+                    eo: *e,
+                    xy: xy[i],
+                    sigma: 0.005,
+                })
+                .collect()
+        })
+        .collect();
+    let batch = intersect_batch(&per_point);
+    for (b, rays) in batch.iter().zip(&per_point) {
+        let one = intersect(rays).unwrap();
+        let b = b.as_ref().unwrap();
+        assert_eq!(b.point_in_object, one.point_in_object);
+        assert_eq!(b.verdict, Verdict::Controllable);
+    }
+}

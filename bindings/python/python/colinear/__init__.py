@@ -30,7 +30,7 @@ from .geometry import (
     undistort,
 )
 from .rotation import convert_rotation, from_rad, rotation_matrix, rotation_params, to_rad
-from .tasks import Intersection, Resection, intersect, monoplot, resect
+from .tasks import Intersection, Resection, intersect, intersect_many, monoplot, resect
 
 __all__ = [
     "__version__",
@@ -60,5 +60,6 @@ __all__ = [
     "Intersection",
     "resect",
     "intersect",
+    "intersect_many",
     "monoplot",
 ]

@@ -20,6 +20,7 @@ __all__ = [
     "resect_photo",
     "intersect_point",
     "monoplot_points",
+    "intersect_many",
 ]
 
 __version__: str
@@ -67,3 +68,14 @@ def monoplot_points(
     dtm_cell: Optional[float] = None,
     dtm_sigma: float = 0.0,
 ) -> Tuple[np.ndarray, np.ndarray]: ...
+def intersect_many(
+    xy: np.ndarray,
+    photo_index: np.ndarray,
+    point_index: np.ndarray,
+    centres: np.ndarray,
+    rotations: np.ndarray,
+    kind: str,
+    unit: str,
+    io: np.ndarray,
+    sigma: float,
+) -> Dict[str, Any]: ...

@@ -10,7 +10,7 @@ units (mm); R maps photo space into object space; angles in ``angle_unit``
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional, Sequence, Tuple, Union
+from typing import Dict, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -19,7 +19,7 @@ from . import _native
 from ._util import guard_panics, rows, vector
 from .rotation import param_count
 
-__all__ = ["Resection", "Intersection", "resect", "intersect", "monoplot"]
+__all__ = ["Resection", "Intersection", "resect", "intersect", "intersect_many", "monoplot"]
 
 
 def _io(c: float, x0: float, y0: float, distortion: Optional[Sequence[float]]) -> np.ndarray:
@@ -124,6 +124,41 @@ def intersect(
     rot, _ = rows(rotations, param_count(rotation_kind), "rotations")
     d = _native.intersect_point(xy, cen, rot, rotation_kind, angle_unit, _io(c, x0, y0, distortion), float(sigma))
     return Intersection(**d)
+
+
+@guard_panics
+def intersect_many(
+    xy_in_photo: npt.ArrayLike,
+    photo_index: npt.ArrayLike,
+    point_index: npt.ArrayLike,
+    centres: npt.ArrayLike,
+    rotations: npt.ArrayLike,
+    *,
+    c: float,
+    x0: float = 0.0,
+    y0: float = 0.0,
+    distortion: Optional[Sequence[float]] = None,
+    sigma: float = 0.005,
+    rotation_kind: str = "opk",
+    angle_unit: str = "rad",
+) -> Dict[str, np.ndarray]:
+    """Intersects many points at once, in parallel (the GIL is released).
+
+    Observations: ``xy_in_photo`` (m, 2) with ``photo_index`` (m,) into the
+    photos ``centres`` (p, 3) / ``rotations`` (p, k) and ``point_index`` (m,)
+    numbering the points 0..n-1. Returns arrays over the points: ``points``
+    (n, 3), ``covariances`` (n, 3, 3), ``sigma0`` (n,; 1.0 where r = 0),
+    ``redundancy`` (n,), ``angle`` (n,), ``glancing`` (n,). A point that
+    cannot be intersected raises with its ``index``.
+    """
+    xy, _ = rows(xy_in_photo, 2, "xy_in_photo")
+    cen, _ = rows(centres, 3, "centres")
+    rot, _ = rows(rotations, param_count(rotation_kind), "rotations")
+    ph = np.ascontiguousarray(np.asarray(photo_index, dtype=np.int64).reshape(-1))
+    pt = np.ascontiguousarray(np.asarray(point_index, dtype=np.int64).reshape(-1))
+    return dict(
+        _native.intersect_many(xy, ph, pt, cen, rot, rotation_kind, angle_unit, _io(c, x0, y0, distortion), float(sigma))
+    )
 
 
 @guard_panics

@@ -38,6 +38,8 @@ pub struct Intersection {
     pub sigma0: Option<f64>,
     /// Redundancy r = 2n − 3.
     pub redundancy: i64,
+    /// The chapter's verdict by the counts (2n equations, 3 unknowns).
+    pub verdict: colinear_lsq::Verdict,
     /// Largest angle between two of its rays (radians).
     pub angle: f64,
     /// `angle < GLANCING_ANGLE`.
@@ -141,6 +143,7 @@ pub fn intersect(rays: &[IntersectionRay]) -> Result<Intersection, TaskError> {
         covariance: Matrix3::from_fn(|i, j| cov[(i, j)]),
         sigma0: sol.summary.sigma0,
         redundancy: sol.summary.redundancy,
+        verdict: colinear_lsq::Verdict::from_counts(2 * rays.len(), 3),
         angle,
         glancing: angle < GLANCING_ANGLE,
         approximation,

@@ -13,7 +13,33 @@ pub use resection::{resect, Resection, ResectionOptions};
 
 use crate::adjust::AdjustError;
 use colinear_geometry::estimate::EstimateError;
+use colinear_geometry::{InteriorOrientation, Vector2, Vector3};
+use rayon::prelude::*;
 use thiserror::Error;
+
+/// One photo of a batch resection: its camera, control points and their
+/// measured photo coordinates.
+pub struct ResectionInput<'a> {
+    /// Interior orientation.
+    pub io: &'a InteriorOrientation,
+    /// Control points.
+    pub points: &'a [Vector3],
+    /// Their measured photo coordinates.
+    pub xy: &'a [Vector2<f64>],
+}
+
+/// Resects many photos in one call, in parallel (rayon); results in input order.
+pub fn resect_batch(inputs: &[ResectionInput<'_>], options: &ResectionOptions) -> Vec<Result<Resection, TaskError>> {
+    inputs
+        .par_iter()
+        .map(|i| resect(i.io, i.points, i.xy, options))
+        .collect()
+}
+
+/// Intersects many points in one call, in parallel (rayon); results in input order.
+pub fn intersect_batch(points: &[Vec<IntersectionRay>]) -> Vec<Result<Intersection, TaskError>> {
+    points.par_iter().map(|rays| intersect(rays)).collect()
+}
 
 /// Why a task has no result.
 #[derive(Debug, Error)]
