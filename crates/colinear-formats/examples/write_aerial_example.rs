@@ -20,14 +20,32 @@ fn main() -> std::io::Result<()> {
         offset: Vector3::new(500_000.0, 5_400_000.0, 200.0),
         ..AerialConfig::default()
     };
-    let s = aerial(&cfg, 2026);
+    let mut s = aerial(&cfg, 2026);
+    // No approximate values anywhere: colinear computes them.
+    let mut bare = colinear_photogrammetry::ImageBlock::new();
+    for c in s.block.cameras() {
+        bare.add_camera(c.clone()).map_err(std::io::Error::other)?;
+    }
+    for p in s.block.photos() {
+        let mut p = p.clone();
+        p.orientation = None;
+        bare.add_photo(p).map_err(std::io::Error::other)?;
+    }
+    for p in s.block.points() {
+        bare.add_point(p.clone()).map_err(std::io::Error::other)?;
+    }
+    for o in s.block.observations() {
+        bare.add_observation(o.clone()).map_err(std::io::Error::other)?;
+    }
+    s.block = bare;
     let settings = ProjectSettings {
         angle_unit: AngleUnit::Gon,
         rotation: RotationKind::Opk,
         photo_sigma: Some(cfg.sigma),
     };
     let comment = "A synthetic aerial block: 2 strips x 5 photos (c = 153 mm, 1:10 000, 60 % / 30 % overlap),\n\
-                   weighted control (0.02/0.02/0.04 m), check points and tie points without coordinates.\n\
+                   weighted control (0.02/0.02/0.04 m), check points and tie points without coordinates,\n\
+                   and no approximate orientation anywhere: colinear computes them.\n\
                    Photo coordinates carry 5 um noise. Written by\n\
                    `cargo run -p colinear-formats --example write_aerial_example`.";
     let (toml, csv) = project_texts(&s.block, &settings, "observations.csv", comment);
