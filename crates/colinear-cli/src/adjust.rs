@@ -107,6 +107,12 @@ pub fn adjust(args: AdjustArgs) -> Result<(), Failure> {
                 message: e.to_string(),
             })
         }
+        Err(e @ AdjustError::NoApproximation { .. }) => {
+            return Err(Failure {
+                status: exit::NOT_SOLVABLE,
+                message: format!("not solvable: {e}"),
+            })
+        }
         Err(e) => return Err(Failure::input(e)),
     };
     let json = results_json(&project, &adjustment);

@@ -593,6 +593,12 @@ fn map_engine_error(block: &ImageBlock, built: &Built, e: LsqError) -> AdjustErr
 
 /// Checks, builds and solves the block; see the module docs.
 pub fn adjust(block: &ImageBlock, settings: &AdjustmentSettings) -> Result<Adjustment, AdjustError> {
+    // Structure first: a block without datum is not solvable whatever the
+    // approximations.
+    let first = check(block, settings.rotation);
+    if first.findings.iter().any(|f| f.severity() == Severity::Error) {
+        return Err(AdjustError::NotSolvable(Box::new(first)));
+    }
     let completed;
     let block = if block.photos().iter().any(|p| p.orientation.is_none()) {
         completed = approximate::complete_approximations(block)?.0;
