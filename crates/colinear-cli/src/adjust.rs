@@ -18,6 +18,8 @@ pub struct AdjustArgs {
     pub solver: Solver,
     pub show_config: bool,
     pub full_covariance: bool,
+    /// None: no report; Some(None): the default path; Some(Some(p)): p.
+    pub report: Option<Option<PathBuf>>,
 }
 
 fn settings(project: &Project, args: &AdjustArgs) -> AdjustmentSettings {
@@ -39,13 +41,52 @@ fn settings(project: &Project, args: &AdjustArgs) -> AdjustmentSettings {
     }
 }
 
-/// NAME.toml → NAME.results.json beside it.
-fn default_output(project: &std::path::Path) -> PathBuf {
+/// NAME.toml → NAME.SUFFIX beside it.
+fn with_suffix(project: &std::path::Path, suffix: &str) -> PathBuf {
     let stem = project
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "project".into());
-    project.with_file_name(format!("{stem}.results.json"))
+    project.with_file_name(format!("{stem}.{suffix}"))
+}
+
+/// NAME.toml → NAME.results.json beside it.
+fn default_output(project: &std::path::Path) -> PathBuf {
+    with_suffix(project, "results.json")
+}
+
+/// `colinear report RESULTS.json`: the HTML report from saved results.
+pub fn report(results: PathBuf, output: Option<PathBuf>) -> Result<(), Failure> {
+    let text = std::fs::read_to_string(&results).map_err(|e| Failure::input(format!("{}: {e}", results.display())))?;
+    let json: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| Failure::input(format!("{}:{}: {e}", results.display(), e.line())))?;
+    if !json["schema"]
+        .as_str()
+        .is_some_and(|s| s.starts_with("colinear.results/"))
+    {
+        return Err(Failure::input(format!(
+            "{}: not a colinear results file (no schema colinear.results/…)",
+            results.display()
+        )));
+    }
+    let out = output.unwrap_or_else(|| {
+        let name = results
+            .file_name()
+            .map(|n| n.to_string_lossy().replace(".results.json", ".report.html"))
+            .unwrap_or_default();
+        if name.ends_with(".html") {
+            results.with_file_name(name)
+        } else {
+            results.with_extension("html")
+        }
+    });
+    let title = results
+        .file_name()
+        .map(|n| n.to_string_lossy().replace(".results.json", ".toml"))
+        .unwrap_or_default();
+    write_atomic(&out, colinear_report::html_report(&json, &title).as_bytes()).map_err(Failure::input)?;
+    println!("report written to {}", out.display());
+    Ok(())
 }
 
 fn first_error(report: &colinear_photogrammetry::adjust::CheckReport) -> String {
@@ -85,7 +126,24 @@ pub fn check(path: PathBuf, json: bool) -> Result<(), Failure> {
 
 pub fn adjust(args: AdjustArgs) -> Result<(), Failure> {
     let project = read_project(&args.project).map_err(Failure::input)?;
-    let st = settings(&project, &args);
+    let mut st = settings(&project, &args);
+    // Progress on long runs, only where a person watches (stderr a terminal).
+    use std::io::IsTerminal;
+    if !args.quiet && !args.json && std::io::stderr().is_terminal() {
+        let start = std::time::Instant::now();
+        st.options.progress = Some(colinear_lsq::Progress(std::sync::Arc::new(
+            move |it: &colinear_lsq::Iteration| {
+                eprintln!(
+                    "iteration {:>3}  vTPv {:>16.6}  largest correction {:>10.3e}  {:>7.2} s{}",
+                    it.iteration,
+                    it.vtpv,
+                    it.max_correction,
+                    start.elapsed().as_secs_f64(),
+                    if it.accepted { "" } else { "  (rejected)" }
+                );
+            },
+        )));
+    }
     if args.show_config {
         println!("{}", summary::config_text(&project, &st));
         return Ok(());
@@ -120,11 +178,26 @@ pub fn adjust(args: AdjustArgs) -> Result<(), Failure> {
     text.push('\n');
     let out = args.output.clone().unwrap_or_else(|| default_output(&args.project));
     write_atomic(&out, text.as_bytes()).map_err(Failure::input)?;
+    let report_path = args
+        .report
+        .clone()
+        .map(|p| p.unwrap_or_else(|| with_suffix(&args.project, "report.html")));
+    if let Some(rp) = &report_path {
+        let title = args
+            .project
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        write_atomic(rp, colinear_report::html_report(&json, &title).as_bytes()).map_err(Failure::input)?;
+    }
     if args.json {
         print!("{text}");
     } else if !args.quiet {
         print!("{}", summary::adjustment_text(&project, &adjustment));
         println!("results written to {}", out.display());
+        if let Some(rp) = &report_path {
+            println!("report written to {}", rp.display());
+        }
     }
     if !adjustment.converged() {
         return Err(Failure {

@@ -72,6 +72,20 @@ enum Command {
         /// (small blocks: it has u² entries).
         #[arg(long)]
         full_covariance: bool,
+        /// HTML report [default: beside the project, NAME.report.html].
+        #[arg(long)]
+        report: Option<PathBuf>,
+        /// Write no HTML report.
+        #[arg(long, conflicts_with = "report")]
+        no_report: bool,
+    },
+    /// Render the HTML report again from saved results.
+    Report {
+        /// Results file written by `colinear adjust`.
+        results: PathBuf,
+        /// Report file [default: RESULTS with .html].
+        #[arg(short, long)]
+        output: Option<PathBuf>,
     },
     /// The verdict before solving: counts of equations and unknowns, and
     /// structural defects.
@@ -240,6 +254,8 @@ fn main() -> ExitCode {
             solver,
             show_config,
             full_covariance,
+            report,
+            no_report,
         } => adjust::adjust(adjust::AdjustArgs {
             project,
             output,
@@ -249,7 +265,9 @@ fn main() -> ExitCode {
             solver,
             show_config,
             full_covariance,
+            report: if no_report { None } else { Some(report) },
         }),
+        Command::Report { results, output } => adjust::report(results, output),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

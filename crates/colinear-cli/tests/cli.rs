@@ -381,3 +381,60 @@ fn resect_intersect_and_monoplot_commands() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("--camera"));
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+#[test]
+fn text_report_of_the_pair_matches_its_snapshot() {
+    let d = tmpdir("snap");
+    for f in ["project.toml", "observations.csv"] {
+        std::fs::copy(repo().join("examples/pair").join(f), d.join(f)).unwrap();
+    }
+    let out = colinear()
+        .args(["adjust", "--no-report"])
+        .arg(d.join("project.toml"))
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let text: String = String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .filter(|l| !l.starts_with("results written to"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/snapshots/pair.txt");
+    if std::env::var_os("UPDATE_SNAPSHOTS").is_some() || !path.exists() {
+        std::fs::write(&path, &text).unwrap();
+    }
+    assert!(
+        text == std::fs::read_to_string(&path).unwrap(),
+        "text report differs from {} (UPDATE_SNAPSHOTS=1 to accept)",
+        path.display()
+    );
+    assert!(!d.join("project.report.html").exists(), "--no-report");
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn report_command_renders_saved_results_and_adjust_writes_one() {
+    let d = copy_example("report");
+    let out = colinear()
+        .args(["adjust", "--quiet"])
+        .arg(d.join("project.toml"))
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let first = std::fs::read_to_string(d.join("project.report.html")).unwrap();
+    std::fs::remove_file(d.join("project.report.html")).unwrap();
+    let out = colinear()
+        .arg("report")
+        .arg(d.join("project.results.json"))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let again = std::fs::read_to_string(d.join("project.report.html")).unwrap();
+    assert_eq!(first, again, "the report from saved results is the same report");
+    std::fs::write(d.join("x.json"), "{\"a\": 1}").unwrap();
+    let out = colinear().arg("report").arg(d.join("x.json")).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("not a colinear results file"));
+    std::fs::remove_dir_all(&d).unwrap();
+}

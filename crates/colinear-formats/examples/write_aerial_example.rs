@@ -11,10 +11,12 @@ use colinear_photogrammetry::synthetic::{aerial, AerialConfig};
 use std::path::Path;
 
 fn main() -> std::io::Result<()> {
+    // `-- pair`: the small stereo pair of examples/pair (report fixtures).
+    let pair = std::env::args().nth(1).as_deref() == Some("pair");
     let cfg = AerialConfig {
-        strips: 2,
-        photos_per_strip: 5,
-        point_spacing: 300.0,
+        strips: if pair { 1 } else { 2 },
+        photos_per_strip: if pair { 2 } else { 5 },
+        point_spacing: if pair { 450.0 } else { 300.0 },
         control_sigma: Some(Vector3::new(0.02, 0.02, 0.04)),
         check_points: true,
         offset: Vector3::new(500_000.0, 5_400_000.0, 200.0),
@@ -43,13 +45,23 @@ fn main() -> std::io::Result<()> {
         rotation: RotationKind::Opk,
         photo_sigma: Some(cfg.sigma),
     };
-    let comment = "A synthetic aerial block: 2 strips x 5 photos (c = 153 mm, 1:10 000, 60 % / 30 % overlap),\n\
+    let comment = if pair {
+        "A synthetic stereo pair (c = 153 mm, 1:10 000, 60 % overlap) with weighted control, check and tie\n\
+         points and no approximate orientation. Written by\n\
+         `cargo run -p colinear-formats --example write_aerial_example -- pair`."
+    } else {
+        "A synthetic aerial block: 2 strips x 5 photos (c = 153 mm, 1:10 000, 60 % / 30 % overlap),\n\
                    weighted control (0.02/0.02/0.04 m), check points and tie points without coordinates,\n\
                    and no approximate orientation anywhere: colinear computes them.\n\
                    Photo coordinates carry 5 um noise. Written by\n\
-                   `cargo run -p colinear-formats --example write_aerial_example`.";
+                   `cargo run -p colinear-formats --example write_aerial_example`."
+    };
     let (toml, csv) = project_texts(&s.block, &settings, "observations.csv", comment);
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/aerial");
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join(if pair {
+        "../../examples/pair"
+    } else {
+        "../../examples/aerial"
+    });
     std::fs::create_dir_all(&dir)?;
     std::fs::write(dir.join("project.toml"), toml)?;
     std::fs::write(dir.join("observations.csv"), csv)?;

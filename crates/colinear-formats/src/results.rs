@@ -20,6 +20,59 @@ fn num(v: f64) -> Value {
     }
 }
 
+/// The ground outline (X, Y corners) of the rectangle the photo's
+/// measurements span, cut at the mean height of the points: the measured
+/// part of its footprint.
+fn footprint(
+    project: &Project,
+    a: &Adjustment,
+    p: &colinear_photogrammetry::adjust::PhotoResult,
+) -> Option<Vec<[f64; 2]>> {
+    let ph = project.block.photo(&p.id)?;
+    let io = project.block.camera(&ph.camera)?.io;
+    let cam = a.cameras.iter().find(|c| c.id == ph.camera).map(|c| c.values);
+    let io = match cam {
+        Some(v) => colinear_geometry::InteriorOrientation {
+            c: v[0],
+            x0: v[1],
+            y0: v[2],
+            ..io
+        },
+        None => io,
+    };
+    let xy: Vec<_> = a
+        .observations
+        .iter()
+        .filter(|o| o.photo == p.id)
+        .map(|o| o.xy_in_photo)
+        .collect();
+    if xy.len() < 2 || a.points.is_empty() {
+        return None;
+    }
+    let (x0, x1) = xy
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), q| (a.min(q.x), b.max(q.x)));
+    let (y0, y1) = xy
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), q| (a.min(q.y), b.max(q.y)));
+    let z = a.points.iter().map(|q| q.point_in_object.z).sum::<f64>() / a.points.len() as f64;
+    let r = colinear_photogrammetry::adjust::rotation_matrix(a.rotation, &p.rotation);
+    [(x0, y0), (x1, y0), (x1, y1), (x0, y1)]
+        .iter()
+        .map(|&(x, y)| {
+            colinear_geometry::object_from_photo_at_z(
+                &io,
+                &r,
+                &p.centre_in_object,
+                &colinear_geometry::Vector2::new(x, y),
+                z,
+            )
+            .ok()
+            .map(|g| [g.x, g.y])
+        })
+        .collect()
+}
+
 fn matrix(m: &nalgebra::DMatrix<f64>) -> Value {
     Value::Array(
         (0..m.nrows())
@@ -133,6 +186,16 @@ pub fn results_json(project: &Project, a: &Adjustment) -> Value {
         }
         m.insert("std".into(), Value::Object(s));
         m.insert("correlation".into(), matrix(&p.correlation()));
+        let f: Vec<f64> = (0..names.len())
+            .map(|i| if is_angle(i) { unit.from_rad(1.0) } else { 1.0 })
+            .collect();
+        let cov = nalgebra::DMatrix::from_fn(p.covariance.nrows(), p.covariance.ncols(), |i, j| {
+            p.covariance[(i, j)] * f[i] * f[j]
+        });
+        m.insert("covariance".into(), matrix(&cov));
+        if let Some(fp) = footprint(project, a, p) {
+            m.insert("footprint".into(), json!(fp));
+        }
         photos.insert(p.id.to_string(), Value::Object(m));
     }
     out.insert("photos".into(), Value::Object(photos));
@@ -162,6 +225,21 @@ pub fn results_json(project: &Project, a: &Adjustment) -> Value {
                 .collect::<Vec<_>>()),
         );
         m.insert("std".into(), Value::Object(s));
+        if c.estimated.iter().any(|e| *e) {
+            let ci = project.block.camera_index(&c.id).unwrap_or(0);
+            let mut corr = Map::new();
+            for (pi, ph) in project.block.photos().iter().enumerate() {
+                if ph.camera != c.id {
+                    continue;
+                }
+                if let Some(r) = a.camera_photo_correlation(ci, pi) {
+                    let rows: Vec<usize> = (0..8).filter(|&i| c.estimated[i]).collect();
+                    let m2 = nalgebra::DMatrix::from_fn(rows.len(), r.ncols(), |i, j| r[(rows[i], j)]);
+                    corr.insert(ph.id.to_string(), matrix(&m2));
+                }
+            }
+            m.insert("correlation_with_photos".into(), Value::Object(corr));
+        }
         cameras.insert(c.id.to_string(), Value::Object(m));
     }
     out.insert("cameras".into(), Value::Object(cameras));
@@ -175,6 +253,7 @@ pub fn results_json(project: &Project, a: &Adjustment) -> Value {
         if let Some(d) = p.check_difference {
             m["check_difference"] = json!({"dX": num(d.x), "dY": num(d.y), "dZ": num(d.z)});
         }
+        m["covariance"] = matrix(&p.covariance);
         points.insert(p.id.to_string(), m);
     }
     out.insert("points".into(), Value::Object(points));
@@ -191,6 +270,8 @@ pub fn results_json(project: &Project, a: &Adjustment) -> Value {
             json!({
                 "photo": o.photo.as_str(),
                 "point": o.point.as_str(),
+                "x": num(o.xy_in_photo.x),
+                "y": num(o.xy_in_photo.y),
                 "vx": num(o.v.x),
                 "vy": num(o.v.y),
                 "redundancy": [num(o.redundancy[0]), num(o.redundancy[1])],

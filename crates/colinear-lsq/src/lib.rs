@@ -30,5 +30,7 @@ pub use covariance::{Covariance, ResidualStatistics, MIN_REDUNDANCY};
 pub use error::{LsqError, NullDirection};
 pub use manifold::Manifold;
 pub use problem::{BlockId, CostFunction, ParameterBlock, Problem, ResidualBlock, ResidualId};
-pub use solve::{check_rank, solve, Iteration, LinearSolver, Options, Solution, Summary, Termination, DENSE_LIMIT};
+pub use solve::{
+    check_rank, solve, Iteration, LinearSolver, Options, Progress, Solution, Summary, Termination, DENSE_LIMIT,
+};
 pub use verdict::Verdict;

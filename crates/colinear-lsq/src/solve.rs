@@ -41,9 +41,21 @@ impl LinearSolver {
     }
 }
 
+/// A callback told about every iteration as it happens (progress display).
+#[derive(Clone)]
+pub struct Progress(pub std::sync::Arc<dyn Fn(&Iteration) + Send + Sync>);
+
+impl std::fmt::Debug for Progress {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("Progress(..)")
+    }
+}
+
 /// How the adjustment iterates. Defaults in brackets.
 #[derive(Debug, Clone)]
 pub struct Options {
+    /// Called after every iteration [none].
+    pub progress: Option<Progress>,
     /// Iteration limit [50].
     pub max_iterations: usize,
     /// Converged when the relative decrease of vᵀPv in an accepted step is
@@ -65,6 +77,7 @@ pub struct Options {
 impl Default for Options {
     fn default() -> Self {
         Options {
+            progress: None,
             max_iterations: 50,
             function_tolerance: 1e-12,
             parameter_tolerance: 1e-10,

@@ -85,6 +85,8 @@ pub struct ObservationResult {
     pub photo: PhotoId,
     /// The point.
     pub point: PointId,
+    /// The measured photo coordinates.
+    pub xy_in_photo: Vector2<f64>,
     /// Residual v = computed − measured (photo units, y up).
     pub v: Vector2<f64>,
     /// Redundancy numbers of x and y (diagonal of Qvv·P).
@@ -280,6 +282,7 @@ pub(crate) fn assemble(
         observations.push(ObservationResult {
             photo: obs.photo.clone(),
             point: obs.point.clone(),
+            xy_in_photo: obs.xy_in_photo,
             v,
             redundancy,
             standardized,

@@ -1,0 +1,120 @@
+//! The HTML report: well-formed, self-contained, numbers equal to the
+//! results JSON, and its snapshot (`UPDATE_SNAPSHOTS=1` rewrites it).
+#![allow(clippy::unwrap_used)]
+
+use colinear_report::html_report;
+use std::path::PathBuf;
+
+fn dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests")
+}
+
+fn fixture() -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(dir().join("fixtures/pair.results.json")).unwrap()).unwrap()
+}
+
+#[test]
+fn report_is_well_formed_xhtml() {
+    let html = html_report(&fixture(), "pair.toml");
+    let doc = roxmltree::Document::parse_with_options(
+        &html,
+        roxmltree::ParsingOptions {
+            allow_dtd: true,
+            ..Default::default()
+        },
+    )
+    .unwrap_or_else(|e| panic!("not well-formed: {e}"));
+    assert_eq!(doc.root_element().tag_name().name(), "html");
+    assert!(
+        doc.descendants().filter(|n| n.has_tag_name("svg")).count() >= 3,
+        "plan view and residual plots"
+    );
+    assert!(doc.descendants().any(|n| n.has_tag_name("ellipse")), "error ellipses");
+}
+
+#[test]
+fn report_references_nothing_external() {
+    let html = html_report(&fixture(), "pair.toml");
+    for bad in ["<script", "<link", "src=", "url(", "@import", "<img", "<iframe"] {
+        assert!(!html.contains(bad), "contains {bad}");
+    }
+    // The only URIs are XML namespace names, which are not fetched.
+    let uris: Vec<&str> = html
+        .match_indices("http")
+        .map(|(i, _)| &html[i..(i + 40).min(html.len())])
+        .collect();
+    assert!(uris.iter().all(|u| u.starts_with("http://www.w3.org/")), "{uris:?}");
+}
+
+#[test]
+fn numbers_equal_those_of_the_json() {
+    let r = fixture();
+    let html = html_report(&r, "pair.toml");
+    let doc = roxmltree::Document::parse_with_options(
+        &html,
+        roxmltree::ParsingOptions {
+            allow_dtd: true,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let cell = |id: &str| {
+        doc.descendants()
+            .find(|n| n.attribute("id") == Some(id))
+            .and_then(|n| n.text())
+            .unwrap_or("")
+            .to_string()
+    };
+    assert_eq!(cell("sigma0"), format!("{:.6}", r["sigma0"].as_f64().unwrap()));
+    for k in ["equations", "unknowns", "redundancy"] {
+        assert_eq!(cell(k), r[k].to_string(), "{k}");
+    }
+    assert_eq!(cell("verdict"), r["verdict"].as_str().unwrap().replace('_', " "));
+    for (id, p) in r["photos"].as_object().unwrap() {
+        let x0 = format!("{:.4}", p["X0"].as_f64().unwrap());
+        let kappa = format!("{:.6}", p["kappa"].as_f64().unwrap());
+        assert!(
+            html.contains(&format!("<td>{x0}</td>")) && html.contains(&format!("<td>{kappa}</td>")),
+            "photo {id}"
+        );
+    }
+    let rmse = format!("Z {:.4} m", r["check_rmse"]["Z"].as_f64().unwrap());
+    assert!(html.contains(&rmse));
+}
+
+#[test]
+fn report_matches_its_snapshot() {
+    let html = html_report(&fixture(), "pair.toml");
+    let path = dir().join("snapshots/pair.report.html");
+    if std::env::var_os("UPDATE_SNAPSHOTS").is_some() || !path.exists() {
+        std::fs::write(&path, &html).unwrap();
+    }
+    let want = std::fs::read_to_string(&path).unwrap();
+    assert!(
+        html == want,
+        "the report differs from {} (UPDATE_SNAPSHOTS=1 to accept)",
+        path.display()
+    );
+}
+
+#[test]
+fn a_run_that_did_not_converge_reports_its_history_only() {
+    let mut r = fixture();
+    r["converged"] = serde_json::json!(false);
+    r["termination"] = serde_json::json!("MaxIterations");
+    let html = html_report(&r, "pair.toml");
+    assert!(html.contains("did not converge"));
+    assert!(!html.contains("Plan view"));
+}
+
+#[test]
+fn interior_exterior_correlations_render_as_a_heat_map() {
+    let mut r = fixture();
+    let cam = r["cameras"].as_object_mut().unwrap().values_mut().next().unwrap();
+    cam["estimated"] = serde_json::json!(["c"]);
+    cam["correlation_with_photos"] = serde_json::json!({"101": [[0.1, -0.2, 0.97, 0.0, 0.05, -0.5]]});
+    let html = html_report(&r, "pair.toml");
+    assert!(html.contains("Correlations of camera"));
+    assert!(html.contains("hsla(0,80%,50%,0.97)\">0.97"), "positive, strong");
+    assert!(html.contains("hsla(220,80%,50%,0.50)\">-0.50"), "negative");
+}
