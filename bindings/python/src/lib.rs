@@ -4,6 +4,7 @@
 //! C-contiguous float64 arrays.
 #![cfg_attr(test, allow(clippy::unwrap_used))]
 
+mod block;
 mod errors;
 mod geometry;
 mod rotation;
@@ -16,6 +17,7 @@ use pyo3::prelude::*;
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     rotation::register(m)?;
+    block::register(m)?;
     geometry::register(m)?;
     tasks::register(m)?;
     Ok(())

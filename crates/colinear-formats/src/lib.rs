@@ -15,6 +15,7 @@ pub mod observations_csv;
 pub mod orientations_csv;
 pub mod points_csv;
 pub mod project;
+pub mod project_json;
 pub mod project_writer;
 pub mod results;
 

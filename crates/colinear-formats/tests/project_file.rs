@@ -283,3 +283,15 @@ fn esri_grid_reads_and_refuses_bad_headers() {
     assert!(e.to_string().starts_with("dtm.asc:7:"), "{e}");
     assert!(parse_esri_grid("", p).is_err());
 }
+
+#[test]
+fn project_json_round_trips_the_example() {
+    use colinear_formats::project_json::project_json;
+    let p = read_project(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/aerial/project.toml")).unwrap();
+    let j = project_json(&p.block, &p.settings);
+    let back = parse_project(&serde_json::to_string(&j).unwrap(), Path::new("back.json")).unwrap();
+    assert_eq!(back.settings, p.settings);
+    assert_eq!(back.block.observations(), p.block.observations());
+    assert_eq!(back.block.points(), p.block.points());
+    assert_eq!(back.block.cameras(), p.block.cameras());
+}

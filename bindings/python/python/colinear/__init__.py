@@ -8,6 +8,7 @@ unless a function takes an ``angle_unit`` / ``unit`` (rad, deg, gon).
 from __future__ import annotations
 
 from . import errors
+from .block import Block, Camera, Photo, Point, Result
 from ._native import __version__
 from .errors import (
     ColinearError,
@@ -35,6 +36,11 @@ from .tasks import Intersection, Resection, intersect, intersect_many, monoplot,
 __all__ = [
     "__version__",
     "errors",
+    "Block",
+    "Camera",
+    "Photo",
+    "Point",
+    "Result",
     "ColinearError",
     "GeometryError",
     "GimbalLockError",

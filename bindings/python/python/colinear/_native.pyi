@@ -1,6 +1,6 @@
 """Type stubs of the compiled core (checked against it by mypy stubtest)."""
 
-from typing import Any, Dict, Optional, Tuple
+from typing import Any, Dict, List, Optional, Tuple
 
 import numpy as np
 
@@ -21,6 +21,13 @@ __all__ = [
     "intersect_point",
     "monoplot_points",
     "intersect_many",
+    "load_project",
+    "validate_project",
+    "check_project",
+    "adjust_project",
+    "report_html",
+    "write_atomic",
+    "run_cli",
 ]
 
 __version__: str
@@ -79,3 +86,10 @@ def intersect_many(
     io: np.ndarray,
     sigma: float,
 ) -> Dict[str, Any]: ...
+def load_project(path: str) -> str: ...
+def validate_project(project: str) -> str: ...
+def check_project(project: str) -> str: ...
+def adjust_project(project: str, max_iterations: int = 50, solver: str = "auto", full_covariance: bool = False) -> str: ...
+def report_html(results: str, title: str) -> str: ...
+def write_atomic(path: str, text: str) -> None: ...
+def run_cli(argv: List[str]) -> int: ...

@@ -1,0 +1,287 @@
+//! `colinear`: the command-line front end. Thin: it parses arguments, calls
+//! the library crates, prints, and maps errors to exit statuses (README.md).
+//! A library so that the Python package's `colinear` command runs the very
+//! same code ([`run`]).
+
+mod adjust;
+mod project;
+mod summary;
+mod tasks;
+
+use clap::{Parser, Subcommand, ValueEnum};
+use std::path::PathBuf;
+
+/// Exit statuses, documented in README.md.
+pub mod exit {
+    /// Bad input: unreadable or invalid files, unknown ids, bad approximations.
+    pub const BAD_INPUT: u8 = 2;
+    /// The block is not solvable (counts, structure or rank).
+    pub const NOT_SOLVABLE: u8 = 3;
+    /// The iteration did not converge.
+    pub const NOT_CONVERGED: u8 = 4;
+}
+
+#[derive(Parser)]
+#[command(
+    name = "colinear",
+    version,
+    about = "Photogrammetric adjustment on the collinearity equations"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+/// How each iteration's linear system is solved.
+#[derive(Clone, Copy, ValueEnum, Debug)]
+pub enum Solver {
+    /// Dense Schur up to 1000 reduced unknowns, sparse above.
+    Auto,
+    /// Schur complement on the object points, dense Cholesky.
+    DenseSchur,
+    /// Schur complement, sparse Cholesky (faer), symbolic analysis once.
+    SparseSchur,
+    /// Full normal equations, dense Cholesky (the reference; small blocks).
+    DenseNormal,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Adjust the image block of a project and write the results (JSON).
+    Adjust {
+        /// Project file (.toml or .json).
+        project: PathBuf,
+        /// Results file [default: beside the project, NAME.results.json].
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        /// Print the results JSON on stdout instead of the text summary.
+        #[arg(long)]
+        json: bool,
+        /// Print nothing on success (errors still go to stderr).
+        #[arg(short, long)]
+        quiet: bool,
+        /// Iteration limit.
+        #[arg(long, default_value_t = 50)]
+        max_iterations: usize,
+        /// Linear solver.
+        #[arg(long, value_enum, default_value_t = Solver::Auto)]
+        solver: Solver,
+        /// Print the effective configuration and exit.
+        #[arg(long)]
+        show_config: bool,
+        /// Add the full covariance matrix of all unknowns to the results
+        /// (small blocks: it has u² entries).
+        #[arg(long)]
+        full_covariance: bool,
+        /// HTML report [default: beside the project, NAME.report.html].
+        #[arg(long)]
+        report: Option<PathBuf>,
+        /// Write no HTML report.
+        #[arg(long, conflicts_with = "report")]
+        no_report: bool,
+    },
+    /// Render the HTML report again from saved results.
+    Report {
+        /// Results file written by `colinear adjust`.
+        results: PathBuf,
+        /// Report file [default: RESULTS with .html].
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+    },
+    /// The verdict before solving: counts of equations and unknowns, and
+    /// structural defects.
+    Check {
+        /// Project file (.toml or .json).
+        project: PathBuf,
+        /// Print JSON (verdict, equations, unknowns, redundancy, findings).
+        #[arg(long)]
+        json: bool,
+    },
+    /// Space resection of every photo in PHOTO_POINTS from the control points
+    /// it measures (approximations computed; ≥ 3 points, ≥ 5 with --estimate-io).
+    Resect {
+        #[command(flatten)]
+        common: TaskArgs,
+        /// Control points, CSV id,X,Y,Z.
+        #[arg(long)]
+        control: PathBuf,
+        /// Estimate c, x0, y0 too.
+        #[arg(long)]
+        estimate_io: bool,
+    },
+    /// Space intersection of every point in PHOTO_POINTS from the oriented
+    /// photos that measure it.
+    Intersect {
+        #[command(flatten)]
+        common: TaskArgs,
+        /// Orientations, CSV photo,X0,Y0,Z0,omega,phi,kappa.
+        #[arg(long)]
+        orientations: PathBuf,
+    },
+    /// Object coordinates of every photo point in PHOTO_POINTS on a height
+    /// (--z) or a terrain model (--dtm, ESRI ASCII grid).
+    Monoplot {
+        #[command(flatten)]
+        common: TaskArgs,
+        /// Orientations, CSV photo,X0,Y0,Z0,omega,phi,kappa.
+        #[arg(long)]
+        orientations: PathBuf,
+        /// The height of the plane to cut the rays with.
+        #[arg(long, allow_hyphen_values = true)]
+        z: Option<f64>,
+        /// Terrain model (ESRI ASCII grid).
+        #[arg(long)]
+        dtm: Option<PathBuf>,
+        /// Sigma of the terrain heights.
+        #[arg(long, default_value_t = 0.0)]
+        dtm_sigma: f64,
+    },
+    /// Photo coordinates of the project's known object points in its
+    /// oriented photos (the collinearity equations, photo from object).
+    Project {
+        /// Project file (.toml or .json).
+        project: PathBuf,
+        /// Write the result here (atomically) instead of standard output.
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        /// Output format.
+        #[arg(long, value_enum, default_value_t = project::OutputFormat::Csv)]
+        format: project::OutputFormat,
+    },
+}
+
+/// Output format of the task commands.
+#[derive(Clone, Copy, ValueEnum)]
+pub enum OutputFormat {
+    /// One row per result.
+    Csv,
+    /// A list of objects.
+    Json,
+}
+
+/// Arguments shared by resect, intersect and monoplot.
+#[derive(clap::Args)]
+struct TaskArgs {
+    /// Interior orientation: c=…,x0=…,y0=…[,k1=…,k2=…,k3=…,p1=…,p2=…] (photo units).
+    #[arg(long)]
+    camera: String,
+    /// Measured photo points, CSV photo,point,x,y[,sigma].
+    #[arg(long)]
+    photo_points: PathBuf,
+    /// Unit of every angle in and out.
+    #[arg(long, default_value = "deg")]
+    angle_unit: String,
+    /// Photo-coordinate sigma where the CSV gives none.
+    #[arg(long, default_value_t = 0.005)]
+    sigma: f64,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = OutputFormat::Csv)]
+    format: OutputFormat,
+    /// Write here (atomically) instead of standard output.
+    #[arg(short, long)]
+    output: Option<PathBuf>,
+}
+
+impl TaskArgs {
+    fn common(self) -> Result<tasks::Common, Failure> {
+        let camera = tasks::parse_camera(&self.camera).map_err(Failure::input)?;
+        let angle_unit = self.angle_unit.parse().map_err(Failure::input)?;
+        if !(self.sigma.is_finite() && self.sigma > 0.0) {
+            return Err(Failure::input(format!("--sigma {} must be > 0", self.sigma)));
+        }
+        Ok(tasks::Common {
+            camera,
+            photo_points: self.photo_points,
+            angle_unit,
+            sigma: self.sigma,
+            format: self.format,
+            output: self.output,
+        })
+    }
+}
+
+/// A failure with its exit status; the message is one line for stderr.
+pub struct Failure {
+    /// Exit status.
+    pub status: u8,
+    /// One-line reason.
+    pub message: String,
+}
+
+impl Failure {
+    /// Bad input.
+    pub fn input(e: impl std::fmt::Display) -> Self {
+        Failure {
+            status: exit::BAD_INPUT,
+            message: e.to_string(),
+        }
+    }
+}
+
+/// Runs the command line `args` (program name first) and returns the exit status.
+pub fn run(args: Vec<String>) -> u8 {
+    let cli = match Cli::try_parse_from(args) {
+        Ok(c) => c,
+        Err(e) => {
+            let _ = e.print();
+            return if e.use_stderr() { exit::BAD_INPUT } else { 0 };
+        }
+    };
+    let result = match cli.command {
+        Command::Project {
+            project,
+            output,
+            format,
+        } => project::run(project, output, format),
+        Command::Check { project, json } => adjust::check(project, json),
+        Command::Resect {
+            common,
+            control,
+            estimate_io,
+        } => common
+            .common()
+            .and_then(|c| tasks::run_resect(c, &control, estimate_io)),
+        Command::Intersect { common, orientations } => {
+            common.common().and_then(|c| tasks::run_intersect(c, &orientations))
+        }
+        Command::Monoplot {
+            common,
+            orientations,
+            z,
+            dtm,
+            dtm_sigma,
+        } => common
+            .common()
+            .and_then(|c| tasks::run_monoplot(c, &orientations, z, dtm, dtm_sigma)),
+        Command::Adjust {
+            project,
+            output,
+            json,
+            quiet,
+            max_iterations,
+            solver,
+            show_config,
+            full_covariance,
+            report,
+            no_report,
+        } => adjust::adjust(adjust::AdjustArgs {
+            project,
+            output,
+            json,
+            quiet,
+            max_iterations,
+            solver,
+            show_config,
+            full_covariance,
+            report: if no_report { None } else { Some(report) },
+        }),
+        Command::Report { results, output } => adjust::report(results, output),
+    };
+    match result {
+        Ok(()) => 0,
+        Err(f) => {
+            eprintln!("colinear: {}", f.message.replace('\n', " "));
+            f.status
+        }
+    }
+}

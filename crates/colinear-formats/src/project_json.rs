@@ -1,0 +1,125 @@
+//! An image block as a project in its JSON form (the structure of
+//! `docs/project-file.md`, observations inline): the canonical exchange
+//! with the Python package, read back by [`parse_project`](crate::project::parse_project).
+
+use crate::ProjectSettings;
+use colinear_photogrammetry::{
+    ImageBlock, ObservationPrecision, OrientationState, PointRole, Treatment, CAMERA_PARAMETERS,
+};
+use serde_json::{json, Map, Value};
+
+/// The project as JSON.
+pub fn project_json(block: &ImageBlock, settings: &ProjectSettings) -> Value {
+    let unit = settings.angle_unit;
+    let mut header = json!({"angle_unit": unit.name(), "rotation": settings.rotation.name()});
+    if let Some(s) = settings.photo_sigma {
+        header["photo_sigma"] = json!(s);
+    }
+    let cameras: Vec<Value> = block
+        .cameras()
+        .iter()
+        .map(|c| {
+            let v = c.values();
+            let mut m = Map::new();
+            m.insert("id".into(), json!(c.id.as_str()));
+            for (i, n) in CAMERA_PARAMETERS.iter().enumerate() {
+                m.insert((*n).into(), json!(v[i]));
+            }
+            let est: Vec<&str> = CAMERA_PARAMETERS
+                .iter()
+                .zip(c.treatment)
+                .filter(|(_, t)| matches!(t, Treatment::Free))
+                .map(|(n, _)| *n)
+                .collect();
+            m.insert("estimate".into(), json!(est));
+            let mut sig = Map::new();
+            for (n, t) in CAMERA_PARAMETERS.iter().zip(c.treatment) {
+                if let Treatment::Observed { sigma } = t {
+                    sig.insert((*n).into(), json!(sigma));
+                }
+            }
+            m.insert("sigma".into(), Value::Object(sig));
+            Value::Object(m)
+        })
+        .collect();
+    let photos: Vec<Value> = block
+        .photos()
+        .iter()
+        .map(|p| {
+            let mut m = Map::new();
+            m.insert("id".into(), json!(p.id.as_str()));
+            m.insert("camera".into(), json!(p.camera.as_str()));
+            if let Some(o) = p.orientation {
+                let (key, eo) = match o {
+                    OrientationState::Known(e) => ("known", e),
+                    OrientationState::Approximate(e) => ("approx", e),
+                };
+                let params = settings
+                    .rotation
+                    .params_from_matrix(eo.cam_to_object.as_matrix(), unit)
+                    .unwrap_or_default();
+                let c = eo.centre_in_object;
+                let mut t = Map::new();
+                t.insert("X0".into(), json!(c.x));
+                t.insert("Y0".into(), json!(c.y));
+                t.insert("Z0".into(), json!(c.z));
+                for (n, v) in settings.rotation.param_names().iter().zip(params) {
+                    t.insert((*n).into(), json!(v));
+                }
+                m.insert(key.into(), Value::Object(t));
+            }
+            m.insert("fixed".into(), json!(p.fixed));
+            if let Some(prior) = p.prior {
+                if let Some((c, s)) = prior.centre {
+                    m.insert(
+                        "gnss".into(),
+                        json!({"X0": c.x, "Y0": c.y, "Z0": c.z, "sigma": [s.x, s.y, s.z]}),
+                    );
+                }
+                if let Some((a, s)) = prior.angles {
+                    let names = settings.rotation.param_names();
+                    let mut t = Map::new();
+                    for k in 0..3 {
+                        t.insert(names[k].into(), json!(unit.from_rad(a[k])));
+                    }
+                    t.insert(
+                        "sigma".into(),
+                        json!(s.iter().map(|v| unit.from_rad(*v)).collect::<Vec<_>>()),
+                    );
+                    m.insert("imu".into(), Value::Object(t));
+                }
+            }
+            Value::Object(m)
+        })
+        .collect();
+    let points: Vec<Value> = block
+        .points()
+        .iter()
+        .map(|p| {
+            let mut m = json!({"id": p.id.as_str(), "role": p.role.name()});
+            if let Some(x) = p.point_in_object {
+                m["X"] = json!(x.x);
+                m["Y"] = json!(x.y);
+                m["Z"] = json!(x.z);
+            }
+            if let (PointRole::Control, Some(s)) = (p.role, p.sigma) {
+                m["sigma"] = json!([s.x, s.y, s.z]);
+            }
+            m
+        })
+        .collect();
+    let observations: Vec<Value> = block
+        .observations()
+        .iter()
+        .map(|o| {
+            let mut m = json!({"photo": o.photo.as_str(), "point": o.point.as_str(), "x": o.xy_in_photo.x, "y": o.xy_in_photo.y});
+            match o.precision {
+                ObservationPrecision::Sigma(s) => m["sigma"] = json!(s),
+                ObservationPrecision::Covariance(c) => m["cov"] = json!([c[(0, 0)], c[(0, 1)], c[(1, 1)]]),
+                ObservationPrecision::Default => {}
+            }
+            m
+        })
+        .collect();
+    json!({"project": header, "camera": cameras, "photo": photos, "point": points, "observation": observations})
+}
