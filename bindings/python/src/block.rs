@@ -79,7 +79,10 @@ fn adjust_error(py: Python<'_>, e: AdjustError) -> PyErr {
 /// The project file at `path` (with its CSV files) as project JSON.
 #[pyfunction]
 fn load_project(py: Python<'_>, path: &str) -> PyResult<String> {
-    let p = py.detach(|| read_project(Path::new(path))).map_err(|e| input(py, e))?;
+    // The error is boxed to cross the GIL boundary cheaply.
+    let p = py
+        .detach(|| read_project(Path::new(path)).map_err(Box::new))
+        .map_err(|e| input(py, *e))?;
     Ok(project_json(&p.block, &p.settings).to_string())
 }
 
