@@ -15,6 +15,7 @@ pub struct AdjustArgs {
     pub json: bool,
     pub quiet: bool,
     pub max_iterations: usize,
+    pub time_limit: Option<f64>,
     pub solver: Solver,
     pub show_config: bool,
     pub full_covariance: bool,
@@ -28,6 +29,10 @@ fn settings(project: &Project, args: &AdjustArgs) -> AdjustmentSettings {
         photo_sigma: project.settings.photo_sigma,
         options: Options {
             max_iterations: args.max_iterations,
+            time_limit: args
+                .time_limit
+                .filter(|t| t.is_finite() && *t >= 0.0)
+                .map(std::time::Duration::from_secs_f64),
             linear_solver: match args.solver {
                 Solver::Auto => LinearSolver::Auto,
                 Solver::DenseSchur => LinearSolver::DenseSchur,

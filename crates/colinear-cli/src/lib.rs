@@ -63,6 +63,9 @@ enum Command {
         /// Iteration limit.
         #[arg(long, default_value_t = 50)]
         max_iterations: usize,
+        /// Wall-clock limit in seconds: no new iteration starts after it.
+        #[arg(long)]
+        time_limit: Option<f64>,
         /// Linear solver.
         #[arg(long, value_enum, default_value_t = Solver::Auto)]
         solver: Solver,
@@ -259,6 +262,7 @@ pub fn run(args: Vec<String>) -> u8 {
             json,
             quiet,
             max_iterations,
+            time_limit,
             solver,
             show_config,
             full_covariance,
@@ -270,6 +274,7 @@ pub fn run(args: Vec<String>) -> u8 {
             json,
             quiet,
             max_iterations,
+            time_limit,
             solver,
             show_config,
             full_covariance,

@@ -438,3 +438,49 @@ fn report_command_renders_saved_results_and_adjust_writes_one() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("not a colinear results file"));
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+#[test]
+fn time_limit_ends_a_run_as_not_converged() {
+    let d = copy_example("timelimit");
+    let out = colinear()
+        .args(["adjust", "--quiet", "--time-limit", "0"])
+        .arg(d.join("project.toml"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(4));
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("project.results.json")).unwrap()).unwrap();
+    assert_eq!(v["termination"], "TimeLimit");
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// Killing a run at any moment leaves the previous results whole: the file
+/// is either the old one or a complete new one, never a half-written one.
+#[test]
+fn a_killed_run_leaves_previous_outputs_intact() {
+    let d = copy_example("kill");
+    let results = d.join("project.results.json");
+    let report = d.join("project.report.html");
+    for delay_ms in [0u64, 5, 15, 30, 60] {
+        std::fs::write(&results, "{\"previous\": true}\n").unwrap();
+        std::fs::write(&report, "previous report\n").unwrap();
+        let mut child = colinear()
+            .args(["adjust", "--quiet", "--solver", "dense-normal"])
+            .arg(d.join("project.toml"))
+            .spawn()
+            .unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(delay_ms));
+        let _ = child.kill();
+        let _ = child.wait();
+        let text = std::fs::read_to_string(&results).unwrap();
+        let v: serde_json::Value =
+            serde_json::from_str(&text).unwrap_or_else(|e| panic!("half-written results after {delay_ms} ms: {e}"));
+        assert!(v.get("previous").is_some() || v["converged"] == true);
+        let html = std::fs::read_to_string(&report).unwrap();
+        assert!(
+            html == "previous report\n" || html.ends_with("</html>\n"),
+            "half-written report after {delay_ms} ms"
+        );
+    }
+    std::fs::remove_dir_all(&d).unwrap();
+}

@@ -56,6 +56,8 @@ impl std::fmt::Debug for Progress {
 pub struct Options {
     /// Called after every iteration [none].
     pub progress: Option<Progress>,
+    /// Wall-clock limit: no new iteration starts after it [none].
+    pub time_limit: Option<std::time::Duration>,
     /// Iteration limit [50].
     pub max_iterations: usize,
     /// Converged when the relative decrease of vᵀPv in an accepted step is
@@ -78,6 +80,7 @@ impl Default for Options {
     fn default() -> Self {
         Options {
             progress: None,
+            time_limit: None,
             max_iterations: 50,
             function_tolerance: 1e-12,
             parameter_tolerance: 1e-10,
@@ -118,6 +121,8 @@ pub enum Termination {
     MaxIterations,
     /// Damping grew without bound: no step decreases the cost.
     NoDescent,
+    /// The wall-clock limit was reached.
+    TimeLimit,
 }
 
 impl Termination {
@@ -306,7 +311,12 @@ pub fn solve(problem: &mut Problem, options: &Options) -> Result<Solution, LsqEr
         Termination::MaxIterations
     };
     let mut it = 0;
+    let started = std::time::Instant::now();
     while total_tangent > 0 && it < options.max_iterations {
+        if options.time_limit.is_some_and(|t| started.elapsed() >= t) {
+            termination = Termination::TimeLimit;
+            break;
+        }
         it += 1;
         let ne = NormalEquations::build(problem, &layout, &lin)?;
         let (dr, de) = match solve_step(&ne, lambda, &layout, solver, &mut structure) {

@@ -138,3 +138,115 @@ fn check_with_rank_reports_coplanar_control_before_solving() {
     // By counts alone it looked solvable: 18 equations, 9 unknowns.
     assert_eq!((r.equations, r.unknowns), (18, 9));
 }
+
+/// Two blocks far apart in one project, control only in the first: the
+/// second floats free, a datum defect named as such (not a garbage solution).
+#[test]
+fn block_in_two_unconnected_parts_reports_a_datum_defect() {
+    use colinear_photogrammetry::synthetic::{aerial, AerialConfig};
+    let a = aerial(
+        &AerialConfig {
+            strips: 1,
+            photos_per_strip: 3,
+            ..AerialConfig::default()
+        },
+        21,
+    );
+    let b = aerial(
+        &AerialConfig {
+            strips: 1,
+            photos_per_strip: 3,
+            offset: Vector3::new(1.0e5, 0.0, 0.0),
+            ..AerialConfig::default()
+        },
+        22,
+    );
+    let mut m = ImageBlock::new();
+    m.add_camera(a.block.cameras()[0].clone()).unwrap();
+    for (s, tag) in [(&a, ""), (&b, "b")] {
+        for p in s.block.photos() {
+            let mut p = p.clone();
+            p.id = PhotoId(format!("{tag}{}", p.id));
+            m.add_photo(p).unwrap();
+        }
+        for p in s.block.points() {
+            let mut p = p.clone();
+            p.id = PointId(format!("{tag}{}", p.id));
+            if !tag.is_empty() {
+                p.role = PointRole::Tie;
+                p.point_in_object = None;
+                p.sigma = None;
+            }
+            m.add_point(p).unwrap();
+        }
+        for o in s.block.observations() {
+            let mut o = o.clone();
+            o.photo = PhotoId(format!("{tag}{}", o.photo));
+            o.point = PointId(format!("{tag}{}", o.point));
+            m.add_observation(o).unwrap();
+        }
+    }
+    let settings = AdjustmentSettings {
+        photo_sigma: Some(0.005),
+        ..AdjustmentSettings::default()
+    };
+    let defects = rank_defects(adjust(&m, &settings));
+    assert!(
+        defects.iter().any(|(p, why)| why.contains("datum defect")
+            && p.iter()
+                .all(|n| n.contains(" b") || n.starts_with("photo b") || n.starts_with("point b"))),
+        "{defects:?}"
+    );
+}
+
+/// Two photos taken from the same point: no base, nothing to intersect.
+#[test]
+fn coincident_projection_centres_cannot_intersect_tie_points() {
+    let io = InteriorOrientation::new(100.0, 0.0, 0.0).unwrap();
+    let centre = Vector3::new(0.0, 0.0, 1000.0);
+    let mut b = ImageBlock::new();
+    b.add_camera(Camera::calibrated(CameraId("k".into()), io)).unwrap();
+    let pts = grid(|i| [0.0, 80.0, -40.0, 120.0, 10.0, -90.0, 60.0, 150.0, -120.0][i]);
+    for (k, opk) in [Opk::new(0.0, 0.0, 0.0), Opk::new(0.02, -0.03, 0.5)].iter().enumerate() {
+        let e = ExteriorOrientation {
+            centre_in_object: centre,
+            cam_to_object: RotationMatrix::new(opk.matrix()).unwrap(),
+        };
+        let id = PhotoId(format!("{k}"));
+        b.add_photo(Photo {
+            id: id.clone(),
+            camera: CameraId("k".into()),
+            orientation: Some(OrientationState::Approximate(e)),
+            fixed: vec![],
+            prior: None,
+        })
+        .unwrap();
+        for (i, x) in pts.iter().enumerate() {
+            let pid = PointId(format!("T{i}"));
+            if k == 0 {
+                let control = i < 4;
+                b.add_point(ObjectPoint {
+                    id: pid.clone(),
+                    point_in_object: control.then_some(*x),
+                    role: if control { PointRole::Control } else { PointRole::Tie },
+                    sigma: None,
+                })
+                .unwrap();
+            }
+            let xy = project_with_matrix(&io, e.cam_to_object.as_matrix(), &centre, x).unwrap();
+            b.add_observation(ImageObservation {
+                photo: id.clone(),
+                point: pid,
+                xy_in_photo: xy,
+                precision: ObservationPrecision::Sigma(0.005),
+            })
+            .unwrap();
+        }
+    }
+    let r = adjust(&b, &AdjustmentSettings::default());
+    assert!(
+        matches!(r, Err(AdjustError::TiePoint { .. }) | Err(AdjustError::NotSolvable(_))),
+        "{:?}",
+        r.as_ref().err()
+    );
+}

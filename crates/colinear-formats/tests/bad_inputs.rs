@@ -1,0 +1,87 @@
+//! The corpus of malformed inputs in `testdata/bad/`: each gets the
+//! expected error (kind, file, line, id), never a panic or a result.
+#![allow(clippy::unwrap_used)]
+
+use colinear_formats::esri_grid::read_esri_grid;
+use colinear_formats::observations_csv::read_observations_csv;
+use colinear_formats::{read_project, FormatError};
+use std::path::{Path, PathBuf};
+
+fn bad(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../testdata/bad")
+        .join(name)
+}
+
+/// (file, error message must contain, line if known)
+const PROJECTS: &[(&str, &str, Option<usize>)] = &[
+    ("truncated.toml", "truncated.toml:3", Some(3)),
+    ("unit.toml", "unknown angle unit \"mil\"", None),
+    ("duplicate_camera.toml", "duplicate camera id k", Some(5)),
+    ("dangling_camera.toml", "photo 1: unknown camera q", Some(5)),
+    ("nan.toml", "camera k: principal distance c = NaN", Some(1)),
+    ("unknown_field.toml", "focal", Some(4)),
+    ("zero_quaternion.json", "photo 1: quaternion has zero norm", None),
+];
+
+#[test]
+fn malformed_projects_get_their_errors() {
+    for &(name, want, line) in PROJECTS {
+        let e = read_project(&bad(name)).unwrap_err();
+        let msg = e.to_string();
+        assert!(msg.contains(name), "{name}: {msg}");
+        assert!(msg.contains(want), "{name}: {msg}");
+        let at = match &e {
+            FormatError::Syntax { at, .. }
+            | FormatError::InvalidValue { at, .. }
+            | FormatError::Geometry { at, .. }
+            | FormatError::Block { at, .. } => Some(at.line),
+            _ => None,
+        };
+        if let Some(l) = line {
+            assert_eq!(at, Some(Some(l)), "{name}: {msg}");
+        }
+    }
+}
+
+#[test]
+fn binary_and_empty_projects() {
+    assert!(
+        matches!(read_project(&bad("binary.toml")), Err(FormatError::Io { .. })),
+        "not UTF-8: an I/O error naming the file"
+    );
+    // An empty project is valid syntax: an empty block (the adjustment says so).
+    assert_eq!(read_project(&bad("empty.toml")).unwrap().block.observations().len(), 0);
+}
+
+#[test]
+fn malformed_csv_and_grids() {
+    let e = read_observations_csv(&bad("short_row.csv")).unwrap_err().to_string();
+    assert!(e.contains("short_row.csv:2") && e.contains("missing column y"), "{e}");
+    let e = read_observations_csv(&bad("inf.csv")).unwrap_err().to_string();
+    assert!(
+        e.contains("inf.csv:2") && e.contains("observation 1/A: x \"inf\" is not a finite number"),
+        "{e}"
+    );
+    let e = read_observations_csv(&bad("header.csv")).unwrap_err().to_string();
+    assert!(e.contains("header.csv:1") && e.contains("photo, point, x, y"), "{e}");
+    // A header announcing 10¹⁸ cells allocates nothing.
+    let e = read_esri_grid(&bad("billion.asc")).unwrap_err().to_string();
+    assert!(e.contains("do not fit the file"), "{e}");
+}
+
+#[test]
+fn a_two_gigabyte_line_is_refused_without_reading_it_all_into_memory_twice() {
+    // 2 GB would take minutes on CI disks: 64 MiB of one line stands for it —
+    // the readers stream lines and fail on the first bad value.
+    let dir = std::env::temp_dir().join(format!("colinear-longline-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("long.csv");
+    let mut text = String::from("photo,point,x,y\n1,A,");
+    text.push_str(&"9".repeat(64 << 20));
+    text.push_str(",1\n");
+    std::fs::write(&path, text).unwrap();
+    let e = read_observations_csv(&path).unwrap_err().to_string();
+    assert!(e.contains("long.csv:2"), "{}", &e[..e.len().min(200)]);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

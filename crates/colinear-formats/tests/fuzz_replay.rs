@@ -1,0 +1,76 @@
+//! Replays the fuzzers' seeds and every finding kept in
+//! `fuzz/regressions/<target>/` through the same entry points as the fuzz
+//! targets (`fuzz/fuzz_targets/`): CI runs what fuzzing found, for good.
+#![allow(clippy::unwrap_used)]
+
+use std::path::{Path, PathBuf};
+
+fn inputs(target: &str) -> Vec<(PathBuf, Vec<u8>)> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fuzz");
+    let mut out = Vec::new();
+    for dir in ["seeds", "regressions"] {
+        let Ok(rd) = std::fs::read_dir(root.join(dir).join(target)) else {
+            continue;
+        };
+        for e in rd.flatten() {
+            out.push((e.path(), std::fs::read(e.path()).unwrap()));
+        }
+    }
+    out
+}
+
+#[test]
+fn project_readers_never_panic_on_replayed_inputs() {
+    for target in ["project_toml", "project_json"] {
+        let ext = if target == "project_toml" { "toml" } else { "json" };
+        for (_, data) in inputs(target) {
+            if let Ok(text) = std::str::from_utf8(&data) {
+                let _ = colinear_formats::project::parse_project(text, Path::new(&format!("/nonexistent/fuzz.{ext}")));
+            }
+        }
+    }
+}
+
+#[test]
+fn csv_and_grid_readers_never_panic_on_replayed_inputs() {
+    for (_, data) in inputs("csv_inputs") {
+        if let Ok(text) = std::str::from_utf8(&data) {
+            let _ = colinear_formats::points_csv::parse_points_csv(text, Path::new("f.csv"));
+            let _ = colinear_formats::observations_csv::parse_observations_csv(text, Path::new("f.csv"));
+        }
+    }
+    for (_, data) in inputs("esri_grid") {
+        if let Ok(text) = std::str::from_utf8(&data) {
+            if let Ok(g) = colinear_formats::esri_grid::parse_esri_grid(text, Path::new("f.asc")) {
+                let _ = g.height(g.x_ll, g.y_ll);
+            }
+        }
+    }
+}
+
+#[test]
+fn adjustment_never_panics_on_replayed_inputs() {
+    let mut adjusted = 0;
+    for (path, data) in inputs("adjust") {
+        let Ok(text) = std::str::from_utf8(&data) else { continue };
+        let Ok(p) = colinear_formats::project::parse_project(text, Path::new("/nonexistent/fuzz.toml")) else {
+            continue;
+        };
+        let settings = colinear_photogrammetry::adjust::AdjustmentSettings {
+            rotation: p.settings.rotation,
+            photo_sigma: p.settings.photo_sigma,
+            options: colinear_lsq::Options {
+                max_iterations: 10,
+                ..Default::default()
+            },
+            ..Default::default()
+        };
+        if let Ok(a) = colinear_photogrammetry::adjust::adjust(&p.block, &settings) {
+            if a.converged() {
+                assert!(a.summary.vtpv.is_finite(), "{}", path.display());
+            }
+            adjusted += 1;
+        }
+    }
+    assert!(adjusted >= 1, "the seed pair adjusts");
+}
