@@ -13,6 +13,7 @@
 #![cfg_attr(test, allow(clippy::unwrap_used))]
 
 pub mod angle;
+pub mod bal;
 pub mod collinearity;
 pub mod distortion;
 pub mod error;

@@ -1,0 +1,84 @@
+//! The camera model of Bundle Adjustment in the Large (Agarwal et al. 2010):
+//! nine parameters per camera — rotation vector ω (world → camera), t, f,
+//! k1, k2 — looking down −z:
+//!
+//! ```text
+//! P = R(ω) X + t,   p = −(P.x, P.y) / P.z,   r² = |p|²,
+//! u = f · (1 + k1 r² + k2 r⁴) · p
+//! ```
+//!
+//! (`R(ω) = exp([ω]×)`; BAL's rotation is colinear's Rᵀ, see
+//! `docs/conventions.md`.) Jacobians with respect to the nine camera
+//! parameters and the point, from one function; the rotation-vector
+//! derivative is `∂(R v)/∂ω = −R [v]× J_r(ω)` with the right Jacobian of
+//! SO(3), `J_r(ω) = I − ((1 − cos θ)/θ²) [ω]× + ((θ − sin θ)/θ³) [ω]×²`.
+
+use crate::rotation::{skew, AngleAxis, Matrix3, Rotation, Vector3};
+use crate::{GeometryError, Vector2};
+use nalgebra::SMatrix;
+
+/// Below this angle J_r uses its series (the closed form is 0/0 at 0).
+const SMALL_ANGLE: f64 = 1e-4;
+
+/// The right Jacobian of SO(3) at ω.
+pub fn right_jacobian(w: &Vector3) -> Matrix3 {
+    let t2 = w.norm_squared();
+    let t = t2.sqrt();
+    let k = skew(w);
+    let (a, b) = if t < SMALL_ANGLE {
+        (0.5 - t2 / 24.0, 1.0 / 6.0 - t2 / 120.0)
+    } else {
+        ((1.0 - t.cos()) / t2, (t - t.sin()) / (t2 * t))
+    };
+    Matrix3::identity() - k * a + k * k * b
+}
+
+/// Jacobians of a BAL projection.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BalJacobians {
+    /// `∂u/∂(ω, t, f, k1, k2)` (2 × 9).
+    pub d_uv_d_camera: SMatrix<f64, 2, 9>,
+    /// `∂u/∂X` (2 × 3).
+    pub d_uv_d_point: SMatrix<f64, 2, 3>,
+}
+
+/// The BAL projection of `point` by `camera` = [ω, t, f, k1, k2]. Points
+/// behind the camera (P.z ≥ 0) are projected all the same, as Ceres' BAL
+/// example does; `behind` tells the caller.
+pub fn bal_project(
+    camera: &[f64; 9],
+    point: &Vector3,
+    jac: Option<&mut BalJacobians>,
+) -> Result<(Vector2<f64>, bool), GeometryError> {
+    let w = Vector3::new(camera[0], camera[1], camera[2]);
+    let r = AngleAxis::from_vector(w).matrix();
+    let rx = r * point;
+    let p3 = rx + Vector3::new(camera[3], camera[4], camera[5]);
+    let (f, k1, k2) = (camera[6], camera[7], camera[8]);
+    if p3.z == 0.0 || !p3.z.is_finite() {
+        return Err(GeometryError::PointBehindCamera { depth: p3.z });
+    }
+    let p = Vector2::new(-p3.x / p3.z, -p3.y / p3.z);
+    let r2 = p.norm_squared();
+    let d = 1.0 + r2 * (k1 + k2 * r2);
+    let uv = p * (f * d);
+    if let Some(j) = jac {
+        // ∂p/∂P3
+        let iz = 1.0 / p3.z;
+        let dp_dp3 = SMatrix::<f64, 2, 3>::new(-iz, 0.0, p3.x * iz * iz, 0.0, -iz, p3.y * iz * iz);
+        // ∂u/∂p = f (d I + p ∂d/∂p),  ∂d/∂p = (k1 + 2 k2 r²) 2 pᵀ
+        let dd = 2.0 * (k1 + 2.0 * k2 * r2);
+        let du_dp = nalgebra::Matrix2::identity() * (f * d) + (p * p.transpose()) * (f * dd);
+        let du_dp3 = du_dp * dp_dp3;
+        let d_rot = -(r * skew(point) * right_jacobian(&w));
+        j.d_uv_d_camera
+            .fixed_view_mut::<2, 3>(0, 0)
+            .copy_from(&(du_dp3 * d_rot));
+        j.d_uv_d_camera.fixed_view_mut::<2, 3>(0, 3).copy_from(&du_dp3);
+        j.d_uv_d_camera.set_column(6, &(p * d));
+        j.d_uv_d_camera.set_column(7, &(p * (f * r2)));
+        j.d_uv_d_camera.set_column(8, &(p * (f * r2 * r2)));
+        j.d_uv_d_point = du_dp3 * r;
+    }
+    Ok((uv, p3.z >= 0.0))
+}
