@@ -83,6 +83,22 @@ enum Command {
         #[arg(long, conflicts_with = "report")]
         no_report: bool,
     },
+    /// Bundle adjustment of a BAL problem (Bundle Adjustment in the Large):
+    /// Levenberg–Marquardt with the Schur complement, Ceres-like stopping
+    /// rules; prints cost, step and time per iteration.
+    Bal {
+        /// The BAL file (text).
+        file: PathBuf,
+        /// Iteration limit.
+        #[arg(long, default_value_t = 100)]
+        max_iterations: usize,
+        /// Linear solver.
+        #[arg(long, value_enum, default_value_t = Solver::Auto)]
+        solver: Solver,
+        /// Threads for the linear algebra (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+    },
     /// Render the HTML report again from saved results.
     Report {
         /// Results file written by `colinear adjust`.
@@ -281,6 +297,12 @@ pub fn run(args: Vec<String>) -> u8 {
             report: if no_report { None } else { Some(report) },
         }),
         Command::Report { results, output } => adjust::report(results, output),
+        Command::Bal {
+            file,
+            max_iterations,
+            solver,
+            threads,
+        } => adjust::bal(file, max_iterations, solver, threads),
     };
     match result {
         Ok(()) => 0,

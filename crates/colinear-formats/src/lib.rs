@@ -9,6 +9,7 @@
 #![allow(clippy::result_large_err)]
 
 pub mod atomic;
+pub mod bal;
 pub mod error;
 pub mod esri_grid;
 pub mod observations_csv;

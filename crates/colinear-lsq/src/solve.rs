@@ -70,6 +70,9 @@ pub struct Options {
     /// Initial Levenberg–Marquardt λ [0: a pure Gauss–Newton step, as the
     /// chapter iterates; λ grows only when a step increases the cost].
     pub initial_lambda: f64,
+    /// Smallest λ after successful steps [0]. Problems with a gauge
+    /// freedom (BAL: no datum) keep it positive, as Ceres' trust region does.
+    pub min_lambda: f64,
     /// The linear solver [Auto].
     pub linear_solver: LinearSolver,
     /// Compute the covariance of the unknowns at the solution [true].
@@ -85,6 +88,7 @@ impl Default for Options {
             function_tolerance: 1e-12,
             parameter_tolerance: 1e-10,
             initial_lambda: 0.0,
+            min_lambda: 0.0,
             linear_solver: LinearSolver::Auto,
             compute_covariance: true,
         }
@@ -369,6 +373,7 @@ pub fn solve(problem: &mut Problem, options: &Options) -> Result<Solution, LsqEr
                 break;
             }
             lambda = if lambda < 1e-15 { 0.0 } else { lambda / 10.0 };
+            lambda = lambda.max(options.min_lambda);
         } else {
             for (b, v) in problem.blocks.iter_mut().zip(old) {
                 b.values = v;

@@ -9,6 +9,7 @@
 #![cfg_attr(test, allow(clippy::unwrap_used))]
 
 pub mod adjust;
+pub mod bal;
 pub mod block;
 pub mod error;
 pub mod ids;
