@@ -85,3 +85,34 @@ fn a_two_gigabyte_line_is_refused_without_reading_it_all_into_memory_twice() {
     assert!(e.contains("long.csv:2"), "{}", &e[..e.len().min(200)]);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn bal_reader_reads_and_refuses() {
+    use colinear_formats::bal::parse_bal;
+    let p = Path::new("p.txt");
+    let text = "1 1 1\n0 0 1.5 -2.5\n0 0 0 0 0 0 500 0 0\n1 2 -10\n";
+    let b = parse_bal(text, p).unwrap();
+    assert_eq!((b.cameras.len(), b.points.len(), b.observations.len()), (1, 1, 1));
+    assert_eq!(b.observations[0], (0, 0, 1.5, -2.5));
+    let e = parse_bal("1000000000 1000000000 1000000000\n", p)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("more than the file"), "{e}");
+    let e = parse_bal("1 1 1\n0 3 1.5 -2.5\n0 0 0 0 0 0 500 0 0\n1 2 -10\n", p)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("no such camera or point"), "{e}");
+    let e = parse_bal("1 1 1\n0 0 1.5 nan\n0 0 0 0 0 0 500 0 0\n1 2 -10\n", p)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("p.txt:2") && e.contains("not a finite number"), "{e}");
+    assert!(parse_bal("1 1 1\n0 0 1.5\n", p).is_err());
+    let real = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/bal/problem-49-7776-pre.txt");
+    if real.exists() {
+        let b = colinear_formats::bal::read_bal(&real).unwrap();
+        assert_eq!(
+            (b.cameras.len(), b.points.len(), b.observations.len()),
+            (49, 7776, 31843)
+        );
+    }
+}
