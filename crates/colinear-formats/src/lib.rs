@@ -10,6 +10,7 @@
 
 pub mod atomic;
 pub mod bal;
+mod csv_util;
 pub mod error;
 pub mod esri_grid;
 pub mod observations_csv;

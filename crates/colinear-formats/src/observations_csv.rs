@@ -38,20 +38,7 @@ pub fn parse_observations_csv(text: &str, path: &Path) -> Result<Vec<Observation
         path: path.to_path_buf(),
         line,
     };
-    let mut reader = csv::ReaderBuilder::new()
-        .trim(csv::Trim::All)
-        .comment(Some(b'#'))
-        .flexible(true)
-        .from_reader(text.as_bytes());
-    let headers: Vec<String> = reader
-        .headers()
-        .map_err(|e| FormatError::Syntax {
-            at: at(Some(1)),
-            message: e.to_string(),
-        })?
-        .iter()
-        .map(|h| h.to_ascii_lowercase())
-        .collect();
+    let (mut reader, headers) = crate::csv_util::csv_with_header(text, path)?;
     let col = |name: &str| headers.iter().position(|h| h == name);
     let (Some(cp), Some(cq), Some(cx), Some(cy)) = (col("photo"), col("point"), col("x"), col("y")) else {
         return Err(FormatError::Syntax {

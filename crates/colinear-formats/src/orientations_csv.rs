@@ -21,20 +21,7 @@ pub fn read_orientations_csv(
         path: path.to_path_buf(),
         line,
     };
-    let mut reader = csv::ReaderBuilder::new()
-        .trim(csv::Trim::All)
-        .comment(Some(b'#'))
-        .flexible(true)
-        .from_reader(text.as_bytes());
-    let headers: Vec<String> = reader
-        .headers()
-        .map_err(|e| FormatError::Syntax {
-            at: at(Some(1)),
-            message: e.to_string(),
-        })?
-        .iter()
-        .map(|h| h.to_ascii_lowercase())
-        .collect();
+    let (mut reader, headers) = crate::csv_util::csv_with_header(&text, path)?;
     let mut names = vec!["photo", "x0", "y0", "z0"];
     names.extend(kind.param_names());
     let cols: Vec<Option<usize>> = names.iter().map(|n| headers.iter().position(|h| h == n)).collect();

@@ -31,20 +31,7 @@ pub fn parse_points_csv(text: &str, path: &Path) -> Result<Vec<PointRow>, Format
         path: path.to_path_buf(),
         line,
     };
-    let mut reader = csv::ReaderBuilder::new()
-        .trim(csv::Trim::All)
-        .comment(Some(b'#'))
-        .flexible(true)
-        .from_reader(text.as_bytes());
-    let headers = reader
-        .headers()
-        .map_err(|e| FormatError::Syntax {
-            at: at(Some(1)),
-            message: e.to_string(),
-        })?
-        .iter()
-        .map(|h| h.to_ascii_lowercase())
-        .collect::<Vec<_>>();
+    let (mut reader, headers) = crate::csv_util::csv_with_header(text, path)?;
     let col = |name: &str| headers.iter().position(|h| h == name);
     let (Some(ci), Some(cx), Some(cy), Some(cz)) = (col("id"), col("x"), col("y"), col("z")) else {
         return Err(FormatError::Syntax {
