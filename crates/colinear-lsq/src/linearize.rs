@@ -67,49 +67,69 @@ pub(crate) struct Linearization {
     pub cost: f64,
 }
 
-/// Evaluates residuals (and, if `with_jacobians`, Jacobians).
+/// Evaluates residuals (and, if `with_jacobians`, Jacobians), residual
+/// blocks in parallel; the cost is summed in block order, so the result does
+/// not depend on the number of threads.
 pub(crate) fn linearize(problem: &Problem, layout: &Layout, with_jacobians: bool) -> Result<Linearization, LsqError> {
-    let mut residuals = Vec::with_capacity(problem.residuals.len());
-    let mut jacobians = Vec::with_capacity(problem.residuals.len());
+    use rayon::prelude::*;
+    type Block = (DVector<f64>, Vec<Option<DMatrix<f64>>>);
+    let blocks: Vec<Result<Block, LsqError>> = problem
+        .residuals
+        .par_iter()
+        .enumerate()
+        .map(|(ri, rb)| {
+            let m = rb.cost.num_residuals();
+            let params: Vec<&[f64]> = rb
+                .blocks
+                .iter()
+                .map(|b| problem.blocks[b.0].values.as_slice())
+                .collect();
+            let mut r = vec![0.0; m];
+            let mut amb: Vec<Option<DMatrix<f64>>> = rb
+                .blocks
+                .iter()
+                .map(|b| {
+                    (with_jacobians && layout.tangent[b.0] > 0)
+                        .then(|| DMatrix::zeros(m, problem.blocks[b.0].manifold.ambient()))
+                })
+                .collect();
+            {
+                let mut refs: Vec<Option<&mut DMatrix<f64>>> = amb.iter_mut().map(|j| j.as_mut()).collect();
+                rb.cost
+                    .evaluate(&params, &mut r, &mut refs)
+                    .map_err(|source| LsqError::Evaluation {
+                        residual: ResidualId(ri),
+                        source,
+                    })?;
+            }
+            let identity_weight = rb.sqrt_information.is_identity(0.0);
+            let rv = DVector::from_vec(r);
+            let rw = if identity_weight { rv } else { &rb.sqrt_information * rv };
+            let jw = amb
+                .into_iter()
+                .zip(&rb.blocks)
+                .map(|(j, b)| {
+                    j.map(|j| {
+                        let blk = &problem.blocks[b.0];
+                        let j = if identity_weight { j } else { &rb.sqrt_information * j };
+                        if blk.manifold.is_identity() {
+                            j
+                        } else {
+                            j * blk.manifold.plus_jacobian(&blk.values)
+                        }
+                    })
+                })
+                .collect();
+            Ok((rw, jw))
+        })
+        .collect();
+    let mut residuals = Vec::with_capacity(blocks.len());
+    let mut jacobians = Vec::with_capacity(blocks.len());
     let mut cost = 0.0;
-    for (ri, rb) in problem.residuals.iter().enumerate() {
-        let m = rb.cost.num_residuals();
-        let params: Vec<&[f64]> = rb
-            .blocks
-            .iter()
-            .map(|b| problem.blocks[b.0].values.as_slice())
-            .collect();
-        let mut r = vec![0.0; m];
-        let mut amb: Vec<Option<DMatrix<f64>>> = rb
-            .blocks
-            .iter()
-            .map(|b| {
-                (with_jacobians && layout.tangent[b.0] > 0)
-                    .then(|| DMatrix::zeros(m, problem.blocks[b.0].manifold.ambient()))
-            })
-            .collect();
-        {
-            let mut refs: Vec<Option<&mut DMatrix<f64>>> = amb.iter_mut().map(|j| j.as_mut()).collect();
-            rb.cost
-                .evaluate(&params, &mut r, &mut refs)
-                .map_err(|source| LsqError::Evaluation {
-                    residual: ResidualId(ri),
-                    source,
-                })?;
-        }
-        let rw = &rb.sqrt_information * DVector::from_vec(r);
+    for b in blocks {
+        let (rw, jw) = b?;
         cost += 0.5 * rw.norm_squared();
         residuals.push(rw);
-        let jw = amb
-            .into_iter()
-            .zip(&rb.blocks)
-            .map(|(j, b)| {
-                j.map(|j| {
-                    let blk = &problem.blocks[b.0];
-                    &rb.sqrt_information * j * blk.manifold.plus_jacobian(&blk.values)
-                })
-            })
-            .collect();
         jacobians.push(jw);
     }
     Ok(Linearization {

@@ -96,6 +96,11 @@ impl Manifold {
         }
     }
 
+    /// Is `∂x/∂δ` the identity (a vector space with nothing fixed)?
+    pub fn is_identity(&self) -> bool {
+        matches!(self, Manifold::Euclidean { fixed } if fixed.iter().all(|f| !f))
+    }
+
     /// `∂x/∂δ` at x (ambient × tangent).
     pub fn plus_jacobian(&self, x: &[f64]) -> DMatrix<f64> {
         let mut p = DMatrix::zeros(self.ambient(), self.tangent());
