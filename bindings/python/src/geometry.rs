@@ -24,7 +24,7 @@ fn slice<'a>(py: Python<'_>, a: &'a PyReadonlyArray2<'_, f64>, cols: usize, what
         .map_err(|_| input_error(py, format!("{what} must be C-contiguous")))
 }
 
-fn interior(py: Python<'_>, io: &[f64]) -> PyResult<InteriorOrientation> {
+pub(crate) fn interior(py: Python<'_>, io: &[f64]) -> PyResult<InteriorOrientation> {
     if io.len() != 8 {
         return Err(input_error(
             py,

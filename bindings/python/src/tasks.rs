@@ -3,9 +3,10 @@
 //! that the Python layer wraps in dataclasses.
 
 use crate::errors::{input_error, raise};
+use crate::geometry::interior;
 use crate::rotation::{parse_kind, parse_unit};
 use colinear_geometry::terrain::GridDtm;
-use colinear_geometry::{BrownDistortion, InteriorOrientation, RotationMatrix, Vector2, Vector3};
+use colinear_geometry::{RotationMatrix, Vector2, Vector3};
 use colinear_photogrammetry::adjust::AdjustError;
 use colinear_photogrammetry::tasks::{
     intersect, monoplot, resect, IntersectionRay, MonoplotSurface, ResectionOptions, TaskError,
@@ -16,6 +17,13 @@ use numpy::{IntoPyArray, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMetho
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+/// The task error of item `index` of a batch, with that index attached.
+fn indexed_task_error(py: Python<'_>, e: TaskError, index: usize) -> PyErr {
+    let err = task_error(py, e);
+    let _ = err.value(py).setattr("index", index);
+    err
+}
+
 fn task_error(py: Python<'_>, e: TaskError) -> PyErr {
     let class = match &e {
         TaskError::TooFewPoints { .. } | TaskError::Input(_) => "InputError",
@@ -25,22 +33,6 @@ fn task_error(py: Python<'_>, e: TaskError) -> PyErr {
         _ => "GeometryError",
     };
     raise(py, class, e.to_string(), &[])
-}
-
-fn interior(py: Python<'_>, io: &[f64]) -> PyResult<InteriorOrientation> {
-    if io.len() != 8 {
-        return Err(input_error(
-            py,
-            "interior orientation takes 8 values (c, x0, y0, k1, k2, k3, p1, p2)".into(),
-        ));
-    }
-    InteriorOrientation::with_distortion(
-        io[0],
-        io[1],
-        io[2],
-        BrownDistortion::from_array([io[3], io[4], io[5], io[6], io[7]]),
-    )
-    .map_err(|e| crate::errors::geometry_error(py, &e, None))
 }
 
 fn rows<const N: usize>(py: Python<'_>, a: &PyReadonlyArray2<'_, f64>, what: &str) -> PyResult<Vec<[f64; N]>> {
@@ -255,11 +247,7 @@ fn monoplot_points<'py>(
         }
         Ok((pts, covs))
     });
-    let (pts, covs) = result.map_err(|(i, e)| {
-        let err = task_error(py, e);
-        let _ = err.value(py).setattr("index", i);
-        err
-    })?;
+    let (pts, covs) = result.map_err(|(i, e)| indexed_task_error(py, e, i))?;
     let n = q.len();
     let shape = |e: numpy::ndarray::ShapeError| input_error(py, e.to_string());
     Ok((
@@ -327,11 +315,7 @@ fn intersect_many<'py>(
     let (mut s0, mut red, mut ang, mut gl): (Vec<f64>, Vec<i64>, Vec<f64>, Vec<bool>) =
         (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for (i, r) in results.into_iter().enumerate() {
-        let r = r.map_err(|e| {
-            let err = task_error(py, e);
-            let _ = err.value(py).setattr("index", i);
-            err
-        })?;
+        let r = r.map_err(|e| indexed_task_error(py, e, i))?;
         pts.extend(r.point_in_object.iter());
         covs.extend((0..9).map(|k| r.covariance[(k / 3, k % 3)]));
         s0.push(r.sigma0.unwrap_or(1.0));
