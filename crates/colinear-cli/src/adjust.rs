@@ -33,12 +33,7 @@ fn settings(project: &Project, args: &AdjustArgs) -> AdjustmentSettings {
                 .time_limit
                 .filter(|t| t.is_finite() && *t >= 0.0)
                 .map(std::time::Duration::from_secs_f64),
-            linear_solver: match args.solver {
-                Solver::Auto => LinearSolver::Auto,
-                Solver::DenseSchur => LinearSolver::DenseSchur,
-                Solver::SparseSchur => LinearSolver::SparseSchur,
-                Solver::DenseNormal => LinearSolver::DenseNormal,
-            },
+            linear_solver: LinearSolver::from(args.solver),
             ..Options::default()
         },
         full_covariance: args.full_covariance,
@@ -215,71 +210,5 @@ pub fn adjust(args: AdjustArgs) -> Result<(), Failure> {
             ),
         });
     }
-    Ok(())
-}
-
-/// Peak resident memory of this process (Linux), in MiB.
-fn peak_memory_mib() -> Option<f64> {
-    let s = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;
-    let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kib / 1024.0)
-}
-
-/// `colinear bal FILE`.
-pub fn bal(file: PathBuf, max_iterations: usize, solver: Solver, threads: Option<usize>) -> Result<(), Failure> {
-    if let Some(n) = threads {
-        let _ = rayon::ThreadPoolBuilder::new().num_threads(n.max(1)).build_global();
-    }
-    let start = std::time::Instant::now();
-    let p = colinear_formats::bal::read_bal(&file).map_err(Failure::input)?;
-    let read = start.elapsed().as_secs_f64();
-    let solver = match solver {
-        Solver::Auto => LinearSolver::Auto,
-        Solver::DenseSchur => LinearSolver::DenseSchur,
-        Solver::SparseSchur => LinearSolver::SparseSchur,
-        Solver::DenseNormal => LinearSolver::DenseNormal,
-    };
-    let mut options = colinear_photogrammetry::bal::bal_options(max_iterations, solver);
-    let t0 = std::time::Instant::now();
-    options.progress = Some(colinear_lsq::Progress(std::sync::Arc::new(
-        move |it: &colinear_lsq::Iteration| {
-            println!(
-                "{:>4}  cost {:>16.6e}  step {:>10.3e}  lambda {:>9.2e}  {:>8.3} s{}",
-                it.iteration,
-                0.5 * it.vtpv,
-                it.max_correction,
-                it.lambda,
-                t0.elapsed().as_secs_f64(),
-                if it.accepted { "" } else { "  rejected" }
-            );
-        },
-    )));
-    println!(
-        "{}: {} cameras, {} points, {} observations (read in {read:.3} s)",
-        file.display(),
-        p.cameras.len(),
-        p.points.len(),
-        p.observations.len()
-    );
-    let sol =
-        colinear_photogrammetry::bal::adjust_bal(&p.cameras, &p.points, &p.observations, &options).map_err(|e| {
-            Failure {
-                status: exit::NOT_CONVERGED,
-                message: e.to_string(),
-            }
-        })?;
-    let s = &sol.summary;
-    let wall = t0.elapsed().as_secs_f64();
-    println!(
-        "initial cost {:.9e}\nfinal cost   {:.9e}\niterations   {} ({} accepted)\ntermination  {:?}\nwall time    {wall:.3} s (solve; reading {read:.3} s)\npeak memory  {} MiB\nbehind       {} observations with the point behind the camera at the start, kept (as Ceres does)",
-        0.5 * s.initial_vtpv,
-        0.5 * s.vtpv,
-        s.iterations.len(),
-        s.iterations.iter().filter(|i| i.accepted).count(),
-        s.termination,
-        peak_memory_mib().map(|m| format!("{m:.1}")).unwrap_or_else(|| "?".into()),
-        sol.behind_at_start,
-    );
     Ok(())
 }

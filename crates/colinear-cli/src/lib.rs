@@ -4,6 +4,7 @@
 //! same code ([`run`]).
 
 mod adjust;
+mod bal;
 mod project;
 mod summary;
 mod tasks;
@@ -43,6 +44,31 @@ pub enum Solver {
     SparseSchur,
     /// Full normal equations, dense Cholesky (the reference; small blocks).
     DenseNormal,
+    /// Conjugate gradients with the Schur–Jacobi preconditioner on the
+    /// reduced system (`bal`; `adjust` solves it by sparse Schur).
+    Iterative,
+}
+
+impl From<Solver> for colinear_lsq::LinearSolver {
+    fn from(s: Solver) -> Self {
+        use colinear_lsq::LinearSolver as L;
+        match s {
+            Solver::Auto => L::Auto,
+            Solver::DenseSchur => L::DenseSchur,
+            Solver::SparseSchur => L::SparseSchur,
+            Solver::DenseNormal => L::DenseNormal,
+            Solver::Iterative => L::Iterative,
+        }
+    }
+}
+
+/// Which engine path `bal` runs.
+#[derive(Clone, Copy, ValueEnum, Debug, PartialEq, Eq)]
+pub enum BalEngine {
+    /// Fixed-size blocks, fused point-by-point kernels, Ceres' trust region.
+    Fixed,
+    /// The general dynamic-size path (the reference; slower).
+    General,
 }
 
 #[derive(Subcommand)]
@@ -95,9 +121,16 @@ enum Command {
         /// Linear solver.
         #[arg(long, value_enum, default_value_t = Solver::Auto)]
         solver: Solver,
-        /// Threads for the linear algebra (default: all cores).
+        /// Threads (default: all cores).
         #[arg(long)]
         threads: Option<usize>,
+        /// Leave out observations whose point lies behind the camera at the
+        /// start (default: keep them, as Ceres does).
+        #[arg(long)]
+        drop_behind: bool,
+        /// Engine path.
+        #[arg(long, value_enum, default_value_t = BalEngine::Fixed)]
+        engine: BalEngine,
     },
     /// Render the HTML report again from saved results.
     Report {
@@ -302,7 +335,16 @@ pub fn run(args: Vec<String>) -> u8 {
             max_iterations,
             solver,
             threads,
-        } => adjust::bal(file, max_iterations, solver, threads),
+            drop_behind,
+            engine,
+        } => bal::run(bal::BalArgs {
+            file,
+            max_iterations,
+            solver,
+            threads,
+            drop_behind,
+            engine,
+        }),
     };
     match result {
         Ok(()) => 0,

@@ -484,3 +484,50 @@ fn a_killed_run_leaves_previous_outputs_intact() {
     }
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+#[test]
+fn bal_prints_the_iterations_and_the_summary_on_the_real_ladybug_problem() {
+    let file = repo().join("../shared/data/bal/problem-49-7776-pre.txt");
+    let out = colinear()
+        .args(["bal", "--max-iterations", "3", "--threads", "2"])
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("49 cameras, 7776 points, 31843 observations"), "{text}");
+    assert!(text.contains("initial cost 8.509124607e5"), "{text}");
+    assert!(text.contains("termination  MaxIterations"), "{text}");
+    assert!(text.contains("31 observations with the point behind the camera at the start, kept (as Ceres does)"));
+    for key in ["final cost", "wall time", "peak memory", "sigma0", "phases"] {
+        assert!(text.contains(key), "{key} missing: {text}");
+    }
+    assert_eq!(text.lines().filter(|l| l.contains("  cost ")).count(), 3, "{text}");
+    let out = colinear()
+        .args(["bal", "--max-iterations", "1", "--drop-behind"])
+        .arg(&file)
+        .output()
+        .unwrap();
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("at the start, 31 dropped"), "{text}");
+    assert!(text.contains("initial cost 8.508020903e5"), "{text}");
+    // The general path is the reference, reachable from the command line.
+    let out = colinear()
+        .args(["bal", "--max-iterations", "1", "--engine", "general"])
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+}
+
+#[test]
+fn bal_with_a_bad_camera_index_exits_2_naming_the_line() {
+    let d = tmpdir("bal-bad");
+    let f = d.join("bad.txt");
+    std::fs::write(&f, "1 1 1\n5 0 1.0 2.0\n0 0 0 0 0 -10 500 0 0\n0 0 0\n").unwrap();
+    let out = colinear().arg("bal").arg(&f).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("bad.txt") && err.contains(":2"), "{err}");
+    std::fs::remove_dir_all(&d).unwrap();
+}

@@ -42,43 +42,84 @@ pub struct BalJacobians {
     pub d_uv_d_point: SMatrix<f64, 2, 3>,
 }
 
-/// The BAL projection of `point` by `camera` = [ω, t, f, k1, k2]. Points
-/// behind the camera (P.z ≥ 0) are projected all the same, as Ceres' BAL
-/// example does; `behind` tells the caller.
+/// A BAL camera prepared for projecting many points: `R(ω)` and `J_r(ω)`
+/// are computed once (they cost two transcendental pairs), so each
+/// observation is a handful of fixed-size products.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BalCamera {
+    /// `R(ω)`, world → camera.
+    pub cam_from_world: Matrix3,
+    /// `J_r(ω)`.
+    pub right_jacobian: Matrix3,
+    /// t.
+    pub translation: Vector3,
+    /// f, k1, k2.
+    pub f: f64,
+    /// Radial distortion coefficients.
+    pub k1: f64,
+    /// Radial distortion coefficients.
+    pub k2: f64,
+}
+
+impl BalCamera {
+    /// Prepares `camera` = [ω, t, f, k1, k2].
+    pub fn new(camera: &[f64; 9]) -> Self {
+        let w = Vector3::new(camera[0], camera[1], camera[2]);
+        BalCamera {
+            cam_from_world: AngleAxis::from_vector(w).matrix(),
+            right_jacobian: right_jacobian(&w),
+            translation: Vector3::new(camera[3], camera[4], camera[5]),
+            f: camera[6],
+            k1: camera[7],
+            k2: camera[8],
+        }
+    }
+
+    /// The projection of `point_in_world` and whether it lies behind the
+    /// camera (P.z ≥ 0, projected all the same as Ceres' BAL example does);
+    /// `None` when P.z is 0 or not finite.
+    #[inline]
+    pub fn project(&self, point_in_world: &Vector3, jac: Option<&mut BalJacobians>) -> Option<(Vector2<f64>, bool)> {
+        let r = &self.cam_from_world;
+        let p3 = r * point_in_world + self.translation;
+        let (f, k1, k2) = (self.f, self.k1, self.k2);
+        if p3.z == 0.0 || !p3.z.is_finite() {
+            return None;
+        }
+        let iz = 1.0 / p3.z;
+        let p = Vector2::new(-p3.x * iz, -p3.y * iz);
+        let r2 = p.norm_squared();
+        let d = 1.0 + r2 * (k1 + k2 * r2);
+        let uv = p * (f * d);
+        if let Some(j) = jac {
+            // ∂p/∂P3
+            let dp_dp3 = SMatrix::<f64, 2, 3>::new(-iz, 0.0, p3.x * iz * iz, 0.0, -iz, p3.y * iz * iz);
+            // ∂u/∂p = f (d I + p ∂d/∂p),  ∂d/∂p = (k1 + 2 k2 r²) 2 pᵀ
+            let dd = 2.0 * (k1 + 2.0 * k2 * r2);
+            let du_dp = nalgebra::Matrix2::identity() * (f * d) + (p * p.transpose()) * (f * dd);
+            let du_dp3 = du_dp * dp_dp3;
+            let du_dx = du_dp3 * r;
+            let d_rot = -(du_dx * skew(point_in_world) * self.right_jacobian);
+            j.d_uv_d_camera.fixed_view_mut::<2, 3>(0, 0).copy_from(&d_rot);
+            j.d_uv_d_camera.fixed_view_mut::<2, 3>(0, 3).copy_from(&du_dp3);
+            j.d_uv_d_camera.set_column(6, &(p * d));
+            j.d_uv_d_camera.set_column(7, &(p * (f * r2)));
+            j.d_uv_d_camera.set_column(8, &(p * (f * r2 * r2)));
+            j.d_uv_d_point = du_dx;
+        }
+        Some((uv, p3.z >= 0.0))
+    }
+}
+
+/// The BAL projection of `point` by `camera` = [ω, t, f, k1, k2] (see
+/// [`BalCamera::project`]); `behind` tells the caller whether P.z ≥ 0.
 pub fn bal_project(
     camera: &[f64; 9],
     point: &Vector3,
     jac: Option<&mut BalJacobians>,
 ) -> Result<(Vector2<f64>, bool), GeometryError> {
-    let w = Vector3::new(camera[0], camera[1], camera[2]);
-    let r = AngleAxis::from_vector(w).matrix();
-    let rx = r * point;
-    let p3 = rx + Vector3::new(camera[3], camera[4], camera[5]);
-    let (f, k1, k2) = (camera[6], camera[7], camera[8]);
-    if p3.z == 0.0 || !p3.z.is_finite() {
-        return Err(GeometryError::PointBehindCamera { depth: p3.z });
-    }
-    let p = Vector2::new(-p3.x / p3.z, -p3.y / p3.z);
-    let r2 = p.norm_squared();
-    let d = 1.0 + r2 * (k1 + k2 * r2);
-    let uv = p * (f * d);
-    if let Some(j) = jac {
-        // ∂p/∂P3
-        let iz = 1.0 / p3.z;
-        let dp_dp3 = SMatrix::<f64, 2, 3>::new(-iz, 0.0, p3.x * iz * iz, 0.0, -iz, p3.y * iz * iz);
-        // ∂u/∂p = f (d I + p ∂d/∂p),  ∂d/∂p = (k1 + 2 k2 r²) 2 pᵀ
-        let dd = 2.0 * (k1 + 2.0 * k2 * r2);
-        let du_dp = nalgebra::Matrix2::identity() * (f * d) + (p * p.transpose()) * (f * dd);
-        let du_dp3 = du_dp * dp_dp3;
-        let d_rot = -(r * skew(point) * right_jacobian(&w));
-        j.d_uv_d_camera
-            .fixed_view_mut::<2, 3>(0, 0)
-            .copy_from(&(du_dp3 * d_rot));
-        j.d_uv_d_camera.fixed_view_mut::<2, 3>(0, 3).copy_from(&du_dp3);
-        j.d_uv_d_camera.set_column(6, &(p * d));
-        j.d_uv_d_camera.set_column(7, &(p * (f * r2)));
-        j.d_uv_d_camera.set_column(8, &(p * (f * r2 * r2)));
-        j.d_uv_d_point = du_dp3 * r;
-    }
-    Ok((uv, p3.z >= 0.0))
+    let cam = BalCamera::new(camera);
+    cam.project(point, jac).ok_or_else(|| GeometryError::PointBehindCamera {
+        depth: (cam.cam_from_world * point + cam.translation).z,
+    })
 }

@@ -66,7 +66,7 @@ impl Covariance {
     ) -> Result<Self, LsqError> {
         let nr = layout.nr;
         let (q_rr, q_ee, q_er, ys) = match solver {
-            LinearSolver::DenseSchur | LinearSolver::SparseSchur | LinearSolver::Auto => {
+            LinearSolver::DenseSchur | LinearSolver::SparseSchur | LinearSolver::Auto | LinearSolver::Iterative => {
                 let (s, _, yinv) = ne.schur(0.0, layout)?;
                 let q_rr = factor_reduced(&s, layout, solver, structure)?.inverse(nr);
                 let mut q_ee = Vec::new();

@@ -51,6 +51,15 @@ pub enum LsqError {
         /// What failed.
         what: String,
     },
+    /// An observation of a bipartite problem cannot be evaluated (its
+    /// point on the camera's plane, or values not finite).
+    #[error("observation {observation} cannot be evaluated {when}")]
+    ObservationNotEvaluable {
+        /// The caller's observation index.
+        observation: usize,
+        /// At the start or after an accepted step.
+        when: &'static str,
+    },
     /// The cost became NaN or infinite.
     #[error("cost not finite at iteration {iteration}")]
     NonFiniteCost {

@@ -14,6 +14,7 @@
 //! the engine minimises `vᵀPv = Σ |L r|²` with `Lᵀ L = P`.
 #![cfg_attr(test, allow(clippy::unwrap_used))]
 
+mod bipartite;
 mod covariance;
 mod error;
 mod linearize;
@@ -26,6 +27,7 @@ mod sparse;
 pub mod stats;
 mod verdict;
 
+pub use bipartite::{solve_bipartite, BipartiteReport, BipartiteStructure, PairCost, BIPARTITE_DENSE_LIMIT};
 pub use covariance::{Covariance, ResidualStatistics, MIN_REDUNDANCY};
 pub use error::{LsqError, NullDirection};
 pub use manifold::Manifold;

@@ -25,6 +25,12 @@ pub enum LinearSolver {
     /// The full normal equations by dense Cholesky, no elimination: the
     /// reference every other path is tested against (small problems only).
     DenseNormal,
+    /// Preconditioned conjugate gradients on the reduced system with the
+    /// Schur–Jacobi preconditioner, stopped at a relative residual of 0.1
+    /// as Ceres' inexact steps are: bipartite problems
+    /// ([`solve_bipartite`](crate::solve_bipartite)) only; the general
+    /// path solves such problems by the direct Schur complement.
+    Iterative,
 }
 
 /// Largest reduced system [`LinearSolver::Auto`] solves densely.
@@ -35,7 +41,7 @@ impl LinearSolver {
     pub fn resolve(self, nr: usize) -> LinearSolver {
         match self {
             LinearSolver::Auto if nr <= DENSE_LIMIT => LinearSolver::DenseSchur,
-            LinearSolver::Auto => LinearSolver::SparseSchur,
+            LinearSolver::Auto | LinearSolver::Iterative => LinearSolver::SparseSchur,
             s => s,
         }
     }
@@ -67,6 +73,10 @@ pub struct Options {
     /// `|δᵢ| ≤ parameter_tolerance · (|xᵢ| + 1)` [1e-10] (xᵢ in internal
     /// units: radians, and object units reduced to the local origin).
     pub parameter_tolerance: f64,
+    /// Converged when the largest gradient component `|Jᵀ P r|` is at or
+    /// below this (Ceres' gradient tolerance) [0: not used by the general
+    /// path, whose stopping rules are the corrections and vᵀPv].
+    pub gradient_tolerance: f64,
     /// Initial Levenberg–Marquardt λ [0: a pure Gauss–Newton step, as the
     /// chapter iterates; λ grows only when a step increases the cost].
     pub initial_lambda: f64,
@@ -87,6 +97,7 @@ impl Default for Options {
             max_iterations: 50,
             function_tolerance: 1e-12,
             parameter_tolerance: 1e-10,
+            gradient_tolerance: 0.0,
             initial_lambda: 0.0,
             min_lambda: 0.0,
             linear_solver: LinearSolver::Auto,
@@ -102,7 +113,8 @@ pub struct Iteration {
     pub iteration: usize,
     /// vᵀPv after the step (if accepted) or of the rejected trial.
     pub vtpv: f64,
-    /// Largest scaled correction `|δᵢ| / (|xᵢ| + 1)`.
+    /// Largest scaled correction `|δᵢ| / (|xᵢ| + 1)`; on the bipartite
+    /// path the Euclidean norm of the whole step `|δ|` (Ceres' step norm).
     pub max_correction: f64,
     /// (block, tangent component) of that correction.
     pub max_correction_at: Option<(usize, usize)>,
@@ -119,6 +131,8 @@ pub enum Termination {
     ParameterTolerance,
     /// vᵀPv no longer decreasing (`function_tolerance`).
     FunctionTolerance,
+    /// The gradient vanished (`gradient_tolerance`).
+    GradientTolerance,
     /// No unknowns: nothing to iterate.
     NoUnknowns,
     /// `max_iterations` reached.
@@ -134,7 +148,10 @@ impl Termination {
     pub fn converged(self) -> bool {
         matches!(
             self,
-            Termination::ParameterTolerance | Termination::FunctionTolerance | Termination::NoUnknowns
+            Termination::ParameterTolerance
+                | Termination::FunctionTolerance
+                | Termination::GradientTolerance
+                | Termination::NoUnknowns
         )
     }
 }
@@ -221,7 +238,7 @@ fn solve_step(
     structure: &mut Option<SparseStructure>,
 ) -> Result<(DVector<f64>, Vec<DVector<f64>>), LsqError> {
     match solver {
-        LinearSolver::DenseSchur | LinearSolver::SparseSchur | LinearSolver::Auto => {
+        LinearSolver::DenseSchur | LinearSolver::SparseSchur | LinearSolver::Auto | LinearSolver::Iterative => {
             let (s, rhs, ys) = ne.schur(lambda, layout)?;
             let chol = factor_reduced(&s, layout, solver, structure)?;
             let dr = chol.solve(&rhs);

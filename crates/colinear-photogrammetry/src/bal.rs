@@ -1,12 +1,21 @@
-//! Bundle adjustment of a BAL problem on the same engine as every other
-//! adjustment: camera blocks of nine (reduced), point blocks of three
-//! (eliminated by the Schur complement), unit weights, Levenberg–Marquardt.
-//! BAL has no datum (seven gauge freedoms), so λ stays positive.
+//! Bundle adjustment of a BAL problem. [`adjust_bal`] runs the engine's
+//! fixed-size bipartite path (camera blocks of nine reduced, point blocks
+//! of three eliminated, residuals of two, unit weights, Ceres'
+//! Levenberg–Marquardt); [`adjust_bal_general`] runs the same problem
+//! through the general dynamic-size path, the reference the fast path is
+//! tested against. BAL has no datum (seven gauge freedoms): the damping
+//! stays positive, and the redundancy counts the seven.
 
-use colinear_geometry::bal::{bal_project, BalJacobians};
+use colinear_geometry::bal::{bal_project, BalCamera, BalJacobians};
 use colinear_geometry::Vector3;
-use colinear_lsq::{solve, CostFunction, LinearSolver, LsqError, Manifold, Options, Problem, Summary};
-use nalgebra::{DMatrix, SMatrix};
+use colinear_lsq::{
+    solve, solve_bipartite, BipartiteReport, BipartiteStructure, CostFunction, LinearSolver, LsqError, Manifold,
+    Options, PairCost, Problem, Summary,
+};
+use nalgebra::{DMatrix, SMatrix, SVector};
+
+/// Gauge freedoms of a BAL problem: rotation, translation, scale.
+pub const BAL_DATUM_DEFECT: usize = 7;
 
 /// One BAL observation: `project(camera, point) − (u, v)`.
 struct BalCost {
@@ -44,6 +53,44 @@ impl CostFunction for BalCost {
     }
 }
 
+/// All observations of a BAL problem for the bipartite path.
+struct BalObservations<'a> {
+    observations: &'a [(usize, usize, f64, f64)],
+}
+
+impl PairCost<2, 9, 3> for BalObservations<'_> {
+    type Camera = BalCamera;
+    fn prepare(&self, camera: &[f64; 9]) -> BalCamera {
+        BalCamera::new(camera)
+    }
+    #[inline]
+    fn evaluate(
+        &self,
+        obs: usize,
+        camera: &BalCamera,
+        point: &[f64; 3],
+        jacobians: Option<(&mut SMatrix<f64, 2, 9>, &mut SMatrix<f64, 2, 3>)>,
+    ) -> Option<SVector<f64, 2>> {
+        let (_, _, u, v) = self.observations[obs];
+        let x = Vector3::new(point[0], point[1], point[2]);
+        let r = match jacobians {
+            Some((jc, jp)) => {
+                let mut j = BalJacobians {
+                    d_uv_d_camera: SMatrix::zeros(),
+                    d_uv_d_point: SMatrix::zeros(),
+                };
+                let (uv, _) = camera.project(&x, Some(&mut j))?;
+                *jc = j.d_uv_d_camera;
+                *jp = j.d_uv_d_point;
+                uv
+            }
+            None => camera.project(&x, None)?.0,
+        };
+        let res = SVector::<f64, 2>::new(r.x - u, r.y - v);
+        (res.x.is_finite() && res.y.is_finite()).then_some(res)
+    }
+}
+
 /// The result of a BAL adjustment.
 pub struct BalSolution {
     /// The engine's summary (vᵀPv = 2 × Ceres' cost).
@@ -52,18 +99,35 @@ pub struct BalSolution {
     pub cameras: Vec<[f64; 9]>,
     /// Adjusted points.
     pub points: Vec<[f64; 3]>,
-    /// Observations whose point lies behind its camera at the start (kept,
-    /// as Ceres keeps them).
+    /// Observations whose point lies behind its camera at the start.
     pub behind_at_start: usize,
+    /// Of those, how many were dropped (see [`BehindCamera`]).
+    pub dropped: usize,
+    /// The bipartite solver's report (empty for the general path).
+    pub report: BipartiteReport,
 }
 
-/// Options close to Ceres' defaults: function tolerance 1e-6, up to 100
-/// iterations, initial λ 1e-4 (trust region 1e4), λ never below 1e-16.
+/// What to do with observations whose point lies behind the camera at the
+/// start.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum BehindCamera {
+    /// Keep them, as Ceres' BAL example does (its cost function projects
+    /// them all the same).
+    #[default]
+    Keep,
+    /// Leave them out of the adjustment.
+    Drop,
+}
+
+/// Ceres' default options: function tolerance 1e-6, gradient 1e-10,
+/// parameter 1e-8, initial trust region 1e4 (λ = 1e-4); λ never below
+/// 1e-16 on the general path.
 pub fn bal_options(max_iterations: usize, solver: LinearSolver) -> Options {
     Options {
         max_iterations,
         function_tolerance: 1e-6,
         parameter_tolerance: 1e-8,
+        gradient_tolerance: 1e-10,
         initial_lambda: 1e-4,
         min_lambda: 1e-16,
         linear_solver: solver,
@@ -72,8 +136,52 @@ pub fn bal_options(max_iterations: usize, solver: LinearSolver) -> Options {
     }
 }
 
-/// Adjusts a BAL problem.
+/// Counts the observations whose point lies behind its camera.
+fn behind(cameras: &[[f64; 9]], points: &[[f64; 3]], observations: &[(usize, usize, f64, f64)]) -> Vec<bool> {
+    observations
+        .iter()
+        .map(|&(c, q, _, _)| bal_project(&cameras[c], &Vector3::from(points[q]), None).is_ok_and(|(_, b)| b))
+        .collect()
+}
+
+/// Adjusts a BAL problem on the engine's fixed-size bipartite path.
+/// Observation indices must be in range (the reader checks them).
 pub fn adjust_bal(
+    cameras: &[[f64; 9]],
+    points: &[[f64; 3]],
+    observations: &[(usize, usize, f64, f64)],
+    behind_camera: BehindCamera,
+    options: &Options,
+) -> Result<BalSolution, LsqError> {
+    let behind_flags = behind(cameras, points, observations);
+    let behind_at_start = behind_flags.iter().filter(|&&b| b).count();
+    let kept: Vec<(usize, usize, f64, f64)> = match behind_camera {
+        BehindCamera::Keep => observations.to_vec(),
+        BehindCamera::Drop => observations
+            .iter()
+            .zip(&behind_flags)
+            .filter(|(_, &b)| !b)
+            .map(|(o, _)| *o)
+            .collect(),
+    };
+    let pairs: Vec<(usize, usize)> = kept.iter().map(|&(c, q, _, _)| (c, q)).collect();
+    let structure = BipartiteStructure::new(cameras.len(), points.len(), &pairs)?;
+    let mut cams = cameras.to_vec();
+    let mut pts = points.to_vec();
+    let cost = BalObservations { observations: &kept };
+    let (summary, report) = solve_bipartite(&structure, &cost, &mut cams, &mut pts, BAL_DATUM_DEFECT, options)?;
+    Ok(BalSolution {
+        summary,
+        cameras: cams,
+        points: pts,
+        behind_at_start,
+        dropped: observations.len() - kept.len(),
+        report,
+    })
+}
+
+/// Adjusts a BAL problem on the general dynamic-size path (the reference).
+pub fn adjust_bal_general(
     cameras: &[[f64; 9]],
     points: &[[f64; 3]],
     observations: &[(usize, usize, f64, f64)],
@@ -88,11 +196,7 @@ pub fn adjust_bal(
         .iter()
         .map(|x| p.add_block(x.to_vec(), Manifold::euclidean(3), true))
         .collect();
-    let mut behind = 0;
     for &(c, q, u, v) in observations {
-        if let Ok((_, b)) = bal_project(&cameras[c], &Vector3::from(points[q]), None) {
-            behind += usize::from(b);
-        }
         p.add_residual(
             Box::new(BalCost { uv: [u, v] }),
             vec![cams[c], pts[q]],
@@ -105,6 +209,8 @@ pub fn adjust_bal(
         summary: sol.summary,
         cameras: cams.iter().map(|&b| get(b).try_into().unwrap_or([0.0; 9])).collect(),
         points: pts.iter().map(|&b| get(b).try_into().unwrap_or([0.0; 3])).collect(),
-        behind_at_start: behind,
+        behind_at_start: behind(cameras, points, observations).iter().filter(|&&b| b).count(),
+        dropped: 0,
+        report: BipartiteReport::default(),
     })
 }

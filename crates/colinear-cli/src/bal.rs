@@ -1,0 +1,122 @@
+//! `colinear bal FILE`: bundle adjustment of a BAL problem, printing per
+//! iteration the cost, the step and the time, and at the end the initial
+//! and final cost ½Σ|r|², iterations, wall time and peak memory.
+
+use crate::{exit, BalEngine, Failure, Solver};
+use colinear_lsq::{Iteration, LinearSolver, Progress};
+use colinear_photogrammetry::bal::{adjust_bal, adjust_bal_general, bal_options, BehindCamera};
+use std::path::PathBuf;
+use std::sync::Arc;
+
+pub struct BalArgs {
+    pub file: PathBuf,
+    pub max_iterations: usize,
+    pub solver: Solver,
+    pub threads: Option<usize>,
+    pub drop_behind: bool,
+    pub engine: BalEngine,
+}
+
+/// Peak resident memory of this process (Linux), in MiB.
+fn peak_memory_mib() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib / 1024.0)
+}
+
+pub fn run(args: BalArgs) -> Result<(), Failure> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.threads.unwrap_or(0))
+        .build()
+        .map_err(|e| Failure {
+            status: exit::BAD_INPUT,
+            message: format!("cannot start {} threads: {e}", args.threads.unwrap_or(0)),
+        })?;
+    pool.install(|| solve(&args))
+}
+
+fn solve(args: &BalArgs) -> Result<(), Failure> {
+    let start = std::time::Instant::now();
+    let p = colinear_formats::bal::read_bal(&args.file).map_err(Failure::input)?;
+    let read = start.elapsed().as_secs_f64();
+    let mut options = bal_options(args.max_iterations, LinearSolver::from(args.solver));
+    let t0 = std::time::Instant::now();
+    options.progress = Some(Progress(Arc::new(move |it: &Iteration| {
+        println!(
+            "{:>4}  cost {:>16.9e}  |step| {:>10.3e}  1/radius {:>9.2e}  {:>8.3} s{}",
+            it.iteration,
+            0.5 * it.vtpv,
+            it.max_correction,
+            it.lambda,
+            t0.elapsed().as_secs_f64(),
+            if it.accepted { "" } else { "  rejected" }
+        );
+    })));
+    println!(
+        "{}: {} cameras, {} points, {} observations (read in {read:.3} s), {} threads",
+        args.file.display(),
+        p.cameras.len(),
+        p.points.len(),
+        p.observations.len(),
+        rayon::current_num_threads()
+    );
+    let behind = if args.drop_behind {
+        BehindCamera::Drop
+    } else {
+        BehindCamera::Keep
+    };
+    let result = match args.engine {
+        BalEngine::Fixed => adjust_bal(&p.cameras, &p.points, &p.observations, behind, &options),
+        BalEngine::General => adjust_bal_general(&p.cameras, &p.points, &p.observations, &options),
+    };
+    let sol = result.map_err(|e| Failure {
+        status: exit::NOT_CONVERGED,
+        message: e.to_string(),
+    })?;
+    let s = &sol.summary;
+    let wall = t0.elapsed().as_secs_f64();
+    let r = &sol.report;
+    println!(
+        "initial cost {:.9e}\nfinal cost   {:.9e}\niterations   {} ({} accepted)\ntermination  {:?}\nwall time    {wall:.3} s (solve; reading {read:.3} s)\npeak memory  {} MiB",
+        0.5 * s.initial_vtpv,
+        0.5 * s.vtpv,
+        s.iterations.len(),
+        s.iterations.iter().filter(|i| i.accepted).count(),
+        s.termination,
+        peak_memory_mib().map(|m| format!("{m:.1}")).unwrap_or_else(|| "?".into()),
+    );
+    if args.engine == BalEngine::Fixed {
+        println!(
+            "solver       {} (reduced system: {} blocks of 9×9{})\nphases       linearise {:.3} s, Schur {:.3} s, reduced solve {:.3} s, back-substitution {:.3} s, trial costs {:.3} s",
+            r.solver,
+            r.reduced_blocks,
+            if r.cg_iterations > 0 {
+                format!(", {} CG iterations", r.cg_iterations)
+            } else {
+                String::new()
+            },
+            r.seconds[0],
+            r.seconds[1],
+            r.seconds[2],
+            r.seconds[3],
+            r.seconds[4],
+        );
+    }
+    if let Some(s0) = s.sigma0 {
+        println!(
+            "sigma0       {s0:.6} px (redundancy {} = {} observations − {} unknowns + 7 gauge freedoms)",
+            s.redundancy, s.observations, s.unknowns
+        );
+    }
+    println!(
+        "behind       {} observations with the point behind the camera at the start, {}",
+        sol.behind_at_start,
+        if args.drop_behind {
+            format!("{} dropped", sol.dropped)
+        } else {
+            "kept (as Ceres does)".to_string()
+        }
+    );
+    Ok(())
+}
