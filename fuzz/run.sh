@@ -5,7 +5,7 @@
 set -u
 cd "$(dirname "$0")"
 secs=${1:-600}
-for t in adjust project_toml project_json csv_inputs esri_grid; do
+for t in adjust project_toml project_json csv_inputs esri_grid bal; do
     mkdir -p corpus/$t
     cp -n seeds/$t/* corpus/$t/ 2>/dev/null || true
     echo "== $t ($secs s)"

@@ -16,13 +16,61 @@ pub struct BalProblem {
     pub observations: Vec<(usize, usize, f64, f64)>,
 }
 
-/// Reads a BAL file.
+/// A compressed file may expand to at most this multiple of its size (BAL
+/// text compresses 3–5×): a decompression bomb is refused, not allocated.
+pub const MAX_BZ2_RATIO: u64 = 100;
+
+/// Reads a BAL file, plain or bzip2-compressed (recognised by its `BZh`
+/// magic, whatever the name).
 pub fn read_bal(path: &Path) -> Result<BalProblem, FormatError> {
-    let text = std::fs::read_to_string(path).map_err(|source| FormatError::Io {
+    let io = |source| FormatError::Io {
         path: path.to_path_buf(),
         source,
+    };
+    parse_bal_bytes(std::fs::read(path).map_err(io)?, path)
+}
+
+/// Parses the bytes of a BAL file, plain or bzip2-compressed; `path` names
+/// it in errors.
+pub fn parse_bal_bytes(bytes: Vec<u8>, path: &Path) -> Result<BalProblem, FormatError> {
+    let bytes = if bytes.starts_with(b"BZh") {
+        decompress(&bytes, path)?
+    } else {
+        bytes
+    };
+    let text = String::from_utf8(bytes).map_err(|e| FormatError::Syntax {
+        at: Location {
+            path: path.to_path_buf(),
+            line: None,
+        },
+        message: format!("not text: invalid UTF-8 at byte {}", e.utf8_error().valid_up_to()),
     })?;
     parse_bal(&text, path)
+}
+
+/// bzip2 → bytes, bounded by [`MAX_BZ2_RATIO`].
+fn decompress(compressed: &[u8], path: &Path) -> Result<Vec<u8>, FormatError> {
+    use std::io::Read;
+    let syntax = |message: String| FormatError::Syntax {
+        at: Location {
+            path: path.to_path_buf(),
+            line: None,
+        },
+        message,
+    };
+    let limit = (compressed.len() as u64).saturating_mul(MAX_BZ2_RATIO).max(1 << 20);
+    let mut out = Vec::new();
+    bzip2::read::MultiBzDecoder::new(compressed)
+        .take(limit + 1)
+        .read_to_end(&mut out)
+        .map_err(|e| syntax(format!("bzip2 data is corrupt: {e}")))?;
+    if out.len() as u64 > limit {
+        return Err(syntax(format!(
+            "bzip2 data expands to more than {MAX_BZ2_RATIO}× its {} bytes: refused",
+            compressed.len()
+        )));
+    }
+    Ok(out)
 }
 
 /// Parses the text of a BAL file; counts that the text cannot hold are

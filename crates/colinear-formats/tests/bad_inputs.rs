@@ -116,3 +116,35 @@ fn bal_reader_reads_and_refuses() {
         );
     }
 }
+
+#[test]
+fn compressed_bal_reads_like_plain_and_bad_compressed_input_is_refused() {
+    use colinear_formats::bal::read_bal;
+    use std::io::Write;
+    let dir = std::env::temp_dir().join(format!("colinear-bz2-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = "2 2 3\n0 0 1.5 -2.5\n1 0 2.5 -3.5\n1 1 0.5 0.25\n0 0 0 0 0 0 500 0 0\n0.1 0 0 1 0 0 500 1e-3 0\n1 2 -10\n0 0 -12\n";
+    let plain = dir.join("p.txt");
+    std::fs::write(&plain, text).unwrap();
+    let mut enc = bzip2::write::BzEncoder::new(Vec::new(), bzip2::Compression::best());
+    enc.write_all(text.as_bytes()).unwrap();
+    // Named without .bz2: the magic decides.
+    let packed = dir.join("p.bal");
+    std::fs::write(&packed, enc.finish().unwrap()).unwrap();
+    assert_eq!(read_bal(&packed).unwrap(), read_bal(&plain).unwrap());
+    std::fs::remove_dir_all(&dir).unwrap();
+
+    let e = read_bal(&bad("truncated.bal.bz2")).unwrap_err().to_string();
+    assert!(
+        e.contains("truncated.bal.bz2") && e.contains("bzip2 data is corrupt"),
+        "{e}"
+    );
+    // 8 MiB of spaces in 48 bytes: refused before it is all allocated.
+    let e = read_bal(&bad("bomb.bal.bz2")).unwrap_err().to_string();
+    assert!(
+        e.contains("bomb.bal.bz2") && e.contains("expands to more than 100×"),
+        "{e}"
+    );
+    let e = read_bal(&bad("binary.bal")).unwrap_err().to_string();
+    assert!(e.contains("binary.bal") && e.contains("not text"), "{e}");
+}

@@ -74,3 +74,30 @@ fn adjustment_never_panics_on_replayed_inputs() {
     }
     assert!(adjusted >= 1, "the seed pair adjusts");
 }
+
+#[test]
+fn bal_reader_and_adjustment_never_panic_on_replayed_inputs() {
+    use colinear_lsq::LinearSolver;
+    use colinear_photogrammetry::bal::{adjust_bal, bal_options, BehindCamera};
+    let cases = inputs("bal");
+    assert!(cases.len() >= 3, "the bal seeds are missing");
+    for (path, data) in cases {
+        let Ok(p) = colinear_formats::bal::parse_bal_bytes(data.clone(), &path) else {
+            continue;
+        };
+        if p.cameras.len() > 8 || p.points.len() > 64 || p.observations.len() > 256 {
+            continue;
+        }
+        for solver in [
+            LinearSolver::DenseSchur,
+            LinearSolver::SparseSchur,
+            LinearSolver::Iterative,
+        ] {
+            for behind in [BehindCamera::Keep, BehindCamera::Drop] {
+                if let Ok(sol) = adjust_bal(&p.cameras, &p.points, &p.observations, behind, &bal_options(5, solver)) {
+                    assert!(sol.summary.vtpv.is_finite(), "{}", path.display());
+                }
+            }
+        }
+    }
+}

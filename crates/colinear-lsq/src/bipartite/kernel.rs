@@ -135,7 +135,8 @@ where
             let mut gj = SVector::<f64, C>::zeros();
             for &pos in &st.camera_obs[st.camera_start[j]..st.camera_start[j + 1]] {
                 let pos = pos as usize;
-                uj += jc[pos].tr_mul(&jc[pos]);
+                let t = jc[pos].transpose();
+                add_abt(&mut uj, &t, &t);
                 gj += jc[pos].tr_mul(&res[pos]);
             }
             *u = uj;
@@ -176,6 +177,38 @@ where
     });
     let total: f64 = pc.iter().sum();
     (ok && total.is_finite()).then_some(total)
+}
+
+/// `m −= a bᵀ` column by column on plain slices: with the sizes known at
+/// compile time this unrolls into straight vector code, where the generic
+/// product builds a temporary and walks it twice.
+#[inline(always)]
+fn sub_abt<const C: usize, const P: usize>(m: &mut SMatrix<f64, C, C>, a: &SMatrix<f64, C, P>, b: &SMatrix<f64, C, P>) {
+    update_abt::<C, P, true>(m, a, b)
+}
+
+/// `m += a bᵀ`, see [`sub_abt`].
+#[inline(always)]
+fn add_abt<const C: usize, const P: usize>(m: &mut SMatrix<f64, C, C>, a: &SMatrix<f64, C, P>, b: &SMatrix<f64, C, P>) {
+    update_abt::<C, P, false>(m, a, b)
+}
+
+#[inline(always)]
+fn update_abt<const C: usize, const P: usize, const SUB: bool>(
+    m: &mut SMatrix<f64, C, C>,
+    a: &SMatrix<f64, C, P>,
+    b: &SMatrix<f64, C, P>,
+) {
+    let (a, b) = (a.as_slice(), b.as_slice());
+    for (c, col) in m.as_mut_slice().chunks_exact_mut(C).enumerate() {
+        for k in 0..P {
+            let f = if SUB { -b[k * C + c] } else { b[k * C + c] };
+            let ak = &a[k * C..k * C + C];
+            for (x, y) in col.iter_mut().zip(ak) {
+                *x += y * f;
+            }
+        }
+    }
 }
 
 /// Offset of pair (a, b ≥ a) among a point's k(k+1)/2 pairs.
@@ -260,11 +293,14 @@ pub(crate) fn schur<const R: usize, const C: usize, const P: usize>(
                     let ca = cams[a] as usize;
                     b[ca - r0] += ta * lin.gp[i];
                     for bb in a..k {
-                        let mut m = ta * w[bb].transpose();
+                        let block = &mut s[slots[pair_index(a, bb, k)] as usize - base];
                         if bb != a && cams[bb] as usize == ca {
-                            m += m.transpose();
+                            // Two observations of one point by one camera.
+                            let m = ta * w[bb].transpose();
+                            *block -= m + m.transpose();
+                        } else {
+                            sub_abt(block, &ta, &w[bb]);
                         }
-                        s[slots[pair_index(a, bb, k)] as usize - base] -= m;
                     }
                 }
             }
