@@ -4,12 +4,14 @@ same points in the same run (run by hand; not a test).
     python -m pip install opencv-python-headless numpy && pip install .
     python bench/tasks.py
 
-Resection: 10-50 control points per photo with 5 um noise; colinear.resect
-(approximations computed, rigorous adjustment with full statistics) against
-cv2.solvePnP (SOLVEPNP_ITERATIVE and SOLVEPNP_SQPNP). Intersection: points
-in 2-6 photos; colinear.intersect (closed form / n-ray start, least squares,
-covariance) against cv2.triangulatePoints (linear, two views, batched).
-Prints per-call times, accuracy and the time ratios.
+Resection: 10-50 control points per photo with 5 um noise; colinear.resect_many
+(batch over 2000 photos: approximations computed, fixed-size least squares with
+full statistics) and colinear.resect (one call, the general engine) against
+cv2.solvePnP (SOLVEPNP_ITERATIVE and SOLVEPNP_SQPNP) called per photo.
+Intersection: 100k points in 2 photos; colinear.intersect_many (closed form,
+least squares, covariance) against cv2.triangulatePoints (linear, batched).
+Prints per-photo / per-point times, accuracy and the time ratios. Build the
+extension optimised first: maturin develop --release (in the .venv).
 """
 
 from __future__ import annotations
@@ -48,25 +50,43 @@ def resection(rng, n):
 
 
 def bench_resection(rng):
+    """Batch resection (colinear.resect_many, 2 threads) against cv2.solvePnP
+    called per photo, same photos; per-photo times."""
     k = np.array([[C, 0, 0], [0, C, 0], [0, 0, 1.0]])
-    print("resection (per photo)            n   colinear   cv2 ITERATIVE   cv2 SQPNP   ratio vs SQPNP  centre error (m): colinear / SQPNP")
+    m = 2000
+    print("resection (per photo, %d photos)   n   colinear batch   colinear.resect   cv2 ITERATIVE   cv2 SQPNP   batch/SQPNP  batch/ITERATIVE  centre RMS (m): batch / resect / SQPNP" % m)
     for n in (10, 20, 50):
-        pts, xy, opk, centre = resection(rng, n)
-        img = np.column_stack([xy[:, 0], -xy[:, 1]]).astype(np.float64)
-        t_col, r = timed(lambda: colinear.resect(pts, xy, c=C), 200)
-        t_it, (_, rv, tv) = timed(lambda: cv2.solvePnP(pts, img, k, None, flags=cv2.SOLVEPNP_ITERATIVE), 200)
-        t_sq, (_, rv2, tv2) = timed(lambda: cv2.solvePnP(pts, img, k, None, flags=cv2.SOLVEPNP_SQPNP), 200)
-        rc, _ = cv2.Rodrigues(rv2)
-        c_sq = -rc.T @ tv2.ravel()
-        e_col = np.linalg.norm(r.centre - centre)
-        e_sq = np.linalg.norm(c_sq - centre)
-        print(f"                                 {n:3d}  {t_col * 1e6:8.1f} us  {t_it * 1e6:8.1f} us  {t_sq * 1e6:8.1f} us   {t_col / t_sq:6.2f}x        {e_col:.3f} / {e_sq:.3f}")
+        photos = [resection(rng, n) for _ in range(m)]
+        pts = np.vstack([p[0] for p in photos])
+        xy = np.vstack([p[1] for p in photos])
+        ph = np.repeat(np.arange(m), n)
+        t_batch, out = timed(lambda: colinear.resect_many(pts, xy, ph, c=C), 1)
+        t_batch /= m
+        sub = 200
+        t_one, ones = timed(lambda: [colinear.resect(p[0], p[1], c=C) for p in photos[:sub]], 1)
+        t_one /= sub
+        imgs = [np.column_stack([p[1][:, 0], -p[1][:, 1]]).astype(np.float64) for p in photos[:sub]]
+        t_it, _ = timed(lambda: [cv2.solvePnP(p[0], q, k, None, flags=cv2.SOLVEPNP_ITERATIVE) for p, q in zip(photos, imgs)], 1)
+        t_sq, sq = timed(lambda: [cv2.solvePnP(p[0], q, k, None, flags=cv2.SOLVEPNP_SQPNP) for p, q in zip(photos, imgs)], 1)
+        t_it /= sub
+        t_sq /= sub
+        truth = np.array([p[3] for p in photos])
+        c_sq = np.array([-cv2.Rodrigues(rv)[0].T @ tv.ravel() for _, rv, tv in sq])
+        rms = lambda e: np.sqrt(np.mean(np.sum(e ** 2, axis=1)))
+        e_b = rms(out["centres"][:sub] - truth[:sub])
+        e_one = rms(np.array([r.centre for r in ones]) - truth[:sub])
+        e_sq = rms(c_sq - truth[:sub])
+        print(f"                                 {n:3d}  {t_batch * 1e6:9.2f} us  {t_one * 1e6:12.1f} us  {t_it * 1e6:11.1f} us  {t_sq * 1e6:9.1f} us"
+              f"   {t_batch / t_sq:8.2f}x  {t_batch / t_it:10.2f}x       {e_b:.3f} / {e_one:.3f} / {e_sq:.3f}")
 
 
 def bench_intersection(rng):
+    """Batch intersection (colinear.intersect_many: closed form + least
+    squares + covariance, 2 threads) against cv2.triangulatePoints (linear,
+    batched), same rays; per-point times."""
     centres = np.array([[0.0, 0.0, 1500.0], [900.0, 20.0, 1510.0]])
     rots = np.array([[0.01, 0.02, 0.1], [-0.02, 0.01, 0.05]])
-    n = 2000
+    n = 100000
     x = np.column_stack([rng.uniform(200, 700, n), rng.uniform(-300, 300, n), rng.uniform(-30, 30, n)])
     xy = [colinear.project(x, c=C, centre=cc, rotation=rr) + rng.normal(0, 0.005, (n, 2)) for cc, rr in zip(centres, rots)]
     k = np.array([[C, 0, 0], [0, C, 0], [0, 0, 1.0]])
@@ -76,15 +96,16 @@ def bench_intersection(rng):
         rcv = FLIP @ r.T
         proj.append(k @ np.column_stack([rcv, -rcv @ cc]))
     img = [np.vstack([q[:, 0], -q[:, 1]]) for q in xy]
-    t_cv, hom = timed(lambda: cv2.triangulatePoints(proj[0], proj[1], img[0], img[1]), 5)
+    t_cv, hom = timed(lambda: cv2.triangulatePoints(proj[0], proj[1], img[0], img[1]), 1)
     x_cv = (hom[:3] / hom[3]).T
-    sub = 300
-    t_col, res = timed(lambda: [colinear.intersect(np.array([xy[0][i], xy[1][i]]), centres, rots, c=C) for i in range(sub)], 1)
-    x_col = np.array([r.point for r in res])
-    e_col = np.sqrt(np.mean(np.sum((x_col - x[:sub]) ** 2, axis=1)))
-    e_cv = np.sqrt(np.mean(np.sum((x_cv[:sub] - x[:sub]) ** 2, axis=1)))
-    print(f"intersection (per point, 2 rays)  colinear {t_col / sub * 1e6:8.2f} us (least squares + covariance)   "
-          f"cv2.triangulatePoints {t_cv / n * 1e6:6.2f} us (linear, batched)   ratio {t_col / sub / (t_cv / n):6.1f}x   "
+    obs = np.vstack(xy)
+    ph = np.repeat([0, 1], n)
+    pt = np.tile(np.arange(n), 2)
+    t_col, out = timed(lambda: colinear.intersect_many(obs, ph, pt, centres, rots, c=C), 1)
+    e_col = np.sqrt(np.mean(np.sum((out["points"] - x) ** 2, axis=1)))
+    e_cv = np.sqrt(np.mean(np.sum((x_cv - x) ** 2, axis=1)))
+    print(f"intersection (per point, 2 rays, {n} points)  colinear.intersect_many {t_col / n * 1e6:6.3f} us (least squares + covariance)   "
+          f"cv2.triangulatePoints {t_cv / n * 1e6:6.3f} us (linear)   ratio {t_col / t_cv:5.2f}x   "
           f"RMS error colinear {e_col:.4f} m / cv2 {e_cv:.4f} m")
 
 

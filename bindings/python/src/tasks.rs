@@ -9,7 +9,8 @@ use colinear_geometry::terrain::GridDtm;
 use colinear_geometry::{RotationMatrix, Vector2, Vector3};
 use colinear_photogrammetry::adjust::AdjustError;
 use colinear_photogrammetry::tasks::{
-    intersect, monoplot, resect, IntersectionRay, MonoplotSurface, ResectionOptions, TaskError,
+    intersect, monoplot, resect, resect_exterior_batch, IntersectionRay, MonoplotSurface, ResectionInput,
+    ResectionOptions, TaskError,
 };
 use colinear_photogrammetry::ExteriorOrientation;
 use numpy::ndarray::{Array1, Array2, Array3};
@@ -294,26 +295,48 @@ fn intersect_many<'py>(
         .map(|i| eo_of(py, &c[i], &rot[i * k..(i + 1) * k], kind, unit))
         .collect::<PyResult<Vec<_>>>()?;
     let n = pt.iter().copied().max().map_or(0, |m| (m + 1).max(0) as usize);
-    let mut per_point: Vec<Vec<IntersectionRay>> = vec![Vec::new(); n];
+    // Rays grouped by point in one array (a counting sort), so the batch
+    // allocates nothing per point.
+    let mut start = vec![0usize; n + 1];
     for (i, (&a, &b)) in ph.iter().zip(pt).enumerate() {
         let (Ok(a), Ok(b)) = (usize::try_from(a), usize::try_from(b)) else {
             return Err(input_error(py, format!("observation {i}: negative index")));
         };
-        let eo = *eos
-            .get(a)
-            .ok_or_else(|| input_error(py, format!("observation {i}: photo index {a} out of range")))?;
-        per_point[b].push(IntersectionRay {
+        if a >= eos.len() {
+            return Err(input_error(
+                py,
+                format!("observation {i}: photo index {a} out of range"),
+            ));
+        }
+        start[b + 1] += 1;
+    }
+    for i in 0..n {
+        start[i + 1] += start[i];
+    }
+    let mut fill = start.clone();
+    let mut order = vec![0usize; q.len()];
+    for (i, &b) in pt.iter().enumerate() {
+        order[fill[b as usize]] = i;
+        fill[b as usize] += 1;
+    }
+    let rays: Vec<IntersectionRay> = order
+        .iter()
+        .map(|&i| IntersectionRay {
             io,
-            eo,
+            eo: eos[ph[i] as usize],
             xy: Vector2::from(q[i]),
             sigma,
-        });
-    }
-    let results = py.detach(|| colinear_photogrammetry::tasks::intersect_batch(&per_point));
+        })
+        .collect();
+    let results = py.detach(|| colinear_photogrammetry::tasks::intersect_grouped(&rays, &start));
     let unit = parse_unit(py, unit)?;
-    let (mut pts, mut covs): (Vec<f64>, Vec<f64>) = (Vec::new(), Vec::new());
-    let (mut s0, mut red, mut ang, mut gl): (Vec<f64>, Vec<i64>, Vec<f64>, Vec<bool>) =
-        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let (mut pts, mut covs): (Vec<f64>, Vec<f64>) = (Vec::with_capacity(3 * n), Vec::with_capacity(9 * n));
+    let (mut s0, mut red, mut ang, mut gl): (Vec<f64>, Vec<i64>, Vec<f64>, Vec<bool>) = (
+        Vec::with_capacity(n),
+        Vec::with_capacity(n),
+        Vec::with_capacity(n),
+        Vec::with_capacity(n),
+    );
     for (i, r) in results.into_iter().enumerate() {
         let r = r.map_err(|e| indexed_task_error(py, e, i))?;
         pts.extend(r.point_in_object.iter());
@@ -340,7 +363,85 @@ fn intersect_many<'py>(
     Ok(d)
 }
 
+/// Exterior orientations of many photos at once (fixed interior
+/// orientation, fixed-size path); returns a dict (see `colinear.resect_many`).
+#[pyfunction]
+fn resect_many<'py>(
+    py: Python<'py>,
+    points: PyReadonlyArray2<'py, f64>,
+    xy: PyReadonlyArray2<'py, f64>,
+    photo_index: PyReadonlyArray1<'py, i64>,
+    io: PyReadonlyArray1<'py, f64>,
+    sigma: f64,
+    unit: &str,
+) -> PyResult<Bound<'py, PyDict>> {
+    let x = rows::<3>(py, &points, "points_in_object")?;
+    let q = rows::<2>(py, &xy, "xy_in_photo")?;
+    let ph = photo_index.as_slice()?;
+    if x.len() != q.len() || ph.len() != q.len() {
+        return Err(input_error(
+            py,
+            "points_in_object, xy_in_photo and photo_index must have the same length".into(),
+        ));
+    }
+    let io = interior(py, io.as_slice()?)?;
+    let unit = parse_unit(py, unit)?;
+    let m = ph.iter().copied().max().map_or(0, |v| (v + 1).max(0) as usize);
+    let mut per: Vec<(Vec<Vector3>, Vec<Vector2<f64>>)> = vec![(Vec::new(), Vec::new()); m];
+    for (i, &p) in ph.iter().enumerate() {
+        let p = usize::try_from(p).map_err(|_| input_error(py, format!("observation {i}: negative photo index")))?;
+        per[p].0.push(Vector3::from(x[i]));
+        per[p].1.push(Vector2::from(q[i]));
+    }
+    let inputs: Vec<ResectionInput<'_>> = per
+        .iter()
+        .map(|(x, q)| ResectionInput {
+            io: &io,
+            points: x,
+            xy: q,
+        })
+        .collect();
+    let results = py.detach(|| resect_exterior_batch(&inputs, sigma));
+    let k = unit.from_rad(1.0);
+    let (mut cen, mut rot, mut cov): (Vec<f64>, Vec<f64>, Vec<f64>) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut s0, mut red, mut its): (Vec<f64>, Vec<i64>, Vec<i64>) = (Vec::new(), Vec::new(), Vec::new());
+    for (i, r) in results.into_iter().enumerate() {
+        let r = r.map_err(|e| indexed_task_error(py, e, i))?;
+        cen.extend(r.eo.centre_in_object.iter());
+        rot.extend(r.opk.iter().map(|&v| unit.from_rad(v)));
+        // [X0, Y0, Z0, ω, φ, κ] as `resect` orders it, angles in the caller's unit.
+        const ORDER: [usize; 6] = [3, 4, 5, 0, 1, 2];
+        let f = |a: usize| if a < 3 { k } else { 1.0 };
+        cov.extend((0..36).map(|e| {
+            let (i, j) = (ORDER[e / 6], ORDER[e % 6]);
+            r.covariance[(i, j)] * f(i) * f(j)
+        }));
+        s0.push(r.sigma0.unwrap_or(1.0));
+        red.push(r.redundancy);
+        its.push(r.iterations as i64);
+    }
+    let shape = |e: numpy::ndarray::ShapeError| input_error(py, e.to_string());
+    let d = PyDict::new(py);
+    d.set_item(
+        "centres",
+        Array2::from_shape_vec((m, 3), cen).map_err(shape)?.into_pyarray(py),
+    )?;
+    d.set_item(
+        "rotations",
+        Array2::from_shape_vec((m, 3), rot).map_err(shape)?.into_pyarray(py),
+    )?;
+    d.set_item(
+        "covariances",
+        Array3::from_shape_vec((m, 6, 6), cov).map_err(shape)?.into_pyarray(py),
+    )?;
+    d.set_item("sigma0", Array1::from(s0).into_pyarray(py))?;
+    d.set_item("redundancy", Array1::from(red).into_pyarray(py))?;
+    d.set_item("iterations", Array1::from(its).into_pyarray(py))?;
+    Ok(d)
+}
+
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(resect_many, m)?)?;
     m.add_function(wrap_pyfunction!(intersect_many, m)?)?;
     m.add_function(wrap_pyfunction!(resect_photo, m)?)?;
     m.add_function(wrap_pyfunction!(intersect_point, m)?)?;

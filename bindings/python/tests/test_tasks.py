@@ -90,3 +90,29 @@ def test_intersect_many_equals_one_by_one(rng):
     with pytest.raises(colinear.InputError) as e:
         colinear.intersect_many(xy[:51], ph[:51], pt[:51], centres, rots, **CAM)
     assert e.value.index == 1
+
+
+def test_resect_many_equals_resect_one_by_one(rng):
+    pts_all, xy_all, ph = [], [], []
+    truths = []
+    for j in range(6):
+        opk = (rng.uniform(-0.05, 0.05), rng.uniform(-0.05, 0.05), rng.uniform(-3, 3))
+        centre = (rng.uniform(-100, 100), rng.uniform(-100, 100), 1500.0)
+        pts, xy, _, _ = scene(rng, 10 + 4 * j, 50.0, opk=opk, centre=centre)
+        xy = xy + rng.normal(0, 0.005, xy.shape)
+        pts_all.append(pts)
+        xy_all.append(xy)
+        ph += [j] * len(pts)
+        truths.append((pts, xy))
+    out = colinear.resect_many(np.vstack(pts_all), np.vstack(xy_all), ph, angle_unit="gon", **CAM)
+    assert out["centres"].shape == (6, 3) and out["covariances"].shape == (6, 6, 6)
+    for j, (pts, xy) in enumerate(truths):
+        one = colinear.resect(pts, xy, angle_unit="gon", **CAM)
+        np.testing.assert_allclose(out["centres"][j], one.centre, atol=1e-6)
+        np.testing.assert_allclose(out["rotations"][j], one.rotation, atol=1e-8)
+        np.testing.assert_allclose(out["covariances"][j], one.covariance, rtol=1e-5, atol=1e-14)
+        assert out["redundancy"][j] == one.redundancy
+        np.testing.assert_allclose(out["sigma0"][j], one.sigma0, rtol=1e-6)
+    with pytest.raises(colinear.InputError) as e:
+        colinear.resect_many(np.vstack(pts_all)[:12], np.vstack(xy_all)[:12], [0] * 10 + [1] * 2, **CAM)
+    assert e.value.index == 1

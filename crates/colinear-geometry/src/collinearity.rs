@@ -104,6 +104,38 @@ fn project_photo_space(io: &InteriorOrientation, p: &Vector3) -> Result<PhotoSpa
     Ok((Vector2::new(io.x0, io.y0) + xd, dxy_du * du_dp, d_io))
 }
 
+/// Photo coordinates of the photo-space point `p` and `∂(x, y)/∂p`, without
+/// the interior-orientation derivatives: the lean form for tasks that hold
+/// the camera fixed (resection, intersection) and call it per point.
+#[inline]
+pub fn photo_from_photo_space(
+    io: &InteriorOrientation,
+    p: &Vector3,
+) -> Result<(Vector2<f64>, SMatrix<f64, 2, 3>), GeometryError> {
+    let d = p.z;
+    if d.is_nan() || d >= 0.0 || !d.is_finite() {
+        return Err(GeometryError::PointBehindCamera { depth: d });
+    }
+    let c = io.c;
+    let id = 1.0 / d;
+    let xu = Vector2::new(-c * p.x * id, -c * p.y * id);
+    let du_dp = SMatrix::<f64, 2, 3>::new(-c * id, 0.0, -xu.x * id, 0.0, -c * id, -xu.y * id);
+    if io.distortion.is_zero() {
+        return Ok((Vector2::new(io.x0 + xu.x, io.y0 + xu.y), du_dp));
+    }
+    let xd = io.distortion.distort(&xu)?;
+    let corr = io.distortion.correction(&xd);
+    let inv = corr
+        .d_undistorted_d_distorted
+        .try_inverse()
+        .ok_or(GeometryError::DistortionNotInvertible {
+            x: xu.x,
+            y: xu.y,
+            iterations: 0,
+        })?;
+    Ok((Vector2::new(io.x0, io.y0) + xd, inv * du_dp))
+}
+
 /// Photo coordinates `(x, y)` of `point_in_object` seen from a photo with
 /// interior orientation `io`, rotation `rotation` (photo → object) and
 /// projection centre `centre_in_object`; optionally all Jacobians, from the

@@ -314,3 +314,172 @@ fn batch_forms_equal_one_by_one() {
         assert_eq!(b.verdict, Verdict::Controllable);
     }
 }
+
+/// The fixed-size resection against the general path: same orientation,
+/// σ0, covariance (rotation order ω, φ, κ against the general centre-first
+/// order), residuals and redundancy numbers — aerial, oblique convergent,
+/// with lens distortion, and at 1e6 m coordinates.
+#[test]
+fn fixed_size_resection_equals_the_general_adjustment() {
+    use colinear_geometry::BrownDistortion;
+    use colinear_photogrammetry::tasks::resect_exterior;
+    let mut distorted = io();
+    distorted.distortion = BrownDistortion {
+        k1: 2e-8,
+        k2: -1e-13,
+        k3: 0.0,
+        p1: 1e-7,
+        p2: -2e-7,
+    };
+    let cases = [
+        (
+            io(),
+            eo(
+                Opk::new(0.02, -0.03, 1.2),
+                Vector3::new(1.0e6 + 30.0, 5.0e6 - 20.0, 1600.0),
+            ),
+            true,
+            20,
+        ),
+        (
+            io(),
+            eo(Opk::new(0.6, -0.3, -2.4), Vector3::new(-900.0, 300.0, 900.0)),
+            false,
+            12,
+        ),
+        (
+            distorted,
+            eo(Opk::new(-0.1, 0.15, 0.4), Vector3::new(50.0, -40.0, 1500.0)),
+            false,
+            50,
+        ),
+    ];
+    for (k, (cam, truth, far, n)) in cases.into_iter().enumerate() {
+        let offset = if far {
+            Vector3::new(1.0e6, 5.0e6, 0.0)
+        } else {
+            Vector3::zeros()
+        };
+        let pts: Vec<Vector3> = ground(n, 80.0, 10 + k as u64).iter().map(|p| p + offset).collect();
+        let xy = observe(&cam, &truth, &pts, 0.005, 20 + k as u64);
+        let fast = resect_exterior(&cam, &pts, &xy, 0.005).unwrap();
+        let general = resect(&cam, &pts, &xy, &ResectionOptions::default()).unwrap();
+        let a = &general.adjustment;
+        assert!(
+            (fast.eo.centre_in_object - general.eo.centre_in_object).norm() < 1e-7,
+            "case {k}: {}",
+            fast.eo.centre_in_object - general.eo.centre_in_object
+        );
+        let dr = (fast.eo.cam_to_object.as_matrix() - general.eo.cam_to_object.as_matrix())
+            .abs()
+            .max();
+        assert!(dr < 1e-10, "case {k}: rotation differs by {dr}");
+        let (s_fast, s_gen) = (fast.sigma0.unwrap(), a.summary.sigma0.unwrap());
+        assert!(
+            (s_fast - s_gen).abs() < 1e-7 * s_gen,
+            "case {k}: sigma0 {s_fast} vs {s_gen}"
+        );
+        assert_eq!(fast.redundancy, a.summary.redundancy);
+        // General order: X0, Y0, Z0, ω, φ, κ.
+        let perm = [3, 4, 5, 0, 1, 2];
+        let cg = &a.photos[0].covariance;
+        for i in 0..6 {
+            for j in 0..6 {
+                let (x, y) = (fast.covariance[(perm[i], perm[j])], cg[(i, j)]);
+                let scale = (cg[(i, i)] * cg[(j, j)]).sqrt();
+                assert!(
+                    (x - y).abs() < 1e-6 * scale,
+                    "case {k}: covariance ({i},{j}) {x} vs {y}"
+                );
+            }
+        }
+        for (o, (v, r)) in a
+            .observations
+            .iter()
+            .zip(fast.residuals.iter().zip(&fast.redundancy_numbers))
+        {
+            assert!((o.v - v).norm() < 1e-8, "case {k}: residual {} vs {}", o.v, v);
+            assert!((o.redundancy[0] - r[0]).abs() < 1e-8 && (o.redundancy[1] - r[1]).abs() < 1e-8);
+        }
+    }
+}
+
+#[test]
+fn fixed_size_resection_refuses_what_it_cannot_solve() {
+    use colinear_photogrammetry::tasks::resect_exterior;
+    let truth = eo(Opk::new(0.02, -0.03, 1.2), Vector3::new(30.0, -20.0, 1600.0));
+    let pts = ground(8, 50.0, 3);
+    let xy = observe(&io(), &truth, &pts, 0.005, 4);
+    assert!(matches!(
+        resect_exterior(&io(), &pts[..2], &xy[..2], 0.005),
+        Err(TaskError::TooFewPoints { got: 2, needed: 3 })
+    ));
+    assert!(resect_exterior(&io(), &pts, &xy, 0.0).is_err());
+    let mut bad = xy.clone();
+    bad[3].x = f64::NAN;
+    let e = resect_exterior(&io(), &pts, &bad, 0.005).unwrap_err().to_string();
+    assert!(e.contains("point 3"), "{e}");
+    // All control on one line: no orientation, an error (never a result).
+    let line: Vec<Vector3> = (0..8)
+        .map(|i| Vector3::new(100.0 * i as f64, 50.0 * i as f64, 0.0))
+        .collect();
+    let xy_line = observe(&io(), &truth, &line, 0.0, 5);
+    assert!(resect_exterior(&io(), &line, &xy_line, 0.005).is_err());
+}
+
+/// The fixed-size intersection against the general engine: same point,
+/// covariance, σ0 and residuals, for 2 and 5 rays, with lens distortion,
+/// at 1e6 m.
+#[test]
+fn fixed_size_intersection_equals_the_general_adjustment() {
+    use colinear_geometry::BrownDistortion;
+    use colinear_photogrammetry::tasks::intersect_general;
+    let off = Vector3::new(1.0e6, 5.0e6, 0.0);
+    let photos: Vec<ExteriorOrientation> = (0..5)
+        .map(|k| {
+            eo(
+                Opk::new(0.02 * k as f64, -0.01, 0.3 * k as f64),
+                off + Vector3::new(300.0 * (k as f64 - 2.0), 120.0 * (k % 2) as f64, 1500.0),
+            )
+        })
+        .collect();
+    for (k, x) in ground(30, 50.0, 8).iter().enumerate() {
+        let x = x * 0.3 + off;
+        let mut rs = rays(
+            &x,
+            if k % 2 == 0 { &photos[..2] } else { &photos },
+            0.005,
+            300 + k as u64,
+        );
+        if k % 3 == 0 {
+            for r in &mut rs {
+                r.io.distortion = BrownDistortion {
+                    k1: 2e-8,
+                    k2: 0.0,
+                    k3: 0.0,
+                    p1: 1e-7,
+                    p2: 0.0,
+                };
+            }
+        }
+        let fast = intersect(&rs).unwrap();
+        let general = intersect_general(&rs).unwrap();
+        assert!(
+            (fast.point_in_object - general.point_in_object).norm() < 1e-7,
+            "point {k}"
+        );
+        assert_eq!(fast.redundancy, general.redundancy);
+        match (fast.sigma0, general.sigma0) {
+            (Some(a), Some(b)) => assert!((a - b).abs() < 1e-6 * b, "point {k}: sigma0 {a} vs {b}"),
+            (a, b) => panic!("point {k}: sigma0 {a:?} vs {b:?}"),
+        }
+        let d = (fast.covariance - general.covariance).abs().max();
+        assert!(
+            d < 1e-6 * general.covariance.abs().max(),
+            "point {k}: covariance differs by {d}"
+        );
+        for (a, b) in fast.residuals.iter().zip(&general.residuals) {
+            assert!((a - b).norm() < 1e-8, "point {k}: residual {a} vs {b}");
+        }
+    }
+}

@@ -31,7 +31,7 @@ from .geometry import (
     undistort,
 )
 from .rotation import convert_rotation, from_rad, rotation_matrix, rotation_params, to_rad
-from .tasks import Intersection, Resection, intersect, intersect_many, monoplot, resect
+from .tasks import Intersection, Resection, intersect, intersect_many, monoplot, resect, resect_many
 
 __all__ = [
     "__version__",
@@ -67,5 +67,6 @@ __all__ = [
     "resect",
     "intersect",
     "intersect_many",
+    "resect_many",
     "monoplot",
 ]

@@ -21,6 +21,7 @@ __all__ = [
     "intersect_point",
     "monoplot_points",
     "intersect_many",
+    "resect_many",
     "load_project",
     "validate_project",
     "check_project",
@@ -85,6 +86,14 @@ def intersect_many(
     unit: str,
     io: np.ndarray,
     sigma: float,
+) -> Dict[str, Any]: ...
+def resect_many(
+    points: np.ndarray,
+    xy: np.ndarray,
+    photo_index: np.ndarray,
+    io: np.ndarray,
+    sigma: float,
+    unit: str,
 ) -> Dict[str, Any]: ...
 def load_project(path: str) -> str: ...
 def validate_project(project: str) -> str: ...

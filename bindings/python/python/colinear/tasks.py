@@ -127,6 +127,38 @@ def intersect(
 
 
 @guard_panics
+def resect_many(
+    points_in_object: npt.ArrayLike,
+    xy_in_photo: npt.ArrayLike,
+    photo_index: npt.ArrayLike,
+    *,
+    c: float,
+    x0: float = 0.0,
+    y0: float = 0.0,
+    distortion: Optional[Sequence[float]] = None,
+    sigma: float = 0.005,
+    angle_unit: str = "rad",
+) -> Dict[str, np.ndarray]:
+    """Resects the exterior orientation of many photos at once, in parallel
+    (the GIL is released), interior orientation fixed: the fixed-size path
+    with the same solution and statistics as :func:`resect`.
+
+    Control: ``points_in_object`` (m, 3) with their ``xy_in_photo`` (m, 2)
+    and ``photo_index`` (m,) numbering the photos 0..p-1 (at least 3 points
+    each). Returns arrays over the photos: ``centres`` (p, 3), ``rotations``
+    (p, 3: omega, phi, kappa in ``angle_unit``), ``covariances`` (p, 6, 6)
+    of [X0, Y0, Z0, omega, phi, kappa] as :func:`resect` orders them (angles
+    in ``angle_unit``), ``sigma0`` (p,;
+    1.0 where r = 0), ``redundancy`` (p,), ``iterations`` (p,). A photo that
+    cannot be resected raises with its ``index``.
+    """
+    pts, _ = rows(points_in_object, 3, "points_in_object")
+    xy, _ = rows(xy_in_photo, 2, "xy_in_photo")
+    ph = np.ascontiguousarray(np.asarray(photo_index, dtype=np.int64).reshape(-1))
+    return dict(_native.resect_many(pts, xy, ph, _io(c, x0, y0, distortion), float(sigma), angle_unit))
+
+
+@guard_panics
 def intersect_many(
     xy_in_photo: npt.ArrayLike,
     photo_index: npt.ArrayLike,

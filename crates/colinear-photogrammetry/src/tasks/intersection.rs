@@ -1,12 +1,19 @@
 //! Space intersection: object coordinates of a new point from 2..n oriented
 //! photos (chapter §6): the closed-form first approximation (two photos) or
 //! the linear n-ray solution, then least squares in dX, dY, dZ.
+//! [`intersect`] runs the least squares in fixed size (3 unknowns, no
+//! allocation per iteration); [`intersect_general`] runs the same problem
+//! through the general engine, the reference it is tested against.
 
 use super::TaskError;
 use crate::adjust::cost::ImageObservationCost;
 use crate::ExteriorOrientation;
-use colinear_geometry::estimate::{intersect_n_rays, intersect_two_rays, intersection_angle, RayObservation};
-use colinear_geometry::{InteriorOrientation, Rotation, RotationKind, UnitQuaternion, Vector2, Vector3};
+use colinear_geometry::estimate::{
+    intersect_n_rays, intersect_two_rays, intersection_angle, EstimateError, RayObservation,
+};
+use colinear_geometry::{
+    photo_from_photo_space, InteriorOrientation, Rotation, RotationKind, UnitQuaternion, Vector2, Vector3,
+};
 use colinear_lsq::{solve, Manifold, Options, Problem};
 use nalgebra::{DMatrix, DVector, Matrix3};
 
@@ -52,29 +59,130 @@ pub struct Intersection {
     pub iterations: usize,
 }
 
-/// Intersects one point from its rays.
+/// Iteration limit of the fixed-size intersection.
+const MAX_ITERATIONS: usize = 30;
+
+/// Intersects one point from its rays: the closed form (two rays) or the
+/// linear n-ray solution, then fixed-size Gauss–Newton in X, Y, Z with
+/// weights 1/σ², and the covariance σ0² Qxx (a priori Qxx when r = 0).
 pub fn intersect(rays: &[IntersectionRay]) -> Result<Intersection, TaskError> {
+    let approximation = approximate(rays)?;
+    let mut x = approximation;
+    let mut iterations = 0;
+    let mut residuals = Vec::with_capacity(rays.len());
+    let n_inv = loop {
+        iterations += 1;
+        let mut n = Matrix3::<f64>::zeros();
+        let mut g = Vector3::zeros();
+        residuals.clear();
+        for (i, r) in rays.iter().enumerate() {
+            let r_t = r.eo.cam_to_object.as_matrix().transpose();
+            let p = r_t * (x - r.eo.centre_in_object);
+            let (q, dq_dp) = photo_from_photo_space(&r.io, &p)
+                .map_err(|_| TaskError::Input(format!("ray {i}: the point lies behind the photo")))?;
+            let a = dq_dp * r_t;
+            let v = q - r.xy;
+            let w = 1.0 / (r.sigma * r.sigma);
+            n += a.tr_mul(&a) * w;
+            g += a.tr_mul(&v) * w;
+            residuals.push(v);
+        }
+        let chol = nalgebra::Cholesky::new(n).ok_or(TaskError::Intersection(EstimateError::Degenerate(
+            "normal equations of the intersection are singular (parallel rays?)",
+        )))?;
+        let delta = -chol.solve(&g);
+        if !delta.iter().all(|d| d.is_finite()) {
+            return Err(TaskError::Input("the intersection did not converge".into()));
+        }
+        x += delta;
+        if delta
+            .iter()
+            .zip(x.iter())
+            .all(|(d, v)| d.abs() <= 1e-12 * (v.abs() + 1.0))
+        {
+            // v at the solution, to first order in the last (negligible) step.
+            for (v, r) in residuals.iter_mut().zip(rays) {
+                let r_t = r.eo.cam_to_object.as_matrix().transpose();
+                let p = r_t * (x - r.eo.centre_in_object);
+                if let Ok((_, dq_dp)) = photo_from_photo_space(&r.io, &p) {
+                    *v += dq_dp * r_t * delta;
+                }
+            }
+            break chol.inverse();
+        }
+        if iterations >= MAX_ITERATIONS {
+            return Err(TaskError::Input("the intersection did not converge".into()));
+        }
+    };
+    let redundancy = 2 * rays.len() as i64 - 3;
+    let vtpv: f64 = residuals
+        .iter()
+        .zip(rays)
+        .map(|(v, r)| v.norm_squared() / (r.sigma * r.sigma))
+        .sum();
+    let sigma0 = (redundancy > 0).then(|| (vtpv / redundancy as f64).sqrt());
+    let angle = max_ray_angle(&x, rays);
+    Ok(Intersection {
+        point_in_object: x,
+        covariance: n_inv * sigma0.map_or(1.0, |s| s * s),
+        sigma0,
+        redundancy,
+        verdict: colinear_lsq::Verdict::from_counts(2 * rays.len(), 3),
+        angle,
+        glancing: angle < GLANCING_ANGLE,
+        approximation,
+        residuals,
+        iterations,
+    })
+}
+
+/// Largest angle between two rays to `x`, without allocating.
+fn max_ray_angle(x: &Vector3, rays: &[IntersectionRay]) -> f64 {
+    let mut best = 0.0f64;
+    for (i, a) in rays.iter().enumerate() {
+        let da = x - a.eo.centre_in_object;
+        for b in &rays[i + 1..] {
+            let db = x - b.eo.centre_in_object;
+            best = best.max(da.angle(&db));
+        }
+    }
+    best
+}
+
+/// Checks the rays and computes the first approximation.
+fn approximate(rays: &[IntersectionRay]) -> Result<Vector3, TaskError> {
     if rays.len() < 2 {
         return Err(TaskError::TooFewPoints {
             got: rays.len(),
             needed: 2,
         });
     }
-    let obs: Vec<RayObservation<'_>> = rays
-        .iter()
-        .map(|r| RayObservation {
+    for r in rays {
+        if !(r.sigma.is_finite() && r.sigma > 0.0) {
+            return Err(TaskError::Input(format!("sigma {} must be > 0", r.sigma)));
+        }
+    }
+    fn ray(r: &IntersectionRay) -> RayObservation<'_> {
+        RayObservation {
             io: &r.io,
             cam_to_object: r.eo.cam_to_object.as_matrix(),
             centre: r.eo.centre_in_object,
             xy: r.xy,
-        })
-        .collect();
-    let approximation = if rays.len() == 2 {
-        intersect_two_rays(&obs[0], &obs[1])
-    } else {
-        intersect_n_rays(&obs)
+        }
     }
-    .map_err(TaskError::Intersection)?;
+    if rays.len() == 2 {
+        intersect_two_rays(&ray(&rays[0]), &ray(&rays[1]))
+    } else {
+        intersect_n_rays(&rays.iter().map(ray).collect::<Vec<_>>())
+    }
+    .map_err(TaskError::Intersection)
+}
+
+/// [`intersect`] through the general engine (quaternion photos held fixed,
+/// the point eliminated): the reference the fixed-size path is tested
+/// against.
+pub fn intersect_general(rays: &[IntersectionRay]) -> Result<Intersection, TaskError> {
+    let approximation = approximate(rays)?;
     // The point's neighbourhood as local origin keeps digits at 1e6 m.
     let origin = approximation.map(f64::round);
     let mut p = Problem::new();
@@ -84,9 +192,6 @@ pub fn intersect(rays: &[IntersectionRay]) -> Result<Intersection, TaskError> {
         true,
     );
     for r in rays {
-        if !(r.sigma.is_finite() && r.sigma > 0.0) {
-            return Err(TaskError::Input(format!("sigma {} must be > 0", r.sigma)));
-        }
         // Quaternions: held fixed, and free of gimbal lock whatever the attitude.
         let q = UnitQuaternion::try_from_matrix(r.eo.cam_to_object.as_matrix())
             .map_err(|e| TaskError::Input(e.to_string()))?;

@@ -3,11 +3,13 @@
 //! adjustment and its statistics: space resection (with or without
 //! interior orientation), space intersection, monoplotting.
 
+mod exterior;
 mod intersection;
 mod monoplot;
 mod resection;
 
-pub use intersection::{intersect, Intersection, IntersectionRay, GLANCING_ANGLE};
+pub use exterior::{resect_exterior, resect_exterior_batch, ExteriorResection};
+pub use intersection::{intersect, intersect_general, Intersection, IntersectionRay, GLANCING_ANGLE};
 pub use monoplot::{monoplot, Monoplot, MonoplotSurface};
 pub use resection::{resect, Resection, ResectionOptions};
 
@@ -34,6 +36,12 @@ pub fn resect_batch(inputs: &[ResectionInput<'_>], options: &ResectionOptions) -
         .par_iter()
         .map(|i| resect(i.io, i.points, i.xy, options))
         .collect()
+}
+
+/// Intersects many points whose rays lie in one array, point `i` owning
+/// `rays[start[i]..start[i + 1]]` (no allocation per point), in parallel.
+pub fn intersect_grouped(rays: &[IntersectionRay], start: &[usize]) -> Vec<Result<Intersection, TaskError>> {
+    start.par_windows(2).map(|w| intersect(&rays[w[0]..w[1]])).collect()
 }
 
 /// Intersects many points in one call, in parallel (rayon); results in input order.
