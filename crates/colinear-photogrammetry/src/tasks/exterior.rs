@@ -164,6 +164,7 @@ fn adjust(
     let rot = RotationMatrix::new(*cam_to_object).map_err(|e| TaskError::Input(e.to_string()))?;
     let opk0 = Opk::try_from_matrix(rot.as_matrix()).map_err(|e| TaskError::Input(e.to_string()))?;
     let mut x = Vector6::new(opk0.omega, opk0.phi, opk0.kappa, centre.x, centre.y, centre.z);
+    let plain = io.distortion.is_zero();
     let mean = points.iter().sum::<Vector3>() / n as f64;
     let reach = (centre - mean).norm();
     let mut a = vec![SMatrix::<f64, 2, 6>::zeros(); n];
@@ -187,13 +188,34 @@ fn adjust(
         for i in 0..n {
             let d = points[i] - c;
             let p = r_t * d;
-            let (q, dq_dp) = photo_from_photo_space(io, &p)
-                .map_err(|_| TaskError::Input(format!("control point {i} lies behind the photo")))?;
-            let dp_dtheta = Matrix3::from_columns(&[p.cross(&xi[0]), p.cross(&xi[1]), p.cross(&xi[2])]);
-            let rot = dq_dp * dp_dtheta;
-            let cen = -(dq_dp * r_t);
-            let ai =
-                SMatrix::<f64, 2, 6>::from_fn(|row, col| if col < 3 { rot[(row, col)] } else { cen[(row, col - 3)] });
+            let (q, ai) = if plain {
+                // The chapter's formulas written out: x = x0 − c Nx/D, y = y0 − c Ny/D.
+                if p.z.is_nan() || p.z >= 0.0 || !p.z.is_finite() {
+                    return Err(TaskError::Input(format!("control point {i} lies behind the photo")));
+                }
+                let id = 1.0 / p.z;
+                let (xu, yu) = (-io.c * p.x * id, -io.c * p.y * id);
+                let (ax, az, by) = (-io.c * id, -xu * id, -yu * id);
+                let mut ai = SMatrix::<f64, 2, 6>::zeros();
+                for k in 0..3 {
+                    let dp = p.cross(&xi[k]);
+                    ai[(0, k)] = ax * dp.x + az * dp.z;
+                    ai[(1, k)] = ax * dp.y + by * dp.z;
+                    ai[(0, 3 + k)] = -(ax * r_t[(0, k)] + az * r_t[(2, k)]);
+                    ai[(1, 3 + k)] = -(ax * r_t[(1, k)] + by * r_t[(2, k)]);
+                }
+                (Vector2::new(io.x0 + xu, io.y0 + yu), ai)
+            } else {
+                let (q, dq_dp) = photo_from_photo_space(io, &p)
+                    .map_err(|_| TaskError::Input(format!("control point {i} lies behind the photo")))?;
+                let dp_dtheta = Matrix3::from_columns(&[p.cross(&xi[0]), p.cross(&xi[1]), p.cross(&xi[2])]);
+                let rot = dq_dp * dp_dtheta;
+                let cen = -(dq_dp * r_t);
+                let ai = SMatrix::<f64, 2, 6>::from_fn(
+                    |row, col| if col < 3 { rot[(row, col)] } else { cen[(row, col - 3)] },
+                );
+                (q, ai)
+            };
             let vi = q - xy[i];
             add_rank2_upper(&mut nm, &ai);
             g += ai.tr_mul(&vi);
@@ -209,9 +231,11 @@ fn adjust(
             return Err(not_converged());
         }
         x += delta;
-        // 1e-10 rad, and 1e-10 of the distance to the control (≈ 1e-7 m at
-        // 1 km): far below any standard deviation the data can give.
-        let small = (0..3).all(|k| delta[k].abs() <= 1e-10) && (3..6).all(|k| delta[k].abs() <= 1e-10 * (reach + 1.0));
+        // Converged when the step is below 1e-8 rad and 1e-8 of the distance
+        // to the control: Gauss–Newton's error after such a step is of its
+        // square (1e-16), and the statistics from the linearisation one
+        // step back are exact to 1e-8 — far below anything the data gives.
+        let small = (0..3).all(|k| delta[k].abs() <= 1e-8) && (3..6).all(|k| delta[k].abs() <= 1e-8 * (reach + 1.0));
         if small {
             // v at the solution, to first order in the last (negligible) step.
             for i in 0..n {

@@ -95,11 +95,10 @@ pub fn intersect(rays: &[IntersectionRay]) -> Result<Intersection, TaskError> {
             return Err(TaskError::Input("the intersection did not converge".into()));
         }
         x += delta;
-        if delta
-            .iter()
-            .zip(x.iter())
-            .all(|(d, v)| d.abs() <= 1e-12 * (v.abs() + 1.0))
-        {
+        // Converged below 1e-8 of the distance to the first photo: the error
+        // left after such a Gauss–Newton step is of its square.
+        let reach = (x - rays[0].eo.centre_in_object).norm();
+        if delta.iter().all(|d| d.abs() <= 1e-8 * (reach + 1.0)) {
             // v at the solution, to first order in the last (negligible) step.
             for (v, r) in residuals.iter_mut().zip(rays) {
                 let r_t = r.eo.cam_to_object.as_matrix().transpose();
