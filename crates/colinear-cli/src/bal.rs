@@ -4,7 +4,7 @@
 
 use crate::{exit, BalEngine, Failure, Solver};
 use colinear_lsq::{Iteration, LinearSolver, Progress};
-use colinear_photogrammetry::bal::{adjust_bal, adjust_bal_general, bal_options, BehindCamera};
+use colinear_photogrammetry::bal::{adjust_bal, adjust_bal_general, bal_covariance, bal_options, BehindCamera};
 use std::path::PathBuf;
 use std::sync::Arc;
 
@@ -15,6 +15,7 @@ pub struct BalArgs {
     pub threads: Option<usize>,
     pub drop_behind: bool,
     pub engine: BalEngine,
+    pub covariance: Option<PathBuf>,
 }
 
 /// Peak resident memory of this process (Linux), in MiB.
@@ -109,6 +110,9 @@ fn solve(args: &BalArgs) -> Result<(), Failure> {
             s.redundancy, s.observations, s.unknowns
         );
     }
+    if let Some(out) = &args.covariance {
+        write_covariance(out, &p.observations, &sol, behind)?;
+    }
     println!(
         "behind       {} observations with the point behind the camera at the start, {}",
         sol.behind_at_start,
@@ -119,4 +123,44 @@ fn solve(args: &BalArgs) -> Result<(), Failure> {
         }
     );
     Ok(())
+}
+
+/// σ0 and the covariance blocks as JSON (`colinear.bal-covariance/1`),
+/// written atomically; prints the median standard deviations.
+fn write_covariance(
+    out: &std::path::Path,
+    observations: &[(usize, usize, f64, f64)],
+    sol: &colinear_photogrammetry::bal::BalSolution,
+    behind: BehindCamera,
+) -> Result<(), Failure> {
+    let cov =
+        bal_covariance(&sol.cameras, &sol.points, observations, behind, sol.summary.sigma0).map_err(|e| Failure {
+            status: exit::NOT_SOLVABLE,
+            message: format!("covariance: {e}"),
+        })?;
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
+    };
+    let sf = median(cov.cameras.iter().skip(2).map(|m| m[(6, 6)].sqrt()).collect());
+    let sp = median(cov.points.iter().flatten().map(|m| (m.trace() / 3.0).sqrt()).collect());
+    let single = cov.points.iter().filter(|m| m.is_none()).count();
+    println!(
+        "covariance   median sigma: f {sf:.4e}, point {sp:.4e} (RMS of X, Y, Z); {single} points seen once have none (null); written to {}",
+        out.display()
+    );
+    let doc = serde_json::json!({
+        "schema": "colinear.bal-covariance/1",
+        "datum": cov.datum.iter().map(|&(c, k)| [c, k]).collect::<Vec<_>>(),
+        "sigma0": sol.summary.sigma0,
+        "redundancy": sol.summary.redundancy,
+        "camera_parameters": ["w1", "w2", "w3", "t1", "t2", "t3", "f", "k1", "k2"],
+        "cameras": cov.cameras.iter().map(|m| m.as_slice().to_vec()).collect::<Vec<_>>(),
+        "points": cov.points.iter().map(|m| m.map(|m| m.as_slice().to_vec())).collect::<Vec<_>>(),
+    });
+    let text = serde_json::to_string(&doc).map_err(|e| Failure {
+        status: exit::BAD_INPUT,
+        message: e.to_string(),
+    })?;
+    colinear_formats::write_atomic(out, text.as_bytes()).map_err(Failure::input)
 }

@@ -131,6 +131,11 @@ enum Command {
         /// Engine path.
         #[arg(long, value_enum, default_value_t = BalEngine::Fixed)]
         engine: BalEngine,
+        /// Write σ0 and the covariance blocks of every camera and point
+        /// (minimal-constraint datum: camera 0's pose and one translation
+        /// component of camera 1) to this JSON file.
+        #[arg(long, value_name = "FILE")]
+        covariance: Option<PathBuf>,
     },
     /// Render the HTML report again from saved results.
     Report {
@@ -337,6 +342,7 @@ pub fn run(args: Vec<String>) -> u8 {
             threads,
             drop_behind,
             engine,
+            covariance,
         } => bal::run(bal::BalArgs {
             file,
             max_iterations,
@@ -344,6 +350,7 @@ pub fn run(args: Vec<String>) -> u8 {
             threads,
             drop_behind,
             engine,
+            covariance,
         }),
     };
     match result {

@@ -503,13 +503,22 @@ fn bal_prints_the_iterations_and_the_summary_on_the_real_ladybug_problem() {
         assert!(text.contains(key), "{key} missing: {text}");
     }
     assert_eq!(text.lines().filter(|l| l.contains("  cost ")).count(), 3, "{text}");
+    let d = tmpdir("bal-cov");
+    let cov = d.join("cov.json");
     let out = colinear()
-        .args(["bal", "--max-iterations", "1", "--drop-behind"])
+        .args(["bal", "--max-iterations", "1", "--drop-behind", "--covariance"])
+        .arg(&cov)
         .arg(&file)
         .output()
         .unwrap();
     let text = String::from_utf8(out.stdout).unwrap();
     assert!(text.contains("at the start, 31 dropped"), "{text}");
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&cov).unwrap()).unwrap();
+    assert_eq!(v["schema"], "colinear.bal-covariance/1");
+    assert_eq!(v["cameras"].as_array().unwrap().len(), 49);
+    assert_eq!(v["points"].as_array().unwrap().len(), 7776);
+    assert_eq!(v["datum"].as_array().unwrap().len(), 7);
+    std::fs::remove_dir_all(&d).unwrap();
     assert!(text.contains("initial cost 8.508020903e5"), "{text}");
     // The general path is the reference, reachable from the command line.
     let out = colinear()

@@ -27,7 +27,10 @@ mod sparse;
 pub mod stats;
 mod verdict;
 
-pub use bipartite::{solve_bipartite, BipartiteReport, BipartiteStructure, PairCost, BIPARTITE_DENSE_LIMIT};
+pub use bipartite::{
+    bipartite_covariance, solve_bipartite, BipartiteCovariance, BipartiteReport, BipartiteStructure, PairCost,
+    BIPARTITE_DENSE_LIMIT, COVARIANCE_LIMIT,
+};
 pub use covariance::{Covariance, ResidualStatistics, MIN_REDUNDANCY};
 pub use error::{LsqError, NullDirection};
 pub use manifold::Manifold;

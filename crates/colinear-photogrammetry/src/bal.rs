@@ -144,6 +144,91 @@ fn behind(cameras: &[[f64; 9]], points: &[[f64; 3]], observations: &[(usize, usi
         .collect()
 }
 
+/// The observations the adjustment uses, and how many lie behind their
+/// camera at these values.
+fn kept_observations(
+    cameras: &[[f64; 9]],
+    points: &[[f64; 3]],
+    observations: &[(usize, usize, f64, f64)],
+    behind_camera: BehindCamera,
+) -> (Vec<(usize, usize, f64, f64)>, usize) {
+    let flags = behind(cameras, points, observations);
+    let count = flags.iter().filter(|&&b| b).count();
+    let kept = match behind_camera {
+        BehindCamera::Keep => observations.to_vec(),
+        BehindCamera::Drop => observations
+            .iter()
+            .zip(&flags)
+            .filter(|(_, &b)| !b)
+            .map(|(o, _)| *o)
+            .collect(),
+    };
+    (kept, count)
+}
+
+/// Covariance blocks of an adjusted BAL problem (σ0² × cofactors) in the
+/// minimal-constraint datum of [`bal_datum`].
+#[derive(Debug, Clone)]
+pub struct BalCovariance {
+    /// The held parameters: (camera, parameter index 0..9).
+    pub datum: Vec<(usize, usize)>,
+    /// σ0² used (1 when the redundancy is zero).
+    pub sigma0_squared: f64,
+    /// Per camera, 9 × 9 over (ω, t, f, k1, k2); zero for held parameters.
+    pub cameras: Vec<SMatrix<f64, 9, 9>>,
+    /// Per point, 3 × 3; `None` for a point seen by fewer than two
+    /// observations (one ray does not determine it; its observation then
+    /// says nothing about the cameras either and is left out).
+    pub points: Vec<Option<SMatrix<f64, 3, 3>>>,
+}
+
+/// The minimal constraints that fix BAL's seven gauge freedoms: camera 0's
+/// pose (ω, t: six) and the translation component of camera 1 that a change
+/// of scale moves most (with camera 0 held, a scale s moves t₁ by
+/// (s − 1)(t₁ − R₁R₀ᵀt₀)). Needs two cameras.
+pub fn bal_datum(cameras: &[[f64; 9]]) -> Option<Vec<(usize, usize)>> {
+    let (c0, c1) = (cameras.first()?, cameras.get(1)?);
+    let r = |c: &[f64; 9]| BalCamera::new(c).cam_from_world;
+    let t = |c: &[f64; 9]| Vector3::new(c[3], c[4], c[5]);
+    let d = t(c1) - r(c1) * r(c0).transpose() * t(c0);
+    let k = d.iamax();
+    let mut datum: Vec<(usize, usize)> = (0..6).map(|k| (0, k)).collect();
+    datum.push((1, 3 + k));
+    Some(datum)
+}
+
+/// Covariance blocks at an adjusted solution (`cameras`, `points`, the
+/// observations and the behind-camera choice of the adjustment), in the
+/// datum of [`bal_datum`], scaled by `sigma0²` (1 when `None`).
+pub fn bal_covariance(
+    cameras: &[[f64; 9]],
+    points: &[[f64; 3]],
+    observations: &[(usize, usize, f64, f64)],
+    behind_camera: BehindCamera,
+    sigma0: Option<f64>,
+) -> Result<BalCovariance, LsqError> {
+    let datum = bal_datum(cameras).ok_or(LsqError::LinearAlgebra {
+        what: "a BAL covariance needs two cameras for its datum".into(),
+    })?;
+    let (kept, _) = kept_observations(cameras, points, observations, behind_camera);
+    let mut seen = vec![0usize; points.len()];
+    for &(_, q, _, _) in &kept {
+        seen[q] += 1;
+    }
+    let used: Vec<(usize, usize, f64, f64)> = kept.into_iter().filter(|o| seen[o.1] >= 2).collect();
+    let pairs: Vec<(usize, usize)> = used.iter().map(|&(c, q, _, _)| (c, q)).collect();
+    let structure = BipartiteStructure::new(cameras.len(), points.len(), &pairs)?;
+    let cost = BalObservations { observations: &used };
+    let q = colinear_lsq::bipartite_covariance(&structure, &cost, cameras, points, &datum)?;
+    let s2 = sigma0.map_or(1.0, |s| s * s);
+    Ok(BalCovariance {
+        datum,
+        sigma0_squared: s2,
+        cameras: q.cameras.iter().map(|m| m * s2).collect(),
+        points: q.points.iter().map(|m| m.map(|m| m * s2)).collect(),
+    })
+}
+
 /// Adjusts a BAL problem on the engine's fixed-size bipartite path.
 /// Observation indices must be in range (the reader checks them).
 pub fn adjust_bal(
@@ -153,17 +238,7 @@ pub fn adjust_bal(
     behind_camera: BehindCamera,
     options: &Options,
 ) -> Result<BalSolution, LsqError> {
-    let behind_flags = behind(cameras, points, observations);
-    let behind_at_start = behind_flags.iter().filter(|&&b| b).count();
-    let kept: Vec<(usize, usize, f64, f64)> = match behind_camera {
-        BehindCamera::Keep => observations.to_vec(),
-        BehindCamera::Drop => observations
-            .iter()
-            .zip(&behind_flags)
-            .filter(|(_, &b)| !b)
-            .map(|(o, _)| *o)
-            .collect(),
-    };
+    let (kept, behind_at_start) = kept_observations(cameras, points, observations, behind_camera);
     let pairs: Vec<(usize, usize)> = kept.iter().map(|&(c, q, _, _)| (c, q)).collect();
     let structure = BipartiteStructure::new(cameras.len(), points.len(), &pairs)?;
     let mut cams = cameras.to_vec();

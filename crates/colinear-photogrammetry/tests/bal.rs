@@ -2,7 +2,7 @@
 //! returns to zero cost on every path and solver; noisy data reaches the
 //! same minimum on the fixed-size and the general path, whatever the
 //! thread count; the real Ladybug-49 problem ends at Ceres' cost or lower.
-#![allow(clippy::unwrap_used)]
+#![allow(clippy::unwrap_used, clippy::needless_range_loop)]
 
 use colinear_geometry::bal::bal_project;
 use colinear_geometry::Vector3;
@@ -12,9 +12,15 @@ use colinear_photogrammetry::synthetic::Rng;
 
 type Bal = (Vec<[f64; 9]>, Vec<[f64; 3]>, Vec<(usize, usize, f64, f64)>);
 
-/// Six cameras on an arc, 80 points, pixel noise `noise`, perturbed start.
+/// Six cameras on an arc, 80 points, uniform pixel noise ±`noise`,
+/// perturbed start.
 fn synthetic(noise: f64) -> Bal {
-    let mut rng = Rng::new(5);
+    synthetic_with(noise, 5, false)
+}
+
+/// As [`synthetic`], with seed, and Gaussian noise of σ = `noise` if asked.
+fn synthetic_with(noise: f64, seed: u64, gaussian: bool) -> Bal {
+    let mut rng = Rng::new(seed);
     let cams: Vec<[f64; 9]> = (0..6)
         .map(|k| {
             let a = 0.3 * k as f64;
@@ -30,12 +36,12 @@ fn synthetic(noise: f64) -> Bal {
         for (q, p) in pts.iter().enumerate() {
             let (uv, behind) = bal_project(cam, &Vector3::from(*p), None).unwrap();
             if !behind {
-                obs.push((
-                    c,
-                    q,
-                    uv.x + noise * rng.range(-1.0, 1.0),
-                    uv.y + noise * rng.range(-1.0, 1.0),
-                ));
+                let (du, dv) = if gaussian {
+                    (rng.normal(), rng.normal())
+                } else {
+                    (rng.range(-1.0, 1.0), rng.range(-1.0, 1.0))
+                };
+                obs.push((c, q, uv.x + noise * du, uv.y + noise * dv));
             }
         }
     }
@@ -170,4 +176,127 @@ fn colinear_formats_free_reader(path: &std::path::Path) -> std::io::Result<Bal> 
     let cams = (0..nc).map(|_| std::array::from_fn(|_| n().parse().unwrap())).collect();
     let pts = (0..np).map(|_| std::array::from_fn(|_| n().parse().unwrap())).collect();
     Ok((cams, pts, obs))
+}
+
+/// σ0 counts BAL's seven gauge freedoms into the redundancy: over 40
+/// problems with Gaussian pixel noise of σ = 1, E[σ0²] = 1.
+#[test]
+fn sigma0_is_unbiased_over_many_synthetic_bal_problems() {
+    let trials = 40;
+    let mut sum = 0.0;
+    let mut r = 0;
+    for seed in 0..trials {
+        let (c, p, obs) = synthetic_with(1.0, 100 + seed, true);
+        let sol = adjust_bal(&c, &p, &obs, BehindCamera::Keep, &bal_options(100, LinearSolver::Auto)).unwrap();
+        assert!(sol.summary.termination.converged());
+        sum += sol.summary.sigma0.unwrap().powi(2);
+        r = sol.summary.redundancy;
+    }
+    let mean = sum / trials as f64;
+    let se = (2.0 / r as f64).sqrt() / (trials as f64).sqrt();
+    assert!(
+        (mean - 1.0).abs() < 4.0 * se,
+        "mean sigma0² {mean}, standard error {se}"
+    );
+}
+
+/// The bipartite cofactor blocks equal the general engine's covariance with
+/// the same minimal-constraint datum held fixed.
+#[test]
+fn bal_covariance_equals_the_general_engine_in_the_same_datum() {
+    use colinear_lsq::{solve, Manifold, Problem};
+    use colinear_photogrammetry::bal::{bal_covariance, bal_datum};
+    let (c, p, obs) = synthetic(0.5);
+    let sol = adjust_bal(&c, &p, &obs, BehindCamera::Keep, &bal_options(100, LinearSolver::Auto)).unwrap();
+    let cov = bal_covariance(&sol.cameras, &sol.points, &obs, BehindCamera::Keep, None).unwrap();
+    let datum = bal_datum(&sol.cameras).unwrap();
+    assert_eq!(cov.datum, datum);
+    assert_eq!(&datum[..6], &[(0, 0), (0, 1), (0, 2), (0, 3), (0, 4), (0, 5)]);
+    // The general engine at the same values, the same parameters held.
+    let mut prob = Problem::new();
+    let cams: Vec<_> = sol
+        .cameras
+        .iter()
+        .enumerate()
+        .map(|(j, v)| {
+            let fixed = (0..9).map(|k| datum.contains(&(j, k))).collect();
+            prob.add_block(v.to_vec(), Manifold::Euclidean { fixed }, false)
+        })
+        .collect();
+    let pts: Vec<_> = sol
+        .points
+        .iter()
+        .map(|x| prob.add_block(x.to_vec(), Manifold::euclidean(3), true))
+        .collect();
+    for &(j, q, u, v) in &obs {
+        prob.add_residual(
+            Box::new(GeneralBalCost { uv: [u, v] }),
+            vec![cams[j], pts[q]],
+            nalgebra::DMatrix::identity(2, 2),
+        );
+    }
+    let opts = colinear_lsq::Options {
+        max_iterations: 0,
+        ..colinear_lsq::Options::default()
+    };
+    let general = solve(&mut prob, &opts).unwrap().covariance.unwrap();
+    for j in 2..sol.cameras.len() {
+        let g = general.block(cams[j]);
+        let scale = g.amax();
+        for r in 0..9 {
+            for s in 0..9 {
+                assert!(
+                    (cov.cameras[j][(r, s)] - g[(r, s)]).abs() < 1e-6 * scale,
+                    "camera {j} ({r},{s})"
+                );
+            }
+        }
+    }
+    for (i, &b) in pts.iter().enumerate() {
+        let g = general.block(b);
+        let scale = g.amax();
+        for r in 0..3 {
+            for s in 0..3 {
+                assert!(
+                    (cov.points[i].unwrap()[(r, s)] - g[(r, s)]).abs() < 1e-6 * scale,
+                    "point {i}"
+                );
+            }
+        }
+    }
+}
+
+/// The BAL residual for the general engine (the test's own, so that the
+/// comparison does not share code with the path under test).
+struct GeneralBalCost {
+    uv: [f64; 2],
+}
+
+impl colinear_lsq::CostFunction for GeneralBalCost {
+    fn num_residuals(&self) -> usize {
+        2
+    }
+    fn evaluate(
+        &self,
+        params: &[&[f64]],
+        residuals: &mut [f64],
+        jacobians: &mut [Option<&mut nalgebra::DMatrix<f64>>],
+    ) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
+        let cam: [f64; 9] = params[0].try_into()?;
+        let point = Vector3::new(params[1][0], params[1][1], params[1][2]);
+        let mut j = colinear_geometry::bal::BalJacobians {
+            d_uv_d_camera: nalgebra::SMatrix::zeros(),
+            d_uv_d_point: nalgebra::SMatrix::zeros(),
+        };
+        let (uv, _) = bal_project(&cam, &point, Some(&mut j))?;
+        residuals[0] = uv.x - self.uv[0];
+        residuals[1] = uv.y - self.uv[1];
+        if let Some(m) = jacobians[0].as_deref_mut() {
+            m.copy_from(&j.d_uv_d_camera);
+        }
+        if let Some(m) = jacobians[1].as_deref_mut() {
+            m.copy_from(&j.d_uv_d_point);
+        }
+        Ok(())
+    }
 }

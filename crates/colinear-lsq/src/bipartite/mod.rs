@@ -21,10 +21,12 @@
 // CSR structures are walked by index: clearer than zipped iterators here.
 #![allow(clippy::needless_range_loop)]
 
+mod covariance;
 mod kernel;
 mod reduced;
 mod structure;
 
+pub use covariance::{bipartite_covariance, BipartiteCovariance, COVARIANCE_LIMIT};
 pub use structure::BipartiteStructure;
 
 use crate::solve::{Iteration, LinearSolver, Options, Summary, Termination};

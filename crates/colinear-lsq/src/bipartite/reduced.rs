@@ -33,7 +33,7 @@ pub(crate) struct ReducedSolver {
 }
 
 /// Visits the lower-triangle scalar entries of S in a fixed order.
-fn lower_entries<const C: usize>(
+pub(crate) fn lower_entries<const C: usize>(
     st: &BipartiteStructure,
     s: &[SMatrix<f64, C, C>],
     mut f: impl FnMut(usize, usize, f64),

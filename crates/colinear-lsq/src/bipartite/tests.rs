@@ -175,3 +175,45 @@ fn structure_counts_pairs_and_blocks() {
     }
     assert!(BipartiteStructure::new(2, 2, &[(2, 0)]).is_err());
 }
+
+#[test]
+fn cofactor_blocks_equal_the_dense_inverse_with_fixed_parameters() {
+    use super::bipartite_covariance;
+    let (st, toy, cams, pts, pairs) = problem();
+    // Camera 5 sees one point only: held fixed, as a datum would be.
+    let fixed: Vec<(usize, usize)> = (0..3).map(|k| (5, k)).collect();
+    let cov = bipartite_covariance(&st, &toy, &cams, &pts, &fixed).unwrap();
+    let (nc, np) = (5 * 3, 14 * 2);
+    let mut j = DMatrix::<f64>::zeros(2 * pairs.len(), nc + np);
+    for (k, &(c, q)) in pairs.iter().enumerate() {
+        let (mut jc, mut jp) = (SMatrix::zeros(), SMatrix::zeros());
+        toy.evaluate(k, &cams[c], &pts[q], Some((&mut jc, &mut jp))).unwrap();
+        if c < 5 {
+            j.view_mut((2 * k, 3 * c), (2, 3)).copy_from(&jc);
+        }
+        j.view_mut((2 * k, nc + 2 * q), (2, 2)).copy_from(&jp);
+    }
+    let q = (j.transpose() * &j).try_inverse().unwrap();
+    let scale = q.amax();
+    for c in 0..6 {
+        for r in 0..3 {
+            for s in 0..3 {
+                let want = if c < 5 { q[(3 * c + r, 3 * c + s)] } else { 0.0 };
+                assert!((cov.cameras[c][(r, s)] - want).abs() < 1e-9 * scale, "camera {c}");
+            }
+        }
+    }
+    for p in 0..14 {
+        for r in 0..2 {
+            for s in 0..2 {
+                let want = q[(nc + 2 * p + r, nc + 2 * p + s)];
+                assert!(
+                    (cov.points[p].unwrap()[(r, s)] - want).abs() < 1e-9 * scale,
+                    "point {p}"
+                );
+            }
+        }
+    }
+    // Without the datum the system is singular: an error, not a number.
+    assert!(bipartite_covariance(&st, &toy, &cams, &pts, &[]).is_err());
+}
