@@ -104,8 +104,18 @@ fn fixed_and_general_paths_reach_the_same_minimum_on_any_thread_count() {
     }
     for v in &costs {
         assert!((v - general).abs() <= 1e-6 * general, "fixed {v} vs general {general}");
-        assert_eq!(*v, costs[0], "thread count changed the result");
+        // Camera blocks are summed over per-thread parts: rounding only.
+        assert!(
+            (v - costs[0]).abs() <= 1e-12 * costs[0],
+            "thread count changed the result"
+        );
     }
+    // The same thread count gives the same bits.
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+    let again = pool
+        .install(|| adjust_bal(&c, &p, &obs, BehindCamera::Keep, &opts))
+        .unwrap();
+    assert_eq!(again.summary.vtpv, costs[1]);
 }
 
 #[test]

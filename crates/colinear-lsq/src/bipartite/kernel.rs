@@ -28,6 +28,9 @@ pub(crate) struct Linear<const R: usize, const C: usize, const P: usize> {
     pub gc: Vec<SVector<f64, C>>,
     /// Cost per point (summed in point order: no dependence on threads).
     pub point_cost: Vec<f64>,
+    /// Per point range: its share of `u` and `gc`.
+    pub part_u: Vec<Vec<SMatrix<f64, C, C>>>,
+    pub part_g: Vec<Vec<SVector<f64, C>>>,
 }
 
 impl<const R: usize, const C: usize, const P: usize> Linear<R, C, P> {
@@ -42,6 +45,8 @@ impl<const R: usize, const C: usize, const P: usize> Linear<R, C, P> {
             u: vec![SMatrix::zeros(); st.num_cameras],
             gc: vec![SVector::zeros(); st.num_cameras],
             point_cost: vec![0.0; st.num_points],
+            part_u: Vec::new(),
+            part_g: Vec::new(),
         }
     }
 
@@ -86,6 +91,12 @@ where
     let v = split_mut(&mut lin.v, point_parts);
     let gp = split_mut(&mut lin.gp, point_parts);
     let pc = split_mut(&mut lin.point_cost, point_parts);
+    // Camera blocks accumulate per part as the observations stream by (a
+    // camera-major second pass would re-read every Jacobian at random);
+    // the parts are summed in a fixed order.
+    let parts = point_parts.len() - 1;
+    lin.part_u.resize_with(parts, Vec::new);
+    lin.part_g.resize_with(parts, Vec::new);
     let jobs: Vec<_> = res
         .into_iter()
         .zip(jc)
@@ -93,10 +104,16 @@ where
         .zip(v)
         .zip(gp)
         .zip(pc)
+        .zip(lin.part_u.iter_mut().zip(lin.part_g.iter_mut()))
         .enumerate()
         .collect();
+    let nc = st.num_cameras;
     jobs.into_par_iter()
-        .try_for_each(|(t, (((((res, jc), jp), v), gp), pc))| {
+        .try_for_each(|(t, ((((((res, jc), jp), v), gp), pc), (pu, pg)))| {
+            pu.clear();
+            pu.resize(nc, SMatrix::zeros());
+            pg.clear();
+            pg.resize(nc, SVector::zeros());
             let (p0, p1) = (point_parts[t], point_parts[t + 1]);
             let base = st.point_start[p0];
             for i in p0..p1 {
@@ -118,6 +135,9 @@ where
                     vi += jp[l].tr_mul(&jp[l]);
                     gi += jp[l].tr_mul(&r);
                     ci += 0.5 * r.norm_squared();
+                    let jt = jc[l].transpose();
+                    add_abt(&mut pu[cam], &jt, &jt);
+                    pg[cam] += jt * r;
                 }
                 v[i - p0] = vi;
                 gp[i - p0] = gi;
@@ -125,22 +145,14 @@ where
             }
             Ok(())
         })?;
-    let (jc, res) = (&lin.jc, &lin.res);
+    let (part_u, part_g) = (&lin.part_u, &lin.part_g);
     lin.u
         .par_iter_mut()
         .zip(lin.gc.par_iter_mut())
         .enumerate()
         .for_each(|(j, (u, g))| {
-            let mut uj = SMatrix::<f64, C, C>::zeros();
-            let mut gj = SVector::<f64, C>::zeros();
-            for &pos in &st.camera_obs[st.camera_start[j]..st.camera_start[j + 1]] {
-                let pos = pos as usize;
-                let t = jc[pos].transpose();
-                add_abt(&mut uj, &t, &t);
-                gj += jc[pos].tr_mul(&res[pos]);
-            }
-            *u = uj;
-            *g = gj;
+            *u = part_u.iter().map(|p| p[j]).sum();
+            *g = part_g.iter().map(|p| p[j]).sum();
         });
     Ok(())
 }

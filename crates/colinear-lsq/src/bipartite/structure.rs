@@ -19,9 +19,6 @@ pub struct BipartiteStructure {
     pub(crate) obs_index: Vec<usize>,
     /// Per position: the camera.
     pub(crate) obs_camera: Vec<u32>,
-    /// Per camera: its observation positions, `camera_obs[camera_start[j]..camera_start[j+1]]`.
-    pub(crate) camera_start: Vec<usize>,
-    pub(crate) camera_obs: Vec<u32>,
     /// Upper block pattern of S: row `j` holds the columns
     /// `block_col[row_start[j]..row_start[j+1]]`, ascending, `j` first.
     pub(crate) row_start: Vec<usize>,
@@ -57,19 +54,6 @@ impl BipartiteStructure {
             point_start[i + 1] += point_start[i];
         }
         let obs_camera: Vec<u32> = order.iter().map(|&k| observations[k].0 as u32).collect();
-        let mut camera_start = vec![0usize; num_cameras + 1];
-        for &c in &obs_camera {
-            camera_start[c as usize + 1] += 1;
-        }
-        for j in 0..num_cameras {
-            camera_start[j + 1] += camera_start[j];
-        }
-        let mut fill = camera_start.clone();
-        let mut camera_obs = vec![0u32; obs_camera.len()];
-        for (pos, &c) in obs_camera.iter().enumerate() {
-            camera_obs[fill[c as usize]] = pos as u32;
-            fill[c as usize] += 1;
-        }
         // Block pattern: the diagonal and every co-observing camera pair.
         let mut rows: Vec<Vec<u32>> = (0..num_cameras).map(|j| vec![j as u32]).collect();
         for i in 0..num_points {
@@ -120,8 +104,6 @@ impl BipartiteStructure {
             point_start,
             obs_index: order,
             obs_camera,
-            camera_start,
-            camera_obs,
             row_start,
             block_col,
             pair_start,
