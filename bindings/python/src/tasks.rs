@@ -387,24 +387,41 @@ fn resect_many<'py>(
     let io = interior(py, io.as_slice()?)?;
     let unit = parse_unit(py, unit)?;
     let m = ph.iter().copied().max().map_or(0, |v| (v + 1).max(0) as usize);
-    let mut per: Vec<(Vec<Vector3>, Vec<Vector2<f64>>)> = vec![(Vec::new(), Vec::new()); m];
+    // Points grouped by photo in two flat arrays (a counting sort): no
+    // allocation per photo.
+    let mut start = vec![0usize; m + 1];
     for (i, &p) in ph.iter().enumerate() {
         let p = usize::try_from(p).map_err(|_| input_error(py, format!("observation {i}: negative photo index")))?;
-        per[p].0.push(Vector3::from(x[i]));
-        per[p].1.push(Vector2::from(q[i]));
+        start[p + 1] += 1;
     }
-    let inputs: Vec<ResectionInput<'_>> = per
-        .iter()
-        .map(|(x, q)| ResectionInput {
+    for j in 0..m {
+        start[j + 1] += start[j];
+    }
+    let mut fill = start.clone();
+    let mut order = vec![0usize; ph.len()];
+    for (i, &p) in ph.iter().enumerate() {
+        order[fill[p as usize]] = i;
+        fill[p as usize] += 1;
+    }
+    let xs: Vec<Vector3> = order.iter().map(|&i| Vector3::from(x[i])).collect();
+    let qs: Vec<Vector2<f64>> = order.iter().map(|&i| Vector2::from(q[i])).collect();
+    let inputs: Vec<ResectionInput<'_>> = start
+        .windows(2)
+        .map(|w| ResectionInput {
             io: &io,
-            points: x,
-            xy: q,
+            points: &xs[w[0]..w[1]],
+            xy: &qs[w[0]..w[1]],
         })
         .collect();
     let results = py.detach(|| resect_exterior_batch(&inputs, sigma));
     let k = unit.from_rad(1.0);
-    let (mut cen, mut rot, mut cov): (Vec<f64>, Vec<f64>, Vec<f64>) = (Vec::new(), Vec::new(), Vec::new());
-    let (mut s0, mut red, mut its): (Vec<f64>, Vec<i64>, Vec<i64>) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut cen, mut rot, mut cov): (Vec<f64>, Vec<f64>, Vec<f64>) = (
+        Vec::with_capacity(3 * m),
+        Vec::with_capacity(3 * m),
+        Vec::with_capacity(36 * m),
+    );
+    let (mut s0, mut red, mut its): (Vec<f64>, Vec<i64>, Vec<i64>) =
+        (Vec::with_capacity(m), Vec::with_capacity(m), Vec::with_capacity(m));
     for (i, r) in results.into_iter().enumerate() {
         let r = r.map_err(|e| indexed_task_error(py, e, i))?;
         cen.extend(r.eo.centre_in_object.iter());
