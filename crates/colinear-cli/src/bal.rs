@@ -26,6 +26,23 @@ fn peak_memory_mib() -> Option<f64> {
     Some(kib / 1024.0)
 }
 
+fn print_iteration(it: &Iteration, seconds: f64, label: &str) {
+    if it.vtpv.is_finite() {
+        println!(
+            "{:>4}  cost {:>16.9e}  |step| {:>10.3e}  1/radius {:>9.2e}  {seconds:>8.3} s{label}",
+            it.iteration,
+            0.5 * it.vtpv,
+            it.max_correction,
+            it.lambda,
+        );
+    } else {
+        println!(
+            "{:>4}  invalid step (damped system not positive definite, or the trial not evaluable)  1/radius {:>9.2e}  {seconds:>8.3} s",
+            it.iteration, it.lambda,
+        );
+    }
+}
+
 pub fn run(args: BalArgs) -> Result<(), Failure> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(args.threads.unwrap_or(0))
@@ -44,14 +61,10 @@ fn solve(args: &BalArgs) -> Result<(), Failure> {
     let mut options = bal_options(args.max_iterations, LinearSolver::from(args.solver));
     let t0 = std::time::Instant::now();
     options.progress = Some(Progress(Arc::new(move |it: &Iteration| {
-        println!(
-            "{:>4}  cost {:>16.9e}  |step| {:>10.3e}  1/radius {:>9.2e}  {:>8.3} s{}",
-            it.iteration,
-            0.5 * it.vtpv,
-            it.max_correction,
-            it.lambda,
+        print_iteration(
+            it,
             t0.elapsed().as_secs_f64(),
-            if it.accepted { "" } else { "  rejected" }
+            if it.accepted { "" } else { "  rejected" },
         );
     })));
     println!(
@@ -77,6 +90,12 @@ fn solve(args: &BalArgs) -> Result<(), Failure> {
     })?;
     let s = &sol.summary;
     let wall = t0.elapsed().as_secs_f64();
+    // The step that met a tolerance ends the run unapplied (as in Ceres).
+    if s.termination.converged() {
+        if let Some(last) = s.iterations.last().filter(|i| !i.accepted) {
+            print_iteration(last, wall, "  tolerance met, step not applied");
+        }
+    }
     let r = &sol.report;
     println!(
         "initial cost {:.9e}\nfinal cost   {:.9e}\niterations   {} ({} accepted)\ntermination  {:?}\nwall time    {wall:.3} s (solve; reading {read:.3} s)\npeak memory  {} MiB",

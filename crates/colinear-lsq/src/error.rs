@@ -60,6 +60,17 @@ pub enum LsqError {
         /// At the start or after an accepted step.
         when: &'static str,
     },
+    /// An observation of a bipartite problem names a camera or point the
+    /// problem does not have.
+    #[error("observation {observation} refers to camera {camera} / point {point}, beyond the problem")]
+    ObservationOutOfRange {
+        /// The caller's observation index.
+        observation: usize,
+        /// Its camera.
+        camera: usize,
+        /// Its point.
+        point: usize,
+    },
     /// The cost became NaN or infinite.
     #[error("cost not finite at iteration {iteration}")]
     NonFiniteCost {

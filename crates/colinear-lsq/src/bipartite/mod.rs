@@ -169,6 +169,9 @@ where
         let Some(dcam) = step else {
             // An invalid step shrinks the region like a rejected one.
             iterations.push(record(it, f64::INFINITY, 0.0, lambda, false));
+            if let (Some(p), Some(last)) = (&options.progress, iterations.last()) {
+                (p.0)(last);
+            }
             radius /= decrease_factor;
             decrease_factor *= 2.0;
             if radius < 1e-32 {
@@ -249,11 +252,6 @@ where
                 termination = Termination::NoDescent;
                 break;
             }
-        }
-    }
-    if let (Some(p), Some(last)) = (&options.progress, iterations.last()) {
-        if !last.accepted {
-            (p.0)(last);
         }
     }
     let vtpv = 2.0 * cost_now;

@@ -39,8 +39,10 @@ impl BipartiteStructure {
         }
         for (k, &(c, p)) in observations.iter().enumerate() {
             if c >= num_cameras || p >= num_points {
-                return Err(LsqError::LinearAlgebra {
-                    what: format!("observation {k} refers to camera {c} / point {p}, beyond the problem"),
+                return Err(LsqError::ObservationOutOfRange {
+                    observation: k,
+                    camera: c,
+                    point: p,
                 });
             }
         }

@@ -173,7 +173,14 @@ fn structure_counts_pairs_and_blocks() {
             }
         }
     }
-    assert!(BipartiteStructure::new(2, 2, &[(2, 0)]).is_err());
+    assert!(matches!(
+        BipartiteStructure::new(2, 2, &[(0, 1), (2, 0)]),
+        Err(crate::LsqError::ObservationOutOfRange {
+            observation: 1,
+            camera: 2,
+            point: 0
+        })
+    ));
 }
 
 #[test]
