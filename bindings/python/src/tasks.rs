@@ -37,13 +37,19 @@ fn task_error(py: Python<'_>, e: TaskError) -> PyErr {
 }
 
 fn rows<const N: usize>(py: Python<'_>, a: &PyReadonlyArray2<'_, f64>, what: &str) -> PyResult<Vec<[f64; N]>> {
+    Ok(flat::<N>(py, a, what)?
+        .chunks_exact(N)
+        .map(|c| std::array::from_fn(|i| c[i]))
+        .collect())
+}
+
+/// The buffer of an (n, N) C-contiguous array, without copying.
+fn flat<'a, const N: usize>(py: Python<'_>, a: &'a PyReadonlyArray2<'_, f64>, what: &str) -> PyResult<&'a [f64]> {
     if a.shape()[1] != N {
         return Err(input_error(py, format!("{what} must have shape (n, {N})")));
     }
-    let s = a
-        .as_slice()
-        .map_err(|_| input_error(py, format!("{what} must be C-contiguous")))?;
-    Ok(s.chunks_exact(N).map(|c| std::array::from_fn(|i| c[i])).collect())
+    a.as_slice()
+        .map_err(|_| input_error(py, format!("{what} must be C-contiguous")))
 }
 
 fn eo_of(py: Python<'_>, centre: &[f64], rotation: &[f64], kind: &str, unit: &str) -> PyResult<ExteriorOrientation> {
@@ -375,10 +381,10 @@ fn resect_many<'py>(
     sigma: f64,
     unit: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let x = rows::<3>(py, &points, "points_in_object")?;
-    let q = rows::<2>(py, &xy, "xy_in_photo")?;
+    let x = flat::<3>(py, &points, "points_in_object")?;
+    let q = flat::<2>(py, &xy, "xy_in_photo")?;
     let ph = photo_index.as_slice()?;
-    if x.len() != q.len() || ph.len() != q.len() {
+    if x.len() / 3 != q.len() / 2 || ph.len() != q.len() / 2 {
         return Err(input_error(
             py,
             "points_in_object, xy_in_photo and photo_index must have the same length".into(),
@@ -403,8 +409,12 @@ fn resect_many<'py>(
         order[fill[p as usize]] = i;
         fill[p as usize] += 1;
     }
-    let xs: Vec<Vector3> = order.iter().map(|&i| Vector3::from(x[i])).collect();
-    let qs: Vec<Vector2<f64>> = order.iter().map(|&i| Vector2::from(q[i])).collect();
+    // Copied once, straight from the numpy buffers, in photo order.
+    let xs: Vec<Vector3> = order
+        .iter()
+        .map(|&i| Vector3::new(x[3 * i], x[3 * i + 1], x[3 * i + 2]))
+        .collect();
+    let qs: Vec<Vector2<f64>> = order.iter().map(|&i| Vector2::new(q[2 * i], q[2 * i + 1])).collect();
     let inputs: Vec<ResectionInput<'_>> = start
         .windows(2)
         .map(|w| ResectionInput {
