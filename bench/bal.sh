@@ -36,7 +36,7 @@ fi
 best_of() {
     local best="" bw=999999 o w
     for _ in $(seq "$REPEAT"); do
-        o=$(/usr/bin/time -f "gnutime_peak %M" "$@" 2>&1)
+        o=$(/usr/bin/time -f "gnutime_peak %M" "$@" 2>&1) || true
         w=$(echo "$o" | awk '/^wall/ {print ($2 == "time") ? $3 : $2}')
         if (( $(echo "$w < $bw" | bc -l) )); then bw=$w; best=$o; fi
     done

@@ -16,6 +16,7 @@ pub struct BalArgs {
     pub drop_behind: bool,
     pub engine: BalEngine,
     pub covariance: Option<PathBuf>,
+    pub time_limit: Option<f64>,
 }
 
 /// Peak resident memory of this process (Linux), in MiB.
@@ -59,6 +60,10 @@ fn solve(args: &BalArgs) -> Result<(), Failure> {
     let p = colinear_formats::bal::read_bal(&args.file).map_err(Failure::input)?;
     let read = start.elapsed().as_secs_f64();
     let mut options = bal_options(args.max_iterations, LinearSolver::from(args.solver));
+    options.time_limit = args
+        .time_limit
+        .filter(|t| t.is_finite() && *t >= 0.0)
+        .map(std::time::Duration::from_secs_f64);
     let t0 = std::time::Instant::now();
     options.progress = Some(Progress(Arc::new(move |it: &Iteration| {
         print_iteration(
@@ -141,6 +146,16 @@ fn solve(args: &BalArgs) -> Result<(), Failure> {
             "kept (as Ceres does)".to_string()
         }
     );
+    if !s.termination.converged() {
+        return Err(Failure {
+            status: exit::NOT_CONVERGED,
+            message: format!(
+                "not converged after {} iterations ({:?}); the last values are those summarised above",
+                s.iterations.len(),
+                s.termination
+            ),
+        });
+    }
     Ok(())
 }
 

@@ -131,6 +131,10 @@ enum Command {
         /// Engine path.
         #[arg(long, value_enum, default_value_t = BalEngine::Fixed)]
         engine: BalEngine,
+        /// Wall-clock limit in seconds: no new iteration starts after it
+        /// (termination TimeLimit, exit 4).
+        #[arg(long, value_name = "SECONDS")]
+        time_limit: Option<f64>,
         /// Write σ0 and the covariance blocks of every camera and point
         /// (minimal-constraint datum: camera 0's pose and one translation
         /// component of camera 1) to this JSON file.
@@ -343,6 +347,7 @@ pub fn run(args: Vec<String>) -> u8 {
             drop_behind,
             engine,
             covariance,
+            time_limit,
         } => bal::run(bal::BalArgs {
             file,
             max_iterations,
@@ -351,6 +356,7 @@ pub fn run(args: Vec<String>) -> u8 {
             drop_behind,
             engine,
             covariance,
+            time_limit,
         }),
     };
     match result {

@@ -493,7 +493,9 @@ fn bal_prints_the_iterations_and_the_summary_on_the_real_ladybug_problem() {
         .arg(&file)
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    // Stopped by the iteration limit: the summary, and exit 4.
+    assert_eq!(out.status.code(), Some(4), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("not converged after 3 iterations (MaxIterations)"));
     let text = String::from_utf8(out.stdout).unwrap();
     assert!(text.contains("49 cameras, 7776 points, 31843 observations"), "{text}");
     assert!(text.contains("initial cost 8.509124607e5"), "{text}");
@@ -526,7 +528,16 @@ fn bal_prints_the_iterations_and_the_summary_on_the_real_ladybug_problem() {
         .arg(&file)
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(out.status.code(), Some(4), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("final cost"));
+    // A wall-clock limit of zero ends the run before its first iteration.
+    let out = colinear()
+        .args(["bal", "--time-limit", "0"])
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(4));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("termination  TimeLimit"));
 }
 
 #[test]
