@@ -393,8 +393,9 @@ fn resect_many<'py>(
     let io = interior(py, io.as_slice()?)?;
     let unit = parse_unit(py, unit)?;
     let m = ph.iter().copied().max().map_or(0, |v| (v + 1).max(0) as usize);
-    // Points grouped by photo in two flat arrays (a counting sort): no
-    // allocation per photo.
+    // Points grouped by photo: read in place when the rows already come
+    // photo by photo (the usual layout), else gathered once (a counting
+    // sort). No allocation per photo either way.
     let mut start = vec![0usize; m + 1];
     for (i, &p) in ph.iter().enumerate() {
         let p = usize::try_from(p).map_err(|_| input_error(py, format!("observation {i}: negative photo index")))?;
@@ -403,18 +404,26 @@ fn resect_many<'py>(
     for j in 0..m {
         start[j + 1] += start[j];
     }
-    let mut fill = start.clone();
-    let mut order = vec![0usize; ph.len()];
-    for (i, &p) in ph.iter().enumerate() {
-        order[fill[p as usize]] = i;
-        fill[p as usize] += 1;
-    }
-    // Copied once, straight from the numpy buffers, in photo order.
-    let xs: Vec<Vector3> = order
-        .iter()
-        .map(|&i| Vector3::new(x[3 * i], x[3 * i + 1], x[3 * i + 2]))
-        .collect();
-    let qs: Vec<Vector2<f64>> = order.iter().map(|&i| Vector2::new(q[2 * i], q[2 * i + 1])).collect();
+    let sorted = ph.windows(2).all(|w| w[0] <= w[1]);
+    let gathered: (Vec<Vector3>, Vec<Vector2<f64>>);
+    let (xs, qs): (&[Vector3], &[Vector2<f64>]) = if sorted {
+        (bytemuck::cast_slice(x), bytemuck::cast_slice(q))
+    } else {
+        let mut fill = start.clone();
+        let mut order = vec![0usize; ph.len()];
+        for (i, &p) in ph.iter().enumerate() {
+            order[fill[p as usize]] = i;
+            fill[p as usize] += 1;
+        }
+        gathered = (
+            order
+                .iter()
+                .map(|&i| Vector3::new(x[3 * i], x[3 * i + 1], x[3 * i + 2]))
+                .collect(),
+            order.iter().map(|&i| Vector2::new(q[2 * i], q[2 * i + 1])).collect(),
+        );
+        (&gathered.0, &gathered.1)
+    };
     let inputs: Vec<ResectionInput<'_>> = start
         .windows(2)
         .map(|w| ResectionInput {

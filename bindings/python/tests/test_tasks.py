@@ -113,6 +113,10 @@ def test_resect_many_equals_resect_one_by_one(rng):
         np.testing.assert_allclose(out["covariances"][j], one.covariance, rtol=1e-5, atol=1e-14)
         assert out["redundancy"][j] == one.redundancy
         np.testing.assert_allclose(out["sigma0"][j], one.sigma0, rtol=1e-6)
+    # Rows in any order: the same photos.
+    perm = rng.permutation(len(ph))
+    shuffled = colinear.resect_many(np.vstack(pts_all)[perm], np.vstack(xy_all)[perm], np.array(ph)[perm], angle_unit="gon", **CAM)
+    np.testing.assert_allclose(shuffled["centres"], out["centres"], atol=1e-6)
     with pytest.raises(colinear.InputError) as e:
         colinear.resect_many(np.vstack(pts_all)[:12], np.vstack(xy_all)[:12], [0] * 10 + [1] * 2, **CAM)
     assert e.value.index == 1

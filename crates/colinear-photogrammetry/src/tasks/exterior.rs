@@ -14,7 +14,7 @@ use super::TaskError;
 use crate::adjust::approximate::{resect_approximately, ApproximationMethod};
 use crate::ExteriorOrientation;
 use colinear_geometry::estimate::{p3p, vertical_photo_similarity, EstimateError};
-use colinear_geometry::rotation::{Opk, Rotation, RotationParameterisation};
+use colinear_geometry::rotation::{Opk, Rotation};
 use colinear_geometry::{photo_from_photo_space, InteriorOrientation, Matrix3, RotationMatrix, Vector2, Vector3};
 use nalgebra::{SMatrix, SVector};
 use rayon::prelude::*;
@@ -139,13 +139,36 @@ fn spread_triple(xy: &[Vector2<f64>]) -> (usize, usize, usize) {
     (i, j, k)
 }
 
-/// `n += aᵀa`, upper triangle only (the lower is filled once per iteration).
-#[inline(always)]
-fn add_rank2_upper(n: &mut Matrix6, a: &SMatrix<f64, 2, 6>) {
-    for c in 0..6 {
-        let (a0, a1) = (a[(0, c)], a[(1, c)]);
-        for r in 0..=c {
-            n[(r, c)] += a[(0, r)] * a0 + a[(1, r)] * a1;
+/// The upper triangle of `N = Σ aᵢᵀ aᵢ`: the rotation rows (0..3) in one
+/// pass, the centre rows (3..6) in another.
+fn normal_upper(n: &mut Matrix6, g: &mut Vector6, a: &[SMatrix<f64, 2, 6>], v: &[Vector2<f64>]) {
+    let mut top = [[0.0; 6]; 3];
+    for ai in a {
+        for r in 0..3 {
+            for c in r..6 {
+                top[r][c] += ai[(0, r)] * ai[(0, c)] + ai[(1, r)] * ai[(1, c)];
+            }
+        }
+    }
+    let mut bottom = [[0.0; 6]; 3];
+    let mut gs = [0.0; 6];
+    for (ai, vi) in a.iter().zip(v) {
+        for r in 3..6 {
+            for c in r..6 {
+                bottom[r - 3][c] += ai[(0, r)] * ai[(0, c)] + ai[(1, r)] * ai[(1, c)];
+            }
+        }
+        for (r, gr) in gs.iter_mut().enumerate() {
+            *gr += ai[(0, r)] * vi.x + ai[(1, r)] * vi.y;
+        }
+    }
+    *g = Vector6::from(gs);
+    for r in 0..3 {
+        for c in r..6 {
+            n[(r, c)] = top[r][c];
+        }
+        for c in r + 3..6 {
+            n[(r + 3, c)] = bottom[r][c];
         }
     }
 }
@@ -178,10 +201,15 @@ fn adjust(
         let r_t = r.transpose();
         // Rᵀ ∂R/∂θₖ is skew for any parameterisation: [ξₖ]×, so
         // ∂p/∂θₖ = (∂R/∂θₖ)ᵀ d = −ξₖ × p, three cross products per point.
-        let xi = opk.d_matrix_d_params().map(|m| {
-            let k = r_t * m;
-            Vector3::new(k[(2, 1)], k[(0, 2)], k[(1, 0)])
-        });
+        // With opk's derivatives (rotation/opk.rs: ∂R/∂ω = [e_x]× R,
+        // ∂R/∂φ = [R_x(ω) e_y]× R, ∂R/∂κ = R [e_z]×): ξ_ω = Rᵀ e_x,
+        // ξ_φ = Rᵀ (0, cos ω, sin ω), ξ_κ = e_z — no trigonometry beyond R's.
+        let (so, co) = x[0].sin_cos();
+        let xi = [
+            r_t.column(0).into_owned(),
+            r_t * Vector3::new(0.0, co, so),
+            Vector3::z(),
+        ];
         let c = Vector3::new(x[3], x[4], x[5]);
         let mut nm = Matrix6::zeros();
         let mut g = Vector6::zeros();
@@ -216,12 +244,12 @@ fn adjust(
                 );
                 (q, ai)
             };
-            let vi = q - xy[i];
-            add_rank2_upper(&mut nm, &ai);
-            g += ai.tr_mul(&vi);
             a[i] = ai;
-            v[i] = vi;
+            v[i] = q - xy[i];
         }
+        // N = AᵀA and g = Aᵀv from the stored rows, in two passes of few
+        // accumulators each: one fused pass spills most of them to the stack.
+        normal_upper(&mut nm, &mut g, &a, &v);
         nm.fill_lower_triangle_with_upper_triangle();
         let chol = nalgebra::Cholesky::new(nm).ok_or(TaskError::NoApproximation(EstimateError::Degenerate(
             "normal equations of the resection are singular (collinear control?)",
