@@ -323,6 +323,9 @@ pub fn solve(problem: &mut Problem, options: &Options) -> Result<Solution, LsqEr
     let redundancy = problem.redundancy();
     let mut lin: Linearization = linearize(problem, &layout, true)?;
     let initial_vtpv = 2.0 * lin.cost;
+    if !initial_vtpv.is_finite() {
+        return Err(LsqError::NonFiniteCost { iteration: 0 });
+    }
     let mut iterations = Vec::new();
     let mut lambda = options.initial_lambda.max(0.0);
     let total_tangent = layout.nr + layout.elim_blocks.iter().map(|&b| layout.tangent[b]).sum::<usize>();
@@ -356,7 +359,8 @@ pub fn solve(problem: &mut Problem, options: &Options) -> Result<Solution, LsqEr
         }
         let trial = linearize(problem, &layout, false);
         let new_cost = match &trial {
-            Ok(t) if t.cost.is_finite() => t.cost,
+            // vᵀPv = 2·cost must be finite too.
+            Ok(t) if (2.0 * t.cost).is_finite() => t.cost,
             _ => f64::INFINITY,
         };
         // A rise at the level of rounding is no rise: the step is converged.
@@ -402,7 +406,7 @@ pub fn solve(problem: &mut Problem, options: &Options) -> Result<Solution, LsqEr
             }
         }
     }
-    if !lin.cost.is_finite() {
+    if !(2.0 * lin.cost).is_finite() {
         return Err(LsqError::NonFiniteCost { iteration: it });
     }
     let vtpv = 2.0 * lin.cost;

@@ -188,7 +188,8 @@ where
         true
     });
     let total: f64 = pc.iter().sum();
-    (ok && total.is_finite()).then_some(total)
+    // 2·cost (vᵀPv) must stay finite as well.
+    (ok && (2.0 * total).is_finite()).then_some(total)
 }
 
 /// `m −= a bᵀ` column by column on plain slices: with the sizes known at

@@ -118,7 +118,8 @@ where
     })?;
     report.seconds[0] += t.elapsed().as_secs_f64();
     let mut cost_now = lin.cost();
-    if !cost_now.is_finite() {
+    // vᵀPv = 2·cost must be finite too (a cost near f64::MAX is not).
+    if !(2.0 * cost_now).is_finite() {
         return Err(LsqError::NonFiniteCost { iteration: 0 });
     }
     let initial_cost = cost_now;
