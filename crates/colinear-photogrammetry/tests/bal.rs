@@ -319,7 +319,11 @@ fn a_cost_that_overflows_is_an_error_not_a_result() {
     let cams = vec![[0.0, 1.5, 0.0, 0.0, 8.9e40, 0.0, 2.0, -88.9, 61.8]];
     let pts = vec![[0.0, 3.0, -51.6]];
     let obs = vec![(0, 0, 1.5, -2.8), (0, 0, 2.0, 0.0)];
-    for solver in [LinearSolver::DenseSchur, LinearSolver::SparseSchur, LinearSolver::Iterative] {
+    for solver in [
+        LinearSolver::DenseSchur,
+        LinearSolver::SparseSchur,
+        LinearSolver::Iterative,
+    ] {
         match adjust_bal(&cams, &pts, &obs, BehindCamera::Keep, &bal_options(5, solver)) {
             Ok(sol) => {
                 assert!(sol.summary.vtpv.is_finite() && sol.summary.initial_vtpv.is_finite());
