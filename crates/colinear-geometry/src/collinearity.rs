@@ -14,6 +14,7 @@
 //! zero distortion this is the chapter's formula exactly. The derivation of
 //! every Jacobian is in `docs/derivations/collinearity.md`.
 
+use crate::distortion::DistortionCorrection;
 use crate::rotation::{Matrix3, RotationParameterisation, Vector3};
 use crate::{GeometryError, InteriorOrientation};
 use nalgebra::{Matrix2, SMatrix, Vector2};
@@ -83,17 +84,7 @@ fn project_photo_space(io: &InteriorOrientation, p: &Vector3) -> Result<PhotoSpa
         let dk = io.distortion.correction(&xu).d_undistorted_d_params;
         (xu, Matrix2::identity(), -dk)
     } else {
-        let xd = io.distortion.distort(&xu)?;
-        let corr = io.distortion.correction(&xd);
-        // Implicit differentiation of x_d + Δ(x_d; k) = x_u.
-        let inv = corr
-            .d_undistorted_d_distorted
-            .try_inverse()
-            .ok_or(GeometryError::DistortionNotInvertible {
-                x: xu.x,
-                y: xu.y,
-                iterations: 0,
-            })?;
+        let (xd, inv, corr) = distort_with_derivative(io, &xu)?;
         (xd, inv, -(inv * corr.d_undistorted_d_params))
     };
     let mut d_io = SMatrix::<f64, 2, 8>::zeros();
@@ -123,7 +114,18 @@ pub fn photo_from_photo_space(
     if io.distortion.is_zero() {
         return Ok((Vector2::new(io.x0 + xu.x, io.y0 + xu.y), du_dp));
     }
-    let xd = io.distortion.distort(&xu)?;
+    let (xd, inv, _) = distort_with_derivative(io, &xu)?;
+    Ok((Vector2::new(io.x0, io.y0) + xd, inv * du_dp))
+}
+
+/// The distorted reduced coordinates `x_d` of the ideal `x_u`, with
+/// `∂x_d/∂x_u` by implicit differentiation of `x_d + Δ(x_d; k) = x_u`, and
+/// the correction at `x_d` (its parameter derivatives).
+fn distort_with_derivative(
+    io: &InteriorOrientation,
+    xu: &Vector2<f64>,
+) -> Result<(Vector2<f64>, Matrix2<f64>, DistortionCorrection), GeometryError> {
+    let xd = io.distortion.distort(xu)?;
     let corr = io.distortion.correction(&xd);
     let inv = corr
         .d_undistorted_d_distorted
@@ -133,7 +135,7 @@ pub fn photo_from_photo_space(
             y: xu.y,
             iterations: 0,
         })?;
-    Ok((Vector2::new(io.x0, io.y0) + xd, inv * du_dp))
+    Ok((xd, inv, corr))
 }
 
 /// Photo coordinates `(x, y)` of `point_in_object` seen from a photo with

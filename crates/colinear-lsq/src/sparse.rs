@@ -15,9 +15,7 @@ use nalgebra::{DMatrix, DVector};
 /// The symbolic structure of `S` (lower triangle) and its analysis.
 pub(crate) struct SparseStructure {
     keys: Vec<(usize, usize)>,
-    symbolic: SymbolicSparseColMat<usize>,
-    argsort: Argsort<usize>,
-    llt: SymbolicLlt<usize>,
+    pattern: SymbolicPattern,
     /// Per reduced tangent index: (block, component), for error reports.
     params: Vec<(usize, usize)>,
 }
@@ -45,23 +43,40 @@ fn lower_entries(s: &BlockMatrix, layout: &Layout, mut f: impl FnMut(usize, usiz
     }
 }
 
+/// A lower-triangle pattern, its argsort and its symbolic Cholesky.
+pub(crate) type SymbolicPattern = (SymbolicSparseColMat<usize>, Argsort<usize>, SymbolicLlt<usize>);
+
+/// Analyses the lower-triangle pattern `idx` of an n × n matrix once: the
+/// pattern, the order its values come in, and the symbolic Cholesky (AMD).
+pub(crate) fn analyse(n: usize, idx: &[Pair<usize, usize>]) -> Result<SymbolicPattern, LsqError> {
+    let (symbolic, argsort) =
+        SymbolicSparseColMat::try_new_from_indices(n, n, idx).map_err(|e| LsqError::LinearAlgebra {
+            what: format!("sparse pattern: {e:?}"),
+        })?;
+    let llt = SymbolicLlt::try_new(symbolic.as_ref(), Side::Lower).map_err(|e| LsqError::LinearAlgebra {
+        what: format!("symbolic Cholesky: {e:?}"),
+    })?;
+    Ok((symbolic, argsort, llt))
+}
+
+/// The numeric Cholesky of the values `vals` (in the order of the pattern's
+/// indices) on an analysed pattern; `None` when not positive definite.
+pub(crate) fn factor_values(pattern: &SymbolicPattern, vals: &[f64]) -> Result<Option<Llt<usize, f64>>, LsqError> {
+    let (symbolic, argsort, llt) = pattern;
+    let mat = SparseColMat::new_from_argsort(symbolic.clone(), argsort, vals).map_err(|e| LsqError::LinearAlgebra {
+        what: format!("sparse values: {e:?}"),
+    })?;
+    Ok(Llt::try_new_with_symbolic(llt.clone(), mat.as_ref(), Side::Lower).ok())
+}
+
 impl SparseStructure {
     pub fn new(s: &BlockMatrix, layout: &Layout) -> Result<Self, LsqError> {
         let mut idx = Vec::new();
         lower_entries(s, layout, |r, c, _| idx.push(Pair::new(r, c)));
-        let n = layout.nr;
-        let (symbolic, argsort) =
-            SymbolicSparseColMat::try_new_from_indices(n, n, &idx).map_err(|e| LsqError::LinearAlgebra {
-                what: format!("sparse pattern: {e:?}"),
-            })?;
-        let llt = SymbolicLlt::try_new(symbolic.as_ref(), Side::Lower).map_err(|e| LsqError::LinearAlgebra {
-            what: format!("symbolic Cholesky: {e:?}"),
-        })?;
+        let pattern = analyse(layout.nr, &idx)?;
         Ok(SparseStructure {
             keys: s.blocks.keys().copied().collect(),
-            symbolic,
-            argsort,
-            llt,
+            pattern,
             params: layout.reduced_params.clone(),
         })
     }
@@ -73,14 +88,9 @@ impl SparseStructure {
 
     /// Numeric factorisation of `s`.
     pub fn factor(&self, s: &BlockMatrix, layout: &Layout) -> Result<Llt<usize, f64>, LsqError> {
-        let mut vals = Vec::with_capacity(self.argsort_len_hint());
+        let mut vals = Vec::with_capacity(self.pattern.0.compute_nnz());
         lower_entries(s, layout, |_, _, v| vals.push(v));
-        let mat = SparseColMat::new_from_argsort(self.symbolic.clone(), &self.argsort, &vals).map_err(|e| {
-            LsqError::LinearAlgebra {
-                what: format!("sparse values: {e:?}"),
-            }
-        })?;
-        Llt::try_new_with_symbolic(self.llt.clone(), mat.as_ref(), Side::Lower).map_err(|_| {
+        factor_values(&self.pattern, &vals)?.ok_or_else(|| {
             // Name the defect with the dense analysis where that is affordable.
             let directions = if layout.nr <= 4000 {
                 match crate::rank::factor(&s.to_dense(layout), &self.params) {
@@ -92,10 +102,6 @@ impl SparseStructure {
             };
             LsqError::RankDeficient { directions }
         })
-    }
-
-    fn argsort_len_hint(&self) -> usize {
-        self.symbolic.compute_nnz()
     }
 }
 

@@ -138,9 +138,15 @@ pub fn bal_options(max_iterations: usize, solver: LinearSolver) -> Options {
 
 /// Counts the observations whose point lies behind its camera.
 fn behind(cameras: &[[f64; 9]], points: &[[f64; 3]], observations: &[(usize, usize, f64, f64)]) -> Vec<bool> {
+    // Each camera's rotation once, not once per observation.
+    let prepared: Vec<BalCamera> = cameras.iter().map(BalCamera::new).collect();
     observations
         .iter()
-        .map(|&(c, q, _, _)| bal_project(&cameras[c], &Vector3::from(points[q]), None).is_ok_and(|(_, b)| b))
+        .map(|&(c, q, _, _)| {
+            prepared[c]
+                .project(&Vector3::from(points[q]), None)
+                .is_some_and(|(_, b)| b)
+        })
         .collect()
 }
 

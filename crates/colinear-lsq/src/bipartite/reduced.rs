@@ -5,10 +5,9 @@
 //! (the inverted diagonal blocks of S) for the largest.
 
 use super::structure::BipartiteStructure;
-use crate::LsqError;
+use crate::{sparse, LsqError};
 use faer::linalg::solvers::Solve;
-use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
-use faer::sparse::{Argsort, Pair, SparseColMat, SymbolicSparseColMat};
+use faer::sparse::Pair;
 use faer::{Mat, Side};
 use nalgebra::{SMatrix, SVector};
 
@@ -23,7 +22,7 @@ pub(crate) enum Reduced {
 /// Symbolic state kept across iterations.
 pub(crate) struct ReducedSolver {
     kind: Reduced,
-    sparse: Option<(SymbolicSparseColMat<usize>, Argsort<usize>, SymbolicLlt<usize>)>,
+    sparse: Option<sparse::SymbolicPattern>,
     /// Relative residual at which CG stops (Ceres' η).
     pub eta: f64,
     /// CG iteration cap.
@@ -68,15 +67,7 @@ impl ReducedSolver {
             let mut idx = Vec::new();
             let zeros = vec![SMatrix::<f64, C, C>::zeros(); st.num_blocks()];
             lower_entries(st, &zeros, |r, c, _| idx.push(Pair::new(r, c)));
-            let n = st.num_cameras * C;
-            let (symbolic, argsort) =
-                SymbolicSparseColMat::try_new_from_indices(n, n, &idx).map_err(|e| LsqError::LinearAlgebra {
-                    what: format!("sparse pattern: {e:?}"),
-                })?;
-            let llt = SymbolicLlt::try_new(symbolic.as_ref(), Side::Lower).map_err(|e| LsqError::LinearAlgebra {
-                what: format!("symbolic Cholesky: {e:?}"),
-            })?;
-            Some((symbolic, argsort, llt))
+            Some(sparse::analyse(st.num_cameras * C, &idx)?)
         } else {
             None
         };
@@ -106,16 +97,10 @@ impl ReducedSolver {
                 llt.solve_in_place(rhs.as_mut());
             }
             Reduced::Sparse => {
-                let (symbolic, argsort, sym_llt) = self.sparse.as_ref().ok_or_else(not_pd)?;
-                let mut vals = Vec::with_capacity(symbolic.compute_nnz());
+                let pattern = self.sparse.as_ref().ok_or_else(not_pd)?;
+                let mut vals = Vec::with_capacity(pattern.0.compute_nnz());
                 lower_entries(st, s, |_, _, v| vals.push(v));
-                let mat = SparseColMat::new_from_argsort(symbolic.clone(), argsort, &vals).map_err(|e| {
-                    LsqError::LinearAlgebra {
-                        what: format!("sparse values: {e:?}"),
-                    }
-                })?;
-                let llt =
-                    Llt::try_new_with_symbolic(sym_llt.clone(), mat.as_ref(), Side::Lower).map_err(|_| not_pd())?;
+                let llt = sparse::factor_values(pattern, &vals)?.ok_or_else(not_pd)?;
                 llt.solve_in_place(rhs.as_mut());
             }
             Reduced::Iterative => {
