@@ -10,6 +10,10 @@
 //! (the aerial case), else Grunert's P3P on three well-spread points, else
 //! the general approximation methods.
 
+// The lane loops index several arrays by the same lane on purpose: that is
+// the form that vectorises.
+#![allow(clippy::needless_range_loop)]
+
 use super::TaskError;
 use crate::adjust::approximate::{resect_approximately, ApproximationMethod};
 use crate::ExteriorOrientation;
@@ -59,6 +63,30 @@ pub fn resect_exterior(
     xy: &[Vector2<f64>],
     sigma: f64,
 ) -> Result<ExteriorResection, TaskError> {
+    resect_exterior_in(&mut Scratch::default(), io, points, xy, sigma)
+}
+
+/// Resects many photos in parallel; results in input order.
+pub fn resect_exterior_batch(
+    inputs: &[super::ResectionInput<'_>],
+    sigma: f64,
+) -> Vec<Result<ExteriorResection, TaskError>> {
+    inputs
+        .par_iter()
+        .map_init(Scratch::default, |s, i| {
+            resect_exterior_in(s, i.io, i.points, i.xy, sigma)
+        })
+        .collect()
+}
+
+/// [`resect_exterior`] with its work arrays supplied (one per thread in a batch).
+fn resect_exterior_in(
+    scratch: &mut Scratch,
+    io: &InteriorOrientation,
+    points: &[Vector3],
+    xy: &[Vector2<f64>],
+    sigma: f64,
+) -> Result<ExteriorResection, TaskError> {
     let n = points.len();
     if n != xy.len() {
         return Err(TaskError::Input(format!("{n} points but {} photo points", xy.len())));
@@ -73,11 +101,13 @@ pub fn resect_exterior(
     {
         return Err(TaskError::Input(format!("point {i}: coordinates not finite")));
     }
+    scratch.load(points, xy);
+    let mut adjust = |r: &Matrix3, c: &Vector3, method| adjust(scratch, io, points, sigma, r, c, method);
     // Cheap candidates first; each is accepted only if Gauss–Newton from it
     // converges to a solution whose residuals are at the level of sigma.
     let accept = |r: &ExteriorResection| r.sigma0.is_none_or(|s| s < 1e3);
     if let Ok((r, c)) = vertical_photo_similarity(points, xy, io) {
-        if let Ok(res) = adjust(io, points, xy, sigma, &r, &c, ApproximationMethod::VerticalSimilarity) {
+        if let Ok(res) = adjust(&r, &c, ApproximationMethod::VerticalSimilarity) {
             if accept(&res) {
                 return Ok(res);
             }
@@ -86,7 +116,7 @@ pub fn resect_exterior(
     let (i, j, k) = spread_triple(xy);
     let mut first_error = None;
     for (r, c) in p3p(io, &[points[i], points[j], points[k]], &[xy[i], xy[j], xy[k]]) {
-        match adjust(io, points, xy, sigma, &r, &c, ApproximationMethod::P3p) {
+        match adjust(&r, &c, ApproximationMethod::P3p) {
             Ok(res) if accept(&res) => return Ok(res),
             Ok(_) => {}
             Err(e) => {
@@ -99,26 +129,7 @@ pub fn resect_exterior(
             "no method applies",
         )))
     })?;
-    adjust(
-        io,
-        points,
-        xy,
-        sigma,
-        eo.cam_to_object.as_matrix(),
-        &eo.centre_in_object,
-        method,
-    )
-}
-
-/// Resects many photos in parallel; results in input order.
-pub fn resect_exterior_batch(
-    inputs: &[super::ResectionInput<'_>],
-    sigma: f64,
-) -> Vec<Result<ExteriorResection, TaskError>> {
-    inputs
-        .par_iter()
-        .map(|i| resect_exterior(i.io, i.points, i.xy, sigma))
-        .collect()
+    adjust(eo.cam_to_object.as_matrix(), &eo.centre_in_object, method)
 }
 
 /// Three points spanning a large triangle in the photo, in O(n): the one
@@ -139,68 +150,310 @@ fn spread_triple(xy: &[Vector2<f64>]) -> (usize, usize, usize) {
     (i, j, k)
 }
 
-/// The upper triangle of `N = Σ aᵢᵀ aᵢ`: the rotation rows (0..3) in one
-/// pass, the centre rows (3..6) in another.
-fn normal_upper(n: &mut Matrix6, g: &mut Vector6, a: &[SMatrix<f64, 2, 6>], v: &[Vector2<f64>]) {
-    let mut top = [[0.0; 6]; 3];
-    for ai in a {
-        for r in 0..3 {
-            for c in r..6 {
-                top[r][c] += ai[(0, r)] * ai[(0, c)] + ai[(1, r)] * ai[(1, c)];
+/// Points per block of the structure-of-arrays layout. The per-point loops
+/// run over blocks with every quantity in its own `[f64; L]`, which LLVM
+/// turns into packed arithmetic; over `Vector3`s the same loops ran scalar.
+const L: usize = 4;
+type Lanes = [f64; L];
+
+/// `L` control points and their photo coordinates. A short last block is
+/// padded with copies of the first point at weight 0.
+#[derive(Clone, Copy)]
+struct InputBlock {
+    point: [Lanes; 3],
+    xy: [Lanes; 2],
+    weight: Lanes,
+}
+
+/// One linearisation of a block in the camera frame: the rows
+/// `bᵢ = Dᵢ [[pᵢ]×, −I]` (`Dᵢ = ∂(x, y)/∂p`, p the point in the camera frame)
+/// and the residuals computed − measured (both times the weight), and the
+/// depth (z in the camera frame) of each point.
+///
+/// The rows of the unknowns (ω, φ, κ, X0, Y0, Z0) are `aᵢ = bᵢ T` with the
+/// per-iteration `T = diag(Ξ, Rᵀ)` (`Ξ` = [ξ_ω ξ_φ ξ_κ]), so the sums over
+/// the points are taken in this frame (`N = Tᵀ (Σ bᵢᵀbᵢ) T`) and the points
+/// never pay for the transformation.
+#[derive(Clone, Copy)]
+struct RowBlock {
+    b: [[Lanes; 6]; 2],
+    v: [Lanes; 2],
+    depth: Lanes,
+}
+
+const ZERO_ROWS: RowBlock = RowBlock {
+    b: [[[0.0; L]; 6]; 2],
+    v: [[0.0; L]; 2],
+    depth: [-1.0; L],
+};
+
+/// Work arrays of one resection, reused across the photos of a thread.
+#[derive(Default)]
+struct Scratch {
+    input: Vec<InputBlock>,
+    rows: Vec<RowBlock>,
+    leverage: Vec<[Lanes; 2]>,
+}
+
+impl Scratch {
+    fn load(&mut self, points: &[Vector3], xy: &[Vector2<f64>]) {
+        let blocks = points.len().div_ceil(L);
+        self.input.clear();
+        self.input.extend((0..blocks).map(|b| {
+            let mut block = InputBlock {
+                point: [[0.0; L]; 3],
+                xy: [[0.0; L]; 2],
+                weight: [0.0; L],
+            };
+            for l in 0..L {
+                let (i, w) = if b * L + l < points.len() {
+                    (b * L + l, 1.0)
+                } else {
+                    (0, 0.0)
+                };
+                for k in 0..3 {
+                    block.point[k][l] = points[i][k];
+                }
+                block.xy[0][l] = xy[i].x;
+                block.xy[1][l] = xy[i].y;
+                block.weight[l] = w;
             }
-        }
-    }
-    let mut bottom = [[0.0; 6]; 3];
-    let mut gs = [0.0; 6];
-    for (ai, vi) in a.iter().zip(v) {
-        for r in 3..6 {
-            for c in r..6 {
-                bottom[r - 3][c] += ai[(0, r)] * ai[(0, c)] + ai[(1, r)] * ai[(1, c)];
-            }
-        }
-        for (r, gr) in gs.iter_mut().enumerate() {
-            *gr += ai[(0, r)] * vi.x + ai[(1, r)] * vi.y;
-        }
-    }
-    *g = Vector6::from(gs);
-    for r in 0..3 {
-        for c in r..6 {
-            n[(r, c)] = top[r][c];
-        }
-        for c in r + 3..6 {
-            n[(r + 3, c)] = bottom[r][c];
+            block
+        }));
+        // Every lane is written before it is read; only grow.
+        if self.rows.len() < blocks {
+            self.rows.resize(blocks, ZERO_ROWS);
         }
     }
 }
 
-/// Gauss–Newton from (cam_to_object, centre) with the statistics.
-fn adjust(
+/// Rows and residuals of the distortion-free model, the chapter's formulas
+/// written out: x = x0 − c Nx/D, y = y0 − c Ny/D.
+///
+/// `rt` is R(ω, φ, κ)ᵀ (object to camera), p = Rᵀ (X − X0). With
+/// `D = [[ax, 0, az], [0, ax, by]]` the rows of `D [[p]×, −I]` are
+/// `(u × p, −u)` for u = (ax, 0, az) and (0, ax, by).
+/// Returns whether every point lies in front of the photo (finite depth < 0).
+#[inline(always)]
+fn linearize_plain(
+    io: &InteriorOrientation,
+    input: &[InputBlock],
+    rows: &mut [RowBlock],
+    rt: &Matrix3,
+    c: &Vector3,
+) -> bool {
+    let mut in_front = [true; L];
+    let m: [[f64; 3]; 3] = std::array::from_fn(|r| std::array::from_fn(|k| rt[(r, k)]));
+    // One statement per quantity, each a loop over the lanes: the form
+    // LLVM vectorises reliably.
+    for (b, o) in input.iter().zip(rows.iter_mut()) {
+        let mut d = [[0.0; L]; 3];
+        for l in 0..L {
+            d[0][l] = b.point[0][l] - c.x;
+            d[1][l] = b.point[1][l] - c.y;
+            d[2][l] = b.point[2][l] - c.z;
+        }
+        let mut p = [[0.0; L]; 3];
+        for r in 0..3 {
+            for l in 0..L {
+                p[r][l] = m[r][0] * d[0][l] + m[r][1] * d[1][l] + m[r][2] * d[2][l];
+            }
+        }
+        for l in 0..L {
+            let id = 1.0 / p[2][l];
+            let (xu, yu) = (-io.c * p[0][l] * id, -io.c * p[1][l] * id);
+            let w = b.weight[l];
+            let (ax, az, by) = (-io.c * id * w, -xu * id * w, -yu * id * w);
+            // (ax, 0, az) × p and (0, ax, by) × p.
+            o.b[0][0][l] = -az * p[1][l];
+            o.b[0][1][l] = az * p[0][l] - ax * p[2][l];
+            o.b[0][2][l] = ax * p[1][l];
+            o.b[0][3][l] = -ax;
+            o.b[0][4][l] = 0.0;
+            o.b[0][5][l] = -az;
+            o.b[1][0][l] = ax * p[2][l] - by * p[1][l];
+            o.b[1][1][l] = by * p[0][l];
+            o.b[1][2][l] = -ax * p[0][l];
+            o.b[1][3][l] = 0.0;
+            o.b[1][4][l] = -ax;
+            o.b[1][5][l] = -by;
+            o.v[0][l] = w * (io.x0 + xu - b.xy[0][l]);
+            o.v[1][l] = w * (io.y0 + yu - b.xy[1][l]);
+            o.depth[l] = p[2][l];
+            in_front[l] &= (p[2][l] < 0.0) & (p[2][l] > f64::NEG_INFINITY);
+        }
+    }
+    in_front.iter().all(|&f| f)
+}
+
+/// Rows and residuals with lens distortion (its implicit derivative in
+/// [`photo_from_photo_space`]), point by point; the padding keeps zeros.
+fn linearize_distorted(
     io: &InteriorOrientation,
     points: &[Vector3],
-    xy: &[Vector2<f64>],
+    input: &[InputBlock],
+    rows: &mut [RowBlock],
+    rt: &Matrix3,
+    c: &Vector3,
+) -> Result<(), TaskError> {
+    for (i, point) in points.iter().enumerate() {
+        let (o, l) = (&mut rows[i / L], i % L);
+        let p = rt * (point - c);
+        let (q, dq_dp) = photo_from_photo_space(io, &p)
+            .map_err(|_| TaskError::Input(format!("control point {i} lies behind the photo")))?;
+        for row in 0..2 {
+            let u = dq_dp.row(row).transpose();
+            let s = u.cross(&p);
+            for k in 0..3 {
+                o.b[row][k][l] = s[k];
+                o.b[row][3 + k][l] = -u[k];
+            }
+        }
+        let b = &input[i / L];
+        o.v[0][l] = q.x - b.xy[0][l];
+        o.v[1][l] = q.y - b.xy[1][l];
+        o.depth[l] = p.z;
+    }
+    Ok(())
+}
+
+/// Row `R` of the upper triangle of `Σ bᵢᵀ bᵢ` and entry `R` of `Σ bᵢᵀ vᵢ`,
+/// with one packed accumulator per entry (a row at a time keeps them in
+/// registers).
+#[inline(always)]
+fn normal_row<const R: usize>(rows: &[RowBlock], n: &mut Matrix6, g: &mut Vector6) {
+    let mut acc = [[0.0; L]; 7];
+    for o in rows {
+        for c in R..6 {
+            for l in 0..L {
+                acc[c][l] += o.b[0][R][l] * o.b[0][c][l] + o.b[1][R][l] * o.b[1][c][l];
+            }
+        }
+        for l in 0..L {
+            acc[6][l] += o.b[0][R][l] * o.v[0][l] + o.b[1][R][l] * o.v[1][l];
+        }
+    }
+    for c in R..6 {
+        n[(R, c)] = acc[c].iter().sum();
+        n[(c, R)] = n[(R, c)];
+    }
+    g[R] = acc[6].iter().sum();
+}
+
+/// `Σ bᵢᵀ bᵢ` and `Σ bᵢᵀ vᵢ` of the rows in `rows` (camera frame).
+#[inline(always)]
+fn normal_equations(rows: &[RowBlock]) -> (Matrix6, Vector6) {
+    let mut nm = Matrix6::zeros();
+    let mut g = Vector6::zeros();
+    normal_row::<0>(rows, &mut nm, &mut g);
+    normal_row::<1>(rows, &mut nm, &mut g);
+    normal_row::<2>(rows, &mut nm, &mut g);
+    normal_row::<3>(rows, &mut nm, &mut g);
+    normal_row::<4>(rows, &mut nm, &mut g);
+    normal_row::<5>(rows, &mut nm, &mut g);
+    (nm, g)
+}
+
+/// [`linearize_plain`] and [`normal_equations`] as one operation for
+/// [`pulp::Arch::dispatch`], which compiles it for each vector unit
+/// (everything it calls must be inlined into it to inherit that).
+struct PlainStep<'a> {
+    io: &'a InteriorOrientation,
+    input: &'a [InputBlock],
+    rows: &'a mut [RowBlock],
+    rt: &'a Matrix3,
+    c: &'a Vector3,
+}
+
+impl pulp::WithSimd for PlainStep<'_> {
+    type Output = (Matrix6, Vector6, bool);
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _: S) -> Self::Output {
+        let in_front = linearize_plain(self.io, self.input, self.rows, self.rt, self.c);
+        let (nm, g) = normal_equations(self.rows);
+        (nm, g, in_front)
+    }
+}
+
+/// The last step's first-order update of the residuals, v += A δ = B (T δ)
+/// (`delta` = T δ, the camera-frame step),
+/// and the diagonal of A N⁻¹ Aᵀ = B (Σ bᵢᵀbᵢ)⁻¹ Bᵀ per block and row,
+/// ‖L⁻¹ bᵢᵀ‖² with Σ bᵢᵀbᵢ = L Lᵀ (`l_inv` = L⁻¹); dispatched like
+/// [`PlainStep`].
+struct Finish<'a> {
+    rows: &'a mut [RowBlock],
+    delta: &'a Vector6,
+    l_inv: &'a [[f64; 6]; 6],
+    leverage: &'a mut Vec<[Lanes; 2]>,
+}
+
+impl pulp::WithSimd for Finish<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _: S) {
+        self.leverage.clear();
+        for o in self.rows.iter_mut() {
+            for row in 0..2 {
+                for k in 0..6 {
+                    for l in 0..L {
+                        o.v[row][l] += o.b[row][k][l] * self.delta[k];
+                    }
+                }
+            }
+            let mut h = [[0.0; L]; 2];
+            for (row, h) in h.iter_mut().enumerate() {
+                for (k, lk) in self.l_inv.iter().enumerate() {
+                    let mut u = [0.0; L];
+                    for (j, &lkj) in lk.iter().enumerate().take(k + 1) {
+                        for l in 0..L {
+                            u[l] += lkj * o.b[row][j][l];
+                        }
+                    }
+                    for l in 0..L {
+                        h[l] += u[l] * u[l];
+                    }
+                }
+            }
+            self.leverage.push(h);
+        }
+    }
+}
+
+/// Gauss–Newton from (cam_to_object, centre) with the statistics; the
+/// control is in `scratch` (loaded from `points`).
+fn adjust(
+    scratch: &mut Scratch,
+    io: &InteriorOrientation,
+    points: &[Vector3],
     sigma: f64,
     cam_to_object: &Matrix3,
     centre: &Vector3,
     method: ApproximationMethod,
 ) -> Result<ExteriorResection, TaskError> {
     let n = points.len();
+    let Scratch { input, rows, leverage } = scratch;
+    let rows = &mut rows[..input.len()];
     let rot = RotationMatrix::new(*cam_to_object).map_err(|e| TaskError::Input(e.to_string()))?;
     let opk0 = Opk::try_from_matrix(rot.as_matrix()).map_err(|e| TaskError::Input(e.to_string()))?;
     let mut x = Vector6::new(opk0.omega, opk0.phi, opk0.kappa, centre.x, centre.y, centre.z);
     let plain = io.distortion.is_zero();
+    if !plain {
+        rows.fill(ZERO_ROWS);
+    }
     let mean = points.iter().sum::<Vector3>() / n as f64;
     let reach = (centre - mean).norm();
-    let mut a = vec![SMatrix::<f64, 2, 6>::zeros(); n];
-    let mut v = vec![Vector2::zeros(); n];
     let mut iterations = 0;
+    let arch = pulp::Arch::new();
     let not_converged = || TaskError::Input("the resection did not converge (degenerate control?)".into());
-    let (chol, converged) = loop {
+    let singular = || {
+        TaskError::NoApproximation(EstimateError::Degenerate(
+            "normal equations of the resection are singular (collinear control?)",
+        ))
+    };
+    let (chol, t_inv, step, converged) = loop {
         iterations += 1;
         let opk = Opk::new(x[0], x[1], x[2]);
-        let r = opk.matrix();
-        let r_t = r.transpose();
-        // Rᵀ ∂R/∂θₖ is skew for any parameterisation: [ξₖ]×, so
-        // ∂p/∂θₖ = (∂R/∂θₖ)ᵀ d = −ξₖ × p, three cross products per point.
+        let r_t = opk.matrix().transpose();
         // With opk's derivatives (rotation/opk.rs: ∂R/∂ω = [e_x]× R,
         // ∂R/∂φ = [R_x(ω) e_y]× R, ∂R/∂κ = R [e_z]×): ξ_ω = Rᵀ e_x,
         // ξ_φ = Rᵀ (0, cos ω, sin ω), ξ_κ = e_z — no trigonometry beyond R's.
@@ -211,50 +464,44 @@ fn adjust(
             Vector3::z(),
         ];
         let c = Vector3::new(x[3], x[4], x[5]);
-        let mut nm = Matrix6::zeros();
-        let mut g = Vector6::zeros();
-        for i in 0..n {
-            let d = points[i] - c;
-            let p = r_t * d;
-            let (q, ai) = if plain {
-                // The chapter's formulas written out: x = x0 − c Nx/D, y = y0 − c Ny/D.
-                if p.z.is_nan() || p.z >= 0.0 || !p.z.is_finite() {
-                    return Err(TaskError::Input(format!("control point {i} lies behind the photo")));
-                }
-                let id = 1.0 / p.z;
-                let (xu, yu) = (-io.c * p.x * id, -io.c * p.y * id);
-                let (ax, az, by) = (-io.c * id, -xu * id, -yu * id);
-                let mut ai = SMatrix::<f64, 2, 6>::zeros();
-                for k in 0..3 {
-                    let dp = p.cross(&xi[k]);
-                    ai[(0, k)] = ax * dp.x + az * dp.z;
-                    ai[(1, k)] = ax * dp.y + by * dp.z;
-                    ai[(0, 3 + k)] = -(ax * r_t[(0, k)] + az * r_t[(2, k)]);
-                    ai[(1, 3 + k)] = -(ax * r_t[(1, k)] + by * r_t[(2, k)]);
-                }
-                (Vector2::new(io.x0 + xu, io.y0 + yu), ai)
-            } else {
-                let (q, dq_dp) = photo_from_photo_space(io, &p)
-                    .map_err(|_| TaskError::Input(format!("control point {i} lies behind the photo")))?;
-                let dp_dtheta = Matrix3::from_columns(&[p.cross(&xi[0]), p.cross(&xi[1]), p.cross(&xi[2])]);
-                let rot = dq_dp * dp_dtheta;
-                let cen = -(dq_dp * r_t);
-                let ai = SMatrix::<f64, 2, 6>::from_fn(
-                    |row, col| if col < 3 { rot[(row, col)] } else { cen[(row, col - 3)] },
-                );
-                (q, ai)
-            };
-            a[i] = ai;
-            v[i] = q - xy[i];
+        // The packed loops run with the widest vector unit the processor
+        // has (pulp detects it once); the arithmetic is the same in every
+        // variant (no fused multiply-add), so results do not depend on it.
+        let (n_local, g_local, in_front) = if plain {
+            arch.dispatch(PlainStep {
+                io,
+                input,
+                rows,
+                rt: &r_t,
+                c: &c,
+            })
+        } else {
+            linearize_distorted(io, points, input, rows, &r_t, &c)?;
+            let (nm, g) = normal_equations(rows);
+            (nm, g, true)
+        };
+        if !in_front {
+            let behind = (0..n)
+                .find(|&i| !(rows[i / L].depth[i % L] < 0.0 && rows[i / L].depth[i % L].is_finite()))
+                .unwrap_or(0);
+            return Err(TaskError::Input(format!(
+                "control point {behind} lies behind the photo"
+            )));
         }
-        // N = AᵀA and g = Aᵀv from the stored rows, in two passes of few
-        // accumulators each: one fused pass spills most of them to the stack.
-        normal_upper(&mut nm, &mut g, &a, &v);
-        nm.fill_lower_triangle_with_upper_triangle();
-        let chol = nalgebra::Cholesky::new(nm).ok_or(TaskError::NoApproximation(EstimateError::Degenerate(
-            "normal equations of the resection are singular (collinear control?)",
-        )))?;
-        let delta = -chol.solve(&g);
+        // With A = B T, T = diag(Ξ, Rᵀ): N = Tᵀ (Σ bᵢᵀbᵢ) T and g = Tᵀ Σ bᵢᵀvᵢ,
+        // so the step −N⁻¹g is T⁻¹ of the camera-frame step, T⁻¹ = diag(Ξ⁻¹, R).
+        let xi_m = Matrix3::from_columns(&xi);
+        let Some(xi_inv) = xi_m.try_inverse().filter(|_| xi_m.determinant().abs() > 1e-12) else {
+            return Err(TaskError::Input(
+                "φ at ±90°: ω and κ are not separable (use a quaternion rotation)".into(),
+            ));
+        };
+        let chol = nalgebra::Cholesky::new(n_local).ok_or_else(singular)?;
+        let step = -chol.solve(&g_local);
+        let mut t_inv = Matrix6::zeros();
+        t_inv.fixed_view_mut::<3, 3>(0, 0).copy_from(&xi_inv);
+        t_inv.fixed_view_mut::<3, 3>(3, 3).copy_from(&r_t.transpose());
+        let delta = t_inv * step;
         if !delta.iter().all(|d| d.is_finite()) {
             return Err(not_converged());
         }
@@ -265,14 +512,10 @@ fn adjust(
         // step back are exact to 1e-8 — far below anything the data gives.
         let small = (0..3).all(|k| delta[k].abs() <= 1e-8) && (3..6).all(|k| delta[k].abs() <= 1e-8 * (reach + 1.0));
         if small {
-            // v at the solution, to first order in the last (negligible) step.
-            for i in 0..n {
-                v[i] += a[i] * delta;
-            }
-            break (chol, true);
+            break (chol, t_inv, step, true);
         }
         if iterations >= MAX_ITERATIONS {
-            break (chol, false);
+            break (chol, t_inv, step, false);
         }
     };
     if !converged {
@@ -283,27 +526,54 @@ fn adjust(
         centre_in_object: Vector3::new(x[3], x[4], x[5]),
         cam_to_object: RotationMatrix::new(opk.matrix()).map_err(|e| TaskError::Input(e.to_string()))?,
     };
-    // Unweighted N = AᵀA; with P = I/σ²: Qxx = σ² N⁻¹, Qvv = σ² I − A Qxx Aᵀ.
-    let n_inv = chol.inverse();
+    // Unweighted N = AᵀA; with P = I/σ²: Qxx = σ² N⁻¹ and
+    // Qvv = σ² I − A Qxx Aᵀ. In the camera frame (Σ bᵢᵀbᵢ = L Lᵀ):
+    // N⁻¹ = T⁻¹ L⁻ᵀ L⁻¹ T⁻ᵀ and aᵢ N⁻¹ aᵢᵀ = ‖L⁻¹ bᵢᵀ‖².
+    let l_inv = chol
+        .l()
+        .solve_lower_triangular(&Matrix6::identity())
+        .ok_or_else(singular)?;
+    let l_inv_t = l_inv * t_inv.transpose();
+    let n_inv = l_inv_t.transpose() * l_inv_t;
+    let li: [[f64; 6]; 6] = std::array::from_fn(|k| std::array::from_fn(|j| l_inv[(k, j)]));
+    // v at the solution, to first order in the last (negligible) step.
+    arch.dispatch(Finish {
+        rows,
+        delta: &step,
+        l_inv: &li,
+        leverage,
+    });
     let redundancy = 2 * n as i64 - 6;
-    let vtpv: f64 = v.iter().map(|r| r.norm_squared()).sum::<f64>() / (sigma * sigma);
+    let vtpv: f64 = rows
+        .iter()
+        .map(|o| {
+            (0..L)
+                .map(|l| o.v[0][l] * o.v[0][l] + o.v[1][l] * o.v[1][l])
+                .sum::<f64>()
+        })
+        .sum::<f64>()
+        / (sigma * sigma);
     let sigma0 = (redundancy > 0).then(|| (vtpv / redundancy as f64).sqrt());
     let s0sq = sigma0.map_or(1.0, |s| s * s);
     let covariance = n_inv * (s0sq * sigma * sigma);
+    let mut residuals = Vec::with_capacity(n);
     let mut redundancy_numbers = Vec::with_capacity(n);
     let mut w = Vec::with_capacity(n);
-    for i in 0..n {
-        let h = a[i] * n_inv * a[i].transpose();
-        let r = [(1.0 - h[(0, 0)]).max(0.0), (1.0 - h[(1, 1)]).max(0.0)];
-        redundancy_numbers.push(r);
-        let wi = |k: usize| {
-            if r[k] > 1e-10 {
-                v[i][k] / (sigma * r[k].sqrt())
-            } else {
-                0.0
-            }
-        };
-        w.push([wi(0), wi(1)]);
+    for (b, (o, h)) in rows.iter().zip(leverage.iter()).enumerate() {
+        for l in 0..L.min(n - b * L) {
+            let v = Vector2::new(o.v[0][l], o.v[1][l]);
+            let r = [(1.0 - h[0][l]).max(0.0), (1.0 - h[1][l]).max(0.0)];
+            let wi = |k: usize| {
+                if r[k] > 1e-10 {
+                    v[k] / (sigma * r[k].sqrt())
+                } else {
+                    0.0
+                }
+            };
+            residuals.push(v);
+            redundancy_numbers.push(r);
+            w.push([wi(0), wi(1)]);
+        }
     }
     Ok(ExteriorResection {
         eo,
@@ -311,10 +581,83 @@ fn adjust(
         covariance,
         sigma0,
         redundancy,
-        residuals: v,
+        residuals,
         redundancy_numbers,
         w,
         iterations,
         method,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use pulp::WithSimd;
+
+    /// The packed step compiled for the processor's vector unit gives the
+    /// same bits as the same code compiled without one (no fused
+    /// multiply-add, the same order of sums), so results never depend on
+    /// the machine.
+    #[test]
+    fn the_dispatched_step_equals_the_scalar_one_bit_for_bit() {
+        let io = InteriorOrientation::new(152.0, 0.01, -0.02).expect("io");
+        let points: Vec<Vector3> = (0..11)
+            .map(|i| {
+                let t = i as f64;
+                Vector3::new(
+                    97.0 * t.sin() * 7.0,
+                    83.0 * (1.3 * t).cos() * 8.0,
+                    10.0 * (0.7 * t).sin(),
+                )
+            })
+            .collect();
+        let xy: Vec<Vector2<f64>> = (0..11)
+            .map(|i| Vector2::new(i as f64 - 5.0, 3.0 - 0.5 * i as f64))
+            .collect();
+        let r_t = Opk::new(0.02, -0.04, 0.7).matrix().transpose();
+        let c = Vector3::new(12.0, -30.0, 1500.0);
+        let step = |simd: Option<pulp::Scalar>| {
+            let mut s = Scratch::default();
+            s.load(&points, &xy);
+            let Scratch { input, rows, .. } = &mut s;
+            let op = PlainStep {
+                io: &io,
+                input,
+                rows,
+                rt: &r_t,
+                c: &c,
+            };
+            let (n, g, in_front) = match simd {
+                Some(scalar) => op.with_simd(scalar),
+                None => pulp::Arch::new().dispatch(op),
+            };
+            (n, g, in_front, s.rows.iter().map(|o| o.b).collect::<Vec<_>>())
+        };
+        let (n1, g1, f1, b1) = step(None);
+        let (n2, g2, f2, b2) = step(Some(pulp::Scalar));
+        assert!(f1 && f2);
+        assert!(
+            n1.iter().zip(n2.iter()).all(|(a, b)| a.to_bits() == b.to_bits()),
+            "{n1} vs {n2}"
+        );
+        assert!(g1.iter().zip(g2.iter()).all(|(a, b)| a.to_bits() == b.to_bits()));
+        assert!(b1
+            .iter()
+            .flatten()
+            .flatten()
+            .flatten()
+            .zip(b2.iter().flatten().flatten().flatten())
+            .all(|(a, b)| a.to_bits() == b.to_bits()));
+        // And the sums are those of the plain formula, point by point.
+        let n_ref: Matrix6 = (0..11).fold(Matrix6::zeros(), |acc, i| {
+            let o = &s_rows(&b1, i);
+            acc + o.transpose() * o
+        });
+        assert!((n1 - n_ref).abs().max() <= 1e-12 * n_ref.abs().max());
+    }
+
+    /// The two 6-rows of point `i` from the blocks.
+    fn s_rows(b: &[[[Lanes; 6]; 2]], i: usize) -> SMatrix<f64, 2, 6> {
+        SMatrix::<f64, 2, 6>::from_fn(|r, k| b[i / L][r][k][i % L])
+    }
 }
