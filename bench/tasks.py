@@ -31,9 +31,11 @@ C = 152.0
 FLIP = np.diag([1.0, -1.0, -1.0])
 
 
-def timed(fn, repeat):
+def timed(fn, repeat, runs=3):
+    """Best time per call over `runs` runs of `repeat` calls (the best is
+    the least disturbed by the rest of the machine)."""
     best = float("inf")
-    for _ in range(3):
+    for _ in range(runs):
         t = time.perf_counter()
         for _ in range(repeat):
             out = fn()
@@ -60,7 +62,7 @@ def bench_resection(rng):
         pts = np.vstack([p[0] for p in photos])
         xy = np.vstack([p[1] for p in photos])
         ph = np.repeat(np.arange(m), n)
-        t_batch, out = timed(lambda: colinear.resect_many(pts, xy, ph, c=C), 1)
+        t_batch, out = timed(lambda: colinear.resect_many(pts, xy, ph, c=C), 1, runs=7)
         t_batch /= m
         sub = 200
         t_one, ones = timed(lambda: [colinear.resect(p[0], p[1], c=C) for p in photos[:sub]], 1)
@@ -96,12 +98,12 @@ def bench_intersection(rng):
         rcv = FLIP @ r.T
         proj.append(k @ np.column_stack([rcv, -rcv @ cc]))
     img = [np.vstack([q[:, 0], -q[:, 1]]) for q in xy]
-    t_cv, hom = timed(lambda: cv2.triangulatePoints(proj[0], proj[1], img[0], img[1]), 1)
+    t_cv, hom = timed(lambda: cv2.triangulatePoints(proj[0], proj[1], img[0], img[1]), 1, runs=7)
     x_cv = (hom[:3] / hom[3]).T
     obs = np.vstack(xy)
     ph = np.repeat([0, 1], n)
     pt = np.tile(np.arange(n), 2)
-    t_col, out = timed(lambda: colinear.intersect_many(obs, ph, pt, centres, rots, c=C), 1)
+    t_col, out = timed(lambda: colinear.intersect_many(obs, ph, pt, centres, rots, c=C), 1, runs=7)
     e_col = np.sqrt(np.mean(np.sum((out["points"] - x) ** 2, axis=1)))
     e_cv = np.sqrt(np.mean(np.sum((x_cv - x) ** 2, axis=1)))
     print(f"intersection (per point, 2 rays, {n} points)  colinear.intersect_many {t_col / n * 1e6:6.3f} us (least squares + covariance)   "

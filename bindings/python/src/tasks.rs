@@ -406,11 +406,13 @@ fn resect_many<'py>(
     }
     let sorted = ph.windows(2).all(|w| w[0] <= w[1]);
     let gathered: (Vec<Vector3>, Vec<Vector2<f64>>);
+    // order[k]: the caller's row of the k-th point in photo order.
+    let mut order = Vec::new();
     let (xs, qs): (&[Vector3], &[Vector2<f64>]) = if sorted {
         (bytemuck::cast_slice(x), bytemuck::cast_slice(q))
     } else {
         let mut fill = start.clone();
-        let mut order = vec![0usize; ph.len()];
+        order = vec![0usize; ph.len()];
         for (i, &p) in ph.iter().enumerate() {
             order[fill[p as usize]] = i;
             fill[p as usize] += 1;
@@ -441,8 +443,17 @@ fn resect_many<'py>(
     );
     let (mut s0, mut red, mut its): (Vec<f64>, Vec<i64>, Vec<i64>) =
         (Vec::with_capacity(m), Vec::with_capacity(m), Vec::with_capacity(m));
+    // Per observation, in the caller's row order.
+    let rows = ph.len();
+    let (mut res, mut rn, mut ws) = (vec![0.0; 2 * rows], vec![0.0; 2 * rows], vec![0.0; 2 * rows]);
     for (i, r) in results.into_iter().enumerate() {
         let r = r.map_err(|e| indexed_task_error(py, e, i))?;
+        for (k, ((v, q), w)) in r.residuals.iter().zip(&r.redundancy_numbers).zip(&r.w).enumerate() {
+            let row = if sorted { start[i] + k } else { order[start[i] + k] };
+            res[2 * row..2 * row + 2].copy_from_slice(v.as_slice());
+            rn[2 * row..2 * row + 2].copy_from_slice(q);
+            ws[2 * row..2 * row + 2].copy_from_slice(w);
+        }
         cen.extend(r.eo.centre_in_object.iter());
         rot.extend(r.opk.iter().map(|&v| unit.from_rad(v)));
         // [X0, Y0, Z0, ω, φ, κ] as `resect` orders it, angles in the caller's unit.
@@ -473,6 +484,12 @@ fn resect_many<'py>(
     d.set_item("sigma0", Array1::from(s0).into_pyarray(py))?;
     d.set_item("redundancy", Array1::from(red).into_pyarray(py))?;
     d.set_item("iterations", Array1::from(its).into_pyarray(py))?;
+    for (name, v) in [("residuals", res), ("redundancy_numbers", rn), ("w", ws)] {
+        d.set_item(
+            name,
+            Array2::from_shape_vec((rows, 2), v).map_err(shape)?.into_pyarray(py),
+        )?;
+    }
     Ok(d)
 }
 

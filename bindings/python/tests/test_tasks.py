@@ -113,10 +113,19 @@ def test_resect_many_equals_resect_one_by_one(rng):
         np.testing.assert_allclose(out["covariances"][j], one.covariance, rtol=1e-5, atol=1e-14)
         assert out["redundancy"][j] == one.redundancy
         np.testing.assert_allclose(out["sigma0"][j], one.sigma0, rtol=1e-6)
-    # Rows in any order: the same photos.
+        rows = np.flatnonzero(np.array(ph) == j)
+        np.testing.assert_allclose(out["residuals"][rows], one.residuals, atol=1e-8)
+    # Redundancy numbers sum to the redundancy per photo; w = v / (σ √r).
+    for j in range(6):
+        rows = np.flatnonzero(np.array(ph) == j)
+        assert abs(out["redundancy_numbers"][rows].sum() - out["redundancy"][j]) < 1e-8
+        np.testing.assert_allclose(out["w"][rows], out["residuals"][rows] / (0.005 * np.sqrt(out["redundancy_numbers"][rows])), rtol=1e-12)
+    # Rows in any order: the same photos, the per-row results in that order.
     perm = rng.permutation(len(ph))
     shuffled = colinear.resect_many(np.vstack(pts_all)[perm], np.vstack(xy_all)[perm], np.array(ph)[perm], angle_unit="gon", **CAM)
     np.testing.assert_allclose(shuffled["centres"], out["centres"], atol=1e-6)
+    for name in ("residuals", "redundancy_numbers", "w"):
+        np.testing.assert_allclose(shuffled[name], out[name][perm], atol=1e-9)
     with pytest.raises(colinear.InputError) as e:
         colinear.resect_many(np.vstack(pts_all)[:12], np.vstack(xy_all)[:12], [0] * 10 + [1] * 2, **CAM)
     assert e.value.index == 1

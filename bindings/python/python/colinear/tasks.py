@@ -149,7 +149,9 @@ def resect_many(
     (p, 3: omega, phi, kappa in ``angle_unit``), ``covariances`` (p, 6, 6)
     of [X0, Y0, Z0, omega, phi, kappa] as :func:`resect` orders them (angles
     in ``angle_unit``), ``sigma0`` (p,;
-    1.0 where r = 0), ``redundancy`` (p,), ``iterations`` (p,). A photo that
+    1.0 where r = 0), ``redundancy`` (p,), ``iterations`` (p,), and per
+    control row, in the order given: ``residuals`` (m, 2) computed − measured,
+    ``redundancy_numbers`` (m, 2) and Baarda's ``w`` (m, 2). A photo that
     cannot be resected raises with its ``index``.
     """
     pts, _ = rows(points_in_object, 3, "points_in_object")

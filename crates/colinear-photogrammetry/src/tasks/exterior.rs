@@ -234,56 +234,97 @@ impl Scratch {
 /// `D = [[ax, 0, az], [0, ax, by]]` the rows of `D [[p]×, −I]` are
 /// `(u × p, −u)` for u = (ax, 0, az) and (0, ax, by).
 /// Returns whether every point lies in front of the photo (finite depth < 0).
+/// `S` has four f64 lanes (see [`four_lanes`]).
 #[inline(always)]
-fn linearize_plain(
+fn linearize_plain<S: pulp::Simd>(
+    simd: S,
     io: &InteriorOrientation,
     input: &[InputBlock],
     rows: &mut [RowBlock],
     rt: &Matrix3,
     c: &Vector3,
 ) -> bool {
-    let mut in_front = [true; L];
-    let m: [[f64; 3]; 3] = std::array::from_fn(|r| std::array::from_fn(|k| rt[(r, k)]));
-    // One statement per quantity, each a loop over the lanes: the form
-    // LLVM vectorises reliably.
+    let (ld, st) = (load::<S>, store::<S>);
+    let k = |v: f64| simd.splat_f64s(v);
+    let m: [[S::f64s; 3]; 3] = std::array::from_fn(|r| std::array::from_fn(|j| k(rt[(r, j)])));
+    let (cx, cy, cz, mc, zero) = (k(c.x), k(c.y), k(c.z), k(-io.c), k(0.0));
+    let mut in_front = simd.less_than_f64s(k(-1.0), zero);
     for (b, o) in input.iter().zip(rows.iter_mut()) {
-        let mut d = [[0.0; L]; 3];
-        for l in 0..L {
-            d[0][l] = b.point[0][l] - c.x;
-            d[1][l] = b.point[1][l] - c.y;
-            d[2][l] = b.point[2][l] - c.z;
-        }
-        let mut p = [[0.0; L]; 3];
-        for r in 0..3 {
-            for l in 0..L {
-                p[r][l] = m[r][0] * d[0][l] + m[r][1] * d[1][l] + m[r][2] * d[2][l];
-            }
-        }
-        for l in 0..L {
-            let id = 1.0 / p[2][l];
-            let (xu, yu) = (-io.c * p[0][l] * id, -io.c * p[1][l] * id);
-            let w = b.weight[l];
-            let (ax, az, by) = (-io.c * id * w, -xu * id * w, -yu * id * w);
-            // (ax, 0, az) × p and (0, ax, by) × p.
-            o.b[0][0][l] = -az * p[1][l];
-            o.b[0][1][l] = az * p[0][l] - ax * p[2][l];
-            o.b[0][2][l] = ax * p[1][l];
-            o.b[0][3][l] = -ax;
-            o.b[0][4][l] = 0.0;
-            o.b[0][5][l] = -az;
-            o.b[1][0][l] = ax * p[2][l] - by * p[1][l];
-            o.b[1][1][l] = by * p[0][l];
-            o.b[1][2][l] = -ax * p[0][l];
-            o.b[1][3][l] = 0.0;
-            o.b[1][4][l] = -ax;
-            o.b[1][5][l] = -by;
-            o.v[0][l] = w * (io.x0 + xu - b.xy[0][l]);
-            o.v[1][l] = w * (io.y0 + yu - b.xy[1][l]);
-            o.depth[l] = p[2][l];
-            in_front[l] &= (p[2][l] < 0.0) & (p[2][l] > f64::NEG_INFINITY);
-        }
+        let d = [
+            simd.sub_f64s(ld(&b.point[0]), cx),
+            simd.sub_f64s(ld(&b.point[1]), cy),
+            simd.sub_f64s(ld(&b.point[2]), cz),
+        ];
+        let p: [S::f64s; 3] = std::array::from_fn(|r| {
+            simd.mul_add_f64s(
+                m[r][2],
+                d[2],
+                simd.mul_add_f64s(m[r][1], d[1], simd.mul_f64s(m[r][0], d[0])),
+            )
+        });
+        let id = simd.div_f64s(k(1.0), p[2]);
+        let xu = simd.mul_f64s(simd.mul_f64s(mc, p[0]), id);
+        let yu = simd.mul_f64s(simd.mul_f64s(mc, p[1]), id);
+        let w = ld(&b.weight);
+        let ax = simd.mul_f64s(simd.mul_f64s(mc, id), w);
+        let az = simd.neg_f64s(simd.mul_f64s(simd.mul_f64s(xu, id), w));
+        let by = simd.neg_f64s(simd.mul_f64s(simd.mul_f64s(yu, id), w));
+        let (nax, naz, nby) = (simd.neg_f64s(ax), simd.neg_f64s(az), simd.neg_f64s(by));
+        // (ax, 0, az) × p and (0, ax, by) × p, then the translation parts.
+        o.b[0] = [
+            st(simd.mul_f64s(naz, p[1])),
+            st(simd.mul_add_f64s(az, p[0], simd.mul_f64s(nax, p[2]))),
+            st(simd.mul_f64s(ax, p[1])),
+            st(nax),
+            [0.0; L],
+            st(naz),
+        ];
+        o.b[1] = [
+            st(simd.mul_add_f64s(ax, p[2], simd.mul_f64s(nby, p[1]))),
+            st(simd.mul_f64s(by, p[0])),
+            st(simd.mul_f64s(nax, p[0])),
+            [0.0; L],
+            st(nax),
+            st(nby),
+        ];
+        let x0 = simd.sub_f64s(simd.add_f64s(k(io.x0), xu), ld(&b.xy[0]));
+        let y0 = simd.sub_f64s(simd.add_f64s(k(io.y0), yu), ld(&b.xy[1]));
+        o.v = [st(simd.mul_f64s(w, x0)), st(simd.mul_f64s(w, y0))];
+        o.depth = st(p[2]);
+        let ok = simd.and_m64s(
+            simd.less_than_f64s(p[2], zero),
+            simd.greater_than_f64s(p[2], k(f64::NEG_INFINITY)),
+        );
+        in_front = simd.and_m64s(in_front, ok);
     }
-    in_front.iter().all(|&f| f)
+    let flags: [u64; L] = pulp::bytemuck::cast(in_front);
+    flags.iter().all(|&f| f != 0)
+}
+
+/// A block's lanes as one vector of `S` (which has four f64 lanes).
+#[inline(always)]
+fn load<S: pulp::Simd>(a: &Lanes) -> S::f64s {
+    pulp::bytemuck::cast(*a)
+}
+
+/// One vector of `S` as a block's lanes.
+#[inline(always)]
+fn store<S: pulp::Simd>(a: S::f64s) -> Lanes {
+    pulp::bytemuck::cast(a)
+}
+
+/// Runs `kernel` with `simd` when it has four f64 lanes (x86-64 with AVX2),
+/// else with pulp's portable four-lane emulation: the kernels are written
+/// once, for four lanes, and give the same bits on both (fused multiply-adds
+/// in both, the same order of sums).
+macro_rules! four_lanes {
+    ($simd:expr, $kernel:ident ( $($arg:expr),* $(,)? )) => {
+        if S::F64_LANES == L {
+            $kernel($simd, $($arg),*)
+        } else {
+            $kernel(pulp::Scalar256b, $($arg),*)
+        }
+    };
 }
 
 /// Rows and residuals with lens distortion (its implicit derivative in
@@ -318,40 +359,54 @@ fn linearize_distorted(
 }
 
 /// Row `R` of the upper triangle of `Σ bᵢᵀ bᵢ` and entry `R` of `Σ bᵢᵀ vᵢ`,
-/// with one packed accumulator per entry (a row at a time keeps them in
-/// registers).
+/// one accumulator per entry (a row at a time keeps them in registers):
+/// per lane `acc ← fma(x_R, x_c, fma(y_R, y_c, acc))`, then the lanes summed
+/// in order. `S` has four f64 lanes (see [`four_lanes`]).
 #[inline(always)]
-fn normal_row<const R: usize>(rows: &[RowBlock], n: &mut Matrix6, g: &mut Vector6) {
-    let mut acc = [[0.0; L]; 7];
+fn normal_row<S: pulp::Simd, const R: usize>(simd: S, rows: &[RowBlock], n: &mut Matrix6, g: &mut Vector6) {
+    let ld = load::<S>;
+    let mut acc = [simd.splat_f64s(0.0); 7];
     for o in rows {
+        let (xr, yr) = (ld(&o.b[0][R]), ld(&o.b[1][R]));
         for c in R..6 {
-            for l in 0..L {
-                acc[c][l] += o.b[0][R][l] * o.b[0][c][l] + o.b[1][R][l] * o.b[1][c][l];
-            }
+            acc[c] = simd.mul_add_f64s(xr, ld(&o.b[0][c]), simd.mul_add_f64s(yr, ld(&o.b[1][c]), acc[c]));
         }
-        for l in 0..L {
-            acc[6][l] += o.b[0][R][l] * o.v[0][l] + o.b[1][R][l] * o.v[1][l];
-        }
+        acc[6] = simd.mul_add_f64s(xr, ld(&o.v[0]), simd.mul_add_f64s(yr, ld(&o.v[1]), acc[6]));
     }
+    let total = |a: S::f64s| {
+        let a = store::<S>(a);
+        ((a[0] + a[1]) + a[2]) + a[3]
+    };
     for c in R..6 {
-        n[(R, c)] = acc[c].iter().sum();
+        n[(R, c)] = total(acc[c]);
         n[(c, R)] = n[(R, c)];
     }
-    g[R] = acc[6].iter().sum();
+    g[R] = total(acc[6]);
 }
 
 /// `Σ bᵢᵀ bᵢ` and `Σ bᵢᵀ vᵢ` of the rows in `rows` (camera frame).
 #[inline(always)]
-fn normal_equations(rows: &[RowBlock]) -> (Matrix6, Vector6) {
+fn normal_equations<S: pulp::Simd>(simd: S, rows: &[RowBlock]) -> (Matrix6, Vector6) {
     let mut nm = Matrix6::zeros();
     let mut g = Vector6::zeros();
-    normal_row::<0>(rows, &mut nm, &mut g);
-    normal_row::<1>(rows, &mut nm, &mut g);
-    normal_row::<2>(rows, &mut nm, &mut g);
-    normal_row::<3>(rows, &mut nm, &mut g);
-    normal_row::<4>(rows, &mut nm, &mut g);
-    normal_row::<5>(rows, &mut nm, &mut g);
+    normal_row::<S, 0>(simd, rows, &mut nm, &mut g);
+    normal_row::<S, 1>(simd, rows, &mut nm, &mut g);
+    normal_row::<S, 2>(simd, rows, &mut nm, &mut g);
+    normal_row::<S, 3>(simd, rows, &mut nm, &mut g);
+    normal_row::<S, 4>(simd, rows, &mut nm, &mut g);
+    normal_row::<S, 5>(simd, rows, &mut nm, &mut g);
     (nm, g)
+}
+
+/// [`normal_equations`] alone (the distorted model), for [`pulp::Arch::dispatch`].
+struct Normals<'a>(&'a [RowBlock]);
+
+impl pulp::WithSimd for Normals<'_> {
+    type Output = (Matrix6, Vector6);
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, simd: S) -> Self::Output {
+        four_lanes!(simd, normal_equations(self.0))
+    }
 }
 
 /// [`linearize_plain`] and [`normal_equations`] as one operation for
@@ -368,9 +423,9 @@ struct PlainStep<'a> {
 impl pulp::WithSimd for PlainStep<'_> {
     type Output = (Matrix6, Vector6, bool);
     #[inline(always)]
-    fn with_simd<S: pulp::Simd>(self, _: S) -> Self::Output {
-        let in_front = linearize_plain(self.io, self.input, self.rows, self.rt, self.c);
-        let (nm, g) = normal_equations(self.rows);
+    fn with_simd<S: pulp::Simd>(self, simd: S) -> Self::Output {
+        let in_front = four_lanes!(simd, linearize_plain(self.io, self.input, self.rows, self.rt, self.c));
+        let (nm, g) = four_lanes!(simd, normal_equations(self.rows));
         (nm, g, in_front)
     }
 }
@@ -390,32 +445,45 @@ struct Finish<'a> {
 impl pulp::WithSimd for Finish<'_> {
     type Output = ();
     #[inline(always)]
-    fn with_simd<S: pulp::Simd>(self, _: S) {
-        self.leverage.clear();
-        for o in self.rows.iter_mut() {
-            for row in 0..2 {
-                for k in 0..6 {
-                    for l in 0..L {
-                        o.v[row][l] += o.b[row][k][l] * self.delta[k];
-                    }
-                }
+    fn with_simd<S: pulp::Simd>(self, simd: S) {
+        four_lanes!(simd, finish(self.rows, self.delta, self.l_inv, self.leverage));
+    }
+}
+
+/// [`Finish`] for an `S` with four f64 lanes.
+#[inline(always)]
+fn finish<S: pulp::Simd>(
+    simd: S,
+    rows: &mut [RowBlock],
+    delta: &Vector6,
+    l_inv: &[[f64; 6]; 6],
+    leverage: &mut Vec<[Lanes; 2]>,
+) {
+    let (ld, st) = (load::<S>, store::<S>);
+    let k = |v: f64| simd.splat_f64s(v);
+    let dk: [S::f64s; 6] = std::array::from_fn(|j| k(delta[j]));
+    let li: [[S::f64s; 6]; 6] = std::array::from_fn(|r| std::array::from_fn(|j| k(l_inv[r][j])));
+    leverage.clear();
+    for o in rows.iter_mut() {
+        let mut h = [[0.0; L]; 2];
+        for row in 0..2 {
+            let b: [S::f64s; 6] = std::array::from_fn(|j| ld(&o.b[row][j]));
+            let mut v = ld(&o.v[row]);
+            for j in 0..6 {
+                v = simd.mul_add_f64s(b[j], dk[j], v);
             }
-            let mut h = [[0.0; L]; 2];
-            for (row, h) in h.iter_mut().enumerate() {
-                for (k, lk) in self.l_inv.iter().enumerate() {
-                    let mut u = [0.0; L];
-                    for (j, &lkj) in lk.iter().enumerate().take(k + 1) {
-                        for l in 0..L {
-                            u[l] += lkj * o.b[row][j][l];
-                        }
-                    }
-                    for l in 0..L {
-                        h[l] += u[l] * u[l];
-                    }
+            o.v[row] = st(v);
+            let mut hr = k(0.0);
+            for r in 0..6 {
+                let mut u = simd.mul_f64s(li[r][0], b[0]);
+                for j in 1..=r {
+                    u = simd.mul_add_f64s(li[r][j], b[j], u);
                 }
+                hr = simd.mul_add_f64s(u, u, hr);
             }
-            self.leverage.push(h);
+            h[row] = st(hr);
         }
+        leverage.push(h);
     }
 }
 
@@ -477,7 +545,7 @@ fn adjust(
             })
         } else {
             linearize_distorted(io, points, input, rows, &r_t, &c)?;
-            let (nm, g) = normal_equations(rows);
+            let (nm, g) = arch.dispatch(Normals(rows));
             (nm, g, true)
         };
         if !in_front {
