@@ -244,7 +244,7 @@ fn linearize_plain<S: pulp::Simd>(
     rt: &Matrix3,
     c: &Vector3,
 ) -> bool {
-    let (ld, st) = (load::<S>, store::<S>);
+    let (ld, st) = (to_simd::<S>, from_simd::<S>);
     let k = |v: f64| simd.splat_f64s(v);
     let m: [[S::f64s; 3]; 3] = std::array::from_fn(|r| std::array::from_fn(|j| k(rt[(r, j)])));
     let (cx, cy, cz, mc, zero) = (k(c.x), k(c.y), k(c.z), k(-io.c), k(0.0));
@@ -303,13 +303,13 @@ fn linearize_plain<S: pulp::Simd>(
 
 /// A block's lanes as one vector of `S` (which has four f64 lanes).
 #[inline(always)]
-fn load<S: pulp::Simd>(a: &Lanes) -> S::f64s {
+fn to_simd<S: pulp::Simd>(a: &Lanes) -> S::f64s {
     pulp::bytemuck::cast(*a)
 }
 
 /// One vector of `S` as a block's lanes.
 #[inline(always)]
-fn store<S: pulp::Simd>(a: S::f64s) -> Lanes {
+fn from_simd<S: pulp::Simd>(a: S::f64s) -> Lanes {
     pulp::bytemuck::cast(a)
 }
 
@@ -364,7 +364,7 @@ fn linearize_distorted(
 /// in order. `S` has four f64 lanes (see [`four_lanes`]).
 #[inline(always)]
 fn normal_row<S: pulp::Simd, const R: usize>(simd: S, rows: &[RowBlock], n: &mut Matrix6, g: &mut Vector6) {
-    let ld = load::<S>;
+    let ld = to_simd::<S>;
     let mut acc = [simd.splat_f64s(0.0); 7];
     for o in rows {
         let (xr, yr) = (ld(&o.b[0][R]), ld(&o.b[1][R]));
@@ -374,7 +374,7 @@ fn normal_row<S: pulp::Simd, const R: usize>(simd: S, rows: &[RowBlock], n: &mut
         acc[6] = simd.mul_add_f64s(xr, ld(&o.v[0]), simd.mul_add_f64s(yr, ld(&o.v[1]), acc[6]));
     }
     let total = |a: S::f64s| {
-        let a = store::<S>(a);
+        let a = from_simd::<S>(a);
         ((a[0] + a[1]) + a[2]) + a[3]
     };
     for c in R..6 {
@@ -459,7 +459,7 @@ fn finish<S: pulp::Simd>(
     l_inv: &[[f64; 6]; 6],
     leverage: &mut Vec<[Lanes; 2]>,
 ) {
-    let (ld, st) = (load::<S>, store::<S>);
+    let (ld, st) = (to_simd::<S>, from_simd::<S>);
     let k = |v: f64| simd.splat_f64s(v);
     let dk: [S::f64s; 6] = std::array::from_fn(|j| k(delta[j]));
     let li: [[S::f64s; 6]; 6] = std::array::from_fn(|r| std::array::from_fn(|j| k(l_inv[r][j])));
