@@ -25,6 +25,15 @@ fn indexed_task_error(py: Python<'_>, e: TaskError, index: usize) -> PyErr {
     err
 }
 
+/// An `InputError` about the caller's row `row`, with `index` the item
+/// (photo or point) it belongs to.
+fn row_error(py: Python<'_>, message: String, index: i64, row: usize) -> PyErr {
+    let err = input_error(py, message);
+    let _ = err.value(py).setattr("index", index);
+    let _ = err.value(py).setattr("row", row);
+    err
+}
+
 fn task_error(py: Python<'_>, e: TaskError) -> PyErr {
     let class = match &e {
         TaskError::TooFewPoints { .. } | TaskError::Input(_) => "InputError",
@@ -288,6 +297,14 @@ fn intersect_many<'py>(
             "xy, photo_index and point_index must have the same length".into(),
         ));
     }
+    if let Some(i) = q.iter().position(|r| !r.iter().all(|v| v.is_finite())) {
+        return Err(row_error(
+            py,
+            format!("row {i} (point {}): photo coordinates not finite", pt[i]),
+            pt[i],
+            i,
+        ));
+    }
     let c = rows::<3>(py, &centres, "centres")?;
     let k = parse_kind(py, kind)?.len();
     if rotations.shape()[1] != k || rotations.shape()[0] != c.len() {
@@ -403,6 +420,21 @@ fn resect_many<'py>(
     }
     for j in 0..m {
         start[j + 1] += start[j];
+    }
+    // Non-finite input named by the caller's row (the core would name the
+    // point's place within its photo).
+    if let Some(i) = (0..ph.len()).find(|&i| {
+        !x[3 * i..3 * i + 3]
+            .iter()
+            .chain(&q[2 * i..2 * i + 2])
+            .all(|v| v.is_finite())
+    }) {
+        return Err(row_error(
+            py,
+            format!("row {i} (photo {}): coordinates not finite", ph[i]),
+            ph[i],
+            i,
+        ));
     }
     let sorted = ph.windows(2).all(|w| w[0] <= w[1]);
     let gathered: (Vec<Vector3>, Vec<Vector2<f64>>);

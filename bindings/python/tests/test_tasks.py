@@ -51,6 +51,10 @@ def test_intersection_two_and_n_rays(rng):
     assert i3.covariance.shape == (3, 3)
     with pytest.raises(colinear.InputError):
         colinear.intersect(xy[:1], centres[:1], rots[:1], **CAM)
+    bad = xy.copy()
+    bad[1, 1] = np.nan
+    with pytest.raises(colinear.InputError, match="ray 1: photo coordinates not finite"):
+        colinear.intersect(bad, centres, rots, **CAM)
 
 
 def test_monoplot_height_and_terrain():
@@ -90,6 +94,12 @@ def test_intersect_many_equals_one_by_one(rng):
     with pytest.raises(colinear.InputError) as e:
         colinear.intersect_many(xy[:51], ph[:51], pt[:51], centres, rots, **CAM)
     assert e.value.index == 1
+    # A non-finite observation is named by its row and point, not taken for a glancing ray.
+    bad = xy.copy()
+    bad[7, 0] = np.inf
+    with pytest.raises(colinear.InputError, match=f"row 7 \\(point {pt[7]}\\)") as e:
+        colinear.intersect_many(bad, ph, pt, centres, rots, **CAM)
+    assert e.value.index == pt[7] and e.value.row == 7
 
 
 def test_resect_many_equals_resect_one_by_one(rng):
@@ -129,3 +139,9 @@ def test_resect_many_equals_resect_one_by_one(rng):
     with pytest.raises(colinear.InputError) as e:
         colinear.resect_many(np.vstack(pts_all)[:12], np.vstack(xy_all)[:12], [0] * 10 + [1] * 2, **CAM)
     assert e.value.index == 1
+    # A non-finite value is named by the caller's row and its photo.
+    bad = np.vstack(xy_all)
+    bad[15, 1] = np.nan
+    with pytest.raises(colinear.InputError, match="row 15 \\(photo 1\\)") as e:
+        colinear.resect_many(np.vstack(pts_all), bad, ph, **CAM)
+    assert e.value.index == 1 and e.value.row == 15

@@ -215,6 +215,13 @@ fn glancing_rays_are_flagged_and_parallel_rays_refused() {
     let r = rays(&Vector3::new(10.0, 20.0, 0.0), &[a, c], 0.0, 0);
     assert!(matches!(intersect(&r), Err(TaskError::Intersection(_))));
     assert!(matches!(intersect(&r[..1]), Err(TaskError::TooFewPoints { .. })));
+    // A non-finite photo coordinate is bad input, not a parallel ray.
+    let mut bad = rays(&Vector3::new(10.0, 20.0, 0.0), &[a, b], 0.0, 0);
+    bad[1].xy.y = f64::NAN;
+    match intersect(&bad) {
+        Err(TaskError::Input(m)) => assert!(m.contains("ray 1"), "{m}"),
+        other => panic!("{other:?}"),
+    }
 }
 
 #[test]

@@ -156,9 +156,13 @@ fn approximate(rays: &[IntersectionRay]) -> Result<Vector3, TaskError> {
             needed: 2,
         });
     }
-    for r in rays {
+    for (i, r) in rays.iter().enumerate() {
         if !(r.sigma.is_finite() && r.sigma > 0.0) {
             return Err(TaskError::Input(format!("sigma {} must be > 0", r.sigma)));
+        }
+        // Else a NaN would surface as "rays parallel", which it is not.
+        if !r.xy.iter().all(|v| v.is_finite()) {
+            return Err(TaskError::Input(format!("ray {i}: photo coordinates not finite")));
         }
     }
     fn ray(r: &IntersectionRay) -> RayObservation<'_> {
