@@ -411,6 +411,46 @@ fn fixed_size_resection_equals_the_general_adjustment() {
     }
 }
 
+/// Every count of points from the minimum up, so that every filling of the
+/// last block of four (the padding lanes carry weight 0) is exercised:
+/// the same solution, σ0 and redundancy numbers as the general path (to
+/// 1e-7 here: with so few points the redundancy numbers move by 1e-8 within
+/// the last step both paths accept).
+#[test]
+fn fixed_size_resection_is_right_for_every_block_filling() {
+    use colinear_photogrammetry::tasks::resect_exterior;
+    let truth = eo(Opk::new(0.03, -0.02, 0.8), Vector3::new(40.0, -25.0, 1500.0));
+    for n in 3..=9 {
+        let pts = ground(n, 60.0, 40 + n as u64);
+        let xy = observe(&io(), &truth, &pts, 0.005, 50 + n as u64);
+        let fast = resect_exterior(&io(), &pts, &xy, 0.005).unwrap();
+        let general = resect(&io(), &pts, &xy, &ResectionOptions::default()).unwrap();
+        let a = &general.adjustment;
+        assert!(
+            (fast.eo.centre_in_object - general.eo.centre_in_object).norm() < 1e-6,
+            "n {n}: {}",
+            fast.eo.centre_in_object - general.eo.centre_in_object
+        );
+        assert_eq!(fast.redundancy, 2 * n as i64 - 6);
+        assert_eq!(fast.residuals.len(), n);
+        match (fast.sigma0, a.summary.sigma0) {
+            (Some(f), Some(g)) => assert!((f - g).abs() < 1e-6 * g, "n {n}: sigma0 {f} vs {g}"),
+            (None, None) => assert_eq!(n, 3),
+            other => panic!("n {n}: {other:?}"),
+        }
+        let sum: f64 = fast.redundancy_numbers.iter().map(|r| r[0] + r[1]).sum();
+        assert!((sum - fast.redundancy as f64).abs() < 1e-8, "n {n}: Σr {sum}");
+        for (o, r) in a.observations.iter().zip(&fast.redundancy_numbers) {
+            assert!(
+                (o.redundancy[0] - r[0]).abs() < 1e-7 && (o.redundancy[1] - r[1]).abs() < 1e-7,
+                "n {n}: general {:?} vs fast {r:?}; general Σ {}",
+                o.redundancy,
+                a.observations.iter().map(|o| o.redundancy[0] + o.redundancy[1]).sum::<f64>()
+            );
+        }
+    }
+}
+
 #[test]
 fn fixed_size_resection_refuses_what_it_cannot_solve() {
     use colinear_photogrammetry::tasks::resect_exterior;
