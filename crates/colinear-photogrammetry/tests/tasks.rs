@@ -445,7 +445,10 @@ fn fixed_size_resection_is_right_for_every_block_filling() {
                 (o.redundancy[0] - r[0]).abs() < 1e-7 && (o.redundancy[1] - r[1]).abs() < 1e-7,
                 "n {n}: general {:?} vs fast {r:?}; general Σ {}",
                 o.redundancy,
-                a.observations.iter().map(|o| o.redundancy[0] + o.redundancy[1]).sum::<f64>()
+                a.observations
+                    .iter()
+                    .map(|o| o.redundancy[0] + o.redundancy[1])
+                    .sum::<f64>()
             );
         }
     }

@@ -409,6 +409,205 @@ impl pulp::WithSimd for Normals<'_> {
     }
 }
 
+/// Rows and residuals with lens distortion, four points at a time: `x_d`
+/// from `x_d + Δ(x_d) = x_u` by Newton's method started at the measured
+/// point (the image is near it), then `D = (∂x_u/∂x_d)⁻¹ ∂x_u/∂p` and the
+/// rows `(u × p, −u)` as in [`linearize_plain`]. Returns false, having
+/// decided nothing, unless every point is in front of the photo and every
+/// root converged on the lens' monotone branch (the conditions of
+/// [`BrownDistortion::distort`](colinear_geometry::BrownDistortion::distort));
+/// the caller then takes [`linearize_distorted`], which names the point.
+#[inline(always)]
+fn linearize_distorted_lanes<S: pulp::Simd>(
+    simd: S,
+    io: &InteriorOrientation,
+    input: &[InputBlock],
+    rows: &mut [RowBlock],
+    rt: &Matrix3,
+    c: &Vector3,
+) -> bool {
+    use colinear_geometry::distortion::{DISTORT_MAX_ITERATIONS, DISTORT_TOLERANCE};
+    let (ld, st) = (to_simd::<S>, from_simd::<S>);
+    let k = |v: f64| simd.splat_f64s(v);
+    let all = |m: S::m64s| pulp::bytemuck::cast::<S::m64s, [u64; L]>(m).iter().all(|&f| f != 0);
+    let dist = &io.distortion;
+    let m: [[S::f64s; 3]; 3] = std::array::from_fn(|r| std::array::from_fn(|j| k(rt[(r, j)])));
+    let (cx, cy, cz, mc, zero, one, two) = (k(c.x), k(c.y), k(c.z), k(-io.c), k(0.0), k(1.0), k(2.0));
+    let (k1, k2, k3, p1, p2) = (k(dist.k1), k(dist.k2), k(dist.k3), k(dist.p1), k(dist.p2));
+    // Δ(x_d) and ∂x_u/∂x_d (distortion.rs, BrownDistortion::correction).
+    let correction = |x: S::f64s, y: S::f64s| {
+        let (xx, yy, xy) = (simd.mul_f64s(x, x), simd.mul_f64s(y, y), simd.mul_f64s(x, y));
+        let r2 = simd.add_f64s(xx, yy);
+        let radial = simd.mul_f64s(r2, simd.mul_add_f64s(r2, simd.mul_add_f64s(r2, k3, k2), k1));
+        let d_radial = simd.mul_add_f64s(
+            r2,
+            simd.mul_add_f64s(k(3.0), simd.mul_f64s(k3, r2), simd.mul_f64s(two, k2)),
+            k1,
+        );
+        let dx = simd.add_f64s(
+            simd.mul_f64s(x, radial),
+            simd.mul_add_f64s(
+                p1,
+                simd.mul_add_f64s(two, xx, r2),
+                simd.mul_f64s(two, simd.mul_f64s(p2, xy)),
+            ),
+        );
+        let dy = simd.add_f64s(
+            simd.mul_f64s(y, radial),
+            simd.mul_add_f64s(
+                p2,
+                simd.mul_add_f64s(two, yy, r2),
+                simd.mul_f64s(two, simd.mul_f64s(p1, xy)),
+            ),
+        );
+        let base = simd.add_f64s(one, radial);
+        let jxx = simd.add_f64s(
+            simd.mul_add_f64s(simd.mul_f64s(two, xx), d_radial, base),
+            simd.add_f64s(
+                simd.mul_f64s(k(6.0), simd.mul_f64s(p1, x)),
+                simd.mul_f64s(two, simd.mul_f64s(p2, y)),
+            ),
+        );
+        let cross = simd.mul_f64s(simd.mul_f64s(two, xy), d_radial);
+        let jxy = simd.add_f64s(
+            cross,
+            simd.mul_f64s(two, simd.mul_add_f64s(p1, y, simd.mul_f64s(p2, x))),
+        );
+        let jyx = simd.add_f64s(
+            cross,
+            simd.mul_f64s(two, simd.mul_add_f64s(p2, x, simd.mul_f64s(p1, y))),
+        );
+        let jyy = simd.add_f64s(
+            simd.mul_add_f64s(simd.mul_f64s(two, yy), d_radial, base),
+            simd.add_f64s(
+                simd.mul_f64s(k(6.0), simd.mul_f64s(p2, y)),
+                simd.mul_f64s(two, simd.mul_f64s(p1, x)),
+            ),
+        );
+        (dx, dy, [jxx, jxy, jyx, jyy])
+    };
+    for (b, o) in input.iter().zip(rows.iter_mut()) {
+        let d = [
+            simd.sub_f64s(ld(&b.point[0]), cx),
+            simd.sub_f64s(ld(&b.point[1]), cy),
+            simd.sub_f64s(ld(&b.point[2]), cz),
+        ];
+        let p: [S::f64s; 3] = std::array::from_fn(|r| {
+            simd.mul_add_f64s(
+                m[r][2],
+                d[2],
+                simd.mul_add_f64s(m[r][1], d[1], simd.mul_f64s(m[r][0], d[0])),
+            )
+        });
+        let in_front = simd.and_m64s(
+            simd.less_than_f64s(p[2], zero),
+            simd.greater_than_f64s(p[2], k(f64::NEG_INFINITY)),
+        );
+        if !all(in_front) {
+            return false;
+        }
+        let id = simd.div_f64s(one, p[2]);
+        let xu = simd.mul_f64s(simd.mul_f64s(mc, p[0]), id);
+        let yu = simd.mul_f64s(simd.mul_f64s(mc, p[1]), id);
+        // Reduced measured point: the start, and the residual's reference.
+        let (mx, my) = (
+            simd.sub_f64s(ld(&b.xy[0]), k(io.x0)),
+            simd.sub_f64s(ld(&b.xy[1]), k(io.y0)),
+        );
+        let norm_u = simd.sqrt_f64s(simd.mul_add_f64s(xu, xu, simd.mul_f64s(yu, yu)));
+        let tol = simd.mul_f64s(k(DISTORT_TOLERANCE), simd.add_f64s(one, norm_u));
+        let (mut xd, mut yd) = (mx, my);
+        let mut converged = None;
+        for _ in 0..DISTORT_MAX_ITERATIONS {
+            let (dx, dy, j) = correction(xd, yd);
+            let rx = simd.sub_f64s(simd.add_f64s(xd, dx), xu);
+            let ry = simd.sub_f64s(simd.add_f64s(yd, dy), yu);
+            let det = simd.sub_f64s(simd.mul_f64s(j[0], j[3]), simd.mul_f64s(j[1], j[2]));
+            let norm_r = simd.sqrt_f64s(simd.mul_add_f64s(rx, rx, simd.mul_f64s(ry, ry)));
+            if all(simd.less_than_or_equal_f64s(norm_r, tol)) {
+                converged = Some((j, det));
+                break;
+            }
+            let sx = simd.div_f64s(simd.sub_f64s(simd.mul_f64s(j[3], rx), simd.mul_f64s(j[1], ry)), det);
+            let sy = simd.div_f64s(simd.sub_f64s(simd.mul_f64s(j[0], ry), simd.mul_f64s(j[2], rx)), det);
+            xd = simd.sub_f64s(xd, sx);
+            yd = simd.sub_f64s(yd, sy);
+        }
+        let Some((j, det)) = converged else {
+            return false;
+        };
+        // The monotone branch: det > 0 and a correction smaller than the point.
+        let (ex, ey) = (simd.sub_f64s(xd, xu), simd.sub_f64s(yd, yu));
+        let shift = simd.sqrt_f64s(simd.mul_add_f64s(ex, ex, simd.mul_f64s(ey, ey)));
+        if !all(simd.and_m64s(simd.greater_than_f64s(det, zero), simd.less_than_f64s(shift, norm_u))) {
+            return false;
+        }
+        // D = J⁻¹ ∂x_u/∂p, ∂x_u/∂p = [[−c/z, 0, −x_u/z], [0, −c/z, −y_u/z]]; times the weight.
+        let w = ld(&b.weight);
+        let iw = simd.div_f64s(w, det);
+        let (ixx, ixy, iyx, iyy) = (
+            simd.mul_f64s(j[3], iw),
+            simd.neg_f64s(simd.mul_f64s(j[1], iw)),
+            simd.neg_f64s(simd.mul_f64s(j[2], iw)),
+            simd.mul_f64s(j[0], iw),
+        );
+        let a = simd.mul_f64s(mc, id);
+        let (bx, by) = (
+            simd.neg_f64s(simd.mul_f64s(xu, id)),
+            simd.neg_f64s(simd.mul_f64s(yu, id)),
+        );
+        let rows_d = [
+            [
+                simd.mul_f64s(ixx, a),
+                simd.mul_f64s(ixy, a),
+                simd.mul_add_f64s(ixx, bx, simd.mul_f64s(ixy, by)),
+            ],
+            [
+                simd.mul_f64s(iyx, a),
+                simd.mul_f64s(iyy, a),
+                simd.mul_add_f64s(iyx, bx, simd.mul_f64s(iyy, by)),
+            ],
+        ];
+        for (row, u) in rows_d.iter().enumerate() {
+            // (u × p, −u)
+            o.b[row] = [
+                st(simd.sub_f64s(simd.mul_f64s(u[1], p[2]), simd.mul_f64s(u[2], p[1]))),
+                st(simd.sub_f64s(simd.mul_f64s(u[2], p[0]), simd.mul_f64s(u[0], p[2]))),
+                st(simd.sub_f64s(simd.mul_f64s(u[0], p[1]), simd.mul_f64s(u[1], p[0]))),
+                st(simd.neg_f64s(u[0])),
+                st(simd.neg_f64s(u[1])),
+                st(simd.neg_f64s(u[2])),
+            ];
+        }
+        o.v = [
+            st(simd.mul_f64s(w, simd.sub_f64s(xd, mx))),
+            st(simd.mul_f64s(w, simd.sub_f64s(yd, my))),
+        ];
+        o.depth = st(p[2]);
+    }
+    true
+}
+
+/// [`linearize_distorted_lanes`] for [`pulp::Arch::dispatch`].
+struct DistortedStep<'a> {
+    io: &'a InteriorOrientation,
+    input: &'a [InputBlock],
+    rows: &'a mut [RowBlock],
+    rt: &'a Matrix3,
+    c: &'a Vector3,
+}
+
+impl pulp::WithSimd for DistortedStep<'_> {
+    type Output = bool;
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, simd: S) -> bool {
+        four_lanes!(
+            simd,
+            linearize_distorted_lanes(self.io, self.input, self.rows, self.rt, self.c)
+        )
+    }
+}
+
 /// [`linearize_plain`] and [`normal_equations`] as one operation for
 /// [`pulp::Arch::dispatch`], which compiles it for each vector unit
 /// (everything it calls must be inlined into it to inherit that).
@@ -544,7 +743,16 @@ fn adjust(
                 c: &c,
             })
         } else {
-            linearize_distorted(io, points, input, rows, &r_t, &c)?;
+            let done = arch.dispatch(DistortedStep {
+                io,
+                input,
+                rows,
+                rt: &r_t,
+                c: &c,
+            });
+            if !done {
+                linearize_distorted(io, points, input, rows, &r_t, &c)?;
+            }
             let (nm, g) = arch.dispatch(Normals(rows));
             (nm, g, true)
         };
@@ -722,6 +930,121 @@ mod tests {
             acc + o.transpose() * o
         });
         assert!((n1 - n_ref).abs().max() <= 1e-12 * n_ref.abs().max());
+    }
+
+    /// A control point behind the photo is named, with and without lens
+    /// distortion: the four-lane kernels hand such a block to the
+    /// point-by-point path, which names the point.
+    #[test]
+    fn a_point_behind_the_photo_is_named() {
+        use colinear_geometry::BrownDistortion;
+        let r = Opk::new(0.01, -0.02, 0.4).matrix();
+        let c = Vector3::new(5.0, -3.0, 1500.0);
+        let mut points: Vec<Vector3> = (0..9)
+            .map(|i| Vector3::new(100.0 * (i % 3) as f64 - 100.0, 100.0 * (i / 3) as f64 - 100.0, 0.0))
+            .collect();
+        points[6].z = 3000.0;
+        let xy = vec![Vector2::new(1.0, 2.0); 9];
+        for distortion in [
+            BrownDistortion::default(),
+            BrownDistortion {
+                k1: 2e-8,
+                ..Default::default()
+            },
+        ] {
+            let mut io = InteriorOrientation::new(152.0, 0.0, 0.0).expect("io");
+            io.distortion = distortion;
+            let mut s = Scratch::default();
+            s.load(&points, &xy);
+            let e = adjust(&mut s, &io, &points, 0.005, &r, &c, ApproximationMethod::P3p)
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains("control point 6 lies behind"), "{e}");
+        }
+    }
+
+    /// The lens-distortion kernel (Newton from the measured point) against
+    /// the point-by-point path it replaces: the same rows and residuals.
+    #[test]
+    fn the_distortion_kernel_equals_the_point_by_point_path() {
+        use colinear_geometry::BrownDistortion;
+        let mut io = InteriorOrientation::new(152.0, 0.01, -0.02).expect("io");
+        io.distortion = BrownDistortion {
+            k1: 3e-8,
+            k2: -1e-13,
+            k3: 1e-19,
+            p1: 2e-7,
+            p2: -1e-7,
+        };
+        let r_t = Opk::new(0.02, -0.04, 0.7).matrix().transpose();
+        let c = Vector3::new(12.0, -30.0, 1500.0);
+        let points: Vec<Vector3> = (0..11)
+            .map(|i| {
+                let t = i as f64;
+                Vector3::new(700.0 * t.sin(), 650.0 * (1.3 * t).cos(), 10.0 * (0.7 * t).sin())
+            })
+            .collect();
+        // Measured points near (not at) their images, as in an iteration.
+        let xy: Vec<Vector2<f64>> = points
+            .iter()
+            .enumerate()
+            .map(|(i, x)| {
+                let (q, _) = photo_from_photo_space(&io, &(r_t * (x - c))).expect("in front");
+                q + Vector2::new(0.3, -0.2) * (i as f64 / 11.0)
+            })
+            .collect();
+        let mut lanes = Scratch::default();
+        lanes.load(&points, &xy);
+        let mut reference = Scratch::default();
+        reference.load(&points, &xy);
+        reference.rows.fill(ZERO_ROWS);
+        let Scratch { input, rows, .. } = &mut lanes;
+        let step = DistortedStep {
+            io: &io,
+            input,
+            rows,
+            rt: &r_t,
+            c: &c,
+        };
+        assert!(pulp::Arch::new().dispatch(step));
+        {
+            let Scratch { input, rows, .. } = &mut reference;
+            linearize_distorted(&io, &points, input, rows, &r_t, &c).expect("in front");
+        }
+        for i in 0..11 {
+            let (a, b) = (&lanes.rows[i / L], &reference.rows[i / L]);
+            for row in 0..2 {
+                let dv = (a.v[row][i % L] - b.v[row][i % L]).abs();
+                assert!(dv < 1e-10, "point {i}: residual differs by {dv}");
+                for k in 0..6 {
+                    let (x, y) = (a.b[row][k][i % L], b.b[row][k][i % L]);
+                    assert!(
+                        (x - y).abs() <= 1e-9 * y.abs().max(1.0),
+                        "point {i} ({row}, {k}): {x} vs {y}"
+                    );
+                }
+            }
+        }
+        // The same bits on the portable four-lane emulation.
+        let mut emulated = Scratch::default();
+        emulated.load(&points, &xy);
+        let Scratch { input, rows, .. } = &mut emulated;
+        let step = DistortedStep {
+            io: &io,
+            input,
+            rows,
+            rt: &r_t,
+            c: &c,
+        };
+        assert!(pulp::WithSimd::with_simd(step, pulp::Scalar));
+        let bits = |s: &Scratch| -> Vec<u64> {
+            s.rows
+                .iter()
+                .flat_map(|o| o.b.iter().flatten().flatten().chain(o.v.iter().flatten()))
+                .map(|v| v.to_bits())
+                .collect()
+        };
+        assert_eq!(bits(&lanes), bits(&emulated));
     }
 
     /// The two 6-rows of point `i` from the blocks.
