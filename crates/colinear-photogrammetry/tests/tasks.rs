@@ -454,6 +454,59 @@ fn fixed_size_resection_is_right_for_every_block_filling() {
     }
 }
 
+/// Arbitrary control — any scale, wild photo coordinates, repeated and
+/// coplanar points, with and without distortion — gives either an error or
+/// a result whose every number is finite: never a panic, never a NaN.
+#[test]
+fn fixed_size_resection_on_arbitrary_input_errs_or_is_finite() {
+    use colinear_geometry::BrownDistortion;
+    use colinear_photogrammetry::tasks::resect_exterior;
+    let mut rng = Rng::new(2026);
+    let (mut ok, mut err) = (0, 0);
+    for case in 0..600 {
+        let n = 3 + (rng.uniform() * 14.0) as usize;
+        let scale = 10f64.powf(rng.range(-3.0, 7.0));
+        let mut cam = io();
+        if case % 2 == 1 {
+            cam.distortion = BrownDistortion {
+                k1: rng.range(-1e-6, 1e-6),
+                p1: rng.range(-1e-5, 1e-5),
+                ..Default::default()
+            };
+        }
+        let pts: Vec<Vector3> = (0..n)
+            .map(|i| match case % 5 {
+                0 => Vector3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), 0.0) * scale,
+                1 if i > 2 => Vector3::new(1.0, 2.0, 3.0) * scale,
+                _ => Vector3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0)) * scale,
+            })
+            .collect();
+        let xy: Vec<Vector2<f64>> = (0..n)
+            .map(|_| Vector2::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0)) * 10f64.powf(rng.range(-2.0, 3.0)))
+            .collect();
+        match resect_exterior(&cam, &pts, &xy, 0.005) {
+            Ok(r) => {
+                ok += 1;
+                let numbers =
+                    r.eo.centre_in_object
+                        .iter()
+                        .chain(r.opk.iter())
+                        .chain(r.covariance.iter())
+                        .chain(r.sigma0.iter())
+                        .copied()
+                        .chain(r.residuals.iter().flat_map(|v| [v.x, v.y]))
+                        .chain(r.redundancy_numbers.iter().flatten().copied())
+                        .chain(r.w.iter().flatten().copied())
+                        .collect::<Vec<f64>>();
+                assert!(numbers.iter().all(|v| v.is_finite()), "case {case}: {r:?}");
+            }
+            Err(_) => err += 1,
+        }
+    }
+    // Both answers occur (here 248 results, 352 errors).
+    assert!(ok > 0 && err > 0, "{ok} results, {err} errors");
+}
+
 #[test]
 fn fixed_size_resection_refuses_what_it_cannot_solve() {
     use colinear_photogrammetry::tasks::resect_exterior;
