@@ -9,9 +9,13 @@
 //! Approximations: the vertical-photo similarity when it is consistent
 //! (the aerial case), else Grunert's P3P on three well-spread points, else
 //! the general approximation methods.
+//!
+//! Speed: the rows are formed and summed in the camera frame (see
+//! [`RowBlock`]), four points at a time in explicit vector kernels (see
+//! [`four_lanes`]).
 
-// The lane loops index several arrays by the same lane on purpose: that is
-// the form that vectorises.
+// Fixed-size loops index several arrays by the same index on purpose
+// (lanes of a block, entries of the 6×6 system).
 #![allow(clippy::needless_range_loop)]
 
 use super::TaskError;
@@ -150,9 +154,9 @@ fn spread_triple(xy: &[Vector2<f64>]) -> (usize, usize, usize) {
     (i, j, k)
 }
 
-/// Points per block of the structure-of-arrays layout. The per-point loops
-/// run over blocks with every quantity in its own `[f64; L]`, which LLVM
-/// turns into packed arithmetic; over `Vector3`s the same loops ran scalar.
+/// Points per block of the structure-of-arrays layout: every quantity of a
+/// block in its own `[f64; L]`, one vector register of AVX2. The kernels
+/// work on whole blocks (see [`four_lanes`]).
 const L: usize = 4;
 type Lanes = [f64; L];
 
