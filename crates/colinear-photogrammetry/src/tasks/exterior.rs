@@ -231,6 +231,41 @@ impl Scratch {
     }
 }
 
+/// Object to camera frame for the kernels: `p = Rᵀ (X − X0)` of a block,
+/// and which of its points lie in front of the photo (finite depth < 0).
+struct CameraFrame<S: pulp::Simd> {
+    m: [[S::f64s; 3]; 3],
+    c: [S::f64s; 3],
+}
+
+impl<S: pulp::Simd> CameraFrame<S> {
+    #[inline(always)]
+    fn new(simd: S, rt: &Matrix3, c: &Vector3) -> Self {
+        Self {
+            m: std::array::from_fn(|r| std::array::from_fn(|j| simd.splat_f64s(rt[(r, j)]))),
+            c: std::array::from_fn(|j| simd.splat_f64s(c[j])),
+        }
+    }
+
+    #[inline(always)]
+    fn point(&self, simd: S, b: &InputBlock) -> ([S::f64s; 3], S::m64s) {
+        let d: [S::f64s; 3] = std::array::from_fn(|j| simd.sub_f64s(to_simd::<S>(&b.point[j]), self.c[j]));
+        let m = &self.m;
+        let p: [S::f64s; 3] = std::array::from_fn(|r| {
+            simd.mul_add_f64s(
+                m[r][2],
+                d[2],
+                simd.mul_add_f64s(m[r][1], d[1], simd.mul_f64s(m[r][0], d[0])),
+            )
+        });
+        let front = simd.and_m64s(
+            simd.less_than_f64s(p[2], simd.splat_f64s(0.0)),
+            simd.greater_than_f64s(p[2], simd.splat_f64s(f64::NEG_INFINITY)),
+        );
+        (p, front)
+    }
+}
+
 /// Rows and residuals of the distortion-free model, the chapter's formulas
 /// written out: x = x0 − c Nx/D, y = y0 − c Ny/D.
 ///
@@ -250,22 +285,11 @@ fn linearize_plain<S: pulp::Simd>(
 ) -> bool {
     let (ld, st) = (to_simd::<S>, from_simd::<S>);
     let k = |v: f64| simd.splat_f64s(v);
-    let m: [[S::f64s; 3]; 3] = std::array::from_fn(|r| std::array::from_fn(|j| k(rt[(r, j)])));
-    let (cx, cy, cz, mc, zero) = (k(c.x), k(c.y), k(c.z), k(-io.c), k(0.0));
-    let mut in_front = simd.less_than_f64s(k(-1.0), zero);
+    let frame = CameraFrame::new(simd, rt, c);
+    let mc = k(-io.c);
+    let mut in_front = simd.less_than_f64s(k(-1.0), k(0.0));
     for (b, o) in input.iter().zip(rows.iter_mut()) {
-        let d = [
-            simd.sub_f64s(ld(&b.point[0]), cx),
-            simd.sub_f64s(ld(&b.point[1]), cy),
-            simd.sub_f64s(ld(&b.point[2]), cz),
-        ];
-        let p: [S::f64s; 3] = std::array::from_fn(|r| {
-            simd.mul_add_f64s(
-                m[r][2],
-                d[2],
-                simd.mul_add_f64s(m[r][1], d[1], simd.mul_f64s(m[r][0], d[0])),
-            )
-        });
+        let (p, front) = frame.point(simd, b);
         let id = simd.div_f64s(k(1.0), p[2]);
         let xu = simd.mul_f64s(simd.mul_f64s(mc, p[0]), id);
         let yu = simd.mul_f64s(simd.mul_f64s(mc, p[1]), id);
@@ -295,11 +319,7 @@ fn linearize_plain<S: pulp::Simd>(
         let y0 = simd.sub_f64s(simd.add_f64s(k(io.y0), yu), ld(&b.xy[1]));
         o.v = [st(simd.mul_f64s(w, x0)), st(simd.mul_f64s(w, y0))];
         o.depth = st(p[2]);
-        let ok = simd.and_m64s(
-            simd.less_than_f64s(p[2], zero),
-            simd.greater_than_f64s(p[2], k(f64::NEG_INFINITY)),
-        );
-        in_front = simd.and_m64s(in_front, ok);
+        in_front = simd.and_m64s(in_front, front);
     }
     let flags: [u64; L] = pulp::bytemuck::cast(in_front);
     flags.iter().all(|&f| f != 0)
@@ -435,8 +455,8 @@ fn linearize_distorted_lanes<S: pulp::Simd>(
     let k = |v: f64| simd.splat_f64s(v);
     let all = |m: S::m64s| pulp::bytemuck::cast::<S::m64s, [u64; L]>(m).iter().all(|&f| f != 0);
     let dist = &io.distortion;
-    let m: [[S::f64s; 3]; 3] = std::array::from_fn(|r| std::array::from_fn(|j| k(rt[(r, j)])));
-    let (cx, cy, cz, mc, zero, one, two) = (k(c.x), k(c.y), k(c.z), k(-io.c), k(0.0), k(1.0), k(2.0));
+    let frame = CameraFrame::new(simd, rt, c);
+    let (mc, zero, one, two) = (k(-io.c), k(0.0), k(1.0), k(2.0));
     let (k1, k2, k3, p1, p2) = (k(dist.k1), k(dist.k2), k(dist.k3), k(dist.p1), k(dist.p2));
     // Δ(x_d) and ∂x_u/∂x_d (distortion.rs, BrownDistortion::correction).
     let correction = |x: S::f64s, y: S::f64s| {
@@ -491,23 +511,8 @@ fn linearize_distorted_lanes<S: pulp::Simd>(
         (dx, dy, [jxx, jxy, jyx, jyy])
     };
     for (b, o) in input.iter().zip(rows.iter_mut()) {
-        let d = [
-            simd.sub_f64s(ld(&b.point[0]), cx),
-            simd.sub_f64s(ld(&b.point[1]), cy),
-            simd.sub_f64s(ld(&b.point[2]), cz),
-        ];
-        let p: [S::f64s; 3] = std::array::from_fn(|r| {
-            simd.mul_add_f64s(
-                m[r][2],
-                d[2],
-                simd.mul_add_f64s(m[r][1], d[1], simd.mul_f64s(m[r][0], d[0])),
-            )
-        });
-        let in_front = simd.and_m64s(
-            simd.less_than_f64s(p[2], zero),
-            simd.greater_than_f64s(p[2], k(f64::NEG_INFINITY)),
-        );
-        if !all(in_front) {
+        let (p, front) = frame.point(simd, b);
+        if !all(front) {
             return false;
         }
         let id = simd.div_f64s(one, p[2]);
