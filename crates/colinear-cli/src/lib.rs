@@ -5,6 +5,7 @@
 
 mod adjust;
 mod bal;
+mod generate;
 mod project;
 mod summary;
 mod tasks;
@@ -141,6 +142,11 @@ enum Command {
         #[arg(long, value_name = "FILE")]
         covariance: Option<PathBuf>,
     },
+    /// Write a seeded synthetic project (a block of known truth).
+    Generate {
+        #[command(subcommand)]
+        what: GenerateCommand,
+    },
     /// Render the HTML report again from saved results.
     Report {
         /// Results file written by `colinear adjust`.
@@ -209,6 +215,15 @@ enum Command {
         #[arg(long, value_enum, default_value_t = project::OutputFormat::Csv)]
         format: project::OutputFormat,
     },
+}
+
+/// What `colinear generate` writes.
+#[derive(Subcommand)]
+enum GenerateCommand {
+    /// An aerial block: strips of photos at a photo scale with overlap,
+    /// terrain, tie points, control and check points, noisy photo
+    /// coordinates, GNSS-grade or no approximations; a project of tables.
+    Aerial(generate::AerialArgs),
 }
 
 /// Output format of the task commands.
@@ -339,6 +354,9 @@ pub fn run(args: Vec<String>) -> u8 {
             report: if no_report { None } else { Some(report) },
         }),
         Command::Report { results, output } => adjust::report(results, output),
+        Command::Generate {
+            what: GenerateCommand::Aerial(args),
+        } => generate::aerial(args),
         Command::Bal {
             file,
             max_iterations,

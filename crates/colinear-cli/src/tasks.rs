@@ -127,7 +127,7 @@ pub fn run_resect(common: Common, control: &Path, estimate_io: bool) -> Result<(
     let pts: HashMap<String, Vector3> = read_points_csv(control)
         .map_err(Failure::input)?
         .into_iter()
-        .map(|r| (r.id, r.point_in_object))
+        .filter_map(|r| Some((r.id, r.point_in_object?)))
         .collect();
     let obs = read_observations_csv(&common.photo_points).map_err(Failure::input)?;
     let unit = common.angle_unit;

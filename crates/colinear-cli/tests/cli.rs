@@ -551,3 +551,37 @@ fn bal_with_a_bad_camera_index_exits_2_naming_the_line() {
     assert!(err.contains("bad.txt") && err.contains(":2"), "{err}");
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+#[test]
+fn generate_writes_a_project_of_tables_that_checks() {
+    let d = tmpdir("generate");
+    let out = colinear()
+        .args([
+            "generate", "aerial", "--strips", "2", "--photos", "5", "--seed", "4", "-o",
+        ])
+        .arg(&d)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    for f in [
+        "block.toml",
+        "block.photos.csv",
+        "block.points.csv",
+        "block.observations.csv",
+        "block.truth.csv",
+    ] {
+        assert!(d.join(f).exists(), "{f}");
+    }
+    let out = colinear().arg("check").arg(d.join("block.toml")).output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success() && text.contains("controllable"), "{text}");
+    // Bad arguments: exit 2 with the reason.
+    let out = colinear()
+        .args(["generate", "aerial", "--forward-overlap", "1.2", "-o"])
+        .arg(&d)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--forward-overlap"));
+    std::fs::remove_dir_all(&d).unwrap();
+}

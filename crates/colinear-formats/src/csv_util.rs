@@ -1,30 +1,228 @@
-//! What every CSV reader shares: trimmed, `#`-commented, flexible rows,
-//! and a header lower-cased for case-insensitive column names.
+//! What every CSV reader shares: a header of known column names (any case,
+//! any order; an unknown name is an error, as an unknown TOML field is),
+//! `#` comment lines, trimmed fields, and rows whose field count must equal
+//! the header's — a decimal-comma file (`102,P1,-99,5,-94,3`) is refused, not
+//! read as other numbers. Rows are streamed through one reused record.
 
 use crate::{FormatError, Location};
 use std::path::Path;
 
-/// A reader over `text` and its lower-cased header names.
-pub(crate) fn csv_with_header<'a>(
-    text: &'a str,
-    path: &Path,
-) -> Result<(csv::Reader<&'a [u8]>, Vec<String>), FormatError> {
-    let mut reader = csv::ReaderBuilder::new()
-        .trim(csv::Trim::All)
-        .comment(Some(b'#'))
-        .flexible(true)
-        .from_reader(text.as_bytes());
-    let headers = reader
-        .headers()
-        .map_err(|e| FormatError::Syntax {
-            at: Location {
-                path: path.to_path_buf(),
-                line: Some(1),
-            },
-            message: e.to_string(),
-        })?
-        .iter()
-        .map(|h| h.to_ascii_lowercase())
-        .collect();
-    Ok((reader, headers))
+/// Parses a decimal number, refusing NaN and infinities.
+pub(crate) fn parse_finite(s: &str) -> Option<f64> {
+    s.trim().parse::<f64>().ok().filter(|v| v.is_finite())
+}
+
+/// A CSV table being read: its header and the reader positioned after it.
+pub(crate) struct Table<'a> {
+    path: &'a Path,
+    headers: Vec<String>,
+    reader: csv::Reader<&'a [u8]>,
+    record: csv::StringRecord,
+}
+
+/// The current row of a [`Table`].
+pub(crate) struct Row<'t> {
+    /// 1-based line in the file.
+    pub line: usize,
+    record: &'t csv::StringRecord,
+    path: &'t Path,
+}
+
+impl<'a> Table<'a> {
+    /// Reads the header of `text`; every column must be one of `known`
+    /// (lower case) and each of `required` must be present.
+    pub fn open(text: &'a str, path: &'a Path, known: &[&str], required: &[&str]) -> Result<Self, FormatError> {
+        let mut reader = csv::ReaderBuilder::new()
+            .trim(csv::Trim::All)
+            .comment(Some(b'#'))
+            .flexible(true)
+            .from_reader(text.as_bytes());
+        let headers: Vec<String> = reader
+            .headers()
+            .map_err(|e| FormatError::Syntax {
+                at: Location {
+                    path: path.to_path_buf(),
+                    line: Some(1),
+                },
+                message: e.to_string(),
+            })?
+            .iter()
+            .map(|h| h.to_ascii_lowercase())
+            .collect();
+        // The header is the first line that is not a comment.
+        let header_line = 1 + text.lines().take_while(|l| l.trim_start().starts_with('#')).count();
+        let at = Location {
+            path: path.to_path_buf(),
+            line: Some(header_line),
+        };
+        if let Some(missing) = required.iter().find(|r| !headers.iter().any(|h| h == *r)) {
+            return Err(FormatError::Syntax {
+                at,
+                message: format!(
+                    "header must name the columns {} (column {missing} missing; found {})",
+                    required.join(", "),
+                    headers.join(", ")
+                ),
+            });
+        }
+        if let Some(unknown) = headers.iter().find(|h| !known.contains(&h.as_str())) {
+            return Err(FormatError::Syntax {
+                at,
+                message: format!("unknown column {unknown:?} (known: {})", known.join(", ")),
+            });
+        }
+        if let Some((i, h)) = headers.iter().enumerate().find(|(i, h)| headers[..*i].contains(h)) {
+            return Err(FormatError::Syntax {
+                at,
+                message: format!("column {h:?} appears twice (column {})", i + 1),
+            });
+        }
+        Ok(Table {
+            path,
+            headers,
+            reader,
+            record: csv::StringRecord::new(),
+        })
+    }
+
+    /// The position of a column (lower-case name), if the header has it.
+    pub fn col(&self, name: &str) -> Option<usize> {
+        self.headers.iter().position(|h| h == name)
+    }
+
+    /// The next row, `None` at the end; a row with another number of fields
+    /// than the header is an error naming its line.
+    pub fn next_row(&mut self) -> Result<Option<Row<'_>>, FormatError> {
+        let more = self
+            .reader
+            .read_record(&mut self.record)
+            .map_err(|e| FormatError::Syntax {
+                at: Location {
+                    path: self.path.to_path_buf(),
+                    line: e.position().map(|p| p.line() as usize),
+                },
+                message: e.to_string(),
+            })?;
+        if !more {
+            return Ok(None);
+        }
+        let line = self.record.position().map(|p| p.line() as usize).unwrap_or(0);
+        let (got, want) = (self.record.len(), self.headers.len());
+        if got != want {
+            let hint = if got > want { " (decimal comma?)" } else { "" };
+            return Err(FormatError::Syntax {
+                at: Location {
+                    path: self.path.to_path_buf(),
+                    line: Some(line),
+                },
+                message: format!("line {line} has {got} fields, the header {want}{hint}"),
+            });
+        }
+        Ok(Some(Row {
+            line,
+            record: &self.record,
+            path: self.path,
+        }))
+    }
+}
+
+impl Row<'_> {
+    /// Where the row is.
+    pub fn at(&self) -> Location {
+        Location {
+            path: self.path.to_path_buf(),
+            line: Some(self.line),
+        }
+    }
+
+    /// The trimmed text of column `c`, `None` when the column is absent or
+    /// the field empty.
+    pub fn text(&self, c: Option<usize>) -> Option<&str> {
+        c.and_then(|c| self.record.get(c)).filter(|s| !s.is_empty())
+    }
+
+    /// A required text field.
+    pub fn required(&self, c: Option<usize>, name: &str) -> Result<&str, FormatError> {
+        self.text(c).ok_or_else(|| FormatError::Syntax {
+            at: self.at(),
+            message: format!("missing column {name}"),
+        })
+    }
+
+    /// An optional finite number: `Ok(None)` when the field is empty,
+    /// an error naming the entry when it is not a finite number.
+    pub fn number(
+        &self,
+        c: Option<usize>,
+        entry: &'static str,
+        id: &str,
+        name: &str,
+    ) -> Result<Option<f64>, FormatError> {
+        match self.text(c) {
+            None => Ok(None),
+            Some(raw) => parse_finite(raw).map(Some).ok_or_else(|| FormatError::InvalidValue {
+                at: self.at(),
+                entry,
+                id: id.to_string(),
+                field: name.to_string(),
+                problem: format!("{raw:?} is not a finite number"),
+            }),
+        }
+    }
+
+    /// A required finite number.
+    pub fn required_number(
+        &self,
+        c: Option<usize>,
+        entry: &'static str,
+        id: &str,
+        name: &str,
+    ) -> Result<f64, FormatError> {
+        self.number(c, entry, id, name)?.ok_or_else(|| FormatError::Syntax {
+            at: self.at(),
+            message: format!("{entry} {id}: missing column {name}"),
+        })
+    }
+
+    /// An error about one field of this row's entry.
+    pub fn invalid(&self, entry: &'static str, id: &str, field: &str, problem: impl Into<String>) -> FormatError {
+        FormatError::InvalidValue {
+            at: self.at(),
+            entry,
+            id: id.to_string(),
+            field: field.to_string(),
+            problem: problem.into(),
+        }
+    }
+
+    /// Numbers of several columns that must be given all or none:
+    /// `Ok(None)` when every one is empty.
+    pub fn all_or_none<const N: usize>(
+        &self,
+        cols: [Option<usize>; N],
+        names: [&str; N],
+        entry: &'static str,
+        id: &str,
+    ) -> Result<Option<[f64; N]>, FormatError> {
+        let given = cols.iter().filter(|c| self.text(**c).is_some()).count();
+        if given == 0 {
+            return Ok(None);
+        }
+        if given != N {
+            return Err(self.invalid(entry, id, &names.join(", "), "must be given all or none"));
+        }
+        let mut v = [0.0; N];
+        for k in 0..N {
+            v[k] = self.required_number(cols[k], entry, id, names[k])?;
+        }
+        Ok(Some(v))
+    }
+}
+
+/// Reads a whole file as text, the error naming it.
+pub(crate) fn read_text(path: &Path) -> Result<String, FormatError> {
+    std::fs::read_to_string(path).map_err(|source| FormatError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
 }

@@ -15,9 +15,11 @@ pub mod error;
 pub mod esri_grid;
 pub mod observations_csv;
 pub mod orientations_csv;
+pub mod photos_csv;
 pub mod points_csv;
 pub mod project;
 pub mod project_json;
+pub mod project_tables;
 pub mod project_writer;
 pub mod results;
 

@@ -1,12 +1,13 @@
-//! CSV list of image observations: a header naming `photo`, `point`, `x`,
-//! `y` and optionally `sigma` or `sxx, sxy, syy` (a 2×2 covariance; any case, any order, extra columns ignored),
-//! then one measured photo point a line (photo units, y up).
+//! CSV table of image observations: `photo,point,x,y[,sigma]` or
+//! `photo,point,x,y,sxx,sxy,syy` (a 2×2 covariance; any case, any order),
+//! one measured photo point a line (photo units, y up).
 
-use crate::{FormatError, Location};
+use crate::csv_util::{parse_finite, read_text, Table};
+use crate::FormatError;
 use colinear_geometry::Vector2;
 use std::path::Path;
 
-/// One row of an observation list.
+/// One row of an observation table.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ObservationRow {
     /// 1-based line in the file.
@@ -23,90 +24,74 @@ pub struct ObservationRow {
     pub cov: Option<[f64; 3]>,
 }
 
-/// Reads an observation list; every bad row is an error with its line.
+/// The columns an observation table may have.
+const COLUMNS: [&str; 8] = ["photo", "point", "x", "y", "sigma", "sxx", "sxy", "syy"];
+
+/// Reads an observation table; every bad row is an error with its line.
 pub fn read_observations_csv(path: &Path) -> Result<Vec<ObservationRow>, FormatError> {
-    let text = std::fs::read_to_string(path).map_err(|source| FormatError::Io {
-        path: path.to_path_buf(),
-        source,
+    let mut rows = Vec::new();
+    for_each_observation(&read_text(path)?, path, |r| {
+        rows.push(r);
+        Ok(())
     })?;
-    parse_observations_csv(&text, path)
+    Ok(rows)
 }
 
-/// Parses the text of an observation list (`path` names it in errors).
+/// Parses the text of an observation table (`path` names it in errors).
 pub fn parse_observations_csv(text: &str, path: &Path) -> Result<Vec<ObservationRow>, FormatError> {
-    let at = |line: Option<usize>| Location {
-        path: path.to_path_buf(),
-        line,
-    };
-    let (mut reader, headers) = crate::csv_util::csv_with_header(text, path)?;
-    let col = |name: &str| headers.iter().position(|h| h == name);
-    let (Some(cp), Some(cq), Some(cx), Some(cy)) = (col("photo"), col("point"), col("x"), col("y")) else {
-        return Err(FormatError::Syntax {
-            at: at(Some(1)),
-            message: format!("header must name the columns photo, point, x, y (found {headers:?})"),
-        });
-    };
-    let cs = col("sigma");
     let mut rows = Vec::new();
-    for record in reader.records() {
-        let record = record.map_err(|e| FormatError::Syntax {
-            at: at(e.position().map(|p| p.line() as usize)),
-            message: e.to_string(),
-        })?;
-        let line = record.position().map(|p| p.line() as usize).unwrap_or(0);
-        let get = |c: usize, name: &str| {
-            record
-                .get(c)
-                .filter(|s| !s.is_empty())
-                .ok_or_else(|| FormatError::Syntax {
-                    at: at(Some(line)),
-                    message: format!("missing column {name}"),
-                })
+    for_each_observation(text, path, |r| {
+        rows.push(r);
+        Ok(())
+    })?;
+    Ok(rows)
+}
+
+/// Streams the rows of an observation table into `f` (no list of rows is
+/// held: a million observations go straight into the image block).
+pub fn for_each_observation(
+    text: &str,
+    path: &Path,
+    mut f: impl FnMut(ObservationRow) -> Result<(), FormatError>,
+) -> Result<(), FormatError> {
+    let mut table = Table::open(text, path, &COLUMNS, &["photo", "point", "x", "y"])?;
+    let [cp, cq, cx, cy, cs, cxx, cxy, cyy] = COLUMNS.map(|c| table.col(c));
+    while let Some(row) = table.next_row()? {
+        let photo = row.required(cp, "photo")?;
+        let point = row.required(cq, "point")?;
+        // The entry's id is formatted only for an error (a million rows).
+        let id = || format!("{photo}/{point}");
+        let fast = |c: Option<usize>| row.text(c).and_then(parse_finite);
+        let xy = match (fast(cx), fast(cy)) {
+            (Some(x), Some(y)) => Vector2::new(x, y),
+            _ => Vector2::new(
+                row.required_number(cx, "observation", &id(), "x")?,
+                row.required_number(cy, "observation", &id(), "y")?,
+            ),
         };
-        let photo = get(cp, "photo")?.to_string();
-        let point = get(cq, "point")?.to_string();
-        let id = format!("{photo}/{point}");
-        let num = |c: usize, name: &str| -> Result<f64, FormatError> {
-            let raw = get(c, name)?;
-            crate::project::parse_finite(raw).ok_or_else(|| FormatError::InvalidValue {
-                at: at(Some(line)),
-                entry: "observation",
-                id: id.clone(),
-                field: name.into(),
-                problem: format!("{raw:?} is not a finite number"),
-            })
-        };
-        let xy = Vector2::new(num(cx, "x")?, num(cy, "y")?);
-        let sigma = match cs.and_then(|c| record.get(c)).filter(|s| !s.is_empty()) {
+        let sigma = match row.text(cs) {
             None => None,
-            Some(_) => {
-                let s = num(cs.unwrap_or(0), "sigma")?;
-                if s <= 0.0 {
-                    return Err(FormatError::InvalidValue {
-                        at: at(Some(line)),
-                        entry: "observation",
-                        id,
-                        field: "sigma".into(),
-                        problem: format!("{s} must be > 0"),
-                    });
-                }
-                Some(s)
-            }
+            Some(_) => Some(row.required_number(cs, "observation", &id(), "sigma")?),
         };
-        let cov = match (col("sxx"), col("sxy"), col("syy")) {
-            (Some(a), Some(b), Some(c)) if record.get(a).is_some_and(|v| !v.is_empty()) => {
-                Some([num(a, "sxx")?, num(b, "sxy")?, num(c, "syy")?])
+        if let Some(s) = sigma {
+            if s <= 0.0 {
+                return Err(row.invalid("observation", &id(), "sigma", format!("{s} must be > 0")));
             }
-            _ => None,
+        }
+        let cov = if cxx.is_some() || cxy.is_some() || cyy.is_some() {
+            row.all_or_none([cxx, cxy, cyy], ["sxx", "sxy", "syy"], "observation", &id())?
+        } else {
+            None
         };
-        rows.push(ObservationRow {
-            line,
-            photo,
-            point,
+        let r = ObservationRow {
+            line: row.line,
+            photo: photo.to_string(),
+            point: point.to_string(),
             xy,
             sigma,
             cov,
-        });
+        };
+        f(r)?;
     }
-    Ok(rows)
+    Ok(())
 }

@@ -1,79 +1,75 @@
-//! CSV list of object points: a header `id,X,Y,Z` (case-insensitive, any
-//! extra columns ignored), then one point a line. Ids may be any text.
+//! CSV table of object points: `id,X,Y,Z[,role][,sX,sY,sZ]` (any case, any
+//! order), one point a line. `role` is `control` (the default when the
+//! column or the field is empty), `check` or `tie`; `sX, sY, sZ` make a
+//! control point weighted (object units, all three or none); a tie point
+//! may leave X, Y, Z empty (it is intersected) or give them as
+//! approximations. The same rules as `[[point]]` in the project file.
 
-use crate::{FormatError, Location};
+use crate::csv_util::{read_text, Table};
+use crate::FormatError;
 use colinear_geometry::Vector3;
+use colinear_photogrammetry::PointRole;
 use std::path::Path;
 
-/// One row of a point list.
+/// One row of a point table.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PointRow {
     /// 1-based line in the file.
     pub line: usize,
     /// The point's id.
     pub id: String,
-    /// Object coordinates.
-    pub point_in_object: Vector3,
+    /// Object coordinates (None: a tie point without approximation).
+    pub point_in_object: Option<Vector3>,
+    /// Its role.
+    pub role: PointRole,
+    /// Per-axis sigmas of a weighted control point.
+    pub sigma: Option<Vector3>,
 }
 
-/// Reads a point list; every bad row is an error with its line.
+/// The columns a point table may have.
+const COLUMNS: [&str; 8] = ["id", "x", "y", "z", "role", "sx", "sy", "sz"];
+
+/// Reads a point table; every bad row is an error with its line and id.
 pub fn read_points_csv(path: &Path) -> Result<Vec<PointRow>, FormatError> {
-    let text = std::fs::read_to_string(path).map_err(|source| FormatError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    parse_points_csv(&text, path)
+    parse_points_csv(&read_text(path)?, path)
 }
 
-/// Parses the text of a point list (`path` only names it in errors).
+/// Parses the text of a point table (`path` only names it in errors).
 pub fn parse_points_csv(text: &str, path: &Path) -> Result<Vec<PointRow>, FormatError> {
-    let at = |line: Option<usize>| Location {
-        path: path.to_path_buf(),
-        line,
-    };
-    let (mut reader, headers) = crate::csv_util::csv_with_header(text, path)?;
-    let col = |name: &str| headers.iter().position(|h| h == name);
-    let (Some(ci), Some(cx), Some(cy), Some(cz)) = (col("id"), col("x"), col("y"), col("z")) else {
-        return Err(FormatError::Syntax {
-            at: at(Some(1)),
-            message: format!("header must name the columns id, X, Y, Z (found {headers:?})"),
-        });
-    };
+    let mut table = Table::open(text, path, &COLUMNS, &["id", "x", "y", "z"])?;
+    let [ci, cx, cy, cz, cr, csx, csy, csz] = COLUMNS.map(|c| table.col(c));
     let mut rows = Vec::new();
-    for record in reader.records() {
-        let record = record.map_err(|e| {
-            let line = e.position().map(|p| p.line() as usize);
-            FormatError::Syntax {
-                at: at(line),
-                message: e.to_string(),
+    while let Some(row) = table.next_row()? {
+        let id = row.required(ci, "id")?.to_string();
+        let role = match row.text(cr) {
+            None | Some("control") => PointRole::Control,
+            Some("check") => PointRole::Check,
+            Some("tie") => PointRole::Tie,
+            Some(other) => {
+                return Err(row.invalid("point", &id, "role", format!("{other:?} is not control, check or tie")))
             }
-        })?;
-        let line = record.position().map(|p| p.line() as usize).unwrap_or(0);
-        let id = record.get(ci).unwrap_or("").to_string();
-        if id.is_empty() {
-            return Err(FormatError::Syntax {
-                at: at(Some(line)),
-                message: "empty point id".into(),
-            });
+        };
+        let point_in_object = row
+            .all_or_none([cx, cy, cz], ["X", "Y", "Z"], "point", &id)?
+            .map(Vector3::from);
+        if point_in_object.is_none() && role != PointRole::Tie {
+            return Err(row.invalid("point", &id, "X, Y, Z", "are required for control and check points"));
         }
-        let mut xyz = [0.0; 3];
-        for (k, (&c, name)) in [cx, cy, cz].iter().zip(["X", "Y", "Z"]).enumerate() {
-            let raw = record.get(c).ok_or_else(|| FormatError::Syntax {
-                at: at(Some(line)),
-                message: format!("point {id}: missing column {name}"),
-            })?;
-            xyz[k] = crate::project::parse_finite(raw).ok_or_else(|| FormatError::InvalidValue {
-                at: at(Some(line)),
-                entry: "point",
-                id: id.clone(),
-                field: name.into(),
-                problem: format!("{raw:?} is not a finite number"),
-            })?;
+        let sigma = row.all_or_none([csx, csy, csz], ["sX", "sY", "sZ"], "point", &id)?;
+        if let Some(s) = sigma {
+            if role != PointRole::Control {
+                return Err(row.invalid("point", &id, "sX, sY, sZ", "apply to control points only"));
+            }
+            if let Some((k, v)) = s.iter().enumerate().find(|(_, v)| **v <= 0.0) {
+                return Err(row.invalid("point", &id, ["sX", "sY", "sZ"][k], format!("{v} must be > 0")));
+            }
         }
         rows.push(PointRow {
-            line,
+            line: row.line,
             id,
-            point_in_object: Vector3::from(xyz),
+            point_in_object,
+            role,
+            sigma: sigma.map(Vector3::from),
         });
     }
     Ok(rows)

@@ -3,7 +3,9 @@
 //! fields), then validation into the image block (values, ids), every error
 //! naming file, line and id.
 
-use crate::observations_csv::read_observations_csv;
+use crate::csv_util::read_text;
+use crate::observations_csv::for_each_observation;
+use crate::photos_csv::read_photos_csv;
 use crate::points_csv::read_points_csv;
 use crate::{FormatError, Location};
 use colinear_geometry::{
@@ -63,6 +65,7 @@ struct RawHeader {
     photo_sigma: Option<f64>,
     observations: Option<String>,
     points: Option<String>,
+    photos: Option<String>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -151,19 +154,36 @@ struct RawProject {
     observation: Vec<RawObservation>,
 }
 
-/// Parses a decimal number, refusing NaN and infinities.
-pub(crate) fn parse_finite(s: &str) -> Option<f64> {
-    s.trim().parse::<f64>().ok().filter(|v| v.is_finite())
+/// 1-based lines of the `[[camera]]`, `[[photo]]`, `[[point]]` and
+/// `[[observation]]` headers of a TOML text, in order, found in one pass
+/// (searching the text once per entry made reading quadratic).
+#[derive(Default)]
+struct TableLines {
+    camera: Vec<usize>,
+    photo: Vec<usize>,
+    point: Vec<usize>,
+    observation: Vec<usize>,
 }
 
-/// 1-based lines of the `[[name]]` headers of a TOML text, in order.
-fn table_lines(text: &str, name: &str) -> Vec<usize> {
-    let header = format!("[[{name}]]");
-    text.lines()
-        .enumerate()
-        .filter(|(_, l)| l.trim_start().starts_with(&header))
-        .map(|(i, _)| i + 1)
-        .collect()
+impl TableLines {
+    fn of(text: &str) -> Self {
+        let mut t = TableLines::default();
+        for (i, l) in text.lines().enumerate() {
+            let Some(rest) = l.trim_start().strip_prefix("[[") else {
+                continue;
+            };
+            let name = rest.split("]]").next().unwrap_or("").trim();
+            let list = match name {
+                "camera" => &mut t.camera,
+                "photo" => &mut t.photo,
+                "point" => &mut t.point,
+                "observation" => &mut t.observation,
+                _ => continue,
+            };
+            list.push(i + 1);
+        }
+        t
+    }
 }
 
 fn line_of_offset(text: &str, offset: usize) -> usize {
@@ -172,11 +192,7 @@ fn line_of_offset(text: &str, offset: usize) -> usize {
 
 /// Reads and validates a project file (`.toml` or `.json`).
 pub fn read_project(path: &Path) -> Result<Project, FormatError> {
-    let text = std::fs::read_to_string(path).map_err(|source| FormatError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    parse_project(&text, path)
+    parse_project(&read_text(path)?, path)
 }
 
 /// The context of one entry being validated: where it is, what it is.
@@ -237,13 +253,12 @@ pub fn parse_project(text: &str, path: &Path) -> Result<Project, FormatError> {
             message: e.to_string(),
         })?
     };
-    let lines = |name: &str, i: usize| {
-        if is_toml {
-            table_lines(text, name).get(i).copied()
-        } else {
-            None
-        }
+    let table_lines = if is_toml {
+        TableLines::of(text)
+    } else {
+        TableLines::default()
     };
+    let lines = |list: &Vec<usize>, i: usize| list.get(i).copied();
     let block_err = |line: Option<usize>| {
         move |source| FormatError::Block {
             at: Location {
@@ -280,7 +295,7 @@ pub fn parse_project(text: &str, path: &Path) -> Result<Project, FormatError> {
 
     let mut block = ImageBlock::new();
     for (i, cam) in raw.camera.into_iter().enumerate() {
-        let line = lines("camera", i);
+        let line = lines(&table_lines.camera, i);
         let id = cam.id.into_string();
         let e = Entry {
             at: at(line),
@@ -322,7 +337,7 @@ pub fn parse_project(text: &str, path: &Path) -> Result<Project, FormatError> {
             .map_err(block_err(line))?;
     }
     for (i, ph) in raw.photo.into_iter().enumerate() {
-        let line = lines("photo", i);
+        let line = lines(&table_lines.photo, i);
         let id = ph.id.into_string();
         let e = Entry {
             at: at(line),
@@ -375,8 +390,28 @@ pub fn parse_project(text: &str, path: &Path) -> Result<Project, FormatError> {
         };
         block.add_photo(photo).map_err(block_err(line))?;
     }
+    let dir = path.parent().unwrap_or(Path::new("."));
+    if let Some(file) = &header.photos {
+        let csv_path = dir.join(file);
+        for row in read_photos_csv(&csv_path, &settings)? {
+            let photo = Photo {
+                id: PhotoId(row.id),
+                camera: CameraId(row.camera),
+                orientation: row.orientation,
+                fixed: row.fixed,
+                prior: row.prior,
+            };
+            block.add_photo(photo).map_err(|source| FormatError::Block {
+                at: Location {
+                    path: csv_path.clone(),
+                    line: Some(row.line),
+                },
+                source: Box::new(source),
+            })?;
+        }
+    }
     for (i, pt) in raw.point.into_iter().enumerate() {
-        let line = lines("point", i);
+        let line = lines(&table_lines.point, i);
         let id = pt.id.into_string();
         let e = Entry {
             at: at(line),
@@ -420,15 +455,14 @@ pub fn parse_project(text: &str, path: &Path) -> Result<Project, FormatError> {
             })
             .map_err(block_err(line))?;
     }
-    let dir = path.parent().unwrap_or(Path::new("."));
     if let Some(file) = &header.points {
         let csv_path = dir.join(file);
         for row in read_points_csv(&csv_path)? {
             let point = ObjectPoint {
                 id: PointId(row.id),
-                point_in_object: Some(row.point_in_object),
-                role: PointRole::Control,
-                sigma: None,
+                point_in_object: row.point_in_object,
+                role: row.role,
+                sigma: row.sigma,
             };
             block.add_point(point).map_err(|source| FormatError::Block {
                 at: Location {
@@ -440,7 +474,7 @@ pub fn parse_project(text: &str, path: &Path) -> Result<Project, FormatError> {
         }
     }
     for (i, o) in raw.observation.into_iter().enumerate() {
-        let line = lines("observation", i);
+        let line = lines(&table_lines.observation, i);
         let (photo, point) = (o.photo.into_string(), o.point.into_string());
         let id = format!("{photo}/{point}");
         let e = Entry {
@@ -453,22 +487,38 @@ pub fn parse_project(text: &str, path: &Path) -> Result<Project, FormatError> {
             Some(c) if c.len() == 3 => Some([c[0], c[1], c[2]]),
             Some(_) => return Err(e.invalid("cov", "must be three numbers [sxx, sxy, syy]")),
         };
-        add_observation(&mut block, &e, photo, point, Vector2::new(o.x, o.y), o.sigma, cov)?;
+        let xy = Vector2::new(o.x, o.y);
+        let precision = observation_precision(xy, o.sigma, cov).map_err(|p| p.at(&e))?;
+        add_observation(&mut block, photo, point, xy, precision).map_err(|p| p.at(&e))?;
     }
     if let Some(file) = &header.observations {
         let csv_path = dir.join(file);
-        for row in read_observations_csv(&csv_path)? {
-            let id = format!("{}/{}", row.photo, row.point);
-            let e = Entry {
-                at: Location {
-                    path: csv_path.clone(),
-                    line: Some(row.line),
-                },
-                entry: "observation",
-                id: &id,
+        let text = read_text(&csv_path)?;
+        for_each_observation(&text, &csv_path, |row| {
+            let entry = |id: &str, p: ObservationProblem| {
+                p.at(&Entry {
+                    at: Location {
+                        path: csv_path.clone(),
+                        line: Some(row.line),
+                    },
+                    entry: "observation",
+                    id,
+                })
             };
-            add_observation(&mut block, &e, row.photo, row.point, row.xy, row.sigma, row.cov)?;
-        }
+            let precision = observation_precision(row.xy, row.sigma, row.cov)
+                .map_err(|p| entry(&format!("{}/{}", row.photo, row.point), p))?;
+            let line = row.line;
+            add_observation(&mut block, row.photo, row.point, row.xy, precision).map_err(|p| {
+                p.at(&Entry {
+                    at: Location {
+                        path: csv_path.clone(),
+                        line: Some(line),
+                    },
+                    entry: "observation",
+                    id: "",
+                })
+            })
+        })?;
     }
     Ok(Project {
         path: path.to_path_buf(),
@@ -477,34 +527,62 @@ pub fn parse_project(text: &str, path: &Path) -> Result<Project, FormatError> {
     })
 }
 
-#[allow(clippy::too_many_arguments)]
-fn add_observation(
-    block: &mut ImageBlock,
-    e: &Entry<'_>,
-    photo: String,
-    point: String,
+/// What is wrong with an observation, before its entry is named (the
+/// entry's id and place are only formatted for an error).
+enum ObservationProblem {
+    Invalid(&'static str, String),
+    Block(colinear_photogrammetry::PhotogrammetryError),
+}
+
+impl ObservationProblem {
+    fn at(self, e: &Entry<'_>) -> FormatError {
+        match self {
+            ObservationProblem::Invalid(field, problem) => e.invalid(field, problem),
+            ObservationProblem::Block(source) => FormatError::Block {
+                at: e.at.clone(),
+                source: Box::new(source),
+            },
+        }
+    }
+}
+
+/// The precision of an observation from its sigma or covariance, checked.
+fn observation_precision(
     xy: Vector2<f64>,
     sigma: Option<f64>,
     cov: Option<[f64; 3]>,
-) -> Result<(), FormatError> {
+) -> Result<ObservationPrecision, ObservationProblem> {
+    let invalid = |field, problem: String| Err(ObservationProblem::Invalid(field, problem));
     if !(xy.x.is_finite() && xy.y.is_finite()) {
-        return Err(e.invalid("x, y", "must be finite"));
+        return invalid("x, y", "must be finite".into());
     }
-    let precision = match (sigma, cov) {
-        (Some(_), Some(_)) => return Err(e.invalid("sigma", "and cov are both given; give one")),
-        (None, None) => ObservationPrecision::Default,
-        (Some(s), None) => ObservationPrecision::Sigma(e.positive("sigma", s)?),
+    match (sigma, cov) {
+        (Some(_), Some(_)) => invalid("sigma", "and cov are both given; give one".into()),
+        (None, None) => Ok(ObservationPrecision::Default),
+        (Some(s), None) if s.is_finite() && s > 0.0 => Ok(ObservationPrecision::Sigma(s)),
+        (Some(s), None) => invalid("sigma", format!("{s} must be finite and > 0")),
         (None, Some([sxx, sxy, syy])) => {
             let ok = [sxx, sxy, syy].iter().all(|v| v.is_finite()) && sxx > 0.0 && syy > 0.0 && sxx * syy > sxy * sxy;
             if !ok {
-                return Err(e.invalid(
+                return invalid(
                     "cov",
                     format!("[{sxx}, {sxy}, {syy}] is not a positive definite covariance"),
-                ));
+                );
             }
-            ObservationPrecision::Covariance(nalgebra::Matrix2::new(sxx, sxy, sxy, syy))
+            Ok(ObservationPrecision::Covariance(nalgebra::Matrix2::new(
+                sxx, sxy, sxy, syy,
+            )))
         }
-    };
+    }
+}
+
+fn add_observation(
+    block: &mut ImageBlock,
+    photo: String,
+    point: String,
+    xy: Vector2<f64>,
+    precision: ObservationPrecision,
+) -> Result<(), ObservationProblem> {
     block
         .add_observation(ImageObservation {
             photo: PhotoId(photo),
@@ -512,10 +590,7 @@ fn add_observation(
             xy_in_photo: xy,
             precision,
         })
-        .map_err(|source| FormatError::Block {
-            at: e.at.clone(),
-            source: Box::new(source),
-        })
+        .map_err(ObservationProblem::Block)
 }
 
 /// `imu = { omega = …, phi = …, kappa = …, sigma = [sω, sφ, sκ] }` (angle

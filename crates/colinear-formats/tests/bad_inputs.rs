@@ -57,7 +57,26 @@ fn binary_and_empty_projects() {
 #[test]
 fn malformed_csv_and_grids() {
     let e = read_observations_csv(&bad("short_row.csv")).unwrap_err().to_string();
-    assert!(e.contains("short_row.csv:2") && e.contains("missing column y"), "{e}");
+    assert!(
+        e.contains("short_row.csv:2") && e.contains("line 2 has 3 fields, the header 4"),
+        "{e}"
+    );
+    // A decimal-comma file is refused, not read as other numbers.
+    let e = read_observations_csv(&bad("decimal_comma.csv"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("decimal_comma.csv:2") && e.contains("line 2 has 6 fields, the header 4 (decimal comma?)"),
+        "{e}"
+    );
+    // A misspelt column is an error, as an unknown TOML field is.
+    let e = read_observations_csv(&bad("unknown_column.csv"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("unknown_column.csv:1") && e.contains("unknown column \"sgima\""),
+        "{e}"
+    );
     let e = read_observations_csv(&bad("inf.csv")).unwrap_err().to_string();
     assert!(
         e.contains("inf.csv:2") && e.contains("observation 1/A: x \"inf\" is not a finite number"),

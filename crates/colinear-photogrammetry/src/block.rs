@@ -3,7 +3,10 @@
 use crate::{CameraId, PhotoId, PhotogrammetryError, PointId};
 use colinear_geometry::{InteriorOrientation, RotationMatrix, Vector2, Vector3};
 use nalgebra::Matrix2;
-use std::collections::HashMap;
+/// The block's id maps: foldhash (randomly seeded, several times faster
+/// than SipHash on short ids) — reading a million observations is mostly
+/// these lookups.
+type HashMap<K, V> = std::collections::HashMap<K, V, foldhash::fast::RandomState>;
 
 /// How a parameter enters an adjustment.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -198,7 +201,8 @@ pub struct ImageBlock {
     camera_index: HashMap<CameraId, usize>,
     photo_index: HashMap<PhotoId, usize>,
     point_index: HashMap<PointId, usize>,
-    observation_index: HashMap<(PhotoId, PointId), usize>,
+    /// (photo index, point index) → observation index.
+    observation_index: HashMap<(usize, usize), usize>,
 }
 
 impl ImageBlock {
@@ -245,19 +249,19 @@ impl ImageBlock {
 
     /// Adds an observation; photo and point must exist, and the pair must be new.
     pub fn add_observation(&mut self, obs: ImageObservation) -> Result<(), PhotogrammetryError> {
-        if !self.photo_index.contains_key(&obs.photo) {
+        let Some(&photo) = self.photo_index.get(&obs.photo) else {
             return Err(PhotogrammetryError::UnknownPhoto {
                 photo: obs.photo,
                 point: obs.point,
             });
-        }
-        if !self.point_index.contains_key(&obs.point) {
+        };
+        let Some(&point) = self.point_index.get(&obs.point) else {
             return Err(PhotogrammetryError::UnknownPoint {
                 photo: obs.photo,
                 point: obs.point,
             });
-        }
-        let key = (obs.photo.clone(), obs.point.clone());
+        };
+        let key = (photo, point);
         if self.observation_index.contains_key(&key) {
             return Err(PhotogrammetryError::DuplicateObservation {
                 photo: obs.photo,

@@ -1,0 +1,200 @@
+//! `colinear generate aerial`: a seeded synthetic aerial block of any size,
+//! written as a project of tables with its truth beside it.
+
+use crate::Failure;
+use colinear_formats::project_tables::write_project_tables;
+use colinear_formats::{write_atomic, ProjectSettings};
+use colinear_geometry::{AngleUnit, RotationKind, Vector3};
+use colinear_photogrammetry::synthetic::{aerial_block, AerialBlockConfig, Approximations};
+use std::fmt::Write;
+use std::path::PathBuf;
+
+/// Which approximations the generated block carries.
+#[derive(Clone, Copy, clap::ValueEnum, Debug, PartialEq, Eq)]
+pub enum GeneratedApproximations {
+    /// GNSS/IMU grade: the true orientations with normal errors
+    /// (--centre-error, --angle-error).
+    Gnss,
+    /// None: colinear computes them.
+    None,
+}
+
+/// `colinear generate aerial`.
+#[derive(clap::Args, Debug)]
+pub struct AerialArgs {
+    /// Output directory.
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// File stem: DIR/STEM.toml and its tables.
+    #[arg(long, default_value = "block")]
+    pub name: String,
+    /// Number of strips.
+    #[arg(long, default_value_t = 20)]
+    pub strips: usize,
+    /// Photos per strip.
+    #[arg(long, default_value_t = 50)]
+    pub photos: usize,
+    /// Principal distance (mm).
+    #[arg(long, default_value_t = 100.0)]
+    pub c: f64,
+    /// Photo scale number (flying height = c · scale).
+    #[arg(long, default_value_t = 10_000.0)]
+    pub scale: f64,
+    /// Square format side (mm).
+    #[arg(long, default_value_t = 230.0)]
+    pub format: f64,
+    /// Forward overlap (0..1).
+    #[arg(long, default_value_t = 0.6)]
+    pub forward_overlap: f64,
+    /// Side overlap (0..1).
+    #[arg(long, default_value_t = 0.3)]
+    pub side_overlap: f64,
+    /// Ground spacing of the tie points (m).
+    #[arg(long, default_value_t = 180.0)]
+    pub tie_spacing: f64,
+    /// Terrain relief amplitude (m).
+    #[arg(long, default_value_t = 60.0)]
+    pub relief: f64,
+    /// Photo-coordinate sigma (mm), for the weights and the noise.
+    #[arg(long, default_value_t = 0.003)]
+    pub sigma: f64,
+    /// Control along the block's edges every N bases.
+    #[arg(long, default_value_t = 4)]
+    pub edge_control: usize,
+    /// An interior control point every N bases and strips (0: none).
+    #[arg(long, default_value_t = 10)]
+    pub interior_control: usize,
+    /// A check point every N bases and strips (0: none).
+    #[arg(long, default_value_t = 5)]
+    pub check: usize,
+    /// Sigma of the weighted control, per axis X,Y,Z (m); 0 = fixed control.
+    #[arg(long, value_delimiter = ',', default_values_t = [0.03, 0.03, 0.05])]
+    pub control_sigma: Vec<f64>,
+    /// The approximations the block carries.
+    #[arg(long, value_enum, default_value_t = GeneratedApproximations::Gnss)]
+    pub approximations: GeneratedApproximations,
+    /// Error of the GNSS centres (m, per axis).
+    #[arg(long, default_value_t = 0.5)]
+    pub centre_error: f64,
+    /// Error of the IMU angles (degrees).
+    #[arg(long, default_value_t = 0.2)]
+    pub angle_error: f64,
+    /// Also observe the centres by GNSS with this sigma (m) as priors.
+    #[arg(long)]
+    pub gnss_prior: Option<f64>,
+    /// Seed of the generator.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+}
+
+fn positive(name: &str, v: f64) -> Result<f64, Failure> {
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(Failure::input(format!("--{name} {v} must be finite and > 0")))
+    }
+}
+
+pub fn aerial(args: AerialArgs) -> Result<(), Failure> {
+    for (n, v) in [
+        ("forward-overlap", args.forward_overlap),
+        ("side-overlap", args.side_overlap),
+    ] {
+        if !(0.0..0.95).contains(&v) {
+            return Err(Failure::input(format!("--{n} {v} must be in [0, 0.95)")));
+        }
+    }
+    if args.strips == 0 || args.photos < 2 {
+        return Err(Failure::input("--strips must be ≥ 1 and --photos ≥ 2"));
+    }
+    if args.strips.saturating_mul(args.photos) > 1_000_000 {
+        return Err(Failure::input("more than a million photos: refused"));
+    }
+    let control_sigma = match args.control_sigma.as_slice() {
+        [0.0] | [0.0, 0.0, 0.0] => None,
+        [x, y, z] => Some(Vector3::new(
+            positive("control-sigma", *x)?,
+            positive("control-sigma", *y)?,
+            positive("control-sigma", *z)?,
+        )),
+        other => return Err(Failure::input(format!("--control-sigma {other:?}: give X,Y,Z or 0"))),
+    };
+    let cfg = AerialBlockConfig {
+        strips: args.strips,
+        photos_per_strip: args.photos,
+        c: positive("c", args.c)?,
+        scale: positive("scale", args.scale)?,
+        format: positive("format", args.format)?,
+        forward_overlap: args.forward_overlap,
+        side_overlap: args.side_overlap,
+        tie_spacing: positive("tie-spacing", args.tie_spacing)?,
+        relief: args.relief.abs(),
+        sigma: positive("sigma", args.sigma)?,
+        noise: 1.0,
+        edge_control_every: args.edge_control,
+        interior_control_every: args.interior_control,
+        control_sigma,
+        check_every: args.check,
+        approximations: match args.approximations {
+            GeneratedApproximations::None => Approximations::None,
+            GeneratedApproximations::Gnss => Approximations::Gnss {
+                centre_sigma: args.centre_error.abs(),
+                angle_sigma: args.angle_error.abs().to_radians(),
+            },
+        },
+        gnss_prior: args
+            .gnss_prior
+            .map(|s| positive("gnss-prior", s).map(|s| Vector3::new(s, s, s)))
+            .transpose()?,
+        ..AerialBlockConfig::default()
+    };
+    let s = aerial_block(&cfg, args.seed);
+    let settings = ProjectSettings {
+        angle_unit: AngleUnit::Rad,
+        rotation: RotationKind::Opk,
+        photo_sigma: Some(cfg.sigma),
+    };
+    let comment = format!(
+        "A synthetic aerial block written by `colinear generate aerial` (seed {}):\n\
+         {} strips x {} photos, c = {} mm, 1:{}, {} % / {} % overlap, {} photos, {} points, {} observations.",
+        args.seed,
+        cfg.strips,
+        cfg.photos_per_strip,
+        cfg.c,
+        cfg.scale,
+        cfg.forward_overlap * 100.0,
+        cfg.side_overlap * 100.0,
+        s.block.photos().len(),
+        s.block.points().len(),
+        s.block.observations().len()
+    );
+    let project =
+        write_project_tables(&args.output, &args.name, &s.block, &settings, &comment).map_err(Failure::input)?;
+    let mut truth =
+        String::from("# the true orientations and points behind the block\nkind,id,X,Y,Z,omega,phi,kappa\n");
+    for (p, t) in s.block.photos().iter().zip(&s.truth.photos) {
+        let c = t.centre_in_object;
+        let a = RotationKind::Opk
+            .params_from_matrix(t.cam_to_object.as_matrix(), AngleUnit::Rad)
+            .map_err(|e| Failure::input(format!("photo {}: {e}", p.id)))?;
+        let _ = writeln!(
+            truth,
+            "photo,{},{:?},{:?},{:?},{:?},{:?},{:?}",
+            p.id, c.x, c.y, c.z, a[0], a[1], a[2]
+        );
+    }
+    for (p, x) in s.block.points().iter().zip(&s.truth.points) {
+        let _ = writeln!(truth, "point,{},{:?},{:?},{:?},,,", p.id, x.x, x.y, x.z);
+    }
+    let truth_path = args.output.join(format!("{}.truth.csv", args.name));
+    write_atomic(&truth_path, truth.as_bytes()).map_err(Failure::input)?;
+    println!(
+        "wrote {} ({} photos, {} points, {} observations) and {}",
+        project.display(),
+        s.block.photos().len(),
+        s.block.points().len(),
+        s.block.observations().len(),
+        truth_path.display()
+    );
+    Ok(())
+}

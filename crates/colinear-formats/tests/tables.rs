@@ -1,0 +1,435 @@
+//! The project's CSV tables (points, photos, observations): what they
+//! hold reaches the image block as the TOML entries would, and every bad
+//! row is refused with its file, line and id.
+#![allow(clippy::unwrap_used, clippy::result_large_err)]
+
+use colinear_formats::{read_project, FormatError};
+use colinear_photogrammetry::{OrientationState, PhotoId, PointId, PointRole};
+use std::path::PathBuf;
+
+/// A project directory with `project.toml` and the given CSV files.
+struct Dir(PathBuf);
+
+impl Dir {
+    fn new(name: &str, files: &[(&str, &str)]) -> Dir {
+        let d = std::env::temp_dir().join(format!("colinear-tables-{name}-{}", std::process::id()));
+        std::fs::create_dir_all(&d).unwrap();
+        for (f, text) in files {
+            std::fs::write(d.join(f), text).unwrap();
+        }
+        Dir(d)
+    }
+    fn project(&self) -> PathBuf {
+        self.0.join("project.toml")
+    }
+}
+
+impl Drop for Dir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+const HEAD: &str = r#"
+[project]
+angle_unit = "deg"
+photos = "photos.csv"
+points = "points.csv"
+observations = "obs.csv"
+photo_sigma = 0.003
+
+[[camera]]
+id = "dmc"
+c = 100.0
+"#;
+
+const PHOTOS: &str = "\
+id,camera,X0,Y0,Z0,omega,phi,kappa,sX0,sY0,sZ0,somega,sphi,skappa,fixed,orientation
+1,dmc,0,0,1000,0.1,-0.2,90,0.05,0.05,0.1,0.01,0.01,0.02,,
+2,dmc,500,0,1000,0,0,90,,,,,,,Z0,
+3,dmc,,,,,,,,,,,,,,
+4,dmc,1000,0,1000,0,0,90,,,,,,,,known
+";
+
+const POINTS: &str = "\
+id,X,Y,Z,role,sX,sY,sZ
+C1,10,20,30,,0.02,0.02,0.04
+C2,11,21,31,control,,,
+K1,12,22,32,check,,,
+T1,,,,tie,,,
+T2,13,23,33,tie,,,
+";
+
+const OBS: &str = "photo,point,x,y\n1,C1,0.5,0.25\n";
+
+fn project(files: &[(&str, &str)]) -> Result<colinear_formats::Project, FormatError> {
+    static NEXT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let n = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let d = Dir::new(&n.to_string(), files);
+    read_project(&d.project())
+}
+
+#[test]
+fn photo_and_point_tables_reach_the_block() {
+    let p = project(&[
+        ("project.toml", HEAD),
+        ("photos.csv", PHOTOS),
+        ("points.csv", POINTS),
+        ("obs.csv", OBS),
+    ])
+    .unwrap();
+    let b = &p.block;
+    assert_eq!((b.photos().len(), b.points().len(), b.observations().len()), (4, 5, 1));
+    let p1 = b.photo(&PhotoId("1".into())).unwrap();
+    assert!(matches!(p1.orientation, Some(OrientationState::Approximate(_))));
+    let prior = p1.prior.unwrap();
+    let (c, s) = prior.centre.unwrap();
+    assert_eq!((c.z, s.z), (1000.0, 0.1));
+    let (a, sa) = prior.angles.unwrap();
+    assert!((a[2] - 90f64.to_radians()).abs() < 1e-15 && (sa[2] - 0.02f64.to_radians()).abs() < 1e-18);
+    let p2 = b.photo(&PhotoId("2".into())).unwrap();
+    assert_eq!(p2.fixed, vec!["Z0".to_string()]);
+    assert!(p2.prior.is_none());
+    assert!(b.photo(&PhotoId("3".into())).unwrap().orientation.is_none());
+    assert!(matches!(
+        b.photo(&PhotoId("4".into())).unwrap().orientation,
+        Some(OrientationState::Known(_))
+    ));
+    let pt = |id: &str| b.point(&PointId(id.into())).unwrap().clone();
+    assert_eq!(pt("C1").sigma.unwrap().z, 0.04);
+    assert_eq!((pt("C2").role, pt("C2").sigma), (PointRole::Control, None));
+    assert_eq!(pt("K1").role, PointRole::Check);
+    assert_eq!((pt("T1").role, pt("T1").point_in_object), (PointRole::Tie, None));
+    assert_eq!(pt("T2").point_in_object.unwrap().x, 13.0);
+}
+
+/// (photos.csv, points.csv, expected file:line, expected words)
+const BAD: &[(&str, &str, &str, &str)] = &[
+    (
+        "id,camera\n1,nope\n",
+        "id,X,Y,Z\n",
+        "photos.csv:2",
+        "photo 1: unknown camera nope",
+    ),
+    (
+        "id,camera,X0\n1,dmc,5\n",
+        "id,X,Y,Z\n",
+        "photos.csv:2",
+        "must be given all or none",
+    ),
+    (
+        "id,camera,orientation\n1,dmc,known\n",
+        "id,X,Y,Z\n",
+        "photos.csv:2",
+        "known needs X0, Y0, Z0",
+    ),
+    (
+        "id,camera,orientation\n1,dmc,guess\n",
+        "id,X,Y,Z\n",
+        "photos.csv:2",
+        "\"guess\" is not approx or known",
+    ),
+    (
+        "id,camera,X0,Y0,Z0,omega,phi,kappa,fixed\n1,dmc,0,0,1,0,0,0,Z9\n",
+        "id,X,Y,Z\n",
+        "photos.csv:2",
+        "names \"Z9\"",
+    ),
+    (
+        "id,camera,X0,Y0,Z0,omega,phi,kappa,sX0,sY0,sZ0,orientation\n1,dmc,0,0,1,0,0,0,1,1,1,known\n",
+        "id,X,Y,Z\n",
+        "photos.csv:2",
+        "known orientations take no sigmas",
+    ),
+    (
+        "id,camera,X0,Y0,Z0,omega,phi,kappa,sX0,sY0,sZ0\n1,dmc,0,0,1,0,0,0,1,-1,1\n",
+        "id,X,Y,Z\n",
+        "photos.csv:2",
+        "photo 1: sY0 -1 must be > 0",
+    ),
+    (
+        "id,camera,sX0,sY0,sZ0\n1,dmc,1,1,1\n",
+        "id,X,Y,Z\n",
+        "photos.csv:2",
+        "needs the row's X0, Y0, Z0",
+    ),
+    (
+        "id,camera,Kappa2\n",
+        "id,X,Y,Z\n",
+        "photos.csv:1",
+        "unknown column \"kappa2\"",
+    ),
+    (
+        "id,camera\n1,dmc\n1,dmc\n",
+        "id,X,Y,Z\n",
+        "photos.csv:3",
+        "duplicate photo id 1",
+    ),
+    (
+        "id,camera\n",
+        "id,X,Y,Z,role\nA,1,2,3,ctrl\n",
+        "points.csv:2",
+        "\"ctrl\" is not control, check or tie",
+    ),
+    (
+        "id,camera\n",
+        "id,X,Y,Z,role\nA,,,,check\n",
+        "points.csv:2",
+        "are required for control and check points",
+    ),
+    (
+        "id,camera\n",
+        "id,X,Y,Z,role,sX,sY,sZ\nA,1,2,3,tie,1,1,1\n",
+        "points.csv:2",
+        "apply to control points only",
+    ),
+    (
+        "id,camera\n",
+        "id,X,Y,Z,sX,sY,sZ\nA,1,2,3,1,0,1\n",
+        "points.csv:2",
+        "point A: sY 0 must be > 0",
+    ),
+    (
+        "id,camera\n",
+        "id,X,Y,Z,sX\nA,1,2,3,1\n",
+        "points.csv:2",
+        "must be given all or none",
+    ),
+    (
+        "id,camera\n",
+        "id,X,Y,Z\nA,1,2,3\nA,1,2,3\n",
+        "points.csv:3",
+        "duplicate point id A",
+    ),
+    (
+        "id,camera\n",
+        "id,X,Y,Z\nA,1,2,3,4\n",
+        "points.csv:2",
+        "line 2 has 5 fields, the header 4 (decimal comma?)",
+    ),
+];
+
+#[test]
+fn bad_table_rows_are_named() {
+    for (photos, points, at, words) in BAD {
+        let e = project(&[
+            ("project.toml", HEAD),
+            ("photos.csv", photos),
+            ("points.csv", points),
+            ("obs.csv", "photo,point,x,y\n"),
+        ])
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains(at) && e.contains(words), "want {at} … {words}, got: {e}");
+    }
+}
+
+#[test]
+fn quaternion_photo_tables_take_q0_to_q3_and_no_angle_priors() {
+    let head = HEAD.replace("angle_unit = \"deg\"", "rotation = \"quaternion\"");
+    let p = project(&[
+        ("project.toml", &head),
+        ("photos.csv", "id,camera,X0,Y0,Z0,q0,q1,q2,q3\n1,dmc,0,0,1000,1,0,0,0\n"),
+        ("points.csv", "id,X,Y,Z\n"),
+        ("obs.csv", "photo,point,x,y\n"),
+    ])
+    .unwrap();
+    assert_eq!(p.block.photos().len(), 1);
+    let e = project(&[
+        ("project.toml", &head),
+        (
+            "photos.csv",
+            "id,camera,X0,Y0,Z0,q0,q1,q2,q3,sq0,sq1,sq2,sq3\n1,dmc,0,0,1000,1,0,0,0,1,1,1,1\n",
+        ),
+        ("points.csv", "id,X,Y,Z\n"),
+        ("obs.csv", "photo,point,x,y\n"),
+    ])
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("photos.csv:2") && e.contains("use opk or pok"), "{e}");
+}
+
+mod round_trip {
+    use colinear_formats::project_tables::write_project_tables;
+    use colinear_formats::{read_project, ProjectSettings};
+    use colinear_geometry::{AngleUnit, RotationKind, Vector3};
+    use colinear_photogrammetry::synthetic::{
+        aerial_block, convergent, AerialBlockConfig, Approximations, ConvergentConfig,
+    };
+    use colinear_photogrammetry::{
+        ImageBlock, ObservationPrecision, OrientationPrior, OrientationState, PointRole, Treatment,
+    };
+
+    /// Every field of `a` read back in `b`: numbers exact, rotation
+    /// matrices to 1e-14 (they pass through the angles), IMU angles to 1e-12.
+    fn assert_same(a: &ImageBlock, b: &ImageBlock) {
+        assert_eq!(a.cameras(), b.cameras());
+        assert_eq!(a.photos().len(), b.photos().len());
+        for (p, q) in a.photos().iter().zip(b.photos()) {
+            assert_eq!((&p.id, &p.camera, &p.fixed), (&q.id, &q.camera, &q.fixed));
+            match (p.orientation, q.orientation) {
+                (None, None) => {}
+                (Some(x), Some(y)) => {
+                    assert_eq!(
+                        matches!(x, OrientationState::Known(_)),
+                        matches!(y, OrientationState::Known(_)),
+                        "{}",
+                        p.id
+                    );
+                    let (x, y) = (x.orientation(), y.orientation());
+                    assert_eq!(x.centre_in_object, y.centre_in_object, "{}", p.id);
+                    let d = (x.cam_to_object.as_matrix() - y.cam_to_object.as_matrix()).amax();
+                    assert!(d < 1e-14, "photo {}: rotation differs by {d}", p.id);
+                }
+                _ => panic!("photo {}: orientation lost", p.id),
+            }
+            let (pp, qp) = (
+                p.prior.unwrap_or(OrientationPrior {
+                    centre: None,
+                    angles: None,
+                }),
+                q.prior.unwrap_or(OrientationPrior {
+                    centre: None,
+                    angles: None,
+                }),
+            );
+            assert_eq!(pp.centre, qp.centre, "{}", p.id);
+            match (pp.angles, qp.angles) {
+                (None, None) => {}
+                (Some((a, s)), Some((b, t))) => {
+                    for k in 0..3 {
+                        assert!((a[k] - b[k]).abs() < 1e-12 && (s[k] - t[k]).abs() < 1e-15 * s[k].max(1.0));
+                    }
+                }
+                _ => panic!("photo {}: IMU prior lost", p.id),
+            }
+        }
+        assert_eq!(a.points(), b.points());
+        assert_eq!(a.observations(), b.observations());
+    }
+
+    fn round_trip(block: &ImageBlock, settings: &ProjectSettings, name: &str) {
+        let dir = std::env::temp_dir().join(format!("colinear-roundtrip-{name}-{}", std::process::id()));
+        let path = write_project_tables(&dir, "block", block, settings, "a comment\nover two lines").unwrap();
+        let read = read_project(&path).unwrap();
+        assert_eq!(&read.settings, settings);
+        assert_same(block, &read.block);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn generated_blocks_read_back_as_written() {
+        let units = [AngleUnit::Rad, AngleUnit::Deg, AngleUnit::Gon];
+        for (seed, unit) in units.iter().enumerate() {
+            let cfg = AerialBlockConfig {
+                strips: 3,
+                photos_per_strip: 6,
+                tie_spacing: 400.0,
+                approximations: if seed == 1 {
+                    Approximations::None
+                } else {
+                    Approximations::Gnss {
+                        centre_sigma: 0.3,
+                        angle_sigma: 0.003,
+                    }
+                },
+                gnss_prior: (seed == 2).then(|| Vector3::new(0.05, 0.05, 0.1)),
+                estimate: [seed == 0, seed == 0, seed == 0, false, false, false, false, false],
+                ..AerialBlockConfig::default()
+            };
+            let s = aerial_block(&cfg, seed as u64);
+            assert!(s.block.observations().len() > 100);
+            let settings = ProjectSettings {
+                angle_unit: *unit,
+                rotation: RotationKind::Opk,
+                photo_sigma: Some(0.003),
+            };
+            round_trip(&s.block, &settings, &format!("aerial{seed}"));
+        }
+    }
+
+    #[test]
+    fn every_field_reads_back() {
+        let mut s = convergent(
+            &ConvergentConfig {
+                estimate: [true, true, true, true, true, false, false, false],
+                ..ConvergentConfig::default()
+            },
+            3,
+        )
+        .block;
+        // A camera parameter observed, a photo known, one with fixed
+        // components, a photo whose IMU prior differs from its approximation,
+        // an id with a comma, observations with a covariance and the default.
+        let mut b = ImageBlock::new();
+        for c in s.cameras() {
+            let mut c = c.clone();
+            c.treatment[5] = Treatment::Observed { sigma: 1e-9 };
+            b.add_camera(c).unwrap();
+        }
+        for (i, p) in s.photos().iter().enumerate() {
+            let mut p = p.clone();
+            match i {
+                0 => p.orientation = p.orientation.map(|o| OrientationState::Known(*o.orientation())),
+                1 => p.fixed = vec!["X0".into(), "kappa".into()],
+                2 => {
+                    p.prior = Some(OrientationPrior {
+                        centre: Some((Vector3::new(4.0, 0.5, 2.25), Vector3::new(0.01, 0.01, 0.02))),
+                        angles: Some(([0.1, -0.2, 0.3], [1e-3, 1e-3, 2e-3])),
+                    })
+                }
+                3 => p.id = colinear_photogrammetry::PhotoId("a,b \"c\"".into()),
+                _ => {}
+            }
+            b.add_photo(p).unwrap();
+        }
+        for p in s.points() {
+            let mut p = p.clone();
+            if p.role == PointRole::Control {
+                p.sigma = Some(Vector3::new(1e-4, 2e-4, 3e-4));
+            }
+            b.add_point(p).unwrap();
+        }
+        let renamed = &b.photos()[3].id.clone();
+        for (k, o) in s.observations().iter().enumerate() {
+            let mut o = o.clone();
+            if o.photo.0 == "4" {
+                o.photo = renamed.clone();
+            }
+            o.precision = match k % 3 {
+                0 => ObservationPrecision::Default,
+                1 => ObservationPrecision::Covariance(nalgebra::Matrix2::new(2.5e-7, 1e-8, 1e-8, 3e-7)),
+                _ => o.precision,
+            };
+            b.add_observation(o).unwrap();
+        }
+        s = b;
+        for rotation in [RotationKind::Opk, RotationKind::Pok, RotationKind::Quaternion] {
+            let settings = ProjectSettings {
+                angle_unit: AngleUnit::Deg,
+                rotation,
+                photo_sigma: Some(0.0005),
+            };
+            if rotation == RotationKind::Quaternion {
+                // The table has no IMU prior for quaternions: drop it.
+                let mut q = ImageBlock::new();
+                s.cameras().iter().for_each(|c| q.add_camera(c.clone()).unwrap());
+                for p in s.photos() {
+                    let mut p = p.clone();
+                    if let Some(pr) = &mut p.prior {
+                        pr.angles = None;
+                    }
+                    p.fixed.retain(|f| f != "kappa");
+                    q.add_photo(p).unwrap();
+                }
+                s.points().iter().for_each(|p| q.add_point(p.clone()).unwrap());
+                s.observations()
+                    .iter()
+                    .for_each(|o| q.add_observation(o.clone()).unwrap());
+                round_trip(&q, &settings, "quaternion");
+            } else {
+                round_trip(&s, &settings, rotation.name());
+            }
+        }
+    }
+}
