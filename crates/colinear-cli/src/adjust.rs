@@ -21,6 +21,8 @@ pub struct AdjustArgs {
     pub full_covariance: bool,
     /// None: no report; Some(None): the default path; Some(Some(p)): p.
     pub report: Option<Option<PathBuf>>,
+    /// Print the seconds spent per phase.
+    pub timings: bool,
 }
 
 fn settings(project: &Project, args: &AdjustArgs) -> AdjustmentSettings {
@@ -125,7 +127,9 @@ pub fn check(path: PathBuf, json: bool) -> Result<(), Failure> {
 }
 
 pub fn adjust(args: AdjustArgs) -> Result<(), Failure> {
+    let started = std::time::Instant::now();
     let project = read_project(&args.project).map_err(Failure::input)?;
+    let read_s = started.elapsed().as_secs_f64();
     let mut st = settings(&project, &args);
     // Progress on long runs, only where a person watches (stderr a terminal).
     use std::io::IsTerminal;
@@ -173,11 +177,13 @@ pub fn adjust(args: AdjustArgs) -> Result<(), Failure> {
         }
         Err(e) => return Err(Failure::input(e)),
     };
+    let t_write = std::time::Instant::now();
     let json = results_json(&project, &adjustment);
     let mut text = serde_json::to_string_pretty(&json).unwrap_or_default();
     text.push('\n');
     let out = args.output.clone().unwrap_or_else(|| default_output(&args.project));
     write_atomic(&out, text.as_bytes()).map_err(Failure::input)?;
+    let write_s = t_write.elapsed().as_secs_f64();
     let report_path = args
         .report
         .clone()
@@ -189,6 +195,28 @@ pub fn adjust(args: AdjustArgs) -> Result<(), Failure> {
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_default();
         write_atomic(rp, colinear_report::html_report(&json, &title).as_bytes()).map_err(Failure::input)?;
+    }
+    if args.timings {
+        let t = &adjustment.timings;
+        let e = &adjustment.summary.timings;
+        eprintln!(
+            "TIMINGS   read {read_s:.3} s, check {:.3} s, approximations {:.3} s, build {:.3} s, solve {:.3} s \
+             (analysis {:.3}, linearise {:.3}, Schur {:.3}, reduced solve {:.3}, back-substitution {:.3}, trials {:.3}, statistics {:.3}), \
+             assemble {:.3} s, results and report {write_s:.3} s; total {:.3} s",
+            t.check,
+            t.approximations,
+            t.build,
+            t.solve,
+            e.analysis,
+            e.linearize,
+            e.schur,
+            e.solve,
+            e.back_substitute,
+            e.trial,
+            e.covariance,
+            t.assemble,
+            started.elapsed().as_secs_f64()
+        );
     }
     if args.json {
         print!("{text}");

@@ -2,9 +2,9 @@
 //! iteration the cost, the step and the time, and at the end the initial
 //! and final cost ½Σ|r|², iterations, wall time and peak memory.
 
-use crate::{exit, BalEngine, Failure, Solver};
+use crate::{exit, Failure, Solver};
 use colinear_lsq::{Iteration, LinearSolver, Progress};
-use colinear_photogrammetry::bal::{adjust_bal, adjust_bal_general, bal_covariance, bal_options, BehindCamera};
+use colinear_photogrammetry::bal::{adjust_bal, bal_covariance, bal_options, BehindCamera};
 use std::path::PathBuf;
 use std::sync::Arc;
 
@@ -14,7 +14,6 @@ pub struct BalArgs {
     pub solver: Solver,
     pub threads: Option<usize>,
     pub drop_behind: bool,
-    pub engine: BalEngine,
     pub covariance: Option<PathBuf>,
     pub time_limit: Option<f64>,
 }
@@ -33,7 +32,7 @@ fn print_iteration(it: &Iteration, seconds: f64, label: &str) {
             "{:>4}  cost {:>16.9e}  |step| {:>10.3e}  1/radius {:>9.2e}  {seconds:>8.3} s{label}",
             it.iteration,
             0.5 * it.vtpv,
-            it.max_correction,
+            it.step_norm,
             it.lambda,
         );
     } else {
@@ -85,49 +84,46 @@ fn solve(args: &BalArgs) -> Result<(), Failure> {
     } else {
         BehindCamera::Keep
     };
-    let result = match args.engine {
-        BalEngine::Fixed => adjust_bal(&p.cameras, &p.points, &p.observations, behind, &options),
-        BalEngine::General => adjust_bal_general(&p.cameras, &p.points, &p.observations, &options),
-    };
+    let result = adjust_bal(&p.cameras, &p.points, &p.observations, behind, &options);
     let sol = result.map_err(|e| Failure {
         status: exit::NOT_CONVERGED,
         message: e.to_string(),
     })?;
     let s = &sol.summary;
     let wall = t0.elapsed().as_secs_f64();
-    // The step that met a tolerance ends the run unapplied (as in Ceres).
+    // The step that met a tolerance ends the run, applied when it lowered
+    // the cost.
     if s.termination.converged() {
         if let Some(last) = s.iterations.last().filter(|i| !i.accepted) {
             print_iteration(last, wall, "  tolerance met, step not applied");
         }
     }
-    let r = &sol.report;
+    let t = &s.timings;
     println!(
-        "initial cost {:.9e}\nfinal cost   {:.9e}\niterations   {} ({} accepted)\ntermination  {:?}\nwall time    {wall:.3} s (solve; reading {read:.3} s)\npeak memory  {} MiB",
+        "initial cost {:.9e}\nfinal cost   {:.9e}\niterations   {} ({} accepted)\ntermination  {}\nwall time    {wall:.3} s (solve; reading {read:.3} s)\npeak memory  {} MiB",
         0.5 * s.initial_vtpv,
         0.5 * s.vtpv,
         s.iterations.len(),
         s.iterations.iter().filter(|i| i.accepted).count(),
-        s.termination,
+        s.termination.name(),
         peak_memory_mib().map(|m| format!("{m:.1}")).unwrap_or_else(|| "?".into()),
     );
-    if args.engine == BalEngine::Fixed {
-        println!(
-            "solver       {} (reduced system: {} blocks of 9×9{})\nphases       linearise {:.3} s, Schur {:.3} s, reduced solve {:.3} s, back-substitution {:.3} s, trial costs {:.3} s",
-            r.solver,
-            r.reduced_blocks,
-            if r.cg_iterations > 0 {
-                format!(", {} CG iterations", r.cg_iterations)
-            } else {
-                String::new()
-            },
-            r.seconds[0],
-            r.seconds[1],
-            r.seconds[2],
-            r.seconds[3],
-            r.seconds[4],
-        );
-    }
+    println!(
+        "solver       {} (reduced system: {} unknowns, {} blocks{})\nphases       linearise {:.3} s, Schur {:.3} s, reduced solve {:.3} s, back-substitution {:.3} s, trial costs {:.3} s",
+        s.linear_solver.name(),
+        s.reduced_unknowns,
+        s.reduced_blocks,
+        if s.cg_iterations > 0 {
+            format!(", {} CG iterations", s.cg_iterations)
+        } else {
+            String::new()
+        },
+        t.linearize,
+        t.schur,
+        t.solve,
+        t.back_substitute,
+        t.trial,
+    );
     if let Some(s0) = s.sigma0 {
         println!(
             "sigma0       {s0:.6} px (redundancy {} = {} observations − {} unknowns + 7 gauge freedoms)",
@@ -150,9 +146,9 @@ fn solve(args: &BalArgs) -> Result<(), Failure> {
         return Err(Failure {
             status: exit::NOT_CONVERGED,
             message: format!(
-                "not converged after {} iterations ({:?}); the last values are those summarised above",
+                "not converged after {} iterations ({}); the last values are those summarised above",
                 s.iterations.len(),
-                s.termination
+                s.termination.name()
             ),
         });
     }

@@ -37,7 +37,7 @@ struct Cli {
 /// How each iteration's linear system is solved.
 #[derive(Clone, Copy, ValueEnum, Debug)]
 pub enum Solver {
-    /// Dense Schur up to 1000 reduced unknowns, sparse above.
+    /// Dense Schur up to 2000 reduced unknowns, sparse above.
     Auto,
     /// Schur complement on the object points, dense Cholesky.
     DenseSchur,
@@ -46,7 +46,7 @@ pub enum Solver {
     /// Full normal equations, dense Cholesky (the reference; small blocks).
     DenseNormal,
     /// Conjugate gradients with the Schur–Jacobi preconditioner on the
-    /// reduced system (`bal`; `adjust` solves it by sparse Schur).
+    /// reduced system (inexact steps, as Ceres' ITERATIVE_SCHUR).
     Iterative,
 }
 
@@ -61,15 +61,6 @@ impl From<Solver> for colinear_lsq::LinearSolver {
             Solver::Iterative => L::Iterative,
         }
     }
-}
-
-/// Which engine path `bal` runs.
-#[derive(Clone, Copy, ValueEnum, Debug, PartialEq, Eq)]
-pub enum BalEngine {
-    /// Fixed-size blocks, fused point-by-point kernels, Ceres' trust region.
-    Fixed,
-    /// The general dynamic-size path (the reference; slower).
-    General,
 }
 
 #[derive(Subcommand)]
@@ -109,6 +100,9 @@ enum Command {
         /// Write no HTML report.
         #[arg(long, conflicts_with = "report")]
         no_report: bool,
+        /// Print the seconds spent per phase on stderr.
+        #[arg(long)]
+        timings: bool,
     },
     /// Bundle adjustment of a BAL problem (Bundle Adjustment in the Large):
     /// Levenberg–Marquardt with the Schur complement, Ceres-like stopping
@@ -129,9 +123,6 @@ enum Command {
         /// start (default: keep them, as Ceres does).
         #[arg(long)]
         drop_behind: bool,
-        /// Engine path.
-        #[arg(long, value_enum, default_value_t = BalEngine::Fixed)]
-        engine: BalEngine,
         /// Wall-clock limit in seconds: no new iteration starts after it
         /// (termination TimeLimit, exit 4).
         #[arg(long, value_name = "SECONDS")]
@@ -341,6 +332,7 @@ pub fn run(args: Vec<String>) -> u8 {
             full_covariance,
             report,
             no_report,
+            timings,
         } => adjust::adjust(adjust::AdjustArgs {
             project,
             output,
@@ -352,6 +344,7 @@ pub fn run(args: Vec<String>) -> u8 {
             show_config,
             full_covariance,
             report: if no_report { None } else { Some(report) },
+            timings,
         }),
         Command::Report { results, output } => adjust::report(results, output),
         Command::Generate {
@@ -363,7 +356,6 @@ pub fn run(args: Vec<String>) -> u8 {
             solver,
             threads,
             drop_behind,
-            engine,
             covariance,
             time_limit,
         } => bal::run(bal::BalArgs {
@@ -372,7 +364,6 @@ pub fn run(args: Vec<String>) -> u8 {
             solver,
             threads,
             drop_behind,
-            engine,
             covariance,
             time_limit,
         }),

@@ -27,7 +27,7 @@ pub fn check_text(r: &CheckReport) -> String {
 pub fn config_text(project: &Project, st: &AdjustmentSettings) -> String {
     let o = &st.options;
     format!(
-        "project            {}\nangle_unit         {}\nrotation           {}\nphoto_sigma        {}\nmax_iterations     {}\nfunction_tolerance {:e}\nparameter_tolerance {:e}\ninitial_lambda     {}\nlinear_solver      {:?}\nsnooping_alpha     {}\ntest_alpha         {}",
+        "project            {}\nangle_unit         {}\nrotation           {}\nphoto_sigma        {}\nmax_iterations     {}\nfunction_tolerance {:e}\nparameter_tolerance {:e}\ntrust_region       {:e} (initial radius)\nlinear_solver      {}\nsnooping_alpha     {}\ntest_alpha         {}",
         project.path.display(),
         project.settings.angle_unit,
         st.rotation,
@@ -35,8 +35,8 @@ pub fn config_text(project: &Project, st: &AdjustmentSettings) -> String {
         o.max_iterations,
         o.function_tolerance,
         o.parameter_tolerance,
-        o.initial_lambda,
-        o.linear_solver,
+        o.initial_trust_region_radius,
+        o.linear_solver.name(),
         st.snooping_alpha,
         st.test_alpha
     )
@@ -47,14 +47,18 @@ pub fn adjustment_text(project: &Project, a: &Adjustment) -> String {
     let mut s = check_text(&a.check);
     let sum = &a.summary;
     let _ = writeln!(s, "\nITERATIONS  (vTPv, largest correction |dx|/(|x|+1))");
+    let last = sum.iterations.len();
     for it in &sum.iterations {
+        let note = match (it.accepted, it.iteration == last && sum.termination.converged()) {
+            (true, _) => "",
+            // The step that met a tolerance raised vTPv at rounding level.
+            (false, true) => "not applied (tolerance met)",
+            (false, false) => "rejected (damping raised)",
+        };
         let _ = writeln!(
             s,
-            "  {:>3}  {:>16.6}  {:>10.3e}  {}",
-            it.iteration,
-            it.vtpv,
-            it.max_correction,
-            if it.accepted { "" } else { "rejected (damping raised)" }
+            "  {:>3}  {:>16.6}  {:>10.3e}  {note}",
+            it.iteration, it.vtpv, it.max_correction,
         );
     }
     let _ = writeln!(s, "  termination: {:?}", sum.termination);

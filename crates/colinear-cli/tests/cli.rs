@@ -495,11 +495,11 @@ fn bal_prints_the_iterations_and_the_summary_on_the_real_ladybug_problem() {
         .unwrap();
     // Stopped by the iteration limit: the summary, and exit 4.
     assert_eq!(out.status.code(), Some(4), "{}", String::from_utf8_lossy(&out.stderr));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("not converged after 3 iterations (MaxIterations)"));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("not converged after 3 iterations (max_iterations)"));
     let text = String::from_utf8(out.stdout).unwrap();
     assert!(text.contains("49 cameras, 7776 points, 31843 observations"), "{text}");
     assert!(text.contains("initial cost 8.509124607e5"), "{text}");
-    assert!(text.contains("termination  MaxIterations"), "{text}");
+    assert!(text.contains("termination  max_iterations"), "{text}");
     assert!(text.contains("31 observations with the point behind the camera at the start, kept (as Ceres does)"));
     for key in ["final cost", "wall time", "peak memory", "sigma0", "phases"] {
         assert!(text.contains(key), "{key} missing: {text}");
@@ -522,14 +522,14 @@ fn bal_prints_the_iterations_and_the_summary_on_the_real_ladybug_problem() {
     assert_eq!(v["datum"].as_array().unwrap().len(), 7);
     std::fs::remove_dir_all(&d).unwrap();
     assert!(text.contains("initial cost 8.508020903e5"), "{text}");
-    // The general path is the reference, reachable from the command line.
+    // The dense reference is for small problems: refused here, by name.
     let out = colinear()
-        .args(["bal", "--max-iterations", "1", "--engine", "general"])
+        .args(["bal", "--max-iterations", "1", "--solver", "dense-normal"])
         .arg(&file)
         .output()
         .unwrap();
-    assert_eq!(out.status.code(), Some(4), "{}", String::from_utf8_lossy(&out.stderr));
-    assert!(String::from_utf8_lossy(&out.stdout).contains("final cost"));
+    assert_eq!(out.status.code(), Some(4));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("exceed the reference's limit"));
     // A wall-clock limit of zero ends the run before its first iteration.
     let out = colinear()
         .args(["bal", "--time-limit", "0"])
@@ -537,7 +537,7 @@ fn bal_prints_the_iterations_and_the_summary_on_the_real_ladybug_problem() {
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(4));
-    assert!(String::from_utf8_lossy(&out.stdout).contains("termination  TimeLimit"));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("termination  time_limit"));
 }
 
 #[test]

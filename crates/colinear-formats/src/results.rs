@@ -20,13 +20,30 @@ fn num(v: f64) -> Value {
     }
 }
 
+/// Per photo id: the rectangle its measurements span (x0, x1, y0, y1) and
+/// their count, from one pass over the observations.
+fn measured_extents(a: &Adjustment) -> std::collections::HashMap<&str, ([f64; 4], usize)> {
+    let mut m: std::collections::HashMap<&str, ([f64; 4], usize)> = std::collections::HashMap::new();
+    for o in &a.observations {
+        let e = m
+            .entry(o.photo.as_str())
+            .or_insert(([f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY], 0));
+        let q = o.xy_in_photo;
+        e.0 = [e.0[0].min(q.x), e.0[1].max(q.x), e.0[2].min(q.y), e.0[3].max(q.y)];
+        e.1 += 1;
+    }
+    m
+}
+
 /// The ground outline (X, Y corners) of the rectangle the photo's
-/// measurements span, cut at the mean height of the points: the measured
-/// part of its footprint.
+/// measurements span (`extent`), cut at the mean height `z` of the points:
+/// the measured part of its footprint.
 fn footprint(
     project: &Project,
     a: &Adjustment,
     p: &colinear_photogrammetry::adjust::PhotoResult,
+    extent: Option<&([f64; 4], usize)>,
+    z: Option<f64>,
 ) -> Option<Vec<[f64; 2]>> {
     let ph = project.block.photo(&p.id)?;
     let io = project.block.camera(&ph.camera)?.io;
@@ -40,22 +57,11 @@ fn footprint(
         },
         None => io,
     };
-    let xy: Vec<_> = a
-        .observations
-        .iter()
-        .filter(|o| o.photo == p.id)
-        .map(|o| o.xy_in_photo)
-        .collect();
-    if xy.len() < 2 || a.points.is_empty() {
+    let &([x0, x1, y0, y1], n) = extent?;
+    let z = z?;
+    if n < 2 {
         return None;
     }
-    let (x0, x1) = xy
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), q| (a.min(q.x), b.max(q.x)));
-    let (y0, y1) = xy
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), q| (a.min(q.y), b.max(q.y)));
-    let z = a.points.iter().map(|q| q.point_in_object.z).sum::<f64>() / a.points.len() as f64;
     let r = colinear_photogrammetry::adjust::rotation_matrix(a.rotation, &p.rotation);
     [(x0, y0), (x1, y0), (x1, y1), (x0, y1)]
         .iter()
@@ -163,6 +169,9 @@ pub fn results_json(project: &Project, a: &Adjustment) -> Value {
         return Value::Object(out);
     }
 
+    let extents = measured_extents(a);
+    let mean_z = (!a.points.is_empty())
+        .then(|| a.points.iter().map(|q| q.point_in_object.z).sum::<f64>() / a.points.len() as f64);
     let mut photos = Map::new();
     for p in &a.photos {
         let names: Vec<&str> = ["X0", "Y0", "Z0"]
@@ -193,7 +202,7 @@ pub fn results_json(project: &Project, a: &Adjustment) -> Value {
             p.covariance[(i, j)] * f[i] * f[j]
         });
         m.insert("covariance".into(), matrix(&cov));
-        if let Some(fp) = footprint(project, a, p) {
+        if let Some(fp) = footprint(project, a, p, extents.get(p.id.as_str()), mean_z) {
             m.insert("footprint".into(), json!(fp));
         }
         photos.insert(p.id.to_string(), Value::Object(m));

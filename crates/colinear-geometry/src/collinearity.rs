@@ -162,7 +162,28 @@ pub fn project<const N: usize, R: RotationParameterisation<N>>(
     point_in_object: &Vector3,
     jac: Option<&mut ProjectionJacobians<N>>,
 ) -> Result<Vector2<f64>, GeometryError> {
-    let r = rotation.matrix();
+    let d_r = if jac.is_some() {
+        rotation.d_matrix_d_params()
+    } else {
+        [Matrix3::zeros(); N]
+    };
+    project_with_derivatives(io, &rotation.matrix(), &d_r, centre_in_object, point_in_object, jac)
+}
+
+/// [`project`] from the rotation matrix R and its derivatives `∂R/∂δᵢ`
+/// already computed — a photo's rotation prepared once for all its
+/// observations (the adjustment's photo blocks). The same formula:
+/// `(x, y) = (x0, y0) + x_d(−c (Nx, Ny)/D)`, `(Nx, Ny, D) = Rᵀ (X − X0)`,
+/// rotation Jacobians `∂(x, y)/∂p · (∂R/∂δᵢ)ᵀ (X − X0)`.
+pub fn project_with_derivatives<const N: usize>(
+    io: &InteriorOrientation,
+    cam_to_object: &Matrix3,
+    d_cam_to_object: &[Matrix3; N],
+    centre_in_object: &Vector3,
+    point_in_object: &Vector3,
+    jac: Option<&mut ProjectionJacobians<N>>,
+) -> Result<Vector2<f64>, GeometryError> {
+    let r = cam_to_object;
     let d_object = point_in_object - centre_in_object;
     let p = r.transpose() * d_object;
     let (xy, dxy_dp, d_io) = project_photo_space(io, &p)?;
@@ -172,7 +193,7 @@ pub fn project<const N: usize, R: RotationParameterisation<N>>(
         j.d_xy_d_centre = -d_point;
         j.d_xy_d_io = d_io.fixed_view::<2, 3>(0, 0).into_owned();
         j.d_xy_d_distortion = d_io.fixed_view::<2, 5>(0, 3).into_owned();
-        for (i, dr) in rotation.d_matrix_d_params().iter().enumerate() {
+        for (i, dr) in d_cam_to_object.iter().enumerate() {
             let dp = dr.transpose() * d_object;
             j.d_xy_d_rotation.set_column(i, &(dxy_dp * dp));
         }

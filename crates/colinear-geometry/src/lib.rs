@@ -25,7 +25,8 @@ pub mod terrain;
 
 pub use angle::AngleUnit;
 pub use collinearity::{
-    object_from_photo_at_z, photo_from_photo_space, photo_ray, project, project_with_matrix, ProjectionJacobians, Ray,
+    object_from_photo_at_z, photo_from_photo_space, photo_ray, project, project_with_derivatives, project_with_matrix,
+    ProjectionJacobians, Ray,
 };
 pub use distortion::BrownDistortion;
 pub use error::GeometryError;

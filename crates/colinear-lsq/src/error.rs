@@ -51,25 +51,45 @@ pub enum LsqError {
         /// What failed.
         what: String,
     },
-    /// An observation of a bipartite problem cannot be evaluated (its
-    /// point on the camera's plane, or values not finite).
-    #[error("observation {observation} cannot be evaluated {when}")]
-    ObservationNotEvaluable {
-        /// The caller's observation index.
-        observation: usize,
-        /// At the start or after an accepted step.
-        when: &'static str,
+    /// A residual block names a parameter block the problem does not have.
+    #[error("residual block {residual:?} refers to parameter block {block:?}, beyond the problem")]
+    UnknownBlock {
+        /// The residual block.
+        residual: ResidualId,
+        /// The block it names.
+        block: BlockId,
     },
-    /// An observation of a bipartite problem names a camera or point the
-    /// problem does not have.
-    #[error("observation {observation} refers to camera {camera} / point {point}, beyond the problem")]
-    ObservationOutOfRange {
-        /// The caller's observation index.
-        observation: usize,
-        /// Its camera.
-        camera: usize,
-        /// Its point.
-        point: usize,
+    /// The eliminated blocks must all have one tangent size of at most 3
+    /// (the Schur complement's point blocks).
+    #[error("eliminated block {block:?} has {size} unknowns, the others {expected} (at most 3)")]
+    EliminatedBlockSizes {
+        /// The block.
+        block: BlockId,
+        /// Its tangent size.
+        size: usize,
+        /// The size of the first eliminated block.
+        expected: usize,
+    },
+    /// More than 2³² reduced or eliminated blocks.
+    #[error("more than 2^32 parameter blocks")]
+    TooLarge,
+    /// The dense reference (full normal equations) is for small problems.
+    #[error(
+        "the dense normal equations of {unknowns} unknowns exceed the reference's limit of {limit}: use a Schur solver"
+    )]
+    TooLargeForDense {
+        /// The problem's degrees of freedom.
+        unknowns: usize,
+        /// [`DENSE_NORMAL_LIMIT`](crate::DENSE_NORMAL_LIMIT).
+        limit: usize,
+    },
+    /// A block's preparation failed (its values outside the model's domain).
+    #[error("parameter block {block:?}: {source}")]
+    Preparation {
+        /// The block.
+        block: BlockId,
+        /// What its preparation reported.
+        source: Box<dyn std::error::Error + Send + Sync>,
     },
     /// The cost became NaN or infinite.
     #[error("cost not finite at iteration {iteration}")]

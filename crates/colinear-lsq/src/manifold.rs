@@ -130,6 +130,39 @@ impl Manifold {
         p
     }
 
+    /// The tangent Jacobian `J P` of an ambient Jacobian `J` (m × ambient,
+    /// row-major) at x, into `out` (m × tangent, row-major), with
+    /// `P = ∂x/∂δ`: fixed components drop out, a quaternion's four columns
+    /// become three through its complement basis.
+    pub fn tangent_jacobian(&self, x: &[f64], ambient: &[f64], m: usize, out: &mut [f64]) {
+        let (a, t) = (self.ambient(), self.tangent());
+        let fixed = match self {
+            Manifold::Euclidean { fixed } | Manifold::EuclideanQuaternion { fixed, .. } => fixed,
+        };
+        for i in 0..m {
+            let row = &ambient[i * a..(i + 1) * a];
+            let o = &mut out[i * t..(i + 1) * t];
+            let mut col = 0;
+            for (k, f) in fixed.iter().enumerate() {
+                if !f {
+                    o[col] = row[k];
+                    col += 1;
+                }
+            }
+            if let Manifold::EuclideanQuaternion {
+                fixed,
+                quaternion_fixed: false,
+            } = self
+            {
+                let k = fixed.len();
+                let b = quaternion_complement(&x[k..k + 4]);
+                for c in 0..3 {
+                    o[col + c] = (0..4).map(|r| row[k + r] * b[r][c]).sum();
+                }
+            }
+        }
+    }
+
     /// `x ⊕ δ` into `out`.
     pub fn plus(&self, x: &[f64], delta: &[f64], out: &mut [f64]) {
         out.copy_from_slice(x);

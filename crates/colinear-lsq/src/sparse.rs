@@ -1,132 +1,270 @@
-//! The reduced system by faer's supernodal sparse Cholesky. The pattern of
-//! `S` depends only on which photos and cameras share points, so the
-//! symbolic analysis (AMD ordering, elimination tree, supernodes) is done
-//! once per problem and reused by every iteration's numeric factorisation.
+//! faer's supernodal sparse Cholesky of the reduced system, with the
+//! symbolic analysis (AMD ordering, elimination tree, supernodes) done once
+//! per problem, and the selected inverse of the factor.
+//!
+//! # Selected inversion (Takahashi et al. 1973)
+//!
+//! With `S = L Lᵀ` (permuted), `Z = S⁻¹` satisfies `Z = L⁻ᵀ L⁻¹`, and its
+//! entries on the pattern of `L` follow from `L` alone, supernode by
+//! supernode from the last: for a supernode with columns J, diagonal block
+//! `L_JJ` and rows P below it (`L_PJ`), with `U = L_PJ L_JJ⁻¹`,
+//!
+//! ```text
+//! Z_PJ = −Z_PP U,      Z_JJ = (L_JJ L_JJᵀ)⁻¹ − Uᵀ Z_PJ
+//! ```
+//!
+//! `Z_PP` lies in later supernodes and on their pattern (the rows P of a
+//! supernode form a clique of the filled graph), so it is known when it is
+//! needed. This gives every entry of `S⁻¹` on the pattern of S — the
+//! covariances of every photo and camera and of every pair that shares a
+//! point — at about the cost of the factorisation, without the dense
+//! inverse.
 
-use crate::linearize::Layout;
-use crate::normal::BlockMatrix;
 use crate::LsqError;
-use faer::linalg::solvers::Solve;
-use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::cholesky::llt::factor::{LltError as DenseLltError, LltRegularization};
+use faer::sparse::linalg::cholesky::supernodal::{SupernodalLltRef, SymbolicSupernodalCholesky};
+use faer::sparse::linalg::cholesky::{
+    factorize_symbolic_cholesky, CholeskySymbolicParams, LltRef, SymbolicCholesky, SymbolicCholeskyRaw,
+    SymmetricOrdering,
+};
+use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::{Argsort, Pair, SparseColMat, SymbolicSparseColMat};
-use faer::{Mat, Side};
-use nalgebra::{DMatrix, DVector};
+use faer::{Mat, MatMut, Par, Side};
 
-/// The symbolic structure of `S` (lower triangle) and its analysis.
-pub(crate) struct SparseStructure {
-    keys: Vec<(usize, usize)>,
-    pattern: SymbolicPattern,
-    /// Per reduced tangent index: (block, component), for error reports.
-    params: Vec<(usize, usize)>,
-}
-
-/// Visits the lower-triangle entries of `s` in a fixed order:
-/// `f(row, col, value)`.
-fn lower_entries(s: &BlockMatrix, layout: &Layout, mut f: impl FnMut(usize, usize, f64)) {
-    for (&(a, b), m) in &s.blocks {
-        let (oa, ob) = (
-            layout.reduced_offset[a].unwrap_or(0),
-            layout.reduced_offset[b].unwrap_or(0),
-        );
-        for j in 0..m.ncols() {
-            for i in 0..m.nrows() {
-                if a == b {
-                    if i >= j {
-                        f(oa + i, oa + j, m[(i, j)]);
-                    }
-                } else {
-                    // (oa + i, ob + j) is above the diagonal: its mirror.
-                    f(ob + j, oa + i, m[(i, j)]);
-                }
-            }
-        }
+fn algebra(what: impl std::fmt::Debug) -> LsqError {
+    LsqError::LinearAlgebra {
+        what: format!("{what:?}"),
     }
 }
 
-/// A lower-triangle pattern, its argsort and its symbolic Cholesky.
-pub(crate) type SymbolicPattern = (SymbolicSparseColMat<usize>, Argsort<usize>, SymbolicLlt<usize>);
-
-/// Analyses the lower-triangle pattern `idx` of an n × n matrix once: the
-/// pattern, the order its values come in, and the symbolic Cholesky (AMD).
-pub(crate) fn analyse(n: usize, idx: &[Pair<usize, usize>]) -> Result<SymbolicPattern, LsqError> {
-    let (symbolic, argsort) =
-        SymbolicSparseColMat::try_new_from_indices(n, n, idx).map_err(|e| LsqError::LinearAlgebra {
-            what: format!("sparse pattern: {e:?}"),
-        })?;
-    let llt = SymbolicLlt::try_new(symbolic.as_ref(), Side::Lower).map_err(|e| LsqError::LinearAlgebra {
-        what: format!("symbolic Cholesky: {e:?}"),
-    })?;
-    Ok((symbolic, argsort, llt))
+/// The parallelism of faer's kernels: rayon's threads.
+pub(crate) fn par() -> Par {
+    let n = rayon::current_num_threads();
+    if n <= 1 {
+        Par::Seq
+    } else {
+        Par::rayon(n)
+    }
 }
 
-/// The numeric Cholesky of the values `vals` (in the order of the pattern's
-/// indices) on an analysed pattern; `None` when not positive definite.
-pub(crate) fn factor_values(pattern: &SymbolicPattern, vals: &[f64]) -> Result<Option<Llt<usize, f64>>, LsqError> {
-    let (symbolic, argsort, llt) = pattern;
-    let mat = SparseColMat::new_from_argsort(symbolic.clone(), argsort, vals).map_err(|e| LsqError::LinearAlgebra {
-        what: format!("sparse values: {e:?}"),
-    })?;
-    Ok(Llt::try_new_with_symbolic(llt.clone(), mat.as_ref(), Side::Lower).ok())
+/// A sparse Cholesky factorisation of a fixed pattern.
+pub(crate) struct SparseLlt {
+    n: usize,
+    pattern: SymbolicSparseColMat<usize>,
+    argsort: Argsort<usize>,
+    symbolic: SymbolicCholesky<usize>,
+    l: Vec<f64>,
 }
 
-impl SparseStructure {
-    pub fn new(s: &BlockMatrix, layout: &Layout) -> Result<Self, LsqError> {
-        let mut idx = Vec::new();
-        lower_entries(s, layout, |r, c, _| idx.push(Pair::new(r, c)));
-        let pattern = analyse(layout.nr, &idx)?;
-        Ok(SparseStructure {
-            keys: s.blocks.keys().copied().collect(),
+impl SparseLlt {
+    /// Analyses the lower-triangle pattern `idx` of an n × n matrix (the
+    /// order of `idx` is the order values come in later).
+    pub fn analyse(n: usize, idx: &[Pair<usize, usize>]) -> Result<Self, LsqError> {
+        let (pattern, argsort) = SymbolicSparseColMat::try_new_from_indices(n, n, idx).map_err(algebra)?;
+        let params = CholeskySymbolicParams {
+            supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
+            ..Default::default()
+        };
+        let symbolic = factorize_symbolic_cholesky(pattern.as_ref(), Side::Lower, SymmetricOrdering::Amd, params)
+            .map_err(algebra)?;
+        let l = vec![0.0; symbolic.len_val()];
+        Ok(SparseLlt {
+            n,
             pattern,
-            params: layout.reduced_params.clone(),
+            argsort,
+            symbolic,
+            l,
         })
     }
 
-    /// Same block pattern as the one analysed?
-    pub fn matches(&self, s: &BlockMatrix) -> bool {
-        self.keys.len() == s.blocks.len() && self.keys.iter().zip(s.blocks.keys()).all(|(a, b)| a == b)
+    /// The permuted position of original index i, and back.
+    fn perm(&self) -> (Vec<usize>, Vec<usize>) {
+        match self.symbolic.perm() {
+            Some(p) => {
+                let (fwd, inv) = p.arrays();
+                (fwd.to_vec(), inv.to_vec())
+            }
+            None => ((0..self.n).collect(), (0..self.n).collect()),
+        }
     }
 
-    /// Numeric factorisation of `s`.
-    pub fn factor(&self, s: &BlockMatrix, layout: &Layout) -> Result<Llt<usize, f64>, LsqError> {
-        let mut vals = Vec::with_capacity(self.pattern.0.compute_nnz());
-        lower_entries(s, layout, |_, _, v| vals.push(v));
-        factor_values(&self.pattern, &vals)?.ok_or_else(|| {
-            // Name the defect with the dense analysis where that is affordable.
-            let directions = if layout.nr <= 4000 {
-                match crate::rank::factor(&s.to_dense(layout), &self.params) {
-                    Err(LsqError::RankDeficient { directions }) => directions,
-                    _ => Vec::new(),
-                }
-            } else {
-                Vec::new()
-            };
-            LsqError::RankDeficient { directions }
-        })
-    }
-}
-
-/// Solves `L Lᵀ x = rhs`.
-pub(crate) fn solve(llt: &Llt<usize, f64>, rhs: &DVector<f64>) -> DVector<f64> {
-    let mut b = Mat::<f64>::from_fn(rhs.len(), 1, |i, _| rhs[i]);
-    llt.solve_in_place(b.as_mut());
-    DVector::from_fn(rhs.len(), |i, _| b[(i, 0)])
-}
-
-/// `S⁻¹` by solves with the identity, in column chunks.
-pub(crate) fn inverse(llt: &Llt<usize, f64>, n: usize) -> DMatrix<f64> {
-    let mut out = DMatrix::zeros(n, n);
-    let chunk = 256;
-    let mut start = 0;
-    while start < n {
-        let k = chunk.min(n - start);
-        let mut b = Mat::<f64>::from_fn(n, k, |i, j| if i == start + j { 1.0 } else { 0.0 });
-        llt.solve_in_place(b.as_mut());
-        for j in 0..k {
-            for i in 0..n {
-                out[(i, start + j)] = b[(i, j)];
+    /// Factors the matrix whose lower-triangle values `vals` come in the
+    /// order of the analysed indices. `Err(Some(i))`: not positive definite,
+    /// the pivot of original index i failed.
+    pub fn factor(&mut self, vals: &[f64]) -> Result<(), Option<usize>> {
+        let mat = SparseColMat::new_from_argsort(self.pattern.clone(), &self.argsort, vals).map_err(|_| None)?;
+        let par = par();
+        let req = self
+            .symbolic
+            .factorize_numeric_llt_scratch::<f64>(par, Default::default());
+        let mut mem = MemBuffer::try_new(req).map_err(|_| None)?;
+        let result = self.symbolic.factorize_numeric_llt(
+            &mut self.l,
+            mat.as_ref(),
+            Side::Lower,
+            LltRegularization::default(),
+            par,
+            MemStack::new(&mut mem),
+            Default::default(),
+        );
+        match result {
+            Ok(_) => Ok(()),
+            Err(DenseLltError::NonPositivePivot { index }) => {
+                // The supernodal factorisation reports the 0-based permuted column.
+                let (fwd, _) = self.perm();
+                Err(fwd.get(index).copied())
             }
         }
-        start += k;
     }
-    out
+
+    /// Solves `S x = rhs` in place with the last factorisation.
+    pub fn solve_in_place(&self, rhs: &mut [f64]) {
+        let par = par();
+        let req = self.symbolic.solve_in_place_scratch::<f64>(1, par);
+        let Ok(mut mem) = MemBuffer::try_new(req) else {
+            rhs.fill(f64::NAN);
+            return;
+        };
+        let mut b = MatMut::from_column_major_slice_mut(rhs, self.n, 1);
+        LltRef::new(&self.symbolic, &self.l).solve_in_place_with_conj(
+            faer::Conj::No,
+            b.as_mut(),
+            par,
+            MemStack::new(&mut mem),
+        );
+    }
+
+    fn supernodal(&self) -> Option<&SymbolicSupernodalCholesky<usize>> {
+        match self.symbolic.raw() {
+            SymbolicCholeskyRaw::Supernodal(s) => Some(s),
+            SymbolicCholeskyRaw::Simplicial(_) => None,
+        }
+    }
+
+    /// The pivot test of the engine (`rank.rs`): the first original index
+    /// whose pivot `L_jj²` falls below `tol` of the matrix's diagonal entry
+    /// `diag[j]` (original order).
+    pub fn weak_pivot(&self, diag: &[f64], tol: f64) -> Option<usize> {
+        let sn = self.supernodal()?;
+        let (fwd, _) = self.perm();
+        let f = SupernodalLltRef::<usize, f64>::new(sn, &self.l);
+        for s in 0..sn.n_supernodes() {
+            let node = f.supernode(s);
+            let v = node.val();
+            for k in 0..v.ncols() {
+                let j = node.start() + k;
+                let l = v[(k, k)];
+                if l * l < tol * diag[fwd[j]] {
+                    return Some(fwd[j]);
+                }
+            }
+        }
+        None
+    }
+
+    /// The entries of `S⁻¹` on the pattern of L (see the module
+    /// documentation); `None` when the factor is not supernodal.
+    pub fn selected_inverse(&self) -> Option<SelectedInverse> {
+        let sn = self.supernodal()?;
+        let f = SupernodalLltRef::<usize, f64>::new(sn, &self.l);
+        let ns = sn.n_supernodes();
+        let begin: Vec<usize> = (0..=ns)
+            .map(|s| if s < ns { sn.supernode_begin()[s] } else { self.n })
+            .collect();
+        let mut col_super = vec![0usize; self.n];
+        for s in 0..ns {
+            for c in begin[s]..begin[s + 1] {
+                col_super[c] = s;
+            }
+        }
+        let val_start: Vec<usize> = sn.col_ptr_for_val().to_vec();
+        let mut z = vec![0.0; self.l.len()];
+        let par = par();
+        for s in (0..ns).rev() {
+            let node = f.supernode(s);
+            let pat: Vec<usize> = node.pattern().to_vec();
+            let lv = node.val();
+            let (c, p) = (lv.ncols(), pat.len());
+            // L_JJ⁻¹ (lower), U = L_PJ L_JJ⁻¹.
+            let mut linv = Mat::<f64>::identity(c, c);
+            faer::linalg::triangular_solve::solve_lower_triangular_in_place(lv.subrows(0, c), linv.as_mut(), par);
+            let u = lv.subrows(c, p) * &linv;
+            // Z_PP gathered from the later supernodes.
+            let mut zpp = Mat::<f64>::zeros(p, p);
+            for k in 0..p {
+                let col = pat[k];
+                let s2 = col_super[col];
+                let (b0, b1) = (begin[s2], begin[s2 + 1]);
+                let nrows2 = (val_start[s2 + 1] - val_start[s2]) / (b1 - b0);
+                let pat2 = f.supernode(s2).pattern();
+                let kk = col - b0;
+                for i in k..p {
+                    let row = pat[i];
+                    let r2 = if row < b1 {
+                        row - b0
+                    } else {
+                        match pat2.binary_search(&row) {
+                            Ok(q) => (b1 - b0) + q,
+                            Err(_) => return None,
+                        }
+                    };
+                    let v = z[val_start[s2] + kk * nrows2 + r2];
+                    zpp[(i, k)] = v;
+                    zpp[(k, i)] = v;
+                }
+            }
+            let zpj = -(&zpp * &u);
+            let zjj = linv.transpose() * &linv - u.transpose() * &zpj;
+            let nrows = c + p;
+            let base = val_start[s];
+            for j in 0..c {
+                for i in 0..c {
+                    z[base + j * nrows + i] = zjj[(i, j)];
+                }
+                for i in 0..p {
+                    z[base + j * nrows + c + i] = zpj[(i, j)];
+                }
+            }
+        }
+        let (_, inv) = self.perm();
+        let patterns: Vec<Vec<usize>> = (0..ns).map(|s| f.supernode(s).pattern().to_vec()).collect();
+        Some(SelectedInverse {
+            z,
+            begin,
+            col_super,
+            val_start,
+            patterns,
+            inv,
+        })
+    }
+}
+
+/// Entries of `S⁻¹` on the pattern of its Cholesky factor.
+pub(crate) struct SelectedInverse {
+    z: Vec<f64>,
+    begin: Vec<usize>,
+    col_super: Vec<usize>,
+    val_start: Vec<usize>,
+    patterns: Vec<Vec<usize>>,
+    /// Original index → permuted.
+    inv: Vec<usize>,
+}
+
+impl SelectedInverse {
+    /// `(S⁻¹)_ij` (original indices), if it lies on the factor's pattern.
+    pub fn get(&self, i: usize, j: usize) -> Option<f64> {
+        let (a, b) = (self.inv[i], self.inv[j]);
+        let (row, col) = if a >= b { (a, b) } else { (b, a) };
+        let s = self.col_super[col];
+        let (b0, b1) = (self.begin[s], self.begin[s + 1]);
+        let c = b1 - b0;
+        let nrows = (self.val_start[s + 1] - self.val_start[s]) / c;
+        let r = if row < b1 {
+            row - b0
+        } else {
+            c + self.patterns[s].binary_search(&row).ok()?
+        };
+        Some(self.z[self.val_start[s] + (col - b0) * nrows + r])
+    }
 }

@@ -1,21 +1,52 @@
-//! Bundle adjustment of a BAL problem. [`adjust_bal`] runs the engine's
-//! fixed-size bipartite path (camera blocks of nine reduced, point blocks
-//! of three eliminated, residuals of two, unit weights, Ceres'
-//! Levenberg–Marquardt); [`adjust_bal_general`] runs the same problem
-//! through the general dynamic-size path, the reference the fast path is
-//! tested against. BAL has no datum (seven gauge freedoms): the damping
-//! stays positive, and the redundancy counts the seven.
+//! Bundle adjustment of a BAL problem on the one engine: camera blocks of
+//! nine reduced unknowns (their rotation and right Jacobian prepared once
+//! per evaluation), point blocks of three eliminated, residuals of two,
+//! unit weights, Levenberg–Marquardt with Ceres' stopping rules. BAL has no
+//! datum (seven gauge freedoms): the rank check is off, and the redundancy
+//! counts the seven. `LinearSolver::DenseNormal` is the reference every
+//! other solver is tested against.
 
-use colinear_geometry::bal::{bal_project, BalCamera, BalJacobians};
-use colinear_geometry::Vector3;
+use colinear_geometry::bal::{BalCamera, BalJacobians};
+use colinear_geometry::{Matrix3, Vector3};
 use colinear_lsq::{
-    solve, solve_bipartite, BipartiteReport, BipartiteStructure, CostFunction, LinearSolver, LsqError, Manifold,
-    Options, PairCost, Problem, Summary,
+    solve_with_datum_defect, BlockId, BlockValues, CostFunction, EvaluationError, LinearSolver, LsqError, Manifold,
+    Options, Preparation, Problem, Summary, Weight,
 };
-use nalgebra::{DMatrix, SMatrix, SVector};
+use nalgebra::SMatrix;
+use std::sync::Arc;
 
 /// Gauge freedoms of a BAL problem: rotation, translation, scale.
 pub const BAL_DATUM_DEFECT: usize = 7;
+
+/// A camera's `R(ω)` and `J_r(ω)` (column-major), computed once per
+/// evaluation for all its observations.
+struct BalPreparation;
+
+impl Preparation for BalPreparation {
+    fn len(&self) -> usize {
+        18
+    }
+    fn prepare(&self, v: &[f64], out: &mut [f64]) -> Result<(), EvaluationError> {
+        let mut c = [0.0; 9];
+        c.copy_from_slice(v);
+        let cam = BalCamera::new(&c);
+        out[..9].copy_from_slice(cam.cam_from_world.as_slice());
+        out[9..].copy_from_slice(cam.right_jacobian.as_slice());
+        Ok(())
+    }
+}
+
+/// The point lies in the camera's plane (or values are not finite).
+#[derive(Debug)]
+struct NotProjectable;
+
+impl std::fmt::Display for NotProjectable {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("the point does not project (P.z = 0 or not finite)")
+    }
+}
+
+impl std::error::Error for NotProjectable {}
 
 /// One BAL observation: `project(camera, point) − (u, v)`.
 struct BalCost {
@@ -28,67 +59,66 @@ impl CostFunction for BalCost {
     }
     fn evaluate(
         &self,
-        params: &[&[f64]],
+        blocks: &[BlockValues<'_>],
         residuals: &mut [f64],
-        jacobians: &mut [Option<&mut DMatrix<f64>>],
-    ) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
-        let mut cam = [0.0; 9];
-        cam.copy_from_slice(params[0]);
-        let point = Vector3::new(params[1][0], params[1][1], params[1][2]);
+        jacobians: &mut [Option<&mut [f64]>],
+    ) -> Result<(), EvaluationError> {
+        let (c, q) = (blocks[0], blocks[1].values);
+        let cam = BalCamera {
+            cam_from_world: Matrix3::from_column_slice(&c.prepared[..9]),
+            right_jacobian: Matrix3::from_column_slice(&c.prepared[9..18]),
+            translation: Vector3::new(c.values[3], c.values[4], c.values[5]),
+            f: c.values[6],
+            k1: c.values[7],
+            k2: c.values[8],
+        };
         let want = jacobians.iter().any(|j| j.is_some());
         let mut j = BalJacobians {
             d_uv_d_camera: SMatrix::zeros(),
             d_uv_d_point: SMatrix::zeros(),
         };
-        let (uv, _) = bal_project(&cam, &point, want.then_some(&mut j))?;
+        let (uv, _) = cam
+            .project(&Vector3::new(q[0], q[1], q[2]), want.then_some(&mut j))
+            .ok_or_else(|| Box::new(NotProjectable) as EvaluationError)?;
         residuals[0] = uv.x - self.uv[0];
         residuals[1] = uv.y - self.uv[1];
         if let Some(m) = jacobians[0].as_deref_mut() {
-            m.copy_from(&j.d_uv_d_camera);
+            for r in 0..2 {
+                for k in 0..9 {
+                    m[r * 9 + k] = j.d_uv_d_camera[(r, k)];
+                }
+            }
         }
         if let Some(m) = jacobians[1].as_deref_mut() {
-            m.copy_from(&j.d_uv_d_point);
+            for r in 0..2 {
+                for k in 0..3 {
+                    m[r * 3 + k] = j.d_uv_d_point[(r, k)];
+                }
+            }
         }
         Ok(())
     }
 }
 
-/// All observations of a BAL problem for the bipartite path.
-struct BalObservations<'a> {
-    observations: &'a [(usize, usize, f64, f64)],
-}
-
-impl PairCost<2, 9, 3> for BalObservations<'_> {
-    type Camera = BalCamera;
-    fn prepare(&self, camera: &[f64; 9]) -> BalCamera {
-        BalCamera::new(camera)
-    }
-    #[inline]
-    fn evaluate(
-        &self,
-        obs: usize,
-        camera: &BalCamera,
-        point: &[f64; 3],
-        jacobians: Option<(&mut SMatrix<f64, 2, 9>, &mut SMatrix<f64, 2, 3>)>,
-    ) -> Option<SVector<f64, 2>> {
-        let (_, _, u, v) = self.observations[obs];
-        let x = Vector3::new(point[0], point[1], point[2]);
-        let r = match jacobians {
-            Some((jc, jp)) => {
-                let mut j = BalJacobians {
-                    d_uv_d_camera: SMatrix::zeros(),
-                    d_uv_d_point: SMatrix::zeros(),
-                };
-                let (uv, _) = camera.project(&x, Some(&mut j))?;
-                *jc = j.d_uv_d_camera;
-                *jp = j.d_uv_d_point;
-                uv
-            }
-            None => camera.project(&x, None)?.0,
-        };
-        let res = SVector::<f64, 2>::new(r.x - u, r.y - v);
-        (res.x.is_finite() && res.y.is_finite()).then_some(res)
-    }
+/// Why a BAL covariance has no result.
+#[derive(Debug, thiserror::Error)]
+pub enum BalError {
+    /// The minimal-constraint datum holds camera 0 and one translation of camera 1.
+    #[error("a BAL covariance needs two cameras for its datum")]
+    TooFewCameras,
+    /// An observation cannot be evaluated at the start or after a step
+    /// (its point in the camera's plane, values not finite).
+    #[error("observation {observation} (0-based, in file order) cannot be evaluated: {source}")]
+    NotEvaluable {
+        /// The caller's observation index.
+        observation: usize,
+        /// Why.
+        source: EvaluationError,
+    },
+    /// The engine failed (a rank defect beyond the datum, a cost that
+    /// overflows).
+    #[error(transparent)]
+    Engine(#[from] LsqError),
 }
 
 /// The result of a BAL adjustment.
@@ -103,8 +133,8 @@ pub struct BalSolution {
     pub behind_at_start: usize,
     /// Of those, how many were dropped (see [`BehindCamera`]).
     pub dropped: usize,
-    /// The bipartite solver's report (empty for the general path).
-    pub report: BipartiteReport,
+    /// Per residual of the adjustment: the caller's observation index.
+    pub observation_of_residual: Vec<usize>,
 }
 
 /// What to do with observations whose point lies behind the camera at the
@@ -120,17 +150,17 @@ pub enum BehindCamera {
 }
 
 /// Ceres' default options: function tolerance 1e-6, gradient 1e-10,
-/// parameter 1e-8, initial trust region 1e4 (λ = 1e-4); λ never below
-/// 1e-16 on the general path.
+/// parameter 1e-8, initial trust region 1e4; no rank check (the gauge
+/// freedoms are the problem's), no covariance.
 pub fn bal_options(max_iterations: usize, solver: LinearSolver) -> Options {
     Options {
         max_iterations,
         function_tolerance: 1e-6,
         parameter_tolerance: 1e-8,
         gradient_tolerance: 1e-10,
-        initial_lambda: 1e-4,
-        min_lambda: 1e-16,
+        initial_trust_region_radius: 1e4,
         linear_solver: solver,
+        check_rank: false,
         compute_covariance: false,
         ..Options::default()
     }
@@ -150,26 +180,59 @@ fn behind(cameras: &[[f64; 9]], points: &[[f64; 3]], observations: &[(usize, usi
         .collect()
 }
 
-/// The observations the adjustment uses, and how many lie behind their
-/// camera at these values.
+/// The indices of the observations the adjustment uses, and how many lie
+/// behind their camera at these values.
 fn kept_observations(
     cameras: &[[f64; 9]],
     points: &[[f64; 3]],
     observations: &[(usize, usize, f64, f64)],
     behind_camera: BehindCamera,
-) -> (Vec<(usize, usize, f64, f64)>, usize) {
+) -> (Vec<usize>, usize) {
     let flags = behind(cameras, points, observations);
     let count = flags.iter().filter(|&&b| b).count();
-    let kept = match behind_camera {
-        BehindCamera::Keep => observations.to_vec(),
-        BehindCamera::Drop => observations
-            .iter()
-            .zip(&flags)
-            .filter(|(_, &b)| !b)
-            .map(|(o, _)| *o)
-            .collect(),
-    };
+    let kept = (0..observations.len())
+        .filter(|&i| behind_camera == BehindCamera::Keep || !flags[i])
+        .collect();
     (kept, count)
+}
+
+/// The engine problem of the observations `kept`: a camera block each
+/// (its parameters `held` fixed), a point block for every point observed.
+fn problem(
+    cameras: &[[f64; 9]],
+    points: &[[f64; 3]],
+    observations: &[(usize, usize, f64, f64)],
+    kept: &[usize],
+    held: &[(usize, usize)],
+) -> (Problem, Vec<BlockId>, Vec<Option<BlockId>>) {
+    let mut p = Problem::new();
+    let preparation: Arc<dyn Preparation> = Arc::new(BalPreparation);
+    let cams: Vec<BlockId> = cameras
+        .iter()
+        .enumerate()
+        .map(|(j, c)| {
+            let fixed: Vec<bool> = (0..9).map(|k| held.contains(&(j, k))).collect();
+            let b = p.add_block(c, Manifold::Euclidean { fixed }, false);
+            p.set_preparation(b, preparation.clone());
+            b
+        })
+        .collect();
+    let mut observed = vec![false; points.len()];
+    for &i in kept {
+        observed[observations[i].1] = true;
+    }
+    let pts: Vec<Option<BlockId>> = points
+        .iter()
+        .zip(&observed)
+        .map(|(x, &o)| o.then(|| p.add_block(x, Manifold::euclidean(3), true)))
+        .collect();
+    for &i in kept {
+        let (c, q, u, v) = observations[i];
+        if let Some(qb) = pts[q] {
+            p.add_residual(Box::new(BalCost { uv: [u, v] }), &[cams[c], qb], Weight::Identity);
+        }
+    }
+    (p, cams, pts)
 }
 
 /// Covariance blocks of an adjusted BAL problem (σ0² × cofactors) in the
@@ -212,86 +275,91 @@ pub fn bal_covariance(
     observations: &[(usize, usize, f64, f64)],
     behind_camera: BehindCamera,
     sigma0: Option<f64>,
-) -> Result<BalCovariance, LsqError> {
-    let datum = bal_datum(cameras).ok_or(LsqError::LinearAlgebra {
-        what: "a BAL covariance needs two cameras for its datum".into(),
-    })?;
+) -> Result<BalCovariance, BalError> {
+    let datum = bal_datum(cameras).ok_or(BalError::TooFewCameras)?;
     let (kept, _) = kept_observations(cameras, points, observations, behind_camera);
     let mut seen = vec![0usize; points.len()];
-    for &(_, q, _, _) in &kept {
-        seen[q] += 1;
+    for &i in &kept {
+        seen[observations[i].1] += 1;
     }
-    let used: Vec<(usize, usize, f64, f64)> = kept.into_iter().filter(|o| seen[o.1] >= 2).collect();
-    let pairs: Vec<(usize, usize)> = used.iter().map(|&(c, q, _, _)| (c, q)).collect();
-    let structure = BipartiteStructure::new(cameras.len(), points.len(), &pairs)?;
-    let cost = BalObservations { observations: &used };
-    let q = colinear_lsq::bipartite_covariance(&structure, &cost, cameras, points, &datum)?;
+    let used: Vec<usize> = kept.into_iter().filter(|&i| seen[observations[i].1] >= 2).collect();
+    let (mut p, cams, pts) = problem(cameras, points, observations, &used, &datum);
+    // The cofactors at these values: no iteration.
+    let options = Options {
+        max_iterations: 0,
+        check_rank: false,
+        compute_covariance: true,
+        linear_solver: LinearSolver::Auto,
+        ..Options::default()
+    };
+    let sol = solve_with_datum_defect(&mut p, &options, 0)?;
+    let q = sol
+        .cofactors
+        .ok_or(LsqError::RankDeficient { directions: Vec::new() })?;
     let s2 = sigma0.map_or(1.0, |s| s * s);
+    let fixed = |m: nalgebra::DMatrix<f64>, n: usize| {
+        SMatrix::<f64, 9, 9>::from_fn(|r, c| if r < n && c < n { m[(r, c)] * s2 } else { 0.0 })
+    };
     Ok(BalCovariance {
         datum,
         sigma0_squared: s2,
-        cameras: q.cameras.iter().map(|m| m * s2).collect(),
-        points: q.points.iter().map(|m| m.map(|m| m * s2)).collect(),
+        cameras: cams.iter().map(|&b| fixed(q.block(b), 9)).collect(),
+        points: pts
+            .iter()
+            .map(|b| {
+                b.map(|b| {
+                    let m = q.block(b);
+                    SMatrix::<f64, 3, 3>::from_fn(|r, c| m[(r, c)] * s2)
+                })
+            })
+            .collect(),
     })
 }
 
-/// Adjusts a BAL problem on the engine's fixed-size bipartite path.
-/// Observation indices must be in range (the reader checks them).
+/// Adjusts a BAL problem on the engine (the solver as `options` says;
+/// `LinearSolver::DenseNormal` is the reference). Observation indices must
+/// be in range (the reader checks them).
 pub fn adjust_bal(
     cameras: &[[f64; 9]],
     points: &[[f64; 3]],
     observations: &[(usize, usize, f64, f64)],
     behind_camera: BehindCamera,
     options: &Options,
-) -> Result<BalSolution, LsqError> {
+) -> Result<BalSolution, BalError> {
     let (kept, behind_at_start) = kept_observations(cameras, points, observations, behind_camera);
-    let pairs: Vec<(usize, usize)> = kept.iter().map(|&(c, q, _, _)| (c, q)).collect();
-    let structure = BipartiteStructure::new(cameras.len(), points.len(), &pairs)?;
-    let mut cams = cameras.to_vec();
-    let mut pts = points.to_vec();
-    let cost = BalObservations { observations: &kept };
-    let (summary, report) = solve_bipartite(&structure, &cost, &mut cams, &mut pts, BAL_DATUM_DEFECT, options)?;
+    let (mut p, cams, pts) = problem(cameras, points, observations, &kept, &[]);
+    // Residuals were added in the order of `kept` (unobserved points have none).
+    let observation_of_residual: Vec<usize> = kept
+        .iter()
+        .copied()
+        .filter(|&i| pts[observations[i].1].is_some())
+        .collect();
+    let summary = match solve_with_datum_defect(&mut p, options, BAL_DATUM_DEFECT) {
+        Ok(s) => s.summary,
+        Err(LsqError::Evaluation { residual, source }) => {
+            return Err(BalError::NotEvaluable {
+                observation: observation_of_residual.get(residual.0).copied().unwrap_or(residual.0),
+                source,
+            })
+        }
+        Err(e) => return Err(e.into()),
+    };
+    let mut out_c = cameras.to_vec();
+    for (o, &b) in out_c.iter_mut().zip(&cams) {
+        o.copy_from_slice(p.values(b));
+    }
+    let mut out_p = points.to_vec();
+    for (o, b) in out_p.iter_mut().zip(&pts) {
+        if let Some(b) = b {
+            o.copy_from_slice(p.values(*b));
+        }
+    }
     Ok(BalSolution {
         summary,
-        cameras: cams,
-        points: pts,
+        cameras: out_c,
+        points: out_p,
         behind_at_start,
         dropped: observations.len() - kept.len(),
-        report,
-    })
-}
-
-/// Adjusts a BAL problem on the general dynamic-size path (the reference).
-pub fn adjust_bal_general(
-    cameras: &[[f64; 9]],
-    points: &[[f64; 3]],
-    observations: &[(usize, usize, f64, f64)],
-    options: &Options,
-) -> Result<BalSolution, LsqError> {
-    let mut p = Problem::new();
-    let cams: Vec<_> = cameras
-        .iter()
-        .map(|c| p.add_block(c.to_vec(), Manifold::euclidean(9), false))
-        .collect();
-    let pts: Vec<_> = points
-        .iter()
-        .map(|x| p.add_block(x.to_vec(), Manifold::euclidean(3), true))
-        .collect();
-    for &(c, q, u, v) in observations {
-        p.add_residual(
-            Box::new(BalCost { uv: [u, v] }),
-            vec![cams[c], pts[q]],
-            DMatrix::identity(2, 2),
-        );
-    }
-    let sol = solve(&mut p, options)?;
-    let get = |b: colinear_lsq::BlockId| p.values(b).to_vec();
-    Ok(BalSolution {
-        summary: sol.summary,
-        cameras: cams.iter().map(|&b| get(b).try_into().unwrap_or([0.0; 9])).collect(),
-        points: pts.iter().map(|&b| get(b).try_into().unwrap_or([0.0; 3])).collect(),
-        behind_at_start: behind(cameras, points, observations).iter().filter(|&&b| b).count(),
-        dropped: 0,
-        report: BipartiteReport::default(),
+        observation_of_residual,
     })
 }

@@ -1,13 +1,13 @@
 //! BAL bundle adjustment: noise-free synthetic data from a perturbed start
-//! returns to zero cost on every path and solver; noisy data reaches the
-//! same minimum on the fixed-size and the general path, whatever the
-//! thread count; the real Ladybug-49 problem ends at Ceres' cost or lower.
+//! returns to zero cost with every solver; noisy data reaches the dense
+//! reference's minimum with every solver, whatever the thread count; the
+//! real Ladybug-49 problem ends at Ceres' cost or lower.
 #![allow(clippy::unwrap_used, clippy::needless_range_loop)]
 
 use colinear_geometry::bal::bal_project;
 use colinear_geometry::Vector3;
 use colinear_lsq::LinearSolver;
-use colinear_photogrammetry::bal::{adjust_bal, adjust_bal_general, bal_options, BehindCamera};
+use colinear_photogrammetry::bal::{adjust_bal, bal_options, BehindCamera};
 use colinear_photogrammetry::synthetic::Rng;
 
 type Bal = (Vec<[f64; 9]>, Vec<[f64; 3]>, Vec<(usize, usize, f64, f64)>);
@@ -70,8 +70,10 @@ fn synthetic_bal_problem_converges_to_zero_cost_with_every_solver() {
         LinearSolver::DenseSchur,
         LinearSolver::SparseSchur,
         LinearSolver::Iterative,
+        LinearSolver::DenseNormal,
     ] {
         let sol = adjust_bal(&start_c, &start_p, &obs, BehindCamera::Keep, &bal_options(100, solver)).unwrap();
+        assert_eq!(sol.summary.linear_solver, solver);
         assert!(sol.summary.initial_vtpv > 1.0);
         assert!(
             0.5 * sol.summary.vtpv < 1e-8,
@@ -79,17 +81,27 @@ fn synthetic_bal_problem_converges_to_zero_cost_with_every_solver() {
             0.5 * sol.summary.vtpv
         );
     }
-    for solver in [LinearSolver::DenseSchur, LinearSolver::SparseSchur] {
-        let sol = adjust_bal_general(&start_c, &start_p, &obs, &bal_options(100, solver)).unwrap();
-        assert!(0.5 * sol.summary.vtpv < 1e-8, "general {solver:?}");
-    }
 }
 
 #[test]
-fn fixed_and_general_paths_reach_the_same_minimum_on_any_thread_count() {
+fn every_solver_reaches_the_reference_minimum_on_any_thread_count() {
     let (c, p, obs) = synthetic(0.5);
     let opts = bal_options(200, LinearSolver::Auto);
-    let general = adjust_bal_general(&c, &p, &obs, &opts).unwrap().summary.vtpv;
+    let reference = bal_options(200, LinearSolver::DenseNormal);
+    let general = adjust_bal(&c, &p, &obs, BehindCamera::Keep, &reference)
+        .unwrap()
+        .summary
+        .vtpv;
+    for solver in [LinearSolver::SparseSchur, LinearSolver::Iterative] {
+        let v = adjust_bal(&c, &p, &obs, BehindCamera::Keep, &bal_options(200, solver))
+            .unwrap()
+            .summary
+            .vtpv;
+        assert!(
+            (v - general).abs() <= 1e-6 * general,
+            "{solver:?} {v} vs reference {general}"
+        );
+    }
     let mut costs = Vec::new();
     for threads in [1, 2, 3] {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
@@ -103,12 +115,9 @@ fn fixed_and_general_paths_reach_the_same_minimum_on_any_thread_count() {
         assert!((0.2..0.4).contains(&s0), "sigma0 {s0}");
     }
     for v in &costs {
-        assert!((v - general).abs() <= 1e-6 * general, "fixed {v} vs general {general}");
-        // Camera blocks are summed over per-thread parts: rounding only.
-        assert!(
-            (v - costs[0]).abs() <= 1e-12 * costs[0],
-            "thread count changed the result"
-        );
+        assert!((v - general).abs() <= 1e-6 * general, "{v} vs reference {general}");
+        // Sums run over a fixed partition, whatever the threads.
+        assert_eq!(v.to_bits(), costs[0].to_bits(), "thread count changed the result");
     }
     // The same thread count gives the same bits.
     let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
@@ -210,10 +219,10 @@ fn sigma0_is_unbiased_over_many_synthetic_bal_problems() {
     );
 }
 
-/// The bipartite cofactor blocks equal the general engine's covariance with
-/// the same minimal-constraint datum held fixed.
+/// The cofactor blocks equal the dense reference's covariance with the same
+/// minimal-constraint datum held fixed, from the test's own residual.
 #[test]
-fn bal_covariance_equals_the_general_engine_in_the_same_datum() {
+fn bal_covariance_equals_the_dense_reference_in_the_same_datum() {
     use colinear_lsq::{solve, Manifold, Problem};
     use colinear_photogrammetry::bal::{bal_covariance, bal_datum};
     let (c, p, obs) = synthetic(0.5);
@@ -230,26 +239,27 @@ fn bal_covariance_equals_the_general_engine_in_the_same_datum() {
         .enumerate()
         .map(|(j, v)| {
             let fixed = (0..9).map(|k| datum.contains(&(j, k))).collect();
-            prob.add_block(v.to_vec(), Manifold::Euclidean { fixed }, false)
+            prob.add_block(v, Manifold::Euclidean { fixed }, false)
         })
         .collect();
     let pts: Vec<_> = sol
         .points
         .iter()
-        .map(|x| prob.add_block(x.to_vec(), Manifold::euclidean(3), true))
+        .map(|x| prob.add_block(x, Manifold::euclidean(3), true))
         .collect();
     for &(j, q, u, v) in &obs {
         prob.add_residual(
             Box::new(GeneralBalCost { uv: [u, v] }),
-            vec![cams[j], pts[q]],
-            nalgebra::DMatrix::identity(2, 2),
+            &[cams[j], pts[q]],
+            colinear_lsq::Weight::Identity,
         );
     }
     let opts = colinear_lsq::Options {
         max_iterations: 0,
+        linear_solver: LinearSolver::DenseNormal,
         ..colinear_lsq::Options::default()
     };
-    let general = solve(&mut prob, &opts).unwrap().covariance.unwrap();
+    let general = solve(&mut prob, &opts).unwrap().cofactors.unwrap();
     for j in 2..sol.cameras.len() {
         let g = general.block(cams[j]);
         let scale = g.amax();
@@ -288,12 +298,13 @@ impl colinear_lsq::CostFunction for GeneralBalCost {
     }
     fn evaluate(
         &self,
-        params: &[&[f64]],
+        blocks: &[colinear_lsq::BlockValues<'_>],
         residuals: &mut [f64],
-        jacobians: &mut [Option<&mut nalgebra::DMatrix<f64>>],
-    ) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
-        let cam: [f64; 9] = params[0].try_into()?;
-        let point = Vector3::new(params[1][0], params[1][1], params[1][2]);
+        jacobians: &mut [Option<&mut [f64]>],
+    ) -> Result<(), colinear_lsq::EvaluationError> {
+        let cam: [f64; 9] = blocks[0].values.try_into()?;
+        let q = blocks[1].values;
+        let point = Vector3::new(q[0], q[1], q[2]);
         let mut j = colinear_geometry::bal::BalJacobians {
             d_uv_d_camera: nalgebra::SMatrix::zeros(),
             d_uv_d_point: nalgebra::SMatrix::zeros(),
@@ -302,10 +313,18 @@ impl colinear_lsq::CostFunction for GeneralBalCost {
         residuals[0] = uv.x - self.uv[0];
         residuals[1] = uv.y - self.uv[1];
         if let Some(m) = jacobians[0].as_deref_mut() {
-            m.copy_from(&j.d_uv_d_camera);
+            for (r, row) in m.chunks_mut(9).enumerate() {
+                for (k, v) in row.iter_mut().enumerate() {
+                    *v = j.d_uv_d_camera[(r, k)];
+                }
+            }
         }
         if let Some(m) = jacobians[1].as_deref_mut() {
-            m.copy_from(&j.d_uv_d_point);
+            for (r, row) in m.chunks_mut(3).enumerate() {
+                for (k, v) in row.iter_mut().enumerate() {
+                    *v = j.d_uv_d_point[(r, k)];
+                }
+            }
         }
         Ok(())
     }
@@ -323,6 +342,7 @@ fn a_cost_that_overflows_is_an_error_not_a_result() {
         LinearSolver::DenseSchur,
         LinearSolver::SparseSchur,
         LinearSolver::Iterative,
+        LinearSolver::DenseNormal,
     ] {
         match adjust_bal(&cams, &pts, &obs, BehindCamera::Keep, &bal_options(5, solver)) {
             Ok(sol) => {

@@ -17,7 +17,9 @@ mod result;
 
 pub use check::{check, CheckReport, Finding, Severity};
 
-pub use result::{correlation, Adjustment, CameraResult, Chi2Test, ObservationResult, PhotoResult, PointResult};
+pub use result::{
+    correlation, Adjustment, AdjustmentTimings, CameraResult, Chi2Test, ObservationResult, PhotoResult, PointResult,
+};
 
 use crate::{
     CameraId, ImageBlock, ObservationPrecision, OrientationState, PhotoId, PointId, PointRole, Treatment,
@@ -25,10 +27,9 @@ use crate::{
 };
 use check::participation;
 use colinear_geometry::{GeometryError, Matrix3, Opk, Pok, Rotation, RotationKind, UnitQuaternion, Vector3};
-use colinear_lsq::{solve, BlockId, LsqError, Manifold, NullDirection, Options, Problem};
-use cost::{ImageObservationCost, PriorCost};
+use colinear_lsq::{solve, BlockId, LsqError, Manifold, NullDirection, Options, Problem, Weight};
+use cost::{ImageObservationCost, PhotoPreparation, PriorCost};
 use intersect::{intersect_rays, IntersectionFailure, RayInput};
-use nalgebra::{DMatrix, DVector};
 use thiserror::Error;
 
 /// What varies between adjustments of the same block (defaults in brackets).
@@ -177,8 +178,8 @@ fn sqrt_information(
     default: Option<f64>,
     photo: &PhotoId,
     point: &PointId,
-) -> Result<DMatrix<f64>, AdjustError> {
-    let diag = |s: f64| DMatrix::from_diagonal(&DVector::from_element(2, 1.0 / s));
+) -> Result<Weight, AdjustError> {
+    let diag = |s: f64| Weight::Diagonal(vec![1.0 / s, 1.0 / s]);
     match precision {
         ObservationPrecision::Sigma(s) => Ok(diag(s)),
         ObservationPrecision::Default => default.map(diag).ok_or_else(|| AdjustError::NoPhotoSigma {
@@ -191,11 +192,17 @@ fn sqrt_information(
                 point: point.clone(),
             };
             let p = c.try_inverse().ok_or_else(bad)?;
+            // P = G Gᵀ (Cholesky): L = Gᵀ satisfies Lᵀ L = P.
             let g = p.cholesky().ok_or_else(bad)?.l();
             let l = g.transpose();
-            Ok(DMatrix::from_fn(2, 2, |i, j| l[(i, j)]))
+            Ok(Weight::Full(vec![l[(0, 0)], l[(0, 1)], l[(1, 0)], l[(1, 1)]]))
         }
     }
+}
+
+/// `1/σ` per component.
+fn inverse_sigmas(s: &[f64]) -> Weight {
+    Weight::Diagonal(s.iter().map(|v| 1.0 / v).collect())
 }
 
 /// The local origin: centroid of the known coordinates of measured points,
@@ -240,11 +247,12 @@ pub(crate) fn build(block: &ImageBlock, settings: &AdjustmentSettings) -> Result
             continue;
         }
         let fixed = cam.treatment.iter().map(|t| !t.is_unknown()).collect();
-        camera_blocks[ci] = Some(problem.add_block(cam.values().to_vec(), Manifold::Euclidean { fixed }, false));
+        camera_blocks[ci] = Some(problem.add_block(&cam.values(), Manifold::Euclidean { fixed }, false));
         owners.push(Owner::Camera(ci));
     }
 
     let mut photo_blocks = vec![None; block.photos().len()];
+    let preparation: std::sync::Arc<dyn colinear_lsq::Preparation> = std::sync::Arc::new(PhotoPreparation { kind });
     for (pi, ph) in block.photos().iter().enumerate() {
         if part.photo_points[pi] == 0 {
             continue;
@@ -278,7 +286,9 @@ pub(crate) fn build(block: &ImageBlock, settings: &AdjustmentSettings) -> Result
                 fixed: centre_fixed.into_iter().chain(rot_fixed).collect(),
             }
         };
-        photo_blocks[pi] = Some(problem.add_block(values, manifold, false));
+        let pb = problem.add_block(&values, manifold, false);
+        problem.set_preparation(pb, preparation.clone());
+        photo_blocks[pi] = Some(pb);
         owners.push(Owner::Photo(pi));
     }
 
@@ -328,7 +338,7 @@ pub(crate) fn build(block: &ImageBlock, settings: &AdjustmentSettings) -> Result
             }
         };
         let manifold = Manifold::Euclidean { fixed: vec![fixed; 3] };
-        let b = problem.add_block(vec![approx.x, approx.y, approx.z], manifold, true);
+        let b = problem.add_block(&[approx.x, approx.y, approx.z], manifold, true);
         point_blocks[qi] = Some(b);
         owners.push(Owner::Point(qi));
         if let (PointRole::Control, Some(s), Some(x)) = (pt.role, pt.sigma, pt.point_in_object) {
@@ -339,8 +349,7 @@ pub(crate) fn build(block: &ImageBlock, settings: &AdjustmentSettings) -> Result
                 angle: vec![false; 3],
                 block_len: 3,
             };
-            let info = DMatrix::from_diagonal(&DVector::from_vec(vec![1.0 / s.x, 1.0 / s.y, 1.0 / s.z]));
-            problem.add_residual(Box::new(cost), vec![b], info);
+            problem.add_residual(Box::new(cost), &[b], inverse_sigmas(&[s.x, s.y, s.z]));
             residual_owners.push(ResidualOwner::PointPrior(qi));
         }
     }
@@ -361,7 +370,7 @@ pub(crate) fn build(block: &ImageBlock, settings: &AdjustmentSettings) -> Result
             measured: o.xy_in_photo,
             kind,
         };
-        problem.add_residual(Box::new(cost), vec![pb, cb, qb], info);
+        problem.add_residual(Box::new(cost), &[pb, cb, qb], info);
         residual_owners.push(ResidualOwner::Observation(oi));
     }
 
@@ -378,8 +387,7 @@ pub(crate) fn build(block: &ImageBlock, settings: &AdjustmentSettings) -> Result
                 angle: vec![false; 3],
                 block_len: n,
             };
-            let info = DMatrix::from_diagonal(&DVector::from_vec(vec![1.0 / s.x, 1.0 / s.y, 1.0 / s.z]));
-            problem.add_residual(Box::new(cost), vec![pb], info);
+            problem.add_residual(Box::new(cost), &[pb], inverse_sigmas(&[s.x, s.y, s.z]));
             residual_owners.push(ResidualOwner::CentrePrior(pi));
         }
         if let Some((a, s)) = prior.angles {
@@ -389,8 +397,7 @@ pub(crate) fn build(block: &ImageBlock, settings: &AdjustmentSettings) -> Result
                 angle: vec![true; 3],
                 block_len: n,
             };
-            let info = DMatrix::from_diagonal(&DVector::from_vec(s.iter().map(|v| 1.0 / v).collect()));
-            problem.add_residual(Box::new(cost), vec![pb], info);
+            problem.add_residual(Box::new(cost), &[pb], inverse_sigmas(&s));
             residual_owners.push(ResidualOwner::AnglePrior(pi));
         }
     }
@@ -415,8 +422,8 @@ pub(crate) fn build(block: &ImageBlock, settings: &AdjustmentSettings) -> Result
             angle: vec![false; observed.len()],
             block_len: 8,
         };
-        let info = DMatrix::from_diagonal(&DVector::from_vec(observed.iter().map(|o| 1.0 / o.1).collect()));
-        problem.add_residual(Box::new(cost), vec![cb], info);
+        let sigmas: Vec<f64> = observed.iter().map(|o| o.1).collect();
+        problem.add_residual(Box::new(cost), &[cb], inverse_sigmas(&sigmas));
         residual_owners.push(ResidualOwner::CameraPrior(ci));
     }
     Ok(Built {
@@ -438,8 +445,9 @@ pub(crate) fn parameter_name(
     tangent: usize,
     kind: RotationKind,
 ) -> String {
-    let ambient = built.problem.blocks()[b.0]
-        .manifold
+    let ambient = built
+        .problem
+        .manifold(b)
         .tangent_to_ambient()
         .get(tangent)
         .copied()
@@ -593,6 +601,17 @@ fn map_engine_error(block: &ImageBlock, built: &Built, e: LsqError) -> AdjustErr
 
 /// Checks, builds and solves the block; see the module docs.
 pub fn adjust(block: &ImageBlock, settings: &AdjustmentSettings) -> Result<Adjustment, AdjustError> {
+    let started = std::time::Instant::now();
+    let mut timings = result::AdjustmentTimings::default();
+    let mut lap = {
+        let mut last = started;
+        move || {
+            let now = std::time::Instant::now();
+            let s = (now - last).as_secs_f64();
+            last = now;
+            s
+        }
+    };
     // Structure first: a block without datum is not solvable whatever the
     // approximations.
     let first = check(block, settings.rotation);
@@ -606,13 +625,16 @@ pub fn adjust(block: &ImageBlock, settings: &AdjustmentSettings) -> Result<Adjus
     } else {
         block
     };
+    timings.approximations = lap();
     let mut report = check(block, settings.rotation);
     if report.findings.iter().any(|f| f.severity() == Severity::Error) {
         return Err(AdjustError::NotSolvable(Box::new(report)));
     }
+    timings.check = lap();
     let mut built = build(block, settings)?;
     debug_assert_eq!(built.problem.num_observations(), report.equations);
     debug_assert_eq!(built.problem.num_unknowns(), report.unknowns);
+    timings.build = lap();
     let solution = match solve(&mut built.problem, &settings.options) {
         Ok(s) => s,
         Err(e) => {
@@ -624,5 +646,9 @@ pub fn adjust(block: &ImageBlock, settings: &AdjustmentSettings) -> Result<Adjus
             return Err(map_engine_error(block, &built, e));
         }
     };
-    Ok(result::assemble(block, settings, &built, report, solution))
+    timings.solve = lap();
+    let mut a = result::assemble(block, settings, &built, report, solution);
+    timings.assemble = lap();
+    a.timings = timings;
+    Ok(a)
 }

@@ -6,7 +6,7 @@ use super::{check::participation, AdjustmentSettings, Built, CheckReport, Residu
 use crate::{CameraId, ImageBlock, PhotoId, PointId, PointRole};
 use colinear_geometry::{RotationKind, Vector2, Vector3};
 use colinear_lsq::stats::{chi2_quantile, normal_quantile};
-use colinear_lsq::{BlockId, Covariance, Solution, Summary};
+use colinear_lsq::{BlockId, Cofactors, ResidualId, Solution, Summary};
 use nalgebra::DMatrix;
 
 /// An adjusted photo.
@@ -116,8 +116,26 @@ pub struct Chi2Test {
     pub passed: bool,
 }
 
+/// Seconds spent in the phases of an adjustment (the engine's own phases
+/// are in [`Summary::timings`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct AdjustmentTimings {
+    /// The structural check (twice: before and after the approximations).
+    pub check: f64,
+    /// Computing missing approximate orientations.
+    pub approximations: f64,
+    /// Building the engine problem (tie points intersected).
+    pub build: f64,
+    /// The engine: iterations and statistics.
+    pub solve: f64,
+    /// Assembling the results.
+    pub assemble: f64,
+}
+
 /// The result of an adjustment.
 pub struct Adjustment {
+    /// Seconds per phase.
+    pub timings: AdjustmentTimings,
     /// The verdict and counts.
     pub check: CheckReport,
     /// Iterations, termination, n, u, r, vᵀPv, sigma0.
@@ -148,7 +166,7 @@ pub struct Adjustment {
     /// and their covariance matrix (σ0²·Qxx, internal units: radians,
     /// object units, photo units).
     pub full_covariance: Option<(Vec<String>, DMatrix<f64>)>,
-    covariance: Option<Covariance>,
+    covariance: Option<Cofactors>,
     photo_blocks: Vec<Option<BlockId>>,
     camera_blocks: Vec<Option<BlockId>>,
 }
@@ -168,7 +186,7 @@ impl Adjustment {
             self.camera_blocks.get(camera).copied()??,
             self.photo_blocks.get(photo).copied()??,
         );
-        let cross = cov.cross(cb, pb);
+        let cross = cov.cross(cb, pb)?;
         let (qc, qp) = (cov.block(cb), cov.block(pb));
         Some(DMatrix::from_fn(cross.nrows(), cross.ncols(), |i, j| {
             let d = (qc[(i, i)] * qp[(j, j)]).sqrt();
@@ -190,7 +208,7 @@ pub(crate) fn assemble(
 ) -> Adjustment {
     let summary = solution.summary;
     let scale = summary.sigma0.map(|s| s * s).unwrap_or(1.0);
-    let cov = solution.covariance;
+    let cov = solution.cofactors;
     let problem = &built.problem;
     let o = built.origin;
     let block_cov = |b: BlockId, n: usize| {
@@ -260,20 +278,19 @@ pub(crate) fn assemble(
         .then(|| (diffs.iter().map(|d| d.component_mul(d)).sum::<Vector3>() / diffs.len() as f64).map(f64::sqrt));
 
     let critical = normal_quantile(1.0 - settings.snooping_alpha / 2.0);
-    let stats = cov.as_ref().map(|c| c.residual_statistics(problem));
-    let mut observations = Vec::new();
+    let mut observations = Vec::with_capacity(block.observations().len());
     for (ri, owner) in built.residual_owners.iter().enumerate() {
         let ResidualOwner::Observation(oi) = *owner else {
             continue;
         };
         let obs = &block.observations()[oi];
-        let (v, redundancy, standardized) = match &stats {
-            Some(s) => {
-                let s = &s[ri];
+        let (v, redundancy, standardized) = match &cov {
+            Some(c) => {
+                let s = c.residual(ResidualId(ri));
                 (
                     Vector2::new(s.residual[0], s.residual[1]),
                     [s.redundancy[0], s.redundancy[1]],
-                    [s.standardized[0], s.standardized[1]],
+                    [s.standardized(0), s.standardized(1)],
                 )
             }
             None => (Vector2::zeros(), [0.0; 2], [None; 2]),
@@ -303,17 +320,18 @@ pub(crate) fn assemble(
         }
     });
     let full_covariance = match (&cov, settings.full_covariance) {
-        (Some(c), true) => {
+        (Some(c), true) => c.full().map(|f| {
             let names = c
                 .parameters()
                 .iter()
                 .map(|&(b, t)| super::parameter_name(block, built, BlockId(b), t, settings.rotation))
                 .collect();
-            Some((names, c.full() * scale))
-        }
+            (names, f * scale)
+        }),
         _ => None,
     };
     Adjustment {
+        timings: AdjustmentTimings::default(),
         full_covariance,
         check,
         summary,

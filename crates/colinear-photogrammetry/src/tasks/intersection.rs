@@ -15,7 +15,7 @@ use colinear_geometry::{
     photo_from_photo_space, InteriorOrientation, Rotation, RotationKind, UnitQuaternion, Vector2, Vector3,
 };
 use colinear_lsq::{solve, Manifold, Options, Problem};
-use nalgebra::{DMatrix, DVector, Matrix3};
+use nalgebra::{DMatrix, Matrix3};
 
 /// Below this intersection angle the point is reported as glancing: its
 /// depth is poorly determined (3°: depth sigma ≈ 20 × lateral sigma).
@@ -189,11 +189,11 @@ pub fn intersect_general(rays: &[IntersectionRay]) -> Result<Intersection, TaskE
     // The point's neighbourhood as local origin keeps digits at 1e6 m.
     let origin = approximation.map(f64::round);
     let mut p = Problem::new();
-    let point = p.add_block(
-        (approximation - origin).as_slice().to_vec(),
-        Manifold::euclidean(3),
-        true,
-    );
+    let point = p.add_block((approximation - origin).as_slice(), Manifold::euclidean(3), true);
+    let preparation: std::sync::Arc<dyn colinear_lsq::Preparation> =
+        std::sync::Arc::new(crate::adjust::cost::PhotoPreparation {
+            kind: RotationKind::Quaternion,
+        });
     for r in rays {
         // Quaternions: held fixed, and free of gimbal lock whatever the attitude.
         let q = UnitQuaternion::try_from_matrix(r.eo.cam_to_object.as_matrix())
@@ -201,27 +201,27 @@ pub fn intersect_general(rays: &[IntersectionRay]) -> Result<Intersection, TaskE
         let [q0, q1, q2, q3] = q.as_array();
         let c = r.eo.centre_in_object - origin;
         let photo = p.add_block(
-            vec![c.x, c.y, c.z, q0, q1, q2, q3],
+            &[c.x, c.y, c.z, q0, q1, q2, q3],
             Manifold::EuclideanQuaternion {
                 fixed: vec![true; 3],
                 quaternion_fixed: true,
             },
             false,
         );
+        p.set_preparation(photo, preparation.clone());
         let d = r.io.distortion.to_array();
         let cam = p.add_block(
-            vec![r.io.c, r.io.x0, r.io.y0, d[0], d[1], d[2], d[3], d[4]],
+            &[r.io.c, r.io.x0, r.io.y0, d[0], d[1], d[2], d[3], d[4]],
             Manifold::Euclidean { fixed: vec![true; 8] },
             false,
         );
-        let info = DMatrix::from_diagonal(&DVector::from_element(2, 1.0 / r.sigma));
         p.add_residual(
             Box::new(ImageObservationCost {
                 measured: r.xy,
                 kind: RotationKind::Quaternion,
             }),
-            vec![photo, cam, point],
-            info,
+            &[photo, cam, point],
+            colinear_lsq::Weight::Diagonal(vec![1.0 / r.sigma; 2]),
         );
     }
     let sol =
@@ -230,17 +230,19 @@ pub fn intersect_general(rays: &[IntersectionRay]) -> Result<Intersection, TaskE
     let x = Vector3::new(v[0], v[1], v[2]) + origin;
     let scale = sol.summary.sigma0.map(|s| s * s).unwrap_or(1.0);
     let cov = sol
-        .covariance
+        .cofactors
         .as_ref()
         .map(|c| c.block(point) * scale)
         .unwrap_or_else(|| DMatrix::zeros(3, 3));
     let residuals = sol
-        .covariance
+        .cofactors
         .as_ref()
         .map(|c| {
-            c.residual_statistics(&p)
-                .iter()
-                .map(|s| Vector2::new(s.residual[0], s.residual[1]))
+            (0..p.num_residual_blocks())
+                .map(|r| {
+                    let s = c.residual(colinear_lsq::ResidualId(r));
+                    Vector2::new(s.residual[0], s.residual[1])
+                })
                 .collect()
         })
         .unwrap_or_default();
