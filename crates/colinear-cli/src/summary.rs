@@ -55,11 +55,13 @@ pub fn adjustment_text(project: &Project, a: &Adjustment) -> String {
             (false, true) => "not applied (tolerance met)",
             (false, false) => "rejected (damping raised)",
         };
-        let _ = writeln!(
-            s,
-            "  {:>3}  {:>16.6}  {:>10.3e}  {note}",
-            it.iteration, it.vtpv, it.max_correction,
-        );
+        // Below 1e-10 a correction is rounding: its digits say nothing.
+        let correction = if it.max_correction < 1e-10 {
+            "< 1e-10".to_string()
+        } else {
+            format!("{:.3e}", it.max_correction)
+        };
+        let _ = writeln!(s, "  {:>3}  {:>16.6}  {correction:>10}  {note}", it.iteration, it.vtpv);
     }
     let _ = writeln!(s, "  termination: {:?}", sum.termination);
     match sum.sigma0 {

@@ -48,7 +48,7 @@ pub struct Cofactors {
     full: Option<DMatrix<f64>>,
     /// Per group: `Q_ee` (e × e).
     q_ee: Vec<f64>,
-    /// Per entry of `gred`: `T = W A⁻¹` (t × e), for cross blocks on demand.
+    /// Per entry of `gred`: `Tᵀ = A⁻¹ Wᵀ` (e × t), for cross blocks on demand.
     t: Vec<f64>,
     /// Residual store layout: whitened residuals, residuals, redundancy numbers.
     whitened: Vec<f64>,
@@ -99,7 +99,7 @@ impl Cofactors {
         let zeros_r = vec![0.0; st.nr()];
         let zeros_e = vec![0.0; ne * e];
         let mut el = Eliminated::default();
-        eliminate(st, lin, &zeros_e, 0.0, &mut el)?;
+        eliminate(st, lin, &zeros_e, 0.0, true, &mut el)?;
         let (q_slots, q_rr, full) = match backend {
             Backend::Dense(dense) => {
                 dense
@@ -190,7 +190,7 @@ impl Cofactors {
                                 let mut s = 0.0;
                                 for i in 0..tb {
                                     let qv = if transposed { qb[j * tb + i] } else { qb[i * ta + j] };
-                                    s += t_b[i * e + c] * qv;
+                                    s += t_b[c * tb + i] * qv;
                                 }
                                 out[c * ta + j] -= s;
                             }
@@ -205,7 +205,7 @@ impl Cofactors {
                     let qa = &qea[qea_off[la]..qea_off[la + 1]];
                     for c in 0..e {
                         for d in 0..e {
-                            qe[c * e + d] -= (0..ta).map(|j| qa[c * ta + j] * t_a[j * e + d]).sum::<f64>();
+                            qe[c * e + d] -= (0..ta).map(|j| qa[c * ta + j] * t_a[d * ta + j]).sum::<f64>();
                         }
                     }
                 }
@@ -358,7 +358,8 @@ impl Cofactors {
         let mut q_er = DMatrix::<f64>::zeros(e, tr);
         for (lc, &c) in gr.iter().enumerate() {
             let tc = st.t_red(c as usize);
-            let t_c = DMatrix::from_row_slice(tc, e, &self.t[st.w_offset[k0 + lc]..st.w_offset[k0 + lc + 1]]);
+            let t_c =
+                DMatrix::from_row_slice(e, tc, &self.t[st.w_offset[k0 + lc]..st.w_offset[k0 + lc + 1]]).transpose();
             let q_cr = self.tangent_block(BlockId(st.reduced[c as usize]), BlockId(st.reduced[red as usize]))?;
             q_er -= t_c.transpose() * q_cr;
         }
@@ -421,7 +422,8 @@ impl Cofactors {
             let mut m = DMatrix::<f64>::zeros(e, st.nr());
             for (lc, &c) in st.gred[k0..st.gred_start[g + 1]].iter().enumerate() {
                 let (oc, tc) = (st.reduced_offset[c as usize], st.t_red(c as usize));
-                let t_c = DMatrix::from_row_slice(tc, e, &self.t[st.w_offset[k0 + lc]..st.w_offset[k0 + lc + 1]]);
+                let t_c =
+                    DMatrix::from_row_slice(e, tc, &self.t[st.w_offset[k0 + lc]..st.w_offset[k0 + lc + 1]]).transpose();
                 let rows = DMatrix::from_fn(tc, st.nr(), |i, j| q_rr[(oc + i, j)]);
                 m -= t_c.transpose() * rows;
             }
@@ -435,7 +437,8 @@ impl Cofactors {
                 let mut m = DMatrix::<f64>::zeros(e, e);
                 for (lc, &c) in st.gred[k0..st.gred_start[gb + 1]].iter().enumerate() {
                     let (oc, tc) = (st.reduced_offset[c as usize], st.t_red(c as usize));
-                    let t_c = DMatrix::from_row_slice(tc, e, &self.t[st.w_offset[k0 + lc]..st.w_offset[k0 + lc + 1]]);
+                    let t_c = DMatrix::from_row_slice(e, tc, &self.t[st.w_offset[k0 + lc]..st.w_offset[k0 + lc + 1]])
+                        .transpose();
                     m -= qa.columns(oc, tc) * t_c;
                 }
                 Some(m)

@@ -79,7 +79,8 @@ pub(crate) struct Linearization {
     pub v: Vec<f64>,
     /// Per group: g_e.
     pub ge: Vec<f64>,
-    /// Per entry of the structure's `gred`: W (t × e, row-major).
+    /// Per entry of the structure's `gred`: `Wᵀ = J_eᵀ J_a` (e × t,
+    /// row-major: the coupling stored transposed, for contiguous updates).
     pub w: Vec<f64>,
     /// `g_r` (nr).
     pub gr: Vec<f64>,
@@ -140,7 +141,7 @@ fn evaluate_one(
         source,
     };
     // Up to INLINE blocks on the stack: no allocation per residual.
-    const INLINE: usize = 6;
+    const INLINE: usize = 4;
     let empty = BlockValues {
         values: &[],
         prepared: &[],
@@ -159,8 +160,36 @@ fn evaluate_one(
             prepared: prepared.of(b),
         };
     }
-    let want = jac.is_some();
-    if want {
+    let mut inline_refs: [Option<&mut [f64]>; INLINE] = [None, None, None, None];
+    let mut heap_refs: Vec<Option<&mut [f64]>> = Vec::new();
+    let refs: &mut [Option<&mut [f64]>] = if blocks.len() <= INLINE {
+        &mut inline_refs[..blocks.len()]
+    } else {
+        heap_refs.resize_with(blocks.len(), || None);
+        &mut heap_refs
+    };
+    let Some(jac) = jac else {
+        problem.costs[r].evaluate(views, res, refs).map_err(fail)?;
+        if !res.iter().sum::<f64>().is_finite() {
+            return Err(fail(Box::new(NotFinite)));
+        }
+        problem.whiten(r, m, res, 1);
+        return Ok(());
+    };
+    if st.direct[r] {
+        // Every block's tangent is its ambient space: the cost function
+        // writes straight into the Jacobian store.
+        let mut rest: &mut [f64] = jac;
+        for (rf, &BlockId(b)) in refs.iter_mut().zip(blocks) {
+            let t = st.tangent[b];
+            if t > 0 {
+                let (head, tail) = rest.split_at_mut(m * t);
+                *rf = Some(head);
+                rest = tail;
+            }
+        }
+        problem.costs[r].evaluate(views, res, refs).map_err(fail)?;
+    } else {
         let total_ambient: usize = blocks
             .iter()
             .map(|b| {
@@ -174,31 +203,15 @@ fn evaluate_one(
         if scratch.ambient.len() < m * total_ambient {
             scratch.ambient.resize(m * total_ambient, 0.0);
         }
-    }
-    {
-        let mut inline_refs: [Option<&mut [f64]>; INLINE] = Default::default();
-        let mut heap_refs: Vec<Option<&mut [f64]>> = Vec::new();
-        let refs: &mut [Option<&mut [f64]>] = if blocks.len() <= INLINE {
-            &mut inline_refs[..blocks.len()]
-        } else {
-            heap_refs.resize_with(blocks.len(), || None);
-            &mut heap_refs
-        };
         let mut rest: &mut [f64] = &mut scratch.ambient;
-        for (r, &BlockId(b)) in refs.iter_mut().zip(blocks) {
-            if want && st.tangent[b] > 0 {
+        for (rf, &BlockId(b)) in refs.iter_mut().zip(blocks) {
+            if st.tangent[b] > 0 {
                 let (head, tail) = rest.split_at_mut(m * problem.manifolds[b].ambient());
-                *r = Some(head);
+                *rf = Some(head);
                 rest = tail;
             }
         }
         problem.costs[r].evaluate(views, res, refs).map_err(fail)?;
-    }
-    if res.iter().any(|v| !v.is_finite()) {
-        return Err(fail(Box::new(NotFinite)));
-    }
-    problem.whiten(r, m, res, 1);
-    if let Some(jac) = jac {
         let (mut a0, mut j0) = (0, 0);
         for (k, &BlockId(b)) in blocks.iter().enumerate() {
             let t = st.tangent[b];
@@ -209,47 +222,32 @@ fn evaluate_one(
             let amb = man.ambient();
             let src = &scratch.ambient[a0..a0 + m * amb];
             let dst = &mut jac[j0..j0 + m * t];
-            if man.is_identity() {
+            if st.identity[b] {
                 dst.copy_from_slice(src);
             } else {
                 man.tangent_jacobian(views[k].values, src, m, dst);
             }
-            problem.whiten(r, m, dst, t);
-            if dst.iter().any(|v| !v.is_finite()) {
-                return Err(fail(Box::new(NotFinite)));
-            }
             a0 += m * amb;
+            j0 += m * t;
+        }
+    }
+    // NaN and infinities survive a sum: one pass checks everything.
+    if !(res.iter().sum::<f64>() + jac.iter().sum::<f64>()).is_finite() {
+        return Err(fail(Box::new(NotFinite)));
+    }
+    problem.whiten(r, m, res, 1);
+    if !problem.has_identity_weight(r) {
+        let mut j0 = 0;
+        for &BlockId(b) in blocks {
+            let t = st.tangent[b];
+            problem.whiten(r, m, &mut jac[j0..j0 + m * t], t);
             j0 += m * t;
         }
     }
     Ok(())
 }
 
-/// `out += aᵀ b` with a (m × p) and b (m × q) row-major, out (p × q) row-major.
-#[inline]
-pub(crate) fn add_atb(out: &mut [f64], a: &[f64], b: &[f64], m: usize, p: usize, q: usize) {
-    for i in 0..m {
-        let ar = &a[i * p..(i + 1) * p];
-        let br = &b[i * q..(i + 1) * q];
-        for (x, &av) in ar.iter().enumerate() {
-            let o = &mut out[x * q..(x + 1) * q];
-            for (ov, &bv) in o.iter_mut().zip(br) {
-                *ov += av * bv;
-            }
-        }
-    }
-}
-
-/// `out += aᵀ v` with a (m × p) row-major.
-#[inline]
-pub(crate) fn add_atv(out: &mut [f64], a: &[f64], v: &[f64], m: usize, p: usize) {
-    for i in 0..m {
-        let ar = &a[i * p..(i + 1) * p];
-        for (o, &av) in out.iter_mut().zip(ar) {
-            *o += av * v[i];
-        }
-    }
-}
+pub(crate) use crate::kernels::{add_atb, add_atv};
 
 /// Linearises the problem at `values` into `lin` (allocated on first use).
 pub(crate) fn linearize(
@@ -264,11 +262,9 @@ pub(crate) fn linearize(
     let (ne, nr, e) = (st.ne(), st.nr(), st.e);
     lin.residuals.resize(st.num_residual_values, 0.0);
     lin.jacobians.resize(st.jac_offset[st.order.len()], 0.0);
-    lin.v.clear();
+    // Zeroed group by group below, while the group is in cache.
     lin.v.resize(ne * e * e, 0.0);
-    lin.ge.clear();
     lin.ge.resize(ne * e, 0.0);
-    lin.w.clear();
     lin.w.resize(st.w_offset[st.gred.len()], 0.0);
     let parts = &st.group_parts;
     let pos_bounds: Vec<usize> = parts.iter().map(|&g| st.group_start[g]).collect();
@@ -303,6 +299,9 @@ pub(crate) fn linearize(
                 let vg = &mut v[(g - g0) * e * e..(g - g0 + 1) * e * e];
                 let geg = &mut ge[(g - g0) * e..(g - g0 + 1) * e];
                 let (k0, k1) = (st.gred_start[g], st.gred_start[g + 1]);
+                vg.fill(0.0);
+                geg.fill(0.0);
+                w[st.w_offset[k0] - w_base..st.w_offset[k1] - w_base].fill(0.0);
                 for pos in st.group_start[g]..st.group_start[g + 1] {
                     let r = st.order[pos];
                     let (ra, rb) = (st.res_offset[pos] - r_base, st.res_offset[pos + 1] - r_base);
@@ -334,16 +333,13 @@ pub(crate) fn linearize(
                             let ja_ = &jj[off..off + m * t];
                             let l = st.local[problem.residual_start[r] + i] as usize;
                             let wo = st.w_offset[k0 + l] - w_base;
-                            add_atb(&mut w[wo..wo + t * e], ja_, jev, m, t, e);
+                            add_atb(&mut w[wo..wo + t * e], jev, ja_, m, e, t);
                             let o = st.reduced_offset[a as usize];
                             add_atv(&mut gr[o..o + t], ja_, rr, m, t);
-                            for c in 0..t {
-                                diag[o + c] += (0..m).map(|i| ja_[i * t + c] * ja_[i * t + c]).sum::<f64>();
-                            }
+                            crate::kernels::add_column_squares(&mut diag[o..o + t], ja_, m, t);
                         }
                         off += m * t;
                     }
-                    debug_assert!(k1 >= k0);
                 }
             }
             Ok((cost, gr, diag))
@@ -395,9 +391,7 @@ pub(crate) fn linearize(
                         let ja_ = &jj[off..off + m * t];
                         let o = st.reduced_offset[a as usize];
                         add_atv(&mut gr[o..o + t], ja_, rr, m, t);
-                        for c in 0..t {
-                            diag[o + c] += (0..m).map(|i| ja_[i * t + c] * ja_[i * t + c]).sum::<f64>();
-                        }
+                        crate::kernels::add_column_squares(&mut diag[o..o + t], ja_, m, t);
                     }
                     off += m * t;
                 }

@@ -25,6 +25,7 @@ mod cofactor;
 mod dense;
 mod error;
 mod evaluate;
+mod kernels;
 mod manifold;
 mod minimize;
 mod problem;

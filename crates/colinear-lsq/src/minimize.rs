@@ -340,6 +340,15 @@ impl Backend {
         })
     }
 
+    /// Does the step solve the damped system exactly (a factorisation), or
+    /// only to a tolerance (conjugate gradients)?
+    pub fn exact(&self) -> bool {
+        match self {
+            Backend::Dense(_) => true,
+            Backend::Schur { solver, .. } => solver.kind != ReducedKind::Iterative,
+        }
+    }
+
     /// The step (δr, δe) of the system damped by `lambda · D`.
     #[allow(clippy::too_many_arguments)]
     pub fn step(
@@ -369,7 +378,7 @@ impl Backend {
                 solver,
             } => {
                 let t0 = Instant::now();
-                match eliminate(st, lin, d_e, lambda, eliminated) {
+                match eliminate(st, lin, d_e, lambda, false, eliminated) {
                     Ok(()) => {}
                     Err(_) if lambda > 0.0 => return Err(StepFailure::Indefinite),
                     Err(e) => return Err(StepFailure::Error(e)),
@@ -461,8 +470,7 @@ fn apply(
         let (v0, v1) = (problem.value_start[b], problem.value_start[b + 1]);
         let x = &problem.values[v0..v1];
         let man = &problem.manifolds[b];
-        let map = man.tangent_to_ambient();
-        for (c, (&di, &a)) in delta.iter().zip(&map).enumerate() {
+        for (c, (&di, &a)) in delta.iter().zip(&st.tangent_to_ambient[b]).enumerate() {
             let scaled = di.abs() / (x[a].abs() + 1.0);
             norm2 += di * di;
             if scaled > max || at.is_none() || !scaled.is_finite() {
@@ -601,7 +609,26 @@ pub fn solve_with_datum_defect(
             cg += solver.last_cg;
         }
         let t1 = Instant::now();
-        let (g_delta, j_delta2) = model_terms(problem, &st, &lin, &dr, &de);
+        let (g_delta, j_delta2) = if backend.exact() {
+            // (JᵀJ + λD) δ = −g solved exactly: |Jδ|² = −gᵀδ − λ δᵀDδ,
+            // without another pass over the residuals.
+            let g_delta = lin
+                .gr
+                .iter()
+                .zip(&dr)
+                .chain(lin.ge.iter().zip(&de))
+                .map(|(g, d)| g * d)
+                .sum::<f64>();
+            let d_delta = d_r
+                .iter()
+                .zip(&dr)
+                .chain(d_e.iter().zip(&de))
+                .map(|(d, x)| d * x * x)
+                .sum::<f64>();
+            (g_delta, -g_delta - lambda * d_delta)
+        } else {
+            model_terms(problem, &st, &lin, &dr, &de)
+        };
         t.back_substitute += t1.elapsed().as_secs_f64();
         let model_decrease = -(g_delta + 0.5 * j_delta2);
         let (max_correction, max_at, step_norm) = apply(problem, &st, &dr, &de, &mut candidate);

@@ -222,6 +222,12 @@ impl Problem {
         self.num_observations() as i64 - self.num_unknowns() as i64 + self.num_conditions() as i64
     }
 
+    /// Is residual r's weight the identity?
+    #[inline]
+    pub(crate) fn has_identity_weight(&self, r: usize) -> bool {
+        self.weight_kind[r] == WeightKind::Identity
+    }
+
     /// `data ← L data` for residual r's `L`, `data` row-major m × cols (a
     /// residual vector: cols = 1; a Jacobian: cols = its columns).
     pub(crate) fn whiten(&self, r: usize, m: usize, data: &mut [f64], cols: usize) {

@@ -40,7 +40,9 @@ pub(crate) const POINT_PIVOT_TOLERANCE: f64 = 1e-12;
 pub(crate) struct Eliminated {
     /// Per group: `A⁻¹` (e × e, row-major).
     pub ainv: Vec<f64>,
-    /// Per entry of the structure's `gred`: `T = W A⁻¹` (t × e, row-major).
+    /// Per entry of the structure's `gred`: `Tᵀ = A⁻¹ Wᵀ` (e × t, row-major);
+    /// empty when the assembly forms each T as it goes (an iteration's step:
+    /// storing them would stream the whole store through memory twice).
     pub t: Vec<f64>,
 }
 
@@ -52,21 +54,33 @@ pub(crate) struct Reduced {
     pub rhs: Vec<f64>,
 }
 
-/// In-place Cholesky of the n × n row-major `a` (lower triangle used) and
-/// its inverse into `inv`; false when a pivot is not positive or below
-/// `tol` of its diagonal entry.
+/// Cholesky of the n × n row-major `a` (lower triangle used) and its
+/// inverse into `inv`; false when a pivot is not positive or below `tol`
+/// of its diagonal entry. Point blocks (n ≤ 3) stay on the stack.
 pub(crate) fn small_cholesky_inverse(a: &[f64], n: usize, tol: f64, inv: &mut [f64]) -> bool {
-    // Point and camera blocks fit the stack; larger ones take the heap.
-    let mut stack = [0.0f64; 2 * 256];
-    let mut heap = Vec::new();
-    let (l, m) = if 2 * n * n <= stack.len() {
-        stack.split_at_mut(n * n)
-    } else {
-        heap.resize(2 * n * n, 0.0);
-        heap.split_at_mut(n * n)
-    };
-    m[..n * n].fill(0.0);
-    l.fill(0.0);
+    match n {
+        1 => cholesky_inverse_fixed::<1>(a, tol, inv),
+        2 => cholesky_inverse_fixed::<2>(a, tol, inv),
+        3 => cholesky_inverse_fixed::<3>(a, tol, inv),
+        _ => {
+            let mut l = vec![0.0; n * n];
+            let mut m = vec![0.0; n * n];
+            cholesky_inverse(a, n, tol, inv, &mut l, &mut m)
+        }
+    }
+}
+
+#[inline(always)]
+fn cholesky_inverse_fixed<const N: usize>(a: &[f64], tol: f64, inv: &mut [f64]) -> bool {
+    let mut l = [[0.0f64; N]; N];
+    let mut m = [[0.0f64; N]; N];
+    let (l, m) = (l.as_flattened_mut(), m.as_flattened_mut());
+    cholesky_inverse(a, N, tol, inv, l, m)
+}
+
+/// The factorisation and inverse with the scratch `l` and `m` (n × n, zero).
+#[inline(always)]
+fn cholesky_inverse(a: &[f64], n: usize, tol: f64, inv: &mut [f64], l: &mut [f64], m: &mut [f64]) -> bool {
     for j in 0..n {
         let mut d = a[j * n + j];
         for k in 0..j {
@@ -116,14 +130,18 @@ pub(crate) fn eliminate(
     lin: &Linearization,
     d_e: &[f64],
     lambda: f64,
+    keep_t: bool,
     out: &mut Eliminated,
 ) -> Result<(), LsqError> {
     let (ne, e) = (st.ne(), st.e);
     out.ainv.resize(ne * e * e, 0.0);
-    out.t.resize(lin.w.len(), 0.0);
+    out.t.resize(if keep_t { lin.w.len() } else { 0 }, 0.0);
     let parts = &st.group_parts;
     let ainv_bounds: Vec<usize> = parts.iter().map(|&g| g * e * e).collect();
-    let t_bounds: Vec<usize> = parts.iter().map(|&g| st.w_offset[st.gred_start[g]]).collect();
+    let t_bounds: Vec<usize> = parts
+        .iter()
+        .map(|&g| if keep_t { st.w_offset[st.gred_start[g]] } else { 0 })
+        .collect();
     let jobs: Vec<_> = split_by(&mut out.ainv, &ainv_bounds)
         .into_iter()
         .zip(split_by(&mut out.t, &t_bounds))
@@ -144,16 +162,14 @@ pub(crate) fn eliminate(
                     block: BlockId(st.elim[g]),
                 });
             }
+            if !keep_t {
+                continue;
+            }
             for k in st.gred_start[g]..st.gred_start[g + 1] {
                 let tt = st.t_red(st.gred[k] as usize);
                 let (w0, w1) = (st.w_offset[k], st.w_offset[k + 1]);
                 let w = &lin.w[w0..w1];
-                let to = &mut t[w0 - t_base..w1 - t_base];
-                for r in 0..tt {
-                    for c in 0..e {
-                        to[r * e + c] = (0..e).map(|x| w[r * e + x] * inv[x * e + c]).sum();
-                    }
-                }
+                crate::kernels::mul_left(&mut t[w0 - t_base..w1 - t_base], inv, w, e, tt);
             }
         }
         Ok(())
@@ -181,7 +197,6 @@ pub(crate) fn assemble(
     lambda: f64,
     out: &mut Reduced,
 ) {
-    let (ne, e) = (st.ne(), st.e);
     out.s.resize(st.slot_offset[st.block_col.len()], 0.0);
     out.rhs.resize(st.nr(), 0.0);
     let rows = &st.row_parts;
@@ -192,10 +207,59 @@ pub(crate) fn assemble(
         .zip(split_by(&mut out.rhs, &b_bounds))
         .enumerate()
         .collect();
-    let free_pos = st.group_start[ne];
+    let arch = pulp::Arch::new();
     jobs.into_par_iter().for_each(|(p, (s, rhs))| {
-        let (r0, r1) = (rows[p], rows[p + 1]);
-        let (s_base, b_base) = (s_bounds[p], b_bounds[p]);
+        arch.dispatch(AssembleRows {
+            problem,
+            st,
+            lin,
+            el,
+            d_r,
+            lambda,
+            rows: (rows[p], rows[p + 1]),
+            bases: (s_bounds[p], b_bounds[p]),
+            s,
+            rhs,
+        })
+    });
+}
+
+/// One thread's block rows of S, for [`pulp::Arch::dispatch`]: the loops
+/// are compiled for the processor's vector unit (no fused multiply-add, so
+/// the results are the same bits on every processor).
+struct AssembleRows<'a> {
+    problem: &'a Problem,
+    st: &'a Structure,
+    lin: &'a Linearization,
+    el: &'a Eliminated,
+    d_r: &'a [f64],
+    lambda: f64,
+    rows: (usize, usize),
+    bases: (usize, usize),
+    s: &'a mut [f64],
+    rhs: &'a mut [f64],
+}
+
+impl pulp::WithSimd for AssembleRows<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        let AssembleRows {
+            problem,
+            st,
+            lin,
+            el,
+            d_r,
+            lambda,
+            rows: (r0, r1),
+            bases: (s_base, b_base),
+            s,
+            rhs,
+        } = self;
+        let (ne, e) = (st.ne(), st.e);
+        let free_pos = st.group_start[ne];
+        let mut t_buf = [0.0f64; 3 * 16];
+        let mut t_heap = Vec::new();
         s.fill(0.0);
         for a in r0..r1 {
             let t = st.t_red(a);
@@ -206,7 +270,7 @@ pub(crate) fn assemble(
                 rhs[o - b_base + k] = -lin.gr[o + k];
             }
         }
-        let in_rows = |a: u32| a != NONE && (a as usize) >= r0 && (a as usize) < r1;
+        let rows = (r0 as u32, r1 as u32);
         for g in 0..ne {
             let gr = &st.gred[st.gred_start[g]..st.gred_start[g + 1]];
             let k = gr.len();
@@ -221,31 +285,33 @@ pub(crate) fn assemble(
                 let r = st.order[pos];
                 let m = st.res_offset[pos + 1] - st.res_offset[pos];
                 let jac = &lin.jacobians[st.jac_offset[pos]..st.jac_offset[pos + 1]];
-                add_residual_products(problem, st, r, m, jac, slots, k, &in_rows, s, s_base);
+                add_residual_products(problem, st, r, m, jac, slots, k, rows, s, s_base);
             }
             // −T_a W_bᵀ and the right-hand side T_a g_e.
             let ge = &lin.ge[g * e..(g + 1) * e];
             let k0 = st.gred_start[g];
+            let ainv = &el.ainv[g * e * e..(g + 1) * e * e];
             for la in lo..hi {
                 let a = gr[la] as usize;
                 let ta = st.t_red(a);
-                let t_a = &el.t[st.w_offset[k0 + la]..st.w_offset[k0 + la + 1]];
+                let (w0, w1) = (st.w_offset[k0 + la], st.w_offset[k0 + la + 1]);
+                let t_a: &[f64] = if !el.t.is_empty() {
+                    &el.t[w0..w1]
+                } else if e * ta <= t_buf.len() {
+                    crate::kernels::mul_left(&mut t_buf, ainv, &lin.w[w0..w1], e, ta);
+                    &t_buf[..e * ta]
+                } else {
+                    t_heap.resize(e * ta, 0.0);
+                    crate::kernels::mul_left(&mut t_heap, ainv, &lin.w[w0..w1], e, ta);
+                    &t_heap
+                };
                 let o = st.reduced_offset[a] - b_base;
-                for i in 0..ta {
-                    rhs[o + i] += (0..e).map(|c| t_a[i * e + c] * ge[c]).sum::<f64>();
-                }
+                crate::kernels::add_atv(&mut rhs[o..o + ta], t_a, ge, e, ta);
                 for lb in la..k {
                     let tb = st.t_red(gr[lb] as usize);
                     let w_b = &lin.w[st.w_offset[k0 + lb]..st.w_offset[k0 + lb + 1]];
                     let so = st.slot_offset[slots[pair_index(la, lb, k)] as usize] - s_base;
-                    let blk = &mut s[so..so + ta * tb];
-                    for i in 0..ta {
-                        let ti = &t_a[i * e..(i + 1) * e];
-                        for j in 0..tb {
-                            let wj = &w_b[j * e..(j + 1) * e];
-                            blk[i * tb + j] -= (0..e).map(|c| ti[c] * wj[c]).sum::<f64>();
-                        }
-                    }
+                    crate::kernels::sub_atb(&mut s[so..so + ta * tb], t_a, w_b, e, ta, tb);
                 }
             }
         }
@@ -253,22 +319,22 @@ pub(crate) fn assemble(
         for (f, &r) in st.free().iter().enumerate() {
             let pos = free_pos + f;
             let fr = &st.free_red[st.free_red_start[f]..st.free_red_start[f + 1]];
-            if !fr.iter().any(|&a| in_rows(a)) {
+            if !fr.iter().any(|&a| a >= rows.0 && a < rows.1) {
                 continue;
             }
             let m = st.res_offset[pos + 1] - st.res_offset[pos];
             let jac = &lin.jacobians[st.jac_offset[pos]..st.jac_offset[pos + 1]];
             let slots = &st.free_pair_slot[st.free_pair_start[f]..st.free_pair_start[f + 1]];
-            add_residual_products(problem, st, r, m, jac, slots, fr.len(), &in_rows, s, s_base);
+            add_residual_products(problem, st, r, m, jac, slots, fr.len(), rows, s, s_base);
         }
-    });
+    }
 }
 
 /// Adds `J_pᵀ J_q` of residual r's reduced blocks (p, q) whose row lies in
 /// this thread's rows to their slots; `slots` are the pair slots of the
 /// local indices the structure gave the residual's blocks (k of them).
 #[allow(clippy::too_many_arguments)]
-#[inline]
+#[inline(always)]
 fn add_residual_products(
     problem: &Problem,
     st: &Structure,
@@ -277,7 +343,7 @@ fn add_residual_products(
     jac: &[f64],
     slots: &[u32],
     k: usize,
-    in_rows: &dyn Fn(u32) -> bool,
+    (r0, r1): (u32, u32),
     s: &mut [f64],
     s_base: usize,
 ) {
@@ -288,7 +354,7 @@ fn add_residual_products(
         let tp = st.tangent[bp];
         let ap = st.reduced_of[bp];
         let lp = st.local[base + p];
-        if ap != NONE && in_rows(ap) {
+        if ap != NONE && ap >= r0 && ap < r1 {
             let jp = &jac[off_p..off_p + m * tp];
             let mut off_q = 0;
             for (q, &BlockId(bq)) in blocks.iter().enumerate() {
@@ -323,9 +389,7 @@ pub(crate) fn back_substitute(st: &Structure, lin: &Linearization, el: &Eliminat
                 let t = st.t_red(a as usize);
                 let w = &lin.w[st.w_offset[k0 + l]..st.w_offset[k0 + l + 1]];
                 let d = &dr[st.reduced_offset[a as usize]..st.reduced_offset[a as usize] + t];
-                for c in 0..e {
-                    rhs[c] -= (0..t).map(|i| w[i * e + c] * d[i]).sum::<f64>();
-                }
+                crate::kernels::sub_av(&mut rhs[..e], w, d, e, t);
             }
             let inv = &el.ainv[g * e * e..(g + 1) * e * e];
             for c in 0..e {

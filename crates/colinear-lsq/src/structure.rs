@@ -23,6 +23,13 @@ pub const MAX_ELIMINATED: usize = 3;
 pub(crate) struct Structure {
     /// Per block: tangent size.
     pub tangent: Vec<usize>,
+    /// Per block: is `∂x/∂δ` the identity (nothing fixed, Euclidean)?
+    pub identity: Vec<bool>,
+    /// Per block: the ambient component each tangent component moves.
+    pub tangent_to_ambient: Vec<Vec<usize>>,
+    /// Per residual (by id): is every block with unknowns an identity
+    /// manifold, so that its Jacobians are written straight into the store?
+    pub direct: Vec<bool>,
     /// Per block: index among the reduced blocks, or [`NONE`].
     pub reduced_of: Vec<u32>,
     /// Per block: index among the eliminated blocks, or [`NONE`].
@@ -105,6 +112,8 @@ impl Structure {
     pub fn new(problem: &Problem) -> Result<Self, LsqError> {
         let nb = problem.num_blocks();
         let tangent: Vec<usize> = problem.manifolds.iter().map(|m| m.tangent()).collect();
+        let identity: Vec<bool> = problem.manifolds.iter().map(|m| m.is_identity()).collect();
+        let tangent_to_ambient: Vec<Vec<usize>> = problem.manifolds.iter().map(|m| m.tangent_to_ambient()).collect();
         let mut reduced_of = vec![NONE; nb];
         let mut elim_of = vec![NONE; nb];
         let mut reduced = Vec::new();
@@ -166,6 +175,14 @@ impl Structure {
             group_of[r] = g;
             count[if g == NONE { ne } else { g as usize }] += 1;
         }
+        let direct: Vec<bool> = (0..nres)
+            .map(|r| {
+                problem
+                    .residual_blocks(ResidualId(r))
+                    .iter()
+                    .all(|b| tangent[b.0] == 0 || identity[b.0])
+            })
+            .collect();
         let mut group_start = vec![0usize; ne + 2];
         for g in 0..=ne {
             group_start[g + 1] = group_start[g] + count[g];
@@ -354,6 +371,9 @@ impl Structure {
         let row_parts = partition(&row_work, 2 * threads);
         Ok(Structure {
             tangent,
+            identity,
+            tangent_to_ambient,
+            direct,
             reduced_of,
             elim_of,
             reduced,

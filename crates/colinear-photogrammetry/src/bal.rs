@@ -64,43 +64,53 @@ impl CostFunction for BalCost {
         jacobians: &mut [Option<&mut [f64]>],
     ) -> Result<(), EvaluationError> {
         let (c, q) = (blocks[0], blocks[1].values);
+        let want = jacobians.iter().any(|j| j.is_some());
         let cam = BalCamera {
             cam_from_world: Matrix3::from_column_slice(&c.prepared[..9]),
-            right_jacobian: Matrix3::from_column_slice(&c.prepared[9..18]),
+            // J_r(ω) enters the Jacobians only.
+            right_jacobian: if want {
+                Matrix3::from_column_slice(&c.prepared[9..18])
+            } else {
+                Matrix3::zeros()
+            },
             translation: Vector3::new(c.values[3], c.values[4], c.values[5]),
             f: c.values[6],
             k1: c.values[7],
             k2: c.values[8],
         };
-        let want = jacobians.iter().any(|j| j.is_some());
+        let point = Vector3::new(q[0], q[1], q[2]);
+        let not_projectable = || Box::new(NotProjectable) as EvaluationError;
+        if !want {
+            let (uv, _) = cam.project(&point, None).ok_or_else(not_projectable)?;
+            residuals[0] = uv.x - self.uv[0];
+            residuals[1] = uv.y - self.uv[1];
+            return Ok(());
+        }
         let mut j = BalJacobians {
             d_uv_d_camera: SMatrix::zeros(),
             d_uv_d_point: SMatrix::zeros(),
         };
-        let (uv, _) = cam
-            .project(&Vector3::new(q[0], q[1], q[2]), want.then_some(&mut j))
-            .ok_or_else(|| Box::new(NotProjectable) as EvaluationError)?;
+        let (uv, _) = cam.project(&point, Some(&mut j)).ok_or_else(not_projectable)?;
         residuals[0] = uv.x - self.uv[0];
         residuals[1] = uv.y - self.uv[1];
+        // Row-major 2 × 9 and 2 × 3 from nalgebra's column-major blocks.
         if let Some(m) = jacobians[0].as_deref_mut() {
-            for r in 0..2 {
-                for k in 0..9 {
-                    m[r * 9 + k] = j.d_uv_d_camera[(r, k)];
-                }
+            for (k, col) in j.d_uv_d_camera.column_iter().enumerate() {
+                m[k] = col[0];
+                m[9 + k] = col[1];
             }
         }
         if let Some(m) = jacobians[1].as_deref_mut() {
-            for r in 0..2 {
-                for k in 0..3 {
-                    m[r * 3 + k] = j.d_uv_d_point[(r, k)];
-                }
+            for (k, col) in j.d_uv_d_point.column_iter().enumerate() {
+                m[k] = col[0];
+                m[3 + k] = col[1];
             }
         }
         Ok(())
     }
 }
 
-/// Why a BAL covariance has no result.
+/// Why a BAL adjustment or covariance has no result.
 #[derive(Debug, thiserror::Error)]
 pub enum BalError {
     /// The minimal-constraint datum holds camera 0 and one translation of camera 1.
