@@ -5,7 +5,7 @@
 use crate::errors::raise;
 use colinear_formats::project::parse_project;
 use colinear_formats::project_json::project_json;
-use colinear_formats::results::{check_json, results_json};
+use colinear_formats::results::{check_json, results_json, Layout};
 use colinear_formats::{read_project, FormatError};
 use colinear_lsq::{LinearSolver, Options};
 use colinear_photogrammetry::adjust::{adjust, check_with_rank, AdjustError, AdjustmentSettings, Severity};
@@ -118,7 +118,7 @@ fn adjust_project(
     let p = parse(py, project)?;
     let st = settings(&p, max_iterations, solver, full_covariance).map_err(|e| raise(py, "InputError", e, &[]))?;
     let a = py.detach(|| adjust(&p.block, &st)).map_err(|e| adjust_error(py, e))?;
-    Ok(results_json(&p, &a).to_string())
+    Ok(results_json(&p, &a, Layout::Inline).to_string())
 }
 
 /// The HTML report of a results JSON text.

@@ -1,7 +1,8 @@
 //! `colinear adjust` and `colinear check`.
 
 use crate::{exit, summary, Failure, Solver};
-use colinear_formats::results::{check_json, results_json};
+use colinear_formats::results::{check_json, results_json, Layout};
+use colinear_formats::results_tables::{table_paths, write_result_tables};
 use colinear_formats::{read_project, write_atomic, Project};
 use colinear_lsq::{LinearSolver, Options, Verdict};
 use colinear_photogrammetry::adjust::{
@@ -23,7 +24,12 @@ pub struct AdjustArgs {
     pub report: Option<Option<PathBuf>>,
     /// Print the seconds spent per phase.
     pub timings: bool,
+    /// Where the per-entity results go.
+    pub tables: crate::Tables,
 }
+
+/// Above this many observations `--tables auto` writes Parquet tables.
+pub const INLINE_LIMIT: usize = 20_000;
 
 fn settings(project: &Project, args: &AdjustArgs) -> AdjustmentSettings {
     AdjustmentSettings {
@@ -128,25 +134,26 @@ pub fn check(path: PathBuf, json: bool) -> Result<(), Failure> {
 
 pub fn adjust(args: AdjustArgs) -> Result<(), Failure> {
     let started = std::time::Instant::now();
+    // Progress on long runs, only where a person watches (stderr a terminal).
+    let watched = crate::progress::wanted(args.quiet || args.json);
+    if watched {
+        eprintln!("reading {} …", args.project.display());
+    }
     let project = read_project(&args.project).map_err(Failure::input)?;
     let read_s = started.elapsed().as_secs_f64();
+    if watched {
+        let b = &project.block;
+        eprintln!(
+            "read {} photos, {} points, {} observations in {read_s:.2} s",
+            b.photos().len(),
+            b.points().len(),
+            b.observations().len()
+        );
+    }
     let mut st = settings(&project, &args);
-    // Progress on long runs, only where a person watches (stderr a terminal).
-    use std::io::IsTerminal;
-    if !args.quiet && !args.json && std::io::stderr().is_terminal() {
-        let start = std::time::Instant::now();
-        st.options.progress = Some(colinear_lsq::Progress(std::sync::Arc::new(
-            move |it: &colinear_lsq::Iteration| {
-                eprintln!(
-                    "iteration {:>3}  vTPv {:>16.6}  largest correction {:>10.3e}  {:>7.2} s{}",
-                    it.iteration,
-                    it.vtpv,
-                    it.max_correction,
-                    start.elapsed().as_secs_f64(),
-                    if it.accepted { "" } else { "  (rejected)" }
-                );
-            },
-        )));
+    if watched {
+        st.options.progress = Some(crate::progress::iterations(started));
+        st.options.phase = Some(crate::progress::phases(started));
     }
     if args.show_config {
         println!("{}", summary::config_text(&project, &st));
@@ -178,10 +185,23 @@ pub fn adjust(args: AdjustArgs) -> Result<(), Failure> {
         Err(e) => return Err(Failure::input(e)),
     };
     let t_write = std::time::Instant::now();
-    let json = results_json(&project, &adjustment);
+    let out = args.output.clone().unwrap_or_else(|| default_output(&args.project));
+    let parquet = match args.tables {
+        crate::Tables::Inline => false,
+        crate::Tables::Parquet => true,
+        crate::Tables::Auto => adjustment.observations.len() > INLINE_LIMIT,
+    };
+    let paths = table_paths(&out);
+    let layout = if parquet && adjustment.converged() {
+        write_result_tables(&out, &adjustment, project.settings.angle_unit).map_err(Failure::input)?;
+        Layout::Tables(&paths)
+    } else {
+        Layout::Inline
+    };
+    let tables_s = t_write.elapsed().as_secs_f64();
+    let json = results_json(&project, &adjustment, layout);
     let mut text = serde_json::to_string_pretty(&json).unwrap_or_default();
     text.push('\n');
-    let out = args.output.clone().unwrap_or_else(|| default_output(&args.project));
     write_atomic(&out, text.as_bytes()).map_err(Failure::input)?;
     let write_s = t_write.elapsed().as_secs_f64();
     let report_path = args
@@ -202,7 +222,7 @@ pub fn adjust(args: AdjustArgs) -> Result<(), Failure> {
         eprintln!(
             "TIMINGS   read {read_s:.3} s, check {:.3} s, approximations {:.3} s, build {:.3} s, solve {:.3} s \
              (analysis {:.3}, linearise {:.3}, Schur {:.3}, reduced solve {:.3}, back-substitution {:.3}, trials {:.3}, statistics {:.3}), \
-             assemble {:.3} s, results and report {write_s:.3} s; total {:.3} s",
+             assemble {:.3} s, results and report {write_s:.3} s (tables {tables_s:.3} s); total {:.3} s",
             t.check,
             t.approximations,
             t.build,
@@ -223,6 +243,14 @@ pub fn adjust(args: AdjustArgs) -> Result<(), Failure> {
     } else if !args.quiet {
         print!("{}", summary::adjustment_text(&project, &adjustment));
         println!("results written to {}", out.display());
+        if let Layout::Tables(p) = layout {
+            println!(
+                "tables written to {}, {}, {}",
+                p[0].display(),
+                p[1].display(),
+                p[2].display()
+            );
+        }
         if let Some(rp) = &report_path {
             println!("report written to {}", rp.display());
         }

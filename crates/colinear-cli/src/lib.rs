@@ -6,6 +6,7 @@
 mod adjust;
 mod bal;
 mod generate;
+mod progress;
 mod project;
 mod summary;
 mod tasks;
@@ -103,6 +104,9 @@ enum Command {
         /// Print the seconds spent per phase on stderr.
         #[arg(long)]
         timings: bool,
+        /// Where the per-photo, per-point and per-observation results go.
+        #[arg(long, value_enum, default_value_t = Tables::Auto)]
+        tables: Tables,
     },
     /// Bundle adjustment of a BAL problem (Bundle Adjustment in the Large):
     /// Levenberg–Marquardt with the Schur complement, Ceres-like stopping
@@ -206,6 +210,17 @@ enum Command {
         #[arg(long, value_enum, default_value_t = project::OutputFormat::Csv)]
         format: project::OutputFormat,
     },
+}
+
+/// Where `adjust` writes the per-photo, per-point and per-observation results.
+#[derive(Clone, Copy, ValueEnum, Debug, PartialEq, Eq)]
+pub enum Tables {
+    /// Parquet tables above 20,000 observations, else everything in the JSON.
+    Auto,
+    /// Everything in the results JSON.
+    Inline,
+    /// Parquet tables beside the JSON (NAME.photos/points/observations.parquet).
+    Parquet,
 }
 
 /// What `colinear generate` writes.
@@ -333,6 +348,7 @@ pub fn run(args: Vec<String>) -> u8 {
             report,
             no_report,
             timings,
+            tables,
         } => adjust::adjust(adjust::AdjustArgs {
             project,
             output,
@@ -345,6 +361,7 @@ pub fn run(args: Vec<String>) -> u8 {
             full_covariance,
             report: if no_report { None } else { Some(report) },
             timings,
+            tables,
         }),
         Command::Report { results, output } => adjust::report(results, output),
         Command::Generate {

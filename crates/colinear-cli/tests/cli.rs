@@ -585,3 +585,123 @@ fn generate_writes_a_project_of_tables_that_checks() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("--forward-overlap"));
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// The Parquet tables of a large block hold what the inline JSON holds:
+/// the same rows and the same numbers, read back by the parquet reader.
+#[test]
+fn parquet_tables_hold_every_photo_point_and_observation() {
+    use parquet::file::reader::{FileReader, SerializedFileReader};
+    use parquet::record::Field;
+    let d = copy_example("tables");
+    let project = d.join("project.toml");
+    let inline = d.join("inline.results.json");
+    let tables = d.join("big.results.json");
+    for (out, mode) in [(&inline, "inline"), (&tables, "parquet")] {
+        let o = colinear()
+            .args(["adjust", "--no-report", "-q", "--tables", mode, "-o"])
+            .arg(out)
+            .arg(&project)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let full: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&inline).unwrap()).unwrap();
+    let small: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&tables).unwrap()).unwrap();
+    assert_eq!(small["tables"]["observations"], "big.observations.parquet");
+    assert_eq!(small["sigma0"], full["sigma0"]);
+    assert_eq!(small["snooping"]["flagged"], full["snooping"]["flagged"]);
+    assert_eq!(
+        small["photo_centres"].as_array().unwrap().len(),
+        full["photos"].as_object().unwrap().len()
+    );
+    let rows = |name: &str| -> Vec<Vec<(String, Field)>> {
+        let f = std::fs::File::open(d.join(name)).unwrap();
+        let r = SerializedFileReader::new(f).unwrap();
+        r.get_row_iter(None)
+            .unwrap()
+            .map(|row| {
+                row.unwrap()
+                    .get_column_iter()
+                    .map(|(k, v)| (k.clone(), v.clone()))
+                    .collect()
+            })
+            .collect()
+    };
+    let get = |row: &[(String, Field)], k: &str| row.iter().find(|(n, _)| n == k).map(|(_, v)| v.clone()).unwrap();
+    let num = |f: Field| match f {
+        Field::Double(v) => Some(v),
+        Field::Null => None,
+        other => panic!("{other:?}"),
+    };
+    let obs = rows("big.observations.parquet");
+    let json_obs = full["observations"].as_array().unwrap();
+    assert_eq!(obs.len(), json_obs.len());
+    for (row, o) in obs.iter().zip(json_obs) {
+        assert_eq!(get(row, "photo"), Field::Str(o["photo"].as_str().unwrap().into()));
+        assert_eq!(num(get(row, "vx")), o["vx"].as_f64());
+        assert_eq!(num(get(row, "r_y")), o["redundancy"][1].as_f64());
+        assert_eq!(num(get(row, "w_x")), o["w"][0].as_f64(), "uncontrolled w are nulls");
+        assert_eq!(get(row, "flagged"), Field::Bool(o["flagged"].as_bool().unwrap()));
+    }
+    let photos = rows("big.photos.parquet");
+    assert_eq!(photos.len(), full["photos"].as_object().unwrap().len());
+    for row in &photos {
+        let Field::Str(id) = get(row, "id") else { panic!() };
+        let p = &full["photos"][id.as_str()];
+        assert_eq!(
+            num(get(row, "kappa")),
+            p["kappa"].as_f64(),
+            "angles in the project's unit"
+        );
+        assert_eq!(num(get(row, "sZ0")), p["std"]["Z0"].as_f64());
+        let c = num(get(row, "cov_X0_omega")).unwrap();
+        assert!((c - p["covariance"][0][3].as_f64().unwrap()).abs() <= 1e-12 * c.abs().max(1e-30));
+    }
+    let points = rows("big.points.parquet");
+    assert_eq!(points.len(), full["points"].as_object().unwrap().len());
+    for row in &points {
+        let Field::Str(id) = get(row, "id") else { panic!() };
+        let p = &full["points"][id.as_str()];
+        assert_eq!(num(get(row, "sY")), p["std"][1].as_f64());
+        assert_eq!(num(get(row, "dZ")), p["check_difference"]["dZ"].as_f64());
+    }
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// On a terminal (a pseudo-terminal through `script`) adjust shows the
+/// reading, every iteration and a bar for the statistics on stderr; in a
+/// pipe it shows none of it.
+#[test]
+fn adjust_shows_progress_on_a_terminal_only() {
+    let has_script = Command::new("script")
+        .arg("--version")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    let d = copy_example("progress");
+    let project = d.join("project.toml");
+    let piped = colinear()
+        .args(["adjust", "--no-report"])
+        .arg(&project)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&piped.stderr);
+    assert!(!err.contains("iteration") && !err.contains("statistics"), "{err}");
+    if !has_script {
+        eprintln!("script(1) is missing: the terminal half of this test is skipped");
+        return;
+    }
+    let cmd = format!(
+        "{} adjust --no-report {}",
+        env!("CARGO_BIN_EXE_colinear"),
+        project.display()
+    );
+    let tty = Command::new("script")
+        .args(["-qec", &cmd, "/dev/null"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&tty.stdout);
+    for want in ["reading", "iteration   1", "statistics", "100 %", "SIGMA0"] {
+        assert!(text.contains(want), "{want} missing: {text}");
+    }
+    std::fs::remove_dir_all(&d).unwrap();
+}

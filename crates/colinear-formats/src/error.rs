@@ -78,6 +78,14 @@ pub enum FormatError {
         /// What is inconsistent (boxed: it carries several ids).
         source: Box<PhotogrammetryError>,
     },
+    /// A Parquet table could not be written.
+    #[error("{path}: {message}")]
+    Parquet {
+        /// The file.
+        path: PathBuf,
+        /// The Parquet writer's words.
+        message: String,
+    },
     /// The file's extension names no format colinear reads.
     #[error("{0}: unknown file type (expected .toml or .json)")]
     UnknownFileType(PathBuf),

@@ -22,6 +22,7 @@ pub mod project_json;
 pub mod project_tables;
 pub mod project_writer;
 pub mod results;
+pub mod results_tables;
 
 pub use atomic::write_atomic;
 pub use error::{FormatError, Location};

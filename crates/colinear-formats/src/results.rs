@@ -110,8 +110,112 @@ pub fn check_json(report: &CheckReport) -> Value {
     })
 }
 
-/// The full results of an adjustment as JSON.
-pub fn results_json(project: &Project, a: &Adjustment) -> Value {
+/// Where the per-photo, per-point and per-observation results go.
+#[derive(Debug, Clone, Copy)]
+pub enum Layout<'a> {
+    /// Everything in the one JSON (small blocks).
+    Inline,
+    /// Full tables in these Parquet files (photos, points, observations;
+    /// `results_tables.rs`); the JSON keeps a representative subset that
+    /// the report draws, and says so under `subset`.
+    Tables(&'a [std::path::PathBuf; 3]),
+}
+
+/// Photos shown in the tables layout: those with the largest RMS of
+/// standardised residuals.
+pub const SUBSET_PHOTOS: usize = 12;
+/// Tie points drawn in the tables layout (control and check: all).
+pub const SUBSET_TIE_POINTS: usize = 2000;
+/// The worst observations kept in the tables layout (largest |w|).
+pub const SUBSET_WORST_OBSERVATIONS: usize = 50;
+
+fn observation_json(o: &colinear_photogrammetry::adjust::ObservationResult) -> Value {
+    json!({
+        "photo": o.photo.as_str(),
+        "point": o.point.as_str(),
+        "x": num(o.xy_in_photo.x),
+        "y": num(o.xy_in_photo.y),
+        "vx": num(o.v.x),
+        "vy": num(o.v.y),
+        "redundancy": [num(o.redundancy[0]), num(o.redundancy[1])],
+        "w": [o.standardized[0].map(num).unwrap_or(Value::Null), o.standardized[1].map(num).unwrap_or(Value::Null)],
+        "flagged": o.flagged,
+    })
+}
+
+fn point_json(p: &colinear_photogrammetry::adjust::PointResult) -> Value {
+    let x = p.point_in_object;
+    let std: Vec<Value> = (0..3).map(|i| num(p.covariance[(i, i)].max(0.0).sqrt())).collect();
+    let mut m = json!({"role": p.role.name(), "X": num(x.x), "Y": num(x.y), "Z": num(x.z), "std": std, "rays": p.rays});
+    if let Some(d) = p.check_difference {
+        m["check_difference"] = json!({"dX": num(d.x), "dY": num(d.y), "dZ": num(d.z)});
+    }
+    m["covariance"] = matrix(&p.covariance);
+    m
+}
+
+/// max |w| of an observation (0 when uncontrolled).
+fn worst_w(o: &colinear_photogrammetry::adjust::ObservationResult) -> f64 {
+    o.standardized.iter().flatten().fold(0.0f64, |a, w| a.max(w.abs()))
+}
+
+/// The indices shown in the tables layout: photos (largest RMS of w),
+/// points (control and check, and every k-th tie point), observations
+/// (those of the photos shown and the worst).
+fn subset(a: &Adjustment) -> (Vec<usize>, Vec<usize>, Vec<usize>) {
+    let index: std::collections::HashMap<&str, usize> =
+        a.photos.iter().enumerate().map(|(i, p)| (p.id.as_str(), i)).collect();
+    let mut score = vec![(0.0f64, 0usize); a.photos.len()];
+    for o in &a.observations {
+        if let Some(&i) = index.get(o.photo.as_str()) {
+            for w in o.standardized.iter().flatten() {
+                score[i].0 += w * w;
+                score[i].1 += 1;
+            }
+        }
+    }
+    let mut photos: Vec<usize> = (0..a.photos.len()).collect();
+    let rms = |i: usize| (score[i].0 / score[i].1.max(1) as f64).sqrt();
+    photos.sort_by(|&x, &y| rms(y).total_cmp(&rms(x)).then(x.cmp(&y)));
+    photos.truncate(SUBSET_PHOTOS);
+    photos.sort_unstable();
+    // Tie points drawn: a scattered, reproducible choice (a hash of the
+    // index), not every k-th, which would draw the input order's stripes.
+    let ties = a
+        .points
+        .iter()
+        .filter(|p| p.role == colinear_photogrammetry::PointRole::Tie)
+        .count();
+    let step = ties.div_ceil(SUBSET_TIE_POINTS).max(1) as u64;
+    let scatter = |i: usize| {
+        (i as u64)
+            .wrapping_mul(0x9E37_79B9_7F4A_7C15)
+            .rotate_right(29)
+            .is_multiple_of(step)
+    };
+    let points: Vec<usize> = (0..a.points.len())
+        .filter(|&i| a.points[i].role != colinear_photogrammetry::PointRole::Tie || scatter(i))
+        .collect();
+    let shown: std::collections::HashSet<&str> = photos.iter().map(|&i| a.photos[i].id.as_str()).collect();
+    let mut worst: Vec<usize> = (0..a.observations.len()).collect();
+    worst.sort_by(|&x, &y| {
+        worst_w(&a.observations[y])
+            .total_cmp(&worst_w(&a.observations[x]))
+            .then(x.cmp(&y))
+    });
+    worst.truncate(SUBSET_WORST_OBSERVATIONS);
+    let mut observations: Vec<usize> = (0..a.observations.len())
+        .filter(|&i| shown.contains(a.observations[i].photo.as_str()))
+        .chain(worst)
+        .collect();
+    observations.sort_unstable();
+    observations.dedup();
+    (photos, points, observations)
+}
+
+/// The full results of an adjustment as JSON (`layout`: everything inline,
+/// or the tables beside and a subset here).
+pub fn results_json(project: &Project, a: &Adjustment, layout: Layout<'_>) -> Value {
     let unit = project.settings.angle_unit;
     let kind = a.rotation;
     let mut out = Map::new();
@@ -163,7 +267,11 @@ pub fn results_json(project: &Project, a: &Adjustment) -> Value {
     );
     out.insert(
         "snooping".into(),
-        json!({"alpha": a.snooping_alpha, "critical_w": num(a.snooping_critical)}),
+        json!({
+            "alpha": a.snooping_alpha,
+            "critical_w": num(a.snooping_critical),
+            "flagged": a.observations.iter().filter(|o| o.flagged).count(),
+        }),
     );
     if !a.converged() {
         return Value::Object(out);
@@ -172,8 +280,47 @@ pub fn results_json(project: &Project, a: &Adjustment) -> Value {
     let extents = measured_extents(a);
     let mean_z = (!a.points.is_empty())
         .then(|| a.points.iter().map(|q| q.point_in_object.z).sum::<f64>() / a.points.len() as f64);
+    let (photo_set, point_set, obs_set) = match layout {
+        Layout::Inline => (
+            (0..a.photos.len()).collect(),
+            (0..a.points.len()).collect(),
+            (0..a.observations.len()).collect(),
+        ),
+        Layout::Tables(paths) => {
+            let name = |p: &std::path::PathBuf| {
+                p.file_name()
+                    .map(|n| n.to_string_lossy().into_owned())
+                    .unwrap_or_default()
+            };
+            out.insert(
+                "tables".into(),
+                json!({"format": "parquet", "photos": name(&paths[0]), "points": name(&paths[1]), "observations": name(&paths[2])}),
+            );
+            out.insert(
+                "photo_centres".into(),
+                Value::Array(
+                    a.photos
+                        .iter()
+                        .map(|p| json!([num(p.centre_in_object.x), num(p.centre_in_object.y)]))
+                        .collect(),
+                ),
+            );
+            subset(a)
+        }
+    };
+    if let Layout::Tables(_) = layout {
+        out.insert(
+            "subset".into(),
+            json!({
+                "photos": {"shown": photo_set.len(), "of": a.photos.len(), "chosen": "largest RMS of standardised residuals"},
+                "points": {"shown": point_set.len(), "of": a.points.len(), "chosen": "every control and check point, evenly spaced tie points"},
+                "observations": {"shown": obs_set.len(), "of": a.observations.len(), "chosen": "those of the photos shown and the largest |w|"},
+            }),
+        );
+    }
+    let shown_photos: std::collections::HashSet<&str> = photo_set.iter().map(|&i| a.photos[i].id.as_str()).collect();
     let mut photos = Map::new();
-    for p in &a.photos {
+    for p in photo_set.iter().map(|&i| &a.photos[i]) {
         let names: Vec<&str> = ["X0", "Y0", "Z0"]
             .into_iter()
             .chain(kind.param_names().iter().copied())
@@ -238,7 +385,7 @@ pub fn results_json(project: &Project, a: &Adjustment) -> Value {
             let ci = project.block.camera_index(&c.id).unwrap_or(0);
             let mut corr = Map::new();
             for (pi, ph) in project.block.photos().iter().enumerate() {
-                if ph.camera != c.id {
+                if ph.camera != c.id || !shown_photos.contains(ph.id.as_str()) {
                     continue;
                 }
                 if let Some(r) = a.camera_photo_correlation(ci, pi) {
@@ -254,16 +401,8 @@ pub fn results_json(project: &Project, a: &Adjustment) -> Value {
     out.insert("cameras".into(), Value::Object(cameras));
 
     let mut points = Map::new();
-    for p in &a.points {
-        let x = p.point_in_object;
-        let std: Vec<Value> = (0..3).map(|i| num(p.covariance[(i, i)].max(0.0).sqrt())).collect();
-        let mut m =
-            json!({"role": p.role.name(), "X": num(x.x), "Y": num(x.y), "Z": num(x.z), "std": std, "rays": p.rays});
-        if let Some(d) = p.check_difference {
-            m["check_difference"] = json!({"dX": num(d.x), "dY": num(d.y), "dZ": num(d.z)});
-        }
-        m["covariance"] = matrix(&p.covariance);
-        points.insert(p.id.to_string(), m);
+    for p in point_set.iter().map(|&i| &a.points[i]) {
+        points.insert(p.id.to_string(), point_json(p));
     }
     out.insert("points".into(), Value::Object(points));
     out.insert(
@@ -272,23 +411,7 @@ pub fn results_json(project: &Project, a: &Adjustment) -> Value {
             .map(|r| json!({"X": num(r.x), "Y": num(r.y), "Z": num(r.z)}))
             .unwrap_or(Value::Null),
     );
-    let obs: Vec<Value> = a
-        .observations
-        .iter()
-        .map(|o| {
-            json!({
-                "photo": o.photo.as_str(),
-                "point": o.point.as_str(),
-                "x": num(o.xy_in_photo.x),
-                "y": num(o.xy_in_photo.y),
-                "vx": num(o.v.x),
-                "vy": num(o.v.y),
-                "redundancy": [num(o.redundancy[0]), num(o.redundancy[1])],
-                "w": [o.standardized[0].map(num).unwrap_or(Value::Null), o.standardized[1].map(num).unwrap_or(Value::Null)],
-                "flagged": o.flagged,
-            })
-        })
-        .collect();
+    let obs: Vec<Value> = obs_set.iter().map(|&i| observation_json(&a.observations[i])).collect();
     out.insert("observations".into(), Value::Array(obs));
     if let Some((names, c)) = &a.full_covariance {
         out.insert(

@@ -26,7 +26,7 @@ use crate::rank::PIVOT_TOLERANCE;
 use crate::reduced::{ReducedKind, ReducedSolver};
 use crate::schur::{assemble, eliminate, Eliminated, Reduced};
 use crate::structure::{pair_index, Structure, NONE, PARTS};
-use crate::{BlockId, LsqError, Manifold, Problem, ResidualId};
+use crate::{BlockId, LsqError, Problem, ResidualId};
 use nalgebra::DMatrix;
 use rayon::prelude::*;
 
@@ -37,9 +37,8 @@ pub const MIN_REDUNDANCY: f64 = 1e-8;
 /// Cofactor blocks of the unknowns and the statistics of every residual.
 pub struct Cofactors {
     st: Structure,
-    values: Vec<f64>,
-    value_start: Vec<usize>,
-    manifolds: Vec<Manifold>,
+    /// Per block: `∂x/∂δ` at the solution, None for identity manifolds.
+    plus: Vec<Option<DMatrix<f64>>>,
     /// `Q_rr` on the slots of S.
     q_slots: Vec<f64>,
     /// The whole `Q_rr`, when the reduced system was factored densely.
@@ -91,10 +90,18 @@ impl Cofactors {
     /// test: a rank defect is an error), its inverse on the pattern of S.
     pub(crate) fn compute(
         problem: &Problem,
-        st: &Structure,
-        lin: &Linearization,
+        structure: Structure,
+        linearization: Linearization,
         backend: &mut Backend,
+        phase: Option<&crate::PhaseProgress>,
     ) -> Result<Self, LsqError> {
+        let (st, lin) = (&structure, &linearization);
+        let report = |fraction: f64| {
+            if let Some(p) = phase {
+                (p.0)("statistics", fraction);
+            }
+        };
+        report(0.0);
         let (ne, e) = (st.ne(), st.e);
         let zeros_r = vec![0.0; st.nr()];
         let zeros_e = vec![0.0; ne * e];
@@ -140,7 +147,9 @@ impl Cofactors {
                 if let Some(i) = solver.weak_pivot(st, &red.s, PIVOT_TOLERANCE) {
                     return Err(rank_defect(st, &red.s, Some(i)));
                 }
+                report(0.3);
                 let (q, dense) = solver.inverse_on_pattern(st)?;
+                report(0.65);
                 (q, dense, None)
             }
         };
@@ -276,35 +285,50 @@ impl Cofactors {
                     residual_redundancy(problem, st, r, jac, &mut red[ra..rb], &lookup);
                 }
             });
+        report(0.95);
         // Residuals in the observations' units.
-        let whitened = lin.residuals.clone();
         let mut residuals = vec![0.0; nres];
         for (pos, &r) in st.order.iter().enumerate() {
             let (a, b) = (st.res_offset[pos], st.res_offset[pos + 1]);
-            if problem.unwhiten(r, &whitened[a..b], &mut residuals[a..b]).is_none() {
-                residuals[a..b].copy_from_slice(&whitened[a..b]);
+            let w = &lin.residuals[a..b];
+            if problem.has_identity_weight(r) || problem.unwhiten(r, w, &mut residuals[a..b]).is_none() {
+                residuals[a..b].copy_from_slice(w);
             }
         }
+        let plus = (0..problem.num_blocks())
+            .map(|b| {
+                (!st.identity[b]).then(|| {
+                    let x = &problem.values[problem.value_start[b]..problem.value_start[b + 1]];
+                    problem.manifolds[b].plus_jacobian(x)
+                })
+            })
+            .collect();
+        report(1.0);
         Ok(Cofactors {
-            st: st.clone(),
-            values: problem.values.clone(),
-            value_start: problem.value_start.clone(),
-            manifolds: problem.manifolds.clone(),
+            plus,
             q_slots,
             q_rr,
             full,
             q_ee,
             t: el.t,
-            whitened,
+            whitened: linearization.residuals,
+            st: structure,
             residuals,
             redundancy,
         })
     }
 
-    /// `∂x/∂δ` of block b at the solution (ambient × tangent).
-    fn plus_jacobian(&self, b: usize) -> DMatrix<f64> {
-        let x = &self.values[self.value_start[b]..self.value_start[b + 1]];
-        self.manifolds[b].plus_jacobian(x)
+    /// `P_a Q P_bᵀ` from the tangent block Q (P = ∂x/∂δ, the identity
+    /// for most blocks).
+    fn to_ambient(&self, a: usize, b: usize, q: DMatrix<f64>) -> DMatrix<f64> {
+        let left = match &self.plus[a] {
+            Some(p) => p * q,
+            None => q,
+        };
+        match &self.plus[b] {
+            Some(p) => left * p.transpose(),
+            None => left,
+        }
     }
 
     /// Cofactors between the tangent spaces of blocks a and b, where they
@@ -370,13 +394,13 @@ impl Cofactors {
     /// (`P_a Q P_bᵀ`; fixed components get zero rows), where known.
     pub fn cross(&self, a: BlockId, b: BlockId) -> Option<DMatrix<f64>> {
         let q = self.tangent_block(a, b)?;
-        Some(self.plus_jacobian(a.0) * q * self.plus_jacobian(b.0).transpose())
+        Some(self.to_ambient(a.0, b.0, q))
     }
 
     /// Cofactors of block a (ambient).
     pub fn block(&self, a: BlockId) -> DMatrix<f64> {
         self.cross(a, a).unwrap_or_else(|| {
-            let n = self.manifolds[a.0].ambient();
+            let n = self.plus[a.0].as_ref().map_or(self.st.tangent[a.0], |p| p.nrows());
             DMatrix::zeros(n, n)
         })
     }

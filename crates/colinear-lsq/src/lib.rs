@@ -41,8 +41,8 @@ pub use cofactor::{Cofactors, ResidualStatistics, MIN_REDUNDANCY};
 pub use error::{LsqError, NullDirection};
 pub use manifold::Manifold;
 pub use minimize::{
-    check_rank, solve, solve_with_datum_defect, Interrupt, Iteration, LinearSolver, Options, Progress, Solution,
-    Summary, Termination, Timings, DENSE_LIMIT, DENSE_NORMAL_LIMIT, RANK_NAMING_LIMIT,
+    check_rank, solve, solve_with_datum_defect, Interrupt, Iteration, LinearSolver, Options, PhaseProgress, Progress,
+    Solution, Summary, Termination, Timings, DENSE_LIMIT, DENSE_NORMAL_LIMIT, RANK_NAMING_LIMIT,
 };
 pub use problem::{BlockId, BlockValues, CostFunction, EvaluationError, Preparation, Problem, ResidualId, Weight};
 pub use structure::MAX_ELIMINATED;

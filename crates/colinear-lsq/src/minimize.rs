@@ -103,6 +103,19 @@ impl std::fmt::Debug for Progress {
     }
 }
 
+/// A phase's name and the fraction of it done (0..1).
+pub type PhaseCallback = dyn Fn(&str, f64) + Send + Sync;
+
+/// Told how far a long phase has come.
+#[derive(Clone)]
+pub struct PhaseProgress(pub std::sync::Arc<PhaseCallback>);
+
+impl std::fmt::Debug for PhaseProgress {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("PhaseProgress(..)")
+    }
+}
+
 /// Asked between iterations and phases: `true` stops the run (Ctrl-C).
 #[derive(Clone)]
 pub struct Interrupt(pub std::sync::Arc<dyn Fn() -> bool + Send + Sync>);
@@ -118,6 +131,8 @@ impl std::fmt::Debug for Interrupt {
 pub struct Options {
     /// Called after every iteration [none].
     pub progress: Option<Progress>,
+    /// Told how far the long phases (the statistics) have come [none].
+    pub phase: Option<PhaseProgress>,
     /// Asked between iterations and phases; true stops [none].
     pub interrupt: Option<Interrupt>,
     /// Wall-clock limit: no new iteration starts after it [none].
@@ -153,6 +168,7 @@ impl Default for Options {
     fn default() -> Self {
         Options {
             progress: None,
+            phase: None,
             interrupt: None,
             time_limit: None,
             max_iterations: 50,
@@ -689,9 +705,10 @@ pub fn solve_with_datum_defect(
         return Err(LsqError::NonFiniteCost { iteration: it });
     }
     let vtpv = 2.0 * lin.cost;
+    let (reduced_unknowns, reduced_blocks) = (st.nr(), st.block_col.len());
     let cofactors = if options.compute_covariance && total_tangent > 0 && !interrupted() {
         let t4 = Instant::now();
-        let c = Cofactors::compute(problem, &st, &lin, &mut backend)?;
+        let c = Cofactors::compute(problem, st, lin, &mut backend, options.phase.as_ref())?;
         t.covariance = t4.elapsed().as_secs_f64();
         Some(c)
     } else {
@@ -708,8 +725,8 @@ pub fn solve_with_datum_defect(
         vtpv,
         sigma0: (redundancy > 0).then(|| (vtpv / redundancy as f64).sqrt()),
         linear_solver: solver,
-        reduced_unknowns: st.nr(),
-        reduced_blocks: st.block_col.len(),
+        reduced_unknowns,
+        reduced_blocks,
         cg_iterations: cg,
         timings: t,
     };

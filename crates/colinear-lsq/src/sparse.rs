@@ -48,6 +48,21 @@ pub(crate) fn par() -> Par {
     }
 }
 
+/// The operations of a supernodal factorisation (dense kernels per supernode).
+fn flops(symbolic: &SymbolicCholesky<usize>) -> f64 {
+    match symbolic.raw() {
+        SymbolicCholeskyRaw::Supernodal(sn) => (0..sn.n_supernodes())
+            .map(|s| {
+                let node = sn.supernode(s);
+                let c = (sn.supernode_end()[s] - sn.supernode_begin()[s]) as f64;
+                let p = node.pattern().len() as f64;
+                c * c * c / 3.0 + c * c * p + c * p * p
+            })
+            .sum(),
+        SymbolicCholeskyRaw::Simplicial(_) => f64::INFINITY,
+    }
+}
+
 /// A sparse Cholesky factorisation of a fixed pattern.
 pub(crate) struct SparseLlt {
     n: usize,
@@ -59,7 +74,7 @@ pub(crate) struct SparseLlt {
 
 impl SparseLlt {
     /// Analyses the lower-triangle pattern `idx` of an n × n matrix (the
-    /// order of `idx` is the order values come in later).
+    /// order of `idx` is the order values come in later) under AMD.
     pub fn analyse(n: usize, idx: &[Pair<usize, usize>]) -> Result<Self, LsqError> {
         let (pattern, argsort) = SymbolicSparseColMat::try_new_from_indices(n, n, idx).map_err(algebra)?;
         let params = CholeskySymbolicParams {
@@ -68,6 +83,14 @@ impl SparseLlt {
         };
         let symbolic = factorize_symbolic_cholesky(pattern.as_ref(), Side::Lower, SymmetricOrdering::Amd, params)
             .map_err(algebra)?;
+        if std::env::var_os("COLINEAR_DEBUG_TIMES").is_some() {
+            eprintln!(
+                "sparse: n {n}, nnz(A) {}, nnz(L) {}, ~{:.1} MFlop per factorisation",
+                idx.len(),
+                symbolic.len_val(),
+                flops(&symbolic) / 1e6
+            );
+        }
         let l = vec![0.0; symbolic.len_val()];
         Ok(SparseLlt {
             n,

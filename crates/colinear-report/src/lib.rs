@@ -79,6 +79,7 @@ pub fn html_report(r: &Value, title: &str) -> String {
     );
     summary(&mut h, r);
     iterations(&mut h, r);
+    subset_note(&mut h, r);
     if r["converged"].as_bool() == Some(true) {
         plan_view(&mut h, r);
         orientation_tables(&mut h, r, unit);
@@ -154,11 +155,11 @@ fn iterations(h: &mut String, r: &Value) {
     for it in r["history"].as_array().into_iter().flatten() {
         let _ = write!(
             h,
-            "<tr><td>{}</td><td>{}</td><td>{:.3e}</td><td>{}</td><td class=\"l\">{}</td></tr>",
+            "<tr><td>{}</td><td>{}</td><td>{:.3e}</td><td>{:.1e}</td><td class=\"l\">{}</td></tr>",
             it["iteration"],
             fmt(&it["vtpv"], 6),
             f(&it["max_correction"]).unwrap_or(f64::NAN),
-            it["lambda"],
+            f(&it["lambda"]).unwrap_or(f64::NAN),
             if it["accepted"].as_bool() == Some(true) {
                 "accepted"
             } else {
@@ -170,6 +171,32 @@ fn iterations(h: &mut String, r: &Value) {
         h,
         "</table><p>termination: {}</p>",
         escape(r["termination"].as_str().unwrap_or(""))
+    );
+}
+
+/// A large block's results keep a subset here and the full tables beside:
+/// say which and where.
+fn subset_note(h: &mut String, r: &Value) {
+    let (Some(sub), Some(tables)) = (r["subset"].as_object(), r["tables"].as_object()) else {
+        return;
+    };
+    let part = |k: &str| {
+        format!(
+            "{} of {} {k} ({})",
+            sub[k]["shown"],
+            sub[k]["of"],
+            escape(sub[k]["chosen"].as_str().unwrap_or(""))
+        )
+    };
+    let _ = write!(
+        h,
+        "<h2>What this report shows</h2><p id=\"subset\">A large block: this report draws {}, {} and {}. Every photo, point and observation, with its standard deviations, residuals, redundancy numbers and w, is in the tables <code>{}</code>, <code>{}</code> and <code>{}</code> beside the results (Parquet: <code>pandas.read_parquet</code>, <code>polars.read_parquet</code>).</p>",
+        part("photos"),
+        part("points"),
+        part("observations"),
+        escape(tables["photos"].as_str().unwrap_or("")),
+        escape(tables["points"].as_str().unwrap_or("")),
+        escape(tables["observations"].as_str().unwrap_or(""))
     );
 }
 
@@ -194,6 +221,16 @@ fn plan_view(h: &mut String, r: &Value) {
     for p in points.values() {
         xs.push(f(&p["X"]).unwrap_or(0.0));
         ys.push(f(&p["Y"]).unwrap_or(0.0));
+    }
+    let centres: Vec<(f64, f64)> = r["photo_centres"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .filter_map(|c| Some((f(&c[0])?, f(&c[1])?)))
+        .collect();
+    for &(x, y) in &centres {
+        xs.push(x);
+        ys.push(y);
     }
     let fold = |v: &[f64]| {
         v.iter()
@@ -222,6 +259,11 @@ fn plan_view(h: &mut String, r: &Value) {
         "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{:.0}\" height=\"{:.0}\" viewBox=\"0 0 {:.0} {:.0}\">",
         frame.width, frame.height, frame.width, frame.height
     );
+    // A large block: every projection centre as a dot under the photos shown.
+    for &(x, y) in &centres {
+        let (cx, cy) = frame.map(x, y);
+        let _ = write!(s, "<circle class=\"centre\" cx=\"{cx:.1}\" cy=\"{cy:.1}\" r=\"1.2\"/>");
+    }
     for p in photos.values() {
         let pts: Vec<String> = p["footprint"]
             .as_array()
@@ -255,7 +297,9 @@ fn plan_view(h: &mut String, r: &Value) {
                 let _ = write!(s, "<circle class=\"tie\" cx=\"{cx:.1}\" cy=\"{cy:.1}\" r=\"1.6\"/>");
             }
         }
-        if let Some(c) = cov2(&p["covariance"]) {
+        // A large block's tie points are a sample: dots, no ellipses.
+        let sampled_tie = !centres.is_empty() && p["role"] == "tie";
+        if let (false, Some(c)) = (sampled_tie, cov2(&p["covariance"])) {
             ellipse(&mut s, &frame, x, y, c, factor, "ell");
         }
     }
@@ -274,7 +318,16 @@ fn plan_view(h: &mut String, r: &Value) {
     s.push_str("</svg>");
     let _ = write!(
         h,
-        "<h2>Plan view</h2>{s}<p class=\"small\">Projection centres (green, with their ellipses), control (red triangles), check (blue squares) and tie points (grey) with 1σ error ellipses exaggerated ×{factor}; outlines: the measured part of each photo's footprint at the mean point height.</p>"
+        "<h2>Plan view</h2>{s}<p class=\"small\">Projection centres (green, with their ellipses), control (red triangles), check (blue squares) and tie points (grey) with 1σ error ellipses exaggerated ×{factor}; outlines: the measured part of each photo's footprint at the mean point height.{}</p>",
+        if centres.is_empty() {
+            String::new()
+        } else {
+            format!(
+                " All {} projection centres are dots; the {} photos shown are labelled, with their footprints.",
+                centres.len(),
+                photos.len()
+            )
+        }
     );
 }
 
@@ -376,13 +429,21 @@ fn residual_plots(h: &mut String, r: &Value) {
         .iter()
         .filter_map(|o| Some(f(&o["vx"])?.hypot(f(&o["vy"])?)))
         .fold(0.0f64, f64::max);
+    // Panels in the order photos first appear; only photos the results
+    // hold (a large block's subset keeps the worst observations of others).
+    let photos = r["photos"].as_object();
     let mut by_photo: Vec<(String, Vec<&Value>)> = Vec::new();
+    let mut slot: std::collections::HashMap<&str, usize> = std::collections::HashMap::new();
     for o in obs {
-        let id = o["photo"].as_str().unwrap_or("").to_string();
-        match by_photo.iter_mut().find(|(p, _)| *p == id) {
-            Some((_, v)) => v.push(o),
-            None => by_photo.push((id, vec![o])),
+        let id = o["photo"].as_str().unwrap_or("");
+        if photos.is_some_and(|p| !p.contains_key(id)) {
+            continue;
         }
+        let k = *slot.entry(id).or_insert_with(|| {
+            by_photo.push((id.to_string(), Vec::new()));
+            by_photo.len() - 1
+        });
+        by_photo[k].1.push(o);
     }
     let mut extent = 0.0f64;
     for o in obs {
@@ -457,7 +518,11 @@ fn snooping(h: &mut String, r: &Value) {
         })
         .collect();
     w.sort_by(|a, b| b.0.total_cmp(&a.0));
-    let flagged = obs.iter().filter(|o| o["flagged"].as_bool() == Some(true)).count();
+    // The total from the results (a large block's subset holds only the worst).
+    let flagged = r["snooping"]["flagged"]
+        .as_u64()
+        .map(|n| n as usize)
+        .unwrap_or_else(|| obs.iter().filter(|o| o["flagged"].as_bool() == Some(true)).count());
     let _ = write!(
         h,
         "<h2>Data snooping</h2><p>Baarda's w-test per coordinate, α = {}, critical |w| = {}: <span id=\"flagged\" class=\"{}\">{flagged} observation(s) flagged</span>.</p><table><tr><th class=\"l\">photo</th><th class=\"l\">point</th><th>vx</th><th>vy</th><th>r_x</th><th>r_y</th><th>w_x</th><th>w_y</th><th class=\"l\"></th></tr>",
@@ -507,8 +572,19 @@ fn points_table(h: &mut String, r: &Value) {
         }
         h.push_str("</table>");
     }
-    h.push_str("<h2>Object points</h2><table><tr><th class=\"l\">point</th><th class=\"l\">role</th><th>X [m]</th><th>Y [m]</th><th>Z [m]</th><th>σX</th><th>σY</th><th>σZ</th><th>rays</th></tr>");
+    // A large block lists its control and check points (the ties are in
+    // the points table beside).
+    let subset = r["subset"].is_object();
+    h.push_str(if subset {
+        "<h2>Control and check points</h2><table>"
+    } else {
+        "<h2>Object points</h2><table>"
+    });
+    h.push_str("<tr><th class=\"l\">point</th><th class=\"l\">role</th><th>X [m]</th><th>Y [m]</th><th>Z [m]</th><th>σX</th><th>σY</th><th>σZ</th><th>rays</th></tr>");
     for (id, p) in points {
+        if subset && p["role"] == "tie" {
+            continue;
+        }
         let _ = write!(
             h,
             "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",

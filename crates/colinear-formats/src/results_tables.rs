@@ -1,0 +1,271 @@
+//! The per-photo, per-point and per-observation results of a large block
+//! as columnar Parquet files beside the results JSON (`docs/results.md`):
+//! one row per entity, one column per quantity, ids dictionary-encoded —
+//! pandas (`read_parquet`) and polars (`read_parquet`) read them directly,
+//! and a 10,000-photo block's tables take a fraction of its JSON's size.
+//! Written with the `parquet` crate of arrow-rs (no compression codecs: the
+//! values are doubles that barely compress), each file atomically.
+
+use crate::{write_atomic, FormatError};
+use colinear_geometry::{AngleUnit, RotationKind};
+use colinear_photogrammetry::adjust::Adjustment;
+use parquet::data_type::{BoolType, ByteArray, ByteArrayType, DoubleType, Int64Type};
+use parquet::file::properties::{EnabledStatistics, WriterProperties};
+use parquet::file::writer::SerializedFileWriter;
+use parquet::schema::parser::parse_message_type;
+use parquet::schema::types::ColumnPath;
+use std::path::Path;
+use std::sync::Arc;
+
+/// One column of a table.
+enum Values {
+    Text(Vec<ByteArray>),
+    Real(Vec<f64>),
+    /// Absent values are nulls (a standardised residual where the
+    /// observation is not controlled, a check difference of a tie point).
+    OptionalReal(Vec<Option<f64>>),
+    Integer(Vec<i64>),
+    Flag(Vec<bool>),
+}
+
+struct Column {
+    name: String,
+    values: Values,
+}
+
+fn text(name: &str, v: impl Iterator<Item = String>) -> Column {
+    Column {
+        name: name.into(),
+        values: Values::Text(v.map(|s| ByteArray::from(s.into_bytes())).collect()),
+    }
+}
+
+fn real(name: impl Into<String>, v: impl Iterator<Item = f64>) -> Column {
+    Column {
+        name: name.into(),
+        values: Values::Real(v.collect()),
+    }
+}
+
+fn optional(name: &str, v: impl Iterator<Item = Option<f64>>) -> Column {
+    Column {
+        name: name.into(),
+        values: Values::OptionalReal(v.collect()),
+    }
+}
+
+fn parquet_error(path: &Path) -> impl Fn(parquet::errors::ParquetError) -> FormatError + '_ {
+    move |e| FormatError::Parquet {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    }
+}
+
+/// Writes the columns as one Parquet file (row groups of a million rows).
+fn write_table(path: &Path, name: &str, columns: Vec<Column>) -> Result<(), FormatError> {
+    let err = parquet_error(path);
+    let mut message = format!("message {name} {{\n");
+    for c in &columns {
+        let ty = match c.values {
+            Values::Text(_) => "REQUIRED BYTE_ARRAY",
+            Values::Real(_) => "REQUIRED DOUBLE",
+            Values::OptionalReal(_) => "OPTIONAL DOUBLE",
+            Values::Integer(_) => "REQUIRED INT64",
+            Values::Flag(_) => "REQUIRED BOOLEAN",
+        };
+        let logical = if matches!(c.values, Values::Text(_)) {
+            " (UTF8)"
+        } else {
+            ""
+        };
+        message.push_str(&format!("  {ty} {}{logical};\n", c.name));
+    }
+    message.push('}');
+    let schema = Arc::new(parse_message_type(&message).map_err(&err)?);
+    // Dictionaries for the ids only (doubles would be hashed for nothing),
+    // statistics per column chunk only.
+    let mut props = WriterProperties::builder()
+        .set_created_by(format!("colinear {}", env!("CARGO_PKG_VERSION")))
+        .set_dictionary_enabled(false)
+        .set_statistics_enabled(EnabledStatistics::Chunk);
+    for c in &columns {
+        if matches!(c.values, Values::Text(_)) {
+            props = props.set_column_dictionary_enabled(ColumnPath::from(c.name.as_str()), true);
+        }
+    }
+    let props = Arc::new(props.build());
+    let mut buf = Vec::new();
+    let mut writer = SerializedFileWriter::new(&mut buf, schema, props).map_err(&err)?;
+    let rows = columns.first().map_or(0, |c| match &c.values {
+        Values::Text(v) => v.len(),
+        Values::Real(v) => v.len(),
+        Values::OptionalReal(v) => v.len(),
+        Values::Integer(v) => v.len(),
+        Values::Flag(v) => v.len(),
+    });
+    const GROUP: usize = 1 << 20;
+    let mut start = 0;
+    loop {
+        let end = (start + GROUP).min(rows);
+        let mut group = writer.next_row_group().map_err(&err)?;
+        for c in &columns {
+            let mut col = group.next_column().map_err(&err)?.ok_or_else(|| FormatError::Parquet {
+                path: path.to_path_buf(),
+                message: format!("column {} missing from the schema", c.name),
+            })?;
+            match &c.values {
+                Values::Text(v) => {
+                    col.typed::<ByteArrayType>()
+                        .write_batch(&v[start..end], None, None)
+                        .map_err(&err)?;
+                }
+                Values::Real(v) => {
+                    col.typed::<DoubleType>()
+                        .write_batch(&v[start..end], None, None)
+                        .map_err(&err)?;
+                }
+                Values::Integer(v) => {
+                    col.typed::<Int64Type>()
+                        .write_batch(&v[start..end], None, None)
+                        .map_err(&err)?;
+                }
+                Values::Flag(v) => {
+                    col.typed::<BoolType>()
+                        .write_batch(&v[start..end], None, None)
+                        .map_err(&err)?;
+                }
+                Values::OptionalReal(v) => {
+                    let part = &v[start..end];
+                    let present: Vec<f64> = part.iter().flatten().copied().collect();
+                    let levels: Vec<i16> = part.iter().map(|x| i16::from(x.is_some())).collect();
+                    col.typed::<DoubleType>()
+                        .write_batch(&present, Some(&levels), None)
+                        .map_err(&err)?;
+                }
+            }
+            col.close().map_err(&err)?;
+        }
+        group.close().map_err(&err)?;
+        start = end;
+        if start >= rows {
+            break;
+        }
+    }
+    writer.close().map_err(&err)?;
+    write_atomic(path, &buf)
+}
+
+/// The file names of the three tables of `RESULTS` (`NAME.results.json` →
+/// `NAME.photos.parquet`, …).
+pub fn table_paths(results: &Path) -> [std::path::PathBuf; 3] {
+    let name = results
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let stem = name
+        .strip_suffix(".results.json")
+        .or_else(|| name.strip_suffix(".json"))
+        .unwrap_or(&name)
+        .to_string();
+    ["photos", "points", "observations"].map(|t| results.with_file_name(format!("{stem}.{t}.parquet")))
+}
+
+/// Writes the photos, points and observations tables of an adjustment
+/// beside `results`; angles in `unit`. Returns the three paths.
+pub fn write_result_tables(
+    results: &Path,
+    a: &Adjustment,
+    unit: AngleUnit,
+) -> Result<[std::path::PathBuf; 3], FormatError> {
+    let paths = table_paths(results);
+    let kind = a.rotation;
+    let names: Vec<&str> = ["X0", "Y0", "Z0"]
+        .into_iter()
+        .chain(kind.param_names().iter().copied())
+        .collect();
+    let is_angle = |i: usize| i >= 3 && kind != RotationKind::Quaternion;
+    // As the JSON converts: values and standard deviations through the
+    // unit, covariances by the unit's factor.
+    let conv = |i: usize, v: f64| if is_angle(i) { unit.from_rad(v) } else { v };
+    let scale = |i: usize| conv(i, 1.0);
+    let n = names.len();
+    let mut cols = vec![text("id", a.photos.iter().map(|p| p.id.to_string()))];
+    let value = |p: &colinear_photogrammetry::adjust::PhotoResult, i: usize| {
+        if i < 3 {
+            p.centre_in_object[i]
+        } else {
+            p.rotation[i - 3]
+        }
+    };
+    for (i, name) in names.iter().enumerate() {
+        cols.push(real(*name, a.photos.iter().map(|p| conv(i, value(p, i)))));
+    }
+    for (i, name) in names.iter().enumerate() {
+        cols.push(real(
+            format!("s{name}"),
+            a.photos.iter().map(|p| conv(i, p.covariance[(i, i)].max(0.0).sqrt())),
+        ));
+    }
+    for i in 0..n {
+        for j in i + 1..n {
+            cols.push(real(
+                format!("cov_{}_{}", names[i], names[j]),
+                a.photos.iter().map(|p| p.covariance[(i, j)] * scale(i) * scale(j)),
+            ));
+        }
+    }
+    write_table(&paths[0], "photos", cols)?;
+
+    let pts = &a.points;
+    let axis = ["X", "Y", "Z"];
+    let mut cols = vec![
+        text("id", pts.iter().map(|p| p.id.to_string())),
+        text("role", pts.iter().map(|p| p.role.name().to_string())),
+    ];
+    for (k, name) in axis.iter().enumerate() {
+        cols.push(real(*name, pts.iter().map(|p| p.point_in_object[k])));
+    }
+    for (k, name) in axis.iter().enumerate() {
+        cols.push(real(
+            format!("s{name}"),
+            pts.iter().map(|p| p.covariance[(k, k)].max(0.0).sqrt()),
+        ));
+    }
+    for (i, j) in [(0, 1), (0, 2), (1, 2)] {
+        cols.push(real(
+            format!("cov_{}_{}", axis[i], axis[j]),
+            pts.iter().map(|p| p.covariance[(i, j)]),
+        ));
+    }
+    cols.push(Column {
+        name: "rays".into(),
+        values: Values::Integer(pts.iter().map(|p| p.rays as i64).collect()),
+    });
+    for (k, name) in axis.iter().enumerate() {
+        cols.push(optional(
+            &format!("d{name}"),
+            pts.iter().map(|p| p.check_difference.map(|d| d[k])),
+        ));
+    }
+    write_table(&paths[1], "points", cols)?;
+
+    let obs = &a.observations;
+    let cols = vec![
+        text("photo", obs.iter().map(|o| o.photo.to_string())),
+        text("point", obs.iter().map(|o| o.point.to_string())),
+        real("x", obs.iter().map(|o| o.xy_in_photo.x)),
+        real("y", obs.iter().map(|o| o.xy_in_photo.y)),
+        real("vx", obs.iter().map(|o| o.v.x)),
+        real("vy", obs.iter().map(|o| o.v.y)),
+        real("r_x", obs.iter().map(|o| o.redundancy[0])),
+        real("r_y", obs.iter().map(|o| o.redundancy[1])),
+        optional("w_x", obs.iter().map(|o| o.standardized[0])),
+        optional("w_y", obs.iter().map(|o| o.standardized[1])),
+        Column {
+            name: "flagged".into(),
+            values: Values::Flag(obs.iter().map(|o| o.flagged).collect()),
+        },
+    ];
+    write_table(&paths[2], "observations", cols)?;
+    Ok(paths)
+}
