@@ -59,7 +59,7 @@ pub enum LinearSolver {
     Iterative,
 }
 
-/// Largest reduced system [`LinearSolver::Auto`] solves densely (faer's
+/// Largest reduced system [`LinearSolver::Auto`] may solve densely (faer's
 /// blocked dense Cholesky of 2000 unknowns takes milliseconds).
 pub const DENSE_LIMIT: usize = 2000;
 
@@ -72,15 +72,6 @@ pub const DENSE_NORMAL_LIMIT: usize = 8000;
 pub const RANK_NAMING_LIMIT: usize = 4000;
 
 impl LinearSolver {
-    /// The concrete solver for a reduced system of `nr` unknowns.
-    pub fn resolve(self, nr: usize) -> LinearSolver {
-        match self {
-            LinearSolver::Auto if nr <= DENSE_LIMIT => LinearSolver::DenseSchur,
-            LinearSolver::Auto => LinearSolver::SparseSchur,
-            s => s,
-        }
-    }
-
     /// A name for reports: `dense-schur`, `sparse-schur`, …
     pub fn name(self) -> &'static str {
         match self {
@@ -337,7 +328,14 @@ pub(crate) enum StepFailure {
 
 impl Backend {
     pub fn new(st: &Structure, solver: LinearSolver) -> Result<Backend, LsqError> {
-        let kind = match solver.resolve(st.nr()) {
+        let kind = match solver {
+            LinearSolver::Auto => {
+                return Ok(Backend::Schur {
+                    eliminated: Eliminated::default(),
+                    reduced: Reduced::default(),
+                    solver: Box::new(ReducedSolver::cheaper(st)?),
+                })
+            }
             LinearSolver::DenseNormal if st.total_tangent() > DENSE_NORMAL_LIMIT => {
                 return Err(LsqError::TooLargeForDense {
                     unknowns: st.total_tangent(),
@@ -354,6 +352,18 @@ impl Backend {
             reduced: Reduced::default(),
             solver: Box::new(ReducedSolver::new(kind, st)?),
         })
+    }
+
+    /// The linear solver this backend is.
+    pub fn solver(&self) -> LinearSolver {
+        match self {
+            Backend::Dense(_) => LinearSolver::DenseNormal,
+            Backend::Schur { solver, .. } => match solver.kind {
+                ReducedKind::Dense => LinearSolver::DenseSchur,
+                ReducedKind::Sparse => LinearSolver::SparseSchur,
+                ReducedKind::Iterative => LinearSolver::Iterative,
+            },
+        }
     }
 
     /// Does the step solve the damped system exactly (a factorisation), or
@@ -518,12 +528,13 @@ pub fn solve_with_datum_defect(
     let started = Instant::now();
     let mut t = Timings::default();
     let st = Structure::new(problem)?;
-    let solver = match options.linear_solver.resolve(st.nr()) {
+    let requested = match options.linear_solver {
         // Nothing to reduce: the dense Schur path is the whole system.
         s if st.nr() == 0 && s != LinearSolver::DenseNormal => LinearSolver::DenseSchur,
         s => s,
     };
-    let mut backend = Backend::new(&st, solver)?;
+    let mut backend = Backend::new(&st, requested)?;
+    let solver = backend.solver();
     t.analysis = started.elapsed().as_secs_f64();
     let observations = problem.num_observations();
     let unknowns = problem.num_unknowns();
@@ -738,6 +749,11 @@ pub fn solve_with_datum_defect(
 /// directions the observations cannot determine, before any solving.
 pub fn check_rank(problem: &Problem, solver: LinearSolver) -> Result<(), LsqError> {
     let st = Structure::new(problem)?;
+    let solver = if st.nr() == 0 && solver != LinearSolver::DenseNormal {
+        LinearSolver::DenseSchur
+    } else {
+        solver
+    };
     let mut backend = Backend::new(&st, solver)?;
     let mut lin = Linearization::default();
     let mut prepared = Prepared::default();

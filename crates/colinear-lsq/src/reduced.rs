@@ -105,6 +105,31 @@ impl ReducedSolver {
         })
     }
 
+    /// The cheaper of the dense and the sparse factorisation of S: dense
+    /// for small systems and for nearly dense ones, sparse when it costs
+    /// under a quarter of the dense operations or S is beyond the dense limit.
+    pub fn cheaper(st: &Structure) -> Result<Self, LsqError> {
+        let n = st.nr();
+        if n <= 200 {
+            return Self::new(ReducedKind::Dense, st);
+        }
+        let sparse = Self::analyse(st)?;
+        let dense_flops = (n as f64).powi(3) / 3.0;
+        let kind = if n > crate::DENSE_LIMIT || sparse.flops() < 0.25 * dense_flops {
+            ReducedKind::Sparse
+        } else {
+            ReducedKind::Dense
+        };
+        Ok(ReducedSolver {
+            kind,
+            sparse: (kind == ReducedKind::Sparse).then_some(sparse),
+            dense: None,
+            eta: 0.1,
+            max_cg: 500,
+            last_cg: 0,
+        })
+    }
+
     fn analyse(st: &Structure) -> Result<SparseLlt, LsqError> {
         let zeros = vec![0.0; st.slot_offset[st.block_col.len()]];
         let mut idx = Vec::new();

@@ -38,10 +38,14 @@ fn algebra(what: impl std::fmt::Debug) -> LsqError {
     }
 }
 
-/// The parallelism of faer's kernels: rayon's threads.
+/// The parallelism of faer's kernels: rayon's threads from four on. Two
+/// threads are often the two hyperthreads of one core (as on the machines
+/// the benchmarks ran on), where faer's parallel supernodal factorisation
+/// measured 20–40 % slower than its sequential one, at 1,000 and at 10,000
+/// photos alike.
 pub(crate) fn par() -> Par {
     let n = rayon::current_num_threads();
-    if n <= 1 {
+    if n < 4 {
         Par::Seq
     } else {
         Par::rayon(n)
@@ -99,6 +103,11 @@ impl SparseLlt {
             symbolic,
             l,
         })
+    }
+
+    /// The operations of a numeric factorisation.
+    pub fn flops(&self) -> f64 {
+        flops(&self.symbolic)
     }
 
     /// The permuted position of original index i, and back.
@@ -204,6 +213,7 @@ impl SparseLlt {
         let val_start: Vec<usize> = sn.col_ptr_for_val().to_vec();
         let mut z = vec![0.0; self.l.len()];
         let par = par();
+        let (mut local, mut seen, mut stamp) = (vec![0usize; self.n], vec![0u32; self.n], 0u32);
         for s in (0..ns).rev() {
             let node = f.supernode(s);
             let pat: Vec<usize> = node.pattern().to_vec();
@@ -213,26 +223,36 @@ impl SparseLlt {
             let mut linv = Mat::<f64>::identity(c, c);
             faer::linalg::triangular_solve::solve_lower_triangular_in_place(lv.subrows(0, c), linv.as_mut(), par);
             let u = lv.subrows(c, p) * &linv;
-            // Z_PP gathered from the later supernodes.
+            // Z_PP gathered from the later supernodes: each one's rows are
+            // scattered once into `local` (global row → its row there), so
+            // that every entry is one lookup.
             let mut zpp = Mat::<f64>::zeros(p, p);
+            let mut current = usize::MAX;
             for k in 0..p {
                 let col = pat[k];
                 let s2 = col_super[col];
                 let (b0, b1) = (begin[s2], begin[s2 + 1]);
                 let nrows2 = (val_start[s2 + 1] - val_start[s2]) / (b1 - b0);
-                let pat2 = f.supernode(s2).pattern();
+                if s2 != current {
+                    current = s2;
+                    stamp += 1;
+                    for (q, &row) in f.supernode(s2).pattern().iter().enumerate() {
+                        local[row] = (b1 - b0) + q;
+                        seen[row] = stamp;
+                    }
+                }
                 let kk = col - b0;
+                let column = &z[val_start[s2] + kk * nrows2..val_start[s2] + (kk + 1) * nrows2];
                 for i in k..p {
                     let row = pat[i];
                     let r2 = if row < b1 {
                         row - b0
+                    } else if seen[row] == stamp {
+                        local[row]
                     } else {
-                        match pat2.binary_search(&row) {
-                            Ok(q) => (b1 - b0) + q,
-                            Err(_) => return None,
-                        }
+                        return None;
                     };
-                    let v = z[val_start[s2] + kk * nrows2 + r2];
+                    let v = column[r2];
                     zpp[(i, k)] = v;
                     zpp[(k, i)] = v;
                 }

@@ -569,3 +569,68 @@ fn structural_errors_are_named() {
     ));
     let _ = DMatrix::<f64>::zeros(1, 1);
 }
+
+/// A long chain of stations, each seeing the points of the gaps beside
+/// it: a banded reduced matrix of 3 × (stations − 1) unknowns.
+fn chain(stations: usize, rng: &mut Lcg) -> Problem {
+    let mut p = Problem::new();
+    let s: Vec<[f64; 3]> = (0..stations)
+        .map(|i| [20.0 * i as f64, 3.0 * (i % 2) as f64, 0.1 * i as f64])
+        .collect();
+    let ids: Vec<BlockId> = s
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            let fixed = vec![i == 0; 3];
+            let approx = if i == 0 {
+                s.to_vec()
+            } else {
+                vec![s[0] + 0.3, s[1] - 0.2, s[2] + 0.01]
+            };
+            p.add_block(&approx, Manifold::Euclidean { fixed }, false)
+        })
+        .collect();
+    for g in 0..stations - 1 {
+        for y in [-15.0, 15.0] {
+            let q = [20.0 * g as f64 + 10.0, y];
+            let b = p.add_block(&[q[0] - 0.2, q[1] + 0.3], Manifold::euclidean(2), true);
+            for si in g.saturating_sub(1)..(g + 3).min(stations) {
+                let (dx, dy) = (q[0] - s[si][0], q[1] - s[si][1]);
+                p.add_residual(
+                    Box::new(RangeBearing {
+                        range: (dx * dx + dy * dy).sqrt() + SIGMA_RANGE * rng.normal(),
+                        bearing: dy.atan2(dx) - s[si][2] + SIGMA_BEARING * rng.normal(),
+                        scaled: false,
+                    }),
+                    &[ids[si], b],
+                    Weight::Diagonal(vec![1.0 / SIGMA_RANGE, 1.0 / SIGMA_BEARING]),
+                );
+            }
+        }
+    }
+    p
+}
+
+#[test]
+fn auto_picks_dense_for_small_systems_and_sparse_for_banded_ones() {
+    let t = truth(6);
+    let (mut small, _, _) = problem(&t, &mut Lcg(3), 1.0, ALL);
+    let s = solve(&mut small, &opts(LinearSolver::Auto)).unwrap();
+    assert_eq!(s.summary.linear_solver, LinearSolver::DenseSchur);
+
+    // 300 reduced unknowns in a band: the sparse factorisation costs a
+    // fraction of the dense one, and gives the dense reference's answer.
+    let (mut a, mut b) = (chain(101, &mut Lcg(5)), chain(101, &mut Lcg(5)));
+    let sa = solve(&mut a, &opts(LinearSolver::Auto)).unwrap();
+    let sb = solve(&mut b, &opts(LinearSolver::DenseNormal)).unwrap();
+    assert_eq!(sa.summary.linear_solver, LinearSolver::SparseSchur);
+    assert!(sa.summary.termination.converged() && sb.summary.termination.converged());
+    assert!((sa.summary.vtpv - sb.summary.vtpv).abs() <= 1e-9 * sb.summary.vtpv);
+    let blocks: Vec<BlockId> = (0..a.num_blocks()).map(BlockId).collect();
+    for &blk in &blocks {
+        for (x, y) in a.values(blk).iter().zip(b.values(blk)) {
+            assert!((x - y).abs() < 1e-9 * (1.0 + y.abs()));
+        }
+    }
+    assert_same_statistics(&sa, &sb, &a, &blocks, "auto on a chain", 1e-8);
+}
