@@ -192,16 +192,29 @@ pub fn adjust(args: AdjustArgs) -> Result<(), Failure> {
         crate::Tables::Auto => adjustment.observations.len() > INLINE_LIMIT,
     };
     let paths = table_paths(&out);
-    let layout = if parquet && adjustment.converged() {
-        write_result_tables(&out, &adjustment, project.settings.angle_unit).map_err(Failure::input)?;
-        Layout::Tables(&paths)
-    } else {
-        Layout::Inline
-    };
-    let tables_s = t_write.elapsed().as_secs_f64();
-    let json = results_json(&project, &adjustment, layout);
-    let mut text = serde_json::to_string_pretty(&json).unwrap_or_default();
-    text.push('\n');
+    let tables = parquet && adjustment.converged();
+    let layout = if tables { Layout::Tables(&paths) } else { Layout::Inline };
+    // The tables are written while the JSON is formed; the JSON, which
+    // names them, is written once they are.
+    let (written, (json, text)) = rayon::join(
+        || {
+            let t = std::time::Instant::now();
+            let r = if tables {
+                write_result_tables(&out, &adjustment, project.settings.angle_unit).map(|_| ())
+            } else {
+                Ok(())
+            };
+            (r, t.elapsed().as_secs_f64())
+        },
+        || {
+            let json = results_json(&project, &adjustment, layout);
+            let mut text = serde_json::to_string_pretty(&json).unwrap_or_default();
+            text.push('\n');
+            (json, text)
+        },
+    );
+    let tables_s = written.1;
+    written.0.map_err(Failure::input)?;
     write_atomic(&out, text.as_bytes()).map_err(Failure::input)?;
     let write_s = t_write.elapsed().as_secs_f64();
     let report_path = args

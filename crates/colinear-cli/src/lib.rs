@@ -38,7 +38,8 @@ struct Cli {
 /// How each iteration's linear system is solved.
 #[derive(Clone, Copy, ValueEnum, Debug)]
 pub enum Solver {
-    /// Dense Schur up to 2000 reduced unknowns, sparse above.
+    /// Schur complement; dense or sparse reduced solve, whichever the
+    /// symbolic analysis finds cheaper (sparse beyond 2000 reduced unknowns).
     Auto,
     /// Schur complement on the object points, dense Cholesky.
     DenseSchur,

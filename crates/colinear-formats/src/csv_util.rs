@@ -18,6 +18,10 @@ pub(crate) struct Table<'a> {
     headers: Vec<String>,
     reader: csv::Reader<&'a [u8]>,
     record: csv::StringRecord,
+    /// The whole text, for [`Table::split`].
+    text: &'a str,
+    /// Lines before the reader's text (a part of the body after a split).
+    line_offset: usize,
 }
 
 /// The current row of a [`Table`].
@@ -32,8 +36,9 @@ impl<'a> Table<'a> {
     /// Reads the header of `text`; every column must be one of `known`
     /// (lower case) and each of `required` must be present.
     pub fn open(text: &'a str, path: &'a Path, known: &[&str], required: &[&str]) -> Result<Self, FormatError> {
+        // Fields are trimmed as they are read (`Row::text`): the csv crate's
+        // own trimming allocates a new record for every row.
         let mut reader = csv::ReaderBuilder::new()
-            .trim(csv::Trim::All)
             .comment(Some(b'#'))
             .flexible(true)
             .from_reader(text.as_bytes());
@@ -47,7 +52,7 @@ impl<'a> Table<'a> {
                 message: e.to_string(),
             })?
             .iter()
-            .map(|h| h.to_ascii_lowercase())
+            .map(|h| h.trim().to_ascii_lowercase())
             .collect();
         // The header is the first line that is not a comment.
         let header_line = 1 + text.lines().take_while(|l| l.trim_start().starts_with('#')).count();
@@ -82,7 +87,50 @@ impl<'a> Table<'a> {
             headers,
             reader,
             record: csv::StringRecord::new(),
+            text,
+            line_offset: 0,
         })
+    }
+
+    /// The rows after the header as tables of whole lines, about `bytes`
+    /// long each, in file order, each reporting the file's line numbers —
+    /// for reading the parts in parallel. A text with quotes is one part
+    /// (a quoted field may hold a line break).
+    pub fn split(self, bytes: usize) -> Vec<Table<'a>> {
+        let body = self.reader.position().byte() as usize;
+        let text = self.text;
+        let at_line_start = body == 0 || text.as_bytes().get(body - 1) == Some(&b'\n');
+        if text.as_bytes().contains(&b'"') || body > text.len() || !at_line_start {
+            return vec![self];
+        }
+        let mut parts = Vec::new();
+        let (mut start, mut line) = (body, text[..body].bytes().filter(|&b| b == b'\n').count());
+        while start < text.len() {
+            let end = match text.as_bytes()[(start + bytes).min(text.len())..]
+                .iter()
+                .position(|&b| b == b'\n')
+            {
+                Some(k) => (start + bytes).min(text.len()) + k + 1,
+                None => text.len(),
+            };
+            let chunk = &text[start..end];
+            let reader = csv::ReaderBuilder::new()
+                .has_headers(false)
+                .comment(Some(b'#'))
+                .flexible(true)
+                .from_reader(chunk.as_bytes());
+            parts.push(Table {
+                path: self.path,
+                headers: self.headers.clone(),
+                reader,
+                record: csv::StringRecord::new(),
+                text: chunk,
+                line_offset: line,
+            });
+            line += chunk.bytes().filter(|&b| b == b'\n').count();
+            start = end;
+        }
+        parts
     }
 
     /// The position of a column (lower-case name), if the header has it.
@@ -99,14 +147,14 @@ impl<'a> Table<'a> {
             .map_err(|e| FormatError::Syntax {
                 at: Location {
                     path: self.path.to_path_buf(),
-                    line: e.position().map(|p| p.line() as usize),
+                    line: e.position().map(|p| self.line_offset + p.line() as usize),
                 },
                 message: e.to_string(),
             })?;
         if !more {
             return Ok(None);
         }
-        let line = self.record.position().map(|p| p.line() as usize).unwrap_or(0);
+        let line = self.line_offset + self.record.position().map(|p| p.line() as usize).unwrap_or(0);
         let (got, want) = (self.record.len(), self.headers.len());
         if got != want {
             let hint = if got > want { " (decimal comma?)" } else { "" };
@@ -138,7 +186,9 @@ impl Row<'_> {
     /// The trimmed text of column `c`, `None` when the column is absent or
     /// the field empty.
     pub fn text(&self, c: Option<usize>) -> Option<&str> {
-        c.and_then(|c| self.record.get(c)).filter(|s| !s.is_empty())
+        c.and_then(|c| self.record.get(c))
+            .map(str::trim)
+            .filter(|s| !s.is_empty())
     }
 
     /// A required text field.

@@ -2,7 +2,7 @@
 //! `photo,point,x,y,sxx,sxy,syy` (a 2×2 covariance; any case, any order),
 //! one measured photo point a line (photo units, y up).
 
-use crate::csv_util::{parse_finite, read_text, Table};
+use crate::csv_util::{parse_finite, read_text, Row, Table};
 use crate::FormatError;
 use colinear_geometry::Vector2;
 use std::path::Path;
@@ -47,51 +47,111 @@ pub fn parse_observations_csv(text: &str, path: &Path) -> Result<Vec<Observation
     Ok(rows)
 }
 
-/// Streams the rows of an observation table into `f` (no list of rows is
-/// held: a million observations go straight into the image block).
+/// Streams the rows of an observation table into `f`, in file order (no
+/// list of every row is held: a million observations go straight into the
+/// image block).
 pub fn for_each_observation(
     text: &str,
     path: &Path,
     mut f: impl FnMut(ObservationRow) -> Result<(), FormatError>,
 ) -> Result<(), FormatError> {
-    let mut table = Table::open(text, path, &COLUMNS, &["photo", "point", "x", "y"])?;
-    let [cp, cq, cx, cy, cs, cxx, cxy, cyy] = COLUMNS.map(|c| table.col(c));
-    while let Some(row) = table.next_row()? {
-        let photo = row.required(cp, "photo")?;
-        let point = row.required(cq, "point")?;
-        // The entry's id is formatted only for an error (a million rows).
-        let id = || format!("{photo}/{point}");
-        let fast = |c: Option<usize>| row.text(c).and_then(parse_finite);
-        let xy = match (fast(cx), fast(cy)) {
-            (Some(x), Some(y)) => Vector2::new(x, y),
-            _ => Vector2::new(
-                row.required_number(cx, "observation", &id(), "x")?,
-                row.required_number(cy, "observation", &id(), "y")?,
-            ),
-        };
-        let sigma = match row.text(cs) {
-            None => None,
-            Some(_) => Some(row.required_number(cs, "observation", &id(), "sigma")?),
-        };
-        if let Some(s) = sigma {
-            if s <= 0.0 {
-                return Err(row.invalid("observation", &id(), "sigma", format!("{s} must be > 0")));
+    for_each_located_observation(text, path, &mut (), |_, _| (), |_, row, ()| f(row))
+}
+
+/// [`for_each_observation`] with a step `locate(state, row)` that runs on
+/// every thread before `f(state, row, located)` runs serially: the text is
+/// parsed and located in parts of whole lines, a bounded window of parts
+/// at a time. The first bad row in file order is the error, after `f` has
+/// seen every row before it, as a serial reader would give.
+pub(crate) fn for_each_located_observation<S: Sync, L: Send>(
+    text: &str,
+    path: &Path,
+    state: &mut S,
+    locate: impl Fn(&S, &ObservationRow) -> L + Sync,
+    mut f: impl FnMut(&mut S, ObservationRow, L) -> Result<(), FormatError>,
+) -> Result<(), FormatError> {
+    use rayon::prelude::*;
+    const PART_BYTES: usize = 1 << 18;
+    let table = Table::open(text, path, &COLUMNS, &["photo", "point", "x", "y"])?;
+    let cols = COLUMNS.map(|c| table.col(c));
+    let parts = table.split(PART_BYTES);
+    let window = 8 * rayon::current_num_threads().max(1);
+    let mut parts = parts.into_iter();
+    loop {
+        let batch: Vec<Table<'_>> = parts.by_ref().take(window).collect();
+        if batch.is_empty() {
+            return Ok(());
+        }
+        let shared: &S = state;
+        let parsed: Vec<Parsed<L>> = batch
+            .into_par_iter()
+            .map(|mut t| {
+                let mut rows = Vec::new();
+                loop {
+                    match t
+                        .next_row()
+                        .and_then(|r| r.map(|row| parse_row(&row, cols)).transpose())
+                    {
+                        Ok(Some(r)) => {
+                            let l = locate(shared, &r);
+                            rows.push((r, l));
+                        }
+                        Ok(None) => return (rows, None),
+                        Err(e) => return (rows, Some(e)),
+                    }
+                }
+            })
+            .collect();
+        for (rows, err) in parsed {
+            for (r, l) in rows {
+                f(state, r, l)?;
+            }
+            if let Some(e) = err {
+                return Err(e);
             }
         }
-        let cov = if cxx.is_some() || cxy.is_some() || cyy.is_some() {
-            row.all_or_none([cxx, cxy, cyy], ["sxx", "sxy", "syy"], "observation", &id())?
-        } else {
-            None
-        };
-        let r = ObservationRow {
-            line: row.line,
-            photo: photo.to_string(),
-            point: point.to_string(),
-            xy,
-            sigma,
-            cov,
-        };
-        f(r)?;
     }
-    Ok(())
+}
+
+/// The rows of one part, each with what was located for it, and the
+/// part's first error (its rows end there).
+type Parsed<L> = (Vec<(ObservationRow, L)>, Option<FormatError>);
+
+/// One row, checked.
+fn parse_row(row: &Row<'_>, cols: [Option<usize>; 8]) -> Result<ObservationRow, FormatError> {
+    let [cp, cq, cx, cy, cs, cxx, cxy, cyy] = cols;
+    let photo = row.required(cp, "photo")?;
+    let point = row.required(cq, "point")?;
+    // The entry's id is formatted only for an error (a million rows).
+    let id = || format!("{photo}/{point}");
+    let fast = |c: Option<usize>| row.text(c).and_then(parse_finite);
+    let xy = match (fast(cx), fast(cy)) {
+        (Some(x), Some(y)) => Vector2::new(x, y),
+        _ => Vector2::new(
+            row.required_number(cx, "observation", &id(), "x")?,
+            row.required_number(cy, "observation", &id(), "y")?,
+        ),
+    };
+    let sigma = match row.text(cs) {
+        None => None,
+        Some(_) => Some(row.required_number(cs, "observation", &id(), "sigma")?),
+    };
+    if let Some(s) = sigma {
+        if s <= 0.0 {
+            return Err(row.invalid("observation", &id(), "sigma", format!("{s} must be > 0")));
+        }
+    }
+    let cov = if cxx.is_some() || cxy.is_some() || cyy.is_some() {
+        row.all_or_none([cxx, cxy, cyy], ["sxx", "sxy", "syy"], "observation", &id())?
+    } else {
+        None
+    };
+    Ok(ObservationRow {
+        line: row.line,
+        photo: photo.to_string(),
+        point: point.to_string(),
+        xy,
+        sigma,
+        cov,
+    })
 }

@@ -4,7 +4,7 @@
 //! naming file, line and id.
 
 use crate::csv_util::read_text;
-use crate::observations_csv::for_each_observation;
+use crate::observations_csv::{for_each_located_observation, ObservationRow};
 use crate::photos_csv::read_photos_csv;
 use crate::points_csv::read_points_csv;
 use crate::{FormatError, Location};
@@ -494,7 +494,12 @@ pub fn parse_project(text: &str, path: &Path) -> Result<Project, FormatError> {
     if let Some(file) = &header.observations {
         let csv_path = dir.join(file);
         let text = read_text(&csv_path)?;
-        for_each_observation(&text, &csv_path, |row| {
+        // Rows are a line each (a few comment lines aside).
+        block.reserve_observations(text.bytes().filter(|&b| b == b'\n').count());
+        let locate = |block: &ImageBlock, row: &ObservationRow| {
+            (block.photo_index_of(&row.photo), block.point_index_of(&row.point))
+        };
+        for_each_located_observation(&text, &csv_path, &mut block, locate, |block, row, link| {
             let entry = |id: &str, p: ObservationProblem| {
                 p.at(&Entry {
                     at: Location {
@@ -508,16 +513,25 @@ pub fn parse_project(text: &str, path: &Path) -> Result<Project, FormatError> {
             let precision = observation_precision(row.xy, row.sigma, row.cov)
                 .map_err(|p| entry(&format!("{}/{}", row.photo, row.point), p))?;
             let line = row.line;
-            add_observation(&mut block, row.photo, row.point, row.xy, precision).map_err(|p| {
-                p.at(&Entry {
-                    at: Location {
-                        path: csv_path.clone(),
-                        line: Some(line),
-                    },
-                    entry: "observation",
-                    id: "",
+            let obs = ImageObservation {
+                photo: PhotoId(row.photo),
+                point: PointId(row.point),
+                xy_in_photo: row.xy,
+                precision,
+            };
+            block
+                .add_located_observation(link, obs)
+                .map_err(ObservationProblem::Block)
+                .map_err(|p| {
+                    p.at(&Entry {
+                        at: Location {
+                            path: csv_path.clone(),
+                            line: Some(line),
+                        },
+                        entry: "observation",
+                        id: "",
+                    })
                 })
-            })
         })?;
     }
     Ok(Project {

@@ -197,13 +197,16 @@ fn subset(a: &Adjustment) -> (Vec<usize>, Vec<usize>, Vec<usize>) {
         .filter(|&i| a.points[i].role != colinear_photogrammetry::PointRole::Tie || scatter(i))
         .collect();
     let shown: std::collections::HashSet<&str> = photos.iter().map(|&i| a.photos[i].id.as_str()).collect();
+    // The worst by selection, then sorted: a full sort of every observation
+    // cost a tenth of a second at 1000 photos.
+    let keys: Vec<f64> = a.observations.iter().map(worst_w).collect();
+    let by_w = |&x: &usize, &y: &usize| keys[y].total_cmp(&keys[x]).then(x.cmp(&y));
     let mut worst: Vec<usize> = (0..a.observations.len()).collect();
-    worst.sort_by(|&x, &y| {
-        worst_w(&a.observations[y])
-            .total_cmp(&worst_w(&a.observations[x]))
-            .then(x.cmp(&y))
-    });
-    worst.truncate(SUBSET_WORST_OBSERVATIONS);
+    if worst.len() > SUBSET_WORST_OBSERVATIONS {
+        worst.select_nth_unstable_by(SUBSET_WORST_OBSERVATIONS, by_w);
+        worst.truncate(SUBSET_WORST_OBSERVATIONS);
+    }
+    worst.sort_by(by_w);
     let mut observations: Vec<usize> = (0..a.observations.len())
         .filter(|&i| shown.contains(a.observations[i].photo.as_str()))
         .chain(worst)

@@ -33,10 +33,27 @@ struct Column {
     values: Values,
 }
 
-fn text(name: &str, v: impl Iterator<Item = String>) -> Column {
+/// A text column; the strings are copied into one buffer that every value
+/// shares (an allocation per row cost more than the encoding).
+fn text<'s>(name: &str, v: impl Iterator<Item = &'s str>) -> Column {
+    let (mut buf, mut ends) = (Vec::new(), Vec::new());
+    for s in v {
+        buf.extend_from_slice(s.as_bytes());
+        ends.push(buf.len());
+    }
+    let all = bytes::Bytes::from(buf);
+    let mut start = 0;
+    let values = ends
+        .into_iter()
+        .map(|end| {
+            let value = ByteArray::from(all.slice(start..end));
+            start = end;
+            value
+        })
+        .collect();
     Column {
         name: name.into(),
-        values: Values::Text(v.map(|s| ByteArray::from(s.into_bytes())).collect()),
+        values: Values::Text(values),
     }
 }
 
@@ -178,6 +195,18 @@ pub fn write_result_tables(
     unit: AngleUnit,
 ) -> Result<[std::path::PathBuf; 3], FormatError> {
     let paths = table_paths(results);
+    // The three files are independent: written side by side.
+    let (photos, (points, observations)) = rayon::join(
+        || photos_table(&paths[0], a, unit),
+        || rayon::join(|| points_table(&paths[1], a), || observations_table(&paths[2], a)),
+    );
+    photos?;
+    points?;
+    observations?;
+    Ok(paths)
+}
+
+fn photos_table(path: &Path, a: &Adjustment, unit: AngleUnit) -> Result<(), FormatError> {
     let kind = a.rotation;
     let names: Vec<&str> = ["X0", "Y0", "Z0"]
         .into_iter()
@@ -189,7 +218,7 @@ pub fn write_result_tables(
     let conv = |i: usize, v: f64| if is_angle(i) { unit.from_rad(v) } else { v };
     let scale = |i: usize| conv(i, 1.0);
     let n = names.len();
-    let mut cols = vec![text("id", a.photos.iter().map(|p| p.id.to_string()))];
+    let mut cols = vec![text("id", a.photos.iter().map(|p| p.id.as_str()))];
     let value = |p: &colinear_photogrammetry::adjust::PhotoResult, i: usize| {
         if i < 3 {
             p.centre_in_object[i]
@@ -214,13 +243,15 @@ pub fn write_result_tables(
             ));
         }
     }
-    write_table(&paths[0], "photos", cols)?;
+    write_table(path, "photos", cols)
+}
 
+fn points_table(path: &Path, a: &Adjustment) -> Result<(), FormatError> {
     let pts = &a.points;
     let axis = ["X", "Y", "Z"];
     let mut cols = vec![
-        text("id", pts.iter().map(|p| p.id.to_string())),
-        text("role", pts.iter().map(|p| p.role.name().to_string())),
+        text("id", pts.iter().map(|p| p.id.as_str())),
+        text("role", pts.iter().map(|p| p.role.name())),
     ];
     for (k, name) in axis.iter().enumerate() {
         cols.push(real(*name, pts.iter().map(|p| p.point_in_object[k])));
@@ -247,12 +278,14 @@ pub fn write_result_tables(
             pts.iter().map(|p| p.check_difference.map(|d| d[k])),
         ));
     }
-    write_table(&paths[1], "points", cols)?;
+    write_table(path, "points", cols)
+}
 
+fn observations_table(path: &Path, a: &Adjustment) -> Result<(), FormatError> {
     let obs = &a.observations;
     let cols = vec![
-        text("photo", obs.iter().map(|o| o.photo.to_string())),
-        text("point", obs.iter().map(|o| o.point.to_string())),
+        text("photo", obs.iter().map(|o| o.photo.as_str())),
+        text("point", obs.iter().map(|o| o.point.as_str())),
         real("x", obs.iter().map(|o| o.xy_in_photo.x)),
         real("y", obs.iter().map(|o| o.xy_in_photo.y)),
         real("vx", obs.iter().map(|o| o.v.x)),
@@ -266,6 +299,5 @@ pub fn write_result_tables(
             values: Values::Flag(obs.iter().map(|o| o.flagged).collect()),
         },
     ];
-    write_table(&paths[2], "observations", cols)?;
-    Ok(paths)
+    write_table(path, "observations", cols)
 }

@@ -433,3 +433,73 @@ mod round_trip {
         }
     }
 }
+
+/// A large observation table is parsed in parts on several threads: the
+/// rows still reach the block in file order, and a bad row far into the
+/// file is named by its own line (comments before the header counted),
+/// after every row before it — as a serial reader would.
+#[test]
+fn large_observation_tables_keep_order_and_line_numbers() {
+    let points: String = std::iter::once("id,X,Y,Z,role\n".to_string())
+        .chain((0..60_000).map(|i| format!("T{i},,,,tie\n")))
+        .collect();
+    let mut obs = String::from("# measured by hand\n# second comment\nphoto,point,x,y,sigma\n");
+    for i in 0..60_000 {
+        let photo = 1 + i % 3;
+        obs.push_str(&format!(
+            "{photo},T{i},{}.125000000000,-{}.500000000000,\n",
+            i % 97,
+            i % 89
+        ));
+    }
+    assert!(obs.len() > 2 << 20, "the table must span several parts");
+    let p = project(&[
+        ("project.toml", HEAD),
+        ("photos.csv", PHOTOS),
+        ("points.csv", &points),
+        ("obs.csv", &obs),
+    ])
+    .unwrap();
+    let o = p.block.observations();
+    assert_eq!(o.len(), 60_000);
+    for (i, ob) in o.iter().enumerate() {
+        assert_eq!(ob.point, PointId(format!("T{i}")), "row {i} out of order");
+        assert_eq!(ob.xy_in_photo.x, (i % 97) as f64 + 0.125);
+    }
+    // Row 50 000 (line 3 + 50 001) with a fifth field; row 55 000 with an
+    // unknown point: the first in file order is the error.
+    let lines: Vec<&str> = obs.lines().collect();
+    let mut bad = lines.clone();
+    let five = format!("{}9,9", lines[3 + 50_000]);
+    bad[3 + 50_000] = &five;
+    bad[3 + 55_000] = "1,NOPE,0,0,";
+    let text = bad.join("\n") + "\n";
+    let e = project(&[
+        ("project.toml", HEAD),
+        ("photos.csv", PHOTOS),
+        ("points.csv", &points),
+        ("obs.csv", &text),
+    ])
+    .unwrap_err()
+    .to_string();
+    let line = 3 + 50_000 + 1;
+    assert!(
+        e.contains(&format!("obs.csv:{line}")) && e.contains("has 6 fields"),
+        "got: {e}"
+    );
+    let mut bad = lines.clone();
+    bad[3 + 55_000] = "1,NOPE,0,0,";
+    let text = bad.join("\n") + "\n";
+    let e = project(&[
+        ("project.toml", HEAD),
+        ("photos.csv", PHOTOS),
+        ("points.csv", &points),
+        ("obs.csv", &text),
+    ])
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains(&format!("obs.csv:{}", 3 + 55_000 + 1)) && e.contains("NOPE"),
+        "got: {e}"
+    );
+}

@@ -172,6 +172,7 @@ impl Cofactors {
             let (g0, g1) = (parts[p], parts[p + 1]);
             let r_base = red_bounds[p];
             let mut qea: Vec<f64> = Vec::new();
+            let mut scratch = Vec::new();
             for g in g0..g1 {
                 let k0 = st.gred_start[g];
                 let gr = &st.gred[k0..st.gred_start[g + 1]];
@@ -193,15 +194,26 @@ impl Cofactors {
                         let tb = st.t_red(gr[lb] as usize);
                         let t_b = &el.t[st.w_offset[k0 + lb]..st.w_offset[k0 + lb + 1]];
                         let (qb, transposed) = q_pair(st, q, slots, k, lb, la);
-                        // Q_ba (t_b × t_a): the slot, or its transpose.
+                        // Q_ba (t_b × t_a): the slot, or its transpose
+                        // (Q_ab, t_a × t_b); each case with a contiguous
+                        // inner loop.
                         for c in 0..e {
-                            for j in 0..ta {
-                                let mut s = 0.0;
-                                for i in 0..tb {
-                                    let qv = if transposed { qb[j * tb + i] } else { qb[i * ta + j] };
-                                    s += t_b[c * tb + i] * qv;
+                            let tc = &t_b[c * tb..(c + 1) * tb];
+                            let oc = &mut out[c * ta..(c + 1) * ta];
+                            if transposed {
+                                for (j, o) in oc.iter_mut().enumerate() {
+                                    *o -= tc
+                                        .iter()
+                                        .zip(&qb[j * tb..(j + 1) * tb])
+                                        .map(|(u, v)| u * v)
+                                        .sum::<f64>();
                                 }
-                                out[c * ta + j] -= s;
+                            } else {
+                                for (i, &ti) in tc.iter().enumerate() {
+                                    for (o, &qv) in oc.iter_mut().zip(&qb[i * ta..(i + 1) * ta]) {
+                                        *o -= ti * qv;
+                                    }
+                                }
                             }
                         }
                     }
@@ -249,7 +261,15 @@ impl Cofactors {
                             }
                         }
                     };
-                    residual_redundancy(problem, st, r, jac, &mut red[ra - r_base..rb - r_base], &lookup);
+                    residual_redundancy(
+                        problem,
+                        st,
+                        r,
+                        jac,
+                        &mut red[ra - r_base..rb - r_base],
+                        &mut scratch,
+                        &lookup,
+                    );
                 }
             }
         });
@@ -267,6 +287,7 @@ impl Cofactors {
             .enumerate()
             .for_each(|(c, red)| {
                 let base = st.res_offset[free_pos + fb[c]];
+                let mut scratch = Vec::new();
                 for f in fb[c]..fb[c + 1] {
                     let pos = free_pos + f;
                     let r = st.order[pos];
@@ -282,7 +303,7 @@ impl Cofactors {
                         }
                     };
                     let (ra, rb) = (st.res_offset[pos] - base, st.res_offset[pos + 1] - base);
-                    residual_redundancy(problem, st, r, jac, &mut red[ra..rb], &lookup);
+                    residual_redundancy(problem, st, r, jac, &mut red[ra..rb], &mut scratch, &lookup);
                 }
             });
         report(0.95);
@@ -503,20 +524,23 @@ impl Cofactors {
 
 /// The redundancy numbers `1 − (J Q Jᵀ)_ii` of residual r into `out`,
 /// `lookup(bp, lp, bq, lq, tp, tq, out)` giving `Q_pq` of its blocks p, q.
-#[allow(clippy::type_complexity)]
+/// Q is symmetric, so each pair of blocks is visited once:
+/// `(J Q Jᵀ)_ii = Σ_p J_p Q_pp J_pᵀ + 2 Σ_{p<q} J_p Q_pq J_qᵀ` (row i).
+/// `scratch` is reused between calls (no allocation per residual).
+#[allow(clippy::type_complexity, clippy::too_many_arguments)]
 fn residual_redundancy(
     problem: &Problem,
     st: &Structure,
     r: usize,
     jac: &[f64],
     out: &mut [f64],
+    scratch: &mut Vec<f64>,
     lookup: &dyn Fn(usize, u32, usize, u32, usize, usize, &mut [f64]),
 ) {
     let m = out.len();
     let blocks = problem.residual_blocks(ResidualId(r));
     let base = problem.residual_start[r];
-    let mut h = vec![0.0; m];
-    let mut qpq = vec![0.0; 16 * 16];
+    out.fill(0.0);
     let mut op = 0;
     for (p, &BlockId(bp)) in blocks.iter().enumerate() {
         let tp = st.tangent[bp];
@@ -524,37 +548,31 @@ fn residual_redundancy(
             continue;
         }
         let jp = &jac[op..op + m * tp];
-        let mut oq = 0;
-        for (q, &BlockId(bq)) in blocks.iter().enumerate() {
+        let mut oq = op;
+        for (q, &BlockId(bq)) in blocks.iter().enumerate().skip(p) {
             let tq = st.tangent[bq];
             if tq == 0 {
                 continue;
             }
             let jq = &jac[oq..oq + m * tq];
-            qpq.resize(tp * tq, 0.0);
-            lookup(
-                bp,
-                st.local[base + p],
-                bq,
-                st.local[base + q],
-                tp,
-                tq,
-                &mut qpq[..tp * tq],
-            );
+            scratch.resize(tp * tq, 0.0);
+            let qpq = &mut scratch[..tp * tq];
+            lookup(bp, st.local[base + p], bq, st.local[base + q], tp, tq, qpq);
+            let twice = if q == p { 1.0 } else { 2.0 };
             for i in 0..m {
+                let (ji, jqi) = (&jp[i * tp..(i + 1) * tp], &jq[i * tq..(i + 1) * tq]);
                 let mut s = 0.0;
-                for a in 0..tp {
+                for (a, &ja) in ji.iter().enumerate() {
                     let row = &qpq[a * tq..(a + 1) * tq];
-                    let x: f64 = row.iter().zip(&jq[i * tq..(i + 1) * tq]).map(|(u, v)| u * v).sum();
-                    s += jp[i * tp + a] * x;
+                    s += ja * row.iter().zip(jqi).map(|(u, v)| u * v).sum::<f64>();
                 }
-                h[i] += s;
+                out[i] += twice * s;
             }
             oq += m * tq;
         }
         op += m * tp;
     }
-    for i in 0..m {
-        out[i] = (1.0 - h[i]).clamp(0.0, 1.0);
+    for h in out.iter_mut() {
+        *h = (1.0 - *h).clamp(0.0, 1.0);
     }
 }

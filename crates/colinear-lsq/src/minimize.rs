@@ -40,8 +40,11 @@ use std::time::{Duration, Instant};
 /// How the linear system of each iteration is solved.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum LinearSolver {
-    /// Dense Schur when the reduced system has at most [`DENSE_LIMIT`]
-    /// unknowns, sparse Schur above.
+    /// The Schur complement with the cheaper factorisation of the reduced
+    /// system S, from its symbolic analysis: dense up to 200 unknowns and
+    /// where the sparse factor would cost over a quarter of the dense
+    /// operations (nearly dense S), sparse otherwise and always beyond
+    /// [`DENSE_LIMIT`] unknowns.
     #[default]
     Auto,
     /// Schur complement on the eliminated blocks, dense Cholesky of the

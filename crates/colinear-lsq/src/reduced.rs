@@ -223,7 +223,8 @@ impl ReducedSolver {
                 let selected = sp.selected_inverse().ok_or(LsqError::LinearAlgebra {
                     what: "the sparse factor is not supernodal".into(),
                 })?;
-                Ok((on_slots(st, |i, j| selected.get(i, j))?, None))
+                let mut reader = selected.reader();
+                Ok((on_slots(st, |i, j| reader.get(i, j))?, None))
             }
             (Some(llt), _, _) => {
                 let n = st.nr();
@@ -240,7 +241,7 @@ impl ReducedSolver {
 }
 
 /// The entries `get(i, j)` of a matrix on the slots of S.
-fn on_slots(st: &Structure, get: impl Fn(usize, usize) -> Option<f64>) -> Result<Vec<f64>, LsqError> {
+fn on_slots(st: &Structure, mut get: impl FnMut(usize, usize) -> Option<f64>) -> Result<Vec<f64>, LsqError> {
     let mut q = vec![0.0; st.slot_offset[st.block_col.len()]];
     for a in 0..st.reduced.len() {
         let (oa, ta) = (st.reduced_offset[a], st.t_red(a));

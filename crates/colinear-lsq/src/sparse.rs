@@ -23,6 +23,8 @@
 use crate::LsqError;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::llt::factor::{LltError as DenseLltError, LltRegularization};
+use faer::linalg::matmul::matmul;
+use faer::linalg::matmul::triangular::{self, BlockStructure};
 use faer::sparse::linalg::cholesky::supernodal::{SupernodalLltRef, SymbolicSupernodalCholesky};
 use faer::sparse::linalg::cholesky::{
     factorize_symbolic_cholesky, CholeskySymbolicParams, LltRef, SymbolicCholesky, SymbolicCholeskyRaw,
@@ -30,7 +32,7 @@ use faer::sparse::linalg::cholesky::{
 };
 use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::{Argsort, Pair, SparseColMat, SymbolicSparseColMat};
-use faer::{Mat, MatMut, Par, Side};
+use faer::{Accum, Mat, MatMut, Par, Side};
 
 fn algebra(what: impl std::fmt::Debug) -> LsqError {
     LsqError::LinearAlgebra {
@@ -87,14 +89,6 @@ impl SparseLlt {
         };
         let symbolic = factorize_symbolic_cholesky(pattern.as_ref(), Side::Lower, SymmetricOrdering::Amd, params)
             .map_err(algebra)?;
-        if std::env::var_os("COLINEAR_DEBUG_TIMES").is_some() {
-            eprintln!(
-                "sparse: n {n}, nnz(A) {}, nnz(L) {}, ~{:.1} MFlop per factorisation",
-                idx.len(),
-                symbolic.len_val(),
-                flops(&symbolic) / 1e6
-            );
-        }
         let l = vec![0.0; symbolic.len_val()];
         Ok(SparseLlt {
             n,
@@ -222,7 +216,8 @@ impl SparseLlt {
             // L_JJ⁻¹ (lower), U = L_PJ L_JJ⁻¹.
             let mut linv = Mat::<f64>::identity(c, c);
             faer::linalg::triangular_solve::solve_lower_triangular_in_place(lv.subrows(0, c), linv.as_mut(), par);
-            let u = lv.subrows(c, p) * &linv;
+            let mut u = Mat::<f64>::zeros(p, c);
+            matmul(u.as_mut(), Accum::Replace, lv.subrows(c, p), linv.as_ref(), 1.0, par);
             // Z_PP gathered from the later supernodes: each one's rows are
             // scattered once into `local` (global row → its row there), so
             // that every entry is one lookup.
@@ -252,13 +247,40 @@ impl SparseLlt {
                     } else {
                         return None;
                     };
-                    let v = column[r2];
-                    zpp[(i, k)] = v;
-                    zpp[(k, i)] = v;
+                    // The lower triangle only: one contiguous column.
+                    zpp[(i, k)] = column[r2];
                 }
             }
-            let zpj = -(&zpp * &u);
-            let zjj = linv.transpose() * &linv - u.transpose() * &zpj;
+            // Z_PJ = −Z_PP U with Z_PP symmetric, from its lower triangle:
+            // −(tril(Z_PP) U + strict_tril(Z_PP)ᵀ U).
+            let mut zpj = Mat::<f64>::zeros(p, c);
+            let (full, lower) = (BlockStructure::Rectangular, BlockStructure::TriangularLower);
+            triangular::matmul(
+                zpj.as_mut(),
+                full,
+                Accum::Replace,
+                zpp.as_ref(),
+                lower,
+                u.as_ref(),
+                full,
+                -1.0,
+                par,
+            );
+            triangular::matmul(
+                zpj.as_mut(),
+                full,
+                Accum::Add,
+                zpp.transpose(),
+                BlockStructure::StrictTriangularUpper,
+                u.as_ref(),
+                full,
+                -1.0,
+                par,
+            );
+            // Z_JJ = L_JJ⁻ᵀ L_JJ⁻¹ − Uᵀ Z_PJ.
+            let mut zjj = Mat::<f64>::zeros(c, c);
+            matmul(zjj.as_mut(), Accum::Replace, linv.transpose(), linv.as_ref(), 1.0, par);
+            matmul(zjj.as_mut(), Accum::Add, u.transpose(), zpj.as_ref(), -1.0, par);
             let nrows = c + p;
             let base = val_start[s];
             for j in 0..c {
@@ -295,19 +317,56 @@ pub(crate) struct SelectedInverse {
 }
 
 impl SelectedInverse {
+    /// A reader of entries that scatters the rows of the supernode last
+    /// read once, so that reading many entries of the same supernodes —
+    /// a block's columns stay together in the ordering — is one lookup
+    /// each, not a search of the pattern.
+    pub fn reader(&self) -> SelectedReader<'_> {
+        let n = self.inv.len();
+        SelectedReader {
+            inv: self,
+            local: vec![0; n],
+            seen: vec![u32::MAX; n],
+            current: u32::MAX,
+        }
+    }
+}
+
+/// See [`SelectedInverse::reader`].
+pub(crate) struct SelectedReader<'a> {
+    inv: &'a SelectedInverse,
+    /// Permuted row → its position in the current supernode's rows.
+    local: Vec<u32>,
+    /// Permuted row → the supernode whose rows `local` holds for it.
+    seen: Vec<u32>,
+    current: u32,
+}
+
+impl SelectedReader<'_> {
     /// `(S⁻¹)_ij` (original indices), if it lies on the factor's pattern.
-    pub fn get(&self, i: usize, j: usize) -> Option<f64> {
-        let (a, b) = (self.inv[i], self.inv[j]);
+    pub fn get(&mut self, i: usize, j: usize) -> Option<f64> {
+        let si = self.inv;
+        let (a, b) = (si.inv[i], si.inv[j]);
         let (row, col) = if a >= b { (a, b) } else { (b, a) };
-        let s = self.col_super[col];
-        let (b0, b1) = (self.begin[s], self.begin[s + 1]);
+        let s = si.col_super[col];
+        let (b0, b1) = (si.begin[s], si.begin[s + 1]);
         let c = b1 - b0;
-        let nrows = (self.val_start[s + 1] - self.val_start[s]) / c;
+        let nrows = (si.val_start[s + 1] - si.val_start[s]) / c;
         let r = if row < b1 {
             row - b0
         } else {
-            c + self.patterns[s].binary_search(&row).ok()?
+            if self.current != s as u32 {
+                self.current = s as u32;
+                for (q, &pr) in si.patterns[s].iter().enumerate() {
+                    self.local[pr] = (c + q) as u32;
+                    self.seen[pr] = s as u32;
+                }
+            }
+            if self.seen[row] != s as u32 {
+                return None;
+            }
+            self.local[row] as usize
         };
-        Some(self.z[self.val_start[s] + (col - b0) * nrows + r])
+        Some(si.z[si.val_start[s] + (col - b0) * nrows + r])
     }
 }

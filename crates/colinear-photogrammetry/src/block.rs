@@ -7,6 +7,7 @@ use nalgebra::Matrix2;
 /// than SipHash on short ids) — reading a million observations is mostly
 /// these lookups.
 type HashMap<K, V> = std::collections::HashMap<K, V, foldhash::fast::RandomState>;
+type HashSet<K> = std::collections::HashSet<K, foldhash::fast::RandomState>;
 
 /// How a parameter enters an adjustment.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -201,8 +202,11 @@ pub struct ImageBlock {
     camera_index: HashMap<CameraId, usize>,
     photo_index: HashMap<PhotoId, usize>,
     point_index: HashMap<PointId, usize>,
-    /// (photo index, point index) → observation index.
-    observation_index: HashMap<(usize, usize), usize>,
+    /// (photo index, point index) of every observation: duplicates refused.
+    observation_index: HashSet<(usize, usize)>,
+    /// (photo index, point index) of each observation, resolved once when
+    /// it is added: the adjustment then never hashes an id again.
+    observation_links: Vec<(usize, usize)>,
 }
 
 impl ImageBlock {
@@ -249,28 +253,51 @@ impl ImageBlock {
 
     /// Adds an observation; photo and point must exist, and the pair must be new.
     pub fn add_observation(&mut self, obs: ImageObservation) -> Result<(), PhotogrammetryError> {
-        let Some(&photo) = self.photo_index.get(&obs.photo) else {
+        let link = (self.photo_index(&obs.photo), self.point_index(&obs.point));
+        self.add_located_observation(link, obs)
+    }
+
+    /// [`add_observation`](Self::add_observation) with the photo's and the
+    /// point's indices already looked up (`photo_index_of`,
+    /// `point_index_of`; `None` where unknown) — so that a reader can look
+    /// them up on many threads and add serially. The indices are checked
+    /// against the ids.
+    pub fn add_located_observation(
+        &mut self,
+        (photo, point): (Option<usize>, Option<usize>),
+        obs: ImageObservation,
+    ) -> Result<(), PhotogrammetryError> {
+        let photo = photo.filter(|&i| self.photos.get(i).is_some_and(|p| p.id == obs.photo));
+        let Some(photo) = photo else {
             return Err(PhotogrammetryError::UnknownPhoto {
                 photo: obs.photo,
                 point: obs.point,
             });
         };
-        let Some(&point) = self.point_index.get(&obs.point) else {
+        let point = point.filter(|&i| self.points.get(i).is_some_and(|p| p.id == obs.point));
+        let Some(point) = point else {
             return Err(PhotogrammetryError::UnknownPoint {
                 photo: obs.photo,
                 point: obs.point,
             });
         };
         let key = (photo, point);
-        if self.observation_index.contains_key(&key) {
+        if !self.observation_index.insert(key) {
             return Err(PhotogrammetryError::DuplicateObservation {
                 photo: obs.photo,
                 point: obs.point,
             });
         }
-        self.observation_index.insert(key, self.observations.len());
         self.observations.push(obs);
+        self.observation_links.push(key);
         Ok(())
+    }
+
+    /// Room for `n` more observations (a reader that knows its row count).
+    pub fn reserve_observations(&mut self, n: usize) {
+        self.observations.reserve(n);
+        self.observation_links.reserve(n);
+        self.observation_index.reserve(n);
     }
 
     /// Cameras in input order.
@@ -289,6 +316,11 @@ impl ImageBlock {
     pub fn observations(&self) -> &[ImageObservation] {
         &self.observations
     }
+    /// (photo index, point index) of each observation, in the order of
+    /// [`observations`](Self::observations).
+    pub fn observation_links(&self) -> &[(usize, usize)] {
+        &self.observation_links
+    }
     /// Index of a camera in [`cameras`](Self::cameras).
     pub fn camera_index(&self, id: &CameraId) -> Option<usize> {
         self.camera_index.get(id).copied()
@@ -299,6 +331,14 @@ impl ImageBlock {
     }
     /// Index of a point in [`points`](Self::points).
     pub fn point_index(&self, id: &PointId) -> Option<usize> {
+        self.point_index.get(id).copied()
+    }
+    /// Index of the photo with id `id` (no [`PhotoId`] built).
+    pub fn photo_index_of(&self, id: &str) -> Option<usize> {
+        self.photo_index.get(id).copied()
+    }
+    /// Index of the point with id `id` (no [`PointId`] built).
+    pub fn point_index_of(&self, id: &str) -> Option<usize> {
         self.point_index.get(id).copied()
     }
     /// The camera of an id.

@@ -22,6 +22,14 @@ macro_rules! id_type {
             }
         }
 
+        // Lookups by `&str` (no String built per lookup): String and str
+        // hash and compare alike.
+        impl std::borrow::Borrow<str> for $name {
+            fn borrow(&self) -> &str {
+                &self.0
+            }
+        }
+
         impl From<&str> for $name {
             fn from(s: &str) -> Self {
                 $name(s.to_string())

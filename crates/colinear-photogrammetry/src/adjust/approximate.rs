@@ -68,7 +68,7 @@ fn grow(
             let (mut pts, mut xy) = (Vec::new(), Vec::new());
             for &oi in &ctx.per_photo[pi] {
                 let o = &block.observations()[oi];
-                if let Some(Some(x)) = block.point_index(&o.point).map(|q| xyz[q]) {
+                if let Some(x) = xyz[block.observation_links()[oi].1] {
                     pts.push(x);
                     xy.push(o.xy_in_photo);
                 }
@@ -90,7 +90,7 @@ fn grow(
                 .iter()
                 .filter_map(|&oi| {
                     let o = &block.observations()[oi];
-                    let pi = block.photo_index(&o.photo)?;
+                    let pi = block.observation_links()[oi].0;
                     Some((io_of(pi)?, eo[pi]?, o.xy_in_photo))
                 })
                 .collect();
@@ -127,10 +127,7 @@ fn model_approximations(
     // The seed: the pair sharing the most points (≥ 8).
     let mut common = std::collections::HashMap::<(usize, usize), Vec<(usize, usize)>>::new();
     for obs in ctx.per_point {
-        let photos: Vec<(usize, usize)> = obs
-            .iter()
-            .filter_map(|&oi| block.photo_index(&block.observations()[oi].photo).map(|p| (p, oi)))
-            .collect();
+        let photos: Vec<(usize, usize)> = obs.iter().map(|&oi| (block.observation_links()[oi].0, oi)).collect();
         for (i, &(pa, oa)) in photos.iter().enumerate() {
             for &(pb, ob) in &photos[i + 1..] {
                 let key = if pa < pb { (pa, pb) } else { (pb, pa) };
@@ -323,11 +320,9 @@ pub fn complete_approximations(
         .collect();
     let mut per_photo: Vec<Vec<usize>> = vec![Vec::new(); n_photos];
     let mut per_point: Vec<Vec<usize>> = vec![Vec::new(); block.points().len()];
-    for (oi, o) in block.observations().iter().enumerate() {
-        if let (Some(p), Some(q)) = (block.photo_index(&o.photo), block.point_index(&o.point)) {
-            per_photo[p].push(oi);
-            per_point[q].push(oi);
-        }
+    for (oi, &(p, q)) in block.observation_links().iter().enumerate() {
+        per_photo[p].push(oi);
+        per_point[q].push(oi);
     }
     let io_of = |pi: usize| block.camera(&block.photos()[pi].camera).map(|c| c.io);
     let ctx = Context {

@@ -194,20 +194,28 @@ pub(crate) struct Participation {
     pub point_rays: Vec<usize>,
     /// Per photo: number of points it measures.
     pub photo_points: Vec<usize>,
+    /// Per camera: whether a photo that takes part uses it.
+    pub camera_used: Vec<bool>,
 }
 
 pub(crate) fn participation(block: &ImageBlock) -> Participation {
     let mut point_rays = vec![0; block.points().len()];
     let mut photo_points = vec![0; block.photos().len()];
-    for o in block.observations() {
-        if let (Some(p), Some(q)) = (block.point_index(&o.point), block.photo_index(&o.photo)) {
-            point_rays[p] += 1;
-            photo_points[q] += 1;
+    for &(photo, point) in block.observation_links() {
+        point_rays[point] += 1;
+        photo_points[photo] += 1;
+    }
+    // One pass over the photos: a camera per photo is common in large blocks.
+    let mut camera_used = vec![false; block.cameras().len()];
+    for (ph, &n) in block.photos().iter().zip(&photo_points) {
+        if let (Some(c), true) = (block.camera_index(&ph.camera), n > 0) {
+            camera_used[c] = true;
         }
     }
     Participation {
         point_rays,
         photo_points,
+        camera_used,
     }
 }
 
@@ -300,12 +308,7 @@ pub fn check(block: &ImageBlock, kind: RotationKind) -> CheckReport {
             });
         }
     }
-    for cam in block.cameras() {
-        let used = block
-            .photos()
-            .iter()
-            .enumerate()
-            .any(|(i, p)| p.camera == cam.id && part.photo_points[i] > 0);
+    for (cam, &used) in block.cameras().iter().zip(&part.camera_used) {
         if !used {
             continue;
         }

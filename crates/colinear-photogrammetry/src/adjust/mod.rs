@@ -30,6 +30,7 @@ use colinear_geometry::{GeometryError, Matrix3, Opk, Pok, Rotation, RotationKind
 use colinear_lsq::{solve, BlockId, LsqError, Manifold, NullDirection, Options, Problem, Weight};
 use cost::{ImageObservationCost, PhotoPreparation, PriorCost};
 use intersect::{intersect_rays, IntersectionFailure, RayInput};
+use rayon::prelude::*;
 use thiserror::Error;
 
 /// What varies between adjustments of the same block (defaults in brackets).
@@ -236,14 +237,10 @@ pub(crate) fn build(block: &ImageBlock, settings: &AdjustmentSettings) -> Result
     let mut owners = Vec::new();
     let mut residual_owners = Vec::new();
 
+    let photo_camera: Vec<Option<usize>> = block.photos().iter().map(|p| block.camera_index(&p.camera)).collect();
     let mut camera_blocks = vec![None; block.cameras().len()];
     for (ci, cam) in block.cameras().iter().enumerate() {
-        let used = block
-            .photos()
-            .iter()
-            .enumerate()
-            .any(|(i, p)| p.camera == cam.id && part.photo_points[i] > 0);
-        if !used {
+        if !part.camera_used[ci] {
             continue;
         }
         let fixed = cam.treatment.iter().map(|t| !t.is_unknown()).collect();
@@ -294,49 +291,56 @@ pub(crate) fn build(block: &ImageBlock, settings: &AdjustmentSettings) -> Result
 
     // Observations per point, for the intersection of tie points.
     let mut per_point: Vec<Vec<usize>> = vec![Vec::new(); block.points().len()];
-    for (oi, o) in block.observations().iter().enumerate() {
-        if let Some(p) = block.point_index(&o.point) {
-            per_point[p].push(oi);
-        }
+    for (oi, &(_, p)) in block.observation_links().iter().enumerate() {
+        per_point[p].push(oi);
     }
-    let mut point_blocks = vec![None; block.points().len()];
-    for (qi, pt) in block.points().iter().enumerate() {
-        if part.point_rays[qi] == 0 {
-            continue;
-        }
-        let fixed = pt.role == PointRole::Control && pt.sigma.is_none();
-        let approx = match (pt.role, pt.point_in_object) {
-            (_, Some(x)) => x - origin,
-            (_, None) => {
-                let mut rays = Vec::new();
-                for &oi in &per_point[qi] {
-                    let o = &block.observations()[oi];
-                    let Some(pi) = block.photo_index(&o.photo) else {
-                        continue;
-                    };
-                    let (Some(pb), Some(ph)) = (photo_blocks[pi], block.photos().get(pi)) else {
-                        continue;
-                    };
-                    let v = problem.values(pb);
-                    let r = rotation_matrix(kind, &v[3..]);
-                    let Some(cam) = block.camera(&ph.camera) else { continue };
-                    rays.push((cam.io, r, Vector3::new(v[0], v[1], v[2]), o.xy_in_photo));
-                }
-                let inputs: Vec<RayInput<'_>> = rays
+    // Tie points without coordinates are intersected from the photos'
+    // approximations, every point on its own (in parallel); each photo's
+    // rotation is formed once.
+    let photo_frames: Vec<Option<(Matrix3, Vector3)>> = photo_blocks
+        .iter()
+        .map(|pb| {
+            pb.map(|pb| {
+                let v = problem.values(pb);
+                (rotation_matrix(kind, &v[3..]), Vector3::new(v[0], v[1], v[2]))
+            })
+        })
+        .collect();
+    let approximations: Vec<Result<Vector3, AdjustError>> = block
+        .points()
+        .par_iter()
+        .enumerate()
+        .map(|(qi, pt)| match pt.point_in_object {
+            Some(x) => Ok(x - origin),
+            None if part.point_rays[qi] == 0 => Ok(Vector3::zeros()),
+            None => {
+                let inputs: Vec<RayInput<'_>> = per_point[qi]
                     .iter()
-                    .map(|(io, r, c, xy)| RayInput {
-                        io,
-                        cam_to_object: r,
-                        centre: *c,
-                        xy: *xy,
+                    .filter_map(|&oi| {
+                        let pi = block.observation_links()[oi].0;
+                        let ((r, c), ci) = (photo_frames[pi].as_ref()?, photo_camera[pi]?);
+                        Some(RayInput {
+                            io: &block.cameras()[ci].io,
+                            cam_to_object: r,
+                            centre: *c,
+                            xy: block.observations()[oi].xy_in_photo,
+                        })
                     })
                     .collect();
                 intersect_rays(&inputs).map_err(|failure| AdjustError::TiePoint {
                     point: pt.id.clone(),
                     failure,
-                })?
+                })
             }
-        };
+        })
+        .collect();
+    let mut point_blocks = vec![None; block.points().len()];
+    for ((qi, pt), approx) in block.points().iter().enumerate().zip(approximations) {
+        if part.point_rays[qi] == 0 {
+            continue;
+        }
+        let fixed = pt.role == PointRole::Control && pt.sigma.is_none();
+        let approx = approx?;
         let manifold = Manifold::Euclidean { fixed: vec![fixed; 3] };
         let b = problem.add_block(&[approx.x, approx.y, approx.z], manifold, true);
         point_blocks[qi] = Some(b);
@@ -354,17 +358,13 @@ pub(crate) fn build(block: &ImageBlock, settings: &AdjustmentSettings) -> Result
         }
     }
 
-    for (oi, o) in block.observations().iter().enumerate() {
-        let (Some(pi), Some(qi)) = (block.photo_index(&o.photo), block.point_index(&o.point)) else {
-            continue;
-        };
+    for (oi, (o, &(pi, qi))) in block.observations().iter().zip(block.observation_links()).enumerate() {
         let (Some(pb), Some(qb)) = (photo_blocks[pi], point_blocks[qi]) else {
             continue;
         };
-        let Some(ci) = block.camera_index(&block.photos()[pi].camera) else {
+        let Some(cb) = photo_camera[pi].and_then(|ci| camera_blocks[ci]) else {
             continue;
         };
-        let Some(cb) = camera_blocks[ci] else { continue };
         let info = sqrt_information(o.precision, settings.photo_sigma, &o.photo, &o.point)?;
         let cost = ImageObservationCost {
             measured: o.xy_in_photo,
