@@ -9,8 +9,8 @@ use colinear_geometry::terrain::GridDtm;
 use colinear_geometry::{RotationMatrix, Vector2, Vector3};
 use colinear_photogrammetry::adjust::AdjustError;
 use colinear_photogrammetry::tasks::{
-    intersect, monoplot, resect, resect_exterior_batch, IntersectionRay, MonoplotSurface, ResectionInput,
-    ResectionOptions, TaskError,
+    intersect, monoplot, resect, resect_exterior, resect_exterior_batch, ExteriorResection, IntersectionRay,
+    MonoplotSurface, ResectionInput, ResectionOptions, TaskError,
 };
 use colinear_photogrammetry::ExteriorOrientation;
 use numpy::ndarray::{Array1, Array2, Array3};
@@ -98,6 +98,15 @@ fn resect_photo<'py>(
     let io = interior(py, io.as_slice()?)?;
     let rotation = parse_kind(py, kind)?;
     let unit = parse_unit(py, unit)?;
+    if !estimate_io && rotation == colinear_geometry::RotationKind::Opk {
+        // The exterior orientation alone in omega-phi-kappa: the fixed-size
+        // resection (microseconds), tested against the general adjustment
+        // below to the same solution and statistics.
+        let r = py
+            .detach(|| resect_exterior(&io, &pts, &q, sigma))
+            .map_err(|e| task_error(py, e))?;
+        return exterior_dict(py, &r, &io, unit);
+    }
     let opts = ResectionOptions {
         estimate_io,
         sigma,
@@ -144,6 +153,45 @@ fn resect_photo<'py>(
     d.set_item(
         "residuals",
         Array2::from_shape_vec((a.observations.len(), 2), res)
+            .map_err(|e| input_error(py, e.to_string()))?
+            .into_pyarray(py),
+    )?;
+    Ok(d)
+}
+
+/// The dict of `resect_photo` from the fixed-size resection: the same keys,
+/// the photo's unknowns in the general order (X0, Y0, Z0, ω, φ, κ).
+fn exterior_dict<'py>(
+    py: Python<'py>,
+    r: &ExteriorResection,
+    io: &colinear_geometry::InteriorOrientation,
+    unit: colinear_geometry::AngleUnit,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let c = r.eo.centre_in_object;
+    d.set_item("centre", Array1::from(vec![c.x, c.y, c.z]).into_pyarray(py))?;
+    d.set_item(
+        "rotation",
+        Array1::from(r.opk.iter().map(|v| unit.from_rad(*v)).collect::<Vec<_>>()).into_pyarray(py),
+    )?;
+    // ExteriorResection orders (ω, φ, κ, X0, Y0, Z0).
+    let perm = [3, 4, 5, 0, 1, 2];
+    let f = |i: usize| if i >= 3 { unit.from_rad(1.0) } else { 1.0 };
+    let cov = Array2::from_shape_fn((6, 6), |(i, j)| r.covariance[(perm[i], perm[j])] * f(i) * f(j));
+    d.set_item("covariance", cov.into_pyarray(py))?;
+    d.set_item("interior", Array1::from(vec![io.c, io.x0, io.y0]).into_pyarray(py))?;
+    d.set_item("interior_covariance", Array2::<f64>::zeros((3, 3)).into_pyarray(py))?;
+    d.set_item("sigma0", r.sigma0)?;
+    d.set_item("redundancy", r.redundancy)?;
+    let equations = 2 * r.residuals.len();
+    d.set_item("equations", equations)?;
+    d.set_item("unknowns", 6)?;
+    d.set_item("verdict", colinear_lsq::Verdict::from_counts(equations, 6).name())?;
+    d.set_item("approximation", format!("{:?}", r.method).to_lowercase())?;
+    let res: Vec<f64> = r.residuals.iter().flat_map(|v| [v.x, v.y]).collect();
+    d.set_item(
+        "residuals",
+        Array2::from_shape_vec((r.residuals.len(), 2), res)
             .map_err(|e| input_error(py, e.to_string()))?
             .into_pyarray(py),
     )?;

@@ -38,6 +38,28 @@ def test_resection_with_interior_orientation_and_units(rng):
         colinear.resect(pts[:2], xy[:2], **CAM)
 
 
+def test_single_resection_takes_the_fixed_size_path_with_the_general_answer(rng):
+    # omega-phi-kappa without interior orientation runs the fixed-size
+    # resection; a quaternion resection the general adjustment. The same
+    # photo: same centre, rotation, residuals, sigma0, and the same centre
+    # covariance (invariant to the rotation's parameterisation).
+    pts, xy, opk, centre = scene(rng, 12, 80.0)
+    xy = xy + rng.normal(0, 0.005, xy.shape)
+    fast = colinear.resect(pts, xy, angle_unit="gon", **CAM)
+    general = colinear.resect(pts, xy, rotation_kind="quaternion", **CAM)
+    assert (fast.equations, fast.unknowns, fast.redundancy, fast.verdict) == (24, 6, 18, "controllable")
+    assert general.redundancy == fast.redundancy
+    np.testing.assert_allclose(fast.centre, general.centre, atol=1e-7)
+    r_fast = colinear.rotation_matrix(fast.rotation, "opk", "gon")
+    r_general = colinear.rotation_matrix(general.rotation, "quaternion")
+    np.testing.assert_allclose(r_fast, r_general, atol=1e-10)
+    np.testing.assert_allclose(fast.residuals, general.residuals, atol=1e-9)
+    np.testing.assert_allclose(fast.sigma0, general.sigma0, rtol=1e-7)
+    np.testing.assert_allclose(fast.covariance[:3, :3], general.covariance[:3, :3], rtol=1e-5)
+    np.testing.assert_allclose(fast.interior, [CAM["c"], CAM["x0"], CAM["y0"]])
+    assert fast.approximation in ("verticalsimilarity", "p3p")
+
+
 def test_intersection_two_and_n_rays(rng):
     x = np.array([50.0, 30.0, 10.0])
     centres = np.array([[0.0, 0.0, 1500.0], [900.0, 20.0, 1510.0], [450.0, 700.0, 1490.0]])
