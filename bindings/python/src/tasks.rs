@@ -149,13 +149,7 @@ fn resect_photo<'py>(
     d.set_item("unknowns", a.check.unknowns)?;
     d.set_item("verdict", a.check.verdict.name())?;
     d.set_item("approximation", format!("{:?}", r.method).to_lowercase())?;
-    let res: Vec<f64> = a.observations.iter().flat_map(|o| [o.v.x, o.v.y]).collect();
-    d.set_item(
-        "residuals",
-        Array2::from_shape_vec((a.observations.len(), 2), res)
-            .map_err(|e| input_error(py, e.to_string()))?
-            .into_pyarray(py),
-    )?;
+    d.set_item("residuals", residual_rows(py, a.observations.iter().map(|o| o.v))?)?;
     Ok(d)
 }
 
@@ -188,14 +182,20 @@ fn exterior_dict<'py>(
     d.set_item("unknowns", 6)?;
     d.set_item("verdict", colinear_lsq::Verdict::from_counts(equations, 6).name())?;
     d.set_item("approximation", format!("{:?}", r.method).to_lowercase())?;
-    let res: Vec<f64> = r.residuals.iter().flat_map(|v| [v.x, v.y]).collect();
-    d.set_item(
-        "residuals",
-        Array2::from_shape_vec((r.residuals.len(), 2), res)
-            .map_err(|e| input_error(py, e.to_string()))?
-            .into_pyarray(py),
-    )?;
+    d.set_item("residuals", residual_rows(py, r.residuals.iter().copied())?)?;
     Ok(d)
+}
+
+/// Residuals as an (n, 2) array.
+fn residual_rows<'py>(
+    py: Python<'py>,
+    v: impl ExactSizeIterator<Item = Vector2<f64>>,
+) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
+    let n = v.len();
+    let flat: Vec<f64> = v.flat_map(|v| [v.x, v.y]).collect();
+    Ok(Array2::from_shape_vec((n, 2), flat)
+        .map_err(|e| input_error(py, e.to_string()))?
+        .into_pyarray(py))
 }
 
 /// Space intersection of one point; returns a dict (see `colinear.intersect`).

@@ -489,7 +489,7 @@ pub fn parse_project(text: &str, path: &Path) -> Result<Project, FormatError> {
         };
         let xy = Vector2::new(o.x, o.y);
         let precision = observation_precision(xy, o.sigma, cov).map_err(|p| p.at(&e))?;
-        add_observation(&mut block, photo, point, xy, precision).map_err(|p| p.at(&e))?;
+        add_observation(&mut block, None, photo, point, xy, precision).map_err(|p| p.at(&e))?;
     }
     if let Some(file) = &header.observations {
         let csv_path = dir.join(file);
@@ -513,25 +513,16 @@ pub fn parse_project(text: &str, path: &Path) -> Result<Project, FormatError> {
             let precision = observation_precision(row.xy, row.sigma, row.cov)
                 .map_err(|p| entry(&format!("{}/{}", row.photo, row.point), p))?;
             let line = row.line;
-            let obs = ImageObservation {
-                photo: PhotoId(row.photo),
-                point: PointId(row.point),
-                xy_in_photo: row.xy,
-                precision,
-            };
-            block
-                .add_located_observation(link, obs)
-                .map_err(ObservationProblem::Block)
-                .map_err(|p| {
-                    p.at(&Entry {
-                        at: Location {
-                            path: csv_path.clone(),
-                            line: Some(line),
-                        },
-                        entry: "observation",
-                        id: "",
-                    })
+            add_observation(block, Some(link), row.photo, row.point, row.xy, precision).map_err(|p| {
+                p.at(&Entry {
+                    at: Location {
+                        path: csv_path.clone(),
+                        line: Some(line),
+                    },
+                    entry: "observation",
+                    id: "",
                 })
+            })
         })?;
     }
     Ok(Project {
@@ -590,20 +581,25 @@ fn observation_precision(
     }
 }
 
+/// Adds an observation; `link` the photo's and point's indices when
+/// already looked up (the CSV reader does so in parallel), else looked up.
 fn add_observation(
     block: &mut ImageBlock,
+    link: Option<(Option<usize>, Option<usize>)>,
     photo: String,
     point: String,
     xy: Vector2<f64>,
     precision: ObservationPrecision,
 ) -> Result<(), ObservationProblem> {
+    let link = link.unwrap_or_else(|| (block.photo_index_of(&photo), block.point_index_of(&point)));
+    let obs = ImageObservation {
+        photo: PhotoId(photo),
+        point: PointId(point),
+        xy_in_photo: xy,
+        precision,
+    };
     block
-        .add_observation(ImageObservation {
-            photo: PhotoId(photo),
-            point: PointId(point),
-            xy_in_photo: xy,
-            precision,
-        })
+        .add_located_observation(link, obs)
         .map_err(ObservationProblem::Block)
 }
 

@@ -469,35 +469,30 @@ fn large_observation_tables_keep_order_and_line_numbers() {
     // Row 50 000 (line 3 + 50 001) with a fifth field; row 55 000 with an
     // unknown point: the first in file order is the error.
     let lines: Vec<&str> = obs.lines().collect();
-    let mut bad = lines.clone();
+    // The error of the table with rows replaced (row index, new text).
+    let error_with = |rows: &[(usize, &str)]| {
+        let mut bad = lines.clone();
+        for &(i, text) in rows {
+            bad[3 + i] = text;
+        }
+        let text = bad.join("\n") + "\n";
+        project(&[
+            ("project.toml", HEAD),
+            ("photos.csv", PHOTOS),
+            ("points.csv", &points),
+            ("obs.csv", &text),
+        ])
+        .unwrap_err()
+        .to_string()
+    };
     let five = format!("{}9,9", lines[3 + 50_000]);
-    bad[3 + 50_000] = &five;
-    bad[3 + 55_000] = "1,NOPE,0,0,";
-    let text = bad.join("\n") + "\n";
-    let e = project(&[
-        ("project.toml", HEAD),
-        ("photos.csv", PHOTOS),
-        ("points.csv", &points),
-        ("obs.csv", &text),
-    ])
-    .unwrap_err()
-    .to_string();
+    let e = error_with(&[(50_000, &five), (55_000, "1,NOPE,0,0,")]);
     let line = 3 + 50_000 + 1;
     assert!(
         e.contains(&format!("obs.csv:{line}")) && e.contains("has 6 fields"),
         "got: {e}"
     );
-    let mut bad = lines.clone();
-    bad[3 + 55_000] = "1,NOPE,0,0,";
-    let text = bad.join("\n") + "\n";
-    let e = project(&[
-        ("project.toml", HEAD),
-        ("photos.csv", PHOTOS),
-        ("points.csv", &points),
-        ("obs.csv", &text),
-    ])
-    .unwrap_err()
-    .to_string();
+    let e = error_with(&[(55_000, "1,NOPE,0,0,")]);
     assert!(
         e.contains(&format!("obs.csv:{}", 3 + 55_000 + 1)) && e.contains("NOPE"),
         "got: {e}"

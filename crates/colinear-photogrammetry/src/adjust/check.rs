@@ -194,6 +194,8 @@ pub(crate) struct Participation {
     pub point_rays: Vec<usize>,
     /// Per photo: number of points it measures.
     pub photo_points: Vec<usize>,
+    /// Per photo: the index of its camera.
+    pub photo_camera: Vec<Option<usize>>,
     /// Per camera: whether a photo that takes part uses it.
     pub camera_used: Vec<bool>,
 }
@@ -206,15 +208,17 @@ pub(crate) fn participation(block: &ImageBlock) -> Participation {
         photo_points[photo] += 1;
     }
     // One pass over the photos: a camera per photo is common in large blocks.
+    let photo_camera: Vec<Option<usize>> = block.photos().iter().map(|p| block.camera_index(&p.camera)).collect();
     let mut camera_used = vec![false; block.cameras().len()];
-    for (ph, &n) in block.photos().iter().zip(&photo_points) {
-        if let (Some(c), true) = (block.camera_index(&ph.camera), n > 0) {
+    for (&c, &n) in photo_camera.iter().zip(&photo_points) {
+        if let (Some(c), true) = (c, n > 0) {
             camera_used[c] = true;
         }
     }
     Participation {
         point_rays,
         photo_points,
+        photo_camera,
         camera_used,
     }
 }

@@ -237,7 +237,7 @@ pub(crate) fn build(block: &ImageBlock, settings: &AdjustmentSettings) -> Result
     let mut owners = Vec::new();
     let mut residual_owners = Vec::new();
 
-    let photo_camera: Vec<Option<usize>> = block.photos().iter().map(|p| block.camera_index(&p.camera)).collect();
+    let photo_camera = &part.photo_camera;
     let mut camera_blocks = vec![None; block.cameras().len()];
     for (ci, cam) in block.cameras().iter().enumerate() {
         if !part.camera_used[ci] {
