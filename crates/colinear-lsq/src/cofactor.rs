@@ -106,7 +106,7 @@ impl Cofactors {
         let zeros_r = vec![0.0; st.nr()];
         let zeros_e = vec![0.0; ne * e];
         let mut el = Eliminated::default();
-        eliminate(st, lin, &zeros_e, 0.0, true, &mut el)?;
+        eliminate(problem, st, lin, &zeros_e, 0.0, true, &mut el)?;
         let (q_slots, q_rr, full) = match backend {
             Backend::Dense(dense) => {
                 dense

@@ -1,9 +1,10 @@
 //! Evaluation of every residual block: whitened residuals `L r`, whitened
 //! tangent Jacobians `L (∂r/∂x) (∂x/∂δ)` in flat stores, and — as each
 //! group of residuals of one eliminated block is linearised — its point
-//! block `V = Σ J_eᵀ J_e`, gradient `g_e = Σ J_eᵀ L r` and couplings
-//! `W_a = Σ J_aᵀ J_e` to its reduced blocks, so that the Schur complement
-//! reads each Jacobian once while it is in cache. The reduced gradient
+//! block `V = Σ J_eᵀ J_e` and gradient `g_e = Σ J_eᵀ L r`. The couplings
+//! `W_a = Σ J_aᵀ J_e` are not stored: the Schur complement forms them
+//! point by point from the Jacobians ([`for_each_coupling`]), which are
+//! fewer numbers than W (a BAL residual: 24 against 27). The reduced gradient
 //! `g_r = Σ J_rᵀ L r` and the diagonal of `N_rr` are summed per part in a
 //! fixed order (results do not depend on the number of threads).
 
@@ -79,9 +80,6 @@ pub(crate) struct Linearization {
     pub v: Vec<f64>,
     /// Per group: g_e.
     pub ge: Vec<f64>,
-    /// Per entry of the structure's `gred`: `Wᵀ = J_eᵀ J_a` (e × t,
-    /// row-major: the coupling stored transposed, for contiguous updates).
-    pub w: Vec<f64>,
     /// `g_r` (nr).
     pub gr: Vec<f64>,
     /// The diagonal of `N_rr` (nr).
@@ -249,6 +247,76 @@ fn evaluate_one(
 
 pub(crate) use crate::kernels::{add_atb, add_atv};
 
+/// `J_e` (m × e) of residual r of a group: its eliminated block's Jacobian
+/// in `jac`, the residual's Jacobians in block order; `None` for a free
+/// residual.
+#[inline(always)]
+pub(crate) fn eliminated_jacobian<'j>(
+    problem: &Problem,
+    st: &Structure,
+    r: usize,
+    m: usize,
+    jac: &'j [f64],
+) -> Option<&'j [f64]> {
+    let mut off = 0;
+    for &BlockId(b) in problem.residual_blocks(ResidualId(r)) {
+        if st.elim_of[b] != NONE {
+            return Some(&jac[off..off + m * st.e]);
+        }
+        off += m * st.tangent[b];
+    }
+    None
+}
+
+/// Calls `f(l, a, J_a)` for each reduced block `a` of residual r (m rows,
+/// Jacobians `jac` in block order), `l` its index among the reduced blocks
+/// of r's point (the structure's `gred`): the terms of the couplings
+/// `W_a = Σ J_eᵀ J_a` and of the reduced gradient.
+#[inline(always)]
+pub(crate) fn for_each_coupling(
+    problem: &Problem,
+    st: &Structure,
+    r: usize,
+    m: usize,
+    jac: &[f64],
+    mut f: impl FnMut(usize, usize, &[f64]),
+) {
+    let base = problem.residual_start[r];
+    let mut off = 0;
+    for (i, &BlockId(b)) in problem.residual_blocks(ResidualId(r)).iter().enumerate() {
+        let t = st.tangent[b];
+        let a = st.reduced_of[b];
+        if a != NONE {
+            f(st.local[base + i] as usize, a as usize, &jac[off..off + m * t]);
+        }
+        off += m * t;
+    }
+}
+
+/// The couplings `Wᵀ_a = Σ J_eᵀ J_a` (e × t_a, row-major, at the
+/// structure's `w_offset` less that of the group's first) of group g,
+/// formed from its residuals' Jacobians into `w` (zeroed here).
+pub(crate) fn group_couplings(problem: &Problem, st: &Structure, lin: &Linearization, g: usize, w: &mut Vec<f64>) {
+    let e = st.e;
+    let (k0, k1) = (st.gred_start[g], st.gred_start[g + 1]);
+    let w_base = st.w_offset[k0];
+    w.clear();
+    w.resize(st.w_offset[k1] - w_base, 0.0);
+    for pos in st.group_start[g]..st.group_start[g + 1] {
+        let r = st.order[pos];
+        let m = st.res_offset[pos + 1] - st.res_offset[pos];
+        let jac = &lin.jacobians[st.jac_offset[pos]..st.jac_offset[pos + 1]];
+        let Some(jev) = eliminated_jacobian(problem, st, r, m, jac) else {
+            continue;
+        };
+        for_each_coupling(problem, st, r, m, jac, |l, a, ja| {
+            let t = st.t_red(a);
+            let wo = st.w_offset[k0 + l] - w_base;
+            add_atb(&mut w[wo..wo + e * t], jev, ja, m, e, t);
+        });
+    }
+}
+
 /// Linearises the problem at `values` into `lin` (allocated on first use).
 pub(crate) fn linearize(
     problem: &Problem,
@@ -265,13 +333,10 @@ pub(crate) fn linearize(
     // Zeroed group by group below, while the group is in cache.
     lin.v.resize(ne * e * e, 0.0);
     lin.ge.resize(ne * e, 0.0);
-    lin.w.resize(st.w_offset[st.gred.len()], 0.0);
     let parts = &st.group_parts;
     let pos_bounds: Vec<usize> = parts.iter().map(|&g| st.group_start[g]).collect();
     let res_bounds: Vec<usize> = pos_bounds.iter().map(|&p| st.res_offset[p]).collect();
     let jac_bounds: Vec<usize> = pos_bounds.iter().map(|&p| st.jac_offset[p]).collect();
-    let gred_bounds: Vec<usize> = parts.iter().map(|&g| st.gred_start[g]).collect();
-    let w_bounds: Vec<usize> = gred_bounds.iter().map(|&k| st.w_offset[k]).collect();
     let v_bounds: Vec<usize> = parts.iter().map(|&g| g * e * e).collect();
     let ge_bounds: Vec<usize> = parts.iter().map(|&g| g * e).collect();
     let free_pos = st.group_start[ne];
@@ -282,26 +347,23 @@ pub(crate) fn linearize(
         .zip(split_by(jac_groups, &jac_bounds))
         .zip(split_by(&mut lin.v, &v_bounds))
         .zip(split_by(&mut lin.ge, &ge_bounds))
-        .zip(split_by(&mut lin.w, &w_bounds))
         .enumerate()
         .collect();
     type Part = (f64, Vec<f64>, Vec<f64>);
     let group_results: Vec<Result<Part, Failure>> = jobs
         .into_par_iter()
-        .map(|(p, ((((res, jac), v), ge), w))| {
+        .map(|(p, (((res, jac), v), ge))| {
             let mut scratch = Scratch::default();
             let mut gr = vec![0.0; nr];
             let mut diag = vec![0.0; nr];
             let mut cost = 0.0;
             let (g0, g1) = (parts[p], parts[p + 1]);
-            let (r_base, j_base, w_base) = (st.res_offset[pos_bounds[p]], st.jac_offset[pos_bounds[p]], w_bounds[p]);
+            let (r_base, j_base) = (st.res_offset[pos_bounds[p]], st.jac_offset[pos_bounds[p]]);
             for g in g0..g1 {
                 let vg = &mut v[(g - g0) * e * e..(g - g0 + 1) * e * e];
                 let geg = &mut ge[(g - g0) * e..(g - g0 + 1) * e];
-                let (k0, k1) = (st.gred_start[g], st.gred_start[g + 1]);
                 vg.fill(0.0);
                 geg.fill(0.0);
-                w[st.w_offset[k0] - w_base..st.w_offset[k1] - w_base].fill(0.0);
                 for pos in st.group_start[g]..st.group_start[g + 1] {
                     let r = st.order[pos];
                     let (ra, rb) = (st.res_offset[pos] - r_base, st.res_offset[pos + 1] - r_base);
@@ -311,35 +373,33 @@ pub(crate) fn linearize(
                     let jj = &mut jac[ja..jb];
                     evaluate_one(problem, st, values, prepared, r, rr, Some(jj), &mut scratch)?;
                     cost += 0.5 * rr.iter().map(|x| x * x).sum::<f64>();
-                    // The eliminated block's Jacobian, then the reduced ones.
-                    let blocks = problem.residual_blocks(ResidualId(r));
-                    let mut off = 0;
-                    let mut je: Option<usize> = None;
-                    for &BlockId(b) in blocks {
-                        if st.elim_of[b] != NONE {
-                            je = Some(off);
-                        }
-                        off += m * st.tangent[b];
+                    let jj = &*jj;
+                    if let Some(u) = &st.uniform {
+                        // One reduced block and the point, at known places.
+                        let (ja_, jev) = if u.reduced_first {
+                            jj.split_at(m * u.t)
+                        } else {
+                            let (je, ja) = jj.split_at(m * e);
+                            (ja, je)
+                        };
+                        add_atb(vg, jev, jev, m, e, e);
+                        add_atv(geg, jev, rr, m, e);
+                        let o = st.reduced_offset[u.reduced[pos] as usize];
+                        add_atv(&mut gr[o..o + u.t], ja_, rr, m, u.t);
+                        crate::kernels::add_column_squares(&mut diag[o..o + u.t], ja_, m, u.t);
+                        continue;
                     }
-                    let Some(je) = je else { continue };
-                    let jev = &jj[je..je + m * e];
+                    let Some(jev) = eliminated_jacobian(problem, st, r, m, jj) else {
+                        continue;
+                    };
                     add_atb(vg, jev, jev, m, e, e);
                     add_atv(geg, jev, rr, m, e);
-                    let mut off = 0;
-                    for (i, &BlockId(b)) in blocks.iter().enumerate() {
-                        let t = st.tangent[b];
-                        let a = st.reduced_of[b];
-                        if a != NONE {
-                            let ja_ = &jj[off..off + m * t];
-                            let l = st.local[problem.residual_start[r] + i] as usize;
-                            let wo = st.w_offset[k0 + l] - w_base;
-                            add_atb(&mut w[wo..wo + t * e], jev, ja_, m, e, t);
-                            let o = st.reduced_offset[a as usize];
-                            add_atv(&mut gr[o..o + t], ja_, rr, m, t);
-                            crate::kernels::add_column_squares(&mut diag[o..o + t], ja_, m, t);
-                        }
-                        off += m * t;
-                    }
+                    for_each_coupling(problem, st, r, m, jj, |_, a, ja_| {
+                        let t = st.t_red(a);
+                        let o = st.reduced_offset[a];
+                        add_atv(&mut gr[o..o + t], ja_, rr, m, t);
+                        crate::kernels::add_column_squares(&mut diag[o..o + t], ja_, m, t);
+                    });
                 }
             }
             Ok((cost, gr, diag))

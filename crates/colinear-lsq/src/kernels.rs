@@ -74,6 +74,9 @@ fn av_fixed<const M: usize, const P: usize>(out: &mut [f64], a: &[f64], v: &[f64
 #[inline(always)]
 pub(crate) fn sub_av(out: &mut [f64], a: &[f64], v: &[f64], m: usize, p: usize) {
     match (m, p) {
+        (2, 6) => av_fixed::<2, 6>(out, a, v),
+        (2, 9) => av_fixed::<2, 9>(out, a, v),
+        (2, 3) => av_fixed::<2, 3>(out, a, v),
         (3, 6) => av_fixed::<3, 6>(out, a, v),
         (3, 9) => av_fixed::<3, 9>(out, a, v),
         (3, 3) => av_fixed::<3, 3>(out, a, v),

@@ -407,7 +407,7 @@ impl Backend {
                 solver,
             } => {
                 let t0 = Instant::now();
-                match eliminate(st, lin, d_e, lambda, false, eliminated) {
+                match eliminate(problem, st, lin, d_e, lambda, false, eliminated) {
                     Ok(()) => {}
                     Err(_) if lambda > 0.0 => return Err(StepFailure::Indefinite),
                     Err(e) => return Err(StepFailure::Error(e)),
@@ -429,7 +429,7 @@ impl Backend {
                 }
                 let t2 = Instant::now();
                 let mut de = vec![0.0; st.ne() * st.e];
-                back_substitute(st, lin, eliminated, &dr, &mut de);
+                back_substitute(problem, st, lin, eliminated, &dr, &mut de);
                 t.back_substitute += t2.elapsed().as_secs_f64();
                 Ok((dr, de))
             }
@@ -550,6 +550,9 @@ pub fn solve_with_datum_defect(
     linearize(problem, &st, &problem.values, &mut prepared, &mut lin)?;
     t.linearize += t0.elapsed().as_secs_f64();
     let initial_cost = lin.cost;
+    // ½ vᵀPv at the current values (lin's cost unless the last step skipped
+    // its linearisation).
+    let mut current_cost = initial_cost;
     if !(2.0 * initial_cost).is_finite() {
         return Err(LsqError::NonFiniteCost { iteration: 0 });
     }
@@ -692,11 +695,17 @@ pub fn solve_with_datum_defect(
         }
         if accepted {
             std::mem::swap(&mut problem.values, &mut candidate);
-            let t3 = Instant::now();
-            linearize(problem, &st, &problem.values, &mut prepared, &mut lin)?;
-            t.linearize += t3.elapsed().as_secs_f64();
-            d_r = lin.diag_r.iter().map(|&d| lm_diagonal(d)).collect();
-            d_e = point_diagonal(&st, &lin);
+            current_cost = new_cost;
+            // The last step needs a linearisation only for the statistics:
+            // without them it would be a pass over every residual for nothing.
+            if converged.is_none() || options.compute_covariance {
+                let t3 = Instant::now();
+                linearize(problem, &st, &problem.values, &mut prepared, &mut lin)?;
+                t.linearize += t3.elapsed().as_secs_f64();
+                current_cost = lin.cost;
+                d_r = lin.diag_r.iter().map(|&d| lm_diagonal(d)).collect();
+                d_e = point_diagonal(&st, &lin);
+            }
         }
         if let Some(c) = converged {
             termination = c;
@@ -715,10 +724,10 @@ pub fn solve_with_datum_defect(
             }
         }
     }
-    if !(2.0 * lin.cost).is_finite() {
+    if !(2.0 * current_cost).is_finite() {
         return Err(LsqError::NonFiniteCost { iteration: it });
     }
-    let vtpv = 2.0 * lin.cost;
+    let vtpv = 2.0 * current_cost;
     let (reduced_unknowns, reduced_blocks) = (st.nr(), st.block_col.len());
     let cofactors = if options.compute_covariance && total_tangent > 0 && !interrupted() {
         let t4 = Instant::now();

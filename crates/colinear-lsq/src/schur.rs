@@ -25,7 +25,7 @@
 //! the same system without elimination: the reference every path here is
 //! tested against.
 
-use crate::evaluate::{split_by, Linearization};
+use crate::evaluate::{eliminated_jacobian, for_each_coupling, group_couplings, split_by, Linearization};
 use crate::problem::Problem;
 use crate::structure::{pair_index, Structure, NONE};
 use crate::{BlockId, LsqError, ResidualId};
@@ -126,6 +126,7 @@ fn cholesky_inverse(a: &[f64], n: usize, tol: f64, inv: &mut [f64], l: &mut [f64
 /// `A_e⁻¹ = (V_e + λ D_e)⁻¹` for every group and `T = W A⁻¹`; an error
 /// names the first point that is not determined.
 pub(crate) fn eliminate(
+    problem: &Problem,
     st: &Structure,
     lin: &Linearization,
     d_e: &[f64],
@@ -135,7 +136,7 @@ pub(crate) fn eliminate(
 ) -> Result<(), LsqError> {
     let (ne, e) = (st.ne(), st.e);
     out.ainv.resize(ne * e * e, 0.0);
-    out.t.resize(if keep_t { lin.w.len() } else { 0 }, 0.0);
+    out.t.resize(if keep_t { st.w_offset[st.gred.len()] } else { 0 }, 0.0);
     let parts = &st.group_parts;
     let ainv_bounds: Vec<usize> = parts.iter().map(|&g| g * e * e).collect();
     let t_bounds: Vec<usize> = parts
@@ -151,6 +152,7 @@ pub(crate) fn eliminate(
         let (g0, g1) = (parts[p], parts[p + 1]);
         let t_base = t_bounds[p];
         let mut a = [0.0f64; 9];
+        let mut w = Vec::new();
         for g in g0..g1 {
             a[..e * e].copy_from_slice(&lin.v[g * e * e..(g + 1) * e * e]);
             for k in 0..e {
@@ -165,11 +167,13 @@ pub(crate) fn eliminate(
             if !keep_t {
                 continue;
             }
+            group_couplings(problem, st, lin, g, &mut w);
+            let w_base = st.w_offset[st.gred_start[g]];
             for k in st.gred_start[g]..st.gred_start[g + 1] {
                 let tt = st.t_red(st.gred[k] as usize);
                 let (w0, w1) = (st.w_offset[k], st.w_offset[k + 1]);
-                let w = &lin.w[w0..w1];
-                crate::kernels::mul_left(&mut t[w0 - t_base..w1 - t_base], inv, w, e, tt);
+                let wk = &w[w0 - w_base..w1 - w_base];
+                crate::kernels::mul_left(&mut t[w0 - t_base..w1 - t_base], inv, wk, e, tt);
             }
         }
         Ok(())
@@ -260,6 +264,7 @@ impl pulp::WithSimd for AssembleRows<'_> {
         let free_pos = st.group_start[ne];
         let mut t_buf = [0.0f64; 3 * 16];
         let mut t_heap = Vec::new();
+        let mut w = Vec::new();
         s.fill(0.0);
         for a in r0..r1 {
             let t = st.t_red(a);
@@ -280,36 +285,71 @@ impl pulp::WithSimd for AssembleRows<'_> {
             let lo = gr.partition_point(|&a| (a as usize) < r0);
             let hi = gr.partition_point(|&a| (a as usize) < r1);
             let slots = &st.pair_slot[st.pair_start[g]..st.pair_start[g + 1]];
-            // N_rr: the products of the point's own residuals.
-            for pos in st.group_start[g]..st.group_start[g + 1] {
-                let r = st.order[pos];
-                let m = st.res_offset[pos + 1] - st.res_offset[pos];
-                let jac = &lin.jacobians[st.jac_offset[pos]..st.jac_offset[pos + 1]];
-                add_residual_products(problem, st, r, m, jac, slots, k, rows, s, s_base);
+            // N_rr: the products of the point's own residuals; the
+            // couplings W of its reduced blocks from la = lo on (the pairs
+            // (la, lb ≥ la) of this thread's rows need no others), formed
+            // while the residuals' Jacobians are in cache.
+            let k0 = st.gred_start[g];
+            let w_base = st.w_offset[k0 + lo];
+            w.clear();
+            w.resize(st.w_offset[k0 + k] - w_base, 0.0);
+            let uniform = st.uniform.as_ref().map(|u| (u, u.m, u.t, e));
+            let terms = GroupTerms {
+                st,
+                lin,
+                g,
+                lo,
+                slots,
+                k,
+                rows,
+                s_base,
+            };
+            match uniform {
+                Some((u, 2, 9, 3)) => terms.uniform::<2, 9, 3>(u, s, &mut w),
+                Some((u, 2, 6, 3)) => terms.uniform::<2, 6, 3>(u, s, &mut w),
+                Some((u, 2, 3, 3)) => terms.uniform::<2, 3, 3>(u, s, &mut w),
+                _ => {
+                    for pos in st.group_start[g]..st.group_start[g + 1] {
+                        let r = st.order[pos];
+                        let m = st.res_offset[pos + 1] - st.res_offset[pos];
+                        let jac = &lin.jacobians[st.jac_offset[pos]..st.jac_offset[pos + 1]];
+                        add_residual_products(problem, st, r, m, jac, slots, k, rows, s, s_base);
+                        let Some(jev) = eliminated_jacobian(problem, st, r, m, jac) else {
+                            continue;
+                        };
+                        for_each_coupling(problem, st, r, m, jac, |l, a, ja| {
+                            if l >= lo {
+                                let t = st.t_red(a);
+                                let wo = st.w_offset[k0 + l] - w_base;
+                                crate::kernels::add_atb(&mut w[wo..wo + e * t], jev, ja, m, e, t);
+                            }
+                        });
+                    }
+                }
             }
             // −T_a W_bᵀ and the right-hand side T_a g_e.
             let ge = &lin.ge[g * e..(g + 1) * e];
-            let k0 = st.gred_start[g];
             let ainv = &el.ainv[g * e * e..(g + 1) * e * e];
             for la in lo..hi {
                 let a = gr[la] as usize;
                 let ta = st.t_red(a);
                 let (w0, w1) = (st.w_offset[k0 + la], st.w_offset[k0 + la + 1]);
+                let w_a = &w[w0 - w_base..w1 - w_base];
                 let t_a: &[f64] = if !el.t.is_empty() {
                     &el.t[w0..w1]
                 } else if e * ta <= t_buf.len() {
-                    crate::kernels::mul_left(&mut t_buf, ainv, &lin.w[w0..w1], e, ta);
+                    crate::kernels::mul_left(&mut t_buf, ainv, w_a, e, ta);
                     &t_buf[..e * ta]
                 } else {
                     t_heap.resize(e * ta, 0.0);
-                    crate::kernels::mul_left(&mut t_heap, ainv, &lin.w[w0..w1], e, ta);
+                    crate::kernels::mul_left(&mut t_heap, ainv, w_a, e, ta);
                     &t_heap
                 };
                 let o = st.reduced_offset[a] - b_base;
                 crate::kernels::add_atv(&mut rhs[o..o + ta], t_a, ge, e, ta);
                 for lb in la..k {
                     let tb = st.t_red(gr[lb] as usize);
-                    let w_b = &lin.w[st.w_offset[k0 + lb]..st.w_offset[k0 + lb + 1]];
+                    let w_b = &w[st.w_offset[k0 + lb] - w_base..st.w_offset[k0 + lb + 1] - w_base];
                     let so = st.slot_offset[slots[pair_index(la, lb, k)] as usize] - s_base;
                     crate::kernels::sub_atb(&mut s[so..so + ta * tb], t_a, w_b, e, ta, tb);
                 }
@@ -326,6 +366,68 @@ impl pulp::WithSimd for AssembleRows<'_> {
             let jac = &lin.jacobians[st.jac_offset[pos]..st.jac_offset[pos + 1]];
             let slots = &st.free_pair_slot[st.free_pair_start[f]..st.free_pair_start[f + 1]];
             add_residual_products(problem, st, r, m, jac, slots, fr.len(), rows, s, s_base);
+        }
+    }
+}
+
+/// One group's residuals in one thread's rows of S, for the products of
+/// its residuals (`N_rr`) and its couplings W.
+struct GroupTerms<'a> {
+    st: &'a Structure,
+    lin: &'a Linearization,
+    g: usize,
+    /// The first of the group's reduced blocks (in `gred`) in these rows.
+    lo: usize,
+    slots: &'a [u32],
+    k: usize,
+    rows: (u32, u32),
+    s_base: usize,
+}
+
+impl GroupTerms<'_> {
+    /// The residual terms when every residual has the [`Uniform`] shape
+    /// (M rows, T reduced and E eliminated unknowns): `J_aᵀ J_a` into a's
+    /// diagonal slot when a lies in these rows, and `Wᵀ_a += J_eᵀ J_a` for
+    /// the blocks from `lo` on into `w` (as the general loop, without
+    /// looking at the residual's blocks).
+    ///
+    /// [`Uniform`]: crate::structure::Uniform
+    #[inline(always)]
+    fn uniform<const M: usize, const T: usize, const E: usize>(
+        &self,
+        u: &crate::structure::Uniform,
+        s: &mut [f64],
+        w: &mut [f64],
+    ) {
+        let GroupTerms {
+            st,
+            lin,
+            g,
+            lo,
+            slots,
+            k,
+            rows: (r0, r1),
+            s_base,
+        } = *self;
+        for pos in st.group_start[g]..st.group_start[g + 1] {
+            let j0 = st.jac_offset[pos];
+            let jac = &lin.jacobians[j0..j0 + M * (T + E)];
+            let (ja, je) = if u.reduced_first {
+                jac.split_at(M * T)
+            } else {
+                let (je, ja) = jac.split_at(M * E);
+                (ja, je)
+            };
+            let a = u.reduced[pos];
+            let l = u.local[pos] as usize;
+            if a >= r0 && a < r1 {
+                let so = st.slot_offset[slots[pair_index(l, l, k)] as usize] - s_base;
+                crate::kernels::add_atb(&mut s[so..so + T * T], ja, ja, M, T, T);
+            }
+            if l >= lo {
+                let wo = (l - lo) * E * T;
+                crate::kernels::add_atb(&mut w[wo..wo + E * T], je, ja, M, E, T);
+            }
         }
     }
 }
@@ -373,23 +475,33 @@ fn add_residual_products(
 }
 
 /// `δe = A⁻¹ (−g_e − Σ_a W_aᵀ δr_a)` for every group.
-pub(crate) fn back_substitute(st: &Structure, lin: &Linearization, el: &Eliminated, dr: &[f64], de: &mut [f64]) {
+/// `Σ_a W_aᵀ δr_a` is formed residual by residual as `J_eᵀ (Σ_a J_a δr_a)`,
+/// from the Jacobians (W is not stored).
+pub(crate) fn back_substitute(
+    problem: &Problem,
+    st: &Structure,
+    lin: &Linearization,
+    el: &Eliminated,
+    dr: &[f64],
+    de: &mut [f64],
+) {
     let e = st.e;
     let parts = &st.group_parts;
     let bounds: Vec<usize> = parts.iter().map(|&g| g * e).collect();
     split_by(de, &bounds).into_par_iter().enumerate().for_each(|(p, de)| {
         let (g0, g1) = (parts[p], parts[p + 1]);
         let mut rhs = [0.0f64; 3];
+        let mut jd_buf = [0.0f64; 16];
+        let mut jd_heap = Vec::new();
         for g in g0..g1 {
             for c in 0..e {
                 rhs[c] = -lin.ge[g * e + c];
             }
-            let k0 = st.gred_start[g];
-            for (l, &a) in st.gred[k0..st.gred_start[g + 1]].iter().enumerate() {
-                let t = st.t_red(a as usize);
-                let w = &lin.w[st.w_offset[k0 + l]..st.w_offset[k0 + l + 1]];
-                let d = &dr[st.reduced_offset[a as usize]..st.reduced_offset[a as usize] + t];
-                crate::kernels::sub_av(&mut rhs[..e], w, d, e, t);
+            match st.uniform.as_ref().map(|u| (u, u.m, u.t, e)) {
+                Some((u, 2, 9, 3)) => uniform_back::<2, 9, 3>(st, lin, u, g, dr, &mut rhs),
+                Some((u, 2, 6, 3)) => uniform_back::<2, 6, 3>(st, lin, u, g, dr, &mut rhs),
+                Some((u, 2, 3, 3)) => uniform_back::<2, 3, 3>(st, lin, u, g, dr, &mut rhs),
+                _ => general_back(problem, st, lin, g, dr, &mut rhs[..e], &mut jd_buf, &mut jd_heap),
             }
             let inv = &el.ainv[g * e * e..(g + 1) * e * e];
             for c in 0..e {
@@ -397,6 +509,72 @@ pub(crate) fn back_substitute(st: &Structure, lin: &Linearization, el: &Eliminat
             }
         }
     });
+}
+
+/// `rhs −= Σ J_eᵀ J_a δr_a` over group g's residuals of the [`Uniform`]
+/// shape.
+///
+/// [`Uniform`]: crate::structure::Uniform
+#[inline(always)]
+fn uniform_back<const M: usize, const T: usize, const E: usize>(
+    st: &Structure,
+    lin: &Linearization,
+    u: &crate::structure::Uniform,
+    g: usize,
+    dr: &[f64],
+    rhs: &mut [f64],
+) {
+    for pos in st.group_start[g]..st.group_start[g + 1] {
+        let j0 = st.jac_offset[pos];
+        let jac = &lin.jacobians[j0..j0 + M * (T + E)];
+        let (ja, je) = if u.reduced_first {
+            jac.split_at(M * T)
+        } else {
+            let (je, ja) = jac.split_at(M * E);
+            (ja, je)
+        };
+        let o = st.reduced_offset[u.reduced[pos] as usize];
+        let mut jd = [0.0f64; M];
+        crate::kernels::sub_av(&mut jd, ja, &dr[o..o + T], M, T);
+        crate::kernels::add_atv(&mut rhs[..E], je, &jd, M, E);
+    }
+}
+
+/// `rhs −= Σ J_eᵀ J_a δr_a` over group g's residuals, any shape.
+#[allow(clippy::too_many_arguments)]
+fn general_back(
+    problem: &Problem,
+    st: &Structure,
+    lin: &Linearization,
+    g: usize,
+    dr: &[f64],
+    rhs: &mut [f64],
+    jd_buf: &mut [f64; 16],
+    jd_heap: &mut Vec<f64>,
+) {
+    let e = st.e;
+    for pos in st.group_start[g]..st.group_start[g + 1] {
+        let r = st.order[pos];
+        let m = st.res_offset[pos + 1] - st.res_offset[pos];
+        let jac = &lin.jacobians[st.jac_offset[pos]..st.jac_offset[pos + 1]];
+        let Some(jev) = eliminated_jacobian(problem, st, r, m, jac) else {
+            continue;
+        };
+        let jd: &mut [f64] = if m <= jd_buf.len() {
+            &mut jd_buf[..m]
+        } else {
+            jd_heap.resize(m, 0.0);
+            &mut jd_heap[..m]
+        };
+        jd.fill(0.0);
+        for_each_coupling(problem, st, r, m, jac, |_, a, ja| {
+            let t = st.t_red(a);
+            let d = &dr[st.reduced_offset[a]..st.reduced_offset[a] + t];
+            crate::kernels::sub_av(jd, ja, d, m, t);
+        });
+        // rhs −= J_eᵀ (J_a δr_a), with jd holding −J_a δr_a.
+        crate::kernels::add_atv(&mut rhs[..e], jev, jd, m, e);
+    }
 }
 
 /// `(gᵀδ, |Jδ|²)` of the step (δr, δe), for the model decrease
@@ -456,4 +634,196 @@ pub(crate) fn model_terms(
     let g_dr: f64 = lin.gr.iter().zip(dr).map(|(a, b)| a * b).sum();
     let g_de: f64 = lin.ge.iter().zip(de).map(|(a, b)| a * b).sum();
     (g_dr + g_de, jd2)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::evaluate::{linearize, Prepared};
+    use crate::problem::{BlockValues, CostFunction, EvaluationError, Weight};
+    use crate::Manifold;
+
+    /// A smooth two-row residual of a t-block `c` and a point `p`, its
+    /// blocks in either order.
+    struct Toy {
+        t: usize,
+        point_first: bool,
+        uv: [f64; 2],
+    }
+
+    impl CostFunction for Toy {
+        fn num_residuals(&self) -> usize {
+            2
+        }
+        fn evaluate(
+            &self,
+            blocks: &[BlockValues<'_>],
+            res: &mut [f64],
+            jac: &mut [Option<&mut [f64]>],
+        ) -> Result<(), EvaluationError> {
+            let (ic, ip) = if self.point_first { (1, 0) } else { (0, 1) };
+            let (c, p) = (blocks[ic].values, blocks[ip].values);
+            let t = self.t;
+            // r_i = Σ_k c_k sin((k + i + 1) p_{k mod 3}) + p_i p_{i+1} − uv_i
+            for i in 0..2 {
+                let mut r = p[i] * p[i + 1] - self.uv[i];
+                for k in 0..t {
+                    r += c[k] * ((k + i + 1) as f64 * p[k % 3]).sin();
+                }
+                res[i] = r;
+            }
+            if let Some(jc) = jac[ic].as_deref_mut() {
+                for i in 0..2 {
+                    for k in 0..t {
+                        jc[i * t + k] = ((k + i + 1) as f64 * p[k % 3]).sin();
+                    }
+                }
+            }
+            if let Some(jp) = jac[ip].as_deref_mut() {
+                jp.fill(0.0);
+                for i in 0..2 {
+                    jp[i * 3 + i] += p[i + 1];
+                    jp[i * 3 + i + 1] += p[i];
+                    for k in 0..t {
+                        let f = (k + i + 1) as f64;
+                        jp[i * 3 + k % 3] += c[k] * f * (f * p[k % 3]).cos();
+                    }
+                }
+            }
+            Ok(())
+        }
+    }
+
+    /// 5 blocks of t unknowns, 12 points, each seen by 2..5 blocks (one of
+    /// them twice by the same block), and a prior on block 0.
+    fn toy_problem(t: usize, point_first: bool) -> Problem {
+        let mut p = Problem::new();
+        let cams: Vec<BlockId> = (0..5)
+            .map(|j| {
+                let v: Vec<f64> = (0..t).map(|k| 0.3 + 0.1 * (j * t + k) as f64).collect();
+                p.add_block(&v, Manifold::euclidean(t), false)
+            })
+            .collect();
+        for q in 0..12 {
+            let x = [0.2 + 0.05 * q as f64, -0.4 + 0.03 * q as f64, 0.7 - 0.02 * q as f64];
+            let pb = p.add_block(&x, Manifold::euclidean(3), true);
+            let seen = 2 + q % 4;
+            for s in 0..seen {
+                let c = cams[(q + 2 * s) % 5];
+                let blocks = if point_first { [pb, c] } else { [c, pb] };
+                let uv = [0.1 * s as f64, -0.2 * q as f64];
+                p.add_residual(Box::new(Toy { t, point_first, uv }), &blocks, Weight::Identity);
+            }
+            if q == 3 {
+                let blocks = if point_first { [pb, cams[3]] } else { [cams[3], pb] };
+                p.add_residual(
+                    Box::new(Toy {
+                        t,
+                        point_first,
+                        uv: [0.5, 0.5],
+                    }),
+                    &blocks,
+                    Weight::Identity,
+                );
+            }
+        }
+        struct Prior(usize);
+        impl CostFunction for Prior {
+            fn num_residuals(&self) -> usize {
+                self.0
+            }
+            fn evaluate(
+                &self,
+                blocks: &[BlockValues<'_>],
+                res: &mut [f64],
+                jac: &mut [Option<&mut [f64]>],
+            ) -> Result<(), EvaluationError> {
+                res.copy_from_slice(blocks[0].values);
+                if let Some(j) = jac[0].as_deref_mut() {
+                    j.fill(0.0);
+                    for k in 0..self.0 {
+                        j[k * self.0 + k] = 1.0;
+                    }
+                }
+                Ok(())
+            }
+        }
+        p.add_residual(Box::new(Prior(t)), &[cams[0]], Weight::Identity);
+        p
+    }
+
+    /// The fixed-size kernels of a uniform structure against the general
+    /// loops on the same linearisation: S, its right-hand side, the
+    /// statistics' T and the back-substitution, damped and undamped.
+    #[test]
+    fn uniform_kernels_equal_the_general_loops() {
+        for (t, point_first) in [(9, false), (6, true), (3, false), (6, false)] {
+            let problem = toy_problem(t, point_first);
+            let fast = Structure::new(&problem).unwrap();
+            let u = fast.uniform.as_ref().expect("a uniform structure");
+            assert_eq!((u.m, u.t, u.reduced_first), (2, t, !point_first));
+            let mut general = fast.clone();
+            general.uniform = None;
+            let mut lin = Linearization::default();
+            linearize(&problem, &fast, &problem.values, &mut Prepared::default(), &mut lin).unwrap();
+            let d_r: Vec<f64> = (0..fast.nr()).map(|i| 1.0 + 0.1 * i as f64).collect();
+            let d_e: Vec<f64> = (0..fast.ne() * 3).map(|i| 2.0 + 0.01 * i as f64).collect();
+            for (lambda, keep_t) in [(0.0, true), (0.3, false)] {
+                let run = |st: &Structure| {
+                    let (mut el, mut red) = (Eliminated::default(), Reduced::default());
+                    eliminate(&problem, st, &lin, &d_e, lambda, keep_t, &mut el).unwrap();
+                    assemble(&problem, st, &lin, &el, &d_r, lambda, &mut red);
+                    let dr: Vec<f64> = (0..st.nr()).map(|i| (i as f64 * 0.7).sin()).collect();
+                    let mut de = vec![0.0; st.ne() * 3];
+                    back_substitute(&problem, st, &lin, &el, &dr, &mut de);
+                    (el.t, red.s, red.rhs, de)
+                };
+                let (a, b) = (run(&fast), run(&general));
+                for (what, x, y) in [
+                    ("T", &a.0, &b.0),
+                    ("S", &a.1, &b.1),
+                    ("rhs", &a.2, &b.2),
+                    ("δe", &a.3, &b.3),
+                ] {
+                    assert_eq!(x.len(), y.len(), "t = {t}: {what}");
+                    let scale = y.iter().fold(1e-300f64, |m, v| m.max(v.abs()));
+                    for (p, q) in x.iter().zip(y) {
+                        assert!(
+                            (p - q).abs() <= 1e-14 * scale,
+                            "t = {t}, λ = {lambda}: {what} {p} vs {q}"
+                        );
+                    }
+                }
+                assert!(a.1.iter().any(|&v| v != 0.0));
+            }
+        }
+    }
+
+    #[test]
+    fn a_residual_on_two_reduced_blocks_is_not_uniform() {
+        let mut problem = toy_problem(6, false);
+        let a = problem.add_block(&[0.1; 6], Manifold::euclidean(6), false);
+        let p = problem.add_block(&[0.1, 0.2, 0.3], Manifold::euclidean(3), true);
+        struct Three;
+        impl CostFunction for Three {
+            fn num_residuals(&self) -> usize {
+                2
+            }
+            fn evaluate(
+                &self,
+                _: &[BlockValues<'_>],
+                res: &mut [f64],
+                jac: &mut [Option<&mut [f64]>],
+            ) -> Result<(), EvaluationError> {
+                res.fill(0.0);
+                for j in jac.iter_mut().flatten() {
+                    j.fill(0.5);
+                }
+                Ok(())
+            }
+        }
+        problem.add_residual(Box::new(Three), &[a, BlockId(1), p], Weight::Identity);
+        problem.add_residual(Box::new(Three), &[a, BlockId(2), p], Weight::Identity);
+        assert!(Structure::new(&problem).unwrap().uniform.is_none());
+    }
 }

@@ -98,6 +98,71 @@ pub(crate) struct Structure {
     pub row_parts: Vec<usize>,
     /// Residual components in all.
     pub num_residual_values: usize,
+    /// Set when every residual of a group has one shape (BAL's): see [`Uniform`].
+    pub uniform: Option<Uniform>,
+}
+
+/// Every residual of a group has m rows and exactly two blocks with
+/// unknowns, one reduced block of t unknowns and the group's eliminated
+/// block, in the same order: the assembly then runs fixed-size kernels
+/// residual by residual without looking at blocks (Ceres'
+/// `DetectStructure` and its specialised Schur eliminators).
+#[derive(Debug, Clone)]
+pub(crate) struct Uniform {
+    pub m: usize,
+    pub t: usize,
+    /// The reduced block's Jacobian comes first in the store.
+    pub reduced_first: bool,
+    /// Per group position: the reduced index of the residual's block.
+    pub reduced: Vec<u32>,
+    /// Per group position: the block's index in its group's `gred`.
+    pub local: Vec<u32>,
+}
+
+impl Uniform {
+    /// The shape of the group residuals of `st`, if they share one.
+    fn detect(problem: &Problem, st: &Structure) -> Option<Uniform> {
+        let n = st.group_start[st.ne()];
+        let (mut shape, mut reduced, mut local) = (None, Vec::with_capacity(n), Vec::with_capacity(n));
+        for pos in 0..n {
+            let r = st.order[pos];
+            let m = st.res_offset[pos + 1] - st.res_offset[pos];
+            let base = problem.residual_start[r];
+            let (mut seen, mut count) = ([(0, 0); 2], 0);
+            for (i, &BlockId(b)) in problem.residual_blocks(ResidualId(r)).iter().enumerate() {
+                if st.tangent[b] > 0 {
+                    if count == 2 {
+                        return None;
+                    }
+                    seen[count] = (b, i);
+                    count += 1;
+                }
+            }
+            if count != 2 {
+                return None;
+            }
+            let [(b0, i0), (b1, i1)] = seen;
+            let (reduced_first, (b, i)) = match (st.reduced_of[b0] != NONE, st.reduced_of[b1] != NONE) {
+                (true, false) => (true, (b0, i0)),
+                (false, true) => (false, (b1, i1)),
+                _ => return None,
+            };
+            let this = (m, st.tangent[b], reduced_first);
+            if *shape.get_or_insert(this) != this {
+                return None;
+            }
+            reduced.push(st.reduced_of[b]);
+            local.push(st.local[base + i]);
+        }
+        let (m, t, reduced_first) = shape?;
+        Some(Uniform {
+            m,
+            t,
+            reduced_first,
+            reduced,
+            local,
+        })
+    }
 }
 
 /// Offset of pair (a, b ≥ a) among k(k+1)/2.
@@ -369,7 +434,7 @@ impl Structure {
             }
         }
         let row_parts = partition(&row_work, 2 * threads);
-        Ok(Structure {
+        let mut st = Structure {
             tangent,
             identity,
             tangent_to_ambient,
@@ -401,7 +466,10 @@ impl Structure {
             group_parts,
             row_parts,
             num_residual_values: ro,
-        })
+            uniform: None,
+        };
+        st.uniform = Uniform::detect(problem, &st);
+        Ok(st)
     }
 
     /// Number of reduced unknowns (size of S).

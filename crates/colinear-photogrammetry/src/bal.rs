@@ -200,9 +200,10 @@ fn kept_observations(
 ) -> (Vec<usize>, usize) {
     let flags = behind(cameras, points, observations);
     let count = flags.iter().filter(|&&b| b).count();
-    let kept = (0..observations.len())
+    let mut kept: Vec<usize> = (0..observations.len())
         .filter(|&i| behind_camera == BehindCamera::Keep || !flags[i])
         .collect();
+    kept.sort_by_key(|&i| observations[i].1);
     (kept, count)
 }
 
