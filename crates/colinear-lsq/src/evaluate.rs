@@ -268,6 +268,36 @@ pub(crate) fn eliminated_jacobian<'j>(
     None
 }
 
+/// One residual of a group in a linearisation.
+pub(crate) struct GroupResidual<'a> {
+    /// Its id.
+    pub r: usize,
+    /// Its rows.
+    pub m: usize,
+    /// Its Jacobians, in block order.
+    pub jac: &'a [f64],
+    /// Its eliminated block's Jacobian (m × e).
+    pub je: &'a [f64],
+}
+
+/// The residuals of group g with their Jacobians in `lin`, in order. Every
+/// residual of a group touches its eliminated block (that is what puts it
+/// in the group), so each has a `je`.
+pub(crate) fn group_residuals<'a>(
+    problem: &'a Problem,
+    st: &'a Structure,
+    lin: &'a Linearization,
+    g: usize,
+) -> impl Iterator<Item = GroupResidual<'a>> + 'a {
+    (st.group_start[g]..st.group_start[g + 1]).filter_map(move |pos| {
+        let r = st.order[pos];
+        let m = st.res_offset[pos + 1] - st.res_offset[pos];
+        let jac = &lin.jacobians[st.jac_offset[pos]..st.jac_offset[pos + 1]];
+        let je = eliminated_jacobian(problem, st, r, m, jac)?;
+        Some(GroupResidual { r, m, jac, je })
+    })
+}
+
 /// Calls `f(l, a, J_a)` for each reduced block `a` of residual r (m rows,
 /// Jacobians `jac` in block order), `l` its index among the reduced blocks
 /// of r's point (the structure's `gred`): the terms of the couplings
@@ -302,13 +332,7 @@ pub(crate) fn group_couplings(problem: &Problem, st: &Structure, lin: &Lineariza
     let w_base = st.w_offset[k0];
     w.clear();
     w.resize(st.w_offset[k1] - w_base, 0.0);
-    for pos in st.group_start[g]..st.group_start[g + 1] {
-        let r = st.order[pos];
-        let m = st.res_offset[pos + 1] - st.res_offset[pos];
-        let jac = &lin.jacobians[st.jac_offset[pos]..st.jac_offset[pos + 1]];
-        let Some(jev) = eliminated_jacobian(problem, st, r, m, jac) else {
-            continue;
-        };
+    for GroupResidual { r, m, jac, je: jev } in group_residuals(problem, st, lin, g) {
         for_each_coupling(problem, st, r, m, jac, |l, a, ja| {
             let t = st.t_red(a);
             let wo = st.w_offset[k0 + l] - w_base;
@@ -376,12 +400,7 @@ pub(crate) fn linearize(
                     let jj = &*jj;
                     if let Some(u) = &st.uniform {
                         // One reduced block and the point, at known places.
-                        let (ja_, jev) = if u.reduced_first {
-                            jj.split_at(m * u.t)
-                        } else {
-                            let (je, ja) = jj.split_at(m * e);
-                            (ja, je)
-                        };
+                        let (ja_, jev) = u.split(jj, m * u.t);
                         add_atb(vg, jev, jev, m, e, e);
                         add_atv(geg, jev, rr, m, e);
                         let o = st.reduced_offset[u.reduced[pos] as usize];

@@ -25,7 +25,7 @@
 //! the same system without elimination: the reference every path here is
 //! tested against.
 
-use crate::evaluate::{eliminated_jacobian, for_each_coupling, group_couplings, split_by, Linearization};
+use crate::evaluate::{for_each_coupling, group_couplings, group_residuals, split_by, GroupResidual, Linearization};
 use crate::problem::Problem;
 use crate::structure::{pair_index, Structure, NONE};
 use crate::{BlockId, LsqError, ResidualId};
@@ -309,14 +309,8 @@ impl pulp::WithSimd for AssembleRows<'_> {
                 Some((u, 2, 6, 3)) => terms.uniform::<2, 6, 3>(u, s, &mut w),
                 Some((u, 2, 3, 3)) => terms.uniform::<2, 3, 3>(u, s, &mut w),
                 _ => {
-                    for pos in st.group_start[g]..st.group_start[g + 1] {
-                        let r = st.order[pos];
-                        let m = st.res_offset[pos + 1] - st.res_offset[pos];
-                        let jac = &lin.jacobians[st.jac_offset[pos]..st.jac_offset[pos + 1]];
+                    for GroupResidual { r, m, jac, je: jev } in group_residuals(problem, st, lin, g) {
                         add_residual_products(problem, st, r, m, jac, slots, k, rows, s, s_base);
-                        let Some(jev) = eliminated_jacobian(problem, st, r, m, jac) else {
-                            continue;
-                        };
                         for_each_coupling(problem, st, r, m, jac, |l, a, ja| {
                             if l >= lo {
                                 let t = st.t_red(a);
@@ -412,12 +406,7 @@ impl GroupTerms<'_> {
         for pos in st.group_start[g]..st.group_start[g + 1] {
             let j0 = st.jac_offset[pos];
             let jac = &lin.jacobians[j0..j0 + M * (T + E)];
-            let (ja, je) = if u.reduced_first {
-                jac.split_at(M * T)
-            } else {
-                let (je, ja) = jac.split_at(M * E);
-                (ja, je)
-            };
+            let (ja, je) = u.split(jac, M * T);
             let a = u.reduced[pos];
             let l = u.local[pos] as usize;
             if a >= r0 && a < r1 {
@@ -527,12 +516,7 @@ fn uniform_back<const M: usize, const T: usize, const E: usize>(
     for pos in st.group_start[g]..st.group_start[g + 1] {
         let j0 = st.jac_offset[pos];
         let jac = &lin.jacobians[j0..j0 + M * (T + E)];
-        let (ja, je) = if u.reduced_first {
-            jac.split_at(M * T)
-        } else {
-            let (je, ja) = jac.split_at(M * E);
-            (ja, je)
-        };
+        let (ja, je) = u.split(jac, M * T);
         let o = st.reduced_offset[u.reduced[pos] as usize];
         let mut jd = [0.0f64; M];
         crate::kernels::sub_av(&mut jd, ja, &dr[o..o + T], M, T);
@@ -553,13 +537,7 @@ fn general_back(
     jd_heap: &mut Vec<f64>,
 ) {
     let e = st.e;
-    for pos in st.group_start[g]..st.group_start[g + 1] {
-        let r = st.order[pos];
-        let m = st.res_offset[pos + 1] - st.res_offset[pos];
-        let jac = &lin.jacobians[st.jac_offset[pos]..st.jac_offset[pos + 1]];
-        let Some(jev) = eliminated_jacobian(problem, st, r, m, jac) else {
-            continue;
-        };
+    for GroupResidual { r, m, jac, je: jev } in group_residuals(problem, st, lin, g) {
         let jd: &mut [f64] = if m <= jd_buf.len() {
             &mut jd_buf[..m]
         } else {

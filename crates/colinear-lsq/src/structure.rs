@@ -120,6 +120,18 @@ pub(crate) struct Uniform {
 }
 
 impl Uniform {
+    /// `(J_a, J_e)` of one residual's Jacobians `jac` (m × (t + e), in the
+    /// residual's block order), `reduced_len` = m·t.
+    #[inline(always)]
+    pub fn split<'j>(&self, jac: &'j [f64], reduced_len: usize) -> (&'j [f64], &'j [f64]) {
+        if self.reduced_first {
+            jac.split_at(reduced_len)
+        } else {
+            let (je, ja) = jac.split_at(jac.len() - reduced_len);
+            (ja, je)
+        }
+    }
+
     /// The shape of the group residuals of `st`, if they share one.
     fn detect(problem: &Problem, st: &Structure) -> Option<Uniform> {
         let n = st.group_start[st.ne()];
