@@ -93,7 +93,7 @@ pub fn report(results: PathBuf, output: Option<PathBuf>) -> Result<(), Failure> 
         .map(|n| n.to_string_lossy().replace(".results.json", ".toml"))
         .unwrap_or_default();
     write_atomic(&out, colinear_report::html_report(&json, &title).as_bytes()).map_err(Failure::input)?;
-    println!("report written to {}", out.display());
+    outln!("report written to {}", out.display());
     Ok(())
 }
 
@@ -116,12 +116,12 @@ pub fn check(path: PathBuf, json: bool) -> Result<(), Failure> {
     };
     let report = check_with_rank(&project.block, &st).map_err(Failure::input)?;
     if json {
-        println!(
+        outln!(
             "{}",
             serde_json::to_string_pretty(&check_json(&report)).unwrap_or_default()
         );
     } else {
-        print!("{}", summary::check_text(&report));
+        out!("{}", summary::check_text(&report));
     }
     if report.verdict == Verdict::NotSolvable {
         return Err(Failure {
@@ -137,13 +137,13 @@ pub fn adjust(args: AdjustArgs) -> Result<(), Failure> {
     // Progress on long runs, only where a person watches (stderr a terminal).
     let watched = crate::progress::wanted(args.quiet || args.json);
     if watched {
-        eprintln!("reading {} …", args.project.display());
+        errln!("reading {} …", args.project.display());
     }
     let project = read_project(&args.project).map_err(Failure::input)?;
     let read_s = started.elapsed().as_secs_f64();
     if watched {
         let b = &project.block;
-        eprintln!(
+        errln!(
             "read {} photos, {} points, {} observations in {read_s:.2} s",
             b.photos().len(),
             b.points().len(),
@@ -156,14 +156,14 @@ pub fn adjust(args: AdjustArgs) -> Result<(), Failure> {
         st.options.phase = Some(crate::progress::phases(started));
     }
     if args.show_config {
-        println!("{}", summary::config_text(&project, &st));
+        outln!("{}", summary::config_text(&project, &st));
         return Ok(());
     }
     let adjustment = match run_adjustment(&project.block, &st) {
         Ok(a) => a,
         Err(AdjustError::NotSolvable(report)) => {
             if !args.quiet && !args.json {
-                print!("{}", summary::check_text(&report));
+                out!("{}", summary::check_text(&report));
             }
             return Err(Failure {
                 status: exit::NOT_SOLVABLE,
@@ -232,7 +232,7 @@ pub fn adjust(args: AdjustArgs) -> Result<(), Failure> {
     if args.timings {
         let t = &adjustment.timings;
         let e = &adjustment.summary.timings;
-        eprintln!(
+        errln!(
             "TIMINGS   read {read_s:.3} s, check {:.3} s, approximations {:.3} s, build {:.3} s, solve {:.3} s \
              (analysis {:.3}, linearise {:.3}, Schur {:.3}, reduced solve {:.3}, back-substitution {:.3}, trials {:.3}, statistics {:.3}), \
              assemble {:.3} s, results and report {write_s:.3} s (tables {tables_s:.3} s); total {:.3} s",
@@ -252,12 +252,12 @@ pub fn adjust(args: AdjustArgs) -> Result<(), Failure> {
         );
     }
     if args.json {
-        print!("{text}");
+        out!("{text}");
     } else if !args.quiet {
-        print!("{}", summary::adjustment_text(&project, &adjustment));
-        println!("results written to {}", out.display());
+        out!("{}", summary::adjustment_text(&project, &adjustment));
+        outln!("results written to {}", out.display());
         if let Layout::Tables(p) = layout {
-            println!(
+            outln!(
                 "tables written to {}, {}, {}",
                 p[0].display(),
                 p[1].display(),
@@ -265,7 +265,7 @@ pub fn adjust(args: AdjustArgs) -> Result<(), Failure> {
             );
         }
         if let Some(rp) = &report_path {
-            println!("report written to {}", rp.display());
+            outln!("report written to {}", rp.display());
         }
     }
     if !adjustment.converged() {

@@ -28,7 +28,7 @@ fn peak_memory_mib() -> Option<f64> {
 
 fn print_iteration(it: &Iteration, seconds: f64, label: &str) {
     if it.vtpv.is_finite() {
-        println!(
+        outln!(
             "{:>4}  cost {:>16.9e}  |step| {:>10.3e}  1/radius {:>9.2e}  {seconds:>8.3} s{label}",
             it.iteration,
             0.5 * it.vtpv,
@@ -36,7 +36,7 @@ fn print_iteration(it: &Iteration, seconds: f64, label: &str) {
             it.lambda,
         );
     } else {
-        println!(
+        outln!(
             "{:>4}  invalid step (damped system not positive definite, or the trial not evaluable)  1/radius {:>9.2e}  {seconds:>8.3} s",
             it.iteration, it.lambda,
         );
@@ -71,7 +71,7 @@ fn solve(args: &BalArgs) -> Result<(), Failure> {
             if it.accepted { "" } else { "  rejected" },
         );
     })));
-    println!(
+    outln!(
         "{}: {} cameras, {} points, {} observations (read in {read:.3} s), {} threads",
         args.file.display(),
         p.cameras.len(),
@@ -99,7 +99,7 @@ fn solve(args: &BalArgs) -> Result<(), Failure> {
         }
     }
     let t = &s.timings;
-    println!(
+    outln!(
         "initial cost {:.9e}\nfinal cost   {:.9e}\niterations   {} ({} accepted)\ntermination  {}\nwall time    {wall:.3} s (solve; reading {read:.3} s)\npeak memory  {} MiB",
         0.5 * s.initial_vtpv,
         0.5 * s.vtpv,
@@ -108,7 +108,7 @@ fn solve(args: &BalArgs) -> Result<(), Failure> {
         s.termination.name(),
         peak_memory_mib().map(|m| format!("{m:.1}")).unwrap_or_else(|| "?".into()),
     );
-    println!(
+    outln!(
         "solver       {} (reduced system: {} unknowns, {} blocks{})\nphases       linearise {:.3} s, Schur {:.3} s, reduced solve {:.3} s, back-substitution {:.3} s, trial costs {:.3} s",
         s.linear_solver.name(),
         s.reduced_unknowns,
@@ -125,15 +125,17 @@ fn solve(args: &BalArgs) -> Result<(), Failure> {
         t.trial,
     );
     if let Some(s0) = s.sigma0 {
-        println!(
+        outln!(
             "sigma0       {s0:.6} px (redundancy {} = {} observations − {} unknowns + 7 gauge freedoms)",
-            s.redundancy, s.observations, s.unknowns
+            s.redundancy,
+            s.observations,
+            s.unknowns
         );
     }
     if let Some(out) = &args.covariance {
         write_covariance(out, &p.observations, &sol, behind)?;
     }
-    println!(
+    outln!(
         "behind       {} observations with the point behind the camera at the start, {}",
         sol.behind_at_start,
         if args.drop_behind {
@@ -175,7 +177,7 @@ fn write_covariance(
     let sf = median(cov.cameras.iter().skip(2).map(|m| m[(6, 6)].sqrt()).collect());
     let sp = median(cov.points.iter().flatten().map(|m| (m.trace() / 3.0).sqrt()).collect());
     let single = cov.points.iter().filter(|m| m.is_none()).count();
-    println!(
+    outln!(
         "covariance   median sigma: f {sf:.4e}, point {sp:.4e} (RMS of X, Y, Z); {single} points seen once have none (null); written to {}",
         out.display()
     );

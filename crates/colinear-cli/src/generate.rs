@@ -188,7 +188,7 @@ pub fn aerial(args: AerialArgs) -> Result<(), Failure> {
     }
     let truth_path = args.output.join(format!("{}.truth.csv", args.name));
     write_atomic(&truth_path, truth.as_bytes()).map_err(Failure::input)?;
-    println!(
+    outln!(
         "wrote {} ({} photos, {} points, {} observations) and {}",
         project.display(),
         s.block.photos().len(),

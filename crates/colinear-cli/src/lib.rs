@@ -3,6 +3,21 @@
 //! A library so that the Python package's `colinear` command runs the very
 //! same code ([`run`]).
 
+/// `print!` that survives a closed pipe: see [`emit`].
+macro_rules! out {
+    ($($t:tt)*) => { $crate::emit($crate::Stream::Out, format_args!($($t)*)) };
+}
+
+/// `println!` that survives a closed pipe: see [`emit`].
+macro_rules! outln {
+    ($($t:tt)*) => { $crate::emit($crate::Stream::Out, format_args!("{}\n", format_args!($($t)*))) };
+}
+
+/// `eprintln!` that survives a closed pipe: see [`emit`].
+macro_rules! errln {
+    ($($t:tt)*) => { $crate::emit($crate::Stream::Err, format_args!("{}\n", format_args!($($t)*))) };
+}
+
 mod adjust;
 mod bal;
 mod generate;
@@ -14,8 +29,42 @@ mod tasks;
 use clap::{Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 
+/// Where [`emit`] writes.
+#[derive(Clone, Copy, PartialEq)]
+pub(crate) enum Stream {
+    Out,
+    Err,
+}
+
+/// Writes to standard output or error. When the reader has gone
+/// (`colinear bal FILE | head`), the program ends quietly with status 141,
+/// as the default SIGPIPE ends other tools (`println!` would panic; the
+/// workspace forbids the unsafe code that restores the signal). Any other
+/// failure to write standard output is one line on standard error and
+/// status 1. Results files are written atomically, so none is left half
+/// written.
+pub(crate) fn emit(stream: Stream, args: std::fmt::Arguments<'_>) {
+    use std::io::Write;
+    let written = match stream {
+        Stream::Out => std::io::stdout().lock().write_fmt(args),
+        Stream::Err => std::io::stderr().lock().write_fmt(args),
+    };
+    if let Err(e) = written {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(exit::BROKEN_PIPE.into());
+        }
+        if stream == Stream::Out {
+            let _ = writeln!(std::io::stderr(), "colinear: cannot write to standard output: {e}");
+        }
+        std::process::exit(1);
+    }
+}
+
 /// Exit statuses, documented in README.md.
 pub mod exit {
+    /// The reader of standard output went away (128 + SIGPIPE, as the
+    /// shell reports a tool the signal ended).
+    pub const BROKEN_PIPE: u8 = 141;
     /// Bad input: unreadable or invalid files, unknown ids, bad approximations.
     pub const BAD_INPUT: u8 = 2;
     /// The block is not solvable (counts, structure or rank).
@@ -389,7 +438,7 @@ pub fn run(args: Vec<String>) -> u8 {
     match result {
         Ok(()) => 0,
         Err(f) => {
-            eprintln!("colinear: {}", f.message.replace('\n', " "));
+            errln!("colinear: {}", f.message.replace('\n', " "));
             f.status
         }
     }

@@ -16,7 +16,7 @@ pub fn wanted(quiet: bool) -> bool {
 /// The iteration lines.
 pub fn iterations(start: Instant) -> Progress {
     Progress(Arc::new(move |it: &Iteration| {
-        eprintln!(
+        errln!(
             "iteration {:>3}  vTPv {:>16.6}  largest correction {:>10.3e}  {:>7.2} s{}",
             it.iteration,
             it.vtpv,

@@ -19,7 +19,7 @@ pub fn run(project: PathBuf, output: Option<PathBuf>, format: OutputFormat) -> R
     let project = read_project(&project).map_err(Failure::input)?;
     let result = project_block(&project.block).map_err(Failure::input)?;
     for (photo, point) in &result.behind {
-        eprintln!("warning: point {point} lies behind photo {photo}; not projected");
+        errln!("warning: point {point} lies behind photo {photo}; not projected");
     }
     let text = match format {
         OutputFormat::Csv => {
@@ -52,7 +52,7 @@ pub fn run(project: PathBuf, output: Option<PathBuf>, format: OutputFormat) -> R
     match output {
         Some(path) => write_atomic(&path, text.as_bytes()).map_err(Failure::input),
         None => {
-            print!("{text}");
+            out!("{text}");
             Ok(())
         }
     }

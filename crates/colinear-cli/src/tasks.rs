@@ -78,7 +78,7 @@ fn write(
     match output {
         Some(p) => write_atomic(&p, text.as_bytes()).map_err(Failure::input),
         None => {
-            print!("{text}");
+            out!("{text}");
             Ok(())
         }
     }

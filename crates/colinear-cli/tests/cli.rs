@@ -705,3 +705,28 @@ fn adjust_shows_progress_on_a_terminal_only() {
     }
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// `colinear … | head`: the reader goes before colinear writes. The pipe's
+/// read end is closed before colinear starts, so every write fails.
+fn run_into_a_closed_pipe(args: &[&str], stderr_too: bool) -> std::process::Output {
+    let (reader, writer) = std::io::pipe().unwrap();
+    drop(reader);
+    let mut cmd = colinear();
+    cmd.args(args).arg(repo().join("examples/projection/project.toml"));
+    if stderr_too {
+        cmd.stderr(writer.try_clone().unwrap());
+    }
+    cmd.stdout(writer);
+    cmd.output().unwrap()
+}
+
+#[test]
+fn a_closed_pipe_ends_quietly_with_141_not_a_panic() {
+    for stderr_too in [false, true] {
+        let out = run_into_a_closed_pipe(&["project"], stderr_too);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(141), "stderr: {err}");
+        assert!(!err.contains("panicked"), "{err}");
+        assert!(err.is_empty(), "{err}");
+    }
+}
