@@ -167,3 +167,45 @@ def test_resect_many_equals_resect_one_by_one(rng):
     with pytest.raises(colinear.InputError, match="row 15 \\(photo 1\\)") as e:
         colinear.resect_many(np.vstack(pts_all), bad, ph, **CAM)
     assert e.value.index == 1 and e.value.row == 15
+
+
+def test_non_finite_input_is_an_input_error_naming_the_row_never_a_hang():
+    """#13: resect hung on NaN photo coordinates (every rotation kind but the
+    fixed-size omega-phi-kappa path), and project called NaN "behind the
+    camera". Run in a subprocess so that a hang fails instead of stalling."""
+    import subprocess
+    import sys
+
+    code = """
+import numpy as np, colinear
+g = np.array([[0, 0, 0], [1000, 0, 0], [0, 1000, 0], [1000, 1000, 0], [500, 500, 50], [200, 800, 20.0]])
+xy = colinear.project(g, c=152.9, centre=[500, 500, 1500], rotation=[0.01, 0.02, 0.3])
+cases = [dict(), dict(estimate_interior=True), dict(rotation_kind="pok"), dict(rotation_kind="quaternion")]
+for bad in (np.nan, np.inf):
+    for kw in cases:
+        for name in ("xy", "points"):
+            p, q = g.copy(), xy.copy()
+            if name == "xy":
+                q[3, 1] = bad
+            else:
+                p[3, 2] = bad
+            try:
+                colinear.resect(p, q, c=152.9, **kw)
+            except colinear.InputError as e:
+                assert "point 3" in str(e), str(e)
+            else:
+                raise SystemExit(f"{kw} {name}: no error")
+    try:
+        colinear.resect(g, np.full((6, 2), bad), c=152.9, rotation_kind="pok")
+    except colinear.InputError:
+        pass
+    try:
+        colinear.project([bad, 1.0, 2.0], c=152.9, centre=[0, 0, 1500], rotation=[0, 0, 0])
+    except colinear.InputError as e:
+        assert "not finite" in str(e), str(e)
+    else:
+        raise SystemExit("project: no error")
+print("ok")
+"""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0 and out.stdout.strip() == "ok", out.stdout + out.stderr

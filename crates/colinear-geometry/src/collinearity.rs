@@ -70,9 +70,16 @@ type PhotoSpaceProjection = (Vector2<f64>, SMatrix<f64, 2, 3>, SMatrix<f64, 2, 8
 
 /// Projection of the photo-space point p, with its derivatives.
 fn project_photo_space(io: &InteriorOrientation, p: &Vector3) -> Result<PhotoSpaceProjection, GeometryError> {
+    // A NaN or infinity is bad input, not a point behind the camera (the
+    // orientation is checked where it enters; what is left is the point).
+    if let Some(&value) = p.iter().find(|v| !v.is_finite()) {
+        return Err(GeometryError::NonFinite {
+            what: "object point coordinate",
+            value,
+        });
+    }
     let d = p.z;
-    // Written so that NaN fails too.
-    if d.is_nan() || d >= 0.0 || !d.is_finite() {
+    if d >= 0.0 {
         return Err(GeometryError::PointBehindCamera { depth: d });
     }
     let c = io.c;

@@ -221,3 +221,70 @@ fn p3p_finds_the_true_orientation_among_its_solutions() {
         assert!((r - p.r).abs().max() < 1e-8 && (x - c).norm() < 1e-5);
     }
 }
+
+/// Runs `f` on a thread and fails the test if it has not returned within
+/// 10 s (nalgebra's decompositions used to loop forever on NaN).
+fn returns_in_time<T: Send + 'static>(what: String, f: impl FnOnce() -> T + Send + 'static) -> T {
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = tx.send(f());
+    });
+    rx.recv_timeout(std::time::Duration::from_secs(10))
+        .unwrap_or_else(|_| panic!("{what}: no answer in 10 s"))
+}
+
+#[test]
+fn every_estimator_returns_on_non_finite_input() {
+    use colinear_geometry::estimate::{p3p_resection, relative_orientation, similarity_3d};
+    let p = photo(Opk::new(0.02, -0.03, 0.4), Vector3::new(30.0, -20.0, 1500.0), 150.0);
+    let pts = field(9, 40.0);
+    let xy = observe(&p, &pts);
+    for bad in [f64::NAN, f64::INFINITY, -1e308, 1e308] {
+        for (which, at) in [("point", 0), ("point", 4), ("photo point", 2)] {
+            let (mut q, mut u) = (pts.clone(), xy.clone());
+            if which == "point" {
+                q[at].y = bad;
+            } else {
+                u[at].x = bad;
+            }
+            let io = p.io;
+            let what = format!("{which} {at} = {bad}");
+            let (q2, u2) = (q.clone(), u.clone());
+            let out = returns_in_time(what.clone(), move || {
+                let finite = |r: &Result<(Matrix3, Vector3), EstimateError>| {
+                    r.as_ref()
+                        .map_or(true, |(r, c)| r.iter().chain(c.iter()).all(|v| v.is_finite()))
+                };
+                [
+                    finite(&p3p_resection(&io, &q2, &u2)),
+                    finite(&homography_resection(&q2, &u2, &io)),
+                    finite(&vertical_photo_similarity(&q2, &u2, &io)),
+                    dlt(&q2, &u2).is_err() || dlt(&q2, &u2).is_ok_and(|d| d.centre.iter().all(|v| v.is_finite())),
+                    finite(&relative_orientation(&io, &u2, &io, &u2)),
+                    similarity_3d(&q2, &q2)
+                        .is_ok_and(|(s, r, t)| s.is_finite() && r.iter().chain(t.iter()).all(|v| v.is_finite()))
+                        || similarity_3d(&q2, &q2).is_err(),
+                ]
+            });
+            assert!(
+                out.iter().all(|&ok| ok),
+                "{what}: a result with a non-finite number ({out:?})"
+            );
+            let rays: Vec<(Vector3, Vector2<f64>)> = vec![(p.c, u[2]), (p.c + Vector3::new(400.0, 0.0, 0.0), u[3])];
+            let (io, r) = (p.io, p.r);
+            let res = returns_in_time(format!("{what}: intersection"), move || {
+                let obs: Vec<RayObservation<'_>> = rays
+                    .iter()
+                    .map(|(c, xy)| RayObservation {
+                        io: &io,
+                        cam_to_object: &r,
+                        centre: *c,
+                        xy: *xy,
+                    })
+                    .collect();
+                intersect_n_rays(&obs).map(|x| x.iter().all(|v| v.is_finite()))
+            });
+            assert!(res.unwrap_or(true), "{what}: intersection not finite");
+        }
+    }
+}

@@ -30,7 +30,9 @@ pub fn null_directions(m: &DMatrix<f64>, params: &[(usize, usize)]) -> Vec<NullD
     }
     let k = keep.len();
     let s = DMatrix::from_fn(k, k, |a, b| m[(keep[a], keep[b])] / (d[keep[a]] * d[keep[b]]).sqrt());
-    let eig = s.symmetric_eigen();
+    let Some(eig) = bounded_eigen(s) else {
+        return out;
+    };
     for (j, &lambda) in eig.eigenvalues.iter().enumerate() {
         if lambda > RANK_TOLERANCE {
             continue;
@@ -80,7 +82,7 @@ fn weakest_direction(m: &DMatrix<f64>, params: &[(usize, usize)]) -> Option<Null
     let n = m.nrows();
     let d: Vec<f64> = (0..n).map(|i| m[(i, i)].max(f64::MIN_POSITIVE)).collect();
     let s = DMatrix::from_fn(n, n, |a, b| m[(a, b)] / (d[a] * d[b]).sqrt());
-    let eig = s.symmetric_eigen();
+    let eig = bounded_eigen(s)?;
     let j = (0..n).min_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]))?;
     let v = eig.eigenvectors.column(j);
     let max = v.iter().fold(0.0f64, |a, x| a.max(x.abs()));
@@ -90,4 +92,16 @@ fn weakest_direction(m: &DMatrix<f64>, params: &[(usize, usize)]) -> Option<Null
         .collect();
     parameters.sort_by(|a, b| b.2.abs().total_cmp(&a.2.abs()));
     Some(NullDirection { parameters })
+}
+
+/// nalgebra's symmetric eigendecomposition with a bounded number of QR
+/// sweeps: its own has no limit, and a NaN never converges. A finite
+/// n × n matrix needs a few sweeps per row; `None` when it does not
+/// finish (the directions then go unnamed, the defect is still reported).
+fn bounded_eigen(s: DMatrix<f64>) -> Option<nalgebra::SymmetricEigen<f64, nalgebra::Dyn>> {
+    if !s.iter().all(|v| v.is_finite()) {
+        return None;
+    }
+    let sweeps = 30 * s.nrows() + 100;
+    nalgebra::SymmetricEigen::try_new(s, f64::EPSILON, sweeps)
 }

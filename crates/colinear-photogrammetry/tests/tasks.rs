@@ -586,3 +586,50 @@ fn fixed_size_intersection_equals_the_general_adjustment() {
         }
     }
 }
+
+/// #13: `colinear.resect` hung on NaN photo coordinates (nalgebra's Schur
+/// form in P3P never converged) or named a degenerate configuration. Every
+/// path — exterior only, with interior orientation, any rotation — refuses
+/// non-finite input first and names the row.
+#[test]
+fn resection_refuses_non_finite_input_on_every_path_naming_the_row() {
+    use colinear_geometry::RotationKind;
+    let e = eo(Opk::new(0.02, -0.01, 0.3), Vector3::new(20.0, -30.0, 1500.0));
+    let pts = ground(8, 60.0, 3);
+    let xy = observe(&io(), &e, &pts, 0.0, 4);
+    for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+        for row in [0, 5] {
+            for in_xy in [true, false] {
+                let (mut p, mut q) = (pts.clone(), xy.clone());
+                if in_xy {
+                    q[row].y = bad;
+                } else {
+                    p[row].z = bad;
+                }
+                for (estimate_io, rotation) in [
+                    (false, RotationKind::Opk),
+                    (false, RotationKind::Pok),
+                    (false, RotationKind::Quaternion),
+                    (true, RotationKind::Opk),
+                ] {
+                    let opts = ResectionOptions {
+                        estimate_io,
+                        rotation,
+                        ..ResectionOptions::default()
+                    };
+                    match resect(&io(), &p, &q, &opts) {
+                        Err(TaskError::Input(m)) => assert!(m.contains(&format!("point {row}")), "{m}"),
+                        Err(other) => panic!("{bad} in row {row}: {other}"),
+                        Ok(_) => panic!("{bad} in row {row}: a resection"),
+                    }
+                }
+            }
+        }
+    }
+    // All NaN: the case of the issue.
+    let nan = vec![Vector2::new(f64::NAN, f64::NAN); 8];
+    assert!(matches!(
+        resect(&io(), &pts, &nan, &ResectionOptions::default()),
+        Err(TaskError::Input(_))
+    ));
+}

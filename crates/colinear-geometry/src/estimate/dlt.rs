@@ -61,17 +61,18 @@ fn normalise2(points: &[Vector2<f64>]) -> Matrix3 {
 
 /// Ratio of the smallest to the largest spread of points about their
 /// centroid along principal axes: 0 for coplanar (3D) or collinear (2D).
-fn flatness(points: &[Vector3]) -> (f64, f64) {
+fn flatness(points: &[Vector3]) -> Result<(f64, f64), EstimateError> {
     let m = points.iter().sum::<Vector3>() / points.len() as f64;
     let mut c = Matrix3::zeros();
     for p in points {
         let d = p - m;
         c += d * d.transpose();
     }
-    let mut ev: Vec<f64> = c.symmetric_eigen().eigenvalues.iter().map(|v| v.max(0.0)).collect();
+    let eig = crate::linalg::symmetric_eigen(c).ok_or(EstimateError::NotFinite)?;
+    let mut ev: Vec<f64> = eig.eigenvalues.iter().map(|v| v.max(0.0)).collect();
     ev.sort_by(f64::total_cmp);
     let max = ev[2].max(f64::MIN_POSITIVE);
-    ((ev[0] / max).sqrt(), (ev[1] / max).sqrt())
+    Ok(((ev[0] / max).sqrt(), (ev[1] / max).sqrt()))
 }
 
 /// The right singular vector of the smallest singular value, and the ratio
@@ -79,7 +80,7 @@ fn flatness(points: &[Vector3]) -> (f64, f64) {
 fn null_vector(a: &DMatrix<f64>) -> Option<(Vec<f64>, f64)> {
     // Work on AᵀA (n × n, n ≤ 12): its eigenvectors are A's right singular vectors.
     let ata = a.transpose() * a;
-    let eig = ata.symmetric_eigen();
+    let eig = crate::linalg::symmetric_eigen(ata)?;
     let mut idx: Vec<usize> = (0..eig.eigenvalues.len()).collect();
     idx.sort_by(|&i, &j| eig.eigenvalues[i].total_cmp(&eig.eigenvalues[j]));
     let (e0, e1) = (eig.eigenvalues[idx[0]].max(0.0), eig.eigenvalues[idx[1]].max(0.0));
@@ -108,17 +109,17 @@ fn rq(m: &Matrix3) -> (Matrix3, Matrix3) {
 }
 
 /// Nearest rotation (polar decomposition by SVD), det = +1.
-fn nearest_rotation(m: &Matrix3) -> Matrix3 {
-    let svd = m.svd(true, true);
+fn nearest_rotation(m: &Matrix3) -> Result<Matrix3, EstimateError> {
+    let svd = crate::linalg::svd(*m).ok_or(EstimateError::NotFinite)?;
     let (u, vt) = (
-        svd.u.unwrap_or_else(Matrix3::identity),
-        svd.v_t.unwrap_or_else(Matrix3::identity),
+        svd.u.ok_or(EstimateError::Degenerate("rotation SVD"))?,
+        svd.v_t.ok_or(EstimateError::Degenerate("rotation SVD"))?,
     );
     let mut d = Matrix3::identity();
     if (u * vt).determinant() < 0.0 {
         d[(2, 2)] = -1.0;
     }
-    u * d * vt
+    Ok(u * d * vt)
 }
 
 /// The DLT from n ≥ 6 non-coplanar control points (object coordinates and
@@ -130,7 +131,7 @@ pub fn dlt(points: &[Vector3], xy: &[Vector2<f64>]) -> Result<DltResult, Estimat
     if n < 6 {
         return Err(EstimateError::TooFewPoints { got: n, needed: 6 });
     }
-    if flatness(&points[..n]).0 < 1e-3 {
+    if flatness(&points[..n])?.0 < 1e-3 {
         return Err(EstimateError::Degenerate(
             "control points coplanar: the DLT is undetermined",
         ));
@@ -163,7 +164,7 @@ pub fn dlt(points: &[Vector3], xy: &[Vector2<f64>]) -> Result<DltResult, Estimat
     let (k, q) = rq(&m);
     let kk = k / k[(2, 2)];
     let d = Matrix3::from_diagonal(&Vector3::new(-1.0, -1.0, 1.0));
-    let r = nearest_rotation(&(q.transpose() * d));
+    let r = nearest_rotation(&(q.transpose() * d))?;
     let minv = m
         .try_inverse()
         .ok_or(EstimateError::Degenerate("DLT matrix singular"))?;
@@ -198,7 +199,7 @@ pub fn homography_resection(
     if n < 4 {
         return Err(EstimateError::TooFewPoints { got: n, needed: 4 });
     }
-    if flatness(&points[..n]).1 < 1e-3 {
+    if flatness(&points[..n])?.1 < 1e-3 {
         return Err(EstimateError::Degenerate("control points collinear"));
     }
     let m = points[..n].iter().sum::<Vector3>() / n as f64;
@@ -207,7 +208,7 @@ pub fn homography_resection(
         let d = p - m;
         cov += d * d.transpose();
     }
-    let eig = cov.symmetric_eigen();
+    let eig = crate::linalg::symmetric_eigen(cov).ok_or(EstimateError::NotFinite)?;
     let mut idx = [0usize, 1, 2];
     idx.sort_by(|&i, &j| eig.eigenvalues[j].total_cmp(&eig.eigenvalues[i]));
     let e1: Vector3 = eig.eigenvectors.column(idx[0]).into_owned();
@@ -249,7 +250,7 @@ pub fn homography_resection(
     let a1: Vector3 = g.column(0).into_owned();
     let a2: Vector3 = g.column(1).into_owned();
     let t: Vector3 = g.column(2).into_owned();
-    let rt_e = nearest_rotation(&Matrix3::from_columns(&[a1, a2, a1.cross(&a2)]));
+    let rt_e = nearest_rotation(&Matrix3::from_columns(&[a1, a2, a1.cross(&a2)]))?;
     let e = Matrix3::from_columns(&[e1, e2, e3]);
     let r = e * rt_e.transpose();
     let centre = m - r * t;

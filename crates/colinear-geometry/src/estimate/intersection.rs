@@ -27,6 +27,10 @@ pub enum EstimateError {
     /// for the DLT, collinear for the homography).
     #[error("degenerate configuration: {0}")]
     Degenerate(&'static str),
+    /// A coordinate or an orientation is NaN or infinite, or the numbers
+    /// overflow on the way (no decomposition of them exists).
+    #[error("input not finite")]
+    NotFinite,
 }
 
 /// One measured photo point of an oriented photo.
@@ -111,7 +115,7 @@ pub fn intersect_n_rays(rays: &[RayObservation<'_>]) -> Result<Vector3, Estimate
         a += p;
         b += p * r.centre;
     }
-    let eig = a.symmetric_eigen();
+    let eig = crate::linalg::symmetric_eigen(a).ok_or(EstimateError::NotFinite)?;
     let (min, max) = eig
         .eigenvalues
         .iter()

@@ -34,8 +34,10 @@ fn quartic_roots(c: [f64; 5]) -> Vec<f64> {
     );
     let f = |v: f64| (((a4 * v + a3) * v + a2) * v + a1) * v + a0;
     let df = |v: f64| ((4.0 * a4 * v + 3.0 * a3) * v + 2.0 * a2) * v + a1;
-    let mut roots: Vec<f64> = m
-        .complex_eigenvalues()
+    let Some(eigenvalues) = crate::linalg::complex_eigenvalues4(m) else {
+        return Vec::new();
+    };
+    let mut roots: Vec<f64> = eigenvalues
         .iter()
         .filter(|z| z.im.abs() <= 1e-6 * (1.0 + z.re.abs()))
         .map(|z| {

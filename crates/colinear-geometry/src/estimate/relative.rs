@@ -44,12 +44,12 @@ pub fn relative_orientation(
         }
     }
     let ata = a.transpose() * &a;
-    let eig = ata.symmetric_eigen();
+    let eig = crate::linalg::symmetric_eigen(ata).ok_or(EstimateError::NotFinite)?;
     let k = (0..9)
         .min_by(|&i, &j| eig.eigenvalues[i].total_cmp(&eig.eigenvalues[j]))
         .unwrap_or(0);
     let e_norm = Matrix3::from_row_slice(eig.eigenvectors.column(k).as_slice());
-    let svd = e_norm.svd(true, true);
+    let svd = crate::linalg::svd(e_norm).ok_or(EstimateError::NotFinite)?;
     let (mut u, mut vt) = (
         svd.u.ok_or(EstimateError::Degenerate("essential SVD"))?,
         svd.v_t.ok_or(EstimateError::Degenerate("essential SVD"))?,
@@ -119,7 +119,7 @@ pub fn similarity_3d(from: &[Vector3], to: &[Vector3]) -> Result<(f64, Matrix3, 
     }
     cov /= n as f64;
     var /= n as f64;
-    let svd = cov.svd(true, true);
+    let svd = crate::linalg::svd(cov).ok_or(EstimateError::NotFinite)?;
     let (u, vt) = (
         svd.u.ok_or(EstimateError::Degenerate("similarity SVD"))?,
         svd.v_t.ok_or(EstimateError::Degenerate("similarity SVD"))?,

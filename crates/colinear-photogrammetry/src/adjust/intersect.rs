@@ -10,6 +10,8 @@ pub enum IntersectionFailure {
     RaysParallel,
     /// The intersection lies behind one of the photos.
     BehindPhoto,
+    /// A ray's numbers are NaN or infinite.
+    NotFinite,
 }
 
 /// One ray: the photo's interior orientation, R, projection centre, and the
@@ -40,7 +42,7 @@ pub fn intersect_rays(rays: &[RayInput<'_>]) -> Result<Vector3, IntersectionFail
         b += p * r.centre;
         dirs.push((ray.origin, ray.direction));
     }
-    let eig = a.symmetric_eigen();
+    let eig = colinear_geometry::linalg::symmetric_eigen(a).ok_or(IntersectionFailure::NotFinite)?;
     let (min, max) = eig
         .eigenvalues
         .iter()

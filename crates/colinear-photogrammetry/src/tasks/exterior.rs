@@ -91,20 +91,7 @@ fn resect_exterior_in(
     xy: &[Vector2<f64>],
     sigma: f64,
 ) -> Result<ExteriorResection, TaskError> {
-    let n = points.len();
-    if n != xy.len() {
-        return Err(TaskError::Input(format!("{n} points but {} photo points", xy.len())));
-    }
-    if n < 3 {
-        return Err(TaskError::TooFewPoints { got: n, needed: 3 });
-    }
-    if !(sigma.is_finite() && sigma > 0.0) {
-        return Err(TaskError::Input(format!("sigma {sigma} must be > 0")));
-    }
-    if let Some(i) = (0..n).find(|&i| !(points[i].iter().all(|v| v.is_finite()) && xy[i].iter().all(|v| v.is_finite())))
-    {
-        return Err(TaskError::Input(format!("point {i}: coordinates not finite")));
-    }
+    super::check_control(points, xy, sigma, 3)?;
     scratch.load(points, xy);
     let mut adjust = |r: &Matrix3, c: &Vector3, method| adjust(scratch, io, points, sigma, r, c, method);
     // Cheap candidates first; each is accepted only if Gauss–Newton from it

@@ -30,6 +30,27 @@ pub struct ResectionInput<'a> {
     pub xy: &'a [Vector2<f64>],
 }
 
+/// The checks every resection makes before any geometry: as many photo
+/// points as control points, at least `needed`, a positive finite sigma,
+/// and finite coordinates (an error names the first row that is not).
+fn check_control(points: &[Vector3], xy: &[Vector2<f64>], sigma: f64, needed: usize) -> Result<(), TaskError> {
+    let n = points.len();
+    if n != xy.len() {
+        return Err(TaskError::Input(format!("{n} points but {} photo points", xy.len())));
+    }
+    if n < needed {
+        return Err(TaskError::TooFewPoints { got: n, needed });
+    }
+    if !(sigma.is_finite() && sigma > 0.0) {
+        return Err(TaskError::Input(format!("sigma {sigma} must be > 0")));
+    }
+    if let Some(i) = (0..n).find(|&i| !(points[i].iter().all(|v| v.is_finite()) && xy[i].iter().all(|v| v.is_finite())))
+    {
+        return Err(TaskError::Input(format!("point {i}: coordinates not finite")));
+    }
+    Ok(())
+}
+
 /// Resects many photos in one call, in parallel (rayon); results in input order.
 pub fn resect_batch(inputs: &[ResectionInput<'_>], options: &ResectionOptions) -> Vec<Result<Resection, TaskError>> {
     inputs

@@ -48,17 +48,19 @@ pub struct Resection {
 }
 
 /// Ratio of the smallest to the largest principal spread (0: coplanar).
-fn flatness(points: &[Vector3]) -> f64 {
+fn flatness(points: &[Vector3]) -> Result<f64, TaskError> {
     let m = points.iter().sum::<Vector3>() / points.len() as f64;
     let mut c = colinear_geometry::Matrix3::zeros();
     for p in points {
         c += (p - m) * (p - m).transpose();
     }
-    let ev = c.symmetric_eigen().eigenvalues;
-    let (lo, hi) = ev
+    let eig =
+        colinear_geometry::linalg::symmetric_eigen(c).ok_or(TaskError::NoApproximation(EstimateError::NotFinite))?;
+    let (lo, hi) = eig
+        .eigenvalues
         .iter()
         .fold((f64::INFINITY, 0.0f64), |(a, b), &v| (a.min(v), b.max(v)));
-    (lo.max(0.0) / hi.max(f64::MIN_POSITIVE)).sqrt()
+    Ok((lo.max(0.0) / hi.max(f64::MIN_POSITIVE)).sqrt())
 }
 
 /// Resects one photo from control points and their measured photo
@@ -70,21 +72,9 @@ pub fn resect(
     xy: &[Vector2<f64>],
     options: &ResectionOptions,
 ) -> Result<Resection, TaskError> {
-    if points.len() != xy.len() {
-        return Err(TaskError::Input(format!(
-            "{} points but {} photo points",
-            points.len(),
-            xy.len()
-        )));
-    }
     let needed = if options.estimate_io { 5 } else { 3 };
-    if points.len() < needed {
-        return Err(TaskError::TooFewPoints {
-            got: points.len(),
-            needed,
-        });
-    }
-    if options.estimate_io && flatness(points) < 1e-3 {
+    super::check_control(points, xy, options.sigma, needed)?;
+    if options.estimate_io && flatness(points)? < 1e-3 {
         return Err(TaskError::CoplanarControl);
     }
     let (approx, method, start_io) = match options.approx {
