@@ -11,6 +11,7 @@ EXAMPLE := examples/aerial/project.toml
 
 ## Run the main job on the bundled example.
 example:
+	@echo "make example: building colinear first (a fresh clone's first build takes several minutes)"
 	$(CARGO) run -q -p colinear-cli -- adjust $(EXAMPLE)
 
 ## The whole test suite: formatting, lints, Rust tests, Python tests.

@@ -63,6 +63,42 @@ fn default_output(project: &std::path::Path) -> PathBuf {
     with_suffix(project, "results.json")
 }
 
+/// The report beside saved results: NAME.report.html for
+/// NAME.results.json (as `adjust` names it), else RESULTS with `.html`.
+fn default_report(results: &std::path::Path) -> PathBuf {
+    let name = results
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    match name.strip_suffix(".results.json") {
+        Some(stem) => results.with_file_name(format!("{stem}.report.html")),
+        None => results.with_extension("html"),
+    }
+}
+
+/// What the first bytes of a file colinear wrote hold.
+const REPORT_MARK: &str = "<title>colinear: ";
+const RESULTS_MARK: &str = "\"schema\": \"colinear.results/";
+
+/// A file at a default path (one the user did not name) is replaced only
+/// if it is missing or colinear wrote it; anything else is refused, never
+/// overwritten silently.
+fn replaceable(path: &std::path::Path, mark: &str) -> Result<(), Failure> {
+    use std::io::Read;
+    let Ok(f) = std::fs::File::open(path) else {
+        return Ok(());
+    };
+    let mut head = Vec::new();
+    let _ = f.take(4096).read_to_end(&mut head);
+    if String::from_utf8_lossy(&head).contains(mark) {
+        return Ok(());
+    }
+    Err(Failure::input(format!(
+        "{}: exists and was not written by colinear; not overwritten (name the output file, or move this one)",
+        path.display()
+    )))
+}
+
 /// `colinear report RESULTS.json`: the HTML report from saved results.
 pub fn report(results: PathBuf, output: Option<PathBuf>) -> Result<(), Failure> {
     let text = std::fs::read_to_string(&results).map_err(|e| Failure::input(format!("{}: {e}", results.display())))?;
@@ -77,17 +113,14 @@ pub fn report(results: PathBuf, output: Option<PathBuf>) -> Result<(), Failure> 
             results.display()
         )));
     }
-    let out = output.unwrap_or_else(|| {
-        let name = results
-            .file_name()
-            .map(|n| n.to_string_lossy().replace(".results.json", ".report.html"))
-            .unwrap_or_default();
-        if name.ends_with(".html") {
-            results.with_file_name(name)
-        } else {
-            results.with_extension("html")
+    let out = match output {
+        Some(p) => p,
+        None => {
+            let p = default_report(&results);
+            replaceable(&p, REPORT_MARK)?;
+            p
         }
-    });
+    };
     let title = results
         .file_name()
         .map(|n| n.to_string_lossy().replace(".results.json", ".toml"))
@@ -134,6 +167,13 @@ pub fn check(path: PathBuf, json: bool) -> Result<(), Failure> {
 
 pub fn adjust(args: AdjustArgs) -> Result<(), Failure> {
     let started = std::time::Instant::now();
+    // Refused before the work, not after it.
+    if args.output.is_none() && !args.show_config {
+        replaceable(&default_output(&args.project), RESULTS_MARK)?;
+    }
+    if let (Some(None), false) = (&args.report, args.show_config) {
+        replaceable(&with_suffix(&args.project, "report.html"), REPORT_MARK)?;
+    }
     // Progress on long runs, only where a person watches (stderr a terminal).
     let watched = crate::progress::wanted(args.quiet || args.json);
     if watched {

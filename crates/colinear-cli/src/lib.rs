@@ -2,6 +2,7 @@
 //! the library crates, prints, and maps errors to exit statuses (README.md).
 //! A library so that the Python package's `colinear` command runs the very
 //! same code ([`run`]).
+#![cfg_attr(test, allow(clippy::unwrap_used))]
 
 /// `print!` that survives a closed pipe: see [`emit`].
 macro_rules! out {
@@ -20,6 +21,7 @@ macro_rules! errln {
 
 mod adjust;
 mod bal;
+pub mod examples;
 mod generate;
 mod progress;
 mod project;
@@ -192,11 +194,22 @@ enum Command {
         #[command(subcommand)]
         what: GenerateCommand,
     },
+    /// Write a bundled example (its project file and tables) into a
+    /// directory; without NAME, list the examples.
+    Example {
+        /// aerial, pair or projection.
+        name: Option<String>,
+        /// Directory to write into.
+        #[arg(short, long, default_value = ".")]
+        output: PathBuf,
+    },
     /// Render the HTML report again from saved results.
     Report {
         /// Results file written by `colinear adjust`.
         results: PathBuf,
-        /// Report file [default: RESULTS with .html].
+        /// Report file [default: NAME.report.html for NAME.results.json,
+        /// else RESULTS with .html; a file there that colinear did not
+        /// write is not overwritten].
         #[arg(short, long)]
         output: Option<PathBuf>,
     },
@@ -300,8 +313,9 @@ struct TaskArgs {
     /// Measured photo points, CSV photo,point,x,y[,sigma].
     #[arg(long)]
     photo_points: PathBuf,
-    /// Unit of every angle in and out.
-    #[arg(long, default_value = "deg")]
+    /// Unit of every angle in and out (rad, deg, gon), radians as
+    /// everywhere in colinear.
+    #[arg(long, default_value = "rad")]
     angle_unit: String,
     /// Photo-coordinate sigma where the CSV gives none.
     #[arg(long, default_value_t = 0.005)]
@@ -414,6 +428,7 @@ pub fn run(args: Vec<String>) -> u8 {
             tables,
         }),
         Command::Report { results, output } => adjust::report(results, output),
+        Command::Example { name, output } => examples::run(name, output),
         Command::Generate {
             what: GenerateCommand::Aerial(args),
         } => generate::aerial(args),

@@ -15,9 +15,9 @@ pub enum OutputFormat {
     Json,
 }
 
-pub fn run(project: PathBuf, output: Option<PathBuf>, format: OutputFormat) -> Result<(), Failure> {
-    let project = read_project(&project).map_err(Failure::input)?;
-    let result = project_block(&project.block).map_err(Failure::input)?;
+pub fn run(path: PathBuf, output: Option<PathBuf>, format: OutputFormat) -> Result<(), Failure> {
+    let project = read_project(&path).map_err(Failure::input)?;
+    let result = project_block(&project.block).map_err(|e| Failure::input(format!("{}: {e}", path.display())))?;
     for (photo, point) in &result.behind {
         errln!("warning: point {point} lies behind photo {photo}; not projected");
     }

@@ -130,13 +130,15 @@ pub fn adjustment_text(project: &Project, a: &Adjustment) -> String {
         for c in est {
             for (i, n) in colinear_photogrammetry::CAMERA_PARAMETERS.iter().enumerate() {
                 if c.estimated[i] {
+                    let sd = c.covariance[(i, i)].max(0.0).sqrt();
+                    let d = decimals_for(sd).unwrap_or(6);
                     let _ = writeln!(
                         s,
-                        "  {:<10} {:<3} {:>14.6e} ± {:.3e}",
+                        "  {:<10} {:<3} {:>14.d$} ± {:.d$}",
                         c.id.as_str(),
                         n,
                         c.values[i],
-                        c.covariance[(i, i)].max(0.0).sqrt()
+                        sd
                     );
                 }
             }
@@ -153,7 +155,7 @@ pub fn adjustment_text(project: &Project, a: &Adjustment) -> String {
     worst.sort_by(|x, y| y.0.total_cmp(&x.0));
     let _ = writeln!(
         s,
-        "\nDATA SNOOPING  (alpha {}, critical |w| {:.2}; worst standardised residuals)",
+        "\nDATA SNOOPING  (alpha {}, critical |w| {:.2}; worst standardised residuals, vx vy in photo units)",
         a.snooping_alpha, a.snooping_critical
     );
     for (w, o) in worst.iter().take(5) {
@@ -174,4 +176,11 @@ pub fn adjustment_text(project: &Project, a: &Adjustment) -> String {
         let _ = writeln!(s, "\nCHECK POINTS  RMSE X {:.4}  Y {:.4}  Z {:.4} [m]", r.x, r.y, r.z);
     }
     s
+}
+
+/// Decimals that show the third significant digit of a standard deviation
+/// `s`: the digits a value with that standard deviation supports, and one
+/// more (s = 0.0123 → 4 decimals).
+pub(crate) fn decimals_for(s: f64) -> Option<usize> {
+    (s.is_finite() && s > 0.0).then(|| (2.0 - s.log10().floor()).clamp(0.0, 12.0) as usize)
 }

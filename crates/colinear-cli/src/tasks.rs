@@ -1,6 +1,7 @@
 //! `colinear resect`, `colinear intersect`, `colinear monoplot`: the
 //! chapter's tasks on CSV inputs, CSV or JSON out.
 
+use crate::summary::decimals_for;
 use crate::{Failure, OutputFormat};
 use colinear_formats::esri_grid::read_esri_grid;
 use colinear_formats::observations_csv::{read_observations_csv, ObservationRow};
@@ -64,9 +65,9 @@ fn write(
                 let cells: Vec<String> = columns
                     .iter()
                     .map(|c| match r.get(c) {
-                        Some(Value::String(t)) => t.clone(),
+                        Some(Value::String(t)) => csv_cell(t),
                         Some(Value::Null) | None => String::new(),
-                        Some(v) => v.to_string(),
+                        Some(v) => number_cell(r, c, v),
                     })
                     .collect();
                 s.push_str(&cells.join(","));
@@ -81,6 +82,32 @@ fn write(
             out!("{text}");
             Ok(())
         }
+    }
+}
+
+/// A number of a CSV row: a value with its standard deviation in column
+/// `s<name>` (and that standard deviation itself, and sigma0) to the digits
+/// it supports; counts and values without one as they are.
+fn number_cell(row: &BTreeMap<&'static str, Value>, column: &str, v: &Value) -> String {
+    let Some(x) = v.as_f64().filter(|_| !v.is_i64() && !v.is_u64()) else {
+        return v.to_string();
+    };
+    let std = row.get(format!("s{column}").as_str()).and_then(Value::as_f64);
+    let is_std = column.len() > 1 && column.starts_with('s') && row.contains_key(&column[1..]);
+    let own = (is_std || column == "sigma0").then_some(x);
+    match std.or(own).and_then(decimals_for) {
+        Some(d) => format!("{x:.d$}"),
+        None => v.to_string(),
+    }
+}
+
+/// A text cell of a CSV row, quoted where it holds a comma, a quote or a
+/// line break (RFC 4180), so that an error message keeps the columns.
+fn csv_cell(t: &str) -> String {
+    if t.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", t.replace('"', "\"\""))
+    } else {
+        t.to_string()
     }
 }
 
@@ -132,8 +159,28 @@ pub fn run_resect(common: Common, control: &Path, estimate_io: bool) -> Result<(
     let obs = read_observations_csv(&common.photo_points).map_err(Failure::input)?;
     let unit = common.angle_unit;
     let mut rows = Vec::new();
+    let mut failed = 0;
     for (photo, list) in group_by_photo(obs) {
         let used: Vec<&ObservationRow> = list.iter().filter(|o| pts.contains_key(&o.point)).collect();
+        let missing: Vec<&str> = list
+            .iter()
+            .filter(|o| !pts.contains_key(&o.point))
+            .map(|o| o.point.as_str())
+            .collect();
+        if !missing.is_empty() {
+            let more = if missing.len() > 5 {
+                format!(", and {} more", missing.len() - 5)
+            } else {
+                String::new()
+            };
+            errln!(
+                "warning: photo {photo}: {} of its {} points are not in {} with coordinates ({}{more}); left out",
+                missing.len(),
+                list.len(),
+                control.display(),
+                missing[..missing.len().min(5)].join(", "),
+            );
+        }
         let x: Vec<Vector3> = used.iter().map(|o| pts[&o.point]).collect();
         let xy: Vec<_> = used.iter().map(|o| o.xy).collect();
         let sigma = used.iter().find_map(|o| o.sigma).unwrap_or(common.sigma);
@@ -168,12 +215,15 @@ pub fn run_resect(common: Common, control: &Path, estimate_io: bool) -> Result<(
                 row.insert("approximation", json!(format!("{:?}", r.method).to_lowercase()));
             }
             Err(e) => {
+                failed += 1;
+                errln!("photo {photo}: {e}");
                 row.insert("verdict", json!("not_solvable"));
                 row.insert("error", json!(e.to_string()));
             }
         }
         rows.push(row);
     }
+    let total = rows.len();
     let mut cols = vec![
         "photo", "points", "X0", "Y0", "Z0", "omega", "phi", "kappa", "sX0", "sY0", "sZ0", "somega", "sphi", "skappa",
     ];
@@ -181,7 +231,19 @@ pub fn run_resect(common: Common, control: &Path, estimate_io: bool) -> Result<(
         cols.extend(["c", "sc", "x0", "sx0", "y0", "sy0"]);
     }
     cols.extend(["sigma0", "redundancy", "verdict", "approximation", "error"]);
-    write(rows, &cols, common.format, common.output)
+    write(rows, &cols, common.format, common.output)?;
+    if failed > 0 && failed == total {
+        return Err(Failure {
+            status: crate::exit::NOT_SOLVABLE,
+            message: format!(
+                "no photo could be resected ({total} photo(s); the reasons are above and in the error column)"
+            ),
+        });
+    }
+    if failed > 0 {
+        errln!("warning: {failed} of {total} photos not resected (error column)");
+    }
+    Ok(())
 }
 
 fn orientations(path: &Path, unit: AngleUnit) -> Result<HashMap<String, ExteriorOrientation>, Failure> {
@@ -319,4 +381,33 @@ pub fn run_monoplot(
     }
     let cols = ["photo", "point", "X", "Y", "Z", "sX", "sY", "sZ", "iterations", "error"];
     write(rows, &cols, common.format, common.output)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn csv_numbers_carry_the_digits_their_standard_deviation_supports() {
+        let mut row: BTreeMap<&'static str, Value> = BTreeMap::new();
+        row.insert("X0", json!(1009.912345678901));
+        row.insert("sX0", json!(0.012345678));
+        row.insert("omega", json!(0.001234567890123));
+        row.insert("somega", json!(2.5e-6));
+        row.insert("sigma0", json!(1.0271661234));
+        row.insert("redundancy", json!(7));
+        row.insert("kappa", json!(1.5));
+        let cell = |c: &'static str| number_cell(&row, c, &row[c]);
+        assert_eq!(cell("X0"), "1009.9123");
+        assert_eq!(cell("sX0"), "0.0123");
+        assert_eq!(cell("omega"), "0.00123457");
+        assert_eq!(cell("somega"), "0.00000250");
+        assert_eq!(cell("sigma0"), "1.03");
+        assert_eq!(cell("redundancy"), "7");
+        // No standard deviation: the value as it is.
+        assert_eq!(cell("kappa"), "1.5");
+        assert_eq!(decimals_for(0.0), None);
+        assert_eq!(decimals_for(f64::NAN), None);
+        assert_eq!(decimals_for(250.0), Some(0));
+    }
 }

@@ -301,7 +301,8 @@ fn task_inputs(name: &str) -> (PathBuf, colinear_photogrammetry::synthetic::Synt
             c.z,
             o.omega.to_degrees(),
             o.phi.to_degrees(),
-            o.kappa.to_degrees()
+            // in [0°, 360°), as many programs write kappa
+            o.kappa.to_degrees().rem_euclid(360.0)
         ));
     }
     std::fs::write(d.join("orient.csv"), orient).unwrap();
@@ -330,8 +331,23 @@ fn resect_intersect_and_monoplot_commands() {
         );
         assert!(row["verdict"].as_str().unwrap().contains("control"));
     }
+    // The orientations are in degrees; read as radians (the default) they
+    // are refused, naming the row and the likely unit.
     let out = colinear()
         .args(["intersect", "--camera", cam, "--orientations"])
+        .arg(d.join("orient.csv"))
+        .arg("--photo-points")
+        .arg(d.join("obs.csv"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("orient.csv:2: photo") && err.contains("more than a full turn") && err.contains("deg or gon"),
+        "{err}"
+    );
+    let out = colinear()
+        .args(["intersect", "--camera", cam, "--angle-unit", "deg", "--orientations"])
         .arg(d.join("orient.csv"))
         .arg("--photo-points")
         .arg(d.join("obs.csv"))
@@ -354,6 +370,8 @@ fn resect_intersect_and_monoplot_commands() {
             "-10",
             "--format",
             "json",
+            "--angle-unit",
+            "deg",
             "--orientations",
         ])
         .arg(d.join("orient.csv"))
@@ -462,8 +480,10 @@ fn a_killed_run_leaves_previous_outputs_intact() {
     let results = d.join("project.results.json");
     let report = d.join("project.report.html");
     for delay_ms in [0u64, 5, 15, 30, 60] {
-        std::fs::write(&results, "{\"previous\": true}\n").unwrap();
-        std::fs::write(&report, "previous report\n").unwrap();
+        // Outputs of an earlier run (colinear replaces only its own files).
+        let previous_report = "<title>colinear: previous</title>\n";
+        std::fs::write(&results, "{\"schema\": \"colinear.results/1\", \"previous\": true}\n").unwrap();
+        std::fs::write(&report, previous_report).unwrap();
         let mut child = colinear()
             .args(["adjust", "--quiet", "--solver", "dense-normal"])
             .arg(d.join("project.toml"))
@@ -478,7 +498,7 @@ fn a_killed_run_leaves_previous_outputs_intact() {
         assert!(v.get("previous").is_some() || v["converged"] == true);
         let html = std::fs::read_to_string(&report).unwrap();
         assert!(
-            html == "previous report\n" || html.ends_with("</html>\n"),
+            html == previous_report || html.ends_with("</html>\n"),
             "half-written report after {delay_ms} ms"
         );
     }
@@ -729,4 +749,167 @@ fn a_closed_pipe_ends_quietly_with_141_not_a_panic() {
         assert!(!err.contains("panicked"), "{err}");
         assert!(err.is_empty(), "{err}");
     }
+}
+
+/// #13 item 4: a decimal-comma row (`102,P000,-99,5,-94,3` in a 4-column
+/// file) was read as x = −99, y = 5 and `adjust` exited 0 with σ0 = 2908.
+#[test]
+fn a_decimal_comma_row_stops_adjust_naming_the_line() {
+    let d = tmpdir("decimal-comma");
+    std::fs::copy(repo().join("examples/pair/project.toml"), d.join("project.toml")).unwrap();
+    let text = std::fs::read_to_string(repo().join("examples/pair/observations.csv")).unwrap();
+    let text = text.replacen("102,P000,-99.528174,-94.352509,0.005", "102,P000,-99,5,-94,3,0.005", 1);
+    std::fs::write(d.join("observations.csv"), text).unwrap();
+    let out = colinear().arg("adjust").arg(d.join("project.toml")).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("observations.csv:3") && err.contains("line 3 has 7 fields, the header 5 (decimal comma?)"),
+        "{err}"
+    );
+    assert!(!d.join("project.results.json").exists());
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// #13 item 7: `report R.json` wrote NAME.report.html against its help,
+/// and default outputs overwrote whatever was there.
+#[test]
+fn report_names_its_output_as_the_help_says_and_never_replaces_a_foreign_file() {
+    let d = copy_example("report-names");
+    let project = d.join("project.toml");
+    let out = colinear().args(["adjust", "--quiet"]).arg(&project).output().unwrap();
+    assert!(out.status.success());
+    std::fs::copy(d.join("project.results.json"), d.join("r.json")).unwrap();
+    let out = colinear().arg("report").arg(d.join("r.json")).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(d.join("r.html").exists(), "RESULTS with .html");
+    // A report colinear wrote is replaced; a file of the user's is not.
+    let out = colinear().arg("report").arg(d.join("r.json")).output().unwrap();
+    assert!(out.status.success());
+    std::fs::write(d.join("r.html"), "my notes").unwrap();
+    let out = colinear().arg("report").arg(d.join("r.json")).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("r.html: exists and was not written by colinear"), "{err}");
+    assert_eq!(std::fs::read_to_string(d.join("r.html")).unwrap(), "my notes");
+    // Named explicitly, it is the user's choice.
+    let out = colinear()
+        .arg("report")
+        .arg(d.join("r.json"))
+        .arg("-o")
+        .arg(d.join("r.html"))
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    // adjust refuses before any work when its default output is foreign.
+    std::fs::write(d.join("project.report.html"), "my notes").unwrap();
+    let out = colinear().args(["adjust", "--quiet"]).arg(&project).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("project.report.html: exists and was not written by colinear")
+    );
+    assert_eq!(
+        std::fs::read_to_string(d.join("project.report.html")).unwrap(),
+        "my notes"
+    );
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// #13 item 8: errors keep their promised shape.
+#[test]
+fn errors_keep_their_shape_file_id_and_hint() {
+    let d = tmpdir("shapes");
+    // An empty project is not solvable, and only that.
+    std::fs::write(d.join("empty.toml"), "").unwrap();
+    let out = colinear().arg("check").arg(d.join("empty.toml")).output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(3), "{text}");
+    assert!(!text.contains("not controllable"), "{text}");
+    assert!(!text.contains("not solvable: not solvable"), "{text}");
+    // An unknown unit: the file, the [project] line, no stray space.
+    std::fs::write(d.join("u.toml"), "# units\n[project]\nangle_unit = \"mil\"\n").unwrap();
+    let out = colinear().arg("check").arg(d.join("u.toml")).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("u.toml:2: project: unknown angle unit"), "{err}");
+    // A photo without orientation in `project`: the file and what to add.
+    std::fs::write(
+        d.join("p.toml"),
+        "[[camera]]\nid = \"k\"\nc = 150\n[[photo]]\nid = \"101\"\ncamera = \"k\"\n\
+         [[point]]\nid = \"A\"\nX = 1\nY = 2\nZ = 3\n",
+    )
+    .unwrap();
+    let out = colinear().arg("project").arg(d.join("p.toml")).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("p.toml: photo 101 has no exterior orientation") && err.contains("known"),
+        "{err}"
+    );
+    // BAL header: what is wrong in the words of the format.
+    std::fs::write(d.join("b.txt"), "16 x 10\n").unwrap();
+    let out = colinear().arg("bal").arg(d.join("b.txt")).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("b.txt:1: the header's point count \"x\" is not a count"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// #13 item 8: batch resection exited 0 when every photo failed, and
+/// dropped a photo point missing from the control without a word.
+#[test]
+fn batch_resection_says_what_it_left_out_and_fails_when_nothing_is_resected() {
+    let (d, _) = task_inputs("resect-batch");
+    let control = std::fs::read_to_string(d.join("control.csv")).unwrap();
+    let mut lines: Vec<&str> = control.lines().collect();
+    lines.pop();
+    std::fs::write(d.join("fewer.csv"), lines.join("\n") + "\n").unwrap();
+    // Per photo, how many of its points the warnings say were left out.
+    let left_out = |control: &str| -> usize {
+        let out = colinear()
+            .args(["resect", "--camera", "c=153", "--control"])
+            .arg(d.join(control))
+            .arg("--photo-points")
+            .arg(d.join("obs.csv"))
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{err}");
+        err.lines()
+            .filter(|l| l.starts_with("warning: photo") && l.ends_with("left out"))
+            .map(|l| {
+                l.split(": ")
+                    .nth(2)
+                    .unwrap()
+                    .split(' ')
+                    .next()
+                    .unwrap()
+                    .parse::<usize>()
+                    .unwrap()
+            })
+            .sum()
+    };
+    assert!(
+        left_out("fewer.csv") > left_out("control.csv"),
+        "the dropped point is reported"
+    );
+    // Two control points only: no photo can be resected.
+    std::fs::write(d.join("two.csv"), lines[..3].join("\n") + "\n").unwrap();
+    let out = colinear()
+        .args(["resect", "--camera", "c=153", "--control"])
+        .arg(d.join("two.csv"))
+        .arg("--photo-points")
+        .arg(d.join("obs.csv"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(3), "{err}");
+    assert!(err.contains("no photo could be resected"), "{err}");
+    // The CSV still has one row per photo, its error quoted.
+    let text = String::from_utf8_lossy(&out.stdout);
+    for row in text.lines().skip(1) {
+        assert!(row.ends_with('"'), "{row}");
+    }
+    std::fs::remove_dir_all(&d).unwrap();
 }

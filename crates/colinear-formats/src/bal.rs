@@ -100,7 +100,7 @@ pub fn parse_bal(text: &str, path: &Path) -> Result<BalProblem, FormatError> {
                 path: path.to_path_buf(),
                 line: None,
             },
-            message: format!("file ends before {what}"),
+            message: format!("file ends before the {what}"),
         })
     };
     let mut count = |what: &str| -> Result<usize, FormatError> {
@@ -110,13 +110,15 @@ pub fn parse_bal(text: &str, path: &Path) -> Result<BalProblem, FormatError> {
                 path: path.to_path_buf(),
                 line: Some(1),
             },
-            message: format!("header {what}: {t:?} is not a count"),
+            message: format!(
+                "the header's {what} {t:?} is not a count (a BAL file starts with: cameras points observations)"
+            ),
         })
     };
     let (nc, np, no) = (
-        count("the camera count")?,
-        count("the point count")?,
-        count("the observation count")?,
+        count("camera count")?,
+        count("point count")?,
+        count("observation count")?,
     );
     // Each number takes at least two bytes ("0 "): the counts must fit.
     let needed = no

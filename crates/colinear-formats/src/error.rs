@@ -8,20 +8,43 @@ use std::path::PathBuf;
 use thiserror::Error;
 
 /// Where in an input something is: file and, when known, 1-based line.
+/// A block built in memory (the Python `Block`) has no file: an empty
+/// path, and its errors name only the entry and its id.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Location {
-    /// The file.
+    /// The file (empty for a block built in memory).
     pub path: PathBuf,
     /// 1-based line, when known.
     pub line: Option<usize>,
 }
 
+impl Location {
+    /// The place of an entry of a block built in memory.
+    pub fn in_memory() -> Self {
+        Location {
+            path: PathBuf::new(),
+            line: None,
+        }
+    }
+}
+
+/// `file:line: `, `file: ` or nothing (in memory): the prefix of a message.
 impl fmt::Display for Location {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self.line {
-            Some(l) => write!(f, "{}:{}", self.path.display(), l),
-            None => write!(f, "{}", self.path.display()),
+        match (self.path.as_os_str().is_empty(), self.line) {
+            (true, _) => Ok(()),
+            (false, Some(l)) => write!(f, "{}:{}: ", self.path.display(), l),
+            (false, None) => write!(f, "{}: ", self.path.display()),
         }
+    }
+}
+
+/// `photo 101`, or `project` for the one entry without an id.
+fn named(entry: &str, id: &str) -> String {
+    if id.is_empty() {
+        entry.to_string()
+    } else {
+        format!("{entry} {id}")
     }
 }
 
@@ -37,7 +60,7 @@ pub enum FormatError {
         source: std::io::Error,
     },
     /// The file is not valid TOML, JSON or CSV, or lacks a required field.
-    #[error("{at}: {message}")]
+    #[error("{at}{message}")]
     Syntax {
         /// Where.
         at: Location,
@@ -45,7 +68,7 @@ pub enum FormatError {
         message: String,
     },
     /// A value that is not allowed (non-finite, out of range, unknown name).
-    #[error("{at}: {entry} {id}: {field} {problem}")]
+    #[error("{at}{}: {field} {problem}", named(.entry, .id))]
     InvalidValue {
         /// Where.
         at: Location,
@@ -59,7 +82,7 @@ pub enum FormatError {
         problem: String,
     },
     /// A geometric impossibility in one entry (c ≤ 0, a bad rotation, ...).
-    #[error("{at}: {entry} {id}: {source}")]
+    #[error("{at}{}: {source}", named(.entry, .id))]
     Geometry {
         /// Where.
         at: Location,
@@ -71,7 +94,7 @@ pub enum FormatError {
         source: GeometryError,
     },
     /// An inconsistency of the image block (duplicate or dangling ids).
-    #[error("{at}: {source}")]
+    #[error("{at}{source}")]
     Block {
         /// Where.
         at: Location,

@@ -8,6 +8,7 @@
 // so their size (~128 bytes) costs nothing worth boxing for.
 #![allow(clippy::result_large_err)]
 
+mod angle_check;
 pub mod atomic;
 pub mod bal;
 mod csv_util;

@@ -2,6 +2,7 @@
 //! `Z0` and the rotation's parameters (`omega, phi, kappa` for opk; any
 //! case), angles in the unit given by the caller.
 
+use crate::angle_check::implausible_radians;
 use crate::csv_util::{read_text, Table};
 use crate::FormatError;
 use colinear_geometry::{AngleUnit, RotationKind, RotationMatrix, Vector3};
@@ -32,6 +33,9 @@ pub fn read_orientations_csv(
             id: id.clone(),
             source,
         };
+        if let Some((name, problem)) = implausible_radians(kind, unit, &v[3..]) {
+            return Err(row.invalid("photo", &id, name, problem));
+        }
         let r = kind.matrix_from_params(&v[3..], unit).map_err(geo)?;
         let eo = ExteriorOrientation {
             centre_in_object: Vector3::new(v[0], v[1], v[2]),

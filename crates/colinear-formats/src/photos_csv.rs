@@ -13,6 +13,7 @@
 //!   centre with those sigmas (object units); `somega, sphi, skappa` (opk/pok)
 //!   make the row's angles an IMU observation (angle unit of the project).
 
+use crate::angle_check::implausible_radians;
 use crate::csv_util::{read_text, Row, Table};
 use crate::project::ProjectSettings;
 use crate::FormatError;
@@ -120,6 +121,9 @@ fn photo_row(
         }
         None => None,
         Some(v) => {
+            if let Some((name, problem)) = implausible_radians(kind, settings.angle_unit, &v[3..]) {
+                return Err(row.invalid("photo", &id, name, problem));
+            }
             let r = kind
                 .matrix_from_params(&v[3..], settings.angle_unit)
                 .map_err(geometry)?;

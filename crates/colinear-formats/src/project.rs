@@ -3,6 +3,7 @@
 //! fields), then validation into the image block (values, ids), every error
 //! naming file, line and id.
 
+use crate::angle_check::implausible_radians;
 use crate::csv_util::read_text;
 use crate::observations_csv::{for_each_located_observation, ObservationRow};
 use crate::photos_csv::read_photos_csv;
@@ -159,6 +160,7 @@ struct RawProject {
 /// (searching the text once per entry made reading quadratic).
 #[derive(Default)]
 struct TableLines {
+    project: Option<usize>,
     camera: Vec<usize>,
     photo: Vec<usize>,
     point: Vec<usize>,
@@ -169,6 +171,9 @@ impl TableLines {
     fn of(text: &str) -> Self {
         let mut t = TableLines::default();
         for (i, l) in text.lines().enumerate() {
+            if t.project.is_none() && l.trim_start().starts_with("[project]") {
+                t.project = Some(i + 1);
+            }
             let Some(rest) = l.trim_start().strip_prefix("[[") else {
                 continue;
             };
@@ -258,6 +263,86 @@ pub fn parse_project(text: &str, path: &Path) -> Result<Project, FormatError> {
     } else {
         TableLines::default()
     };
+    validate(raw, &table_lines, path, path.parent().unwrap_or(Path::new(".")))
+}
+
+/// A project given as a tree of values, not text (the Python `Block`
+/// crosses into the core so): the same validation as a file, each entry
+/// read on its own so that every error names the entry and its id; there
+/// is no file and no line. CSV files it names are found from `dir`.
+pub fn project_from_value(value: toml::Value, dir: &Path) -> Result<Project, FormatError> {
+    let raw = raw_from_value(value)?;
+    validate(raw, &TableLines::default(), Path::new(""), dir)
+}
+
+/// The name of entry `i` of a list for an error: its id, or its place.
+fn entry_name(v: &toml::Value, list: &str, i: usize) -> String {
+    let id = |k: &str| match v.get(k) {
+        Some(toml::Value::String(s)) => Some(s.clone()),
+        Some(toml::Value::Integer(n)) => Some(n.to_string()),
+        _ => None,
+    };
+    let name = if list == "observation" {
+        id("photo").zip(id("point")).map(|(a, b)| format!("{a}/{b}"))
+    } else {
+        id("id")
+    };
+    name.unwrap_or_else(|| format!("number {} of the list", i + 1))
+}
+
+fn raw_from_value(value: toml::Value) -> Result<RawProject, FormatError> {
+    let syntax = |message: String| FormatError::Syntax {
+        at: Location::in_memory(),
+        message,
+    };
+    const TABLES: [&str; 5] = ["project", "camera", "photo", "point", "observation"];
+    let toml::Value::Table(mut top) = value else {
+        return Err(syntax(format!("a project is a table of {}", TABLES.join(", "))));
+    };
+    if let Some(k) = top.keys().find(|k| !TABLES.contains(&k.as_str())) {
+        return Err(syntax(format!("unknown table {k:?}, not one of {}", TABLES.join(", "))));
+    }
+    fn entries<T: serde::de::DeserializeOwned>(
+        top: &mut toml::Table,
+        list: &'static str,
+    ) -> Result<Vec<T>, FormatError> {
+        let syntax = |message: String| FormatError::Syntax {
+            at: Location::in_memory(),
+            message,
+        };
+        match top.remove(list) {
+            None => Ok(Vec::new()),
+            Some(toml::Value::Array(a)) => a
+                .into_iter()
+                .enumerate()
+                .map(|(i, v)| {
+                    let name = entry_name(&v, list, i);
+                    T::deserialize(v).map_err(|e| syntax(format!("{list} {name}: {}", e.message().trim())))
+                })
+                .collect(),
+            Some(_) => Err(syntax(format!("{list} must be a list of entries"))),
+        }
+    }
+    let project = match top.remove("project") {
+        None => RawHeader::default(),
+        Some(v) => RawHeader::deserialize(v).map_err(|e| syntax(format!("project: {}", e.message().trim())))?,
+    };
+    Ok(RawProject {
+        project,
+        camera: entries(&mut top, "camera")?,
+        photo: entries(&mut top, "photo")?,
+        point: entries(&mut top, "point")?,
+        observation: entries(&mut top, "observation")?,
+    })
+}
+
+/// Validates the raw tables into the image block. `path` names the file in
+/// errors (empty: in memory), `dir` anchors the CSV files the header names.
+fn validate(raw: RawProject, table_lines: &TableLines, path: &Path, dir: &Path) -> Result<Project, FormatError> {
+    let at = |line: Option<usize>| Location {
+        path: path.to_path_buf(),
+        line,
+    };
     let lines = |list: &Vec<usize>, i: usize| list.get(i).copied();
     let block_err = |line: Option<usize>| {
         move |source| FormatError::Block {
@@ -271,7 +356,7 @@ pub fn parse_project(text: &str, path: &Path) -> Result<Project, FormatError> {
 
     let header = &raw.project;
     let project_entry = Entry {
-        at: at(None),
+        at: at(table_lines.project),
         entry: "project",
         id: "",
     };
@@ -390,7 +475,6 @@ pub fn parse_project(text: &str, path: &Path) -> Result<Project, FormatError> {
         };
         block.add_photo(photo).map_err(block_err(line))?;
     }
-    let dir = path.parent().unwrap_or(Path::new("."));
     if let Some(file) = &header.photos {
         let csv_path = dir.join(file);
         for row in read_photos_csv(&csv_path, &settings)? {
@@ -632,6 +716,9 @@ fn imu_prior(
         }
         angles[k] = settings.angle_unit.to_rad(v);
     }
+    if let Some((name, problem)) = implausible_radians(settings.rotation, settings.angle_unit, &angles) {
+        return Err(e.invalid(format!("imu.{name}"), problem));
+    }
     let sigma: Vec<f64> = t
         .get("sigma")
         .and_then(|v| v.as_array())
@@ -681,6 +768,9 @@ fn orientation_from_table(
     };
     let centre = Vector3::new(get("X0")?, get("Y0")?, get("Z0")?);
     let params = names.iter().map(|n| get(n)).collect::<Result<Vec<_>, _>>()?;
+    if let Some((name, problem)) = implausible_radians(settings.rotation, settings.angle_unit, &params) {
+        return Err(e.invalid(name, problem));
+    }
     let r = settings
         .rotation
         .matrix_from_params(&params, settings.angle_unit)

@@ -50,7 +50,7 @@ pub enum PhotogrammetryError {
         point: PointId,
     },
     /// A task needs the exterior orientation of a photo that has none.
-    #[error("photo {0} has no exterior orientation")]
+    #[error("photo {0} has no exterior orientation: give it known = {{X0 = …, …}} (or approx), or adjust the block and project with its results")]
     PhotoNotOriented(PhotoId),
     /// A geometric failure for one photo and point.
     #[error("photo {photo}, point {point}: {source}")]

@@ -15,6 +15,7 @@
 
 mod svg;
 
+use colinear_geometry::RotationKind;
 use serde_json::Value;
 use std::fmt::Write;
 use svg::{arrow, ellipse, nice, scale_bar, Frame};
@@ -264,7 +265,10 @@ fn plan_view(h: &mut String, r: &Value) {
         let (cx, cy) = frame.map(x, y);
         let _ = write!(s, "<circle class=\"centre\" cx=\"{cx:.1}\" cy=\"{cy:.1}\" r=\"1.2\"/>");
     }
-    for p in photos.values() {
+    // Each photo's footprint and label in a colour of its own, so that the
+    // outlines of overlapping photos can be told apart.
+    let hue = |i: usize| (i as f64 * 137.508) % 360.0;
+    for (i, p) in photos.values().enumerate() {
         let pts: Vec<String> = p["footprint"]
             .as_array()
             .into_iter()
@@ -273,7 +277,12 @@ fn plan_view(h: &mut String, r: &Value) {
             .map(|(a, b)| format!("{a:.1},{b:.1}"))
             .collect();
         if !pts.is_empty() {
-            let _ = write!(s, "<polygon class=\"foot\" points=\"{}\"/>", pts.join(" "));
+            let _ = write!(
+                s,
+                "<polygon class=\"foot\" style=\"stroke:hsl({:.0},65%,42%)\" points=\"{}\"/>",
+                hue(i),
+                pts.join(" ")
+            );
         }
     }
     for p in points.values() {
@@ -303,12 +312,12 @@ fn plan_view(h: &mut String, r: &Value) {
             ellipse(&mut s, &frame, x, y, c, factor, "ell");
         }
     }
-    for (id, p) in photos {
+    for (i, (id, p)) in photos.iter().enumerate() {
         let (Some(x), Some(y)) = (f(&p["X0"]), f(&p["Y0"])) else {
             continue;
         };
         let (cx, cy) = frame.map(x, y);
-        let _ = write!(s, "<circle class=\"centre\" cx=\"{cx:.1}\" cy=\"{cy:.1}\" r=\"3.5\"/><text class=\"small\" x=\"{:.1}\" y=\"{:.1}\">{}</text>", cx + 5.0, cy - 5.0, escape(id));
+        let _ = write!(s, "<circle class=\"centre\" cx=\"{cx:.1}\" cy=\"{cy:.1}\" r=\"3.5\"/><text class=\"small\" style=\"fill:hsl({:.0},65%,32%)\" x=\"{:.1}\" y=\"{:.1}\">{}</text>", hue(i), cx + 5.0, cy - 5.0, escape(id));
         if let Some(c) = cov2(&p["covariance"]) {
             ellipse(&mut s, &frame, x, y, c, factor, "ellc");
         }
@@ -318,7 +327,7 @@ fn plan_view(h: &mut String, r: &Value) {
     s.push_str("</svg>");
     let _ = write!(
         h,
-        "<h2>Plan view</h2>{s}<p class=\"small\">Projection centres (green, with their ellipses), control (red triangles), check (blue squares) and tie points (grey) with 1σ error ellipses exaggerated ×{factor}; outlines: the measured part of each photo's footprint at the mean point height.{}</p>",
+        "<h2>Plan view</h2>{s}<p class=\"small\">Projection centres (green dots, labelled), control (red triangles), check (blue squares) and tie points (grey dots); 1σ error ellipses of the points in orange and of the projection centres in green, exaggerated ×{factor}; outlines: the measured part of each photo's footprint at the mean point height, in the colour of the photo's label.{}</p>",
         if centres.is_empty() {
             String::new()
         } else {
@@ -397,8 +406,8 @@ fn heat_map(h: &mut String, r: &Value, unit: &str) {
             .filter_map(|v| v.as_str())
             .collect();
         let _ = write!(h, "<h2>Correlations of camera {} with the exterior orientations</h2><table><tr><th class=\"l\">photo</th><th class=\"l\"></th>", escape(id));
-        let cols = ["X0", "Y0", "Z0", "r1", "r2", "r3"];
-        for c in cols {
+        let cols = orientation_names(r);
+        for c in &cols {
             let _ = write!(h, "<th>{c}</th>");
         }
         h.push_str("</tr>");
@@ -417,8 +426,18 @@ fn heat_map(h: &mut String, r: &Value, unit: &str) {
                 h.push_str("</tr>");
             }
         }
-        h.push_str("</table><p class=\"small\">Red: positive, blue: negative; r1..r3 are the rotation parameters in order.</p>");
+        h.push_str("</table><p class=\"small\">Red: positive, blue: negative.</p>");
     }
+}
+
+/// X0, Y0, Z0 and the names of the results' rotation parameters (omega,
+/// phi, kappa for opk), in the order of the covariance blocks.
+fn orientation_names(r: &Value) -> Vec<&'static str> {
+    let kind: RotationKind = r["rotation"].as_str().and_then(|k| k.parse().ok()).unwrap_or_default();
+    ["X0", "Y0", "Z0"]
+        .into_iter()
+        .chain(kind.param_names().iter().copied())
+        .collect()
 }
 
 fn residual_plots(h: &mut String, r: &Value) {
@@ -525,7 +544,7 @@ fn snooping(h: &mut String, r: &Value) {
         .unwrap_or_else(|| obs.iter().filter(|o| o["flagged"].as_bool() == Some(true)).count());
     let _ = write!(
         h,
-        "<h2>Data snooping</h2><p>Baarda's w-test per coordinate, α = {}, critical |w| = {}: <span id=\"flagged\" class=\"{}\">{flagged} observation(s) flagged</span>.</p><table><tr><th class=\"l\">photo</th><th class=\"l\">point</th><th>vx</th><th>vy</th><th>r_x</th><th>r_y</th><th>w_x</th><th>w_y</th><th class=\"l\"></th></tr>",
+        "<h2>Data snooping</h2><p>Baarda's w-test per coordinate, α = {}, critical |w| = {}: <span id=\"flagged\" class=\"{}\">{flagged} observation(s) flagged</span>.</p><table><tr><th class=\"l\">photo</th><th class=\"l\">point</th><th>vx [photo units]</th><th>vy [photo units]</th><th>r_x</th><th>r_y</th><th>w_x</th><th>w_y</th><th class=\"l\"></th></tr>",
         r["snooping"]["alpha"],
         fmt(&r["snooping"]["critical_w"], 2),
         if flagged > 0 { "bad" } else { "ok" }
@@ -538,8 +557,8 @@ fn snooping(h: &mut String, r: &Value) {
             escape(o["point"].as_str().unwrap_or("")),
             fmt(&o["vx"], 4),
             fmt(&o["vy"], 4),
-            fmt(&o["redundancy"][0], 2),
-            fmt(&o["redundancy"][1], 2),
+            fmt(&o["redundancy"][0], 3),
+            fmt(&o["redundancy"][1], 3),
             fmt(&o["w"][0], 2),
             fmt(&o["w"][1], 2),
             if o["flagged"].as_bool() == Some(true) { "<span class=\"bad\">suspect</span>" } else { "" }

@@ -118,3 +118,21 @@ fn interior_exterior_correlations_render_as_a_heat_map() {
     assert!(html.contains("hsla(0,80%,50%,0.97)\">0.97"), "positive, strong");
     assert!(html.contains("hsla(220,80%,50%,0.50)\">-0.50"), "negative");
 }
+
+/// #13 item 11: the heat map named the rotation parameters r1..r3.
+#[test]
+fn the_correlation_heat_map_names_the_rotation_parameters() {
+    let mut r = fixture();
+    let cam = r["cameras"].as_object_mut().unwrap().values_mut().next().unwrap();
+    cam["estimated"] = serde_json::json!(["c"]);
+    cam["correlation_with_photos"] = serde_json::json!({"101": [[0.1, 0.2, 0.99, 0.0, 0.0, 0.0]]});
+    let html = html_report(&r, "pair.toml");
+    for name in ["X0", "Z0", "omega", "phi", "kappa"] {
+        assert!(html.contains(&format!("<th>{name}</th>")), "{name}");
+    }
+    assert!(!html.contains("<th>r1</th>"));
+    r["rotation"] = serde_json::json!("pok");
+    let html = html_report(&r, "pair.toml");
+    let (phi, omega) = (html.find("<th>phi</th>").unwrap(), html.find("<th>omega</th>").unwrap());
+    assert!(phi < omega, "phi-omega-kappa order");
+}

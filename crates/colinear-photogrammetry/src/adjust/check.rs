@@ -110,7 +110,7 @@ impl fmt::Display for Finding {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Finding::TooFewEquations { equations, unknowns } => {
-                write!(f, "not solvable: {equations} equations, {unknowns} unknowns")
+                write!(f, "too few equations: {equations} for {unknowns} unknowns")
             }
             Finding::NotControllable => {
                 write!(f, "solvable but not controllable: redundancy 0, sigma0 and residuals cannot be checked")
@@ -180,10 +180,13 @@ impl CheckReport {
                 },
             );
         }
-        if by_counts == Verdict::SolvableNotControllable && !self.findings.contains(&Finding::NotControllable) {
+        let error = self.findings.iter().any(|f| f.severity() == Severity::Error);
+        // A block that cannot be solved is not also "solvable but not
+        // controllable" (an empty block has 0 equations for 0 unknowns).
+        if by_counts == Verdict::SolvableNotControllable && !error && !self.findings.contains(&Finding::NotControllable)
+        {
             self.findings.push(Finding::NotControllable);
         }
-        let error = self.findings.iter().any(|f| f.severity() == Severity::Error);
         self.verdict = if error { Verdict::NotSolvable } else { by_counts };
     }
 }
