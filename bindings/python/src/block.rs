@@ -1,39 +1,185 @@
-//! Mirror of the adjustment: projects in their JSON form in, results JSON
-//! out (parsed into numpy arrays by `colinear/block.py`). Every call
-//! releases the GIL while it computes.
+//! Mirror of the adjustment. A `Project` holds the validated core project
+//! (cameras, photos, points, observations); Python builds it from its
+//! tables (dicts and lists, converted value by value, never through JSON
+//! text) or reads it from a file. The verdict and the results come back as
+//! Python dicts. Every long call releases the GIL, and the adjustment asks
+//! for Ctrl-C between iterations.
 
 use crate::errors::raise;
-use colinear_formats::project::parse_project;
+use colinear_formats::project::project_from_value;
 use colinear_formats::project_json::project_json;
 use colinear_formats::results::{check_json, results_json, Layout};
 use colinear_formats::{read_project, FormatError};
-use colinear_lsq::{LinearSolver, Options};
+use colinear_lsq::{Interrupt, LinearSolver, Options};
 use colinear_photogrammetry::adjust::{adjust, check_with_rank, AdjustError, AdjustmentSettings, Severity};
 use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 use std::path::Path;
+use std::sync::{Arc, Mutex};
 
+/// An input error; `entry`, `id` and `field` name the user's object where
+/// the error has one.
 fn input(py: Python<'_>, e: FormatError) -> PyErr {
-    raise(py, "InputError", e.to_string(), &[])
+    let mut attrs: Vec<(&str, Py<PyAny>)> = Vec::new();
+    let mut named = |entry: &str, id: &str, field: Option<&str>| {
+        for (k, v) in [("entry", Some(entry)), ("id", Some(id)), ("field", field)] {
+            if let Some(Ok(o)) = v.map(|v| v.into_pyobject(py)) {
+                attrs.push((k, o.into_any().unbind()));
+            }
+        }
+    };
+    match &e {
+        FormatError::InvalidValue { entry, id, field, .. } => named(entry, id, Some(field)),
+        FormatError::Geometry { entry, id, .. } => named(entry, id, None),
+        _ => {}
+    }
+    raise(py, "InputError", e.to_string(), &attrs)
 }
 
-fn parse(py: Python<'_>, text: &str) -> PyResult<colinear_formats::Project> {
-    parse_project(text, Path::new("<block>.json")).map_err(|e| input(py, e))
+/// A Python value as a value of the project tree, `at` naming it in errors
+/// (`photo[2].approx.omega`). None is left out by the caller; numpy scalars
+/// convert through `float`/`int`.
+fn to_value(v: &Bound<'_, PyAny>, at: &str) -> PyResult<toml::Value> {
+    let py = v.py();
+    if v.is_instance_of::<PyBool>() {
+        return Ok(toml::Value::Boolean(v.extract()?));
+    }
+    if v.is_instance_of::<PyString>() {
+        return Ok(toml::Value::String(v.extract()?));
+    }
+    if v.is_instance_of::<PyInt>() {
+        return v
+            .extract::<i64>()
+            .map(toml::Value::Integer)
+            .map_err(|_| raise(py, "InputError", format!("{at}: integer {v} is out of range"), &[]));
+    }
+    if v.is_instance_of::<PyFloat>() {
+        return Ok(toml::Value::Float(v.extract()?));
+    }
+    if let Ok(d) = v.cast::<PyDict>() {
+        let mut t = toml::Table::new();
+        for (k, x) in d.iter() {
+            let key: String = k
+                .extract()
+                .map_err(|_| raise(py, "InputError", format!("{at}: key {k} is not a string"), &[]))?;
+            if !x.is_none() {
+                let value = to_value(&x, &format!("{at}.{key}"))?;
+                t.insert(key, value);
+            }
+        }
+        return Ok(toml::Value::Table(t));
+    }
+    if v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() {
+        let items = v
+            .try_iter()?
+            .enumerate()
+            .map(|(i, x)| to_value(&x?, &format!("{at}[{i}]")))
+            .collect::<PyResult<Vec<_>>>()?;
+        return Ok(toml::Value::Array(items));
+    }
+    // numpy scalars and other numbers: integers first (numpy.int64 has
+    // __index__), then floats.
+    if v.hasattr("__index__")? {
+        if let Ok(i) = v.extract::<i64>() {
+            return Ok(toml::Value::Integer(i));
+        }
+    }
+    if let Ok(f) = v.extract::<f64>() {
+        return Ok(toml::Value::Float(f));
+    }
+    let type_name = v.get_type().name().map(|n| n.to_string()).unwrap_or_default();
+    Err(raise(
+        py,
+        "InputError",
+        format!("{at}: a {type_name} is not a number, text, list or mapping"),
+        &[],
+    ))
+}
+
+/// A results or verdict JSON value as Python objects.
+fn to_python(py: Python<'_>, v: &serde_json::Value) -> PyResult<Py<PyAny>> {
+    use serde_json::Value;
+    Ok(match v {
+        Value::Null => py.None(),
+        Value::Bool(b) => PyBool::new(py, *b).to_owned().into_any().unbind(),
+        Value::Number(n) => match n.as_i64() {
+            Some(i) => i.into_pyobject(py)?.into_any().unbind(),
+            None => n.as_f64().unwrap_or(f64::NAN).into_pyobject(py)?.into_any().unbind(),
+        },
+        Value::String(s) => s.into_pyobject(py)?.into_any().unbind(),
+        Value::Array(a) => {
+            let mut items = Vec::with_capacity(a.len());
+            for (i, x) in a.iter().enumerate() {
+                // Results of a large block are millions of values: Ctrl-C
+                // is honoured while they are converted too.
+                if i % 4096 == 4095 {
+                    py.check_signals()?;
+                }
+                items.push(to_python(py, x)?);
+            }
+            PyList::new(py, items)?.into_any().unbind()
+        }
+        Value::Object(m) => {
+            let d = PyDict::new(py);
+            for (k, x) in m {
+                d.set_item(k, to_python(py, x)?)?;
+            }
+            d.into_any().unbind()
+        }
+    })
+}
+
+/// Python objects (a results dict) as a JSON value; a non-finite float is
+/// null, as the results file writes it.
+fn from_python(v: &Bound<'_, PyAny>) -> PyResult<serde_json::Value> {
+    use serde_json::Value;
+    if v.is_none() {
+        return Ok(Value::Null);
+    }
+    if v.is_instance_of::<PyBool>() {
+        return Ok(Value::Bool(v.extract()?));
+    }
+    if v.is_instance_of::<PyString>() {
+        return Ok(Value::String(v.extract()?));
+    }
+    if v.is_instance_of::<PyInt>() {
+        if let Ok(i) = v.extract::<i64>() {
+            return Ok(Value::from(i));
+        }
+    }
+    if let Ok(d) = v.cast::<PyDict>() {
+        let mut m = serde_json::Map::new();
+        for (k, x) in d.iter() {
+            m.insert(k.str()?.to_string(), from_python(&x)?);
+        }
+        return Ok(Value::Object(m));
+    }
+    if v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() {
+        let items = v.try_iter()?.map(|x| from_python(&x?)).collect::<PyResult<Vec<_>>>()?;
+        return Ok(Value::Array(items));
+    }
+    let f: f64 = v.extract()?;
+    Ok(serde_json::Number::from_f64(f).map_or(Value::Null, Value::Number))
 }
 
 fn settings(
+    py: Python<'_>,
     p: &colinear_formats::Project,
     max_iterations: usize,
     solver: &str,
     full_covariance: bool,
-) -> Result<AdjustmentSettings, String> {
+) -> PyResult<AdjustmentSettings> {
     let linear_solver = match solver {
         "auto" => LinearSolver::Auto,
         "dense-schur" => LinearSolver::DenseSchur,
         "sparse-schur" => LinearSolver::SparseSchur,
         "dense-normal" => LinearSolver::DenseNormal,
         other => {
-            return Err(format!(
-                "solver {other:?} is not auto, dense-schur, sparse-schur or dense-normal"
+            return Err(raise(
+                py,
+                "InputError",
+                format!("solver {other:?} is not auto, dense-schur, sparse-schur or dense-normal"),
+                &[],
             ))
         }
     };
@@ -76,56 +222,119 @@ fn adjust_error(py: Python<'_>, e: AdjustError) -> PyErr {
     }
 }
 
-/// The project file at `path` (with its CSV files) as project JSON.
-#[pyfunction]
-fn load_project(py: Python<'_>, path: &str) -> PyResult<String> {
-    // The error is boxed to cross the GIL boundary cheaply.
-    let p = py
-        .detach(|| read_project(Path::new(path)).map_err(Box::new))
-        .map_err(|e| input(py, *e))?;
-    Ok(project_json(&p.block, &p.settings).to_string())
+/// A validated project: the core's image block and its settings.
+#[pyclass(module = "colinear._native", name = "Project", frozen)]
+pub struct PyProject {
+    inner: colinear_formats::Project,
 }
 
-/// Validates project JSON (errors name the entry) and returns it canonical.
-#[pyfunction]
-fn validate_project(py: Python<'_>, project: &str) -> PyResult<String> {
-    let p = parse(py, project)?;
-    Ok(project_json(&p.block, &p.settings).to_string())
+#[pymethods]
+impl PyProject {
+    /// Reads a project file (.toml or .json, with its CSV files).
+    #[staticmethod]
+    fn load(py: Python<'_>, path: &str) -> PyResult<Self> {
+        // The error is boxed to cross the GIL boundary cheaply.
+        let inner = py
+            .detach(|| read_project(Path::new(path)).map_err(Box::new))
+            .map_err(|e| input(py, *e))?;
+        Ok(PyProject { inner })
+    }
+
+    /// Validates the project's tables (the project file's structure as
+    /// dicts and lists); errors name the entry and its id.
+    #[staticmethod]
+    fn from_tables(py: Python<'_>, tables: &Bound<'_, PyDict>) -> PyResult<Self> {
+        let value = to_value(tables.as_any(), "project")?;
+        let dir = std::env::current_dir().unwrap_or_default();
+        let inner = py
+            .detach(|| project_from_value(value, &dir).map_err(Box::new))
+            .map_err(|e| input(py, *e))?;
+        Ok(PyProject { inner })
+    }
+
+    /// The project's tables, canonical (observations inline).
+    fn tables(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
+        to_python(py, &project_json(&self.inner.block, &self.inner.settings))
+    }
+
+    /// Cameras, photos, points and observations: their counts.
+    fn counts(&self) -> (usize, usize, usize, usize) {
+        let b = &self.inner.block;
+        (
+            b.cameras().len(),
+            b.photos().len(),
+            b.points().len(),
+            b.observations().len(),
+        )
+    }
+
+    /// The unit of every angle in and out.
+    #[getter]
+    fn angle_unit(&self) -> &'static str {
+        self.inner.settings.angle_unit.name()
+    }
+
+    /// The verdict before solving.
+    fn check(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
+        let st = settings(py, &self.inner, 50, "auto", false)?;
+        let r = py
+            .detach(|| check_with_rank(&self.inner.block, &st))
+            .map_err(|e| adjust_error(py, e))?;
+        to_python(py, &check_json(&r))
+    }
+
+    /// Adjusts; the results (also when the iteration did not converge:
+    /// then without estimates). Ctrl-C stops it between iterations and
+    /// raises KeyboardInterrupt.
+    #[pyo3(signature = (max_iterations=50, solver="auto", full_covariance=false))]
+    fn adjust(
+        &self,
+        py: Python<'_>,
+        max_iterations: usize,
+        solver: &str,
+        full_covariance: bool,
+    ) -> PyResult<Py<PyAny>> {
+        let mut st = settings(py, &self.inner, max_iterations, solver, full_covariance)?;
+        let signal: Arc<Mutex<Option<PyErr>>> = Arc::new(Mutex::new(None));
+        let seen = Arc::clone(&signal);
+        // Signals are only delivered on the main thread; elsewhere this
+        // finds nothing and costs a GIL round trip per iteration.
+        st.options.interrupt = Some(Interrupt(Arc::new(move || {
+            Python::attach(|py| match py.check_signals() {
+                Ok(()) => false,
+                Err(e) => {
+                    if let Ok(mut s) = seen.lock() {
+                        *s = Some(e);
+                    }
+                    true
+                }
+            })
+        })));
+        let a = py
+            .detach(|| adjust(&self.inner.block, &st))
+            .map_err(|e| adjust_error(py, e));
+        if let Some(e) = signal.lock().ok().and_then(|mut s| s.take()) {
+            return Err(e);
+        }
+        let a = a?;
+        // A signal that came after the last iteration stops the run here,
+        // before the results are formed.
+        py.check_signals()?;
+        let results = py.detach(|| results_json(&self.inner, &a, Layout::Inline));
+        py.check_signals()?;
+        to_python(py, &results)
+    }
+
+    fn __repr__(&self) -> String {
+        let (c, ph, pt, o) = self.counts();
+        format!("Project({c} cameras, {ph} photos, {pt} points, {o} observations)")
+    }
 }
 
-/// The verdict before solving, as JSON.
+/// The HTML report of a results dict.
 #[pyfunction]
-fn check_project(py: Python<'_>, project: &str) -> PyResult<String> {
-    let p = parse(py, project)?;
-    let st = settings(&p, 50, "auto", false).map_err(|e| raise(py, "InputError", e, &[]))?;
-    let r = py
-        .detach(|| check_with_rank(&p.block, &st))
-        .map_err(|e| adjust_error(py, e))?;
-    Ok(check_json(&r).to_string())
-}
-
-/// Adjusts project JSON; returns the results JSON (also when the iteration
-/// did not converge: then without estimates).
-#[pyfunction]
-#[pyo3(signature = (project, max_iterations=50, solver="auto", full_covariance=false))]
-fn adjust_project(
-    py: Python<'_>,
-    project: &str,
-    max_iterations: usize,
-    solver: &str,
-    full_covariance: bool,
-) -> PyResult<String> {
-    let p = parse(py, project)?;
-    let st = settings(&p, max_iterations, solver, full_covariance).map_err(|e| raise(py, "InputError", e, &[]))?;
-    let a = py.detach(|| adjust(&p.block, &st)).map_err(|e| adjust_error(py, e))?;
-    Ok(results_json(&p, &a, Layout::Inline).to_string())
-}
-
-/// The HTML report of a results JSON text.
-#[pyfunction]
-fn report_html(py: Python<'_>, results: &str, title: &str) -> PyResult<String> {
-    let v: serde_json::Value =
-        serde_json::from_str(results).map_err(|e| raise(py, "InputError", format!("results JSON: {e}"), &[]))?;
+fn report_html(results: &Bound<'_, PyDict>, title: &str) -> PyResult<String> {
+    let v = from_python(results.as_any())?;
     Ok(colinear_report::html_report(&v, title))
 }
 
@@ -142,10 +351,7 @@ fn run_cli(py: Python<'_>, argv: Vec<String>) -> u8 {
 }
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    m.add_function(wrap_pyfunction!(load_project, m)?)?;
-    m.add_function(wrap_pyfunction!(validate_project, m)?)?;
-    m.add_function(wrap_pyfunction!(check_project, m)?)?;
-    m.add_function(wrap_pyfunction!(adjust_project, m)?)?;
+    m.add_class::<PyProject>()?;
     m.add_function(wrap_pyfunction!(report_html, m)?)?;
     m.add_function(wrap_pyfunction!(write_atomic, m)?)?;
     m.add_function(wrap_pyfunction!(run_cli, m)?)?;

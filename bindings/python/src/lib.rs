@@ -6,6 +6,7 @@
 
 mod block;
 mod errors;
+mod examples;
 mod geometry;
 mod rotation;
 mod tasks;
@@ -18,6 +19,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     rotation::register(m)?;
     block::register(m)?;
+    examples::register(m)?;
     geometry::register(m)?;
     tasks::register(m)?;
     Ok(())

@@ -64,18 +64,20 @@ def test_errors_name_what_is_wrong():
     b = colinear.Block.load(str(AERIAL))
     proj = b.project
     proj["photo"][0]["camera"] = "nope"
-    bad = colinear.Block.__new__(colinear.Block)
-    bad.__setstate__({"project": proj})
-    with pytest.raises(colinear.InputError, match="unknown camera nope"):
-        bad.check()
-    with pytest.raises(colinear.InputError, match="camera k"):
-        colinear.Block([colinear.Camera("k", c=-1.0)], [], [], {"photo": [], "point": [], "x": [], "y": []})
+    with pytest.raises(colinear.InputError, match="^photo 101: unknown camera nope$"):
+        colinear.Block.from_project(proj)
+    # Wrong values fail where they are written, named.
+    with pytest.raises(colinear.InputError, match="^camera k: principal distance"):
+        colinear.Camera("k", c=-1.0)
+    with pytest.raises(colinear.InputError, match='^point P1: role "ctrl" is not control, check or tie'):
+        colinear.Point("P1", 1.0, 2.0, 3.0, role="ctrl")
+    with pytest.raises(colinear.InputError, match="^photo 7: known and approx"):
+        colinear.Photo("7", "k", approx={"X0": 0}, known={"X0": 0})
     tie_only = b.project
     for p in tie_only["point"]:
         p["role"] = "tie"
         p.pop("sigma", None)
-    bb = colinear.Block.__new__(colinear.Block)
-    bb.__setstate__({"project": tie_only})
+    bb = colinear.Block.from_project(tie_only)
     with pytest.raises(colinear.NotSolvableError) as e:
         bb.adjust()
     assert any("no datum" in f for f in e.value.findings)

@@ -7,7 +7,7 @@ unless a function takes an ``angle_unit`` / ``unit`` (rad, deg, gon).
 
 from __future__ import annotations
 
-from . import errors
+from . import errors, examples
 from .block import Block, Camera, Photo, Point, Result
 from ._native import __version__
 from .errors import (
@@ -36,6 +36,7 @@ from .tasks import Intersection, Resection, intersect, intersect_many, monoplot,
 __all__ = [
     "__version__",
     "errors",
+    "examples",
     "Block",
     "Camera",
     "Photo",

@@ -15,6 +15,7 @@ parameters in photo units (mm), angles in the block's ``angle_unit``
 from __future__ import annotations
 
 import json
+import os
 from dataclasses import asdict, dataclass, field
 from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
@@ -28,12 +29,22 @@ from .errors import InputError, NotConvergedError
 __all__ = ["Camera", "Photo", "Point", "Block", "Result"]
 
 
+_CAMERA_PARAMETERS = ("c", "x0", "y0", "k1", "k2", "k3", "p1", "p2")
+
+
+def _native_check(table: str, entry: Dict[str, Any]) -> None:
+    """Validates one camera or point alone, by the core's own rules (the
+    same as a project file's), so that a wrong value fails where it is
+    written, not at ``check()``."""
+    _native.Project.from_tables({table: [entry]})
+
+
 @dataclass
 class Camera:
     """Interior orientation: ``c`` (> 0), ``x0``, ``y0`` and Brown distortion
     ``k1, k2, k3, p1, p2`` (correction form), photo units. ``estimate`` names
     unknown parameters; ``sigma`` maps parameters observed with a prior to
-    their sigma."""
+    their sigma. Validated when made (``InputError`` naming the camera)."""
 
     id: str
     c: float
@@ -47,6 +58,9 @@ class Camera:
     estimate: Sequence[str] = ()
     sigma: Mapping[str, float] = field(default_factory=dict)
 
+    def __post_init__(self) -> None:
+        _native_check("camera", _clean(asdict(self)))
+
 
 @dataclass
 class Photo:
@@ -54,7 +68,8 @@ class Photo:
     (fixed): a mapping with X0, Y0, Z0 and the rotation's parameters (omega,
     phi, kappa for opk) in the block's angle unit; neither: computed.
     ``fixed`` lists components held fixed; ``gnss`` / ``imu`` are priors as
-    in the project file."""
+    in the project file. Checked in its block (the rotation and the angle
+    unit are the block's)."""
 
     id: str
     camera: str
@@ -64,11 +79,16 @@ class Photo:
     gnss: Optional[Mapping[str, Any]] = None
     imu: Optional[Mapping[str, Any]] = None
 
+    def __post_init__(self) -> None:
+        if self.approx is not None and self.known is not None:
+            raise InputError(f"photo {self.id}: known and approx are both given; give one")
+
 
 @dataclass
 class Point:
     """An object point: ``role`` control (fixed, or weighted by ``sigma``
-    [sX, sY, sZ]), check, or tie (no coordinates needed)."""
+    [sX, sY, sZ]), check, or tie (no coordinates needed). Validated when
+    made (``InputError`` naming the point)."""
 
     id: str
     X: Optional[float] = None
@@ -77,16 +97,36 @@ class Point:
     role: str = "control"
     sigma: Optional[Sequence[float]] = None
 
+    def __post_init__(self) -> None:
+        _native_check("point", _clean(asdict(self)))
+
+
+def _plain(v: Any) -> Any:
+    """Tuples, numpy arrays and mappings as lists and dicts."""
+    if isinstance(v, Mapping):
+        return {str(k): _plain(x) for k, x in v.items()}
+    if isinstance(v, (tuple, list)):
+        return [_plain(x) for x in v]
+    if isinstance(v, np.ndarray):
+        return _plain(v.tolist())
+    return v
+
 
 def _clean(d: Dict[str, Any]) -> Dict[str, Any]:
-    return {k: (list(v) if isinstance(v, tuple) else dict(v) if isinstance(v, Mapping) else v) for k, v in d.items() if v is not None}
+    return {k: _plain(v) for k, v in d.items() if v is not None}
 
 
 class Block:
     """An image block: cameras, photos, points and image observations.
 
-    ``observations``: a mapping or DataFrame with columns ``photo``, ``point``,
-    ``x``, ``y`` and optionally ``sigma`` (arrays of equal length).
+    ``observations``: a mapping or DataFrame with columns ``photo``,
+    ``point``, ``x``, ``y`` and optionally ``sigma`` (of equal length), or
+    rows ``(photo, point, x, y[, sigma])`` as a list of tuples or an
+    ``(N, 4)`` / ``(N, 5)`` array. ``angle_unit`` is radians unless given,
+    as everywhere in colinear.
+
+    The block is validated into the compiled core when it is made: an
+    error names the camera, photo, point or observation concerned.
     """
 
     def __init__(
@@ -96,72 +136,94 @@ class Block:
         points: Sequence[Point],
         observations: Any,
         *,
-        angle_unit: str = "deg",
+        angle_unit: str = "rad",
         rotation: str = "opk",
         photo_sigma: Optional[float] = None,
+        name: str = "block",
     ) -> None:
         header: Dict[str, Any] = {"angle_unit": angle_unit, "rotation": rotation}
         if photo_sigma is not None:
             header["photo_sigma"] = float(photo_sigma)
-        obs = _observations(observations)
-        project = {
+        tables = {
             "project": header,
             "camera": [_clean(asdict(c)) for c in cameras],
             "photo": [_clean(asdict(p)) for p in photos],
             "point": [_clean(asdict(p)) for p in points],
-            "observation": obs,
+            "observation": _observations(observations),
         }
-        self._project: Dict[str, Any] = json.loads(_native.validate_project(json.dumps(project)))
+        self._native = guard_panics(_native.Project.from_tables)(tables)
+        self.name = name
+
+    @classmethod
+    def from_project(cls, project: Mapping[str, Any], name: str = "block") -> "Block":
+        """A block from the project file's structure as dicts and lists
+        (what :attr:`project` gives), validated as a file is."""
+        b = cls.__new__(cls)
+        b._native = guard_panics(_native.Project.from_tables)(_plain(project))
+        b.name = name
+        return b
 
     @classmethod
     def load(cls, path: str) -> "Block":
-        """Reads a project file (.toml or .json, with its CSV files)."""
+        """Reads a project file (.toml or .json, with its CSV files); the
+        block is named after the file."""
         b = cls.__new__(cls)
-        b._project = json.loads(guard_panics(_native.load_project)(str(path)))
+        b._native = guard_panics(_native.Project.load)(str(path))
+        b.name = os.path.basename(str(path))
         return b
 
     @property
     def project(self) -> Dict[str, Any]:
-        """The block in the project file's JSON structure (a copy)."""
-        copy: Dict[str, Any] = json.loads(json.dumps(self._project))
-        return copy
+        """The block in the project file's structure (a new dict)."""
+        tables: Dict[str, Any] = self._native.tables()
+        return tables
 
     @property
     def angle_unit(self) -> str:
         """Unit of every angle in and out."""
-        return str(self._project["project"]["angle_unit"])
+        return str(self._native.angle_unit)
 
     def __len__(self) -> int:
-        return len(self._project["observation"])
+        return int(self._native.counts()[3])
 
     def __repr__(self) -> str:
-        p = self._project
-        return f"Block({len(p['camera'])} cameras, {len(p['photo'])} photos, {len(p['point'])} points, {len(p['observation'])} observations)"
+        c, ph, pt, o = self._native.counts()
+        return f"Block({c} cameras, {ph} photos, {pt} points, {o} observations)"
 
     def __getstate__(self) -> Dict[str, Any]:
-        return {"project": self._project}
+        return {"project": self.project, "name": self.name}
 
     def __setstate__(self, state: Dict[str, Any]) -> None:
-        self._project = state["project"]
+        self._native = _native.Project.from_tables(state["project"])
+        self.name = state.get("name", "block")
 
     @guard_panics
     def check(self) -> Dict[str, Any]:
         """The verdict before solving: ``verdict`` (not_solvable,
         solvable_not_controllable, controllable), ``equations``, ``unknowns``,
         ``conditions``, ``redundancy`` and ``findings``."""
-        return dict(json.loads(_native.check_project(json.dumps(self._project))))
+        verdict: Dict[str, Any] = self._native.check()
+        return verdict
 
     @guard_panics
     def adjust(self, *, max_iterations: int = 50, solver: str = "auto", full_covariance: bool = False) -> "Result":
         """The rigorous adjustment. Raises NotSolvableError (with
-        ``findings``) or NotConvergedError (with ``result``: the history)."""
-        text = _native.adjust_project(json.dumps(self._project), int(max_iterations), solver, bool(full_covariance))
-        result = Result(json.loads(text))
+        ``findings``) or NotConvergedError (with ``result``: the history).
+        Ctrl-C stops it between iterations (KeyboardInterrupt)."""
+        data = self._native.adjust(int(max_iterations), solver, bool(full_covariance))
+        result = Result(data, name=self.name)
         if not result.converged:
             err = NotConvergedError(f"not converged ({result.data.get('termination')}) after {len(result.data.get('history', []))} iterations")
             err.result = result  # type: ignore[attr-defined]
             raise err
         return result
+
+
+def _id(v: Any) -> str:
+    """An id as text; a whole number read as a float (101.0) is 101."""
+    if isinstance(v, (float, np.floating)) and float(v).is_integer():
+        return str(int(v))
+    return str(v)
 
 
 def _observations(obs: Any) -> List[Dict[str, Any]]:
@@ -171,18 +233,41 @@ def _observations(obs: Any) -> List[Dict[str, Any]]:
         missing = [k for k in ("photo", "point", "x", "y") if k not in obs]
         if missing:
             raise InputError(f"observations need the columns photo, point, x, y (missing {missing})")
-        n = len(obs["photo"])
-        cols = {k: list(np.asarray(v).tolist()) for k, v in obs.items()}
+        unknown = [k for k in obs if k not in ("photo", "point", "x", "y", "sigma")]
+        if unknown:
+            raise InputError(f"observations: unknown columns {unknown} (photo, point, x, y, sigma)")
+        cols = {k: np.asarray(v).tolist() for k, v in obs.items()}
+        n = len(cols["photo"])
         if any(len(v) != n for v in cols.values()):
-            raise InputError("observation columns differ in length")
-        out = []
-        for i in range(n):
-            row: Dict[str, Any] = {"photo": str(cols["photo"][i]), "point": str(cols["point"][i]), "x": float(cols["x"][i]), "y": float(cols["y"][i])}
-            if "sigma" in cols:
-                row["sigma"] = float(cols["sigma"][i])
-            out.append(row)
-        return out
-    return [dict(o) for o in obs]
+            raise InputError("observations: the columns differ in length " + str({k: len(v) for k, v in cols.items()}))
+        rows = zip(*(cols[k] for k in ("photo", "point", "x", "y", "sigma") if k in cols))
+        names = [k for k in ("photo", "point", "x", "y", "sigma") if k in cols]
+        return [_observation(dict(zip(names, r)), i) for i, r in enumerate(rows)]
+    if isinstance(obs, np.ndarray):
+        if obs.ndim != 2 or obs.shape[1] not in (4, 5):
+            raise InputError(f"observations as an array are (N, 4) or (N, 5) rows photo, point, x, y[, sigma], not {obs.shape}")
+        obs = obs.tolist()
+    out = []
+    for i, o in enumerate(obs):
+        if isinstance(o, Mapping):
+            out.append(_observation(dict(o), i))
+        elif isinstance(o, (tuple, list, np.ndarray)) and len(o) in (4, 5):
+            out.append(_observation(dict(zip(("photo", "point", "x", "y", "sigma"), o)), i))
+        else:
+            raise InputError(f"observation {i}: {o!r} is not (photo, point, x, y[, sigma]) nor a mapping of them")
+    return out
+
+
+def _observation(o: Dict[str, Any], i: int) -> Dict[str, Any]:
+    """One observation row with ids as text and numbers as floats."""
+    try:
+        row: Dict[str, Any] = {"photo": _id(o["photo"]), "point": _id(o["point"]), "x": float(o["x"]), "y": float(o["y"])}
+        for k in ("sigma", "cov"):
+            if o.get(k) is not None:
+                row[k] = _plain(o[k]) if k == "cov" else float(o[k])
+    except (KeyError, TypeError, ValueError) as e:
+        raise InputError(f"observation {i} ({o.get('photo')}/{o.get('point')}): {e}") from None
+    return row
 
 
 class Result:
@@ -192,14 +277,16 @@ class Result:
     of it, in the block's angle unit.
     """
 
-    def __init__(self, data: Dict[str, Any]) -> None:
+    def __init__(self, data: Dict[str, Any], name: str = "block") -> None:
         self.data = data
+        self.name = name
 
     def __getstate__(self) -> Dict[str, Any]:
-        return {"data": self.data}
+        return {"data": self.data, "name": self.name}
 
     def __setstate__(self, state: Dict[str, Any]) -> None:
         self.data = state["data"]
+        self.name = state.get("name", "block")
 
     def __repr__(self) -> str:
         return f"Result({self.verdict}, sigma0={self.sigma0}, r={self.redundancy}, converged={self.converged})"
@@ -274,6 +361,35 @@ class Result:
         return np.array(w, dtype=np.float64).reshape(-1, 2)
 
     @property
+    def observation_ids(self) -> List[Tuple[str, str]]:
+        """(photo, point) per observation, in the order of the observation
+        arrays."""
+        return [(str(o["photo"]), str(o["point"])) for o in self.data.get("observations", [])]
+
+    @property
+    def interior(self) -> Dict[str, Dict[str, Any]]:
+        """Per camera id: its parameters c, x0, y0, k1, k2, k3, p1, p2
+        (photo units; estimated or as given), ``std`` (None where fixed) and
+        ``estimated`` (the names estimated)."""
+        cams: Dict[str, Dict[str, Any]] = self.data.get("cameras", {})
+        return {k: dict(v) for k, v in cams.items()}
+
+    @property
+    def chi2_test(self) -> Optional[Dict[str, Any]]:
+        """The global test of sigma0 (χ² of vTPv with r degrees of freedom):
+        ``statistic``, ``dof``, ``alpha``, ``lower``, ``upper``, ``passed``;
+        None when r = 0."""
+        t = self.data.get("chi2_test")
+        return None if t is None else dict(t)
+
+    @property
+    def check_rmse(self) -> Optional[np.ndarray]:
+        """(3,) RMS of adjusted minus given coordinates of the check points
+        in X, Y, Z (object units); None without check points."""
+        r = self.data.get("check_rmse")
+        return None if r is None else np.array([r["X"], r["Y"], r["Z"]], dtype=np.float64)
+
+    @property
     def flagged(self) -> np.ndarray:
         """(m,) suspected blunders."""
         return np.array([o["flagged"] for o in self.data.get("observations", [])], dtype=bool)
@@ -284,7 +400,7 @@ class Result:
         try:
             import pandas as pd  # type: ignore[import-untyped]
         except ImportError:  # pragma: no cover - exercised without pandas
-            raise ImportError("to_dataframe needs pandas: python -m pip install pandas") from None
+            raise ImportError("to_dataframe needs pandas: pip install \"colinear[pandas]\"") from None
         if what == "photos":
             names = self._photo_names()
             cols = {n: self.photo_parameters[:, i] for i, n in enumerate(names)}
@@ -298,13 +414,27 @@ class Result:
                 index=pd.Index(self.point_ids, name="point"),
             )
         if what == "observations":
-            return pd.DataFrame(self.data.get("observations", []))
+            obs = self.data.get("observations", [])
+            v, r, w = self.residuals, self.redundancy_numbers, self.standardized_residuals
+            return pd.DataFrame(
+                {
+                    "photo": [o["photo"] for o in obs],
+                    "point": [o["point"] for o in obs],
+                    "x": np.array([o["x"] for o in obs], dtype=np.float64),
+                    "y": np.array([o["y"] for o in obs], dtype=np.float64),
+                    "vx": v[:, 0], "vy": v[:, 1],
+                    "r_x": r[:, 0], "r_y": r[:, 1],
+                    "w_x": w[:, 0], "w_y": w[:, 1],
+                    "flagged": self.flagged,
+                }
+            )
         raise InputError(f"what must be photos, points or observations, not {what!r}")
 
     def save(self, path: str) -> None:
         """Writes the results JSON (atomically)."""
         _native.write_atomic(str(path), json.dumps(self.data, indent=2) + "\n")
 
-    def report(self, path: str, title: str = "block") -> None:
-        """Writes the self-contained HTML report (atomically)."""
-        _native.write_atomic(str(path), _native.report_html(json.dumps(self.data), title))
+    def report(self, path: str, title: Optional[str] = None) -> None:
+        """Writes the self-contained HTML report (atomically), titled
+        ``title`` or the block's name (its project file's name)."""
+        _native.write_atomic(str(path), _native.report_html(self.data, self.name if title is None else title))

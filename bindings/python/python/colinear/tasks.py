@@ -17,6 +17,7 @@ import numpy.typing as npt
 
 from . import _native
 from ._util import guard_panics, rows, vector
+from .errors import InputError
 from .rotation import param_count
 
 __all__ = ["Resection", "Intersection", "resect", "intersect", "intersect_many", "monoplot"]
@@ -218,8 +219,10 @@ def monoplot(
     terrain model ``dtm`` (rows from the north; ``dtm_origin`` = lower-left
     corner (x, y), ``dtm_cell`` = cell size; NaN = no data), iterating ray and
     surface. Returns points (n, 3) and their covariances (n, 3, 3) from the
-    photo-point ``sigma`` and ``dtm_sigma``.
+    photo-point ``sigma`` and ``dtm_sigma``. Give one of ``z`` and ``dtm``.
     """
+    if (z is None) == (dtm is None):
+        raise InputError("monoplot needs one of z (heights) and dtm (a terrain model), " + ("not both" if dtm is not None else "got neither"))
     xy, _ = rows(xy_in_photo, 2, "xy_in_photo")
     rot = vector(rotation, param_count(rotation_kind), f"{rotation_kind} rotation")
     zz = None if z is None else np.ascontiguousarray(np.broadcast_to(np.asarray(z, dtype=np.float64), (xy.shape[0],)))
