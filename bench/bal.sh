@@ -20,7 +20,7 @@ CXX=${CXX:-g++}
 $CXX -O3 -march=native -std=c++17 -I/usr/include/eigen3 bench/ceres_bal.cc -o target/bench/ceres_bal -lceres -lglog -lgflags -lpthread
 files=("$@")
 if [ ${#files[@]} -eq 0 ] || [ "${files[0]}" = "--synthetic" ]; then
-    files=(../shared/data/bal/problem-49-7776-pre.txt)
+    files=(testdata/reference/bal/problem-49-7776-pre.txt)
     if [ "${1:-}" = "--synthetic" ]; then
         for spec in "16 22106 83718 orbit" "93 61203 287451 orbit" "1723 156502 678718 street"; do
             set -- $spec

@@ -15,7 +15,7 @@ import colinear
 
 ROOT = pathlib.Path(__file__).resolve().parents[3]
 AERIAL = ROOT / "examples" / "aerial" / "project.toml"
-CASES = ROOT.parent / "shared" / "data" / "cases"
+CASES = ROOT / "testdata" / "reference" / "cases"
 
 
 def test_load_check_and_adjust_the_bundled_example():
@@ -147,7 +147,6 @@ def test_console_command():
     assert bad.returncode == 2 and "nonexistent" in bad.stderr
 
 
-@pytest.mark.skipif(not CASES.exists(), reason="../shared/data beside the repository")
 def test_reference_case_sxb_s2_from_python():
     c = json.loads((CASES / "dbat_sxb_s2_weighted_cp.json").read_text())
     ps = c["camera"]["pixel_size_mm"]

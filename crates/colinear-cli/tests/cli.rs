@@ -507,7 +507,7 @@ fn a_killed_run_leaves_previous_outputs_intact() {
 
 #[test]
 fn bal_prints_the_iterations_and_the_summary_on_the_real_ladybug_problem() {
-    let file = repo().join("../shared/data/bal/problem-49-7776-pre.txt");
+    let file = repo().join("testdata/reference/bal/problem-49-7776-pre.txt");
     let out = colinear()
         .args(["bal", "--max-iterations", "3", "--threads", "2"])
         .arg(&file)

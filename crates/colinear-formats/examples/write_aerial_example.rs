@@ -33,11 +33,19 @@ fn main() -> std::io::Result<()> {
         p.orientation = None;
         bare.add_photo(p).map_err(std::io::Error::other)?;
     }
+    // Point coordinates as surveyed: to 0.1 mm.
+    let mm = |v: f64| format!("{v:.4}").parse::<f64>().unwrap_or(v);
     for p in s.block.points() {
-        bare.add_point(p.clone()).map_err(std::io::Error::other)?;
+        let mut p = p.clone();
+        p.point_in_object = p.point_in_object.map(|x| x.map(mm));
+        bare.add_point(p).map_err(std::io::Error::other)?;
     }
+    // Photo coordinates as measured: to 1 nm (the writer keeps every digit).
+    let nm = |v: f64| format!("{v:.6}").parse::<f64>().unwrap_or(v);
     for o in s.block.observations() {
-        bare.add_observation(o.clone()).map_err(std::io::Error::other)?;
+        let mut o = o.clone();
+        o.xy_in_photo = colinear_geometry::Vector2::new(nm(o.xy_in_photo.x), nm(o.xy_in_photo.y));
+        bare.add_observation(o).map_err(std::io::Error::other)?;
     }
     s.block = bare;
     let settings = ProjectSettings {

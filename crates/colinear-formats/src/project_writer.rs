@@ -60,13 +60,17 @@ pub fn project_texts(
                 .params_from_matrix(eo.cam_to_object.as_matrix(), unit)
                 .unwrap_or_default();
             let c = eo.centre_in_object;
+            // A known orientation is data: every digit (Rust's shortest
+            // round-trip form). An approximation is a starting value.
+            let known = matches!(o, OrientationState::Known(_));
+            let num = |v: f64, decimals: usize| if known { format!("{v}") } else { format!("{v:.decimals$}") };
             let mut fields = vec![
-                format!("X0 = {:.3}", c.x),
-                format!("Y0 = {:.3}", c.y),
-                format!("Z0 = {:.3}", c.z),
+                format!("X0 = {}", num(c.x, 3)),
+                format!("Y0 = {}", num(c.y, 3)),
+                format!("Z0 = {}", num(c.z, 3)),
             ];
             for (n, v) in settings.rotation.param_names().iter().zip(params) {
-                fields.push(format!("{n} = {v:.4}"));
+                fields.push(format!("{n} = {}", num(v, 4)));
             }
             let _ = writeln!(t, "{key} = {{ {} }}", fields.join(", "));
         }
@@ -74,7 +78,7 @@ pub fn project_texts(
     for p in block.points() {
         let _ = writeln!(t, "\n[[point]]\nid = \"{}\"", p.id);
         if let Some(x) = p.point_in_object {
-            let _ = writeln!(t, "X = {:.4}\nY = {:.4}\nZ = {:.4}", x.x, x.y, x.z);
+            let _ = writeln!(t, "X = {}\nY = {}\nZ = {}", x.x, x.y, x.z);
         }
         if p.role != PointRole::Control {
             let _ = writeln!(t, "role = \"{}\"", p.role.name());
@@ -91,7 +95,7 @@ pub fn project_texts(
         };
         let _ = writeln!(
             csv,
-            "{},{},{:.6},{:.6},{}",
+            "{},{},{},{},{}",
             o.photo, o.point, o.xy_in_photo.x, o.xy_in_photo.y, sigma
         );
     }

@@ -126,14 +126,12 @@ fn bal_reader_reads_and_refuses() {
         .to_string();
     assert!(e.contains("p.txt:2") && e.contains("not a finite number"), "{e}");
     assert!(parse_bal("1 1 1\n0 0 1.5\n", p).is_err());
-    let real = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/bal/problem-49-7776-pre.txt");
-    if real.exists() {
-        let b = colinear_formats::bal::read_bal(&real).unwrap();
-        assert_eq!(
-            (b.cameras.len(), b.points.len(), b.observations.len()),
-            (49, 7776, 31843)
-        );
-    }
+    let real = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../testdata/reference/bal/problem-49-7776-pre.txt");
+    let b = colinear_formats::bal::read_bal(&real).unwrap();
+    assert_eq!(
+        (b.cameras.len(), b.points.len(), b.observations.len()),
+        (49, 7776, 31843)
+    );
 }
 
 #[test]

@@ -152,9 +152,9 @@ fn observations_behind_the_camera_are_kept_or_dropped_as_asked() {
 #[test]
 fn ladybug_49_reaches_ceres_final_cost() {
     let path =
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/bal/problem-49-7776-pre.txt");
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../testdata/reference/bal/problem-49-7776-pre.txt");
     let Ok(p) = colinear_formats_free_reader(&path) else {
-        panic!("{} is missing: ../shared must sit beside the project", path.display());
+        panic!("{} is missing (testdata/reference, see its SOURCES.md)", path.display());
     };
     let sol = adjust_bal(
         &p.0,

@@ -1,4 +1,4 @@
-//! The reference projects of `../shared/data/cases` (PhotoModeler and DBAT
+//! The reference projects of `testdata/reference/cases` (PhotoModeler and DBAT
 //! results on real blocks, Börlin & Grussenmeyer 2016), reproduced to the
 //! tolerances each case publishes. Tie points start from colinear's own
 //! intersection, not from the approximations in the files.
@@ -11,15 +11,15 @@ use colinear_photogrammetry::{
     OrientationState, Photo, PhotoId, PointId, PointRole, Treatment,
 };
 use serde_json::Value;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 fn case(name: &str) -> Value {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../shared/data/cases")
+        .join("../../testdata/reference/cases")
         .join(name);
     let text = std::fs::read_to_string(&path).unwrap_or_else(|e| {
         panic!(
-            "{}: {e} (the reference data lives in ../shared beside the repository)",
+            "{}: {e} (testdata/reference, see its SOURCES.md)",
             path.display()
         )
     });
@@ -422,5 +422,68 @@ fn every_reference_case_converges_without_approximations() {
             "{name}: converged without approximations, sigma0 {:.6}",
             without.summary.sigma0.unwrap()
         );
+    }
+}
+
+/// The cases as project files in the repository
+/// (`testdata/reference/projects/NAME/`), so that a user runs them with
+/// `colinear adjust`: each is the conversion above written by colinear's own
+/// writer (UPDATE_SNAPSHOTS=1 rewrites them), and read back it adjusts to
+/// the same sigma0 and orientations as the block it came from, which the
+/// tests above hold to the published results.
+#[test]
+fn shipped_project_files_are_the_cases_and_adjust_to_the_same_result() {
+    use colinear_formats::project_writer::project_texts;
+    use colinear_formats::{read_project, ProjectSettings};
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../testdata/reference/projects");
+    let update = std::env::var_os("UPDATE_SNAPSHOTS").is_some();
+    for name in [
+        "dbat_sxb_s1_fixed_cp",
+        "dbat_sxb_s2_weighted_cp",
+        "dbat_sxb_s3_weighted_cp_tie",
+        "dbat_sxb_s4_smartpoints",
+        "dbat_cam_c1_fixed_cp",
+        "dbat_cam_c2_weighted_cp",
+        "dbat_cam_c1_space_intersection",
+        "dbat_cam_c1_resection_common_io",
+    ] {
+        let c = case(&format!("{name}.json"));
+        let block = block_of(&c);
+        let settings = ProjectSettings {
+            angle_unit: AngleUnit::Deg,
+            rotation: colinear_geometry::RotationKind::Opk,
+            photo_sigma: None,
+        };
+        let comment = format!(
+            "{name}: {}\nConverted from testdata/reference/cases/{name}.json (see testdata/SOURCES.md);\n\
+             the published results are in that file's `expected`.",
+            c["title"].as_str().unwrap_or("a DBAT/PhotoModeler reference case")
+        );
+        let (toml, csv) = project_texts(&block, &settings, "observations.csv", &comment);
+        let dir = root.join(name);
+        if update {
+            std::fs::create_dir_all(&dir).unwrap();
+            std::fs::write(dir.join("project.toml"), &toml).unwrap();
+            std::fs::write(dir.join("observations.csv"), &csv).unwrap();
+        }
+        for (file, want) in [("project.toml", &toml), ("observations.csv", &csv)] {
+            let got = std::fs::read_to_string(dir.join(file)).unwrap_or_default();
+            assert!(
+                &got == want,
+                "{name}/{file} differs from the conversion (UPDATE_SNAPSHOTS=1 to rewrite)"
+            );
+        }
+        let from_file = adjust(&read_project(&dir.join("project.toml")).unwrap().block, &AdjustmentSettings::default())
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        let direct = adjust(&block, &AdjustmentSettings::default()).unwrap();
+        assert!(from_file.converged(), "{name}");
+        let (a, b) = (from_file.summary.sigma0.unwrap(), direct.summary.sigma0.unwrap());
+        assert!((a - b).abs() <= 1e-9 * b, "{name}: sigma0 {a} from the file, {b} from the case");
+        for (p, q) in from_file.photos.iter().zip(&direct.photos) {
+            assert!((p.centre_in_object - q.centre_in_object).norm() < 1e-6, "{name} photo {}", p.id);
+        }
+        for (p, q) in from_file.points.iter().zip(&direct.points) {
+            assert!((p.point_in_object - q.point_in_object).norm() < 1e-6, "{name} point {}", p.id);
+        }
     }
 }
