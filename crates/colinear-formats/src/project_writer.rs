@@ -63,7 +63,13 @@ pub fn project_texts(
             // A known orientation is data: every digit (Rust's shortest
             // round-trip form). An approximation is a starting value.
             let known = matches!(o, OrientationState::Known(_));
-            let num = |v: f64, decimals: usize| if known { format!("{v}") } else { format!("{v:.decimals$}") };
+            let num = |v: f64, decimals: usize| {
+                if known {
+                    format!("{v}")
+                } else {
+                    format!("{v:.decimals$}")
+                }
+            };
             let mut fields = vec![
                 format!("X0 = {}", num(c.x, 3)),
                 format!("Y0 = {}", num(c.y, 3)),

@@ -17,12 +17,8 @@ fn case(name: &str) -> Value {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("../../testdata/reference/cases")
         .join(name);
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| {
-        panic!(
-            "{}: {e} (testdata/reference, see its SOURCES.md)",
-            path.display()
-        )
-    });
+    let text = std::fs::read_to_string(&path)
+        .unwrap_or_else(|e| panic!("{}: {e} (testdata/reference, see its SOURCES.md)", path.display()));
     serde_json::from_str(&text).unwrap()
 }
 
@@ -473,17 +469,31 @@ fn shipped_project_files_are_the_cases_and_adjust_to_the_same_result() {
                 "{name}/{file} differs from the conversion (UPDATE_SNAPSHOTS=1 to rewrite)"
             );
         }
-        let from_file = adjust(&read_project(&dir.join("project.toml")).unwrap().block, &AdjustmentSettings::default())
-            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        let from_file = adjust(
+            &read_project(&dir.join("project.toml")).unwrap().block,
+            &AdjustmentSettings::default(),
+        )
+        .unwrap_or_else(|e| panic!("{name}: {e}"));
         let direct = adjust(&block, &AdjustmentSettings::default()).unwrap();
         assert!(from_file.converged(), "{name}");
         let (a, b) = (from_file.summary.sigma0.unwrap(), direct.summary.sigma0.unwrap());
-        assert!((a - b).abs() <= 1e-9 * b, "{name}: sigma0 {a} from the file, {b} from the case");
+        assert!(
+            (a - b).abs() <= 1e-9 * b,
+            "{name}: sigma0 {a} from the file, {b} from the case"
+        );
         for (p, q) in from_file.photos.iter().zip(&direct.photos) {
-            assert!((p.centre_in_object - q.centre_in_object).norm() < 1e-6, "{name} photo {}", p.id);
+            assert!(
+                (p.centre_in_object - q.centre_in_object).norm() < 1e-6,
+                "{name} photo {}",
+                p.id
+            );
         }
         for (p, q) in from_file.points.iter().zip(&direct.points) {
-            assert!((p.point_in_object - q.point_in_object).norm() < 1e-6, "{name} point {}", p.id);
+            assert!(
+                (p.point_in_object - q.point_in_object).norm() < 1e-6,
+                "{name} point {}",
+                p.id
+            );
         }
     }
 }

@@ -250,3 +250,61 @@ fn coincident_projection_centres_cannot_intersect_tie_points() {
         r.as_ref().err()
     );
 }
+
+/// #13 item 11: in a normal-case block over flat ground with c estimated,
+/// ρ(c, Z0) ≈ 1 and nothing said so. The adjustment now lists every
+/// correlation above 0.95 that involves the interior orientation.
+#[test]
+fn self_calibration_over_flat_ground_warns_that_c_and_z0_correlate() {
+    use colinear_photogrammetry::synthetic::{aerial, AerialConfig};
+    let run = |relief: f64, free_c: bool| {
+        let mut s = aerial(
+            &AerialConfig {
+                strips: 2,
+                photos_per_strip: 4,
+                relief,
+                ..AerialConfig::default()
+            },
+            3,
+        );
+        let mut b = ImageBlock::new();
+        for c in s.block.cameras() {
+            let mut c = c.clone();
+            if free_c {
+                c.treatment[0] = Treatment::Free;
+            }
+            b.add_camera(c).unwrap();
+        }
+        for p in s.block.photos() {
+            b.add_photo(p.clone()).unwrap();
+        }
+        for p in s.block.points() {
+            b.add_point(p.clone()).unwrap();
+        }
+        for o in s.block.observations() {
+            b.add_observation(o.clone()).unwrap();
+        }
+        s.block = b;
+        let a = adjust(&s.block, &AdjustmentSettings::default()).unwrap();
+        let worst = a
+            .check
+            .findings
+            .iter()
+            .filter_map(|f| match f {
+                Finding::HighCorrelation { first, second, rho, .. }
+                    if first.ends_with(" c") && second.starts_with("Z0 of photo") =>
+                {
+                    Some(rho.abs())
+                }
+                _ => None,
+            })
+            .fold(0.0f64, f64::max);
+        let shown: Vec<String> = a.check.findings.iter().map(|f| f.to_string()).collect();
+        (worst, shown)
+    };
+    let (flat, shown) = run(0.0, true);
+    assert!(flat > 0.99, "{shown:?}");
+    assert!(shown.iter().any(|s| s.contains("hardly separates")), "{shown:?}");
+    let (fixed, shown) = run(0.0, false);
+    assert_eq!(fixed, 0.0, "{shown:?}");
+}

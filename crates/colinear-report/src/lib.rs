@@ -266,8 +266,10 @@ fn plan_view(h: &mut String, r: &Value) {
         let _ = write!(s, "<circle class=\"centre\" cx=\"{cx:.1}\" cy=\"{cy:.1}\" r=\"1.2\"/>");
     }
     // Each photo's footprint and label in a colour of its own, so that the
-    // outlines of overlapping photos can be told apart.
-    let hue = |i: usize| (i as f64 * 137.508) % 360.0;
+    // outlines of overlapping photos can be told apart; none is the red,
+    // green or orange of the points, centres and ellipses.
+    const PALETTE: [&str; 6] = ["#1f77b4", "#9467bd", "#8c564b", "#e377c2", "#17becf", "#bcbd22"];
+    let colour = |i: usize| PALETTE[i % PALETTE.len()];
     for (i, p) in photos.values().enumerate() {
         let pts: Vec<String> = p["footprint"]
             .as_array()
@@ -279,8 +281,8 @@ fn plan_view(h: &mut String, r: &Value) {
         if !pts.is_empty() {
             let _ = write!(
                 s,
-                "<polygon class=\"foot\" style=\"stroke:hsl({:.0},65%,42%)\" points=\"{}\"/>",
-                hue(i),
+                "<polygon class=\"foot\" style=\"stroke:{}\" points=\"{}\"/>",
+                colour(i),
                 pts.join(" ")
             );
         }
@@ -317,7 +319,7 @@ fn plan_view(h: &mut String, r: &Value) {
             continue;
         };
         let (cx, cy) = frame.map(x, y);
-        let _ = write!(s, "<circle class=\"centre\" cx=\"{cx:.1}\" cy=\"{cy:.1}\" r=\"3.5\"/><text class=\"small\" style=\"fill:hsl({:.0},65%,32%)\" x=\"{:.1}\" y=\"{:.1}\">{}</text>", hue(i), cx + 5.0, cy - 5.0, escape(id));
+        let _ = write!(s, "<circle class=\"centre\" cx=\"{cx:.1}\" cy=\"{cy:.1}\" r=\"3.5\"/><text class=\"small\" style=\"fill:{}\" x=\"{:.1}\" y=\"{:.1}\">{}</text>", colour(i), cx + 5.0, cy - 5.0, escape(id));
         if let Some(c) = cov2(&p["covariance"]) {
             ellipse(&mut s, &frame, x, y, c, factor, "ellc");
         }

@@ -67,6 +67,18 @@ pub enum Finding {
         /// The kind.
         kind: RotationKind,
     },
+    /// After the adjustment: two unknowns, one of them of the interior
+    /// orientation, correlated above 0.95 (`adjust/correlations.rs`).
+    HighCorrelation {
+        /// The first (`camera k c`).
+        first: String,
+        /// The second (`Z0 of photo 101`: the photo of the largest |ρ|).
+        second: String,
+        /// The correlation coefficient.
+        rho: f64,
+        /// How many photos exceed the threshold (0: within the camera).
+        photos: usize,
+    },
     /// After factorisation: unknowns the observations cannot separate.
     RankDefect {
         /// The parameters involved, named (`photo 12 kappa`), largest share first.
@@ -83,7 +95,8 @@ impl Finding {
             Finding::NotControllable
             | Finding::PointNotObserved { .. }
             | Finding::PhotoNotObserved { .. }
-            | Finding::MissingApproximation { .. } => Severity::Warning,
+            | Finding::MissingApproximation { .. }
+            | Finding::HighCorrelation { .. } => Severity::Warning,
             _ => Severity::Error,
         }
     }
@@ -101,6 +114,7 @@ impl Finding {
             Finding::MissingApproximation { .. } => "missing_approximation",
             Finding::NoDatum => "no_datum",
             Finding::RotationNotAdjustable { .. } => "rotation_not_adjustable",
+            Finding::HighCorrelation { .. } => "high_correlation",
             Finding::RankDefect { .. } => "rank_defect",
         }
     }
@@ -129,6 +143,18 @@ impl fmt::Display for Finding {
                 f,
                 "photo {photo} has no approximate orientation: it is computed from the control (resection) and intersected points"
             ),
+            Finding::HighCorrelation {
+                first,
+                second,
+                rho,
+                photos,
+            } => {
+                write!(f, "{first} and {second} correlate at {rho:.3}: the adjustment hardly separates them")?;
+                if *photos > 1 {
+                    write!(f, " ({photos} photos above 0.95)")?;
+                }
+                Ok(())
+            }
             Finding::NoDatum => write!(
                 f,
                 "no datum: no control point, no photo of known orientation and no orientation prior fix the block in object space"

@@ -11,6 +11,7 @@
 
 pub mod approximate;
 pub mod check;
+pub mod correlations;
 pub mod cost;
 pub mod intersect;
 mod result;
@@ -648,6 +649,8 @@ pub fn adjust(block: &ImageBlock, settings: &AdjustmentSettings) -> Result<Adjus
     };
     timings.solve = lap();
     let mut a = result::assemble(block, settings, &built, report, solution);
+    let correlated = correlations::high_correlations(&a);
+    a.check.findings.extend(correlated);
     timings.assemble = lap();
     a.timings = timings;
     Ok(a)
