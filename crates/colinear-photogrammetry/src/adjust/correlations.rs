@@ -36,7 +36,7 @@ pub(crate) fn high_correlations(a: &Adjustment) -> Vec<Finding> {
                 if cam.estimated[i] && cam.estimated[j] && r[(i, j)].abs() > HIGH_CORRELATION {
                     out.push(Finding::HighCorrelation {
                         first: format!("camera {} {}", cam.id, CAMERA_PARAMETERS[i]),
-                        second: format!("{}", CAMERA_PARAMETERS[j]),
+                        second: CAMERA_PARAMETERS[j].to_string(),
                         rho: r[(i, j)],
                         photos: 0,
                     });
