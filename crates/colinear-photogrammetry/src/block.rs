@@ -353,4 +353,17 @@ impl ImageBlock {
     pub fn point(&self, id: &PointId) -> Option<&ObjectPoint> {
         self.point_index(id).map(|i| &self.points[i])
     }
+    /// The block with the approximate orientations dropped (known ones
+    /// kept), and the ids of the photos that had one.
+    pub fn without_approximations(&self) -> (ImageBlock, Vec<PhotoId>) {
+        let mut b = self.clone();
+        let mut dropped = Vec::new();
+        for p in &mut b.photos {
+            if matches!(p.orientation, Some(OrientationState::Approximate(_))) {
+                p.orientation = None;
+                dropped.push(p.id.clone());
+            }
+        }
+        (b, dropped)
+    }
 }

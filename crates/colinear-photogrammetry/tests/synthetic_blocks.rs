@@ -75,3 +75,43 @@ fn approximations_are_gnss_grade_or_absent() {
     );
     assert!(none.block.photos().iter().all(|p| p.orientation.is_none()));
 }
+
+/// #14 item 2: approximations from a rough flight plan (150 m, 6° off) or
+/// in the wrong angle unit stopped `adjust` ("point T13: cannot be
+/// intersected from the approximate orientations"), while the same block
+/// without approximations converges. The block is now adjusted from
+/// colinear's own approximations, with a finding that says so.
+#[test]
+fn poor_given_approximations_are_replaced_not_fatal() {
+    use colinear_photogrammetry::adjust::{adjust, AdjustmentSettings, Finding};
+    let settings = AdjustmentSettings::default();
+    for (centre_sigma, angle_sigma) in [(150.0, 6f64.to_radians()), (50.0, 25f64.to_radians())] {
+        let mut c = cfg(3, 8);
+        c.approximations = Approximations::Gnss {
+            centre_sigma,
+            angle_sigma,
+        };
+        let s = aerial_block(&c, 11);
+        let a = adjust(&s.block, &settings).unwrap_or_else(|e| panic!("{centre_sigma} m, {angle_sigma} rad: {e}"));
+        assert!(a.converged(), "{:?}", a.summary.termination);
+        let replaced = a
+            .check
+            .findings
+            .iter()
+            .any(|f| matches!(f, Finding::ApproximationsReplaced { photos: 24, .. }));
+        let (own, _) = s.block.without_approximations();
+        let b = adjust(&own, &settings).unwrap();
+        let (sa, sb) = (a.summary.sigma0.unwrap(), b.summary.sigma0.unwrap());
+        assert!((sa - sb).abs() < 1e-6 * sb, "the same minimum: {sa} vs {sb}");
+        // 150 m / 6° converges as given; 25° cannot intersect the tie points.
+        assert_eq!(replaced, angle_sigma > 0.2, "{centre_sigma} m, {angle_sigma} rad");
+    }
+    // Good approximations are used as given, without a finding.
+    let s = aerial_block(&cfg(3, 8), 11);
+    let a = adjust(&s.block, &settings).unwrap();
+    assert!(!a
+        .check
+        .findings
+        .iter()
+        .any(|f| matches!(f, Finding::ApproximationsReplaced { .. })));
+}

@@ -79,6 +79,15 @@ pub enum Finding {
         /// How many photos exceed the threshold (0: within the camera).
         photos: usize,
     },
+    /// The approximate orientations given could not be used (a tie point
+    /// behind a photo, no convergence): colinear computed its own and
+    /// adjusted from those.
+    ApproximationsReplaced {
+        /// How many photos had approximations.
+        photos: usize,
+        /// What went wrong with them.
+        why: String,
+    },
     /// After factorisation: unknowns the observations cannot separate.
     RankDefect {
         /// The parameters involved, named (`photo 12 kappa`), largest share first.
@@ -96,7 +105,8 @@ impl Finding {
             | Finding::PointNotObserved { .. }
             | Finding::PhotoNotObserved { .. }
             | Finding::MissingApproximation { .. }
-            | Finding::HighCorrelation { .. } => Severity::Warning,
+            | Finding::HighCorrelation { .. }
+            | Finding::ApproximationsReplaced { .. } => Severity::Warning,
             _ => Severity::Error,
         }
     }
@@ -115,6 +125,7 @@ impl Finding {
             Finding::NoDatum => "no_datum",
             Finding::RotationNotAdjustable { .. } => "rotation_not_adjustable",
             Finding::HighCorrelation { .. } => "high_correlation",
+            Finding::ApproximationsReplaced { .. } => "approximations_replaced",
             Finding::RankDefect { .. } => "rank_defect",
         }
     }
@@ -155,6 +166,11 @@ impl fmt::Display for Finding {
                 }
                 Ok(())
             }
+            Finding::ApproximationsReplaced { photos, why } => write!(
+                f,
+                "the approximate orientations given for {photos} photo(s) could not be used ({why}): \
+                 colinear computed its own and adjusted from them (check the given values and their angle unit)"
+            ),
             Finding::NoDatum => write!(
                 f,
                 "no datum: no control point, no photo of known orientation and no orientation prior fix the block in object space"

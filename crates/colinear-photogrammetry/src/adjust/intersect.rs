@@ -4,13 +4,16 @@
 use colinear_geometry::{photo_ray, InteriorOrientation, Matrix3, Vector2, Vector3};
 
 /// Why a point could not be intersected.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
 pub enum IntersectionFailure {
     /// Fewer than two rays, or all rays (nearly) parallel.
+    #[error("fewer than two rays, or the rays are parallel")]
     RaysParallel,
     /// The intersection lies behind one of the photos.
+    #[error("the rays meet behind a photo")]
     BehindPhoto,
     /// A ray's numbers are NaN or infinite.
+    #[error("a ray is not finite")]
     NotFinite,
 }
 

@@ -99,7 +99,7 @@ pub enum AdjustError {
         source: GeometryError,
     },
     /// A tie point could not be intersected from the approximate orientations.
-    #[error("point {point}: cannot be intersected from the approximate orientations ({failure:?})")]
+    #[error("point {point}: cannot be intersected from the approximate orientations ({failure})")]
     TiePoint {
         /// The point.
         point: PointId,
@@ -601,7 +601,40 @@ fn map_engine_error(block: &ImageBlock, built: &Built, e: LsqError) -> AdjustErr
 }
 
 /// Checks, builds and solves the block; see the module docs.
+///
+/// Approximations a user gives can be poor (a rough flight plan, angles in
+/// the wrong unit). Where they cannot intersect the tie points, or no step
+/// from them decreases vᵀPv, the block is adjusted once more
+/// from colinear's own approximations; if that converges it is the result,
+/// with a finding that says so, else the first outcome stands.
 pub fn adjust(block: &ImageBlock, settings: &AdjustmentSettings) -> Result<Adjustment, AdjustError> {
+    let first = adjust_from_given(block, settings);
+    // A limit the caller set (iterations, time, Ctrl-C) is no reason to
+    // start again; no descent from the given values is.
+    let why = match &first {
+        Err(e @ (AdjustError::TiePoint { .. } | AdjustError::Engine(_))) => e.to_string(),
+        Ok(a) if a.summary.termination == colinear_lsq::Termination::NoDescent => {
+            "no step from them decreased vTPv".to_string()
+        }
+        _ => return first,
+    };
+    let (own, replaced) = block.without_approximations();
+    if replaced.is_empty() {
+        return first;
+    }
+    match adjust_from_given(&own, settings) {
+        Ok(mut a) if a.converged() => {
+            a.check.findings.push(Finding::ApproximationsReplaced {
+                photos: replaced.len(),
+                why,
+            });
+            Ok(a)
+        }
+        _ => first,
+    }
+}
+
+fn adjust_from_given(block: &ImageBlock, settings: &AdjustmentSettings) -> Result<Adjustment, AdjustError> {
     let started = std::time::Instant::now();
     let mut timings = result::AdjustmentTimings::default();
     let mut lap = {
