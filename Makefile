@@ -27,7 +27,7 @@ rust-test:
 $(VPY):
 	$(PYTHON) -m venv $(VENV)
 	$(VPY) -m pip install --quiet --upgrade pip
-	$(VPY) -m pip install --quiet "maturin>=1.9.4,<2" numpy pytest mypy pandas pyarrow
+	$(VPY) -m pip install --quiet "maturin>=1.9.4,<2" numpy pytest mypy pandas pyarrow hypothesis
 
 venv: $(VPY)
 

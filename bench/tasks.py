@@ -111,8 +111,34 @@ def bench_intersection(rng):
           f"RMS error colinear {e_col:.4f} m / cv2 {e_cv:.4f} m")
 
 
+def bench_scaling(rng):
+    """One resection and one intersection of ever more points (#19: both
+    were quadratic): seconds per call, the growth per tenfold size (1 =
+    linear: x10 per tenfold n), and cv2.solvePnP on the same points."""
+    k = np.array([[C, 0, 0], [0, C, 0], [0, 0, 1.0]])
+    print("scaling: one call   n   colinear.resect   (growth)   cv2 SQPNP   resect/SQPNP   colinear.intersect (n rays from n photos)   (growth)")
+    last = None
+    for n in (1_000, 10_000, 100_000):
+        pts, xy, opk, centre = resection(rng, n)
+        t_res, _ = timed(lambda: colinear.resect(pts, xy, c=C), 1, runs=2)
+        img = np.column_stack([xy[:, 0], -xy[:, 1]])
+        t_cv, _ = timed(lambda: cv2.solvePnP(pts, img, k, None, flags=cv2.SOLVEPNP_SQPNP), 1, runs=2)
+        x = np.array([0.0, 0.0, 20.0])
+        centres = np.column_stack([rng.uniform(-600, 600, n), rng.uniform(-600, 600, n), np.full(n, 1500.0)])
+        rots = np.zeros((n, 3))
+        rays = np.array([colinear.project(x, c=C, centre=c, rotation=r) for c, r in zip(centres[:2000], rots[:2000])])
+        rays = np.resize(rays, (n, 2)) if n > 2000 else rays[:n]
+        cen = np.resize(centres[:2000], (n, 3)) if n > 2000 else centres[:n]
+        t_int, _ = timed(lambda: colinear.intersect(rays, cen, rots, c=C), 1, runs=2)
+        grow = "" if last is None else f"x{t_res / last[0]:.1f}"
+        grow_i = "" if last is None else f"x{t_int / last[1]:.1f}"
+        print(f"                {n:>7}   {t_res:>12.4f} s   {grow:>7}   {t_cv:>8.4f} s   {t_res / t_cv:>10.2f}   {t_int:>14.4f} s   {grow_i:>7}")
+        last = (t_res, t_int)
+
+
 if __name__ == "__main__":
     rng = np.random.default_rng(7)
     print(f"colinear {colinear.__version__}, OpenCV {cv2.__version__}")
     bench_resection(rng)
     bench_intersection(rng)
+    bench_scaling(rng)

@@ -38,6 +38,7 @@ pub fn geometry_error(py: Python<'_>, e: &GeometryError, index: Option<usize>) -
         GeometryError::NotARotation { .. } => ("InputError", None),
         GeometryError::InvalidPrincipalDistance { .. }
         | GeometryError::NonFinite { .. }
+        | GeometryError::OutOfRange { .. }
         | GeometryError::ZeroQuaternion
         | GeometryError::InvalidPixelSize { .. }
         | GeometryError::UnknownAngleUnit(_)

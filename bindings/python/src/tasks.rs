@@ -365,7 +365,7 @@ fn intersect_many<'py>(
     let eos = (0..c.len())
         .map(|i| eo_of(py, &c[i], &rot[i * k..(i + 1) * k], kind, unit))
         .collect::<PyResult<Vec<_>>>()?;
-    let n = pt.iter().copied().max().map_or(0, |m| (m + 1).max(0) as usize);
+    let n = dense_count(py, pt, "point_index", "points", 2)?;
     // Rays grouped by point in one array (a counting sort), so the batch
     // allocates nothing per point.
     let mut start = vec![0usize; n + 1];
@@ -399,7 +399,9 @@ fn intersect_many<'py>(
             sigma,
         })
         .collect();
-    let results = py.detach(|| colinear_photogrammetry::tasks::intersect_grouped(&rays, &start));
+    let results = in_chunks(py, n, |r| {
+        colinear_photogrammetry::tasks::intersect_grouped(&rays, &start[r.start..=r.end])
+    })?;
     let unit = parse_unit(py, unit)?;
     let (mut pts, mut covs): (Vec<f64>, Vec<f64>) = (Vec::with_capacity(3 * n), Vec::with_capacity(9 * n));
     let (mut s0, mut red, mut ang, mut gl): (Vec<f64>, Vec<i64>, Vec<f64>, Vec<bool>) = (
@@ -434,6 +436,51 @@ fn intersect_many<'py>(
     Ok(d)
 }
 
+/// Items `0..n` computed by `run` in chunks, the GIL released during each
+/// and Ctrl-C honoured between them (a chunk takes well under a second),
+/// results in order.
+fn in_chunks<T: Send>(
+    py: Python<'_>,
+    n: usize,
+    run: impl Fn(std::ops::Range<usize>) -> Vec<T> + Sync,
+) -> PyResult<Vec<T>> {
+    const CHUNK: usize = 1 << 14;
+    let mut out = Vec::with_capacity(n);
+    let mut at = 0;
+    while at < n {
+        let r = at..(at + CHUNK).min(n);
+        at = r.end;
+        out.extend(py.detach(|| run(r)));
+        py.check_signals()?;
+    }
+    Ok(out)
+}
+
+/// The number of items that indices `0..n` name, checked against the rows
+/// before it sizes anything: each of `n` items needs `least` rows, so an
+/// index beyond the rows (2**40 for 8 rows) is an error, never an
+/// allocation of 2**40 results.
+fn dense_count(py: Python<'_>, index: &[i64], what: &str, items: &str, least: usize) -> PyResult<usize> {
+    let Some((row, &max)) = index.iter().enumerate().max_by_key(|&(_, v)| *v) else {
+        return Ok(0);
+    };
+    let min = index.iter().copied().min().unwrap_or(0);
+    if min < 0 {
+        return Err(input_error(py, format!("{what}: negative index {min}")));
+    }
+    let rows = index.len();
+    match usize::try_from(max) {
+        Ok(n) if n < rows => Ok(n + 1),
+        _ => Err(input_error(
+            py,
+            format!(
+                "{what}[{row}] = {max}: the {items} are numbered 0..n-1, each with {least} or more rows, \
+                 and there are {rows} rows"
+            ),
+        )),
+    }
+}
+
 /// Exterior orientations of many photos at once (fixed interior
 /// orientation, fixed-size path); returns a dict (see `colinear.resect_many`).
 #[pyfunction]
@@ -457,7 +504,7 @@ fn resect_many<'py>(
     }
     let io = interior(py, io.as_slice()?)?;
     let unit = parse_unit(py, unit)?;
-    let m = ph.iter().copied().max().map_or(0, |v| (v + 1).max(0) as usize);
+    let m = dense_count(py, ph, "photo_index", "photos", 3)?;
     // Points grouped by photo: read in place when the rows already come
     // photo by photo (the usual layout), else gathered once (a counting
     // sort). No allocation per photo either way.
@@ -514,7 +561,7 @@ fn resect_many<'py>(
             xy: &qs[w[0]..w[1]],
         })
         .collect();
-    let results = py.detach(|| resect_exterior_batch(&inputs, sigma));
+    let results = in_chunks(py, inputs.len(), |r| resect_exterior_batch(&inputs[r], sigma))?;
     let k = unit.from_rad(1.0);
     let (mut cen, mut rot, mut cov): (Vec<f64>, Vec<f64>, Vec<f64>) = (
         Vec::with_capacity(3 * m),

@@ -65,13 +65,15 @@ impl fmt::Display for AngleUnit {
 impl FromStr for AngleUnit {
     type Err = GeometryError;
 
-    /// Accepts `rad`, `radian(s)`, `deg`, `degree(s)`, `°`, `gon`, `grad`
-    /// (case-insensitive, surrounding blanks ignored).
+    /// Accepts exactly `rad`, `deg` and `gon`, the names the files and the
+    /// results write (docs/conventions.md). Anything else, `degree`, `°`,
+    /// `grad` or `rad ` included, is refused: one spelling per unit, the
+    /// same everywhere.
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s.trim().to_ascii_lowercase().as_str() {
-            "rad" | "radian" | "radians" => Ok(AngleUnit::Rad),
-            "deg" | "degree" | "degrees" | "°" => Ok(AngleUnit::Deg),
-            "gon" | "grad" | "grads" | "gons" => Ok(AngleUnit::Gon),
+        match s {
+            "rad" => Ok(AngleUnit::Rad),
+            "deg" => Ok(AngleUnit::Deg),
+            "gon" => Ok(AngleUnit::Gon),
             _ => Err(GeometryError::UnknownAngleUnit(s.to_string())),
         }
     }

@@ -70,12 +70,23 @@ type PhotoSpaceProjection = (Vector2<f64>, SMatrix<f64, 2, 3>, SMatrix<f64, 2, 8
 
 /// Projection of the photo-space point p, with its derivatives.
 fn project_photo_space(io: &InteriorOrientation, p: &Vector3) -> Result<PhotoSpaceProjection, GeometryError> {
-    // A NaN or infinity is bad input, not a point behind the camera (the
-    // orientation is checked where it enters; what is left is the point).
-    if let Some(&value) = p.iter().find(|v| !v.is_finite()) {
-        return Err(GeometryError::NonFinite {
-            what: "object point coordinate",
-            value,
+    // A NaN, an infinity or a finite absurdity (1e308) is bad input, not a
+    // point behind the camera (the orientation is checked where it enters;
+    // what is left is the point).
+    const LIMIT: f64 = 2.0 * crate::limits::MAX_OBJECT_COORDINATE;
+    if let Some(&value) = p.iter().find(|v| v.is_nan() || v.abs() > LIMIT) {
+        return Err(if value.is_finite() {
+            GeometryError::OutOfRange {
+                what: "object point relative to the projection centre",
+                value,
+                min: -LIMIT,
+                max: LIMIT,
+            }
+        } else {
+            GeometryError::NonFinite {
+                what: "object point coordinate",
+                value,
+            }
         });
     }
     let d = p.z;

@@ -36,6 +36,18 @@ pub enum GeometryError {
         /// Its value.
         value: f64,
     },
+    /// A finite value beyond the documented range of inputs (`limits`).
+    #[error("{what} = {value:e} is outside the range colinear accepts [{min:e}, {max:e}]")]
+    OutOfRange {
+        /// Which quantity.
+        what: &'static str,
+        /// Its value.
+        value: f64,
+        /// The lower bound.
+        min: f64,
+        /// The upper bound.
+        max: f64,
+    },
     /// A quaternion of (near) zero norm cannot represent a rotation.
     #[error("quaternion has zero norm")]
     ZeroQuaternion,

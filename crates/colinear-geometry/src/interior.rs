@@ -28,21 +28,31 @@ impl InteriorOrientation {
     }
 
     /// With distortion; checks every value.
+    /// c, x0, y0 and the distortion at the radius c must lie within
+    /// [`limits`](crate::limits).
     pub fn with_distortion(c: f64, x0: f64, y0: f64, distortion: BrownDistortion) -> Result<Self, GeometryError> {
+        use crate::limits::{within, MAX_DISTORTION_AT_C, MAX_PHOTO_COORDINATE, MAX_PRINCIPAL_DISTANCE};
         if !(c.is_finite() && c > 0.0) {
             return Err(GeometryError::InvalidPrincipalDistance { c });
         }
-        for (what, v) in [("principal point x0", x0), ("principal point y0", y0)] {
-            if !v.is_finite() {
-                return Err(GeometryError::NonFinite { what, value: v });
-            }
-        }
+        within("principal distance c", c, MAX_PRINCIPAL_DISTANCE)?;
+        within("principal point x0", x0, MAX_PHOTO_COORDINATE)?;
+        within("principal point y0", y0, MAX_PHOTO_COORDINATE)?;
         if let Some(&value) = distortion.to_array().iter().find(|v| !v.is_finite()) {
             return Err(GeometryError::NonFinite {
                 what: "distortion coefficient",
                 value,
             });
         }
+        let BrownDistortion { k1, k2, k3, p1, p2 } = distortion;
+        let r2 = c * c;
+        let radial = (k1 * r2 + k2 * r2 * r2 + k3 * r2 * r2 * r2).abs();
+        within("radial distortion at the radius c", radial, MAX_DISTORTION_AT_C)?;
+        within(
+            "decentring distortion at the radius c",
+            (p1.abs() + p2.abs()) * c,
+            MAX_DISTORTION_AT_C,
+        )?;
         Ok(InteriorOrientation { c, x0, y0, distortion })
     }
 

@@ -19,6 +19,7 @@ pub mod distortion;
 pub mod error;
 pub mod estimate;
 pub mod interior;
+pub mod limits;
 pub mod linalg;
 pub mod numdiff;
 pub mod rotation;

@@ -182,9 +182,17 @@ fn angle_units_convert_at_the_edges() {
     assert!((AngleUnit::Deg.to_rad(180.0) - std::f64::consts::PI).abs() < 1e-15);
     assert!((AngleUnit::Gon.from_rad(std::f64::consts::PI) - 200.0).abs() < 1e-12);
     assert_eq!(AngleUnit::Rad.to_rad(0.25), 0.25);
-    assert_eq!("GON".parse::<AngleUnit>().unwrap(), AngleUnit::Gon);
-    assert_eq!(" degrees ".parse::<AngleUnit>().unwrap(), AngleUnit::Deg);
-    assert!(matches!("mil".parse::<AngleUnit>(), Err(GeometryError::UnknownAngleUnit(s)) if s == "mil"));
+    assert_eq!("gon".parse::<AngleUnit>().unwrap(), AngleUnit::Gon);
+    // #19: one spelling per unit, everywhere; the rest is refused.
+    for other in ["GON", " degrees ", "degree", "°", "rad ", "grad", "gons", "mil", ""] {
+        assert!(
+            matches!(other.parse::<AngleUnit>(), Err(GeometryError::UnknownAngleUnit(s)) if s == other),
+            "{other:?}"
+        );
+    }
+    for other in ["quat", "OPK", "rodrigues", "omega-phi-kappa"] {
+        assert!(other.parse::<colinear_geometry::RotationKind>().is_err(), "{other:?}");
+    }
 }
 
 /// docs/conventions.md: BAL's camera (P = R_bal X + t, p = −P/P.z, x = f p)

@@ -3,24 +3,80 @@
 from __future__ import annotations
 
 import functools
-from typing import Any, Callable, Tuple, TypeVar
+from typing import Any, Callable, Optional, Sequence, Tuple, TypeVar
 
 import numpy as np
 import numpy.typing as npt
 
-from .errors import InputError, InternalError
+from .errors import ColinearError, InputError, InternalError
 
 F = TypeVar("F", bound=Callable[..., Any])
 
 
-def rows(a: npt.ArrayLike, width: int, what: str) -> Tuple[np.ndarray, bool]:
-    """``a`` as a C-contiguous float64 (N, width) array, and whether it was one row."""
-    arr = np.asarray(a, dtype=np.float64)
+def _real(a: npt.ArrayLike, what: str) -> np.ndarray:
+    """``a`` as float64; complex input is refused (numpy would drop the
+    imaginary part with only a warning), as is anything not numeric."""
+    arr = np.asarray(a)
+    if np.iscomplexobj(arr):
+        raise InputError(f"{what}: complex numbers are not coordinates")
+    try:
+        return np.asarray(arr, dtype=np.float64)
+    except (TypeError, ValueError) as e:
+        raise InputError(f"{what}: not numbers ({e})") from None
+
+
+def rows(a: npt.ArrayLike, width: int, what: str, finite: bool = True) -> Tuple[np.ndarray, bool]:
+    """``a`` as a C-contiguous float64 (N, width) array of finite numbers,
+    and whether it was one row. A NaN or infinity is an InputError naming
+    its row: no computation starts on it. ``finite=False`` leaves that to
+    the core, whose error also names the photo or point of the row."""
+    arr = _real(a, what)
     if arr.ndim == 1 and arr.shape[0] == width:
-        return np.ascontiguousarray(arr.reshape(1, width)), True
-    if arr.ndim != 2 or arr.shape[1] != width:
+        arr, single = arr.reshape(1, width), True
+    elif arr.ndim != 2 or arr.shape[1] != width:
         raise InputError(f"{what} must have shape ({width},) or (N, {width}), got {arr.shape}")
-    return np.ascontiguousarray(arr), False
+    else:
+        single = False
+    bad = ~np.isfinite(arr).all(axis=1) if finite else np.zeros(0, dtype=bool)
+    if bad.any():
+        i = int(np.argmax(bad))
+        err = InputError(f"{what}: row {i} is not finite ({arr[i].tolist()})")
+        err.index = i
+        raise err
+    return np.ascontiguousarray(arr), single
+
+
+def finite_result(out: np.ndarray, what: str) -> np.ndarray:
+    """``out`` if every value is finite; else an InputError naming the first
+    row whose result is not (its input lies beyond what the formula holds)."""
+    if out.size == 0:
+        return out
+    flat = out.reshape(out.shape[0], -1) if out.ndim > 1 else out.reshape(-1, 1)
+    bad = ~np.isfinite(flat).all(axis=1)
+    if bad.any():
+        i = int(np.argmax(bad))
+        err = InputError(f"{what}: the result of row {i} is not finite: its input is out of range")
+        err.index = i
+        raise err
+    return out
+
+
+def indices(a: npt.ArrayLike, what: str) -> np.ndarray:
+    """``a`` as a C-contiguous int64 vector of whole, non-negative numbers
+    (0.5 is refused, not truncated to 0)."""
+    arr = np.asarray(a).reshape(-1)
+    if arr.dtype.kind == "b" or arr.dtype.kind not in "iuf":
+        if arr.size or arr.dtype.kind not in "O":
+            raise InputError(f"{what} must be whole numbers, not {arr.dtype}")
+    if arr.dtype.kind == "f":
+        if not (np.isfinite(arr).all() and (arr == np.round(arr)).all()):
+            i = int(np.argmax(~(np.isfinite(arr) & (arr == np.round(arr)))))
+            raise InputError(f"{what}[{i}] = {arr[i]} is not a whole number")
+    out = np.ascontiguousarray(arr.astype(np.int64))
+    if (out < 0).any():
+        i = int(np.argmax(out < 0))
+        raise InputError(f"{what}[{i}] = {out[i]} is negative")
+    return out
 
 
 def vector(a: npt.ArrayLike, length: int, what: str) -> np.ndarray:
@@ -39,9 +95,47 @@ def guard_panics(fn: F) -> F:
     def wrapper(*args: Any, **kwargs: Any) -> Any:
         try:
             return fn(*args, **kwargs)
+        except ColinearError:
+            raise
+        except (TypeError, ValueError, OverflowError, IndexError) as e:
+            # An argument the core could not take (None for a unit, -1 for
+            # a count, 2**70): an InputError like every other bad input.
+            raise InputError(f"{getattr(fn, '__name__', 'call')}: {type(e).__name__}: {e}") from e
         except BaseException as e:  # noqa: B902 - PanicException is a BaseException
             if type(e).__name__ == "PanicException":
                 raise InternalError(f"internal error in colinear's core: {e}") from e
             raise
 
     return wrapper  # type: ignore[return-value]
+
+
+def scalar(v: Any, what: str) -> float:
+    """``v`` as a float: a number, a numpy scalar or a one-element array."""
+    arr = _real(v, what)
+    if arr.size != 1:
+        raise InputError(f"{what} must be one number, got shape {arr.shape}")
+    return float(arr.reshape(-1)[0])
+
+
+def interior(c: Any, x0: Any, y0: Any, distortion: Optional[Sequence[float]]) -> np.ndarray:
+    """(c, x0, y0, k1, k2, k3, p1, p2) as the core takes it."""
+    d = np.zeros(5) if distortion is None else _real(distortion, "distortion").reshape(-1)
+    if d.size != 5:
+        raise InputError(f"distortion must be (k1, k2, k3, p1, p2), got {d.size} values")
+    return np.ascontiguousarray([scalar(c, "c"), scalar(x0, "x0"), scalar(y0, "y0"), *d.tolist()], dtype=np.float64)
+
+
+def positive(v: Any, what: str, zero: bool = False) -> float:
+    """``v`` as a finite float > 0 (>= 0 with ``zero``)."""
+    x = scalar(v, what)
+    if not (np.isfinite(x) and (x >= 0 if zero else x > 0)):
+        raise InputError(f"{what} = {x} must be finite and {'>= 0' if zero else '> 0'}")
+    return x
+
+
+def pair(v: Any, what: str) -> Tuple[float, float]:
+    """``v`` as two floats (a tuple, list or array of two)."""
+    arr = _real(v, what).reshape(-1)
+    if arr.size != 2:
+        raise InputError(f"{what} must be two numbers, got {arr.size}")
+    return float(arr[0]), float(arr[1])

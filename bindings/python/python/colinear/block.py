@@ -170,6 +170,8 @@ class Block:
         b = cls.__new__(cls)
         b._native = guard_panics(_native.Project.load)(str(path))
         b.name = os.path.basename(str(path))
+        if b._native.counts() == (0, 0, 0, 0):
+            raise InputError(f"{path}: holds no camera, photo, point or observation: not a project")
         return b
 
     @property
@@ -210,6 +212,8 @@ class Block:
         """The rigorous adjustment. Raises NotSolvableError (with
         ``findings``) or NotConvergedError (with ``result``: the history).
         Ctrl-C stops it between iterations (KeyboardInterrupt)."""
+        if not isinstance(max_iterations, (int, np.integer)) or not 1 <= int(max_iterations) <= 100_000:
+            raise InputError(f"max_iterations = {max_iterations!r} must be a whole number in 1..100000")
         data = self._native.adjust(int(max_iterations), solver, bool(full_covariance))
         result = Result(data, name=self.name)
         if not result.converged:
@@ -278,7 +282,10 @@ class Result:
     """
 
     def __init__(self, data: Dict[str, Any], name: str = "block") -> None:
-        self.data = data
+        schema = data.get("schema") if isinstance(data, Mapping) else None
+        if not (isinstance(schema, str) and schema.startswith("colinear.results/")) or "converged" not in data:
+            raise InputError("not colinear results (no schema colinear.results/…): a Result comes from Block.adjust or a results file")
+        self.data = dict(data)
         self.name = name
 
     def __getstate__(self) -> Dict[str, Any]:

@@ -18,7 +18,8 @@ import numpy as np
 import numpy.typing as npt
 
 from . import _native
-from ._util import guard_panics, rows, vector
+from ._util import _real, finite_result, guard_panics, interior, pair, positive, rows, vector
+from .errors import InputError
 from .rotation import param_count
 
 __all__ = [
@@ -32,11 +33,6 @@ __all__ = [
 ]
 
 Distortion = Optional[Sequence[float]]
-
-
-def _io(c: float, x0: float, y0: float, distortion: Distortion) -> np.ndarray:
-    d = (0.0,) * 5 if distortion is None else tuple(distortion)
-    return vector([c, x0, y0, *d], 8, "interior orientation (c, x0, y0, k1, k2, k3, p1, p2)")
 
 
 @guard_panics
@@ -65,7 +61,10 @@ def project(
     """
     pts, single = rows(points_in_object, 3, "points_in_object")
     rot = vector(rotation, param_count(rotation_kind), f"{rotation_kind} rotation")
-    xy = _native.project_points(pts, _io(c, x0, y0, distortion), vector(centre, 3, "centre"), rot, rotation_kind, angle_unit)
+    xy = finite_result(
+        _native.project_points(pts, interior(c, x0, y0, distortion), vector(centre, 3, "centre"), rot, rotation_kind, angle_unit),
+        "project",
+    )
     return xy[0] if single else xy
 
 
@@ -93,7 +92,7 @@ def project_jacobians(
     pts, _ = rows(points_in_object, 3, "points_in_object")
     rot = vector(rotation, param_count(rotation_kind), f"{rotation_kind} rotation")
     xy, d_io, d_dist, d_rot, d_centre, d_point = _native.project_jacobians(
-        pts, _io(c, x0, y0, distortion), vector(centre, 3, "centre"), rot, rotation_kind, angle_unit
+        pts, interior(c, x0, y0, distortion), vector(centre, 3, "centre"), rot, rotation_kind, angle_unit
     )
     return xy, {
         "d_xy_d_io": d_io,
@@ -126,10 +125,23 @@ def object_from_photo(
     to the plane or meets it behind the photo.
     """
     xy, single = rows(xy_in_photo, 2, "xy_in_photo")
-    zz = np.ascontiguousarray(np.broadcast_to(np.asarray(z, dtype=np.float64), (xy.shape[0],)))
+    zz = _heights(z, xy.shape[0])
     rot = vector(rotation, param_count(rotation_kind), f"{rotation_kind} rotation")
-    out = _native.object_from_photo(xy, zz, _io(c, x0, y0, distortion), vector(centre, 3, "centre"), rot, rotation_kind, angle_unit)
+    out = finite_result(
+        _native.object_from_photo(xy, zz, interior(c, x0, y0, distortion), vector(centre, 3, "centre"), rot, rotation_kind, angle_unit),
+        "object_from_photo",
+    )
     return out[0] if single else out
+
+
+def _heights(z: Union[float, npt.ArrayLike], n: int) -> np.ndarray:
+    """``z`` (a scalar or one per row) as (n,) finite float64."""
+    zz = _real(z, "z").reshape(-1)
+    if zz.size not in (1, n):
+        raise InputError(f"z must be one height or {n} (one per row), got {zz.size}")
+    if not np.isfinite(zz).all():
+        raise InputError(f"z[{int(np.argmax(~np.isfinite(zz)))}] is not finite")
+    return np.ascontiguousarray(np.broadcast_to(zz, (n,)))
 
 
 @guard_panics
@@ -140,7 +152,7 @@ def undistort(xy_reduced: npt.ArrayLike, distortion: Sequence[float]) -> np.ndar
     (k1, k2, k3, p1, p2). Shapes (2,) or (N, 2).
     """
     xy, single = rows(xy_reduced, 2, "xy_reduced")
-    out = _native.undistort(xy, vector(distortion, 5, "distortion"))
+    out = finite_result(_native.undistort(xy, vector(distortion, 5, "distortion")), "undistort")
     return out[0] if single else out
 
 
@@ -152,16 +164,21 @@ def distort(xy_reduced: npt.ArrayLike, distortion: Sequence[float]) -> np.ndarra
     Raises :class:`~colinear.errors.GeometryError` beyond the lens' fold radius.
     """
     xy, single = rows(xy_reduced, 2, "xy_reduced")
-    out = _native.distort(xy, vector(distortion, 5, "distortion"))
+    out = finite_result(_native.distort(xy, vector(distortion, 5, "distortion")), "distort")
     return out[0] if single else out
 
 
 def _grid(pixel_size: Union[float, Tuple[float, float]], origin: Tuple[float, float]) -> np.ndarray:
-    if isinstance(pixel_size, tuple):
-        sx, sy = float(pixel_size[0]), float(pixel_size[1])
+    """``pixel_size``: one size or (sx, sy); ``origin``: (u0, v0)."""
+    size = _real(pixel_size, "pixel_size").reshape(-1)
+    if size.size == 1:
+        sx = sy = positive(size[0], "pixel_size")
+    elif size.size == 2:
+        sx, sy = positive(size[0], "pixel_size x"), positive(size[1], "pixel_size y")
     else:
-        sx = sy = float(pixel_size)
-    return vector([sx, sy, float(origin[0]), float(origin[1])], 4, "pixel grid")
+        raise InputError(f"pixel_size must be one size or (sx, sy), got {size.size} values")
+    u0, v0 = pair(origin, "origin")
+    return vector([sx, sy, u0, v0], 4, "pixel grid")
 
 
 @guard_panics
@@ -176,7 +193,7 @@ def photo_from_pixel(
     ``x = (u - u0) * sx``, ``y = (v0 - v) * sy``.
     """
     a, single = rows(uv, 2, "uv")
-    out = _native.photo_from_pixel(a, _grid(pixel_size, origin))
+    out = finite_result(_native.photo_from_pixel(a, _grid(pixel_size, origin)), "photo_from_pixel")
     return out[0] if single else out
 
 
@@ -186,5 +203,5 @@ def pixel_from_photo(
 ) -> np.ndarray:
     """Pixel coordinates of photo coordinates; inverse of :func:`photo_from_pixel`."""
     a, single = rows(xy, 2, "xy")
-    out = _native.pixel_from_photo(a, _grid(pixel_size, origin))
+    out = finite_result(_native.pixel_from_photo(a, _grid(pixel_size, origin)), "pixel_from_photo")
     return out[0] if single else out

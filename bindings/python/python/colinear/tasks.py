@@ -16,16 +16,14 @@ import numpy as np
 import numpy.typing as npt
 
 from . import _native
-from ._util import guard_panics, rows, vector
+from ._util import guard_panics, indices, interior, pair, positive, rows, vector
 from .errors import InputError
+from .geometry import _heights
 from .rotation import param_count
 
 __all__ = ["Resection", "Intersection", "resect", "intersect", "intersect_many", "monoplot"]
 
 
-def _io(c: float, x0: float, y0: float, distortion: Optional[Sequence[float]]) -> np.ndarray:
-    d = (0.0,) * 5 if distortion is None else tuple(distortion)
-    return vector([c, x0, y0, *d], 8, "interior orientation (c, x0, y0, k1, k2, k3, p1, p2)")
 
 
 @dataclass(frozen=True)
@@ -94,9 +92,9 @@ def resect(
     ``points_in_object`` (n, 3), ``xy_in_photo`` (n, 2) measured photo
     coordinates with ``sigma``. No approximate values are needed.
     """
-    pts, _ = rows(points_in_object, 3, "points_in_object")
-    xy, _ = rows(xy_in_photo, 2, "xy_in_photo")
-    d = _native.resect_photo(pts, xy, _io(c, x0, y0, distortion), float(sigma), bool(estimate_interior), rotation_kind, angle_unit)
+    pts, _ = rows(points_in_object, 3, "points_in_object", finite=False)
+    xy, _ = rows(xy_in_photo, 2, "xy_in_photo", finite=False)
+    d = _native.resect_photo(pts, xy, interior(c, x0, y0, distortion), positive(sigma, "sigma"), bool(estimate_interior), rotation_kind, angle_unit)
     return Resection(**d)
 
 
@@ -120,10 +118,10 @@ def intersect(
     photos. The first approximation is the chapter's closed form (n = 2) or
     the linear n-ray solution, then least squares in dX, dY, dZ.
     """
-    xy, _ = rows(xy_in_photo, 2, "xy_in_photo")
-    cen, _ = rows(centres, 3, "centres")
-    rot, _ = rows(rotations, param_count(rotation_kind), "rotations")
-    d = _native.intersect_point(xy, cen, rot, rotation_kind, angle_unit, _io(c, x0, y0, distortion), float(sigma))
+    xy, _ = rows(xy_in_photo, 2, "xy_in_photo", finite=False)
+    cen, _ = rows(centres, 3, "centres", finite=False)
+    rot, _ = rows(rotations, param_count(rotation_kind), "rotations", finite=False)
+    d = _native.intersect_point(xy, cen, rot, rotation_kind, angle_unit, interior(c, x0, y0, distortion), positive(sigma, "sigma"))
     return Intersection(**d)
 
 
@@ -155,10 +153,10 @@ def resect_many(
     ``redundancy_numbers`` (m, 2) and Baarda's ``w`` (m, 2). A photo that
     cannot be resected raises with its ``index``.
     """
-    pts, _ = rows(points_in_object, 3, "points_in_object")
-    xy, _ = rows(xy_in_photo, 2, "xy_in_photo")
-    ph = np.ascontiguousarray(np.asarray(photo_index, dtype=np.int64).reshape(-1))
-    return dict(_native.resect_many(pts, xy, ph, _io(c, x0, y0, distortion), float(sigma), angle_unit))
+    pts, _ = rows(points_in_object, 3, "points_in_object", finite=False)
+    xy, _ = rows(xy_in_photo, 2, "xy_in_photo", finite=False)
+    ph = indices(photo_index, "photo_index")
+    return dict(_native.resect_many(pts, xy, ph, interior(c, x0, y0, distortion), positive(sigma, "sigma"), angle_unit))
 
 
 @guard_panics
@@ -186,13 +184,13 @@ def intersect_many(
     ``redundancy`` (n,), ``angle`` (n,), ``glancing`` (n,). A point that
     cannot be intersected raises with its ``index``.
     """
-    xy, _ = rows(xy_in_photo, 2, "xy_in_photo")
-    cen, _ = rows(centres, 3, "centres")
-    rot, _ = rows(rotations, param_count(rotation_kind), "rotations")
-    ph = np.ascontiguousarray(np.asarray(photo_index, dtype=np.int64).reshape(-1))
-    pt = np.ascontiguousarray(np.asarray(point_index, dtype=np.int64).reshape(-1))
+    xy, _ = rows(xy_in_photo, 2, "xy_in_photo", finite=False)
+    cen, _ = rows(centres, 3, "centres", finite=False)
+    rot, _ = rows(rotations, param_count(rotation_kind), "rotations", finite=False)
+    ph = indices(photo_index, "photo_index")
+    pt = indices(point_index, "point_index")
     return dict(
-        _native.intersect_many(xy, ph, pt, cen, rot, rotation_kind, angle_unit, _io(c, x0, y0, distortion), float(sigma))
+        _native.intersect_many(xy, ph, pt, cen, rot, rotation_kind, angle_unit, interior(c, x0, y0, distortion), positive(sigma, "sigma"))
     )
 
 
@@ -223,12 +221,20 @@ def monoplot(
     """
     if (z is None) == (dtm is None):
         raise InputError("monoplot needs one of z (heights) and dtm (a terrain model), " + ("not both" if dtm is not None else "got neither"))
-    xy, _ = rows(xy_in_photo, 2, "xy_in_photo")
+    xy, _ = rows(xy_in_photo, 2, "xy_in_photo", finite=False)
     rot = vector(rotation, param_count(rotation_kind), f"{rotation_kind} rotation")
-    zz = None if z is None else np.ascontiguousarray(np.broadcast_to(np.asarray(z, dtype=np.float64), (xy.shape[0],)))
-    grid = None if dtm is None else np.ascontiguousarray(np.asarray(dtm, dtype=np.float64))
+    zz = None if z is None else _heights(z, xy.shape[0])
+    grid = origin = cell = None
+    if dtm is not None:
+        grid = np.ascontiguousarray(np.asarray(dtm, dtype=np.float64))
+        if grid.ndim != 2 or min(grid.shape) < 2:
+            raise InputError(f"dtm must be a 2-D grid of at least 2 x 2 heights, got shape {grid.shape}")
+        if dtm_origin is None or dtm_cell is None:
+            raise InputError("a dtm needs dtm_origin (x, y of its lower-left corner) and dtm_cell")
+        origin, cell = pair(dtm_origin, "dtm_origin"), positive(dtm_cell, "dtm_cell")
     pts, cov = _native.monoplot_points(
-        xy, vector(centre, 3, "centre"), rot, rotation_kind, angle_unit, _io(c, x0, y0, distortion), float(sigma),
-        z=zz, dtm=grid, dtm_origin=dtm_origin, dtm_cell=dtm_cell, dtm_sigma=float(dtm_sigma),
+        xy, vector(centre, 3, "centre"), rot, rotation_kind, angle_unit, interior(c, x0, y0, distortion),
+        positive(sigma, "sigma"), z=zz, dtm=grid, dtm_origin=origin, dtm_cell=cell,
+        dtm_sigma=positive(dtm_sigma, "dtm_sigma", zero=True),
     )
     return pts, cov

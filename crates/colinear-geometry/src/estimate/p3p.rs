@@ -105,6 +105,43 @@ pub fn p3p(io: &InteriorOrientation, points: &[Vector3; 3], xy: &[Vector2<f64>; 
     out
 }
 
+/// Three well-spread points of `xy` (n ≥ 3): the largest triangle for up
+/// to 40 points (n³/6 areas), else in three linear passes a point far from
+/// the centroid, the point farthest from it, and the point farthest from
+/// the line through both (a well-spread triangle, not the largest: the
+/// tests find at least a quarter of the largest area). The search for the largest triangle over all triples made a
+/// resection of 20,000 points take seconds.
+fn spread_triangle(xy: &[Vector2<f64>]) -> (usize, usize, usize) {
+    let n = xy.len();
+    let area = |i: usize, j: usize, k: usize| (xy[j] - xy[i]).perp(&(xy[k] - xy[i])).abs();
+    if n <= 40 {
+        let mut best = (0, 1, 2, -1.0);
+        for i in 0..n {
+            for j in i + 1..n {
+                for k in j + 1..n {
+                    let a = area(i, j, k);
+                    if a > best.3 {
+                        best = (i, j, k, a);
+                    }
+                }
+            }
+        }
+        return (best.0, best.1, best.2);
+    }
+    let farthest = |from: Vector2<f64>| {
+        (0..n)
+            .max_by(|&a, &b| (xy[a] - from).norm_squared().total_cmp(&(xy[b] - from).norm_squared()))
+            .unwrap_or(0)
+    };
+    let centroid = xy.iter().sum::<Vector2<f64>>() / n as f64;
+    let i = farthest(centroid);
+    let j = farthest(xy[i]);
+    let k = (0..n)
+        .max_by(|&a, &b| area(i, j, a).total_cmp(&area(i, j, b)))
+        .unwrap_or(0);
+    (i, j, k)
+}
+
 /// Resection from n ≥ 3 points: P3P on three well-spread points, the
 /// solution chosen by the smallest reprojection error over all n points
 /// (with exactly 3 points the choice among up to four solutions is the
@@ -118,22 +155,7 @@ pub fn p3p_resection(
     if n < 3 {
         return Err(EstimateError::TooFewPoints { got: n, needed: 3 });
     }
-    // Three points spanning the largest triangle in the photo.
-    let mut best = (0, 1, 2, -1.0);
-    for i in 0..n {
-        for j in i + 1..n {
-            for k in j + 1..n {
-                let area = (xy[j] - xy[i]).perp(&(xy[k] - xy[i])).abs();
-                if area > best.3 {
-                    best = (i, j, k, area);
-                }
-            }
-            if n > 40 && i > 12 {
-                break;
-            }
-        }
-    }
-    let (i, j, k, _) = best;
+    let (i, j, k) = spread_triangle(&xy[..n]);
     let sols = p3p(io, &[points[i], points[j], points[k]], &[xy[i], xy[j], xy[k]]);
     let score = |r: &Matrix3, c: &Vector3| -> f64 {
         points[..n]
@@ -152,4 +174,42 @@ pub fn p3p_resection(
         .min_by(|a, b| a.0.total_cmp(&b.0))
         .map(|(_, r, c)| (r, c))
         .ok_or(EstimateError::Degenerate("no P3P solution in front of the photo"))
+}
+
+#[cfg(test)]
+mod spread_tests {
+    use super::*;
+
+    /// Beyond 40 points the linear choice spans at least a quarter of the
+    /// largest triangle (checked against every triple).
+    #[test]
+    fn the_linear_triangle_spans_a_quarter_of_the_largest() {
+        let mut seed = 3u64;
+        let mut rnd = move || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for case in 0..20 {
+            let n = 41 + case * 3;
+            let stretch = 1.0 + case as f64;
+            let xy: Vec<Vector2<f64>> = (0..n)
+                .map(|_| Vector2::new(100.0 * rnd() * stretch, 100.0 * rnd()))
+                .collect();
+            let area = |i: usize, j: usize, k: usize| (xy[j] - xy[i]).perp(&(xy[k] - xy[i])).abs();
+            let mut largest = 0.0f64;
+            for i in 0..n {
+                for j in i + 1..n {
+                    for k in j + 1..n {
+                        largest = largest.max(area(i, j, k));
+                    }
+                }
+            }
+            let (i, j, k) = spread_triangle(&xy);
+            assert!(
+                area(i, j, k) >= 0.25 * largest,
+                "case {case}: {} of {largest}",
+                area(i, j, k)
+            );
+        }
+    }
 }

@@ -196,6 +196,12 @@ impl RotationKind {
                 got: params.len(),
             });
         }
+        // Angles beyond the documented range (a million radians) carry no
+        // orientation, and a quaternion component beyond it overflows its
+        // norm: refused, not turned into NaN.
+        for &v in params {
+            crate::limits::within("rotation parameter", v, crate::limits::MAX_ROTATION_PARAMETER)?;
+        }
         let a = |i: usize| unit.to_rad(params[i]);
         Ok(match self {
             RotationKind::Opk => Opk::try_new(a(0), a(1), a(2))?.matrix(),
@@ -231,13 +237,14 @@ impl std::fmt::Display for RotationKind {
 
 impl std::str::FromStr for RotationKind {
     type Err = GeometryError;
-    /// `opk`, `pok`, `quaternion` (or `quat`), `angle_axis` (or `rodrigues`).
+    /// Accepts exactly `opk`, `pok`, `quaternion` and `angle_axis` (the
+    /// names the files and the results write), nothing else.
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s.trim().to_ascii_lowercase().as_str() {
-            "opk" | "omega-phi-kappa" => Ok(RotationKind::Opk),
-            "pok" | "phi-omega-kappa" => Ok(RotationKind::Pok),
-            "quaternion" | "quat" => Ok(RotationKind::Quaternion),
-            "angle_axis" | "angle-axis" | "rodrigues" => Ok(RotationKind::AngleAxis),
+        match s {
+            "opk" => Ok(RotationKind::Opk),
+            "pok" => Ok(RotationKind::Pok),
+            "quaternion" => Ok(RotationKind::Quaternion),
+            "angle_axis" => Ok(RotationKind::AngleAxis),
             _ => Err(GeometryError::UnknownRotationKind(s.to_string())),
         }
     }

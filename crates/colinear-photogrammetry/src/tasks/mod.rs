@@ -44,9 +44,15 @@ fn check_control(points: &[Vector3], xy: &[Vector2<f64>], sigma: f64, needed: us
     if !(sigma.is_finite() && sigma > 0.0) {
         return Err(TaskError::Input(format!("sigma {sigma} must be > 0")));
     }
+    colinear_geometry::limits::sigma("sigma", sigma).map_err(|e| TaskError::Input(e.to_string()))?;
     if let Some(i) = (0..n).find(|&i| !(points[i].iter().all(|v| v.is_finite()) && xy[i].iter().all(|v| v.is_finite())))
     {
         return Err(TaskError::Input(format!("point {i}: coordinates not finite")));
+    }
+    for i in 0..n {
+        colinear_geometry::limits::object_point(&points[i])
+            .and_then(|()| colinear_geometry::limits::photo_point(&xy[i]))
+            .map_err(|e| TaskError::Input(format!("point {i}: {e}")))?;
     }
     Ok(())
 }

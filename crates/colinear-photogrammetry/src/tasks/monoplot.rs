@@ -88,6 +88,12 @@ pub fn monoplot(
     sigma_xy: f64,
     eo_covariance: Option<&SMatrix<f64, 6, 6>>,
 ) -> Result<Monoplot, TaskError> {
+    colinear_geometry::limits::sigma("sigma", sigma_xy).map_err(|e| TaskError::Input(e.to_string()))?;
+    if let MonoplotSurface::Terrain(_, s) = surface {
+        if !(s.is_finite() && *s >= 0.0) {
+            return Err(TaskError::Input(format!("dtm_sigma {s} must be finite and >= 0")));
+        }
+    }
     let (point, iterations) = cut(io, eo, xy, surface)?;
     let opk = Opk::try_from_matrix(eo.cam_to_object.as_matrix()).map_err(|e| TaskError::Input(e.to_string()))?;
     let sigma_z = match surface {
