@@ -2,7 +2,7 @@
 //! monoplotting on flat float64 arrays; results as dicts of numpy arrays
 //! that the Python layer wraps in dataclasses.
 
-use crate::errors::{input_error, raise};
+use crate::errors::{geometry_error, input_error, raise};
 use crate::geometry::interior;
 use crate::rotation::{parse_kind, parse_unit};
 use colinear_geometry::terrain::GridDtm;
@@ -35,12 +35,25 @@ fn row_error(py: Python<'_>, message: String, index: i64, row: usize) -> PyErr {
 }
 
 fn task_error(py: Python<'_>, e: TaskError) -> PyErr {
+    // docs/python.md: too few points or an unseparable configuration is
+    // NotSolvableError, an iteration that did not settle NotConvergedError,
+    // a point behind the photo PointBehindCameraError, bad values
+    // InputError; each from its typed variant.
     let class = match &e {
-        TaskError::TooFewPoints { .. } | TaskError::Input(_) => "InputError",
-        TaskError::CoplanarControl | TaskError::CollinearControl => "NotSolvableError",
-        TaskError::Adjust(AdjustError::NotSolvable(_)) => "NotSolvableError",
-        TaskError::MonoplotNotConverged { .. } => "NotConvergedError",
-        _ => "GeometryError",
+        TaskError::LengthMismatch { .. } | TaskError::BadValue { .. } => "InputError",
+        TaskError::Geometry(g) => return geometry_error(py, g, None),
+        TaskError::TooFewPoints { .. }
+        | TaskError::CoplanarControl
+        | TaskError::CollinearControl
+        | TaskError::GimbalLock
+        | TaskError::Adjust(AdjustError::NotSolvable(_)) => "NotSolvableError",
+        TaskError::MonoplotNotConverged { .. } | TaskError::NotConverged { .. } => "NotConvergedError",
+        TaskError::Behind { .. } => "PointBehindCameraError",
+        TaskError::Block(_) | TaskError::Internal(_) => "InternalError",
+        TaskError::NoApproximation(_)
+        | TaskError::Intersection(_)
+        | TaskError::OutsideTerrain { .. }
+        | TaskError::Adjust(_) => "GeometryError",
     };
     raise(py, class, e.to_string(), &[])
 }

@@ -199,3 +199,21 @@ def test_four_threads_adjusting_one_block_agree():
         t.join()
     for o in out[1:]:
         np.testing.assert_array_equal(o, out[0])
+
+
+def test_task_errors_have_the_documented_classes(g8):
+    """#14 item 8: too few points is NotSolvableError, a point behind the
+    photo PointBehindCameraError, bad values InputError, each from a typed
+    core error (the catch-all string variant is gone)."""
+    g, xy = g8
+    with pytest.raises(colinear.NotSolvableError, match="too few points: 2 given, 3 needed"):
+        colinear.resect(g[:2], xy[:2], c=152.916)
+    with pytest.raises(colinear.NotSolvableError):
+        colinear.intersect(xy[:1], [PHOTO["centre"]], [[0, 0, 0]], c=152.916)
+    # Rays that meet behind a photo.
+    with pytest.raises((colinear.PointBehindCameraError, colinear.GeometryError)):
+        colinear.intersect([[0.0, 0.0], [0.0, 0.0]], [[0, 0, 1000], [100, 0, 1000]], [[0, 0, 0], [np.pi, 0, 0]], c=152.916)
+    with pytest.raises(colinear.InputError, match="point 3"):
+        bad = g.copy()
+        bad[3, 1] = 1e12
+        colinear.resect(bad, xy, c=152.916)

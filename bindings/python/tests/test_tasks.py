@@ -34,7 +34,7 @@ def test_resection_with_interior_orientation_and_units(rng):
     flat[:, 2] = 0.0
     with pytest.raises(colinear.NotSolvableError):
         colinear.resect(flat, colinear.project(flat, centre=centre, rotation=opk, **CAM), c=150.0, estimate_interior=True)
-    with pytest.raises(colinear.InputError):
+    with pytest.raises(colinear.NotSolvableError):
         colinear.resect(pts[:2], xy[:2], **CAM)
 
 
@@ -71,11 +71,11 @@ def test_intersection_two_and_n_rays(rng):
     i3 = colinear.intersect(xy, centres, rots, angle_unit="rad", **CAM)
     assert i3.redundancy == 3 and not i3.glancing and i3.angle > 0.3
     assert i3.covariance.shape == (3, 3)
-    with pytest.raises(colinear.InputError):
+    with pytest.raises(colinear.NotSolvableError):
         colinear.intersect(xy[:1], centres[:1], rots[:1], **CAM)
     bad = xy.copy()
     bad[1, 1] = np.nan
-    with pytest.raises(colinear.InputError, match="ray 1: photo coordinates not finite"):
+    with pytest.raises(colinear.InputError, match="ray 1: photo coordinate is not finite"):
         colinear.intersect(bad, centres, rots, **CAM)
 
 
@@ -113,7 +113,7 @@ def test_intersect_many_equals_one_by_one(rng):
     one = colinear.intersect(xy[[7, 57, 107]], centres, rots, **CAM)
     np.testing.assert_allclose(out["points"][7], one.point, atol=1e-9)
     assert (out["redundancy"] == 3).all()
-    with pytest.raises(colinear.InputError) as e:
+    with pytest.raises(colinear.NotSolvableError) as e:
         colinear.intersect_many(xy[:51], ph[:51], pt[:51], centres, rots, **CAM)
     assert e.value.index == 1
     # A non-finite observation is named by its row and point, not taken for a glancing ray.
@@ -158,7 +158,7 @@ def test_resect_many_equals_resect_one_by_one(rng):
     np.testing.assert_allclose(shuffled["centres"], out["centres"], atol=1e-6)
     for name in ("residuals", "redundancy_numbers", "w"):
         np.testing.assert_allclose(shuffled[name], out[name][perm], atol=1e-9)
-    with pytest.raises(colinear.InputError) as e:
+    with pytest.raises(colinear.NotSolvableError) as e:
         colinear.resect_many(np.vstack(pts_all)[:12], np.vstack(xy_all)[:12], [0] * 10 + [1] * 2, **CAM)
     assert e.value.index == 1
     # A non-finite value is named by the caller's row and its photo.

@@ -219,7 +219,9 @@ fn glancing_rays_are_flagged_and_parallel_rays_refused() {
     let mut bad = rays(&Vector3::new(10.0, 20.0, 0.0), &[a, b], 0.0, 0);
     bad[1].xy.y = f64::NAN;
     match intersect(&bad) {
-        Err(TaskError::Input(m)) => assert!(m.contains("ray 1"), "{m}"),
+        Err(TaskError::BadValue {
+            item: "ray", index: 1, ..
+        }) => {}
         other => panic!("{other:?}"),
     }
 }
@@ -618,7 +620,9 @@ fn resection_refuses_non_finite_input_on_every_path_naming_the_row() {
                         ..ResectionOptions::default()
                     };
                     match resect(&io(), &p, &q, &opts) {
-                        Err(TaskError::Input(m)) => assert!(m.contains(&format!("point {row}")), "{m}"),
+                        Err(TaskError::BadValue {
+                            item: "point", index, ..
+                        }) if index == row => {}
                         Err(other) => panic!("{bad} in row {row}: {other}"),
                         Ok(_) => panic!("{bad} in row {row}: a resection"),
                     }
@@ -630,6 +634,6 @@ fn resection_refuses_non_finite_input_on_every_path_naming_the_row() {
     let nan = vec![Vector2::new(f64::NAN, f64::NAN); 8];
     assert!(matches!(
         resect(&io(), &pts, &nan, &ResectionOptions::default()),
-        Err(TaskError::Input(_))
+        Err(TaskError::BadValue { index: 0, .. })
     ));
 }

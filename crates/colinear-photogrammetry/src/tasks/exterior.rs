@@ -351,8 +351,10 @@ fn linearize_distorted(
     for (i, point) in points.iter().enumerate() {
         let (o, l) = (&mut rows[i / L], i % L);
         let p = rt * (point - c);
-        let (q, dq_dp) = photo_from_photo_space(io, &p)
-            .map_err(|_| TaskError::Input(format!("control point {i} lies behind the photo")))?;
+        let (q, dq_dp) = photo_from_photo_space(io, &p).map_err(|_| TaskError::Behind {
+            item: "control point",
+            index: i,
+        })?;
         for row in 0..2 {
             let u = dq_dp.row(row).transpose();
             let s = u.cross(&p);
@@ -696,8 +698,8 @@ fn adjust(
     let n = points.len();
     let Scratch { input, rows, leverage } = scratch;
     let rows = &mut rows[..input.len()];
-    let rot = RotationMatrix::new(*cam_to_object).map_err(|e| TaskError::Input(e.to_string()))?;
-    let opk0 = Opk::try_from_matrix(rot.as_matrix()).map_err(|e| TaskError::Input(e.to_string()))?;
+    let rot = RotationMatrix::new(*cam_to_object)?;
+    let opk0 = Opk::try_from_matrix(rot.as_matrix())?;
     let mut x = Vector6::new(opk0.omega, opk0.phi, opk0.kappa, centre.x, centre.y, centre.z);
     let plain = io.distortion.is_zero();
     if !plain {
@@ -707,7 +709,10 @@ fn adjust(
     let reach = (centre - mean).norm();
     let mut iterations = 0;
     let arch = pulp::Arch::new();
-    let not_converged = || TaskError::Input("the resection did not converge (degenerate control?)".into());
+    let not_converged = || TaskError::NotConverged {
+        task: "resection",
+        why: "degenerate control?",
+    };
     let singular = || {
         TaskError::NoApproximation(EstimateError::Degenerate(
             "normal equations of the resection are singular (collinear control?)",
@@ -756,17 +761,16 @@ fn adjust(
             let behind = (0..n)
                 .find(|&i| !(rows[i / L].depth[i % L] < 0.0 && rows[i / L].depth[i % L].is_finite()))
                 .unwrap_or(0);
-            return Err(TaskError::Input(format!(
-                "control point {behind} lies behind the photo"
-            )));
+            return Err(TaskError::Behind {
+                item: "control point",
+                index: behind,
+            });
         }
         // With A = B T, T = diag(Ξ, Rᵀ): N = Tᵀ (Σ bᵢᵀbᵢ) T and g = Tᵀ Σ bᵢᵀvᵢ,
         // so the step −N⁻¹g is T⁻¹ of the camera-frame step, T⁻¹ = diag(Ξ⁻¹, R).
         let xi_m = Matrix3::from_columns(&xi);
         let Some(xi_inv) = xi_m.try_inverse().filter(|_| xi_m.determinant().abs() > 1e-12) else {
-            return Err(TaskError::Input(
-                "φ at ±90°: ω and κ are not separable (use a quaternion rotation)".into(),
-            ));
+            return Err(TaskError::GimbalLock);
         };
         let chol = nalgebra::Cholesky::new(n_local).ok_or_else(singular)?;
         let step = -chol.solve(&g_local);
@@ -796,7 +800,7 @@ fn adjust(
     let opk = Opk::new(x[0], x[1], x[2]);
     let eo = ExteriorOrientation {
         centre_in_object: Vector3::new(x[3], x[4], x[5]),
-        cam_to_object: RotationMatrix::new(opk.matrix()).map_err(|e| TaskError::Input(e.to_string()))?,
+        cam_to_object: RotationMatrix::new(opk.matrix())?,
     };
     // Unweighted N = AᵀA; with P = I/σ²: Qxx = σ² N⁻¹ and
     // Qvv = σ² I − A Qxx Aᵀ. In the camera frame (Σ bᵢᵀbᵢ = L Lᵀ):

@@ -78,8 +78,8 @@ pub fn intersect(rays: &[IntersectionRay]) -> Result<Intersection, TaskError> {
         for (i, r) in rays.iter().enumerate() {
             let r_t = r.eo.cam_to_object.as_matrix().transpose();
             let p = r_t * (x - r.eo.centre_in_object);
-            let (q, dq_dp) = photo_from_photo_space(&r.io, &p)
-                .map_err(|_| TaskError::Input(format!("ray {i}: the point lies behind the photo")))?;
+            let (q, dq_dp) =
+                photo_from_photo_space(&r.io, &p).map_err(|_| TaskError::Behind { item: "ray", index: i })?;
             let a = dq_dp * r_t;
             let v = q - r.xy;
             let w = 1.0 / (r.sigma * r.sigma);
@@ -92,7 +92,10 @@ pub fn intersect(rays: &[IntersectionRay]) -> Result<Intersection, TaskError> {
         )))?;
         let delta = -chol.solve(&g);
         if !delta.iter().all(|d| d.is_finite()) {
-            return Err(TaskError::Input("the intersection did not converge".into()));
+            return Err(TaskError::NotConverged {
+                task: "intersection",
+                why: "rays nearly parallel?",
+            });
         }
         x += delta;
         // Converged below 1e-8 of the distance to the first photo: the error
@@ -110,7 +113,10 @@ pub fn intersect(rays: &[IntersectionRay]) -> Result<Intersection, TaskError> {
             break chol.inverse();
         }
         if iterations >= MAX_ITERATIONS {
-            return Err(TaskError::Input("the intersection did not converge".into()));
+            return Err(TaskError::NotConverged {
+                task: "intersection",
+                why: "rays nearly parallel?",
+            });
         }
     };
     let redundancy = 2 * rays.len() as i64 - 3;
@@ -193,14 +199,19 @@ fn approximate(rays: &[IntersectionRay]) -> Result<Vector3, TaskError> {
         });
     }
     for (i, r) in rays.iter().enumerate() {
-        if !(r.sigma.is_finite() && r.sigma > 0.0) {
-            return Err(TaskError::Input(format!("sigma {} must be > 0", r.sigma)));
-        }
-        colinear_geometry::limits::sigma("sigma", r.sigma).map_err(|e| TaskError::Input(format!("ray {i}: {e}")))?;
+        colinear_geometry::limits::sigma("sigma", r.sigma).map_err(|source| TaskError::BadValue {
+            item: "ray",
+            index: i,
+            source,
+        })?;
         // Else a NaN would surface as "rays parallel", which it is not.
-        if !r.xy.iter().all(|v| v.is_finite()) {
-            return Err(TaskError::Input(format!("ray {i}: photo coordinates not finite")));
-        }
+        colinear_geometry::limits::photo_point(&r.xy)
+            .and_then(|()| colinear_geometry::limits::object_point(&r.eo.centre_in_object))
+            .map_err(|source| TaskError::BadValue {
+                item: "ray",
+                index: i,
+                source,
+            })?;
     }
     fn ray(r: &IntersectionRay) -> RayObservation<'_> {
         RayObservation {
@@ -233,8 +244,7 @@ pub fn intersect_general(rays: &[IntersectionRay]) -> Result<Intersection, TaskE
         });
     for r in rays {
         // Quaternions: held fixed, and free of gimbal lock whatever the attitude.
-        let q = UnitQuaternion::try_from_matrix(r.eo.cam_to_object.as_matrix())
-            .map_err(|e| TaskError::Input(e.to_string()))?;
+        let q = UnitQuaternion::try_from_matrix(r.eo.cam_to_object.as_matrix())?;
         let [q0, q1, q2, q3] = q.as_array();
         let c = r.eo.centre_in_object - origin;
         let photo = p.add_block(

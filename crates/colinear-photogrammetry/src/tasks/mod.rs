@@ -15,6 +15,7 @@ pub use resection::{resect, Resection, ResectionOptions};
 
 use crate::adjust::AdjustError;
 use colinear_geometry::estimate::EstimateError;
+use colinear_geometry::GeometryError;
 use colinear_geometry::{InteriorOrientation, Vector2, Vector3};
 use rayon::prelude::*;
 use thiserror::Error;
@@ -36,23 +37,23 @@ pub struct ResectionInput<'a> {
 fn check_control(points: &[Vector3], xy: &[Vector2<f64>], sigma: f64, needed: usize) -> Result<(), TaskError> {
     let n = points.len();
     if n != xy.len() {
-        return Err(TaskError::Input(format!("{n} points but {} photo points", xy.len())));
+        return Err(TaskError::LengthMismatch {
+            points: n,
+            photo_points: xy.len(),
+        });
     }
     if n < needed {
         return Err(TaskError::TooFewPoints { got: n, needed });
     }
-    if !(sigma.is_finite() && sigma > 0.0) {
-        return Err(TaskError::Input(format!("sigma {sigma} must be > 0")));
-    }
-    colinear_geometry::limits::sigma("sigma", sigma).map_err(|e| TaskError::Input(e.to_string()))?;
-    if let Some(i) = (0..n).find(|&i| !(points[i].iter().all(|v| v.is_finite()) && xy[i].iter().all(|v| v.is_finite())))
-    {
-        return Err(TaskError::Input(format!("point {i}: coordinates not finite")));
-    }
+    colinear_geometry::limits::sigma("sigma", sigma)?;
     for i in 0..n {
         colinear_geometry::limits::object_point(&points[i])
             .and_then(|()| colinear_geometry::limits::photo_point(&xy[i]))
-            .map_err(|e| TaskError::Input(format!("point {i}: {e}")))?;
+            .map_err(|source| TaskError::BadValue {
+                item: "point",
+                index: i,
+                source,
+            })?;
     }
     Ok(())
 }
@@ -102,9 +103,55 @@ pub enum TaskError {
     /// Ray intersection failed.
     #[error("intersection: {0}")]
     Intersection(EstimateError),
-    /// Input arrays of different lengths or bad values.
-    #[error("input: {0}")]
-    Input(String),
+    /// The point and photo-point arrays differ in length.
+    #[error("{points} points but {photo_points} photo points")]
+    LengthMismatch {
+        /// Object points given.
+        points: usize,
+        /// Photo points given.
+        photo_points: usize,
+    },
+    /// A value of one input row (a control point, a ray) that cannot be
+    /// used: not finite, or outside the documented range.
+    #[error("{item} {index}: {source}")]
+    BadValue {
+        /// `point` or `ray`.
+        item: &'static str,
+        /// Its row.
+        index: usize,
+        /// What is wrong with it.
+        source: GeometryError,
+    },
+    /// A value of the task as a whole (sigma, the orientation) that cannot
+    /// be used.
+    #[error(transparent)]
+    Geometry(#[from] GeometryError),
+    /// A point lies behind the photo at the current orientation.
+    #[error("{item} {index} lies behind the photo")]
+    Behind {
+        /// `control point` or `ray`.
+        item: &'static str,
+        /// Its row.
+        index: usize,
+    },
+    /// The iteration did not settle.
+    #[error("the {task} did not converge ({why})")]
+    NotConverged {
+        /// `resection`, `intersection`.
+        task: &'static str,
+        /// The likely cause.
+        why: &'static str,
+    },
+    /// The one-photo block of a task could not be formed (a bug: its ids
+    /// are the task's own).
+    #[error("internal: {0}")]
+    Block(crate::PhotogrammetryError),
+    /// A state the task's code rules out (a bug).
+    #[error("internal: {0}")]
+    Internal(&'static str),
+    /// The omega-phi-kappa resection at phi = ±90°.
+    #[error("phi at ±90°: omega and kappa are not separable (use a quaternion rotation)")]
+    GimbalLock,
     /// The monoplot iteration did not settle on the surface.
     #[error("ray and terrain did not converge after {iterations} iterations (last height change {last_change} m)")]
     MonoplotNotConverged {

@@ -46,7 +46,7 @@ fn cut(
 ) -> Result<(Vector3, usize), TaskError> {
     let r = eo.cam_to_object.as_matrix();
     let c = &eo.centre_in_object;
-    let geo = |e: colinear_geometry::GeometryError| TaskError::Input(e.to_string());
+    let geo = TaskError::Geometry;
     match surface {
         MonoplotSurface::Height(z) => Ok((object_from_photo_at_z(io, r, c, xy, *z).map_err(geo)?, 0)),
         MonoplotSurface::Terrain(dtm, _) => {
@@ -88,14 +88,19 @@ pub fn monoplot(
     sigma_xy: f64,
     eo_covariance: Option<&SMatrix<f64, 6, 6>>,
 ) -> Result<Monoplot, TaskError> {
-    colinear_geometry::limits::sigma("sigma", sigma_xy).map_err(|e| TaskError::Input(e.to_string()))?;
+    colinear_geometry::limits::sigma("sigma", sigma_xy)?;
     if let MonoplotSurface::Terrain(_, s) = surface {
         if !(s.is_finite() && *s >= 0.0) {
-            return Err(TaskError::Input(format!("dtm_sigma {s} must be finite and >= 0")));
+            return Err(TaskError::Geometry(colinear_geometry::GeometryError::OutOfRange {
+                what: "dtm_sigma",
+                value: *s,
+                min: 0.0,
+                max: f64::INFINITY,
+            }));
         }
     }
     let (point, iterations) = cut(io, eo, xy, surface)?;
-    let opk = Opk::try_from_matrix(eo.cam_to_object.as_matrix()).map_err(|e| TaskError::Input(e.to_string()))?;
+    let opk = Opk::try_from_matrix(eo.cam_to_object.as_matrix())?;
     let sigma_z = match surface {
         MonoplotSurface::Height(_) => 0.0,
         MonoplotSurface::Terrain(_, s) => *s,
@@ -134,9 +139,10 @@ pub fn monoplot(
     c_in[(8, 8)] = sigma_z * sigma_z;
     let cov = j * c_in * j.transpose();
     if cov.iter().any(|v| !v.is_finite()) {
-        return Err(TaskError::Input(
-            "covariance propagation failed near the edge of the surface".into(),
-        ));
+        return Err(TaskError::NotConverged {
+            task: "covariance propagation",
+            why: "near the edge of the terrain model",
+        });
     }
     Ok(Monoplot {
         point_in_object: point,

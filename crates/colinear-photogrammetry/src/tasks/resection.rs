@@ -115,7 +115,7 @@ pub fn resect(
     let mut b = ImageBlock::new();
     let cam = CameraId("camera".into());
     let photo = PhotoId("photo".into());
-    let internal = |e: crate::PhotogrammetryError| TaskError::Input(e.to_string());
+    let internal = TaskError::Block;
     b.add_camera(Camera {
         id: cam.clone(),
         io: start_io,
@@ -155,11 +155,11 @@ pub fn resect(
     let p = a
         .photos
         .first()
-        .ok_or_else(|| TaskError::Input("no photo in the result".into()))?;
+        .ok_or(TaskError::Internal("the adjustment returned no photo"))?;
     let r = crate::adjust::rotation_matrix(options.rotation, &p.rotation);
     let eo = ExteriorOrientation {
         centre_in_object: p.centre_in_object,
-        cam_to_object: RotationMatrix::new(r).map_err(|e| TaskError::Input(e.to_string()))?,
+        cam_to_object: RotationMatrix::new(r)?,
     };
     let v = a
         .cameras
