@@ -125,6 +125,7 @@ fn resect_photo<'py>(
         sigma,
         rotation,
         approx: None,
+        point_sigmas: None,
     };
     let r = py
         .detach(|| resect(&io, &pts, &q, &opts))

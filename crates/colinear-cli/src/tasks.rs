@@ -183,10 +183,13 @@ pub fn run_resect(common: Common, control: &Path, estimate_io: bool) -> Result<(
         }
         let x: Vec<Vector3> = used.iter().map(|o| pts[&o.point]).collect();
         let xy: Vec<_> = used.iter().map(|o| o.xy).collect();
-        let sigma = used.iter().find_map(|o| o.sigma).unwrap_or(common.sigma);
+        // Each row weighted by its own sigma (the first row's weighted
+        // every point of the photo before).
+        let point_sigmas: Vec<f64> = used.iter().map(|o| o.sigma.unwrap_or(common.sigma)).collect();
         let opts = ResectionOptions {
             estimate_io,
-            sigma,
+            sigma: common.sigma,
+            point_sigmas: Some(point_sigmas),
             ..Default::default()
         };
         let mut row: BTreeMap<&'static str, Value> = BTreeMap::new();
@@ -232,16 +235,15 @@ pub fn run_resect(common: Common, control: &Path, estimate_io: bool) -> Result<(
     }
     cols.extend(["sigma0", "redundancy", "verdict", "approximation", "error"]);
     write(rows, &cols, common.format, common.output)?;
-    if failed > 0 && failed == total {
+    // The photos that could be resected are written; the status says that
+    // some could not (README: 3, not solvable).
+    if failed > 0 {
         return Err(Failure {
             status: crate::exit::NOT_SOLVABLE,
             message: format!(
-                "no photo could be resected ({total} photo(s); the reasons are above and in the error column)"
+                "{failed} of {total} photo(s) not resected (the reasons are above and in the error column)"
             ),
         });
-    }
-    if failed > 0 {
-        errln!("warning: {failed} of {total} photos not resected (error column)");
     }
     Ok(())
 }

@@ -905,11 +905,55 @@ fn batch_resection_says_what_it_left_out_and_fails_when_nothing_is_resected() {
         .unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(3), "{err}");
-    assert!(err.contains("no photo could be resected"), "{err}");
+    assert!(err.contains("3 of 3 photo(s) not resected"), "{err}");
     // The CSV still has one row per photo, its error quoted.
     let text = String::from_utf8_lossy(&out.stdout);
     for row in text.lines().skip(1) {
         assert!(row.ends_with('"'), "{row}");
     }
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// #14 item 5a: the first row's sigma weighted every point of the photo:
+/// 5 points at 0.002 and 5 at 0.02 gave sigma0 8.58, where the weighted
+/// least squares gives about 1. Each row is now weighted by its own sigma.
+#[test]
+fn batch_resection_weights_each_row_by_its_own_sigma() {
+    use colinear_geometry::{project, InteriorOrientation, Opk, Vector3};
+    let d = tmpdir("resect-sigma");
+    let io = InteriorOrientation::new(153.0, 0.0, 0.0).unwrap();
+    let opk = Opk::new(0.01, -0.02, 0.3);
+    let centre = Vector3::new(500.0, 400.0, 1500.0);
+    let (mut control, mut obs) = (String::from("id,X,Y,Z\n"), String::from("photo,point,x,y,sigma\n"));
+    // Noise of about one sigma per row, signs alternating.
+    let noise = [0.8, -1.1, 0.9, -1.2, 1.0, -0.7, 1.3, -0.9, 1.1, -1.0];
+    for i in 0..10 {
+        let x = Vector3::new(
+            100.0 * (i % 4) as f64 + 150.0 * (i / 4) as f64,
+            90.0 * (i % 3) as f64 + 60.0 * (i / 3) as f64,
+            10.0 * (i % 5) as f64,
+        );
+        let s = if i < 5 { 0.002 } else { 0.02 };
+        let xy = project(&io, &opk, &centre, &x, None).unwrap();
+        control.push_str(&format!("P{i},{},{},{}\n", x.x, x.y, x.z));
+        obs.push_str(&format!(
+            "101,P{i},{},{},{s}\n",
+            xy.x + noise[i] * s,
+            xy.y - noise[9 - i] * s
+        ));
+    }
+    std::fs::write(d.join("control.csv"), control).unwrap();
+    std::fs::write(d.join("obs.csv"), obs).unwrap();
+    let out = colinear()
+        .args(["resect", "--camera", "c=153", "--format", "json", "--control"])
+        .arg(d.join("control.csv"))
+        .arg("--photo-points")
+        .arg(d.join("obs.csv"))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let sigma0 = v[0]["sigma0"].as_f64().unwrap();
+    assert!((0.5..2.0).contains(&sigma0), "sigma0 {sigma0}");
     std::fs::remove_dir_all(&d).unwrap();
 }

@@ -308,3 +308,70 @@ fn self_calibration_over_flat_ground_warns_that_c_and_z0_correlate() {
     let (fixed, shown) = run(0.0, false);
     assert_eq!(fixed, 0.0, "{shown:?}");
 }
+
+/// #14 item 4: the chapter's pair case of 36 equations and 36 unknowns
+/// (3 control and 6 new points, each photo with its own c, x0, y0) printed
+/// "solvable but not controllable" and "not solvable" at once, with a
+/// guess at the cause. The Jacobian has rank 34 of 36: one verdict, and
+/// the cause that holds.
+#[test]
+fn the_chapters_36_by_36_pair_has_one_verdict_and_its_cause() {
+    use colinear_photogrammetry::adjust::{check_with_rank, Severity};
+    use colinear_photogrammetry::synthetic::{aerial, AerialConfig};
+    use colinear_photogrammetry::PointRole;
+    let s = aerial(
+        &AerialConfig {
+            strips: 1,
+            photos_per_strip: 2,
+            ..AerialConfig::default()
+        },
+        5,
+    );
+    let both: Vec<usize> = (0..s.block.points().len())
+        .filter(|&i| {
+            let id = &s.block.points()[i].id;
+            s.block.observations().iter().filter(|o| &o.point == id).count() == 2
+        })
+        .collect();
+    assert!(both.len() >= 9, "{} points in both photos", both.len());
+    let mut b = ImageBlock::new();
+    let mut t = [Treatment::Fixed; 8];
+    t[..3].fill(Treatment::Free);
+    for (k, p) in s.block.photos().iter().enumerate() {
+        let cam = CameraId(format!("cam{k}"));
+        b.add_camera(Camera {
+            id: cam.clone(),
+            io: s.block.cameras()[0].io,
+            treatment: t,
+        })
+        .unwrap();
+        let mut p = p.clone();
+        p.camera = cam;
+        b.add_photo(p).unwrap();
+    }
+    for (n, &i) in both.iter().take(9).enumerate() {
+        let mut p = s.block.points()[i].clone();
+        p.point_in_object = (n < 3).then_some(s.truth.points[i]);
+        p.role = if n < 3 { PointRole::Control } else { PointRole::Tie };
+        p.sigma = None;
+        let id = p.id.clone();
+        b.add_point(p).unwrap();
+        for o in s.block.observations().iter().filter(|o| o.point == id) {
+            b.add_observation(o.clone()).unwrap();
+        }
+    }
+    let r = check_with_rank(&b, &AdjustmentSettings::default()).unwrap();
+    assert_eq!((r.equations, r.unknowns), (36, 36));
+    assert_eq!(r.verdict, colinear_lsq::Verdict::NotSolvable);
+    assert!(!r.findings.contains(&Finding::NotControllable), "{:?}", r.findings);
+    let errors: Vec<String> = r
+        .findings
+        .iter()
+        .filter(|f| f.severity() == Severity::Error)
+        .map(|f| f.to_string())
+        .collect();
+    assert!(
+        errors.iter().any(|e| e.contains("3 control point(s)")) && !errors.iter().any(|e| e.contains('?')),
+        "{errors:?}"
+    );
+}

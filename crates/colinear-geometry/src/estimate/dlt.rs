@@ -59,9 +59,12 @@ fn normalise2(points: &[Vector2<f64>]) -> Matrix3 {
     Matrix3::new(s, 0.0, -s * m.x, 0.0, s, -s * m.y, 0.0, 0.0, 1.0)
 }
 
-/// Ratio of the smallest to the largest spread of points about their
-/// centroid along principal axes: 0 for coplanar (3D) or collinear (2D).
-fn flatness(points: &[Vector3]) -> Result<(f64, f64), EstimateError> {
+/// How far points are from a plane and from a line: the smallest and the
+/// middle principal spread about their centroid, each over the largest
+/// (`sqrt(λ₁/λ₃)`, `sqrt(λ₂/λ₃)`). The first is 0 for coplanar points, the
+/// second for collinear ones. The one test of coplanar control in colinear
+/// (the DLT, the resection with interior unknowns, the rank findings).
+pub fn flatness(points: &[Vector3]) -> Result<(f64, f64), EstimateError> {
     let m = points.iter().sum::<Vector3>() / points.len() as f64;
     let mut c = Matrix3::zeros();
     for p in points {

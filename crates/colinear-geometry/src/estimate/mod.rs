@@ -10,7 +10,7 @@ mod p3p;
 mod relative;
 mod similarity;
 
-pub use dlt::DltResult;
+pub use dlt::{flatness, DltResult};
 pub use intersection::{intersection_angle, EstimateError, RayObservation};
 
 use crate::{InteriorOrientation, Matrix3, Vector2, Vector3};

@@ -223,10 +223,12 @@ impl CheckReport {
             );
         }
         let error = self.findings.iter().any(|f| f.severity() == Severity::Error);
-        // A block that cannot be solved is not also "solvable but not
-        // controllable" (an empty block has 0 equations for 0 unknowns).
-        if by_counts == Verdict::SolvableNotControllable && !error && !self.findings.contains(&Finding::NotControllable)
-        {
+        // One verdict: a block that cannot be solved is not also "solvable
+        // but not controllable" (an empty block has 0 equations for 0
+        // unknowns; a rank defect found after the counts said r = 0).
+        if error {
+            self.findings.retain(|f| f != &Finding::NotControllable);
+        } else if by_counts == Verdict::SolvableNotControllable && !self.findings.contains(&Finding::NotControllable) {
             self.findings.push(Finding::NotControllable);
         }
         self.verdict = if error { Verdict::NotSolvable } else { by_counts };

@@ -505,8 +505,10 @@ fn explain(block: &ImageBlock, built: &Built, dir: &NullDirection, kind: Rotatio
     let points = owners.iter().filter(|o| matches!(o, Owner::Point(_))).count();
     let explanation = if !cameras.is_empty() && !photos.is_empty() {
         format!(
-            "interior orientation of camera {} not separable from the exterior orientation of photo {} (control points coplanar or too few?)",
-            cameras[0], photos[0]
+            "interior orientation of camera {} not separable from the exterior orientation of photo {} ({})",
+            cameras[0],
+            photos[0],
+            interior_defect_cause(block)
         )
     } else if !cameras.is_empty() {
         format!("interior orientation of camera {} undetermined", cameras[0])
@@ -597,6 +599,31 @@ fn map_engine_error(block: &ImageBlock, built: &Built, e: LsqError) -> AdjustErr
             }
         }
         e => AdjustError::Engine(e),
+    }
+}
+
+/// Why interior unknowns cannot be separated from the exterior orientation,
+/// as far as the object points tell: the cause that holds, not a guess.
+fn interior_defect_cause(block: &ImageBlock) -> String {
+    let known: Vec<Vector3> = block
+        .points()
+        .iter()
+        .filter(|p| p.role == PointRole::Control)
+        .filter_map(|p| p.point_in_object)
+        .collect();
+    let flat = colinear_geometry::estimate::flatness(&known)
+        .map(|f| f.0)
+        .unwrap_or(0.0);
+    if known.len() >= 4 && flat < 1e-3 {
+        "object points coplanar: interior orientation not determinable".to_string()
+    } else if known.len() < 4 {
+        format!(
+            "{} control point(s) with coordinates: the photos' interior unknowns take what the \
+             exterior orientation would need",
+            known.len()
+        )
+    } else {
+        "the rays' geometry does not separate them: a flat object field or parallel optical axes".to_string()
     }
 }
 

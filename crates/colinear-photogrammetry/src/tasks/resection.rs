@@ -20,6 +20,9 @@ pub struct ResectionOptions {
     pub approx: Option<ExteriorOrientation>,
     /// Sigma of the photo coordinates (photo units) [0.005].
     pub sigma: f64,
+    /// A sigma per point, in the order of the points, where they differ
+    /// (a CSV's sigma column) [none: `sigma` for all].
+    pub point_sigmas: Option<Vec<f64>>,
     /// Rotation parameterisation of the result [opk].
     pub rotation: RotationKind,
 }
@@ -30,6 +33,7 @@ impl Default for ResectionOptions {
             estimate_io: false,
             approx: None,
             sigma: 0.005,
+            point_sigmas: None,
             rotation: RotationKind::Opk,
         }
     }
@@ -47,22 +51,6 @@ pub struct Resection {
     pub adjustment: Adjustment,
 }
 
-/// Ratio of the smallest to the largest principal spread (0: coplanar).
-fn flatness(points: &[Vector3]) -> Result<f64, TaskError> {
-    let m = points.iter().sum::<Vector3>() / points.len() as f64;
-    let mut c = colinear_geometry::Matrix3::zeros();
-    for p in points {
-        c += (p - m) * (p - m).transpose();
-    }
-    let eig =
-        colinear_geometry::linalg::symmetric_eigen(c).ok_or(TaskError::NoApproximation(EstimateError::NotFinite))?;
-    let (lo, hi) = eig
-        .eigenvalues
-        .iter()
-        .fold((f64::INFINITY, 0.0f64), |(a, b), &v| (a.min(v), b.max(v)));
-    Ok((lo.max(0.0) / hi.max(f64::MIN_POSITIVE)).sqrt())
-}
-
 /// Resects one photo from control points and their measured photo
 /// coordinates. Approximations: the given ones, else DLT / homography /
 /// vertical similarity; then the rigorous adjustment.
@@ -74,7 +62,27 @@ pub fn resect(
 ) -> Result<Resection, TaskError> {
     let needed = if options.estimate_io { 5 } else { 3 };
     super::check_control(points, xy, options.sigma, needed)?;
-    if options.estimate_io && flatness(points)? < 1e-3 {
+    if let Some(s) = &options.point_sigmas {
+        if s.len() != points.len() {
+            return Err(TaskError::LengthMismatch {
+                points: points.len(),
+                photo_points: s.len(),
+            });
+        }
+        for (i, &v) in s.iter().enumerate() {
+            colinear_geometry::limits::sigma("sigma", v).map_err(|source| TaskError::BadValue {
+                item: "point",
+                index: i,
+                source,
+            })?;
+        }
+    }
+    if options.estimate_io
+        && colinear_geometry::estimate::flatness(points)
+            .map_err(TaskError::NoApproximation)?
+            .0
+            < 1e-3
+    {
         return Err(TaskError::CoplanarControl);
     }
     let (approx, method, start_io) = match options.approx {
@@ -143,7 +151,7 @@ pub fn resect(
             photo: photo.clone(),
             point: id,
             xy_in_photo: *q,
-            precision: ObservationPrecision::Sigma(options.sigma),
+            precision: ObservationPrecision::Sigma(options.point_sigmas.as_ref().map_or(options.sigma, |s| s[i])),
         })
         .map_err(internal)?;
     }
