@@ -9,8 +9,8 @@ use colinear_geometry::terrain::GridDtm;
 use colinear_geometry::{RotationMatrix, Vector2, Vector3};
 use colinear_photogrammetry::adjust::AdjustError;
 use colinear_photogrammetry::tasks::{
-    intersect, monoplot, resect, resect_exterior, resect_exterior_batch, ExteriorResection, IntersectionRay,
-    MonoplotSurface, ResectionInput, ResectionOptions, TaskError,
+    intersect, intersect_closed_form, monoplot, resect, resect_exterior, resect_exterior_batch, ExteriorResection,
+    IntersectionRay, MonoplotSurface, ResectionInput, ResectionOptions, TaskError,
 };
 use colinear_photogrammetry::ExteriorOrientation;
 use numpy::ndarray::{Array1, Array2, Array3};
@@ -40,7 +40,7 @@ fn task_error(py: Python<'_>, e: TaskError) -> PyErr {
     // a point behind the photo PointBehindCameraError, bad values
     // InputError; each from its typed variant.
     let class = match &e {
-        TaskError::LengthMismatch { .. } | TaskError::BadValue { .. } => "InputError",
+        TaskError::LengthMismatch { .. } | TaskError::BadValue { .. } | TaskError::TwoRaysOnly { .. } => "InputError",
         TaskError::Geometry(g) => return geometry_error(py, g, None),
         TaskError::TooFewPoints { .. }
         | TaskError::CoplanarControl
@@ -224,6 +224,7 @@ fn intersect_point<'py>(
     unit: &str,
     io: PyReadonlyArray1<'py, f64>,
     sigma: f64,
+    closed_form: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let q = rows::<2>(py, &xy, "xy_in_photo")?;
     let c = rows::<3>(py, &centres, "centres")?;
@@ -247,6 +248,12 @@ fn intersect_point<'py>(
             xy: Vector2::from(q[i]),
             sigma,
         });
+    }
+    if closed_form {
+        let x = intersect_closed_form(&rays).map_err(|e| task_error(py, e))?;
+        let d = PyDict::new(py);
+        d.set_item("point", Array1::from(vec![x.x, x.y, x.z]).into_pyarray(py))?;
+        return Ok(d);
     }
     let r = py.detach(|| intersect(&rays)).map_err(|e| task_error(py, e))?;
     let d = PyDict::new(py);

@@ -217,3 +217,27 @@ def test_task_errors_have_the_documented_classes(g8):
         bad = g.copy()
         bad[3, 1] = 1e12
         colinear.resect(bad, xy, c=152.916)
+
+
+def test_the_chapters_closed_form_intersection_is_exposed():
+    """#14 item 6: the closed form of two photos, against the chapter's
+    formula written out here, and as intersect's first approximation."""
+    x = np.array([1268.1, 1455.0, 22.6])
+    eo = [dict(centre=[1009.9, 1038.1, 1649.6], rotation=[0.0019, -0.0049, 1.6]),
+          dict(centre=[1925.3, 1051.7, 1652.2], rotation=[-0.0035, 0.0028, 1.55])]
+    xy = np.array([colinear.project(x, c=152.916, **e) for e in eo]) + [[0.003, -0.002], [-0.001, 0.004]]
+    centres = np.array([e["centre"] for e in eo])
+    rots = np.array([e["rotation"] for e in eo])
+    got = colinear.intersect_two_rays(xy, centres, rots, c=152.916)
+    k = []
+    for (px, py), r in zip(xy, rots):
+        d = colinear.rotation_matrix(r) @ np.array([px, py, -152.916])
+        k.append((d[0] / d[2], d[1] / d[2]))
+    (kx1, ky1), (kx2, ky2) = k
+    (x1, y1, z1), (x2, y2, z2) = centres
+    z = (x2 - z2 * kx2 + z1 * kx1 - x1) / (kx1 - kx2)
+    want = [x1 + (z - z1) * kx1, 0.5 * ((y1 + (z - z1) * ky1) + (y2 + (z - z2) * ky2)), z]
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-9)
+    assert np.linalg.norm(got - x) < 0.5
+    with pytest.raises(colinear.InputError, match="exactly two rays"):
+        colinear.intersect_two_rays(np.vstack([xy, xy[:1]]), np.vstack([centres, centres[:1]]), np.vstack([rots, rots[:1]]), c=152.916)

@@ -242,6 +242,11 @@ enum Command {
         /// Orientations, CSV photo,X0,Y0,Z0,omega,phi,kappa.
         #[arg(long)]
         orientations: PathBuf,
+        /// The chapter's closed form of two rays only (Z from the base
+        /// and the rays, then X, Y; no least squares, no statistics); a
+        /// point measured in other than two photos is an error row.
+        #[arg(long)]
+        closed_form: bool,
     },
     /// Object coordinates of every photo point in PHOTO_POINTS on a height
     /// (--z) or a terrain model (--dtm, ESRI ASCII grid).
@@ -387,9 +392,13 @@ pub fn run(args: Vec<String>) -> u8 {
         } => common
             .common()
             .and_then(|c| tasks::run_resect(c, &control, estimate_io)),
-        Command::Intersect { common, orientations } => {
-            common.common().and_then(|c| tasks::run_intersect(c, &orientations))
-        }
+        Command::Intersect {
+            common,
+            orientations,
+            closed_form,
+        } => common
+            .common()
+            .and_then(|c| tasks::run_intersect(c, &orientations, closed_form)),
         Command::Monoplot {
             common,
             orientations,

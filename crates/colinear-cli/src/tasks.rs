@@ -9,7 +9,9 @@ use colinear_formats::orientations_csv::read_orientations_csv;
 use colinear_formats::points_csv::read_points_csv;
 use colinear_formats::write_atomic;
 use colinear_geometry::{AngleUnit, BrownDistortion, InteriorOrientation, Opk, Rotation, RotationKind, Vector3};
-use colinear_photogrammetry::tasks::{intersect, monoplot, resect, IntersectionRay, MonoplotSurface, ResectionOptions};
+use colinear_photogrammetry::tasks::{
+    intersect, intersect_closed_form, monoplot, resect, IntersectionRay, MonoplotSurface, ResectionOptions,
+};
 use colinear_photogrammetry::ExteriorOrientation;
 use serde_json::{json, Value};
 use std::collections::{BTreeMap, HashMap};
@@ -256,7 +258,7 @@ fn orientations(path: &Path, unit: AngleUnit) -> Result<HashMap<String, Exterior
         .collect())
 }
 
-pub fn run_intersect(common: Common, orient: &Path) -> Result<(), Failure> {
+pub fn run_intersect(common: Common, orient: &Path, closed_form: bool) -> Result<(), Failure> {
     let eos = orientations(orient, common.angle_unit)?;
     let obs = read_observations_csv(&common.photo_points).map_err(Failure::input)?;
     let mut by_point: BTreeMap<String, Vec<ObservationRow>> = BTreeMap::new();
@@ -286,6 +288,20 @@ pub fn run_intersect(common: Common, orient: &Path) -> Result<(), Failure> {
         let mut row: BTreeMap<&'static str, Value> = BTreeMap::new();
         row.insert("point", json!(point));
         row.insert("rays", json!(rays.len()));
+        if closed_form {
+            match intersect_closed_form(&rays) {
+                Ok(x) => {
+                    for (k, n) in ["X", "Y", "Z"].iter().enumerate() {
+                        row.insert(n, num(x[k]));
+                    }
+                }
+                Err(e) => {
+                    row.insert("error", json!(e.to_string()));
+                }
+            }
+            rows.push(row);
+            continue;
+        }
         match intersect(&rays) {
             Ok(i) => {
                 let x = i.point_in_object;

@@ -957,3 +957,46 @@ fn batch_resection_weights_each_row_by_its_own_sigma() {
     assert!((0.5..2.0).contains(&sigma0), "sigma0 {sigma0}");
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// #14 item 6: `intersect --closed-form` gives the chapter's two-ray point
+/// for every point in two photos, an error row for the others.
+#[test]
+fn intersect_closed_form_gives_the_chapters_two_ray_point() {
+    let (d, s) = task_inputs("closed-form");
+    let out = colinear()
+        .args([
+            "intersect",
+            "--camera",
+            "c=153",
+            "--angle-unit",
+            "deg",
+            "--closed-form",
+            "--format",
+            "json",
+        ])
+        .arg("--orientations")
+        .arg(d.join("orient.csv"))
+        .arg("--photo-points")
+        .arg(d.join("obs.csv"))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let (mut two, mut more) = (0, 0);
+    for row in v.as_array().unwrap() {
+        let id = row["point"].as_str().unwrap();
+        let k = s.block.points().iter().position(|p| p.id.as_str() == id).unwrap();
+        if row["rays"] == 2 {
+            two += 1;
+            let x = row["X"].as_f64().unwrap();
+            // Noisy photo coordinates: within a few decimetres at 1:10 000.
+            assert!((x - s.truth.points[k].x).abs() < 1.0, "{row}");
+            assert!(row.get("sX").is_none_or(|v| v.is_null()), "no statistics: {row}");
+        } else {
+            more += 1;
+            assert!(row["error"].as_str().unwrap().contains("exactly two rays"), "{row}");
+        }
+    }
+    assert!(two > 0 && more > 0, "{two} two-ray and {more} other points");
+    std::fs::remove_dir_all(&d).unwrap();
+}

@@ -91,7 +91,7 @@ mod tests {
         assert_eq!(g.height(135.0, 225.0), Some(3.0)); // north-east
         assert_eq!(g.height(105.0, 205.0), Some(8.0)); // south-west
         assert_eq!(g.height(135.0, 205.0), Some(11.0)); // south-east
-        // Inside the outer half-cell of each side, and beyond each corner.
+                                                        // Inside the outer half-cell of each side, and beyond each corner.
         for (x, y) in [
             (102.0, 215.0),
             (138.0, 215.0),

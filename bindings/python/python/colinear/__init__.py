@@ -31,7 +31,7 @@ from .geometry import (
     undistort,
 )
 from .rotation import convert_rotation, from_rad, rotation_matrix, rotation_params, to_rad
-from .tasks import Intersection, Resection, intersect, intersect_many, monoplot, resect, resect_many
+from .tasks import Intersection, Resection, intersect, intersect_many, intersect_two_rays, monoplot, resect, resect_many
 
 __all__ = [
     "__version__",
@@ -67,6 +67,7 @@ __all__ = [
     "Intersection",
     "resect",
     "intersect",
+    "intersect_two_rays",
     "intersect_many",
     "resect_many",
     "monoplot",

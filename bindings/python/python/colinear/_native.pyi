@@ -59,7 +59,14 @@ def resect_photo(
     points: np.ndarray, xy: np.ndarray, io: np.ndarray, sigma: float, estimate_io: bool, kind: str, unit: str
 ) -> Dict[str, Any]: ...
 def intersect_point(
-    xy: np.ndarray, centres: np.ndarray, rotations: np.ndarray, kind: str, unit: str, io: np.ndarray, sigma: float
+    xy: np.ndarray,
+    centres: np.ndarray,
+    rotations: np.ndarray,
+    kind: str,
+    unit: str,
+    io: np.ndarray,
+    sigma: float,
+    closed_form: bool,
 ) -> Dict[str, Any]: ...
 def monoplot_points(
     xy: np.ndarray,

@@ -121,8 +121,37 @@ def intersect(
     xy, _ = rows(xy_in_photo, 2, "xy_in_photo", finite=False)
     cen, _ = rows(centres, 3, "centres", finite=False)
     rot, _ = rows(rotations, param_count(rotation_kind), "rotations", finite=False)
-    d = _native.intersect_point(xy, cen, rot, rotation_kind, angle_unit, interior(c, x0, y0, distortion), positive(sigma, "sigma"))
+    d = _native.intersect_point(xy, cen, rot, rotation_kind, angle_unit, interior(c, x0, y0, distortion), positive(sigma, "sigma"), False)
     return Intersection(**d)
+
+
+@guard_panics
+def intersect_two_rays(
+    xy_in_photo: npt.ArrayLike,
+    centres: npt.ArrayLike,
+    rotations: npt.ArrayLike,
+    *,
+    c: float,
+    x0: float = 0.0,
+    y0: float = 0.0,
+    distortion: Optional[Sequence[float]] = None,
+    rotation_kind: str = "opk",
+    angle_unit: str = "rad",
+) -> np.ndarray:
+    """The chapter's closed-form intersection of one point from exactly two
+    oriented photos: with ``Kx = (r11 x' + r12 y' - r13 c) / (r31 x' + r32 y'
+    - r33 c)`` and ``Ky`` alike for each photo,
+    ``Z = (X02 - Z02 Kx2 + Z01 Kx1 - X01) / (Kx1 - Kx2)``,
+    ``X = X01 + (Z - Z01) Kx1``, ``Y`` the mean of ``Y0i + (Z - Z0i) Kyi``
+    (X and Y exchanged where the base runs along Y). No least squares and no
+    statistics: :func:`intersect` starts from it. Returns (3,).
+    """
+    xy, _ = rows(xy_in_photo, 2, "xy_in_photo", finite=False)
+    cen, _ = rows(centres, 3, "centres", finite=False)
+    rot, _ = rows(rotations, param_count(rotation_kind), "rotations", finite=False)
+    d = _native.intersect_point(xy, cen, rot, rotation_kind, angle_unit, interior(c, x0, y0, distortion), 1.0, True)
+    point: np.ndarray = d["point"]
+    return point
 
 
 @guard_panics

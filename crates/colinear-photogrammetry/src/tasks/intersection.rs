@@ -229,6 +229,18 @@ fn approximate(rays: &[IntersectionRay]) -> Result<Vector3, TaskError> {
     .map_err(TaskError::Intersection)
 }
 
+/// The chapter's closed-form intersection of exactly two rays (Z from the
+/// base components and the two rays, then X and Y; the formula at
+/// `colinear_geometry::estimate::intersect_two_rays`), without the least
+/// squares that [`intersect`] goes on to: no statistics.
+pub fn intersect_closed_form(rays: &[IntersectionRay]) -> Result<Vector3, TaskError> {
+    match rays.len() {
+        2 => approximate(rays),
+        got @ 0..=1 => Err(TaskError::TooFewPoints { got, needed: 2 }),
+        got => Err(TaskError::TwoRaysOnly { got }),
+    }
+}
+
 /// [`intersect`] through the general engine (quaternion photos held fixed,
 /// the point eliminated): the reference the fixed-size path is tested
 /// against.

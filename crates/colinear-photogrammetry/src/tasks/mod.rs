@@ -9,7 +9,9 @@ mod monoplot;
 mod resection;
 
 pub use exterior::{resect_exterior, resect_exterior_batch, ExteriorResection};
-pub use intersection::{intersect, intersect_general, Intersection, IntersectionRay, GLANCING_ANGLE};
+pub use intersection::{
+    intersect, intersect_closed_form, intersect_general, Intersection, IntersectionRay, GLANCING_ANGLE,
+};
 pub use monoplot::{monoplot, Monoplot, MonoplotSurface};
 pub use resection::{resect, Resection, ResectionOptions};
 
@@ -149,6 +151,12 @@ pub enum TaskError {
     /// A state the task's code rules out (a bug).
     #[error("internal: {0}")]
     Internal(&'static str),
+    /// The closed-form intersection was given other than two rays.
+    #[error("the closed form takes exactly two rays, {got} given (the least-squares intersection takes any number)")]
+    TwoRaysOnly {
+        /// Rays given.
+        got: usize,
+    },
     /// The omega-phi-kappa resection at phi = ±90°.
     #[error("phi at ±90°: omega and kappa are not separable (use a quaternion rotation)")]
     GimbalLock,
