@@ -11,10 +11,15 @@ use colinear_photogrammetry::{
 
 /// One photo over control points `pts`, camera parameters `free` unknown.
 fn single_photo(pts: &[Vector3], free: &[usize]) -> ImageBlock {
+    single_photo_at(pts, free, 0.02)
+}
+
+/// The same, the photo tilted by `omega` (its approximation 0.02 off).
+fn single_photo_at(pts: &[Vector3], free: &[usize], omega: f64) -> ImageBlock {
     let io = InteriorOrientation::new(100.0, 0.0, 0.0).unwrap();
     let truth = ExteriorOrientation {
         centre_in_object: Vector3::new(10.0, -20.0, 1000.0),
-        cam_to_object: RotationMatrix::new(Opk::new(0.02, -0.03, 0.4).matrix()).unwrap(),
+        cam_to_object: RotationMatrix::new(Opk::new(omega, -0.03, 0.4).matrix()).unwrap(),
     };
     let mut t = [Treatment::Fixed; 8];
     for &i in free {
@@ -31,7 +36,7 @@ fn single_photo(pts: &[Vector3], free: &[usize]) -> ImageBlock {
     .unwrap();
     let approx = ExteriorOrientation {
         centre_in_object: truth.centre_in_object + Vector3::new(5.0, 5.0, 10.0),
-        cam_to_object: RotationMatrix::new(Opk::new(0.0, 0.0, 0.38).matrix()).unwrap(),
+        cam_to_object: RotationMatrix::new(Opk::new(omega - 0.02, 0.0, 0.38).matrix()).unwrap(),
     };
     b.add_photo(Photo {
         id: PhotoId("12".into()),
@@ -86,9 +91,23 @@ fn rank_defects(r: Result<colinear_photogrammetry::adjust::Adjustment, AdjustErr
     }
 }
 
+/// Is `f` the chapter's flat-field finding for camera `k`?
+fn flat_field_of_k(f: &Finding) -> bool {
+    matches!(f, Finding::FlatObjectField { camera, .. } if camera.as_str() == "k")
+        && f.to_string()
+            .starts_with("object points coplanar: interior orientation not determinable")
+}
+
 #[test]
 fn resection_with_io_rejects_coplanar_control() {
+    // Seen squarely, the flat field is named before any factorisation.
     let b = single_photo(&grid(|_| 0.0), &[0, 1, 2]);
+    match adjust(&b, &AdjustmentSettings::default()) {
+        Err(AdjustError::NotSolvable(r)) => assert!(r.findings.iter().any(flat_field_of_k), "{:?}", r.findings),
+        other => panic!("{:?}", other.map(|a| a.summary.termination)),
+    }
+    // Seen obliquely (40°), the factorisation finds the same defect.
+    let b = single_photo_at(&grid(|_| 0.0), &[0, 1, 2], 0.7);
     let defects = rank_defects(adjust(&b, &AdjustmentSettings::default()));
     assert!(!defects.is_empty());
     let (params, why) = &defects[0];
@@ -131,10 +150,7 @@ fn check_with_rank_reports_coplanar_control_before_solving() {
     let b = single_photo(&grid(|_| 0.0), &[0, 1, 2]);
     let r = check_with_rank(&b, &AdjustmentSettings::default()).unwrap();
     assert_eq!(r.verdict, colinear_lsq::Verdict::NotSolvable);
-    assert!(r
-        .findings
-        .iter()
-        .any(|f| matches!(f, Finding::RankDefect { explanation, .. } if explanation.contains("interior orientation"))));
+    assert!(r.findings.iter().any(flat_field_of_k), "{:?}", r.findings);
     // By counts alone it looked solvable: 18 equations, 9 unknowns.
     assert_eq!((r.equations, r.unknowns), (18, 9));
 }
@@ -251,8 +267,8 @@ fn coincident_projection_centres_cannot_intersect_tie_points() {
     );
 }
 
-/// #13 item 11: in a normal-case block over flat ground with c estimated,
-/// ρ(c, Z0) ≈ 1 and nothing said so. The adjustment now lists every
+/// #13 item 11: in a normal-case block over nearly flat ground with c
+/// estimated, ρ(c, Z0) ≈ 1 and nothing said so. The adjustment now lists every
 /// correlation above 0.95 that involves the interior orientation.
 #[test]
 fn self_calibration_over_flat_ground_warns_that_c_and_z0_correlate() {
@@ -302,10 +318,12 @@ fn self_calibration_over_flat_ground_warns_that_c_and_z0_correlate() {
         let shown: Vec<String> = a.check.findings.iter().map(|f| f.to_string()).collect();
         (worst, shown)
     };
-    let (flat, shown) = run(0.0, true);
-    assert!(flat > 0.99, "{shown:?}");
+    // Over flat ground it is not solvable at all (the flat-field test
+    // below); over gentle relief, solvable but c and Z0 hardly separate.
+    let (gentle, shown) = run(8.0, true);
+    assert!(gentle > 0.95, "{shown:?}");
     assert!(shown.iter().any(|s| s.contains("hardly separates")), "{shown:?}");
-    let (fixed, shown) = run(0.0, false);
+    let (fixed, shown) = run(8.0, false);
     assert_eq!(fixed, 0.0, "{shown:?}");
 }
 
@@ -374,4 +392,89 @@ fn the_chapters_36_by_36_pair_has_one_verdict_and_its_cause() {
         errors.iter().any(|e| e.contains("3 control point(s)")) && !errors.iter().any(|e| e.contains('?')),
         "{errors:?}"
     );
+}
+
+/// #14 item 3: a pair of vertical photos over flat terrain with c, x0, y0
+/// unknown was `controllable` by `check`, and `adjust` ran 50 iterations
+/// to exit 4 (rank 31 of 33); two cameras with 3 interior unknowns each
+/// too (43 of 45). Named before solving, in the chapter's words, whatever
+/// the approximations: exact or GNSS-grade.
+#[test]
+fn a_flat_field_seen_squarely_with_interior_unknowns_is_named_before_solving() {
+    use colinear_photogrammetry::adjust::check_with_rank;
+    use colinear_photogrammetry::synthetic::{aerial_block, AerialBlockConfig, Approximations};
+    for (cameras, approximations) in [
+        (
+            1,
+            Approximations::Gnss {
+                centre_sigma: 0.0,
+                angle_sigma: 0.0,
+            },
+        ),
+        (
+            1,
+            Approximations::Gnss {
+                centre_sigma: 2.0,
+                angle_sigma: 0.003,
+            },
+        ),
+        (
+            2,
+            Approximations::Gnss {
+                centre_sigma: 2.0,
+                angle_sigma: 0.003,
+            },
+        ),
+    ] {
+        let s = aerial_block(
+            &AerialBlockConfig {
+                strips: 1,
+                photos_per_strip: 2,
+                relief: 0.0,
+                approximations,
+                ..AerialBlockConfig::default()
+            },
+            4,
+        );
+        let mut b = ImageBlock::new();
+        let mut t = [Treatment::Fixed; 8];
+        t[..3].fill(Treatment::Free);
+        for k in 0..cameras {
+            b.add_camera(Camera {
+                id: CameraId(format!("k{k}")),
+                io: s.block.cameras()[0].io,
+                treatment: t,
+            })
+            .unwrap();
+        }
+        for (i, p) in s.block.photos().iter().enumerate() {
+            let mut p = p.clone();
+            p.camera = CameraId(format!("k{}", i % cameras));
+            b.add_photo(p).unwrap();
+        }
+        for p in s.block.points() {
+            b.add_point(p.clone()).unwrap();
+        }
+        for o in s.block.observations() {
+            b.add_observation(o.clone()).unwrap();
+        }
+        let r = check_with_rank(&b, &AdjustmentSettings::default()).unwrap();
+        assert_eq!(
+            r.verdict,
+            colinear_lsq::Verdict::NotSolvable,
+            "{cameras} camera(s): {:?}",
+            r.findings
+        );
+        let flat = |f: &Finding| matches!(f, Finding::FlatObjectField { .. });
+        assert_eq!(
+            r.findings.iter().filter(|f| flat(f)).count(),
+            cameras,
+            "{:?}",
+            r.findings
+        );
+        match adjust(&b, &AdjustmentSettings::default()) {
+            Err(AdjustError::NotSolvable(r)) => assert!(r.findings.iter().any(flat)),
+            other => panic!("{cameras} camera(s): {:?}", other.map(|a| a.summary.termination)),
+        }
+    }
 }

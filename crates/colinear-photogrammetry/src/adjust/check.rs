@@ -88,6 +88,19 @@ pub enum Finding {
         /// What went wrong with them.
         why: String,
     },
+    /// The chapter's warning: the points a camera with interior unknowns
+    /// sees lie on a plane, and every photo looks at it squarely: c, x0, y0
+    /// are not determinable (`adjust/flat_field.rs`).
+    FlatObjectField {
+        /// The camera.
+        camera: crate::CameraId,
+        /// Rms distance of its points from their plane (object units).
+        relief: f64,
+        /// Largest distance of a projection centre from the plane.
+        distance: f64,
+        /// Largest angle of an optical axis to the plane's normal (rad).
+        tilt: f64,
+    },
     /// After factorisation: unknowns the observations cannot separate.
     RankDefect {
         /// The parameters involved, named (`photo 12 kappa`), largest share first.
@@ -126,6 +139,7 @@ impl Finding {
             Finding::RotationNotAdjustable { .. } => "rotation_not_adjustable",
             Finding::HighCorrelation { .. } => "high_correlation",
             Finding::ApproximationsReplaced { .. } => "approximations_replaced",
+            Finding::FlatObjectField { .. } => "flat_object_field",
             Finding::RankDefect { .. } => "rank_defect",
         }
     }
@@ -170,6 +184,18 @@ impl fmt::Display for Finding {
                 f,
                 "the approximate orientations given for {photos} photo(s) could not be used ({why}): \
                  colinear computed its own and adjusted from them (check the given values and their angle unit)"
+            ),
+            Finding::FlatObjectField {
+                camera,
+                relief,
+                distance,
+                tilt,
+            } => write!(
+                f,
+                "object points coplanar: interior orientation not determinable (camera {camera}: its points lie \
+                 within {relief:.3} of a plane seen from {distance:.1} away, every optical axis within {:.1}° of \
+                 its normal; fix c, x0, y0, or add relief or convergent photos)",
+                tilt.to_degrees()
             ),
             Finding::NoDatum => write!(
                 f,

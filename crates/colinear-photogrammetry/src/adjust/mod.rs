@@ -13,6 +13,7 @@ pub mod approximate;
 pub mod check;
 pub mod correlations;
 pub mod cost;
+pub mod flat_field;
 pub mod intersect;
 mod result;
 
@@ -541,6 +542,12 @@ pub fn check_with_rank(block: &ImageBlock, settings: &AdjustmentSettings) -> Res
         block
     };
     let built = build(block, settings)?;
+    let flat = flat_field::flat_field_findings(block, &built, settings.rotation);
+    if !flat.is_empty() {
+        report.findings.extend(flat);
+        report.settle();
+        return Ok(report);
+    }
     match colinear_lsq::check_rank(&built.problem, settings.options.linear_solver) {
         Ok(()) => {}
         Err(e) => {
@@ -695,6 +702,12 @@ fn adjust_from_given(block: &ImageBlock, settings: &AdjustmentSettings) -> Resul
     let mut built = build(block, settings)?;
     debug_assert_eq!(built.problem.num_observations(), report.equations);
     debug_assert_eq!(built.problem.num_unknowns(), report.unknowns);
+    let flat = flat_field::flat_field_findings(block, &built, settings.rotation);
+    if !flat.is_empty() {
+        report.findings.extend(flat);
+        report.settle();
+        return Err(AdjustError::NotSolvable(Box::new(report)));
+    }
     timings.build = lap();
     let solution = match solve(&mut built.problem, &settings.options) {
         Ok(s) => s,
