@@ -39,11 +39,13 @@ pub(crate) fn flat_field_findings(block: &ImageBlock, built: &Built, kind: Rotat
         if photos.is_empty() {
             continue;
         }
+        let mut of_camera = vec![false; block.photos().len()];
+        for &p in &photos {
+            of_camera[p] = true;
+        }
         let mut seen = vec![false; block.points().len()];
         for &(p, q) in block.observation_links() {
-            if photos.contains(&p) {
-                seen[q] = true;
-            }
+            seen[q] |= of_camera[p];
         }
         // Points of given coordinates where there are four or more: tie
         // points intersected from approximate orientations are wavy by
