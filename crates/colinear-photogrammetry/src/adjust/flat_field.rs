@@ -29,23 +29,32 @@ pub const SQUARE_AXIS: f64 = 0.1745;
 /// a flat field squarely.
 pub(crate) fn flat_field_findings(block: &ImageBlock, built: &Built, kind: RotationKind) -> Vec<Finding> {
     let mut out = Vec::new();
+    let free = |c: &crate::Camera| c.treatment[..3].iter().any(|t| matches!(t, Treatment::Free));
+    if !block.cameras().iter().any(free) {
+        return out;
+    }
+    // Photos per camera and points per photo, each formed once: the work
+    // is linear in the observations however many cameras there are.
+    let mut photos_of: Vec<Vec<usize>> = vec![Vec::new(); block.cameras().len()];
+    for (p, ph) in block.photos().iter().enumerate() {
+        if let (Some(c), Some(_)) = (block.camera_index(&ph.camera), built.photo_blocks[p]) {
+            photos_of[c].push(p);
+        }
+    }
+    let mut points_of: Vec<Vec<usize>> = vec![Vec::new(); block.photos().len()];
+    for &(p, q) in block.observation_links() {
+        points_of[p].push(q);
+    }
+    let mut seen = vec![false; block.points().len()];
     for (ci, cam) in block.cameras().iter().enumerate() {
-        if !cam.treatment[..3].iter().any(|t| matches!(t, Treatment::Free)) {
+        let photos = &photos_of[ci];
+        if !free(cam) || photos.is_empty() {
             continue;
         }
-        let photos: Vec<usize> = (0..block.photos().len())
-            .filter(|&p| block.camera_index(&block.photos()[p].camera) == Some(ci) && built.photo_blocks[p].is_some())
-            .collect();
-        if photos.is_empty() {
-            continue;
-        }
-        let mut of_camera = vec![false; block.photos().len()];
-        for &p in &photos {
-            of_camera[p] = true;
-        }
-        let mut seen = vec![false; block.points().len()];
-        for &(p, q) in block.observation_links() {
-            seen[q] |= of_camera[p];
+        let mut list: Vec<usize> = photos.iter().flat_map(|&p| points_of[p].iter().copied()).collect();
+        list.retain(|&q| !std::mem::replace(&mut seen[q], true));
+        for &q in &list {
+            seen[q] = false;
         }
         // Points of given coordinates where there are four or more: tie
         // points intersected from approximate orientations are wavy by
@@ -53,9 +62,9 @@ pub(crate) fn flat_field_findings(block: &ImageBlock, built: &Built, kind: Rotat
         // is no relief.
         let value = |q: usize| built.point_blocks[q].map(|b| built.problem.values(b));
         let of = |given: bool| -> Vec<Vector3> {
-            (0..seen.len())
-                .filter(|&q| seen[q] && (!given || block.points()[q].point_in_object.is_some()))
-                .filter_map(value)
+            list.iter()
+                .filter(|&&q| !given || block.points()[q].point_in_object.is_some())
+                .filter_map(|&q| value(q))
                 .map(|v| Vector3::new(v[0], v[1], v[2]))
                 .collect()
         };
@@ -69,7 +78,7 @@ pub(crate) fn flat_field_findings(block: &ImageBlock, built: &Built, kind: Rotat
         };
         let mut distance = 0.0f64;
         let mut tilt = 0.0f64;
-        for &p in &photos {
+        for &p in photos {
             let Some(b) = built.photo_blocks[p] else { continue };
             let v = built.problem.values(b);
             let centre = Vector3::new(v[0], v[1], v[2]);
