@@ -16,7 +16,7 @@ use colinear_photogrammetry::ExteriorOrientation;
 use numpy::ndarray::{Array1, Array2, Array3};
 use numpy::{IntoPyArray, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyList};
 
 /// The task error of item `index` of a batch, with that index attached.
 fn indexed_task_error(py: Python<'_>, e: TaskError, index: usize) -> PyErr {
@@ -118,7 +118,14 @@ fn resect_photo<'py>(
         let r = py
             .detach(|| resect_exterior(&io, &pts, &q, sigma))
             .map_err(|e| task_error(py, e))?;
-        return exterior_dict(py, &r, &io, unit);
+        let d = exterior_dict(py, &r, &io, unit)?;
+        let others = if pts.len() == 3 {
+            colinear_photogrammetry::tasks::other_p3p_solutions(&io, &pts, &q, &r.eo)
+        } else {
+            Vec::new()
+        };
+        d.set_item("alternatives", alternatives(py, &others, rotation, unit)?)?;
+        return Ok(d);
     }
     let opts = ResectionOptions {
         estimate_io,
@@ -164,7 +171,30 @@ fn resect_photo<'py>(
     d.set_item("verdict", a.check.verdict.name())?;
     d.set_item("approximation", format!("{:?}", r.method).to_lowercase())?;
     d.set_item("residuals", residual_rows(py, a.observations.iter().map(|o| o.v))?)?;
+    d.set_item("alternatives", alternatives(py, &r.alternatives, rotation, unit)?)?;
     Ok(d)
+}
+
+/// Other exact solutions of a three-point resection as (centre, rotation)
+/// pairs in the result's rotation kind and unit.
+fn alternatives<'py>(
+    py: Python<'py>,
+    eos: &[colinear_photogrammetry::ExteriorOrientation],
+    kind: colinear_geometry::RotationKind,
+    unit: colinear_geometry::AngleUnit,
+) -> PyResult<Bound<'py, PyList>> {
+    let list = PyList::empty(py);
+    for e in eos {
+        let c = e.centre_in_object;
+        let params = kind
+            .params_from_matrix(e.cam_to_object.as_matrix(), unit)
+            .map_err(|g| crate::errors::geometry_error(py, &g, None))?;
+        list.append((
+            Array1::from(vec![c.x, c.y, c.z]).into_pyarray(py),
+            Array1::from(params).into_pyarray(py),
+        ))?;
+    }
+    Ok(list)
 }
 
 /// The dict of `resect_photo` from the fixed-size resection: the same keys,

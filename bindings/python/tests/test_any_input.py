@@ -241,3 +241,22 @@ def test_the_chapters_closed_form_intersection_is_exposed():
     assert np.linalg.norm(got - x) < 0.5
     with pytest.raises(colinear.InputError, match="exactly two rays"):
         colinear.intersect_two_rays(np.vstack([xy, xy[:1]]), np.vstack([centres, centres[:1]]), np.vstack([rots, rots[:1]]), c=152.916)
+
+
+def test_three_point_resection_says_it_is_ambiguous():
+    """#14 item 5c: with exactly three points a terrestrial photo (omega =
+    90 deg) came back 1.77 km from the truth, fitting them exactly, without
+    a word. P3P's other exact solutions now come with it; a fourth point
+    removes them."""
+    truth = dict(centre=[0.0, -50.0, 10.0], rotation=[np.pi / 2, 0.0, 0.05])
+    g = np.array([[-8.0, 0.0, 12.0], [9.0, 3.0, 4.0], [2.0, -2.0, 19.0], [5.0, 1.0, 8.0]])
+    xy = colinear.project(g, c=50.0, **truth)
+    for kind in ("opk", "quaternion"):
+        r = colinear.resect(g[:3], xy[:3], c=50.0, rotation_kind=kind)
+        assert len(r.alternatives) >= 1, kind
+        centres = [r.centre] + [c for c, _ in r.alternatives]
+        assert min(np.linalg.norm(c - truth["centre"]) for c in centres) < 1e-6, kind
+        for c, rot in r.alternatives:
+            # Each is exact: it reproduces the three photo points.
+            np.testing.assert_allclose(colinear.project(g[:3], c=50.0, centre=c, rotation=rot, rotation_kind=kind), xy[:3], atol=1e-6)
+        assert colinear.resect(g, xy, c=50.0, rotation_kind=kind).alternatives == ()

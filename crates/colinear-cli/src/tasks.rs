@@ -217,7 +217,20 @@ pub fn run_resect(common: Common, control: &Path, estimate_io: bool) -> Result<(
                 row.insert("sigma0", r.adjustment.summary.sigma0.map(num).unwrap_or(Value::Null));
                 row.insert("redundancy", json!(r.adjustment.summary.redundancy));
                 row.insert("verdict", json!(r.adjustment.check.verdict.name()));
-                row.insert("approximation", json!(format!("{:?}", r.method).to_lowercase()));
+                let method = format!("{:?}", r.method).to_lowercase();
+                if r.alternatives.is_empty() {
+                    row.insert("approximation", json!(method));
+                } else {
+                    let n = r.alternatives.len() + 1;
+                    errln!(
+                        "warning: photo {photo}: 3 control points admit {n} exact solutions; the one nearest a \
+                         vertical photo is given (give a fourth point to choose)"
+                    );
+                    row.insert(
+                        "approximation",
+                        json!(format!("{method}, ambiguous: 1 of {n} exact solutions")),
+                    );
+                }
             }
             Err(e) => {
                 failed += 1;

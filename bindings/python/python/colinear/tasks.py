@@ -36,6 +36,10 @@ class Resection:
     when r = 0), ``redundancy``, ``equations``, ``unknowns``, ``verdict``
     (the chapter's), ``approximation`` (how it started: dlt, homography,
     verticalsimilarity, given), ``residuals`` (n, 2) computed − measured.
+    ``alternatives``: with exactly three points, the other exact solutions
+    as (centre, rotation) pairs (P3P has up to four and the data cannot
+    choose; the one returned is the nearest to a near-vertical photo):
+    empty when the solution is unique. Give a fourth point to decide.
     """
 
     centre: np.ndarray
@@ -50,6 +54,7 @@ class Resection:
     verdict: str
     approximation: str
     residuals: np.ndarray
+    alternatives: Tuple[Tuple[np.ndarray, np.ndarray], ...] = ()
 
     @property
     def std(self) -> np.ndarray:
@@ -95,6 +100,7 @@ def resect(
     pts, _ = rows(points_in_object, 3, "points_in_object", finite=False)
     xy, _ = rows(xy_in_photo, 2, "xy_in_photo", finite=False)
     d = _native.resect_photo(pts, xy, interior(c, x0, y0, distortion), positive(sigma, "sigma"), bool(estimate_interior), rotation_kind, angle_unit)
+    d["alternatives"] = tuple(tuple(a) for a in d.get("alternatives", ()))
     return Resection(**d)
 
 

@@ -13,7 +13,7 @@ pub use intersection::{
     intersect, intersect_closed_form, intersect_general, Intersection, IntersectionRay, GLANCING_ANGLE,
 };
 pub use monoplot::{monoplot, Monoplot, MonoplotSurface};
-pub use resection::{resect, Resection, ResectionOptions};
+pub use resection::{other_p3p_solutions, resect, Resection, ResectionOptions};
 
 use crate::adjust::AdjustError;
 use colinear_geometry::estimate::EstimateError;

@@ -47,6 +47,12 @@ pub struct Resection {
     pub io: InteriorOrientation,
     /// How the approximation was found.
     pub method: ApproximationMethod,
+    /// With exactly three points and no approximation given: the other
+    /// exact solutions (P3P has up to four, and nothing in the data chooses
+    /// between them). The one returned is the nearest to a near-vertical
+    /// photo (the chapter's aerial case); give an approximation or a fourth
+    /// point to choose otherwise. Empty when the solution is unique.
+    pub alternatives: Vec<ExteriorOrientation>,
     /// The full adjustment: counts, verdict, sigma0, covariances, residuals.
     pub adjustment: Adjustment,
 }
@@ -180,10 +186,42 @@ pub fn resect(
         y0: v[2],
         distortion: io.distortion,
     };
+    let alternatives = if points.len() == 3 && options.approx.is_none() {
+        other_p3p_solutions(io, points, xy, &eo)
+    } else {
+        Vec::new()
+    };
     Ok(Resection {
         eo,
         io: io_out,
         method,
+        alternatives,
         adjustment: a,
     })
+}
+
+/// The exact solutions of three points other than `chosen` (centres
+/// apart by more than 1e-6 of the distance to the points).
+pub fn other_p3p_solutions(
+    io: &InteriorOrientation,
+    points: &[Vector3],
+    xy: &[Vector2<f64>],
+    chosen: &ExteriorOrientation,
+) -> Vec<ExteriorOrientation> {
+    let sols = colinear_geometry::estimate::p3p(io, &[points[0], points[1], points[2]], &[xy[0], xy[1], xy[2]]);
+    let mean = points.iter().sum::<Vector3>() / points.len() as f64;
+    let reach = (chosen.centre_in_object - mean).norm().max(1.0);
+    let mut out: Vec<ExteriorOrientation> = Vec::new();
+    for (r, c) in sols {
+        let far = |e: &ExteriorOrientation| (e.centre_in_object - c).norm() > 1e-6 * reach;
+        if far(chosen) && out.iter().all(far) {
+            if let Ok(cam_to_object) = RotationMatrix::new(r) {
+                out.push(ExteriorOrientation {
+                    centre_in_object: c,
+                    cam_to_object,
+                });
+            }
+        }
+    }
+    out
 }
