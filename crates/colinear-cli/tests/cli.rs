@@ -1000,3 +1000,55 @@ fn intersect_closed_form_gives_the_chapters_two_ray_point() {
     assert!(two > 0 && more > 0, "{two} two-ray and {more} other points");
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// #14 item 1: where no approximations can be computed, `check` printed no
+/// verdict at all. It prints the verdict and the counts, and the reason.
+#[test]
+fn check_prints_its_verdict_when_no_approximation_can_be_computed() {
+    use colinear_geometry::{project, InteriorOrientation, Opk, Vector3};
+    let d = tmpdir("no-approx");
+    let io = InteriorOrientation::new(153.0, 0.0, 0.0).unwrap();
+    let photos = [
+        (Opk::new(0.01, 0.0, 0.0), Vector3::new(0.0, 0.0, 1500.0)),
+        (Opk::new(0.0, 0.01, 0.0), Vector3::new(600.0, 0.0, 1500.0)),
+    ];
+    let mut toml = String::from("[[camera]]\nid = \"k\"\nc = 153\n\n[[photo]]\nid = \"1\"\ncamera = \"k\"\n\n[[photo]]\nid = \"2\"\ncamera = \"k\"\n");
+    let mut obs = String::from("photo,point,x,y\n");
+    // Photo 1 sees six control points; photo 2 only three tie points that
+    // photo 1 sees too: nothing orients it (a relative orientation needs five).
+    for i in 0..9 {
+        let x = Vector3::new(
+            -300.0 + 150.0 * (i % 3) as f64 + 100.0 * (i / 6) as f64,
+            -250.0 + 200.0 * (i / 3) as f64,
+            5.0 * i as f64,
+        );
+        if i < 6 {
+            toml.push_str(&format!(
+                "\n[[point]]\nid = \"C{i}\"\nX = {}\nY = {}\nZ = {}\n",
+                x.x, x.y, x.z
+            ));
+        } else {
+            toml.push_str(&format!("\n[[point]]\nid = \"C{i}\"\nrole = \"tie\"\n"));
+        }
+        for (k, (o, c)) in photos.iter().enumerate() {
+            if k == 1 && i < 6 {
+                continue;
+            }
+            let xy = project(&io, o, c, &x, None).unwrap();
+            obs.push_str(&format!("{},C{i},{},{}\n", k + 1, xy.x, xy.y));
+        }
+    }
+    toml = format!("[project]\nphoto_sigma = 0.005\nobservations = \"obs.csv\"\n\n{toml}");
+    std::fs::write(d.join("p.toml"), toml).unwrap();
+    std::fs::write(d.join("obs.csv"), obs).unwrap();
+    let out = colinear().arg("check").arg(d.join("p.toml")).output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(3), "{text}{err}");
+    assert!(
+        text.contains("VERDICT   not solvable") && text.contains("COUNTS"),
+        "{text}{err}"
+    );
+    assert!(text.contains("ERROR     no approximate orientations"), "{text}");
+    std::fs::remove_dir_all(&d).unwrap();
+}

@@ -101,6 +101,12 @@ pub enum Finding {
         /// Largest angle of an optical axis to the plane's normal (rad).
         tilt: f64,
     },
+    /// No approximate orientations could be computed (or used) for the
+    /// check's factorisation; the reason.
+    NoApproximations {
+        /// Why, in the adjustment's words.
+        why: String,
+    },
     /// After factorisation: unknowns the observations cannot separate.
     RankDefect {
         /// The parameters involved, named (`photo 12 kappa`), largest share first.
@@ -140,6 +146,7 @@ impl Finding {
             Finding::HighCorrelation { .. } => "high_correlation",
             Finding::ApproximationsReplaced { .. } => "approximations_replaced",
             Finding::FlatObjectField { .. } => "flat_object_field",
+            Finding::NoApproximations { .. } => "no_approximations",
             Finding::RankDefect { .. } => "rank_defect",
         }
     }
@@ -197,6 +204,7 @@ impl fmt::Display for Finding {
                  its normal; fix c, x0, y0, or add relief or convergent photos)",
                 tilt.to_degrees()
             ),
+            Finding::NoApproximations { why } => write!(f, "no approximate orientations: {why}"),
             Finding::NoDatum => write!(
                 f,
                 "no datum: no control point, no photo of known orientation and no orientation prior fix the block in object space"

@@ -534,14 +534,30 @@ pub fn check_with_rank(block: &ImageBlock, settings: &AdjustmentSettings) -> Res
     if report.findings.iter().any(|f| f.severity() == Severity::Error) {
         return Ok(report);
     }
+    // Where no approximations can be computed or used the verdict still
+    // comes, with the reason, as a finding (`check` printed nothing).
+    let unapproximated = |e: AdjustError, mut report: CheckReport| match e {
+        AdjustError::NoApproximation { .. } | AdjustError::TiePoint { .. } | AdjustError::Geometry { .. } => {
+            report.findings.push(Finding::NoApproximations { why: e.to_string() });
+            report.settle();
+            Ok(report)
+        }
+        other => Err(other),
+    };
     let completed;
     let block = if block.photos().iter().any(|p| p.orientation.is_none()) {
-        completed = approximate::complete_approximations(block)?.0;
+        match approximate::complete_approximations(block) {
+            Ok(c) => completed = c.0,
+            Err(e) => return unapproximated(e, report),
+        }
         &completed
     } else {
         block
     };
-    let built = build(block, settings)?;
+    let built = match build(block, settings) {
+        Ok(b) => b,
+        Err(e) => return unapproximated(e, report),
+    };
     let flat = flat_field::flat_field_findings(block, &built, settings.rotation);
     if !flat.is_empty() {
         report.findings.extend(flat);
