@@ -115,3 +115,50 @@ fn poor_given_approximations_are_replaced_not_fatal() {
         .iter()
         .any(|f| matches!(f, Finding::ApproximationsReplaced { .. })));
 }
+
+/// #14 item 1: blocks that are solvable from scarce control need no
+/// approximations: a 5-photo strip with 3 control points and a 2 x 4 block
+/// with 4, every other point a tie point, no approximate orientation
+/// anywhere. Both converge to sigma0 about 1, as from the true ones.
+#[test]
+fn scarce_control_needs_no_approximations() {
+    use colinear_photogrammetry::adjust::{adjust, AdjustmentSettings};
+    use colinear_photogrammetry::ImageBlock;
+    for (strips, photos, control) in [(1, 5, 3), (2, 4, 4)] {
+        let mut c = cfg(strips, photos);
+        c.approximations = Approximations::None;
+        c.check_every = 0;
+        let s = aerial_block(&c, 21);
+        let mut b = ImageBlock::new();
+        for cam in s.block.cameras() {
+            b.add_camera(cam.clone()).unwrap();
+        }
+        for p in s.block.photos() {
+            b.add_photo(p.clone()).unwrap();
+        }
+        // The first `control` control points stay; the rest become ties.
+        let mut kept = 0;
+        for p in s.block.points() {
+            let mut p = p.clone();
+            if p.role == PointRole::Control {
+                if kept < control {
+                    kept += 1;
+                } else {
+                    p.role = PointRole::Tie;
+                    p.point_in_object = None;
+                    p.sigma = None;
+                }
+            }
+            b.add_point(p).unwrap();
+        }
+        assert_eq!(kept, control);
+        for o in s.block.observations() {
+            b.add_observation(o.clone()).unwrap();
+        }
+        assert!(b.photos().iter().all(|p| p.orientation.is_none()));
+        let a = adjust(&b, &AdjustmentSettings::default()).unwrap_or_else(|e| panic!("{strips}x{photos}: {e}"));
+        assert!(a.converged(), "{strips}x{photos}");
+        let s0 = a.summary.sigma0.unwrap();
+        assert!((0.8..1.25).contains(&s0), "{strips}x{photos}: sigma0 {s0}");
+    }
+}
