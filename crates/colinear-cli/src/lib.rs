@@ -239,7 +239,7 @@ enum Command {
     Intersect {
         #[command(flatten)]
         common: TaskArgs,
-        /// Orientations, CSV photo,X0,Y0,Z0,omega,phi,kappa.
+        /// Orientations, CSV photo,X0,Y0,Z0 and the --rotation parameters.
         #[arg(long)]
         orientations: PathBuf,
         /// The chapter's closed form of two rays only (Z from the base
@@ -253,7 +253,7 @@ enum Command {
     Monoplot {
         #[command(flatten)]
         common: TaskArgs,
-        /// Orientations, CSV photo,X0,Y0,Z0,omega,phi,kappa.
+        /// Orientations, CSV photo,X0,Y0,Z0 and the --rotation parameters.
         #[arg(long)]
         orientations: PathBuf,
         /// The height of the plane to cut the rays with.
@@ -322,6 +322,10 @@ struct TaskArgs {
     /// everywhere in colinear.
     #[arg(long, default_value = "rad")]
     angle_unit: String,
+    /// Rotation parameters of the orientations file (opk: omega,phi,kappa;
+    /// pok: phi,omega,kappa; quaternion: q0,q1,q2,q3).
+    #[arg(long, default_value = "opk")]
+    rotation: String,
     /// Photo-coordinate sigma where the CSV gives none.
     #[arg(long, default_value_t = 0.005)]
     sigma: f64,
@@ -337,6 +341,7 @@ impl TaskArgs {
     fn common(self) -> Result<tasks::Common, Failure> {
         let camera = tasks::parse_camera(&self.camera).map_err(Failure::input)?;
         let angle_unit = self.angle_unit.parse().map_err(Failure::input)?;
+        let rotation = self.rotation.parse().map_err(Failure::input)?;
         if !(self.sigma.is_finite() && self.sigma > 0.0) {
             return Err(Failure::input(format!("--sigma {} must be > 0", self.sigma)));
         }
@@ -344,6 +349,7 @@ impl TaskArgs {
             camera,
             photo_points: self.photo_points,
             angle_unit,
+            rotation,
             sigma: self.sigma,
             format: self.format,
             output: self.output,

@@ -134,6 +134,7 @@ pub struct Common {
     pub camera: InteriorOrientation,
     pub photo_points: PathBuf,
     pub angle_unit: AngleUnit,
+    pub rotation: RotationKind,
     pub sigma: f64,
     pub format: OutputFormat,
     pub output: Option<PathBuf>,
@@ -263,8 +264,12 @@ pub fn run_resect(common: Common, control: &Path, estimate_io: bool) -> Result<(
     Ok(())
 }
 
-fn orientations(path: &Path, unit: AngleUnit) -> Result<HashMap<String, ExteriorOrientation>, Failure> {
-    Ok(read_orientations_csv(path, RotationKind::Opk, unit)
+fn orientations(
+    path: &Path,
+    kind: RotationKind,
+    unit: AngleUnit,
+) -> Result<HashMap<String, ExteriorOrientation>, Failure> {
+    Ok(read_orientations_csv(path, kind, unit)
         .map_err(Failure::input)?
         .into_iter()
         .map(|(_, id, eo)| (id, eo))
@@ -272,7 +277,7 @@ fn orientations(path: &Path, unit: AngleUnit) -> Result<HashMap<String, Exterior
 }
 
 pub fn run_intersect(common: Common, orient: &Path, closed_form: bool) -> Result<(), Failure> {
-    let eos = orientations(orient, common.angle_unit)?;
+    let eos = orientations(orient, common.rotation, common.angle_unit)?;
     let obs = read_observations_csv(&common.photo_points).map_err(Failure::input)?;
     let mut by_point: BTreeMap<String, Vec<ObservationRow>> = BTreeMap::new();
     for o in obs {
@@ -360,7 +365,7 @@ pub fn run_monoplot(
     dtm: Option<PathBuf>,
     dtm_sigma: f64,
 ) -> Result<(), Failure> {
-    let eos = orientations(orient, common.angle_unit)?;
+    let eos = orientations(orient, common.rotation, common.angle_unit)?;
     let obs = read_observations_csv(&common.photo_points).map_err(Failure::input)?;
     let grid = match (&dtm, z) {
         (Some(p), None) => Some(read_esri_grid(p).map_err(Failure::input)?),

@@ -1052,3 +1052,43 @@ fn check_prints_its_verdict_when_no_approximation_can_be_computed() {
     assert!(text.contains("ERROR     no approximate orientations"), "{text}");
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// #14 item 5d (in part): orientations in pok or quaternions are read as
+/// such (`--rotation`), and give the same points as omega-phi-kappa.
+#[test]
+fn intersect_reads_orientations_in_every_rotation_kind() {
+    let (d, s) = task_inputs("rotation-kinds");
+    let mut quat = String::from("photo,X0,Y0,Z0,q0,q1,q2,q3\n");
+    for (p, t) in s.block.photos().iter().zip(&s.truth.photos) {
+        use colinear_geometry::Rotation;
+        let q = colinear_geometry::UnitQuaternion::try_from_matrix(t.cam_to_object.as_matrix()).unwrap();
+        let [q0, q1, q2, q3] = q.as_array();
+        let c = t.centre_in_object;
+        quat.push_str(&format!("{},{},{},{},{q0},{q1},{q2},{q3}\n", p.id, c.x, c.y, c.z));
+    }
+    std::fs::write(d.join("quat.csv"), quat).unwrap();
+    let run = |args: &[&str], file: &str| {
+        let out = colinear()
+            .args(["intersect", "--camera", "c=153", "--format", "json"])
+            .args(args)
+            .arg("--orientations")
+            .arg(d.join(file))
+            .arg("--photo-points")
+            .arg(d.join("obs.csv"))
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap()
+    };
+    let opk = run(&["--angle-unit", "deg"], "orient.csv");
+    let q = run(&["--rotation", "quaternion"], "quat.csv");
+    for (a, b) in opk.as_array().unwrap().iter().zip(q.as_array().unwrap()) {
+        for k in ["X", "Y", "Z"] {
+            assert!(
+                (a[k].as_f64().unwrap() - b[k].as_f64().unwrap()).abs() < 1e-6,
+                "{a} {b}"
+            );
+        }
+    }
+    std::fs::remove_dir_all(&d).unwrap();
+}
