@@ -179,7 +179,13 @@ pub fn adjust(args: AdjustArgs) -> Result<(), Failure> {
     if watched {
         errln!("reading {} …", args.project.display());
     }
-    let project = read_project(&args.project).map_err(Failure::input)?;
+    let project = if watched {
+        let bar = crate::progress::phases(started);
+        colinear_formats::read_project_with_progress(&args.project, &|f| (bar.0)("reading", f))
+    } else {
+        read_project(&args.project)
+    }
+    .map_err(Failure::input)?;
     let read_s = started.elapsed().as_secs_f64();
     if watched {
         let b = &project.block;

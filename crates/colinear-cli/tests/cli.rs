@@ -720,7 +720,13 @@ fn adjust_shows_progress_on_a_terminal_only() {
         .output()
         .unwrap();
     let text = String::from_utf8_lossy(&tty.stdout);
-    for want in ["reading", "iteration   1", "statistics", "100 %", "SIGMA0"] {
+    for want in [
+        "reading",
+        "reading     [####################] 100 %",
+        "iteration   1",
+        "statistics",
+        "SIGMA0",
+    ] {
         assert!(text.contains(want), "{want} missing: {text}");
     }
     std::fs::remove_dir_all(&d).unwrap();

@@ -27,4 +27,4 @@ pub mod results_tables;
 
 pub use atomic::write_atomic;
 pub use error::{FormatError, Location};
-pub use project::{read_project, Project, ProjectSettings};
+pub use project::{read_project, read_project_with_progress, Project, ProjectSettings};

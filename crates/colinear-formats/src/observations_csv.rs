@@ -55,7 +55,7 @@ pub fn for_each_observation(
     path: &Path,
     mut f: impl FnMut(ObservationRow) -> Result<(), FormatError>,
 ) -> Result<(), FormatError> {
-    for_each_located_observation(text, path, &mut (), |_, _| (), |_, row, ()| f(row))
+    for_each_located_observation(text, path, &mut (), |_, _| (), |_, row, ()| f(row), &|_| ())
 }
 
 /// [`for_each_observation`] with a step `locate(state, row)` that runs on
@@ -69,6 +69,7 @@ pub(crate) fn for_each_located_observation<S: Sync, L: Send>(
     state: &mut S,
     locate: impl Fn(&S, &ObservationRow) -> L + Sync,
     mut f: impl FnMut(&mut S, ObservationRow, L) -> Result<(), FormatError>,
+    progress: &dyn Fn(f64),
 ) -> Result<(), FormatError> {
     use rayon::prelude::*;
     const PART_BYTES: usize = 1 << 18;
@@ -76,12 +77,15 @@ pub(crate) fn for_each_located_observation<S: Sync, L: Send>(
     let cols = COLUMNS.map(|c| table.col(c));
     let parts = table.split(PART_BYTES);
     let window = 8 * rayon::current_num_threads().max(1);
+    let total = parts.len().max(1);
+    let mut done = 0;
     let mut parts = parts.into_iter();
     loop {
         let batch: Vec<Table<'_>> = parts.by_ref().take(window).collect();
         if batch.is_empty() {
             return Ok(());
         }
+        done += batch.len();
         let shared: &S = state;
         let parsed: Vec<Parsed<L>> = batch
             .into_par_iter()
@@ -110,6 +114,7 @@ pub(crate) fn for_each_located_observation<S: Sync, L: Send>(
                 return Err(e);
             }
         }
+        progress(done as f64 / total as f64);
     }
 }
 

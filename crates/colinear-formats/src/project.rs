@@ -197,7 +197,13 @@ fn line_of_offset(text: &str, offset: usize) -> usize {
 
 /// Reads and validates a project file (`.toml` or `.json`).
 pub fn read_project(path: &Path) -> Result<Project, FormatError> {
-    parse_project(&read_text(path)?, path)
+    read_project_with_progress(path, &|_| ())
+}
+
+/// [`read_project`], telling `progress` how far the observation table has
+/// come (0..1; the long part of reading a large block).
+pub fn read_project_with_progress(path: &Path, progress: &dyn Fn(f64)) -> Result<Project, FormatError> {
+    parse_with(&read_text(path)?, path, progress)
 }
 
 /// The context of one entry being validated: where it is, what it is.
@@ -237,6 +243,10 @@ impl Entry<'_> {
 /// Parses the text of a project file; `path` names it in errors and
 /// anchors relative file names in it.
 pub fn parse_project(text: &str, path: &Path) -> Result<Project, FormatError> {
+    parse_with(text, path, &|_| ())
+}
+
+fn parse_with(text: &str, path: &Path, progress: &dyn Fn(f64)) -> Result<Project, FormatError> {
     let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
     let is_toml = match ext.as_deref() {
         Some("toml") => true,
@@ -263,7 +273,13 @@ pub fn parse_project(text: &str, path: &Path) -> Result<Project, FormatError> {
     } else {
         TableLines::default()
     };
-    validate(raw, &table_lines, path, path.parent().unwrap_or(Path::new(".")))
+    validate(
+        raw,
+        &table_lines,
+        path,
+        path.parent().unwrap_or(Path::new(".")),
+        progress,
+    )
 }
 
 /// A project given as a tree of values, not text (the Python `Block`
@@ -272,7 +288,7 @@ pub fn parse_project(text: &str, path: &Path) -> Result<Project, FormatError> {
 /// is no file and no line. CSV files it names are found from `dir`.
 pub fn project_from_value(value: toml::Value, dir: &Path) -> Result<Project, FormatError> {
     let raw = raw_from_value(value)?;
-    validate(raw, &TableLines::default(), Path::new(""), dir)
+    validate(raw, &TableLines::default(), Path::new(""), dir, &|_| ())
 }
 
 /// The name of entry `i` of a list for an error: its id, or its place.
@@ -338,7 +354,13 @@ fn raw_from_value(value: toml::Value) -> Result<RawProject, FormatError> {
 
 /// Validates the raw tables into the image block. `path` names the file in
 /// errors (empty: in memory), `dir` anchors the CSV files the header names.
-fn validate(raw: RawProject, table_lines: &TableLines, path: &Path, dir: &Path) -> Result<Project, FormatError> {
+fn validate(
+    raw: RawProject,
+    table_lines: &TableLines,
+    path: &Path,
+    dir: &Path,
+    progress: &dyn Fn(f64),
+) -> Result<Project, FormatError> {
     let at = |line: Option<usize>| Location {
         path: path.to_path_buf(),
         line,
@@ -583,31 +605,38 @@ fn validate(raw: RawProject, table_lines: &TableLines, path: &Path, dir: &Path) 
         let locate = |block: &ImageBlock, row: &ObservationRow| {
             (block.photo_index_of(&row.photo), block.point_index_of(&row.point))
         };
-        for_each_located_observation(&text, &csv_path, &mut block, locate, |block, row, link| {
-            let entry = |id: &str, p: ObservationProblem| {
-                p.at(&Entry {
-                    at: Location {
-                        path: csv_path.clone(),
-                        line: Some(row.line),
-                    },
-                    entry: "observation",
-                    id,
+        for_each_located_observation(
+            &text,
+            &csv_path,
+            &mut block,
+            locate,
+            |block, row, link| {
+                let entry = |id: &str, p: ObservationProblem| {
+                    p.at(&Entry {
+                        at: Location {
+                            path: csv_path.clone(),
+                            line: Some(row.line),
+                        },
+                        entry: "observation",
+                        id,
+                    })
+                };
+                let precision = observation_precision(row.xy, row.sigma, row.cov)
+                    .map_err(|p| entry(&format!("{}/{}", row.photo, row.point), p))?;
+                let line = row.line;
+                add_observation(block, Some(link), row.photo, row.point, row.xy, precision).map_err(|p| {
+                    p.at(&Entry {
+                        at: Location {
+                            path: csv_path.clone(),
+                            line: Some(line),
+                        },
+                        entry: "observation",
+                        id: "",
+                    })
                 })
-            };
-            let precision = observation_precision(row.xy, row.sigma, row.cov)
-                .map_err(|p| entry(&format!("{}/{}", row.photo, row.point), p))?;
-            let line = row.line;
-            add_observation(block, Some(link), row.photo, row.point, row.xy, precision).map_err(|p| {
-                p.at(&Entry {
-                    at: Location {
-                        path: csv_path.clone(),
-                        line: Some(line),
-                    },
-                    entry: "observation",
-                    id: "",
-                })
-            })
-        })?;
+            },
+            progress,
+        )?;
     }
     Ok(Project {
         path: path.to_path_buf(),
