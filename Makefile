@@ -10,9 +10,11 @@ EXAMPLE := examples/aerial/project.toml
 .PHONY: example test lint rust-test python-test venv stubtest clean
 
 ## Run the main job on the bundled example.
+## Release build: the main job at full speed, and the same build as the
+## README's `cargo run --release` (no second build).
 example:
-	@echo "make example: building colinear first (a fresh clone's first build takes several minutes)"
-	$(CARGO) run -q -p colinear-cli -- adjust $(EXAMPLE)
+	@echo "make example: building colinear in release first (a fresh clone's first build takes several minutes)"
+	$(CARGO) run --release -q -p colinear-cli -- adjust $(EXAMPLE)
 
 ## The whole test suite: formatting, lints, Rust tests, Python tests.
 test: lint rust-test python-test

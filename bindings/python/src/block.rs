@@ -15,7 +15,8 @@ use colinear_photogrammetry::adjust::{adjust, check_with_rank, AdjustError, Adju
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 use std::path::Path;
-use std::sync::{Arc, Mutex};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 
 /// An input error; `entry`, `id` and `field` name the user's object where
 /// the error has one.
@@ -225,7 +226,7 @@ fn adjust_error(py: Python<'_>, e: AdjustError) -> PyErr {
 /// A validated project: the core's image block and its settings.
 #[pyclass(module = "colinear._native", name = "Project", frozen)]
 pub struct PyProject {
-    inner: colinear_formats::Project,
+    inner: Arc<colinear_formats::Project>,
 }
 
 #[pymethods]
@@ -237,7 +238,7 @@ impl PyProject {
         let inner = py
             .detach(|| read_project(Path::new(path)).map_err(Box::new))
             .map_err(|e| input(py, *e))?;
-        Ok(PyProject { inner })
+        Ok(PyProject { inner: Arc::new(inner) })
     }
 
     /// Validates the project's tables (the project file's structure as
@@ -249,7 +250,7 @@ impl PyProject {
         let inner = py
             .detach(|| project_from_value(value, &dir).map_err(Box::new))
             .map_err(|e| input(py, *e))?;
-        Ok(PyProject { inner })
+        Ok(PyProject { inner: Arc::new(inner) })
     }
 
     /// The project's tables, canonical (observations inline).
@@ -274,18 +275,17 @@ impl PyProject {
         self.inner.settings.angle_unit.name()
     }
 
-    /// The verdict before solving.
+    /// The verdict before solving. Ctrl-C interrupts it.
     fn check(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
         let st = settings(py, &self.inner, 50, "auto", false)?;
-        let r = py
-            .detach(|| check_with_rank(&self.inner.block, &st))
-            .map_err(|e| adjust_error(py, e))?;
-        to_python(py, &check_json(&r))
+        let p = Arc::clone(&self.inner);
+        let r = watching_signals(py, None, move || check_with_rank(&p.block, &st).map(|r| check_json(&r)))?;
+        to_python(py, &r.map_err(|e| adjust_error(py, e))?)
     }
 
     /// Adjusts; the results (also when the iteration did not converge:
-    /// then without estimates). Ctrl-C stops it between iterations and
-    /// raises KeyboardInterrupt.
+    /// then without estimates). Ctrl-C raises KeyboardInterrupt at once and
+    /// stops the adjustment at its next iteration or phase.
     #[pyo3(signature = (max_iterations=50, solver="auto", full_covariance=false))]
     fn adjust(
         &self,
@@ -295,39 +295,99 @@ impl PyProject {
         full_covariance: bool,
     ) -> PyResult<Py<PyAny>> {
         let mut st = settings(py, &self.inner, max_iterations, solver, full_covariance)?;
-        let signal: Arc<Mutex<Option<PyErr>>> = Arc::new(Mutex::new(None));
-        let seen = Arc::clone(&signal);
-        // Signals are only delivered on the main thread; elsewhere this
-        // finds nothing and costs a GIL round trip per iteration.
-        st.options.interrupt = Some(Interrupt(Arc::new(move || {
-            Python::attach(|py| match py.check_signals() {
-                Ok(()) => false,
-                Err(e) => {
-                    if let Ok(mut s) = seen.lock() {
-                        *s = Some(e);
-                    }
-                    true
-                }
-            })
-        })));
-        let a = py
-            .detach(|| adjust(&self.inner.block, &st))
-            .map_err(|e| adjust_error(py, e));
-        if let Some(e) = signal.lock().ok().and_then(|mut s| s.take()) {
-            return Err(e);
-        }
-        let a = a?;
-        // A signal that came after the last iteration stops the run here,
-        // before the results are formed.
-        py.check_signals()?;
-        let results = py.detach(|| results_json(&self.inner, &a, Layout::Inline));
-        py.check_signals()?;
-        to_python(py, &results)
+        let stop = Arc::new(AtomicBool::new(false));
+        let asked = Arc::clone(&stop);
+        st.options.interrupt = Some(Interrupt(Arc::new(move || asked.load(Ordering::Relaxed))));
+        let p = Arc::clone(&self.inner);
+        let r = watching_signals(py, Some(stop), move || {
+            adjust(&p.block, &st).map(|a| results_json(&p, &a, Layout::Inline))
+        })?;
+        to_python(py, &r.map_err(|e| adjust_error(py, e))?)
     }
 
     fn __repr__(&self) -> String {
         let (c, ph, pt, o) = self.counts();
         format!("Project({c} cameras, {ph} photos, {pt} points, {o} observations)")
+    }
+}
+
+/// Runs `work` on a thread of its own while the calling thread, the GIL
+/// released, looks for signals every 20 ms: Ctrl-C raises at once, sets
+/// `stop` (the engine's interrupt, asked between iterations and phases) and
+/// leaves the worker to end on its own. Signals reach Python only on the
+/// main thread, so the watching is done there and not in the engine.
+fn watching_signals<T: Send + 'static>(
+    py: Python<'_>,
+    stop: Option<Arc<AtomicBool>>,
+    work: impl FnOnce() -> T + Send + 'static,
+) -> PyResult<T> {
+    // The worker's result, None until it is done; a panic in the worker
+    // leaves `Gone` so that the wait ends.
+    enum Slot<T> {
+        Pending,
+        Done(T),
+        Gone,
+    }
+    struct Mark<T>(Arc<(std::sync::Mutex<Slot<T>>, std::sync::Condvar)>);
+    impl<T> Drop for Mark<T> {
+        fn drop(&mut self) {
+            if let Ok(mut s) = self.0 .0.lock() {
+                if matches!(*s, Slot::Pending) {
+                    *s = Slot::Gone;
+                }
+            }
+            self.0 .1.notify_all();
+        }
+    }
+    let shared = Arc::new((std::sync::Mutex::new(Slot::Pending), std::sync::Condvar::new()));
+    let mark = Mark(Arc::clone(&shared));
+    std::thread::Builder::new()
+        .name("colinear-adjust".into())
+        .spawn(move || {
+            let v = work();
+            if let Ok(mut s) = mark.0 .0.lock() {
+                *s = Slot::Done(v);
+            }
+        })
+        .map_err(|e| raise(py, "InternalError", format!("cannot start a thread: {e}"), &[]))?;
+    loop {
+        let waited = {
+            let shared = Arc::clone(&shared);
+            py.detach(move || {
+                let (lock, cv) = &*shared;
+                let Ok(guard) = lock.lock() else {
+                    return Some(Slot::Gone);
+                };
+                let Ok((mut guard, _)) = cv.wait_timeout_while(guard, std::time::Duration::from_millis(20), |s| {
+                    matches!(s, Slot::Pending)
+                }) else {
+                    return Some(Slot::Gone);
+                };
+                match std::mem::replace(&mut *guard, Slot::Pending) {
+                    Slot::Pending => None,
+                    done => Some(done),
+                }
+            })
+        };
+        match waited {
+            Some(Slot::Done(v)) => return Ok(v),
+            Some(_) => {
+                return Err(raise(
+                    py,
+                    "InternalError",
+                    "the adjustment's thread ended without a result (a panic in the core)".into(),
+                    &[],
+                ))
+            }
+            None => {
+                if let Err(e) = py.check_signals() {
+                    if let Some(s) = &stop {
+                        s.store(true, Ordering::Relaxed);
+                    }
+                    return Err(e);
+                }
+            }
+        }
     }
 }
 

@@ -135,7 +135,7 @@ def test_ctrl_c_stops_a_batch_of_a_million_photos():
         except KeyboardInterrupt:
             late = time.perf_counter() - sent[0]
             print(f"whole batch about {full:.1f} s; interrupted {late:.2f} s after the signal")
-            assert late < max(0.5, 0.25 * full), late
+            assert late < 0.5, late
         else:
             raise SystemExit("not interrupted")
         """,

@@ -136,7 +136,7 @@ try:
 except KeyboardInterrupt:
     late = time.perf_counter() - sent[0]
     print(f"full {{full:.2f}} s, interrupted {{late:.2f}} s after the signal")
-    assert late < 0.4 * full, (full, late)
+    assert late < 0.5, (full, late)
 else:
     raise SystemExit("not interrupted")
 """
