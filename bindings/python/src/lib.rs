@@ -9,6 +9,7 @@ mod errors;
 mod examples;
 mod geometry;
 mod rotation;
+mod signals;
 mod tasks;
 
 use pyo3::prelude::*;

@@ -134,8 +134,8 @@ fn resect_photo<'py>(
         approx: None,
         point_sigmas: None,
     };
-    let r = py
-        .detach(|| resect(&io, &pts, &q, &opts))
+    // The general engine: long for many points, so under Ctrl-C.
+    let r = crate::signals::watching_signals(py, None, move || resect(&io, &pts, &q, &opts))?
         .map_err(|e| task_error(py, e))?;
     let a = &r.adjustment;
     let p = &a.photos[0];
