@@ -256,7 +256,8 @@ impl PyProject {
 
     /// The project's tables, canonical (observations inline).
     fn tables(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
-        to_python(py, &project_json(&self.inner.block, &self.inner.settings))
+        let tables = project_json(&self.inner.block, &self.inner.settings).map_err(|e| input(py, e))?;
+        to_python(py, &tables)
     }
 
     /// Cameras, photos, points and observations: their counts.

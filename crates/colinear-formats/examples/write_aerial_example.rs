@@ -64,7 +64,7 @@ fn main() -> std::io::Result<()> {
                    Photo coordinates carry 5 um noise. Written by\n\
                    `cargo run -p colinear-formats --example write_aerial_example`."
     };
-    let (toml, csv) = project_texts(&s.block, &settings, "observations.csv", comment);
+    let (toml, csv) = project_texts(&s.block, &settings, "observations.csv", comment).map_err(std::io::Error::other)?;
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join(if pair {
         "../../examples/pair"
     } else {

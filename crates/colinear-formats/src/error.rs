@@ -62,7 +62,7 @@ pub enum FormatError {
     /// The file is not valid TOML, JSON or CSV, or lacks a required field.
     #[error("{at}{message}")]
     Syntax {
-        /// Where.
+        /// The file and, where known, the line.
         at: Location,
         /// The parser's words.
         message: String,
@@ -70,7 +70,7 @@ pub enum FormatError {
     /// A value that is not allowed (non-finite, out of range, unknown name).
     #[error("{at}{}: {field} {problem}", named(.entry, .id))]
     InvalidValue {
-        /// Where.
+        /// The file and, where known, the line.
         at: Location,
         /// What kind of entry: `camera`, `photo`, `point`, `observation`.
         entry: &'static str,
@@ -84,7 +84,7 @@ pub enum FormatError {
     /// A geometric impossibility in one entry (c ≤ 0, a bad rotation, ...).
     #[error("{at}{}: {source}", named(.entry, .id))]
     Geometry {
-        /// Where.
+        /// The file and, where known, the line.
         at: Location,
         /// What kind of entry.
         entry: &'static str,
@@ -96,7 +96,7 @@ pub enum FormatError {
     /// An inconsistency of the image block (duplicate or dangling ids).
     #[error("{at}{source}")]
     Block {
-        /// Where.
+        /// The file and, where known, the line.
         at: Location,
         /// What is inconsistent (boxed: it carries several ids).
         source: Box<PhotogrammetryError>,

@@ -2,14 +2,15 @@
 //! `docs/project-file.md`, observations inline): the canonical exchange
 //! with the Python package, read back by [`parse_project`](crate::project::parse_project).
 
-use crate::ProjectSettings;
+use crate::{FormatError, Location, ProjectSettings};
 use colinear_photogrammetry::{
     ImageBlock, ObservationPrecision, OrientationState, PointRole, Treatment, CAMERA_PARAMETERS,
 };
 use serde_json::{json, Map, Value};
 
-/// The project as JSON.
-pub fn project_json(block: &ImageBlock, settings: &ProjectSettings) -> Value {
+/// The project as JSON; an orientation that cannot be written in the
+/// project's rotation (gimbal lock) is an error naming the photo.
+pub fn project_json(block: &ImageBlock, settings: &ProjectSettings) -> Result<Value, FormatError> {
     let unit = settings.angle_unit;
     let mut header = json!({"angle_unit": unit.name(), "rotation": settings.rotation.name()});
     if let Some(s) = settings.photo_sigma {
@@ -54,10 +55,18 @@ pub fn project_json(block: &ImageBlock, settings: &ProjectSettings) -> Value {
                     OrientationState::Known(e) => ("known", e),
                     OrientationState::Approximate(e) => ("approx", e),
                 };
+                // Not in the project's rotation (gimbal lock): an error
+                // naming the photo, never an orientation written without
+                // its angles.
                 let params = settings
                     .rotation
                     .params_from_matrix(eo.cam_to_object.as_matrix(), unit)
-                    .unwrap_or_default();
+                    .map_err(|source| FormatError::Geometry {
+                        at: Location::in_memory(),
+                        entry: "photo",
+                        id: p.id.to_string(),
+                        source,
+                    })?;
                 let c = eo.centre_in_object;
                 let mut t = Map::new();
                 t.insert("X0".into(), json!(c.x));
@@ -89,9 +98,9 @@ pub fn project_json(block: &ImageBlock, settings: &ProjectSettings) -> Value {
                     m.insert("imu".into(), Value::Object(t));
                 }
             }
-            Value::Object(m)
+            Ok(Value::Object(m))
         })
-        .collect();
+        .collect::<Result<_, FormatError>>()?;
     let points: Vec<Value> = block
         .points()
         .iter()
@@ -121,5 +130,5 @@ pub fn project_json(block: &ImageBlock, settings: &ProjectSettings) -> Value {
             m
         })
         .collect();
-    json!({"project": header, "camera": cameras, "photo": photos, "point": points, "observation": observations})
+    Ok(json!({"project": header, "camera": cameras, "photo": photos, "point": points, "observation": observations}))
 }

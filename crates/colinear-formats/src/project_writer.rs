@@ -1,20 +1,21 @@
 //! Writes an image block as a project: the TOML file and its observation
 //! CSV (the inverse of [`read_project`](crate::read_project)).
 
-use crate::ProjectSettings;
+use crate::{FormatError, Location, ProjectSettings};
 use colinear_photogrammetry::{
     ImageBlock, ObservationPrecision, OrientationState, PointRole, Treatment, CAMERA_PARAMETERS,
 };
 use std::fmt::Write;
 
 /// The TOML text of a project whose observations are in `observations_file`,
-/// and the text of that CSV file.
+/// and the text of that CSV file; an orientation that cannot be written in
+/// the project's rotation (gimbal lock) is an error naming the photo.
 pub fn project_texts(
     block: &ImageBlock,
     settings: &ProjectSettings,
     observations_file: &str,
     comment: &str,
-) -> (String, String) {
+) -> Result<(String, String), FormatError> {
     let unit = settings.angle_unit;
     let mut t = String::new();
     for line in comment.lines() {
@@ -55,10 +56,17 @@ pub fn project_texts(
                 OrientationState::Known(e) => ("known", e),
                 OrientationState::Approximate(e) => ("approx", e),
             };
+            // Not in the project's rotation (gimbal lock): an error naming
+            // the photo, never an orientation written without its angles.
             let params = settings
                 .rotation
                 .params_from_matrix(eo.cam_to_object.as_matrix(), unit)
-                .unwrap_or_default();
+                .map_err(|source| FormatError::Geometry {
+                    at: Location::in_memory(),
+                    entry: "photo",
+                    id: p.id.to_string(),
+                    source,
+                })?;
             let c = eo.centre_in_object;
             // A known orientation is data: every digit (Rust's shortest
             // round-trip form). An approximation is a starting value.
@@ -105,5 +113,5 @@ pub fn project_texts(
             o.photo, o.point, o.xy_in_photo.x, o.xy_in_photo.y, sigma
         );
     }
-    (t, csv)
+    Ok((t, csv))
 }

@@ -288,10 +288,56 @@ fn esri_grid_reads_and_refuses_bad_headers() {
 fn project_json_round_trips_the_example() {
     use colinear_formats::project_json::project_json;
     let p = read_project(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/aerial/project.toml")).unwrap();
-    let j = project_json(&p.block, &p.settings);
+    let j = project_json(&p.block, &p.settings).unwrap();
     let back = parse_project(&serde_json::to_string(&j).unwrap(), Path::new("back.json")).unwrap();
     assert_eq!(back.settings, p.settings);
     assert_eq!(back.block.observations(), p.block.observations());
     assert_eq!(back.block.points(), p.block.points());
     assert_eq!(back.block.cameras(), p.block.cameras());
+}
+
+/// #15 item 3: both writers wrote a gimbal-locked orientation without its
+/// angles (`unwrap_or_default`). It is an error naming the photo.
+#[test]
+fn writers_refuse_an_orientation_they_cannot_write() {
+    use colinear_formats::project_json::project_json;
+    use colinear_formats::project_writer::project_texts;
+    use colinear_formats::ProjectSettings;
+    use colinear_geometry::{AngleUnit, Matrix3, RotationKind, RotationMatrix, Vector3};
+    use colinear_photogrammetry::{
+        Camera, CameraId, ExteriorOrientation, ImageBlock, OrientationState, Photo, PhotoId,
+    };
+    let mut b = ImageBlock::new();
+    b.add_camera(Camera::calibrated(
+        CameraId("k".into()),
+        colinear_geometry::InteriorOrientation::new(100.0, 0.0, 0.0).unwrap(),
+    ))
+    .unwrap();
+    // R_y(90°): phi at 90°, where omega and kappa are not separable.
+    let r = Matrix3::new(0.0, 0.0, 1.0, 0.0, 1.0, 0.0, -1.0, 0.0, 0.0);
+    b.add_photo(Photo {
+        id: PhotoId("7".into()),
+        camera: CameraId("k".into()),
+        orientation: Some(OrientationState::Known(ExteriorOrientation {
+            centre_in_object: Vector3::new(0.0, 0.0, 100.0),
+            cam_to_object: RotationMatrix::new(r).unwrap(),
+        })),
+        fixed: vec![],
+        prior: None,
+    })
+    .unwrap();
+    let settings = ProjectSettings {
+        angle_unit: AngleUnit::Deg,
+        rotation: RotationKind::Opk,
+        photo_sigma: None,
+    };
+    let e = project_texts(&b, &settings, "o.csv", "").unwrap_err().to_string();
+    assert!(e.starts_with("photo 7: gimbal lock"), "{e}");
+    let e = project_json(&b, &settings).unwrap_err().to_string();
+    assert!(e.starts_with("photo 7: gimbal lock"), "{e}");
+    let quaternion = ProjectSettings {
+        rotation: RotationKind::Quaternion,
+        ..settings
+    };
+    assert!(project_texts(&b, &quaternion, "o.csv", "").is_ok());
 }

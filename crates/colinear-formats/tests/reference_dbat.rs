@@ -455,7 +455,7 @@ fn shipped_project_files_are_the_cases_and_adjust_to_the_same_result() {
              the published results are in that file's `expected`.",
             c["title"].as_str().unwrap_or("a DBAT/PhotoModeler reference case")
         );
-        let (toml, csv) = project_texts(&block, &settings, "observations.csv", &comment);
+        let (toml, csv) = project_texts(&block, &settings, "observations.csv", &comment).unwrap();
         let dir = root.join(name);
         if update {
             std::fs::create_dir_all(&dir).unwrap();

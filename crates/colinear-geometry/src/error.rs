@@ -33,7 +33,7 @@ pub enum GeometryError {
     NonFinite {
         /// Which quantity.
         what: &'static str,
-        /// Its value.
+        /// The value as given (NaN or ±inf).
         value: f64,
     },
     /// A finite value beyond the documented range of inputs (`limits`).
@@ -41,7 +41,7 @@ pub enum GeometryError {
     OutOfRange {
         /// Which quantity.
         what: &'static str,
-        /// Its value.
+        /// The value as given, in the unit of the quantity.
         value: f64,
         /// The lower bound.
         min: f64,

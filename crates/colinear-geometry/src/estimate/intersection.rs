@@ -9,9 +9,9 @@ pub enum EstimateError {
     /// Too few observations for the method (`needed` at least).
     #[error("too few points: {got}, the method needs {needed}")]
     TooFewPoints {
-        /// Given.
+        /// How many observations (points or rays) were given.
         got: usize,
-        /// Needed.
+        /// The least number the method works with.
         needed: usize,
     },
     /// The rays are (nearly) parallel: no intersection.

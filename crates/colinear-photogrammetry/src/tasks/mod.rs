@@ -85,9 +85,10 @@ pub enum TaskError {
     /// Too few points for the task (`needed` at least).
     #[error("too few points: {got} given, {needed} needed")]
     TooFewPoints {
-        /// Given.
+        /// How many points (or rays) were given.
         got: usize,
-        /// Needed.
+        /// The least number the task works with (3 for a resection, 5 with
+        /// interior unknowns, 2 for an intersection).
         needed: usize,
     },
     /// Resection with interior orientation over coplanar control: c, x0, y0
@@ -171,9 +172,9 @@ pub enum TaskError {
     /// The ray leaves the terrain model.
     #[error("the ray leaves the terrain model at ({x}, {y})")]
     OutsideTerrain {
-        /// Where.
+        /// Object X where the ray leaves the model (object units).
         x: f64,
-        /// Where.
+        /// Object Y where the ray leaves the model (object units).
         y: f64,
     },
     /// The rigorous adjustment failed.
