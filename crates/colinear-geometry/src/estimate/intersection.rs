@@ -131,14 +131,79 @@ pub fn intersect_n_rays(rays: &[RayObservation<'_>]) -> Result<Vector3, Estimate
 }
 
 /// The largest angle (radians) between any two of the rays from their
-/// centres to `point`: the intersection angle of the point.
+/// centres to `point`: the intersection angle of the point. Exact, and
+/// near-linear: rays from one centre are one direction; the directions are
+/// sorted by their angle θ from the mean direction, and since the angle
+/// between two is at most θᵢ + θⱼ, pairs are searched from the widest and
+/// the search stops once no pair can beat the best found. (Comparing every
+/// pair made an intersection of 10,000 rays take a second.)
 pub fn intersection_angle(point: &Vector3, centres: &[Vector3]) -> f64 {
+    let mut dirs: Vec<Vector3> = centres.iter().filter_map(|c| (point - c).try_normalize(0.0)).collect();
+    dirs.sort_by(|a, b| a.iter().map(|v| v.to_bits()).cmp(b.iter().map(|v| v.to_bits())));
+    dirs.dedup();
+    let Some(mean) = dirs.iter().sum::<Vector3>().try_normalize(0.0) else {
+        // Directions that cancel exactly: compare every pair.
+        return pairwise_angle(&dirs);
+    };
+    let mut by_theta: Vec<(f64, Vector3)> = dirs.iter().map(|d| (mean.angle(d), *d)).collect();
+    by_theta.sort_by(|a, b| b.0.total_cmp(&a.0));
     let mut best = 0.0f64;
-    for (i, a) in centres.iter().enumerate() {
-        for b in &centres[i + 1..] {
-            let (u, v) = ((a - point).normalize(), (b - point).normalize());
-            best = best.max(u.dot(&v).clamp(-1.0, 1.0).acos());
+    for (i, (ti, di)) in by_theta.iter().enumerate() {
+        // Every later pair has both angles at most ti and by_theta[i + 1].
+        match by_theta.get(i + 1) {
+            Some(next) if ti + next.0 > best => {}
+            _ => break,
+        }
+        for (tj, dj) in &by_theta[i + 1..] {
+            if ti + tj <= best {
+                break;
+            }
+            best = best.max(di.angle(dj));
         }
     }
     best
+}
+
+/// The largest angle between any two unit vectors, by every pair: the
+/// reference the pruned search is tested against.
+fn pairwise_angle(dirs: &[Vector3]) -> f64 {
+    let mut best = 0.0f64;
+    for (i, a) in dirs.iter().enumerate() {
+        for b in &dirs[i + 1..] {
+            best = best.max(a.angle(b));
+        }
+    }
+    best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The pruned search is the exhaustive one, on centres in a cap above
+    /// the point, around it, repeated and all but coincident.
+    #[test]
+    fn the_intersection_angle_equals_the_search_of_every_pair() {
+        let mut seed = 7u64;
+        let mut rnd = move || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let x = Vector3::new(10.0, -20.0, 30.0);
+        for case in 0..200 {
+            let n = 2 + case % 37;
+            let spread = [1.0, 100.0, 2000.0, 1e-6][case % 4];
+            let height = if case % 5 == 0 { 0.0 } else { 1500.0 };
+            let mut centres: Vec<Vector3> = (0..n)
+                .map(|_| x + Vector3::new(spread * rnd(), spread * rnd(), height + spread * rnd()))
+                .collect();
+            if case % 3 == 0 {
+                centres.push(centres[0]);
+            }
+            let dirs: Vec<Vector3> = centres.iter().map(|c| (x - c).normalize()).collect();
+            let want = pairwise_angle(&dirs);
+            let got = intersection_angle(&x, &centres);
+            assert!((got - want).abs() <= 1e-12, "case {case}: {got} vs {want}");
+        }
+    }
 }

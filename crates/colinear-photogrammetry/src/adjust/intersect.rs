@@ -1,7 +1,8 @@
 //! Approximate object coordinates of tie points: the point closest to all
 //! its rays, `Σ (I − dᵢ dᵢᵀ)(X − Cᵢ) = 0` (linear n-ray intersection).
 
-use colinear_geometry::{photo_ray, InteriorOrientation, Matrix3, Vector2, Vector3};
+use colinear_geometry::estimate::{intersect_n_rays, EstimateError, RayObservation};
+use colinear_geometry::Vector3;
 
 /// Why a point could not be intersected.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
@@ -17,47 +18,15 @@ pub enum IntersectionFailure {
     NotFinite,
 }
 
-/// One ray: the photo's interior orientation, R, projection centre, and the
-/// measured point.
-pub struct RayInput<'a> {
-    /// Interior orientation.
-    pub io: &'a InteriorOrientation,
-    /// R (photo → object).
-    pub cam_to_object: &'a Matrix3,
-    /// Projection centre.
-    pub centre: Vector3,
-    /// Measured photo coordinates.
-    pub xy: Vector2<f64>,
-}
-
-/// The least-squares intersection of the rays.
-pub fn intersect_rays(rays: &[RayInput<'_>]) -> Result<Vector3, IntersectionFailure> {
-    if rays.len() < 2 {
-        return Err(IntersectionFailure::RaysParallel);
-    }
-    let mut a = Matrix3::zeros();
-    let mut b = Vector3::zeros();
-    let mut dirs = Vec::with_capacity(rays.len());
-    for r in rays {
-        let ray = photo_ray(r.io, r.cam_to_object, &r.centre, &r.xy);
-        let p = Matrix3::identity() - ray.direction * ray.direction.transpose();
-        a += p;
-        b += p * r.centre;
-        dirs.push((ray.origin, ray.direction));
-    }
-    let eig = colinear_geometry::linalg::symmetric_eigen(a).ok_or(IntersectionFailure::NotFinite)?;
-    let (min, max) = eig
-        .eigenvalues
-        .iter()
-        .fold((f64::INFINITY, 0.0f64), |(lo, hi), &v| (lo.min(v), hi.max(v)));
-    // Eigenvalues of Σ(I − ddᵀ) are ~ n·sin²(angle between rays): below
-    // 1e-8 the rays meet at less than ~0.006°.
-    if min < 1e-8 * max.max(1.0) {
-        return Err(IntersectionFailure::RaysParallel);
-    }
-    let x = a.try_inverse().ok_or(IntersectionFailure::RaysParallel)? * b;
-    if dirs.iter().any(|(o, d)| (x - o).dot(d) <= 0.0) {
-        return Err(IntersectionFailure::BehindPhoto);
-    }
-    Ok(x)
+/// The least-squares intersection of the rays: the one implementation,
+/// `colinear_geometry::estimate::intersect_n_rays`, its failures in the
+/// adjustment's terms.
+pub fn intersect_rays(rays: &[RayObservation<'_>]) -> Result<Vector3, IntersectionFailure> {
+    intersect_n_rays(rays).map_err(|e| match e {
+        EstimateError::BehindPhoto { .. } => IntersectionFailure::BehindPhoto,
+        EstimateError::NotFinite => IntersectionFailure::NotFinite,
+        EstimateError::TooFewPoints { .. } | EstimateError::RaysParallel | EstimateError::Degenerate(_) => {
+            IntersectionFailure::RaysParallel
+        }
+    })
 }

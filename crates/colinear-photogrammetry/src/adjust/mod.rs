@@ -28,10 +28,11 @@ use crate::{
     CAMERA_PARAMETERS,
 };
 use check::participation;
+use colinear_geometry::estimate::RayObservation;
 use colinear_geometry::{GeometryError, Matrix3, Opk, Pok, Rotation, RotationKind, UnitQuaternion, Vector3};
 use colinear_lsq::{solve, BlockId, LsqError, Manifold, NullDirection, Options, Problem, Weight};
 use cost::{ImageObservationCost, PhotoPreparation, PriorCost};
-use intersect::{intersect_rays, IntersectionFailure, RayInput};
+use intersect::{intersect_rays, IntersectionFailure};
 use rayon::prelude::*;
 use thiserror::Error;
 
@@ -316,12 +317,12 @@ pub(crate) fn build(block: &ImageBlock, settings: &AdjustmentSettings) -> Result
             Some(x) => Ok(x - origin),
             None if part.point_rays[qi] == 0 => Ok(Vector3::zeros()),
             None => {
-                let inputs: Vec<RayInput<'_>> = per_point[qi]
+                let inputs: Vec<RayObservation<'_>> = per_point[qi]
                     .iter()
                     .filter_map(|&oi| {
                         let pi = block.observation_links()[oi].0;
                         let ((r, c), ci) = (photo_frames[pi].as_ref()?, photo_camera[pi]?);
-                        Some(RayInput {
+                        Some(RayObservation {
                             io: &block.cameras()[ci].io,
                             cam_to_object: r,
                             centre: *c,

@@ -142,52 +142,10 @@ pub fn intersect(rays: &[IntersectionRay]) -> Result<Intersection, TaskError> {
 }
 
 /// Largest angle between two rays to `x`, without allocating.
-/// The largest angle between two rays at `x`, exactly. Rays from one
-/// projection centre are one direction; the directions are sorted by their
-/// angle θ from the mean direction, and since the angle between two is at
-/// most θᵢ + θⱼ, the pairs are searched from the widest and the search
-/// stops once no pair can beat the best found. Comparing every pair made
-/// an intersection of 10,000 rays take a second.
+/// The largest angle between two rays at `x`.
 fn max_ray_angle(x: &Vector3, rays: &[IntersectionRay]) -> f64 {
-    let mut dirs: Vec<Vector3> = rays
-        .iter()
-        .map(|r| x - r.eo.centre_in_object)
-        .filter_map(|d| d.try_normalize(0.0))
-        .collect();
-    dirs.sort_by(|a, b| a.iter().map(|v| v.to_bits()).cmp(b.iter().map(|v| v.to_bits())));
-    dirs.dedup();
-    let Some(mean) = dirs.iter().sum::<Vector3>().try_normalize(0.0) else {
-        // Directions that cancel: some pair is at least 90° apart.
-        return pairwise_max(&dirs);
-    };
-    let mut by_theta: Vec<(f64, Vector3)> = dirs.iter().map(|d| (mean.angle(d), *d)).collect();
-    by_theta.sort_by(|a, b| b.0.total_cmp(&a.0));
-    let mut best = 0.0f64;
-    for (i, (ti, di)) in by_theta.iter().enumerate() {
-        // Every later pair has both angles at most ti and by_theta[i + 1].
-        match by_theta.get(i + 1) {
-            Some(next) if ti + next.0 > best => {}
-            _ => break,
-        }
-        for (tj, dj) in &by_theta[i + 1..] {
-            if ti + tj <= best {
-                break;
-            }
-            best = best.max(di.angle(dj));
-        }
-    }
-    best
-}
-
-/// The largest angle between any two of `dirs`, by comparing every pair.
-fn pairwise_max(dirs: &[Vector3]) -> f64 {
-    let mut best = 0.0f64;
-    for (i, a) in dirs.iter().enumerate() {
-        for b in &dirs[i + 1..] {
-            best = best.max(a.angle(b));
-        }
-    }
-    best
+    let centres: Vec<Vector3> = rays.iter().map(|r| r.eo.centre_in_object).collect();
+    intersection_angle(x, &centres)
 }
 
 /// Checks the rays and computes the first approximation.
@@ -319,50 +277,4 @@ pub fn intersect_general(rays: &[IntersectionRay]) -> Result<Intersection, TaskE
         residuals,
         iterations: sol.summary.iterations.iter().filter(|i| i.accepted).count(),
     })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use colinear_geometry::{InteriorOrientation, Opk, Rotation, RotationMatrix};
-
-    fn ray(centre: Vector3) -> IntersectionRay {
-        IntersectionRay {
-            io: InteriorOrientation::new(150.0, 0.0, 0.0).unwrap(),
-            eo: crate::ExteriorOrientation {
-                centre_in_object: centre,
-                cam_to_object: RotationMatrix::new(Opk::new(0.0, 0.0, 0.0).matrix()).unwrap(),
-            },
-            xy: Vector2::zeros(),
-            sigma: 0.005,
-        }
-    }
-
-    /// The pruned search is the exhaustive one, on centres in a cap above
-    /// the point, around it, repeated and all but coincident.
-    #[test]
-    fn the_largest_ray_angle_equals_the_search_of_every_pair() {
-        let mut seed = 7u64;
-        let mut rnd = move || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
-        let x = Vector3::new(10.0, -20.0, 30.0);
-        for case in 0..200 {
-            let n = 2 + case % 37;
-            let spread = [1.0, 100.0, 2000.0, 1e-6][case % 4];
-            let height = if case % 5 == 0 { 0.0 } else { 1500.0 };
-            let mut rays: Vec<IntersectionRay> = (0..n)
-                .map(|_| ray(x + Vector3::new(spread * rnd(), spread * rnd(), height + spread * rnd())))
-                .collect();
-            if case % 3 == 0 {
-                let copy = rays[0].eo.centre_in_object;
-                rays.push(ray(copy));
-            }
-            let dirs: Vec<Vector3> = rays.iter().map(|r| (x - r.eo.centre_in_object).normalize()).collect();
-            let want = pairwise_max(&dirs);
-            let got = max_ray_angle(&x, &rays);
-            assert!((got - want).abs() <= 1e-12, "case {case}: {got} vs {want}");
-        }
-    }
 }
