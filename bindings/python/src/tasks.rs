@@ -417,9 +417,9 @@ fn intersect_many<'py>(
         .map(|i| eo_of(py, &c[i], &rot[i * k..(i + 1) * k], kind, unit))
         .collect::<PyResult<Vec<_>>>()?;
     let n = dense_count(py, pt, "point_index", "points", 2)?;
-    // Rays grouped by point in one array (a counting sort), so the batch
-    // allocates nothing per point.
-    let mut start = vec![0usize; n + 1];
+    // Rays grouped by point in one array, so the batch allocates nothing
+    // per point (indices are checked non-negative and below the rows).
+    let mut point_of = Vec::with_capacity(pt.len());
     for (i, (&a, &b)) in ph.iter().zip(pt).enumerate() {
         let (Ok(a), Ok(b)) = (usize::try_from(a), usize::try_from(b)) else {
             return Err(input_error(py, format!("observation {i}: negative index")));
@@ -430,17 +430,10 @@ fn intersect_many<'py>(
                 format!("observation {i}: photo index {a} out of range"),
             ));
         }
-        start[b + 1] += 1;
+        point_of.push(b);
     }
-    for i in 0..n {
-        start[i + 1] += start[i];
-    }
-    let mut fill = start.clone();
-    let mut order = vec![0usize; q.len()];
-    for (i, &b) in pt.iter().enumerate() {
-        order[fill[b as usize]] = i;
-        fill[b as usize] += 1;
-    }
+    let colinear_photogrammetry::tasks::Groups { start, order } =
+        colinear_photogrammetry::tasks::group_rows(&point_of, n);
     let rays: Vec<IntersectionRay> = order
         .iter()
         .map(|&i| IntersectionRay {
@@ -557,16 +550,11 @@ fn resect_many<'py>(
     let unit = parse_unit(py, unit)?;
     let m = dense_count(py, ph, "photo_index", "photos", 3)?;
     // Points grouped by photo: read in place when the rows already come
-    // photo by photo (the usual layout), else gathered once (a counting
-    // sort). No allocation per photo either way.
-    let mut start = vec![0usize; m + 1];
-    for (i, &p) in ph.iter().enumerate() {
-        let p = usize::try_from(p).map_err(|_| input_error(py, format!("observation {i}: negative photo index")))?;
-        start[p + 1] += 1;
-    }
-    for j in 0..m {
-        start[j + 1] += start[j];
-    }
+    // photo by photo (the usual layout), else gathered once. No allocation
+    // per photo either way (indices are checked non-negative by dense_count).
+    let photo_of: Vec<usize> = ph.iter().map(|&p| p as usize).collect();
+    let colinear_photogrammetry::tasks::Groups { start, order: grouped } =
+        colinear_photogrammetry::tasks::group_rows(&photo_of, m);
     // Non-finite input named by the caller's row (the core would name the
     // point's place within its photo).
     if let Some(i) = (0..ph.len()).find(|&i| {
@@ -589,12 +577,7 @@ fn resect_many<'py>(
     let (xs, qs): (&[Vector3], &[Vector2<f64>]) = if sorted {
         (bytemuck::cast_slice(x), bytemuck::cast_slice(q))
     } else {
-        let mut fill = start.clone();
-        order = vec![0usize; ph.len()];
-        for (i, &p) in ph.iter().enumerate() {
-            order[fill[p as usize]] = i;
-            fill[p as usize] += 1;
-        }
+        order = grouped;
         gathered = (
             order
                 .iter()

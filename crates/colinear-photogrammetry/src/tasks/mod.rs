@@ -68,6 +68,36 @@ pub fn resect_batch(inputs: &[ResectionInput<'_>], options: &ResectionOptions) -
         .collect()
 }
 
+/// Rows grouped by a dense index `0..n` (a counting sort, linear, no
+/// allocation per group): group `g` owns the rows
+/// `order[start[g]..start[g + 1]]`, in their given order. The batch tasks
+/// group photo points by photo and rays by point so.
+pub struct Groups {
+    /// Where each group begins in `order`; `n + 1` entries.
+    pub start: Vec<usize>,
+    /// The rows, group by group.
+    pub order: Vec<usize>,
+}
+
+/// Groups the rows by `index` (every value below `n`; larger ones are a
+/// caller's bug and panic on the slice).
+pub fn group_rows(index: &[usize], n: usize) -> Groups {
+    let mut start = vec![0usize; n + 1];
+    for &g in index {
+        start[g + 1] += 1;
+    }
+    for g in 0..n {
+        start[g + 1] += start[g];
+    }
+    let mut fill = start.clone();
+    let mut order = vec![0usize; index.len()];
+    for (row, &g) in index.iter().enumerate() {
+        order[fill[g]] = row;
+        fill[g] += 1;
+    }
+    Groups { start, order }
+}
+
 /// Intersects many points whose rays lie in one array, point `i` owning
 /// `rays[start[i]..start[i + 1]]` (no allocation per point), in parallel.
 pub fn intersect_grouped(rays: &[IntersectionRay], start: &[usize]) -> Vec<Result<Intersection, TaskError>> {
@@ -180,4 +210,18 @@ pub enum TaskError {
     /// The rigorous adjustment failed.
     #[error(transparent)]
     Adjust(#[from] AdjustError),
+}
+
+#[cfg(test)]
+mod group_tests {
+    use super::*;
+
+    #[test]
+    fn rows_are_grouped_in_their_given_order() {
+        let g = group_rows(&[2, 0, 2, 1, 0, 2], 4);
+        assert_eq!(g.start, vec![0, 2, 3, 6, 6]);
+        assert_eq!(g.order, vec![1, 4, 3, 0, 2, 5]);
+        let empty = group_rows(&[], 0);
+        assert_eq!((empty.start, empty.order), (vec![0], vec![]));
+    }
 }
