@@ -312,9 +312,13 @@ pub enum OutputFormat {
 /// Arguments shared by resect, intersect and monoplot.
 #[derive(clap::Args)]
 struct TaskArgs {
-    /// Interior orientation: c=…,x0=…,y0=…[,k1=…,k2=…,k3=…,p1=…,p2=…] (photo units).
+    /// Interior orientation of every photo: c=…,x0=…,y0=…[,k1=…,k2=…,k3=…,p1=…,p2=…]
+    /// (photo units); photos in --cameras take theirs from there.
+    #[arg(long, required_unless_present = "cameras")]
+    camera: Option<String>,
+    /// Interior orientation per photo, CSV photo,c[,x0,y0,k1,k2,k3,p1,p2].
     #[arg(long)]
-    camera: String,
+    cameras: Option<PathBuf>,
     /// Measured photo points, CSV photo,point,x,y[,sigma].
     #[arg(long)]
     photo_points: PathBuf,
@@ -339,7 +343,20 @@ struct TaskArgs {
 
 impl TaskArgs {
     fn common(self) -> Result<tasks::Common, Failure> {
-        let camera = tasks::parse_camera(&self.camera).map_err(Failure::input)?;
+        let camera = self
+            .camera
+            .as_deref()
+            .map(tasks::parse_camera)
+            .transpose()
+            .map_err(Failure::input)?;
+        let cameras = match &self.cameras {
+            None => Default::default(),
+            Some(p) => colinear_formats::cameras_csv::read_cameras_csv(p)
+                .map_err(Failure::input)?
+                .into_iter()
+                .map(|(_, id, io)| (id, io))
+                .collect(),
+        };
         let angle_unit = self.angle_unit.parse().map_err(Failure::input)?;
         let rotation = self.rotation.parse().map_err(Failure::input)?;
         if !(self.sigma.is_finite() && self.sigma > 0.0) {
@@ -347,6 +364,7 @@ impl TaskArgs {
         }
         Ok(tasks::Common {
             camera,
+            cameras,
             photo_points: self.photo_points,
             angle_unit,
             rotation,

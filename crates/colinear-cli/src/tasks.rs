@@ -131,13 +131,28 @@ fn group_by_photo(rows: Vec<ObservationRow>) -> BTreeMap<String, Vec<Observation
 
 /// Arguments shared by the tasks.
 pub struct Common {
-    pub camera: InteriorOrientation,
+    /// The interior orientation of photos not in `cameras`.
+    pub camera: Option<InteriorOrientation>,
+    /// Per photo (`--cameras`).
+    pub cameras: HashMap<String, InteriorOrientation>,
     pub photo_points: PathBuf,
     pub angle_unit: AngleUnit,
     pub rotation: RotationKind,
     pub sigma: f64,
     pub format: OutputFormat,
     pub output: Option<PathBuf>,
+}
+
+impl Common {
+    /// The interior orientation of `photo`: its row in `--cameras`, else
+    /// `--camera`.
+    fn camera_of(&self, photo: &str) -> Result<InteriorOrientation, Failure> {
+        self.cameras.get(photo).copied().or(self.camera).ok_or_else(|| {
+            Failure::input(format!(
+                "photo {photo} has no interior orientation: add it to --cameras, or give --camera for all photos"
+            ))
+        })
+    }
 }
 
 fn opk_row(eo: &ExteriorOrientation, unit: AngleUnit) -> [f64; 6] {
@@ -198,7 +213,7 @@ pub fn run_resect(common: Common, control: &Path, estimate_io: bool) -> Result<(
         let mut row: BTreeMap<&'static str, Value> = BTreeMap::new();
         row.insert("photo", json!(photo));
         row.insert("points", json!(x.len()));
-        match resect(&common.camera, &x, &xy, &opts) {
+        match resect(&common.camera_of(&photo)?, &x, &xy, &opts) {
             Ok(r) => {
                 let v = opk_row(&r.eo, unit);
                 let std = r.adjustment.photos[0].std();
@@ -296,13 +311,15 @@ pub fn run_intersect(common: Common, orient: &Path, closed_form: bool) -> Result
     for (point, list) in by_point {
         let rays: Vec<IntersectionRay> = list
             .iter()
-            .map(|o| IntersectionRay {
-                io: common.camera,
-                eo: eos[&o.photo],
-                xy: o.xy,
-                sigma: o.sigma.unwrap_or(common.sigma),
+            .map(|o| {
+                Ok(IntersectionRay {
+                    io: common.camera_of(&o.photo)?,
+                    eo: eos[&o.photo],
+                    xy: o.xy,
+                    sigma: o.sigma.unwrap_or(common.sigma),
+                })
             })
-            .collect();
+            .collect::<Result<_, Failure>>()?;
         let mut row: BTreeMap<&'static str, Value> = BTreeMap::new();
         row.insert("point", json!(point));
         row.insert("rays", json!(rays.len()));
@@ -392,7 +409,7 @@ pub fn run_monoplot(
         row.insert("photo", json!(o.photo));
         row.insert("point", json!(o.point));
         match monoplot(
-            &common.camera,
+            &common.camera_of(&o.photo)?,
             eo,
             &o.xy,
             &surface,

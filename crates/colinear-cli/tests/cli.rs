@@ -1098,3 +1098,60 @@ fn intersect_reads_orientations_in_every_rotation_kind() {
     }
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// #14 item 5d: a camera per photo (`--cameras`), not one `--camera` for
+/// all: photos of two principal distances resect to the truth.
+#[test]
+fn tasks_take_a_camera_per_photo() {
+    use colinear_geometry::{project, InteriorOrientation, Opk, Vector3};
+    let d = tmpdir("cameras");
+    let (mut control, mut obs) = (String::from("id,X,Y,Z\n"), String::from("photo,point,x,y\n"));
+    let photos = [
+        ("101", 153.0, Vector3::new(400.0, 300.0, 1500.0)),
+        ("102", 100.0, Vector3::new(700.0, 300.0, 1000.0)),
+    ];
+    for i in 0..8 {
+        let x = Vector3::new(
+            150.0 * (i % 4) as f64 + 200.0,
+            120.0 * (i / 4) as f64 + 200.0,
+            7.0 * i as f64,
+        );
+        control.push_str(&format!("P{i},{},{},{}\n", x.x, x.y, x.z));
+        for (id, c, centre) in &photos {
+            let io = InteriorOrientation::new(*c, 0.0, 0.0).unwrap();
+            let xy = project(&io, &Opk::new(0.01, -0.01, 0.2), centre, &x, None).unwrap();
+            obs.push_str(&format!("{id},P{i},{},{}\n", xy.x, xy.y));
+        }
+    }
+    std::fs::write(d.join("control.csv"), control).unwrap();
+    std::fs::write(d.join("obs.csv"), obs).unwrap();
+    std::fs::write(d.join("cameras.csv"), "photo,c\n101,153\n102,100\n").unwrap();
+    let out = colinear()
+        .args(["resect", "--format", "json", "--cameras"])
+        .arg(d.join("cameras.csv"))
+        .arg("--control")
+        .arg(d.join("control.csv"))
+        .arg("--photo-points")
+        .arg(d.join("obs.csv"))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for (row, (_, _, centre)) in v.as_array().unwrap().iter().zip(&photos) {
+        assert!((row["Z0"].as_f64().unwrap() - centre.z).abs() < 1e-6, "{row}");
+    }
+    // A photo in neither: named.
+    std::fs::write(d.join("cameras.csv"), "photo,c\n101,153\n").unwrap();
+    let out = colinear()
+        .args(["resect", "--cameras"])
+        .arg(d.join("cameras.csv"))
+        .arg("--control")
+        .arg(d.join("control.csv"))
+        .arg("--photo-points")
+        .arg(d.join("obs.csv"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("photo 102 has no interior orientation"));
+    std::fs::remove_dir_all(&d).unwrap();
+}

@@ -11,6 +11,7 @@
 mod angle_check;
 pub mod atomic;
 pub mod bal;
+pub mod cameras_csv;
 mod csv_util;
 pub mod error;
 pub mod esri_grid;
