@@ -233,6 +233,11 @@ enum Command {
         /// Estimate c, x0, y0 too.
         #[arg(long)]
         estimate_io: bool,
+        /// Approximate orientations (a flight plan, GNSS/IMU), CSV
+        /// photo,X0,Y0,Z0 and the --rotation parameters in --angle-unit;
+        /// photos not in it are approximated from their control.
+        #[arg(long, value_name = "FILE")]
+        approx: Option<PathBuf>,
     },
     /// Space intersection of every point in PHOTO_POINTS from the oriented
     /// photos that measure it.
@@ -413,9 +418,10 @@ pub fn run(args: Vec<String>) -> u8 {
             common,
             control,
             estimate_io,
+            approx,
         } => common
             .common()
-            .and_then(|c| tasks::run_resect(c, &control, estimate_io)),
+            .and_then(|c| tasks::run_resect(c, &control, estimate_io, approx.as_deref())),
         Command::Intersect {
             common,
             orientations,

@@ -168,7 +168,11 @@ fn opk_row(eo: &ExteriorOrientation, unit: AngleUnit) -> [f64; 6] {
     ]
 }
 
-pub fn run_resect(common: Common, control: &Path, estimate_io: bool) -> Result<(), Failure> {
+pub fn run_resect(common: Common, control: &Path, estimate_io: bool, approx: Option<&Path>) -> Result<(), Failure> {
+    let approximations = match approx {
+        Some(p) => orientations(p, common.rotation, common.angle_unit)?,
+        None => HashMap::new(),
+    };
     let pts: HashMap<String, Vector3> = read_points_csv(control)
         .map_err(Failure::input)?
         .into_iter()
@@ -208,6 +212,7 @@ pub fn run_resect(common: Common, control: &Path, estimate_io: bool) -> Result<(
             estimate_io,
             sigma: common.sigma,
             point_sigmas: Some(point_sigmas),
+            approx: approximations.get(&photo).copied(),
             ..Default::default()
         };
         let mut row: BTreeMap<&'static str, Value> = BTreeMap::new();

@@ -1155,3 +1155,57 @@ fn tasks_take_a_camera_per_photo() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("photo 102 has no interior orientation"));
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// #14 item 5c/5d: three points of a terrestrial photo are ambiguous; an
+/// approximation (here as a quaternion) chooses, and no warning is given.
+#[test]
+fn resect_takes_approximations_in_any_rotation_kind() {
+    use colinear_geometry::{project, InteriorOrientation, Opk, Rotation, UnitQuaternion, Vector3};
+    let d = tmpdir("resect-approx");
+    let io = InteriorOrientation::new(50.0, 0.0, 0.0).unwrap();
+    let opk = Opk::new(std::f64::consts::FRAC_PI_2, 0.0, 0.05);
+    let centre = Vector3::new(0.0, -50.0, 10.0);
+    let g = [
+        Vector3::new(-8.0, 0.0, 12.0),
+        Vector3::new(9.0, 3.0, 4.0),
+        Vector3::new(2.0, -2.0, 19.0),
+    ];
+    let (mut control, mut obs) = (String::from("id,X,Y,Z\n"), String::from("photo,point,x,y\n"));
+    for (i, x) in g.iter().enumerate() {
+        control.push_str(&format!("P{i},{},{},{}\n", x.x, x.y, x.z));
+        let xy = project(&io, &opk, &centre, x, None).unwrap();
+        obs.push_str(&format!("1,P{i},{},{}\n", xy.x, xy.y));
+    }
+    std::fs::write(d.join("control.csv"), control).unwrap();
+    std::fs::write(d.join("obs.csv"), obs).unwrap();
+    let near = Opk::new(std::f64::consts::FRAC_PI_2 - 0.05, 0.03, 0.0).matrix();
+    let [q0, q1, q2, q3] = UnitQuaternion::try_from_matrix(&near).unwrap().as_array();
+    std::fs::write(
+        d.join("approx.csv"),
+        format!("photo,X0,Y0,Z0,q0,q1,q2,q3\n1,2,-45,12,{q0},{q1},{q2},{q3}\n"),
+    )
+    .unwrap();
+    let run = |extra: &[&str]| {
+        colinear()
+            .args(["resect", "--camera", "c=50", "--format", "json", "--control"])
+            .arg(d.join("control.csv"))
+            .arg("--photo-points")
+            .arg(d.join("obs.csv"))
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let without = run(&[]);
+    assert!(
+        String::from_utf8_lossy(&without.stderr).contains("admit"),
+        "ambiguous without an approximation"
+    );
+    let approx = d.join("approx.csv");
+    let with = run(&["--rotation", "quaternion", "--approx", approx.to_str().unwrap()]);
+    assert!(with.status.success(), "{}", String::from_utf8_lossy(&with.stderr));
+    assert!(!String::from_utf8_lossy(&with.stderr).contains("admit"));
+    let v: serde_json::Value = serde_json::from_slice(&with.stdout).unwrap();
+    assert!((v[0]["Y0"].as_f64().unwrap() - centre.y).abs() < 1e-6, "{v}");
+    assert_eq!(v[0]["approximation"], "given");
+    std::fs::remove_dir_all(&d).unwrap();
+}
