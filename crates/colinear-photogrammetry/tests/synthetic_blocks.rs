@@ -162,3 +162,67 @@ fn scarce_control_needs_no_approximations() {
         assert!((0.8..1.25).contains(&s0), "{strips}x{photos}: sigma0 {s0}");
     }
 }
+
+/// #14 item 1 as the issue wrote it: a 5-photo strip with 3 control
+/// points, each seen in exactly two photos (in different pairs), every
+/// other point a tie point, no approximations.
+#[test]
+fn a_strip_with_three_control_points_each_in_two_photos_needs_no_approximations() {
+    use colinear_photogrammetry::adjust::{adjust, AdjustmentSettings};
+    use colinear_photogrammetry::ImageBlock;
+    let mut c = cfg(1, 5);
+    c.approximations = Approximations::None;
+    c.check_every = 0;
+    let s = aerial_block(&c, 33);
+    let photos_of = |id: &colinear_photogrammetry::PointId| -> Vec<usize> {
+        s.block
+            .observations()
+            .iter()
+            .filter(|o| &o.point == id)
+            .filter_map(|o| s.block.photo_index(&o.photo))
+            .collect()
+    };
+    // Three points seen in exactly two photos, from pairs spread along the
+    // strip: (0, 1), (2, 3) and (3, 4) where the block has them.
+    let mut chosen: Vec<usize> = Vec::new();
+    for pair in [[0, 1], [2, 3], [3, 4], [1, 2]] {
+        if chosen.len() == 3 {
+            break;
+        }
+        if let Some(i) = (0..s.block.points().len()).find(|&i| {
+            let mut p = photos_of(&s.block.points()[i].id);
+            p.sort();
+            p == pair && !chosen.contains(&i)
+        }) {
+            chosen.push(i);
+        }
+    }
+    assert_eq!(chosen.len(), 3, "the block has points in two photos");
+    let mut b = ImageBlock::new();
+    for cam in s.block.cameras() {
+        b.add_camera(cam.clone()).unwrap();
+    }
+    for p in s.block.photos() {
+        b.add_photo(p.clone()).unwrap();
+    }
+    for (i, p) in s.block.points().iter().enumerate() {
+        let mut p = p.clone();
+        if chosen.contains(&i) {
+            p.role = PointRole::Control;
+            p.point_in_object = Some(s.truth.points[i]);
+            p.sigma = None;
+        } else {
+            p.role = PointRole::Tie;
+            p.point_in_object = None;
+            p.sigma = None;
+        }
+        b.add_point(p).unwrap();
+    }
+    for o in s.block.observations() {
+        b.add_observation(o.clone()).unwrap();
+    }
+    let a = adjust(&b, &AdjustmentSettings::default()).unwrap_or_else(|e| panic!("{e}"));
+    assert!(a.converged());
+    let s0 = a.summary.sigma0.unwrap();
+    assert!((0.8..1.25).contains(&s0), "sigma0 {s0}");
+}
