@@ -20,13 +20,13 @@ pub const HIGH_CORRELATION: f64 = 0.95;
 /// One finding per pair of camera parameters and per pair of a camera
 /// parameter with an exterior-orientation component, with the largest
 /// |ρ| over the photos and how many photos exceed the threshold.
-pub(crate) fn high_correlations(a: &Adjustment) -> Vec<Finding> {
+pub(crate) fn high_correlations(block: &crate::ImageBlock, a: &Adjustment) -> Vec<Finding> {
     let mut out = Vec::new();
     let eo_names: Vec<&str> = ["X0", "Y0", "Z0"]
         .into_iter()
         .chain(a.rotation.param_names().iter().copied())
         .collect();
-    for (ci, cam) in a.cameras.iter().enumerate() {
+    for cam in &a.cameras {
         if !cam.estimated.iter().any(|e| *e) {
             continue;
         }
@@ -45,7 +45,14 @@ pub(crate) fn high_correlations(a: &Adjustment) -> Vec<Finding> {
         }
         // (camera parameter, EO component) → (largest |ρ| with its photo, count).
         let mut worst: Vec<Option<(f64, usize, usize)>> = vec![None; 8 * eo_names.len()];
-        for (pi, _) in a.photos.iter().enumerate() {
+        // The camera's own photos only (the work is linear in the photos
+        // however many cameras there are), by their index in the block, as
+        // the covariance blocks are kept.
+        let Some(ci) = block.camera_index(&cam.id) else {
+            continue;
+        };
+        let own = (0..block.photos().len()).filter(|&pi| block.photos()[pi].camera == cam.id);
+        for pi in own {
             let Some(m) = a.camera_photo_correlation(ci, pi) else {
                 continue;
             };
@@ -69,7 +76,7 @@ pub(crate) fn high_correlations(a: &Adjustment) -> Vec<Finding> {
                 let (i, j) = (k / eo_names.len(), k % eo_names.len());
                 out.push(Finding::HighCorrelation {
                     first: format!("camera {} {}", cam.id, CAMERA_PARAMETERS[i]),
-                    second: format!("{} of photo {}", eo_names[j], a.photos[pi].id),
+                    second: format!("{} of photo {}", eo_names[j], block.photos()[pi].id),
                     rho,
                     photos: n,
                 });

@@ -739,7 +739,7 @@ fn adjust_from_given(block: &ImageBlock, settings: &AdjustmentSettings) -> Resul
     };
     timings.solve = lap();
     let mut a = result::assemble(block, settings, &built, report, solution);
-    let correlated = correlations::high_correlations(&a);
+    let correlated = correlations::high_correlations(block, &a);
     a.check.findings.extend(correlated);
     timings.assemble = lap();
     a.timings = timings;
