@@ -118,25 +118,33 @@ def test_to_dataframe():
 
 
 def test_adjustment_releases_the_gil():
+    """A thread counting in Python keeps a good part of its pace while
+    another adjusts: against its pace beside a sleep of the same length
+    (#15: a bare count of ticks would pass with the GIL held too)."""
+    import time
+
     b = colinear.Block.load(str(AERIAL))
-    ticks = []
+    ticks = [0]
     done = threading.Event()
 
     def ticker():
         while not done.is_set():
-            ticks.append(1)
+            ticks[0] += 1
+
+    def pace(work):
+        start, t0 = ticks[0], time.perf_counter()
+        work()
+        return (ticks[0] - start) / (time.perf_counter() - t0)
 
     t = threading.Thread(target=ticker)
     t.start()
     try:
-        before = len(ticks)
-        for _ in range(3):
-            b.adjust()
-        during = len(ticks) - before
+        adjusting = pace(lambda: [b.adjust() for _ in range(5)])
+        sleeping = pace(lambda: time.sleep(0.3))
     finally:
         done.set()
         t.join()
-    assert during > 100
+    assert adjusting > 0.2 * sleeping, (adjusting, sleeping)
 
 
 def test_console_command():
