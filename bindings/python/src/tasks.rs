@@ -9,7 +9,7 @@ use colinear_geometry::terrain::GridDtm;
 use colinear_geometry::{RotationMatrix, Vector2, Vector3};
 use colinear_photogrammetry::adjust::AdjustError;
 use colinear_photogrammetry::tasks::{
-    intersect, intersect_closed_form, monoplot, resect, resect_exterior, resect_exterior_batch, ExteriorResection,
+    intersect, intersect_closed_form, resect, resect_exterior, resect_exterior_batch, ExteriorResection,
     IntersectionRay, MonoplotSurface, ResectionInput, ResectionOptions, TaskError,
 };
 use colinear_photogrammetry::ExteriorOrientation;
@@ -347,22 +347,25 @@ fn monoplot_points<'py>(
     if grid.is_none() && zs.as_ref().is_none_or(|z| z.len() != q.len()) {
         return Err(input_error(py, "give z (one height per point) or a dtm".into()));
     }
-    let result = py.detach(|| -> Result<(Vec<f64>, Vec<f64>), (usize, TaskError)> {
-        let mut pts = Vec::with_capacity(q.len() * 3);
-        let mut covs = Vec::with_capacity(q.len() * 9);
-        for (i, p) in q.iter().enumerate() {
-            let surface = match (&grid, &zs) {
-                (Some(g), _) => MonoplotSurface::Terrain(g, dtm_sigma),
-                (None, Some(z)) => MonoplotSurface::Height(z[i]),
-                _ => MonoplotSurface::Height(0.0),
-            };
-            let m = monoplot(&io, &eo, &Vector2::from(*p), &surface, sigma, None).map_err(|e| (i, e))?;
-            pts.extend(m.point_in_object.iter());
-            covs.extend((0..9).map(|k| m.covariance[(k / 3, k % 3)]));
-        }
-        Ok((pts, covs))
-    });
-    let (pts, covs) = result.map_err(|(i, e)| indexed_task_error(py, e, i))?;
+    // In parallel, in chunks between which Ctrl-C is honoured (a hundred
+    // thousand points take a second).
+    let xy: Vec<Vector2<f64>> = q.iter().map(|p| Vector2::from(*p)).collect();
+    let results = in_chunks(py, xy.len(), |r| {
+        let at = r.start;
+        let surface = |i: usize| match (&grid, &zs) {
+            (Some(g), _) => MonoplotSurface::Terrain(g, dtm_sigma),
+            (None, Some(z)) => MonoplotSurface::Height(z[at + i]),
+            _ => MonoplotSurface::Height(0.0),
+        };
+        colinear_photogrammetry::tasks::monoplot_many(&io, &eo, &xy[r], surface, sigma)
+    })?;
+    let mut pts = Vec::with_capacity(q.len() * 3);
+    let mut covs = Vec::with_capacity(q.len() * 9);
+    for (i, m) in results.into_iter().enumerate() {
+        let m = m.map_err(|e| indexed_task_error(py, e, i))?;
+        pts.extend(m.point_in_object.iter());
+        covs.extend((0..9).map(|k| m.covariance[(k / 3, k % 3)]));
+    }
     let n = q.len();
     let shape = |e: numpy::ndarray::ShapeError| input_error(py, e.to_string());
     Ok((

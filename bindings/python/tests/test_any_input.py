@@ -144,6 +144,31 @@ def test_ctrl_c_stops_a_batch_of_a_million_photos():
     assert "interrupted" in out
 
 
+def test_ctrl_c_stops_a_large_monoplot():
+    """A hundred thousand points take about a second: Ctrl-C is honoured
+    between chunks of them."""
+    out = run_isolated(
+        """
+        import os, signal, threading, time, numpy as np, colinear
+        xy = np.random.default_rng(1).uniform(-100, 100, (1_000_000, 2))
+        sent = []
+        def interrupt():
+            sent.append(time.perf_counter()); os.kill(os.getpid(), signal.SIGINT)
+        threading.Timer(0.3, interrupt).start()
+        try:
+            colinear.monoplot(xy, c=152.9, centre=[0, 0, 1500], rotation=[0.01, 0.02, 0.3], z=10.0)
+        except KeyboardInterrupt:
+            late = time.perf_counter() - sent[0]
+            print(f"interrupted {late:.2f} s after the signal")
+            assert late < 0.5, late
+        else:
+            raise SystemExit("not interrupted")
+        """,
+        timeout=300,
+    )
+    assert "interrupted" in out
+
+
 SWEEP = HERE / "sweep_public_api.py"
 
 

@@ -12,7 +12,7 @@ pub use exterior::{resect_exterior, resect_exterior_batch, ExteriorResection};
 pub use intersection::{
     intersect, intersect_closed_form, intersect_general, Intersection, IntersectionRay, GLANCING_ANGLE,
 };
-pub use monoplot::{monoplot, Monoplot, MonoplotSurface};
+pub use monoplot::{monoplot, monoplot_many, Monoplot, MonoplotSurface};
 pub use resection::{other_p3p_solutions, resect, Resection, ResectionOptions};
 
 use crate::adjust::AdjustError;

@@ -150,3 +150,20 @@ pub fn monoplot(
         iterations,
     })
 }
+
+/// Monoplots many photo points of one photo in parallel; `surface(i)` is
+/// the surface of point `i` (its height, or the terrain model). Results in
+/// input order.
+pub fn monoplot_many<'a>(
+    io: &InteriorOrientation,
+    eo: &ExteriorOrientation,
+    xy: &[Vector2<f64>],
+    surface: impl Fn(usize) -> MonoplotSurface<'a> + Sync,
+    sigma_xy: f64,
+) -> Vec<Result<Monoplot, TaskError>> {
+    use rayon::prelude::*;
+    xy.par_iter()
+        .enumerate()
+        .map(|(i, q)| monoplot(io, eo, q, &surface(i), sigma_xy, None))
+        .collect()
+}
