@@ -112,61 +112,51 @@ def test_numpy_scalars_cross_the_block_boundary():
     assert b.project["point"][0]["id"] == "7"
 
 
+def assert_ctrl_c_stops(setup: str, call: str):
+    """Runs `setup`, then `call` in a fresh interpreter with SIGINT sent
+    0.3 s into it: KeyboardInterrupt must come within half a second."""
+    code = f"""
+import os, signal, threading, time, numpy as np, colinear
+{textwrap.dedent(setup)}
+sent = []
+def interrupt():
+    sent.append(time.perf_counter()); os.kill(os.getpid(), signal.SIGINT)
+threading.Timer(0.3, interrupt).start()
+try:
+    {call}
+except KeyboardInterrupt:
+    late = time.perf_counter() - sent[0]
+    print(f"interrupted {{late:.2f}} s after the signal")
+    assert late < 0.5, late
+else:
+    raise SystemExit("not interrupted")
+"""
+    assert "interrupted" in run_isolated(code, timeout=300)
+
+
 def test_ctrl_c_stops_a_batch_of_a_million_photos():
     """#19 item 4: resect_many over 10**6 photos raised KeyboardInterrupt
     3.5 s after SIGINT, once it had finished. It now checks between chunks."""
-    out = run_isolated(
+    assert_ctrl_c_stops(
         """
-        import os, signal, threading, time, numpy as np, colinear
         m = 300_000
         rng = np.random.default_rng(1)
         g1 = np.column_stack([rng.uniform(0, 2000, 6), rng.uniform(0, 2000, 6), rng.uniform(0, 60, 6)])
         xy1 = colinear.project(g1, c=152.9, centre=[1000, 1000, 1600], rotation=[0.01, 0.02, 0.3])
         g, xy = np.tile(g1, (m, 1)), np.tile(xy1, (m, 1))
         idx = np.repeat(np.arange(m), 6)
-        t = time.perf_counter(); colinear.resect_many(g[:60000], xy[:60000], idx[:60000], c=152.9)
-        full = (time.perf_counter() - t) * m / 10000
-        sent = []
-        def interrupt():
-            sent.append(time.perf_counter()); os.kill(os.getpid(), signal.SIGINT)
-        threading.Timer(0.3, interrupt).start()
-        try:
-            colinear.resect_many(g, xy, idx, c=152.9)
-        except KeyboardInterrupt:
-            late = time.perf_counter() - sent[0]
-            print(f"whole batch about {full:.1f} s; interrupted {late:.2f} s after the signal")
-            assert late < 0.5, late
-        else:
-            raise SystemExit("not interrupted")
         """,
-        timeout=300,
+        "colinear.resect_many(g, xy, idx, c=152.9)",
     )
-    assert "interrupted" in out
 
 
 def test_ctrl_c_stops_a_large_monoplot():
     """A hundred thousand points take about a second: Ctrl-C is honoured
     between chunks of them."""
-    out = run_isolated(
-        """
-        import os, signal, threading, time, numpy as np, colinear
-        xy = np.random.default_rng(1).uniform(-100, 100, (1_000_000, 2))
-        sent = []
-        def interrupt():
-            sent.append(time.perf_counter()); os.kill(os.getpid(), signal.SIGINT)
-        threading.Timer(0.3, interrupt).start()
-        try:
-            colinear.monoplot(xy, c=152.9, centre=[0, 0, 1500], rotation=[0.01, 0.02, 0.3], z=10.0)
-        except KeyboardInterrupt:
-            late = time.perf_counter() - sent[0]
-            print(f"interrupted {late:.2f} s after the signal")
-            assert late < 0.5, late
-        else:
-            raise SystemExit("not interrupted")
-        """,
-        timeout=300,
+    assert_ctrl_c_stops(
+        "xy = np.random.default_rng(1).uniform(-100, 100, (1_000_000, 2))",
+        "colinear.monoplot(xy, c=152.9, centre=[0, 0, 1500], rotation=[0.01, 0.02, 0.3], z=10.0)",
     )
-    assert "interrupted" in out
 
 
 SWEEP = HERE / "sweep_public_api.py"

@@ -2,7 +2,7 @@
 //! `docs/project-file.md`, observations inline): the canonical exchange
 //! with the Python package, read back by [`parse_project`](crate::project::parse_project).
 
-use crate::{FormatError, Location, ProjectSettings};
+use crate::{FormatError, ProjectSettings};
 use colinear_photogrammetry::{
     ImageBlock, ObservationPrecision, OrientationState, PointRole, Treatment, CAMERA_PARAMETERS,
 };
@@ -55,18 +55,7 @@ pub fn project_json(block: &ImageBlock, settings: &ProjectSettings) -> Result<Va
                     OrientationState::Known(e) => ("known", e),
                     OrientationState::Approximate(e) => ("approx", e),
                 };
-                // Not in the project's rotation (gimbal lock): an error
-                // naming the photo, never an orientation written without
-                // its angles.
-                let params = settings
-                    .rotation
-                    .params_from_matrix(eo.cam_to_object.as_matrix(), unit)
-                    .map_err(|source| FormatError::Geometry {
-                        at: Location::in_memory(),
-                        entry: "photo",
-                        id: p.id.to_string(),
-                        source,
-                    })?;
+                let params = crate::project_writer::orientation_params(p, &eo, settings)?;
                 let c = eo.centre_in_object;
                 let mut t = Map::new();
                 t.insert("X0".into(), json!(c.x));

@@ -3,7 +3,8 @@
 
 use crate::{FormatError, Location, ProjectSettings};
 use colinear_photogrammetry::{
-    ImageBlock, ObservationPrecision, OrientationState, PointRole, Treatment, CAMERA_PARAMETERS,
+    ExteriorOrientation, ImageBlock, ObservationPrecision, OrientationState, Photo, PointRole, Treatment,
+    CAMERA_PARAMETERS,
 };
 use std::fmt::Write;
 
@@ -56,17 +57,7 @@ pub fn project_texts(
                 OrientationState::Known(e) => ("known", e),
                 OrientationState::Approximate(e) => ("approx", e),
             };
-            // Not in the project's rotation (gimbal lock): an error naming
-            // the photo, never an orientation written without its angles.
-            let params = settings
-                .rotation
-                .params_from_matrix(eo.cam_to_object.as_matrix(), unit)
-                .map_err(|source| FormatError::Geometry {
-                    at: Location::in_memory(),
-                    entry: "photo",
-                    id: p.id.to_string(),
-                    source,
-                })?;
+            let params = orientation_params(p, &eo, settings)?;
             let c = eo.centre_in_object;
             // A known orientation is data: every digit (Rust's shortest
             // round-trip form). An approximation is a starting value.
@@ -114,4 +105,24 @@ pub fn project_texts(
         );
     }
     Ok((t, csv))
+}
+
+/// The rotation parameters of a photo's orientation in the project's
+/// rotation and unit, for both writers. An orientation the rotation cannot
+/// express (gimbal lock) is an error naming the photo, never one written
+/// without its angles.
+pub(crate) fn orientation_params(
+    photo: &Photo,
+    eo: &ExteriorOrientation,
+    settings: &ProjectSettings,
+) -> Result<Vec<f64>, FormatError> {
+    settings
+        .rotation
+        .params_from_matrix(eo.cam_to_object.as_matrix(), settings.angle_unit)
+        .map_err(|source| FormatError::Geometry {
+            at: Location::in_memory(),
+            entry: "photo",
+            id: photo.id.to_string(),
+            source,
+        })
 }

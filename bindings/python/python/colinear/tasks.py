@@ -104,6 +104,15 @@ def resect(
     return Resection(**d)
 
 
+def _rays(xy_in_photo: npt.ArrayLike, centres: npt.ArrayLike, rotations: npt.ArrayLike, rotation_kind: str) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The photo points and their photos' centres and rotations as the core
+    takes them (non-finite values are left to it: it names the ray)."""
+    xy, _ = rows(xy_in_photo, 2, "xy_in_photo", finite=False)
+    cen, _ = rows(centres, 3, "centres", finite=False)
+    rot, _ = rows(rotations, param_count(rotation_kind), "rotations", finite=False)
+    return xy, cen, rot
+
+
 @guard_panics
 def intersect(
     xy_in_photo: npt.ArrayLike,
@@ -124,9 +133,7 @@ def intersect(
     photos. The first approximation is the chapter's closed form (n = 2) or
     the linear n-ray solution, then least squares in dX, dY, dZ.
     """
-    xy, _ = rows(xy_in_photo, 2, "xy_in_photo", finite=False)
-    cen, _ = rows(centres, 3, "centres", finite=False)
-    rot, _ = rows(rotations, param_count(rotation_kind), "rotations", finite=False)
+    xy, cen, rot = _rays(xy_in_photo, centres, rotations, rotation_kind)
     d = _native.intersect_point(xy, cen, rot, rotation_kind, angle_unit, interior(c, x0, y0, distortion), positive(sigma, "sigma"), False)
     return Intersection(**d)
 
@@ -152,9 +159,7 @@ def intersect_two_rays(
     (X and Y exchanged where the base runs along Y). No least squares and no
     statistics: :func:`intersect` starts from it. Returns (3,).
     """
-    xy, _ = rows(xy_in_photo, 2, "xy_in_photo", finite=False)
-    cen, _ = rows(centres, 3, "centres", finite=False)
-    rot, _ = rows(rotations, param_count(rotation_kind), "rotations", finite=False)
+    xy, cen, rot = _rays(xy_in_photo, centres, rotations, rotation_kind)
     d = _native.intersect_point(xy, cen, rot, rotation_kind, angle_unit, interior(c, x0, y0, distortion), 1.0, True)
     point: np.ndarray = d["point"]
     return point
@@ -219,9 +224,7 @@ def intersect_many(
     ``redundancy`` (n,), ``angle`` (n,), ``glancing`` (n,). A point that
     cannot be intersected raises with its ``index``.
     """
-    xy, _ = rows(xy_in_photo, 2, "xy_in_photo", finite=False)
-    cen, _ = rows(centres, 3, "centres", finite=False)
-    rot, _ = rows(rotations, param_count(rotation_kind), "rotations", finite=False)
+    xy, cen, rot = _rays(xy_in_photo, centres, rotations, rotation_kind)
     ph = indices(photo_index, "photo_index")
     pt = indices(point_index, "point_index")
     return dict(
