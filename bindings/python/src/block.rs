@@ -9,7 +9,7 @@ use crate::errors::raise;
 use crate::signals::watching_signals;
 use colinear_formats::project::project_from_value;
 use colinear_formats::project_json::project_json;
-use colinear_formats::results::{check_json, results_json, Layout};
+use colinear_formats::results::{check_model, results_model, Layout};
 use colinear_formats::{read_project, FormatError};
 use colinear_lsq::{Interrupt, LinearSolver, Options};
 use colinear_photogrammetry::adjust::{adjust, check_with_rank, AdjustError, AdjustmentSettings, Severity};
@@ -131,37 +131,12 @@ fn to_python(py: Python<'_>, v: &serde_json::Value) -> PyResult<Py<PyAny>> {
     })
 }
 
-/// Python objects (a results dict) as a JSON value; a non-finite float is
-/// null, as the results file writes it.
-fn from_python(v: &Bound<'_, PyAny>) -> PyResult<serde_json::Value> {
-    use serde_json::Value;
-    if v.is_none() {
-        return Ok(Value::Null);
-    }
-    if v.is_instance_of::<PyBool>() {
-        return Ok(Value::Bool(v.extract()?));
-    }
-    if v.is_instance_of::<PyString>() {
-        return Ok(Value::String(v.extract()?));
-    }
-    if v.is_instance_of::<PyInt>() {
-        if let Ok(i) = v.extract::<i64>() {
-            return Ok(Value::from(i));
-        }
-    }
-    if let Ok(d) = v.cast::<PyDict>() {
-        let mut m = serde_json::Map::new();
-        for (k, x) in d.iter() {
-            m.insert(k.str()?.to_string(), from_python(&x)?);
-        }
-        return Ok(Value::Object(m));
-    }
-    if v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() {
-        let items = v.try_iter()?.map(|x| from_python(&x?)).collect::<PyResult<Vec<_>>>()?;
-        return Ok(Value::Array(items));
-    }
-    let f: f64 = v.extract()?;
-    Ok(serde_json::Number::from_f64(f).map_or(Value::Null, Value::Number))
+/// A typed value of the results model (colinear-results) as Python dicts
+/// and lists, field for field as the results file has them.
+fn model_to_python<T: serde::Serialize>(py: Python<'_>, v: &T) -> PyResult<Py<PyAny>> {
+    pythonize::pythonize(py, v)
+        .map(Bound::unbind)
+        .map_err(|e| raise(py, "InputError", format!("results: {e}"), &[]))
 }
 
 fn settings(
@@ -281,8 +256,10 @@ impl PyProject {
     fn check(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
         let st = settings(py, &self.inner, 50, "auto", false)?;
         let p = Arc::clone(&self.inner);
-        let r = watching_signals(py, None, move || check_with_rank(&p.block, &st).map(|r| check_json(&r)))?;
-        to_python(py, &r.map_err(|e| adjust_error(py, e))?)
+        let r = watching_signals(py, None, move || {
+            check_with_rank(&p.block, &st).map(|r| check_model(&r))
+        })?;
+        model_to_python(py, &r.map_err(|e| adjust_error(py, e))?)
     }
 
     /// Adjusts; the results (also when the iteration did not converge:
@@ -302,9 +279,9 @@ impl PyProject {
         st.options.interrupt = Some(Interrupt(Arc::new(move || asked.load(Ordering::Relaxed))));
         let p = Arc::clone(&self.inner);
         let r = watching_signals(py, Some(stop), move || {
-            adjust(&p.block, &st).map(|a| results_json(&p, &a, Layout::Inline))
+            adjust(&p.block, &st).map(|a| results_model(&p, &a, Layout::Inline))
         })?;
-        to_python(py, &r.map_err(|e| adjust_error(py, e))?)
+        model_to_python(py, &r.map_err(|e| adjust_error(py, e))?)
     }
 
     fn __repr__(&self) -> String {
@@ -313,11 +290,39 @@ impl PyProject {
     }
 }
 
-/// The HTML report of a results dict.
+/// The HTML report of a results dict (as `Block.adjust` returns it).
 #[pyfunction]
-fn report_html(results: &Bound<'_, PyDict>, title: &str) -> PyResult<String> {
-    let v = from_python(results.as_any())?;
-    Ok(colinear_report::html_report(&v, title))
+fn report_html(py: Python<'_>, results: &Bound<'_, PyDict>, title: &str) -> PyResult<String> {
+    let r: colinear_results::Results =
+        pythonize::depythonize(results.as_any()).map_err(|e| raise(py, "InputError", format!("results: {e}"), &[]))?;
+    Ok(colinear_report::html_report(&r, title))
+}
+
+/// A results dict checked field by field against the results model (the
+/// schema of docs/results.schema.json) and returned as the model writes it;
+/// an InputError names the field that does not fit.
+#[pyfunction]
+fn results_checked(py: Python<'_>, results: &Bound<'_, PyAny>) -> PyResult<Py<PyAny>> {
+    let schema = results
+        .cast::<PyDict>()
+        .ok()
+        .and_then(|d| d.get_item("schema").ok().flatten())
+        .and_then(|s| s.extract::<String>().ok());
+    if schema.as_deref() != Some(colinear_results::SCHEMA) {
+        let found = schema.map_or("no schema".to_string(), |s| format!("schema {s:?}"));
+        return Err(raise(
+            py,
+            "InputError",
+            format!(
+                "not colinear results of schema {} ({found}): a Result comes from Block.adjust or a results file of this colinear",
+                colinear_results::SCHEMA
+            ),
+            &[],
+        ));
+    }
+    let r: colinear_results::Results =
+        pythonize::depythonize(results).map_err(|e| raise(py, "InputError", format!("results: {e}"), &[]))?;
+    model_to_python(py, &r)
 }
 
 /// Writes `text` to `path` atomically (temporary file and rename).
@@ -335,6 +340,8 @@ fn run_cli(py: Python<'_>, argv: Vec<String>) -> u8 {
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyProject>()?;
     m.add_function(wrap_pyfunction!(report_html, m)?)?;
+    m.add_function(wrap_pyfunction!(results_checked, m)?)?;
+    m.add("RESULTS_SCHEMA", colinear_results::SCHEMA)?;
     m.add_function(wrap_pyfunction!(write_atomic, m)?)?;
     m.add_function(wrap_pyfunction!(run_cli, m)?)?;
     Ok(())

@@ -153,7 +153,7 @@ def test_results_a_user_can_reach():
     t = r.chi2_test
     assert t["dof"] == r.redundancy and t["lower"] < t["statistic"] < t["upper"] and t["passed"]
     # The check-point RMSE, recomputed from the check differences.
-    d = np.array([[p["check_difference"][k] for k in ("dX", "dY", "dZ")] for p in r.data["points"].values() if p["role"] == "check"])
+    d = np.array([[p["check_difference"][k] for k in ("X", "Y", "Z")] for p in r.data["points"].values() if p["role"] == "check"])
     assert len(d) > 0
     np.testing.assert_allclose(r.check_rmse, np.sqrt((d ** 2).mean(axis=0)), rtol=1e-12)
     ids = r.observation_ids

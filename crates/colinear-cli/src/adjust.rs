@@ -1,7 +1,7 @@
 //! `colinear adjust` and `colinear check`.
 
 use crate::{exit, summary, Failure, Solver};
-use colinear_formats::results::{check_json, results_json, Layout};
+use colinear_formats::results::{check_model, results_model, Layout};
 use colinear_formats::results_tables::{table_paths, write_result_tables};
 use colinear_formats::{read_project, write_atomic, Project};
 use colinear_lsq::{LinearSolver, Options, Verdict};
@@ -102,17 +102,15 @@ fn replaceable(path: &std::path::Path, mark: &str) -> Result<(), Failure> {
 /// `colinear report RESULTS.json`: the HTML report from saved results.
 pub fn report(results: PathBuf, output: Option<PathBuf>) -> Result<(), Failure> {
     let text = std::fs::read_to_string(&results).map_err(|e| Failure::input(format!("{}: {e}", results.display())))?;
-    let json: serde_json::Value =
-        serde_json::from_str(&text).map_err(|e| Failure::input(format!("{}:{}: {e}", results.display(), e.line())))?;
-    if !json["schema"]
-        .as_str()
-        .is_some_and(|s| s.starts_with("colinear.results/"))
-    {
-        return Err(Failure::input(format!(
-            "{}: not a colinear results file (no schema colinear.results/…)",
-            results.display()
-        )));
-    }
+    let json = colinear_results::Results::from_json(&text).map_err(|e| match e {
+        colinear_results::ReadError::Json(e) => Failure::input(format!("{}:{}: {e}", results.display(), e.line())),
+        colinear_results::ReadError::Schema { found: None } => Failure::input(format!(
+            "{}: not a colinear results file (no schema {})",
+            results.display(),
+            colinear_results::SCHEMA
+        )),
+        e => Failure::input(format!("{}: {e}", results.display())),
+    })?;
     let out = match output {
         Some(p) => p,
         None => {
@@ -151,7 +149,7 @@ pub fn check(path: PathBuf, json: bool) -> Result<(), Failure> {
     if json {
         outln!(
             "{}",
-            serde_json::to_string_pretty(&check_json(&report)).unwrap_or_default()
+            serde_json::to_string_pretty(&check_model(&report)).map_err(|e| Failure::input(format!("check: {e}")))?
         );
     } else {
         out!("{}", summary::check_text(&report));
@@ -253,14 +251,17 @@ pub fn adjust(args: AdjustArgs) -> Result<(), Failure> {
             (r, t.elapsed().as_secs_f64())
         },
         || {
-            let json = results_json(&project, &adjustment, layout);
-            let mut text = serde_json::to_string_pretty(&json).unwrap_or_default();
-            text.push('\n');
+            let json = results_model(&project, &adjustment, layout);
+            let text = serde_json::to_string_pretty(&json).map(|mut t| {
+                t.push('\n');
+                t
+            });
             (json, text)
         },
     );
     let tables_s = written.1;
     written.0.map_err(Failure::input)?;
+    let text = text.map_err(|e| Failure::input(format!("{}: {e}", out.display())))?;
     write_atomic(&out, text.as_bytes()).map_err(Failure::input)?;
     let write_s = t_write.elapsed().as_secs_f64();
     let report_path = args
@@ -318,9 +319,9 @@ pub fn adjust(args: AdjustArgs) -> Result<(), Failure> {
         return Err(Failure {
             status: exit::NOT_CONVERGED,
             message: format!(
-                "not converged after {} iterations ({:?}); history in {}",
+                "not converged after {} iterations ({}); history in {}",
                 adjustment.summary.iterations.len(),
-                adjustment.summary.termination,
+                adjustment.summary.termination.name(),
                 out.display()
             ),
         });

@@ -180,7 +180,7 @@ enum Command {
         #[arg(long)]
         drop_behind: bool,
         /// Wall-clock limit in seconds: no new iteration starts after it
-        /// (termination TimeLimit, exit 4).
+        /// (termination time_limit, exit 4).
         #[arg(long, value_name = "SECONDS")]
         time_limit: Option<f64>,
         /// Write σ0 and the covariance blocks of every camera and point

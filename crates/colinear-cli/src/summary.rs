@@ -63,7 +63,7 @@ pub fn adjustment_text(project: &Project, a: &Adjustment) -> String {
         };
         let _ = writeln!(s, "  {:>3}  {:>16.6}  {correction:>10}  {note}", it.iteration, it.vtpv);
     }
-    let _ = writeln!(s, "  termination: {:?}", sum.termination);
+    let _ = writeln!(s, "  termination: {}", sum.termination.name());
     match sum.sigma0 {
         Some(s0) => {
             let _ = writeln!(

@@ -110,7 +110,7 @@ fn adjust_writes_results_beside_the_project() {
     );
     let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(d.join("project.results.json")).unwrap()).unwrap();
-    assert_eq!(v["schema"], "colinear.results/1");
+    assert_eq!(v["schema"], "colinear.results/2");
     assert_eq!(v["converged"], true);
     assert_eq!(v["verdict"], "controllable");
     assert_eq!(v["angle_unit"], "gon");
@@ -454,6 +454,19 @@ fn report_command_renders_saved_results_and_adjust_writes_one() {
     let out = colinear().arg("report").arg(d.join("x.json")).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("not a colinear results file"));
+    // Results of the previous schema are refused by name, not by a missing field.
+    std::fs::write(
+        d.join("old.json"),
+        "{\"schema\": \"colinear.results/1\", \"converged\": true}",
+    )
+    .unwrap();
+    let out = colinear().arg("report").arg(d.join("old.json")).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("colinear.results/1") && err.contains("colinear.results/2") && err.contains("adjust again"),
+        "{err}"
+    );
     std::fs::remove_dir_all(&d).unwrap();
 }
 
@@ -468,7 +481,7 @@ fn time_limit_ends_a_run_as_not_converged() {
     assert_eq!(out.status.code(), Some(4));
     let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(d.join("project.results.json")).unwrap()).unwrap();
-    assert_eq!(v["termination"], "TimeLimit");
+    assert_eq!(v["termination"], "time_limit");
     std::fs::remove_dir_all(&d).unwrap();
 }
 
@@ -625,6 +638,11 @@ fn parquet_tables_hold_every_photo_point_and_observation() {
             .unwrap();
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     }
+    // Both layouts are results of the typed model, field for field.
+    for f in [&inline, &tables] {
+        let r = colinear_results::Results::from_json(&std::fs::read_to_string(f).unwrap()).unwrap();
+        assert!(r.converged && !r.photos.is_empty(), "{}", f.display());
+    }
     let full: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&inline).unwrap()).unwrap();
     let small: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&tables).unwrap()).unwrap();
     assert_eq!(small["tables"]["observations"], "big.observations.parquet");
@@ -682,8 +700,8 @@ fn parquet_tables_hold_every_photo_point_and_observation() {
     for row in &points {
         let Field::Str(id) = get(row, "id") else { panic!() };
         let p = &full["points"][id.as_str()];
-        assert_eq!(num(get(row, "sY")), p["std"][1].as_f64());
-        assert_eq!(num(get(row, "dZ")), p["check_difference"]["dZ"].as_f64());
+        assert_eq!(num(get(row, "sY")), p["std"]["Y"].as_f64());
+        assert_eq!(num(get(row, "dZ")), p["check_difference"]["Z"].as_f64());
     }
     std::fs::remove_dir_all(&d).unwrap();
 }

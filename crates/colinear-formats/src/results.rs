@@ -1,24 +1,18 @@
-//! The results JSON of `colinear adjust` and the JSON of `colinear check`
-//! (schema in `docs/results.md`). Angles are written in the project's
+//! The results of `colinear adjust` and the verdict of `colinear check`
+//! in the typed model of colinear-results (`docs/results.md`, published as
+//! `docs/results.schema.json`). Angles are written in the project's
 //! angle unit, with standard deviations in the same units as the values.
 
 use crate::Project;
-use colinear_geometry::RotationKind;
+use colinear_geometry::{AngleUnit, RotationKind};
+use colinear_lsq::{Termination, Verdict};
 use colinear_photogrammetry::adjust::{Adjustment, CheckReport, Severity};
 use colinear_photogrammetry::CAMERA_PARAMETERS;
-use serde_json::{json, Map, Value};
+use colinear_results::{self as model, Matrix, Real, Results, Xyz};
+use indexmap::IndexMap;
 
 /// Version of the results schema; bumped on any incompatible change.
-pub const RESULTS_SCHEMA: &str = "colinear.results/1";
-
-/// Numbers that are not finite are written as null (JSON has no NaN).
-fn num(v: f64) -> Value {
-    if v.is_finite() {
-        json!(v)
-    } else {
-        Value::Null
-    }
-}
+pub const RESULTS_SCHEMA: &str = model::SCHEMA;
 
 /// Per photo id: the rectangle its measurements span (x0, x1, y0, y1) and
 /// their count, from one pass over the observations.
@@ -79,35 +73,58 @@ fn footprint(
         .collect()
 }
 
-fn matrix(m: &nalgebra::DMatrix<f64>) -> Value {
-    Value::Array(
-        (0..m.nrows())
-            .map(|i| Value::Array((0..m.ncols()).map(|j| num(m[(i, j)])).collect()))
-            .collect(),
-    )
+fn matrix(m: &nalgebra::DMatrix<f64>) -> Matrix {
+    model::matrix(m.nrows(), m.ncols(), |i, j| m[(i, j)])
 }
 
-/// The verdict and findings as JSON.
-pub fn check_json(report: &CheckReport) -> Value {
-    let findings: Vec<Value> = report
-        .findings
-        .iter()
-        .map(|f| {
-            json!({
-                "severity": match f.severity() { Severity::Error => "error", Severity::Warning => "warning" },
-                "code": f.code(),
-                "message": f.to_string(),
+/// The verdict and findings in the results model (`colinear check --json`).
+pub fn check_model(report: &CheckReport) -> model::Check {
+    let verdict = match report.verdict {
+        Verdict::NotSolvable => model::Verdict::NotSolvable,
+        Verdict::SolvableNotControllable => model::Verdict::SolvableNotControllable,
+        Verdict::Controllable => model::Verdict::Controllable,
+    };
+    model::Check {
+        verdict,
+        equations: report.equations,
+        unknowns: report.unknowns,
+        conditions: report.conditions,
+        redundancy: report.redundancy,
+        findings: report
+            .findings
+            .iter()
+            .map(|f| model::Finding {
+                severity: match f.severity() {
+                    Severity::Error => model::Severity::Error,
+                    Severity::Warning => model::Severity::Warning,
+                },
+                code: f.code().into(),
+                message: f.to_string(),
             })
-        })
-        .collect();
-    json!({
-        "verdict": report.verdict.name(),
-        "equations": report.equations,
-        "unknowns": report.unknowns,
-        "conditions": report.conditions,
-        "redundancy": report.redundancy,
-        "findings": findings,
-    })
+            .collect(),
+    }
+}
+
+/// The termination in the results model.
+pub fn termination(t: Termination) -> model::Termination {
+    match t {
+        Termination::ParameterTolerance => model::Termination::ParameterTolerance,
+        Termination::FunctionTolerance => model::Termination::FunctionTolerance,
+        Termination::GradientTolerance => model::Termination::GradientTolerance,
+        Termination::NoUnknowns => model::Termination::NoUnknowns,
+        Termination::MaxIterations => model::Termination::MaxIterations,
+        Termination::NoDescent => model::Termination::NoDescent,
+        Termination::TimeLimit => model::Termination::TimeLimit,
+        Termination::Interrupted => model::Termination::Interrupted,
+    }
+}
+
+fn angle_unit(u: AngleUnit) -> model::AngleUnit {
+    match u {
+        AngleUnit::Rad => model::AngleUnit::Rad,
+        AngleUnit::Deg => model::AngleUnit::Deg,
+        AngleUnit::Gon => model::AngleUnit::Gon,
+    }
 }
 
 /// Where the per-photo, per-point and per-observation results go.
@@ -129,29 +146,49 @@ pub const SUBSET_TIE_POINTS: usize = 2000;
 /// The worst observations kept in the tables layout (largest |w|).
 pub const SUBSET_WORST_OBSERVATIONS: usize = 50;
 
-fn observation_json(o: &colinear_photogrammetry::adjust::ObservationResult) -> Value {
-    json!({
-        "photo": o.photo.as_str(),
-        "point": o.point.as_str(),
-        "x": num(o.xy_in_photo.x),
-        "y": num(o.xy_in_photo.y),
-        "vx": num(o.v.x),
-        "vy": num(o.v.y),
-        "redundancy": [num(o.redundancy[0]), num(o.redundancy[1])],
-        "w": [o.standardized[0].map(num).unwrap_or(Value::Null), o.standardized[1].map(num).unwrap_or(Value::Null)],
-        "flagged": o.flagged,
-    })
+fn observation(o: &colinear_photogrammetry::adjust::ObservationResult) -> model::Observation {
+    model::Observation {
+        photo: o.photo.to_string(),
+        point: o.point.to_string(),
+        x: Real(o.xy_in_photo.x),
+        y: Real(o.xy_in_photo.y),
+        vx: Real(o.v.x),
+        vy: Real(o.v.y),
+        redundancy: o.redundancy.map(Real),
+        w: o.standardized.map(|w| w.map(Real)),
+        flagged: o.flagged,
+    }
 }
 
-fn point_json(p: &colinear_photogrammetry::adjust::PointResult) -> Value {
-    let x = p.point_in_object;
-    let std: Vec<Value> = (0..3).map(|i| num(p.covariance[(i, i)].max(0.0).sqrt())).collect();
-    let mut m = json!({"role": p.role.name(), "X": num(x.x), "Y": num(x.y), "Z": num(x.z), "std": std, "rays": p.rays});
-    if let Some(d) = p.check_difference {
-        m["check_difference"] = json!({"dX": num(d.x), "dY": num(d.y), "dZ": num(d.z)});
+fn xyz(v: colinear_geometry::Vector3) -> Xyz {
+    Xyz {
+        x: Real(v.x),
+        y: Real(v.y),
+        z: Real(v.z),
     }
-    m["covariance"] = matrix(&p.covariance);
-    m
+}
+
+fn point(p: &colinear_photogrammetry::adjust::PointResult) -> model::Point {
+    let x = p.point_in_object;
+    let std = |i: usize| Real(p.covariance[(i, i)].max(0.0).sqrt());
+    model::Point {
+        role: match p.role {
+            colinear_photogrammetry::PointRole::Control => model::Role::Control,
+            colinear_photogrammetry::PointRole::Check => model::Role::Check,
+            colinear_photogrammetry::PointRole::Tie => model::Role::Tie,
+        },
+        x: Real(x.x),
+        y: Real(x.y),
+        z: Real(x.z),
+        std: Xyz {
+            x: std(0),
+            y: std(1),
+            z: std(2),
+        },
+        covariance: matrix(&p.covariance),
+        rays: p.rays,
+        check_difference: p.check_difference.map(xyz),
+    }
 }
 
 /// max |w| of an observation (0 when uncontrolled).
@@ -216,68 +253,76 @@ fn subset(a: &Adjustment) -> (Vec<usize>, Vec<usize>, Vec<usize>) {
     (photos, points, observations)
 }
 
-/// The full results of an adjustment as JSON (`layout`: everything inline,
-/// or the tables beside and a subset here).
-pub fn results_json(project: &Project, a: &Adjustment, layout: Layout<'_>) -> Value {
+/// The full results of an adjustment (`layout`: everything inline, or the
+/// tables beside and a subset here).
+pub fn results_model(project: &Project, a: &Adjustment, layout: Layout<'_>) -> Results {
     let unit = project.settings.angle_unit;
     let kind = a.rotation;
-    let mut out = Map::new();
-    out.insert("schema".into(), json!(RESULTS_SCHEMA));
-    out.insert("converged".into(), json!(a.converged()));
-    out.insert("termination".into(), json!(format!("{:?}", a.summary.termination)));
-    out.insert(
-        "iterations".into(),
-        json!(a.summary.iterations.iter().filter(|i| i.accepted).count()),
-    );
-    let check = check_json(&a.check);
-    for k in [
-        "verdict",
-        "equations",
-        "unknowns",
-        "conditions",
-        "redundancy",
-        "findings",
-    ] {
-        out.insert(k.into(), check[k].clone());
-    }
-    out.insert("sigma0".into(), a.summary.sigma0.map(num).unwrap_or(Value::Null));
-    out.insert("vtpv".into(), num(a.summary.vtpv));
-    out.insert(
-        "covariance_scale".into(),
-        json!(if a.summary.sigma0.is_some() {
-            "a_posteriori"
+    let photo_parameters: Vec<String> = ["X0", "Y0", "Z0"]
+        .into_iter()
+        .chain(kind.param_names().iter().copied())
+        .map(String::from)
+        .collect();
+    let mut r = Results {
+        schema: model::SCHEMA.into(),
+        converged: a.converged(),
+        termination: termination(a.summary.termination),
+        iterations: a.summary.iterations.iter().filter(|i| i.accepted).count(),
+        check: check_model(&a.check),
+        sigma0: a.summary.sigma0.map(Real),
+        vtpv: Real(a.summary.vtpv),
+        covariance_scale: if a.summary.sigma0.is_some() {
+            model::CovarianceScale::APosteriori
         } else {
-            "a_priori"
+            model::CovarianceScale::APriori
+        },
+        angle_unit: angle_unit(unit),
+        rotation: match kind {
+            RotationKind::Pok => model::Rotation::Pok,
+            RotationKind::Quaternion => model::Rotation::Quaternion,
+            // The adjustment parameterises opk, pok or quaternions; the
+            // block refuses others before solving.
+            _ => model::Rotation::Opk,
+        },
+        photo_parameters,
+        camera_parameters: CAMERA_PARAMETERS.iter().map(|n| n.to_string()).collect(),
+        history: a
+            .summary
+            .iterations
+            .iter()
+            .map(|i| model::Iteration {
+                iteration: i.iteration,
+                vtpv: Real(i.vtpv),
+                max_correction: Real(i.max_correction),
+                lambda: Real(i.lambda),
+                accepted: i.accepted,
+            })
+            .collect(),
+        chi2_test: a.chi2.map(|t| model::Chi2Test {
+            statistic: Real(t.statistic),
+            dof: Real(t.dof),
+            alpha: Real(t.alpha),
+            lower: Real(t.lower),
+            upper: Real(t.upper),
+            passed: t.passed,
         }),
-    );
-    out.insert("angle_unit".into(), json!(unit.name()));
-    out.insert("rotation".into(), json!(kind.name()));
-    out.insert(
-        "history".into(),
-        Value::Array(
-            a.summary
-                .iterations
-                .iter()
-                .map(|i| json!({"iteration": i.iteration, "vtpv": num(i.vtpv), "max_correction": num(i.max_correction), "lambda": i.lambda, "accepted": i.accepted}))
-                .collect(),
-        ),
-    );
-    out.insert(
-        "chi2_test".into(),
-        a.chi2
-            .map(|t| json!({"statistic": num(t.statistic), "dof": t.dof, "alpha": t.alpha, "lower": num(t.lower), "upper": num(t.upper), "passed": t.passed}))
-            .unwrap_or(Value::Null),
-    );
-    out.insert(
-        "snooping".into(),
-        json!({
-            "alpha": a.snooping_alpha,
-            "critical_w": num(a.snooping_critical),
-            "flagged": a.observations.iter().filter(|o| o.flagged).count(),
-        }),
-    );
+        snooping: model::Snooping {
+            alpha: Real(a.snooping_alpha),
+            critical_w: Real(a.snooping_critical),
+            flagged: a.observations.iter().filter(|o| o.flagged).count(),
+        },
+        tables: None,
+        subset: None,
+        photo_centres: None,
+        photos: IndexMap::new(),
+        cameras: IndexMap::new(),
+        points: IndexMap::new(),
+        check_rmse: None,
+        observations: Vec::new(),
+        covariance: None,
+    };
     if !a.converged() {
-        return Value::Object(out);
+        return r;
     }
 
     let extents = measured_extents(a);
@@ -295,41 +340,45 @@ pub fn results_json(project: &Project, a: &Adjustment, layout: Layout<'_>) -> Va
                     .map(|n| n.to_string_lossy().into_owned())
                     .unwrap_or_default()
             };
-            out.insert(
-                "tables".into(),
-                json!({"format": "parquet", "photos": name(&paths[0]), "points": name(&paths[1]), "observations": name(&paths[2])}),
-            );
-            out.insert(
-                "photo_centres".into(),
-                Value::Array(
-                    a.photos
-                        .iter()
-                        .map(|p| json!([num(p.centre_in_object.x), num(p.centre_in_object.y)]))
-                        .collect(),
-                ),
+            r.tables = Some(model::Tables {
+                format: model::TableFormat::Parquet,
+                photos: name(&paths[0]),
+                points: name(&paths[1]),
+                observations: name(&paths[2]),
+            });
+            r.photo_centres = Some(
+                a.photos
+                    .iter()
+                    .map(|p| [Real(p.centre_in_object.x), Real(p.centre_in_object.y)])
+                    .collect(),
             );
             subset(a)
         }
     };
     if let Layout::Tables(_) = layout {
-        out.insert(
-            "subset".into(),
-            json!({
-                "photos": {"shown": photo_set.len(), "of": a.photos.len(), "chosen": "largest RMS of standardised residuals"},
-                "points": {"shown": point_set.len(), "of": a.points.len(), "chosen": "every control and check point, evenly spaced tie points"},
-                "observations": {"shown": obs_set.len(), "of": a.observations.len(), "chosen": "those of the photos shown and the largest |w|"},
-            }),
-        );
+        let shown = |shown: usize, of: usize, chosen: &str| model::Shown {
+            shown,
+            of,
+            chosen: chosen.into(),
+        };
+        r.subset = Some(model::Subset {
+            photos: shown(photo_set.len(), a.photos.len(), "largest RMS of standardised residuals"),
+            points: shown(
+                point_set.len(),
+                a.points.len(),
+                "every control and check point, evenly spaced tie points",
+            ),
+            observations: shown(
+                obs_set.len(),
+                a.observations.len(),
+                "those of the photos shown and the largest |w|",
+            ),
+        });
     }
     let shown_photos: std::collections::HashSet<&str> = photo_set.iter().map(|&i| a.photos[i].id.as_str()).collect();
-    let mut photos = Map::new();
+    let is_angle = |i: usize| i >= 3 && kind != RotationKind::Quaternion;
+    let conv = |i: usize, v: f64| if is_angle(i) { unit.from_rad(v) } else { v };
     for p in photo_set.iter().map(|&i| &a.photos[i]) {
-        let names: Vec<&str> = ["X0", "Y0", "Z0"]
-            .into_iter()
-            .chain(kind.param_names().iter().copied())
-            .collect();
-        let is_angle = |i: usize| i >= 3 && kind != RotationKind::Quaternion;
-        let conv = |i: usize, v: f64| if is_angle(i) { unit.from_rad(v) } else { v };
         let values: Vec<f64> = p
             .centre_in_object
             .iter()
@@ -337,90 +386,83 @@ pub fn results_json(project: &Project, a: &Adjustment, layout: Layout<'_>) -> Va
             .chain(p.rotation.iter().copied())
             .collect();
         let std = p.std();
-        let mut m = Map::new();
-        let mut s = Map::new();
-        for (i, n) in names.iter().enumerate() {
-            m.insert((*n).into(), num(conv(i, values[i])));
-            s.insert((*n).into(), num(conv(i, std[i])));
-        }
-        m.insert("std".into(), Value::Object(s));
-        m.insert("correlation".into(), matrix(&p.correlation()));
-        let f: Vec<f64> = (0..names.len())
+        let named = |v: &dyn Fn(usize) -> f64| -> IndexMap<String, Real> {
+            r.photo_parameters
+                .iter()
+                .enumerate()
+                .map(|(i, n)| (n.clone(), Real(conv(i, v(i)))))
+                .collect()
+        };
+        let f: Vec<f64> = (0..r.photo_parameters.len())
             .map(|i| if is_angle(i) { unit.from_rad(1.0) } else { 1.0 })
             .collect();
-        let cov = nalgebra::DMatrix::from_fn(p.covariance.nrows(), p.covariance.ncols(), |i, j| {
-            p.covariance[(i, j)] * f[i] * f[j]
-        });
-        m.insert("covariance".into(), matrix(&cov));
-        if let Some(fp) = footprint(project, a, p, extents.get(p.id.as_str()), mean_z) {
-            m.insert("footprint".into(), json!(fp));
-        }
-        photos.insert(p.id.to_string(), Value::Object(m));
+        let photo = model::Photo {
+            values: named(&|i| values[i]),
+            std: named(&|i| std[i]),
+            correlation: matrix(&p.correlation()),
+            covariance: model::matrix(p.covariance.nrows(), p.covariance.ncols(), |i, j| {
+                p.covariance[(i, j)] * f[i] * f[j]
+            }),
+            footprint: footprint(project, a, p, extents.get(p.id.as_str()), mean_z)
+                .map(|fp| fp.into_iter().map(|c| c.map(Real)).collect()),
+        };
+        r.photos.insert(p.id.to_string(), photo);
     }
-    out.insert("photos".into(), Value::Object(photos));
 
-    let mut cameras = Map::new();
     for c in &a.cameras {
-        let mut m = Map::new();
-        let mut s = Map::new();
-        for (i, n) in CAMERA_PARAMETERS.iter().enumerate() {
-            m.insert((*n).into(), num(c.values[i]));
-            s.insert(
-                (*n).into(),
-                if c.estimated[i] {
-                    num(c.covariance[(i, i)].max(0.0).sqrt())
-                } else {
-                    Value::Null
-                },
-            );
-        }
-        m.insert(
-            "estimated".into(),
-            json!(CAMERA_PARAMETERS
-                .iter()
-                .zip(c.estimated)
-                .filter(|(_, e)| *e)
-                .map(|(n, _)| *n)
-                .collect::<Vec<_>>()),
-        );
-        m.insert("std".into(), Value::Object(s));
-        if c.estimated.iter().any(|e| *e) {
-            let ci = project.block.camera_index(&c.id).unwrap_or(0);
-            let mut corr = Map::new();
+        let estimated = c.estimated.iter().any(|e| *e);
+        let mut correlation_with_photos = None;
+        if let (true, Some(ci)) = (estimated, project.block.camera_index(&c.id)) {
+            let mut corr = IndexMap::new();
             for (pi, ph) in project.block.photos().iter().enumerate() {
                 if ph.camera != c.id || !shown_photos.contains(ph.id.as_str()) {
                     continue;
                 }
-                if let Some(r) = a.camera_photo_correlation(ci, pi) {
-                    let rows: Vec<usize> = (0..8).filter(|&i| c.estimated[i]).collect();
-                    let m2 = nalgebra::DMatrix::from_fn(rows.len(), r.ncols(), |i, j| r[(rows[i], j)]);
-                    corr.insert(ph.id.to_string(), matrix(&m2));
+                if let Some(m) = a.camera_photo_correlation(ci, pi) {
+                    let rows: Vec<usize> = (0..CAMERA_PARAMETERS.len()).filter(|&i| c.estimated[i]).collect();
+                    corr.insert(
+                        ph.id.to_string(),
+                        model::matrix(rows.len(), m.ncols(), |i, j| m[(rows[i], j)]),
+                    );
                 }
             }
-            m.insert("correlation_with_photos".into(), Value::Object(corr));
+            correlation_with_photos = Some(corr);
         }
-        cameras.insert(c.id.to_string(), Value::Object(m));
+        let camera = model::Camera {
+            values: CAMERA_PARAMETERS
+                .iter()
+                .zip(c.values)
+                .map(|(n, v)| (n.to_string(), Real(v)))
+                .collect(),
+            estimated: CAMERA_PARAMETERS
+                .iter()
+                .zip(c.estimated)
+                .filter(|(_, e)| *e)
+                .map(|(n, _)| n.to_string())
+                .collect(),
+            std: CAMERA_PARAMETERS
+                .iter()
+                .enumerate()
+                .map(|(i, n)| {
+                    let s = c.estimated[i].then(|| Real(c.covariance[(i, i)].max(0.0).sqrt()));
+                    (n.to_string(), s)
+                })
+                .collect(),
+            correlation_with_photos,
+        };
+        r.cameras.insert(c.id.to_string(), camera);
     }
-    out.insert("cameras".into(), Value::Object(cameras));
-
-    let mut points = Map::new();
     for p in point_set.iter().map(|&i| &a.points[i]) {
-        points.insert(p.id.to_string(), point_json(p));
+        r.points.insert(p.id.to_string(), point(p));
     }
-    out.insert("points".into(), Value::Object(points));
-    out.insert(
-        "check_rmse".into(),
-        a.check_rmse
-            .map(|r| json!({"X": num(r.x), "Y": num(r.y), "Z": num(r.z)}))
-            .unwrap_or(Value::Null),
-    );
-    let obs: Vec<Value> = obs_set.iter().map(|&i| observation_json(&a.observations[i])).collect();
-    out.insert("observations".into(), Value::Array(obs));
+    r.check_rmse = a.check_rmse.map(xyz);
+    r.observations = obs_set.iter().map(|&i| observation(&a.observations[i])).collect();
     if let Some((names, c)) = &a.full_covariance {
-        out.insert(
-            "covariance".into(),
-            json!({"parameters": names, "unit": "internal", "matrix": matrix(c)}),
-        );
+        r.covariance = Some(model::FullCovariance {
+            parameters: names.clone(),
+            unit: model::CovarianceUnit::Internal,
+            matrix: matrix(c),
+        });
     }
-    Value::Object(out)
+    r
 }

@@ -1,9 +1,10 @@
 //! # colinear-report
 //!
-//! The self-contained HTML report of an adjustment, rendered from the
-//! results JSON (`docs/results.md`) so that `colinear report RESULTS.json`
-//! reproduces it from saved results: inline CSS and SVG, no scripts, no
-//! external references, printable to PDF from a browser.
+//! The self-contained HTML report of an adjustment, rendered from the typed
+//! results (colinear-results, `docs/results.md`) so that `colinear report
+//! RESULTS.json` reproduces it from saved results: inline CSS and SVG, no
+//! scripts, no external references, printable to PDF from a browser. The
+//! markup is written with maud, which escapes every value by construction.
 //!
 //! Sections: verdict and counts; sigma0 with its χ² test; iterations; a plan
 //! view of the block (projection centres, measured footprints, control,
@@ -15,33 +16,29 @@
 
 mod svg;
 
-use colinear_geometry::RotationKind;
-use serde_json::Value;
-use std::fmt::Write;
-use svg::{arrow, ellipse, nice, scale_bar, Frame};
+use colinear_results::{CovarianceScale, Matrix, Real, Results, Role, Severity, Verdict};
+use maud::{html, Markup, PreEscaped, DOCTYPE};
+use svg::{arrow, ellipse, nice, px, scale_bar, Frame};
 
-/// Escapes text for HTML/XML.
-pub fn escape(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
+/// The name a value of the model is written under (its serde name), so that
+/// the report says what the file says.
+fn label<T: serde::Serialize>(v: &T) -> String {
+    match serde_json::to_value(v) {
+        Ok(serde_json::Value::String(s)) => s,
+        _ => String::new(),
+    }
 }
 
-fn f(v: &Value) -> Option<f64> {
-    v.as_f64()
-}
-
-fn fmt(v: &Value, decimals: usize) -> String {
-    match v.as_f64() {
+fn fmt(v: Real, decimals: usize) -> String {
+    match v.finite() {
         Some(x) => format!("{x:.decimals$}"),
         None => "–".into(),
     }
 }
 
-/// Significant digits for standard deviations.
-fn fmt_std(v: &Value) -> String {
-    match v.as_f64() {
+/// Three significant digits, as standard deviations are shown.
+fn fmt_std(v: Option<Real>) -> String {
+    match v.and_then(Real::finite) {
         Some(x) if x > 0.0 => {
             let d = (2 - x.log10().floor() as i32).clamp(0, 9) as usize;
             format!("{x:.d$}")
@@ -61,173 +58,155 @@ svg{background:#fbfbfe}.tie{fill:#555}.control{fill:#c22}.check{fill:#22c}.centr
 .flag{stroke:#d00;stroke-width:1.6;fill:none}.frame{fill:none;stroke:#99a}.bar{stroke:#000;stroke-width:1.2;fill:none}\
 @media print{h2{page-break-after:avoid}.photo{page-break-inside:avoid}}";
 
-/// The report of a results JSON value; `title` names the project.
-pub fn html_report(r: &Value, title: &str) -> String {
-    let mut h = String::new();
-    let unit = r["angle_unit"].as_str().unwrap_or("rad");
-    let _ = write!(
-        h,
-        "<!DOCTYPE html>\n<html xmlns=\"http://www.w3.org/1999/xhtml\" lang=\"en\"><head><meta charset=\"utf-8\"/><title>colinear: {}</title><style>{CSS}</style></head><body>",
-        escape(title)
-    );
-    let _ = write!(h, "<h1>Adjustment report: {}</h1>", escape(title));
-    let _ = write!(
-        h,
-        "<p class=\"small\">{} · angles in {} · rotation {}</p>",
-        escape(r["schema"].as_str().unwrap_or("")),
-        escape(unit),
-        escape(r["rotation"].as_str().unwrap_or(""))
-    );
-    summary(&mut h, r);
-    iterations(&mut h, r);
-    subset_note(&mut h, r);
-    if r["converged"].as_bool() == Some(true) {
-        plan_view(&mut h, r);
-        orientation_tables(&mut h, r, unit);
-        heat_map(&mut h, r, unit);
-        residual_plots(&mut h, r);
-        snooping(&mut h, r);
-        points_table(&mut h, r);
-    } else {
-        let _ = write!(
-            h,
-            "<p class=\"bad\">The iteration did not converge ({}): no estimates are reported.</p>",
-            escape(r["termination"].as_str().unwrap_or(""))
-        );
-    }
-    findings(&mut h, r);
-    h.push_str("</body></html>\n");
+/// The report of an adjustment's results; `title` names the project.
+pub fn html_report(r: &Results, title: &str) -> String {
+    let markup = html! {
+        (DOCTYPE)
+        html xmlns="http://www.w3.org/1999/xhtml" lang="en" {
+            head {
+                (PreEscaped("<meta charset=\"utf-8\"/>"))
+                title { "colinear: " (title) }
+                style { (PreEscaped(CSS)) }
+            }
+            body {
+                h1 { "Adjustment report: " (title) }
+                p.small { (r.schema) " · angles in " (label(&r.angle_unit)) " · rotation " (label(&r.rotation)) }
+                (summary(r))
+                (iterations(r))
+                (subset_note(r))
+                @if r.converged {
+                    (plan_view(r))
+                    (orientation_tables(r))
+                    (heat_map(r))
+                    (residual_plots(r))
+                    (snooping(r))
+                    (points_table(r))
+                } @else {
+                    p.bad { "The iteration did not converge (" (label(&r.termination)) "): no estimates are reported." }
+                }
+                (findings(r))
+            }
+        }
+    };
+    let mut h = markup.into_string();
+    h.push('\n');
     h
 }
 
-fn summary(h: &mut String, r: &Value) {
-    let verdict = r["verdict"].as_str().unwrap_or("").replace('_', " ");
-    let class = if verdict == "controllable" { "ok" } else { "warn" };
-    h.push_str("<h2>Verdict and statistics</h2><table>");
-    let _ = write!(
-        h,
-        "<tr><th class=\"l\">verdict</th><td id=\"verdict\" class=\"l {class}\">{}</td></tr>",
-        escape(&verdict)
-    );
-    for (k, label) in [
-        ("equations", "observations n"),
-        ("unknowns", "unknowns u"),
-        ("conditions", "conditions"),
-        ("redundancy", "redundancy r"),
-    ] {
-        let _ = write!(h, "<tr><th class=\"l\">{label}</th><td id=\"{k}\">{}</td></tr>", r[k]);
-    }
-    let _ = write!(
-        h,
-        "<tr><th class=\"l\">sigma0 (a priori 1)</th><td id=\"sigma0\">{}</td></tr>",
-        fmt(&r["sigma0"], 6)
-    );
-    let _ = write!(
-        h,
-        "<tr><th class=\"l\">vᵀPv</th><td id=\"vtpv\">{}</td></tr>",
-        fmt(&r["vtpv"], 4)
-    );
-    if let Some(t) = r["chi2_test"].as_object() {
-        let passed = t["passed"].as_bool().unwrap_or(false);
-        let _ = write!(
-            h,
-            "<tr><th class=\"l\">χ² test (α = {})</th><td id=\"chi2\" class=\"{}\">{} in [{}, {}]: {}</td></tr>",
-            t["alpha"],
-            if passed { "ok" } else { "bad" },
-            fmt(&t["statistic"], 3),
-            fmt(&t["lower"], 3),
-            fmt(&t["upper"], 3),
-            if passed { "passed" } else { "rejected" }
-        );
-    }
-    let _ = write!(
-        h,
-        "<tr><th class=\"l\">covariances</th><td class=\"l\">{}</td></tr></table>",
-        if r["covariance_scale"] == "a_posteriori" {
-            "σ0²·Qxx (a posteriori)"
-        } else {
-            "Qxx (a priori; r = 0)"
+fn summary(r: &Results) -> Markup {
+    let c = &r.check;
+    let class = if c.verdict == Verdict::Controllable {
+        "l ok"
+    } else {
+        "l warn"
+    };
+    html! {
+        h2 { "Verdict and statistics" }
+        table {
+            tr { th.l { "verdict" } td #verdict class=(class) { (label(&c.verdict).replace('_', " ")) } }
+            tr { th.l { "observations n" } td #equations { (c.equations) } }
+            tr { th.l { "unknowns u" } td #unknowns { (c.unknowns) } }
+            tr { th.l { "conditions" } td #conditions { (c.conditions) } }
+            tr { th.l { "redundancy r" } td #redundancy { (c.redundancy) } }
+            tr { th.l { "sigma0 (a priori 1)" } td #sigma0 { (fmt(r.sigma0.unwrap_or(Real(f64::NAN)), 6)) } }
+            tr { th.l { "vᵀPv" } td #vtpv { (fmt(r.vtpv, 4)) } }
+            @if let Some(t) = &r.chi2_test {
+                tr {
+                    th.l { "χ² test (α = " (t.alpha.get()) ")" }
+                    td #chi2 class=(if t.passed { "ok" } else { "bad" }) {
+                        (fmt(t.statistic, 3)) " in [" (fmt(t.lower, 3)) ", " (fmt(t.upper, 3)) "]: "
+                        (if t.passed { "passed" } else { "rejected" })
+                    }
+                }
+            }
+            tr {
+                th.l { "covariances" }
+                td.l {
+                    (match r.covariance_scale {
+                        CovarianceScale::APosteriori => "σ0²·Qxx (a posteriori)",
+                        CovarianceScale::APriori => "Qxx (a priori; r = 0)",
+                    })
+                }
+            }
         }
-    );
+    }
 }
 
-fn iterations(h: &mut String, r: &Value) {
-    h.push_str("<h2>Iterations</h2><table><tr><th>#</th><th>vᵀPv</th><th>largest correction |dx|/(|x|+1)</th><th>λ</th><th class=\"l\">step</th></tr>");
-    for it in r["history"].as_array().into_iter().flatten() {
-        let _ = write!(
-            h,
-            "<tr><td>{}</td><td>{}</td><td>{:.3e}</td><td>{:.1e}</td><td class=\"l\">{}</td></tr>",
-            it["iteration"],
-            fmt(&it["vtpv"], 6),
-            f(&it["max_correction"]).unwrap_or(f64::NAN),
-            f(&it["lambda"]).unwrap_or(f64::NAN),
-            if it["accepted"].as_bool() == Some(true) {
-                "accepted"
-            } else {
-                "rejected"
+fn iterations(r: &Results) -> Markup {
+    html! {
+        h2 { "Iterations" }
+        table {
+            tr { th { "#" } th { "vᵀPv" } th { "largest correction |dx|/(|x|+1)" } th { "λ" } th.l { "step" } }
+            @for it in &r.history {
+                tr {
+                    td { (it.iteration) }
+                    td { (fmt(it.vtpv, 6)) }
+                    td { (format!("{:.3e}", it.max_correction.get())) }
+                    td { (format!("{:.1e}", it.lambda.get())) }
+                    td.l { (if it.accepted { "accepted" } else { "rejected" }) }
+                }
             }
-        );
+        }
+        p { "termination: " (label(&r.termination)) }
     }
-    let _ = write!(
-        h,
-        "</table><p>termination: {}</p>",
-        escape(r["termination"].as_str().unwrap_or(""))
-    );
 }
 
 /// A large block's results keep a subset here and the full tables beside:
 /// say which and where.
-fn subset_note(h: &mut String, r: &Value) {
-    let (Some(sub), Some(tables)) = (r["subset"].as_object(), r["tables"].as_object()) else {
-        return;
+fn subset_note(r: &Results) -> Markup {
+    let (Some(sub), Some(tables)) = (&r.subset, &r.tables) else {
+        return html! {};
     };
-    let part = |k: &str| {
-        format!(
-            "{} of {} {k} ({})",
-            sub[k]["shown"],
-            sub[k]["of"],
-            escape(sub[k]["chosen"].as_str().unwrap_or(""))
-        )
-    };
-    let _ = write!(
-        h,
-        "<h2>What this report shows</h2><p id=\"subset\">A large block: this report draws {}, {} and {}. Every photo, point and observation, with its standard deviations, residuals, redundancy numbers and w, is in the tables <code>{}</code>, <code>{}</code> and <code>{}</code> beside the results (Parquet: <code>pandas.read_parquet</code>, <code>polars.read_parquet</code>).</p>",
-        part("photos"),
-        part("points"),
-        part("observations"),
-        escape(tables["photos"].as_str().unwrap_or("")),
-        escape(tables["points"].as_str().unwrap_or("")),
-        escape(tables["observations"].as_str().unwrap_or(""))
-    );
-}
-
-fn cov2(m: &Value) -> Option<(f64, f64, f64)> {
-    Some((f(&m[0][0])?, f(&m[0][1])?, f(&m[1][1])?))
-}
-
-fn plan_view(h: &mut String, r: &Value) {
-    let (Some(photos), Some(points)) = (r["photos"].as_object(), r["points"].as_object()) else {
-        return;
-    };
-    let mut xs = Vec::new();
-    let mut ys = Vec::new();
-    for p in photos.values() {
-        xs.push(f(&p["X0"]).unwrap_or(0.0));
-        ys.push(f(&p["Y0"]).unwrap_or(0.0));
-        for c in p["footprint"].as_array().into_iter().flatten() {
-            xs.push(f(&c[0]).unwrap_or(0.0));
-            ys.push(f(&c[1]).unwrap_or(0.0));
+    let part = |s: &colinear_results::Shown, what: &str| format!("{} of {} {what} ({})", s.shown, s.of, s.chosen);
+    html! {
+        h2 { "What this report shows" }
+        p #subset {
+            "A large block: this report draws " (part(&sub.photos, "photos")) ", " (part(&sub.points, "points"))
+            " and " (part(&sub.observations, "observations"))
+            ". Every photo, point and observation, with its standard deviations, residuals, redundancy numbers and w, is in the tables "
+            code { (tables.photos) } ", " code { (tables.points) } " and " code { (tables.observations) }
+            " beside the results (Parquet: " code { "pandas.read_parquet" } ", " code { "polars.read_parquet" } ")."
         }
     }
-    for p in points.values() {
-        xs.push(f(&p["X"]).unwrap_or(0.0));
-        ys.push(f(&p["Y"]).unwrap_or(0.0));
+}
+
+/// The horizontal 2×2 of a covariance: (σxx, σxy, σyy).
+fn cov2(m: &Matrix) -> Option<(f64, f64, f64)> {
+    let at = |i: usize, j: usize| m.get(i).and_then(|row| row.get(j)).and_then(|v| v.finite());
+    Some((at(0, 0)?, at(0, 1)?, at(1, 1)?))
+}
+
+/// X0, Y0 of a photo.
+fn centre(p: &colinear_results::Photo) -> Option<(f64, f64)> {
+    Some((p.values.get("X0")?.finite()?, p.values.get("Y0")?.finite()?))
+}
+
+fn plan_view(r: &Results) -> Markup {
+    let mut xs = Vec::new();
+    let mut ys = Vec::new();
+    for p in r.photos.values() {
+        if let Some((x, y)) = centre(p) {
+            xs.push(x);
+            ys.push(y);
+        }
+        for c in p.footprint.iter().flatten() {
+            if let (Some(x), Some(y)) = (c[0].finite(), c[1].finite()) {
+                xs.push(x);
+                ys.push(y);
+            }
+        }
     }
-    let centres: Vec<(f64, f64)> = r["photo_centres"]
-        .as_array()
-        .into_iter()
+    for p in r.points.values() {
+        if let (Some(x), Some(y)) = (p.x.finite(), p.y.finite()) {
+            xs.push(x);
+            ys.push(y);
+        }
+    }
+    let centres: Vec<(f64, f64)> = r
+        .photo_centres
+        .iter()
         .flatten()
-        .filter_map(|c| Some((f(&c[0])?, f(&c[1])?)))
+        .filter_map(|c| Some((c[0].finite()?, c[1].finite()?)))
         .collect();
     for &(x, y) in &centres {
         xs.push(x);
@@ -239,14 +218,15 @@ fn plan_view(h: &mut String, r: &Value) {
     };
     let ((x0, x1), (y0, y1)) = (fold(&xs), fold(&ys));
     if !x0.is_finite() {
-        return;
+        return html! {};
     }
     let frame = Frame::new(x0, x1, y0, y1, 1000.0, 30.0);
     // Exaggerate ellipses so that the largest semi-axis is ~2 % of the view.
-    let largest = points
+    let largest = r
+        .points
         .values()
-        .filter_map(|p| cov2(&p["covariance"]))
-        .chain(photos.values().filter_map(|p| cov2(&p["covariance"])))
+        .filter_map(|p| cov2(&p.covariance))
+        .chain(r.photos.values().filter_map(|p| cov2(&p.covariance)))
         .map(|c| svg::ellipse_axes(c.0, c.1, c.2).0)
         .fold(0.0f64, f64::max);
     let factor = if largest > 0.0 {
@@ -254,391 +234,310 @@ fn plan_view(h: &mut String, r: &Value) {
     } else {
         1.0
     };
-    let mut s = String::new();
-    let _ = write!(
-        s,
-        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{:.0}\" height=\"{:.0}\" viewBox=\"0 0 {:.0} {:.0}\">",
-        frame.width, frame.height, frame.width, frame.height
-    );
-    // A large block: every projection centre as a dot under the photos shown.
-    for &(x, y) in &centres {
-        let (cx, cy) = frame.map(x, y);
-        let _ = write!(s, "<circle class=\"centre\" cx=\"{cx:.1}\" cy=\"{cy:.1}\" r=\"1.2\"/>");
-    }
     // Each photo's footprint and label in a colour of its own, so that the
     // outlines of overlapping photos can be told apart; none is the red,
     // green or orange of the points, centres and ellipses.
     const PALETTE: [&str; 6] = ["#1f77b4", "#9467bd", "#8c564b", "#e377c2", "#17becf", "#bcbd22"];
     let colour = |i: usize| PALETTE[i % PALETTE.len()];
-    for (i, p) in photos.values().enumerate() {
-        let pts: Vec<String> = p["footprint"]
-            .as_array()
-            .into_iter()
+    let outline = |p: &colinear_results::Photo| -> String {
+        p.footprint
+            .iter()
             .flatten()
-            .filter_map(|c| Some(frame.map(f(&c[0])?, f(&c[1])?)))
+            .filter_map(|c| Some(frame.map(c[0].finite()?, c[1].finite()?)))
             .map(|(a, b)| format!("{a:.1},{b:.1}"))
-            .collect();
-        if !pts.is_empty() {
-            let _ = write!(
-                s,
-                "<polygon class=\"foot\" style=\"stroke:{}\" points=\"{}\"/>",
-                colour(i),
-                pts.join(" ")
-            );
-        }
-    }
-    for p in points.values() {
-        let (Some(x), Some(y)) = (f(&p["X"]), f(&p["Y"])) else {
-            continue;
-        };
-        let (cx, cy) = frame.map(x, y);
-        match p["role"].as_str() {
-            Some("control") => {
-                let _ = write!(s, "<path class=\"control\" d=\"M{cx:.1},{:.1} l4,7 h-8 z\"/>", cy - 4.5);
-            }
-            Some("check") => {
-                let _ = write!(
-                    s,
-                    "<rect class=\"check\" x=\"{:.1}\" y=\"{:.1}\" width=\"6\" height=\"6\"/>",
-                    cx - 3.0,
-                    cy - 3.0
-                );
-            }
-            _ => {
-                let _ = write!(s, "<circle class=\"tie\" cx=\"{cx:.1}\" cy=\"{cy:.1}\" r=\"1.6\"/>");
-            }
-        }
-        // A large block's tie points are a sample: dots, no ellipses.
-        let sampled_tie = !centres.is_empty() && p["role"] == "tie";
-        if let (false, Some(c)) = (sampled_tie, cov2(&p["covariance"])) {
-            ellipse(&mut s, &frame, x, y, c, factor, "ell");
-        }
-    }
-    for (i, (id, p)) in photos.iter().enumerate() {
-        let (Some(x), Some(y)) = (f(&p["X0"]), f(&p["Y0"])) else {
-            continue;
-        };
-        let (cx, cy) = frame.map(x, y);
-        let _ = write!(s, "<circle class=\"centre\" cx=\"{cx:.1}\" cy=\"{cy:.1}\" r=\"3.5\"/><text class=\"small\" style=\"fill:{}\" x=\"{:.1}\" y=\"{:.1}\">{}</text>", colour(i), cx + 5.0, cy - 5.0, escape(id));
-        if let Some(c) = cov2(&p["covariance"]) {
-            ellipse(&mut s, &frame, x, y, c, factor, "ellc");
-        }
-    }
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
     let bar = nice(0.2 * (x1 - x0).max(1e-9));
-    scale_bar(&mut s, &frame, bar, &format!("{bar} (object units)"));
-    s.push_str("</svg>");
-    let _ = write!(
-        h,
-        "<h2>Plan view</h2>{s}<p class=\"small\">Projection centres (green dots, labelled), control (red triangles), check (blue squares) and tie points (grey dots); 1σ error ellipses of the points in orange and of the projection centres in green, exaggerated ×{factor}; outlines: the measured part of each photo's footprint at the mean point height, in the colour of the photo's label.{}</p>",
-        if centres.is_empty() {
-            String::new()
-        } else {
-            format!(
-                " All {} projection centres are dots; the {} photos shown are labelled, with their footprints.",
-                centres.len(),
-                photos.len()
-            )
+    // A large block's tie points are a sample: dots, no ellipses.
+    let sampled = !centres.is_empty();
+    let (w, h) = (format!("{:.0}", frame.width), format!("{:.0}", frame.height));
+    html! {
+        h2 { "Plan view" }
+        svg xmlns="http://www.w3.org/2000/svg" width=(w) height=(h) viewBox=(format!("0 0 {w} {h}")) {
+            // A large block: every projection centre as a dot under the photos shown.
+            @for &(x, y) in &centres {
+                @let (cx, cy) = frame.map(x, y);
+                circle.centre cx=(px(cx)) cy=(px(cy)) r="1.2" {}
+            }
+            @for (i, p) in r.photos.values().enumerate() {
+                @let pts = outline(p);
+                @if !pts.is_empty() {
+                    polygon.foot style=(format!("stroke:{}", colour(i))) points=(pts) {}
+                }
+            }
+            @for p in r.points.values() {
+                @if let (Some(x), Some(y)) = (p.x.finite(), p.y.finite()) {
+                    @let (cx, cy) = frame.map(x, y);
+                    @match p.role {
+                        Role::Control => { path.control d=(format!("M{cx:.1},{:.1} l4,7 h-8 z", cy - 4.5)) {} }
+                        Role::Check => { rect.check x=(px(cx - 3.0)) y=(px(cy - 3.0)) width="6" height="6" {} }
+                        Role::Tie => { circle.tie cx=(px(cx)) cy=(px(cy)) r="1.6" {} }
+                    }
+                    @if !(sampled && p.role == Role::Tie) {
+                        @if let Some(c) = cov2(&p.covariance) {
+                            (ellipse(&frame, x, y, c, factor, "ell"))
+                        }
+                    }
+                }
+            }
+            @for (i, (id, p)) in r.photos.iter().enumerate() {
+                @if let Some((x, y)) = centre(p) {
+                    @let (cx, cy) = frame.map(x, y);
+                    circle.centre cx=(px(cx)) cy=(px(cy)) r="3.5" {}
+                    text.small style=(format!("fill:{}", colour(i))) x=(px(cx + 5.0)) y=(px(cy - 5.0)) { (id) }
+                    @if let Some(c) = cov2(&p.covariance) {
+                        (ellipse(&frame, x, y, c, factor, "ellc"))
+                    }
+                }
+            }
+            (scale_bar(&frame, bar, &format!("{bar} (object units)")))
         }
-    );
+        p.small {
+            "Projection centres (green dots, labelled), control (red triangles), check (blue squares) and tie points (grey dots); 1σ error ellipses of the points in orange and of the projection centres in green, exaggerated ×"
+            (factor)
+            "; outlines: the measured part of each photo's footprint at the mean point height, in the colour of the photo's label."
+            @if sampled {
+                " All " (centres.len()) " projection centres are dots; the " (r.photos.len()) " photos shown are labelled, with their footprints."
+            }
+        }
+    }
 }
 
-fn orientation_tables(h: &mut String, r: &Value, unit: &str) {
-    let Some(photos) = r["photos"].as_object() else { return };
-    let names: Vec<&str> = match r["rotation"].as_str() {
-        Some("pok") => vec!["X0", "Y0", "Z0", "phi", "omega", "kappa"],
-        Some("quaternion") => vec!["X0", "Y0", "Z0", "q0", "q1", "q2", "q3"],
-        _ => vec!["X0", "Y0", "Z0", "omega", "phi", "kappa"],
-    };
-    let au = if r["rotation"] == "quaternion" {
+fn orientation_tables(r: &Results) -> Markup {
+    let angle = if r.rotation == colinear_results::Rotation::Quaternion {
         "-".to_string()
     } else {
-        unit.to_string()
+        label(&r.angle_unit)
     };
-    h.push_str("<h2>Exterior orientation</h2><table><tr><th class=\"l\">photo</th>");
-    for (i, n) in names.iter().enumerate() {
-        let u = if i < 3 { "m" } else { au.as_str() };
-        let _ = write!(h, "<th>{n} [{u}]</th><th>σ</th>");
-    }
-    h.push_str("</tr>");
-    for (id, p) in photos {
-        let _ = write!(h, "<tr><td class=\"l\">{}</td>", escape(id));
-        for (i, n) in names.iter().enumerate() {
-            let _ = write!(
-                h,
-                "<td>{}</td><td>{}</td>",
-                fmt(&p[*n], if i < 3 { 4 } else { 6 }),
-                fmt_std(&p["std"][*n])
-            );
-        }
-        h.push_str("</tr>");
-    }
-    h.push_str("</table>");
-    if let Some(cams) = r["cameras"].as_object() {
-        h.push_str("<h2>Interior orientation</h2><table><tr><th class=\"l\">camera</th><th class=\"l\">parameter</th><th>value</th><th>σ</th><th class=\"l\">estimated</th></tr>");
-        for (id, c) in cams {
-            let est: Vec<&str> = c["estimated"]
-                .as_array()
-                .into_iter()
-                .flatten()
-                .filter_map(|v| v.as_str())
-                .collect();
-            for n in ["c", "x0", "y0", "k1", "k2", "k3", "p1", "p2"] {
-                let e = est.contains(&n);
-                if !e && c[n].as_f64() == Some(0.0) && !["c", "x0", "y0"].contains(&n) {
-                    continue;
+    html! {
+        h2 { "Exterior orientation" }
+        table {
+            tr {
+                th.l { "photo" }
+                @for (i, n) in r.photo_parameters.iter().enumerate() {
+                    th { (n) " [" (if i < 3 { "m" } else { angle.as_str() }) "]" }
+                    th { "σ" }
                 }
-                let _ = write!(h, "<tr><td class=\"l\">{}</td><td class=\"l\">{n}</td><td>{}</td><td>{}</td><td class=\"l\">{}</td></tr>", escape(id), c[n].as_f64().map(|v| format!("{v:.6e}")).unwrap_or_default(), fmt_std(&c["std"][n]), if e { "yes" } else { "fixed" });
+            }
+            @for (id, p) in &r.photos {
+                tr {
+                    td.l { (id) }
+                    @for (i, n) in r.photo_parameters.iter().enumerate() {
+                        td { (fmt(p.values.get(n).copied().unwrap_or(Real(f64::NAN)), if i < 3 { 4 } else { 6 })) }
+                        td { (fmt_std(p.std.get(n).copied())) }
+                    }
+                }
             }
         }
-        h.push_str("</table>");
-    }
-}
-
-fn heat_map(h: &mut String, r: &Value, unit: &str) {
-    let Some(cams) = r["cameras"].as_object() else { return };
-    let _ = unit;
-    for (id, c) in cams {
-        let Some(corr) = c["correlation_with_photos"].as_object() else {
-            continue;
-        };
-        let est: Vec<&str> = c["estimated"]
-            .as_array()
-            .into_iter()
-            .flatten()
-            .filter_map(|v| v.as_str())
-            .collect();
-        let _ = write!(h, "<h2>Correlations of camera {} with the exterior orientations</h2><table><tr><th class=\"l\">photo</th><th class=\"l\"></th>", escape(id));
-        let cols = orientation_names(r);
-        for c in &cols {
-            let _ = write!(h, "<th>{c}</th>");
-        }
-        h.push_str("</tr>");
-        for (photo, m) in corr {
-            for (i, p) in est.iter().enumerate() {
-                let _ = write!(
-                    h,
-                    "<tr><td class=\"l\">{}</td><td class=\"l\">{p}</td>",
-                    if i == 0 { escape(photo) } else { String::new() }
-                );
-                for j in 0..cols.len() {
-                    let v = m[i][j].as_f64().unwrap_or(0.0);
-                    let (hue, a) = (if v >= 0.0 { 0 } else { 220 }, v.abs().min(1.0));
-                    let _ = write!(h, "<td style=\"background:hsla({hue},80%,50%,{a:.2})\">{v:.2}</td>");
+        @if !r.cameras.is_empty() {
+            h2 { "Interior orientation" }
+            table {
+                tr { th.l { "camera" } th.l { "parameter" } th { "value" } th { "σ" } th.l { "estimated" } }
+                @for (id, c) in &r.cameras {
+                    @for (i, n) in r.camera_parameters.iter().enumerate() {
+                        @let e = c.estimated.contains(n);
+                        @let v = c.values.get(n).copied().unwrap_or(Real(f64::NAN));
+                        // c, x0, y0 always; a distortion term where it is
+                        // estimated or not zero.
+                        @if e || i < 3 || v.get() != 0.0 {
+                            tr {
+                                td.l { (id) }
+                                td.l { (n) }
+                                td { (v.finite().map(|v| format!("{v:.6e}")).unwrap_or_default()) }
+                                td { (fmt_std(c.std.get(n).copied().flatten())) }
+                                td.l { (if e { "yes" } else { "fixed" }) }
+                            }
+                        }
+                    }
                 }
-                h.push_str("</tr>");
             }
         }
-        h.push_str("</table><p class=\"small\">Red: positive, blue: negative.</p>");
     }
 }
 
-/// X0, Y0, Z0 and the names of the results' rotation parameters (omega,
-/// phi, kappa for opk), in the order of the covariance blocks.
-fn orientation_names(r: &Value) -> Vec<&'static str> {
-    let kind: RotationKind = r["rotation"].as_str().and_then(|k| k.parse().ok()).unwrap_or_default();
-    ["X0", "Y0", "Z0"]
-        .into_iter()
-        .chain(kind.param_names().iter().copied())
-        .collect()
+fn heat_map(r: &Results) -> Markup {
+    html! {
+        @for (id, c) in &r.cameras {
+            @if let Some(corr) = &c.correlation_with_photos {
+                h2 { "Correlations of camera " (id) " with the exterior orientations" }
+                table {
+                    tr {
+                        th.l { "photo" }
+                        th.l {}
+                        @for n in &r.photo_parameters { th { (n) } }
+                    }
+                    @for (photo, m) in corr {
+                        @for (i, p) in c.estimated.iter().enumerate() {
+                            tr {
+                                td.l { @if i == 0 { (photo) } }
+                                td.l { (p) }
+                                @for j in 0..r.photo_parameters.len() {
+                                    @let v = m.get(i).and_then(|row| row.get(j)).and_then(|v| v.finite()).unwrap_or(0.0);
+                                    @let (hue, a) = (if v >= 0.0 { 0 } else { 220 }, v.abs().min(1.0));
+                                    td style=(format!("background:hsla({hue},80%,50%,{a:.2})")) { (format!("{v:.2}")) }
+                                }
+                            }
+                        }
+                    }
+                }
+                p.small { "Red: positive, blue: negative." }
+            }
+        }
+    }
 }
 
-fn residual_plots(h: &mut String, r: &Value) {
-    let Some(obs) = r["observations"].as_array() else {
-        return;
-    };
+fn residual_plots(r: &Results) -> Markup {
+    let obs = &r.observations;
     let vmax = obs
         .iter()
-        .filter_map(|o| Some(f(&o["vx"])?.hypot(f(&o["vy"])?)))
+        .filter_map(|o| Some(o.vx.finite()?.hypot(o.vy.finite()?)))
         .fold(0.0f64, f64::max);
     // Panels in the order photos first appear; only photos the results
     // hold (a large block's subset keeps the worst observations of others).
-    let photos = r["photos"].as_object();
-    let mut by_photo: Vec<(String, Vec<&Value>)> = Vec::new();
+    let mut by_photo: Vec<(&str, Vec<&colinear_results::Observation>)> = Vec::new();
     let mut slot: std::collections::HashMap<&str, usize> = std::collections::HashMap::new();
     for o in obs {
-        let id = o["photo"].as_str().unwrap_or("");
-        if photos.is_some_and(|p| !p.contains_key(id)) {
+        if !r.photos.contains_key(&o.photo) {
             continue;
         }
-        let k = *slot.entry(id).or_insert_with(|| {
-            by_photo.push((id.to_string(), Vec::new()));
+        let k = *slot.entry(o.photo.as_str()).or_insert_with(|| {
+            by_photo.push((o.photo.as_str(), Vec::new()));
             by_photo.len() - 1
         });
         by_photo[k].1.push(o);
     }
-    let mut extent = 0.0f64;
-    for o in obs {
-        extent = extent
-            .max(f(&o["x"]).unwrap_or(0.0).abs())
-            .max(f(&o["y"]).unwrap_or(0.0).abs());
-    }
+    let extent = obs.iter().fold(0.0f64, |e, o| {
+        e.max(o.x.finite().unwrap_or(0.0).abs())
+            .max(o.y.finite().unwrap_or(0.0).abs())
+    });
     let factor = if vmax > 0.0 { nice(0.12 * extent / vmax) } else { 1.0 };
-    let _ = write!(h, "<h2>Residuals per photo</h2><p class=\"small\">Residual vectors v = computed − measured, exaggerated ×{factor} (photo units; the same scale in every photo); red: flagged by data snooping.</p><div class=\"grid\">");
     let ext = extent.max(1e-9) * 1.05;
-    for (id, list) in by_photo {
-        let frame = Frame::new(-ext, ext, -ext, ext, 240.0, 8.0);
-        let mut s = String::new();
-        let _ = write!(
-            s,
-            "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{:.0}\" height=\"{:.0}\" viewBox=\"0 0 {:.0} {:.0}\">",
-            frame.width, frame.height, frame.width, frame.height
-        );
-        let (ax, ay) = frame.map(-ext, ext);
-        let (bx, by) = frame.map(ext, -ext);
-        let _ = write!(
-            s,
-            "<rect class=\"frame\" x=\"{ax:.1}\" y=\"{ay:.1}\" width=\"{:.1}\" height=\"{:.1}\"/>",
-            bx - ax,
-            by - ay
-        );
-        for o in &list {
-            let (Some(x), Some(y), Some(vx), Some(vy)) = (f(&o["x"]), f(&o["y"]), f(&o["vx"]), f(&o["vy"])) else {
-                continue;
-            };
-            let (px, py) = frame.map(x, y);
-            let class = if o["flagged"].as_bool() == Some(true) {
-                "flag"
-            } else {
-                "res"
-            };
-            let _ = write!(s, "<circle class=\"tie\" cx=\"{px:.1}\" cy=\"{py:.1}\" r=\"1\"/>");
-            arrow(
-                &mut s,
-                px,
-                py,
-                vx * factor * frame.scale(),
-                -vy * factor * frame.scale(),
-                class,
-            );
-        }
-        s.push_str("</svg>");
-        let _ = write!(
-            h,
-            "<div class=\"photo\"><div>photo {} ({} points)</div>{s}</div>",
-            escape(&id),
-            list.len()
-        );
-    }
-    h.push_str("</div>");
-}
-
-fn snooping(h: &mut String, r: &Value) {
-    let Some(obs) = r["observations"].as_array() else {
-        return;
-    };
-    let mut w: Vec<(f64, &Value)> = obs
-        .iter()
-        .map(|o| {
-            let m = o["w"]
-                .as_array()
-                .into_iter()
-                .flatten()
-                .filter_map(|v| v.as_f64())
-                .fold(0.0f64, |a, b| a.max(b.abs()));
-            (m, o)
-        })
-        .collect();
-    w.sort_by(|a, b| b.0.total_cmp(&a.0));
-    // The total from the results (a large block's subset holds only the worst).
-    let flagged = r["snooping"]["flagged"]
-        .as_u64()
-        .map(|n| n as usize)
-        .unwrap_or_else(|| obs.iter().filter(|o| o["flagged"].as_bool() == Some(true)).count());
-    let _ = write!(
-        h,
-        "<h2>Data snooping</h2><p>Baarda's w-test per coordinate, α = {}, critical |w| = {}: <span id=\"flagged\" class=\"{}\">{flagged} observation(s) flagged</span>.</p><table><tr><th class=\"l\">photo</th><th class=\"l\">point</th><th>vx [photo units]</th><th>vy [photo units]</th><th>r_x</th><th>r_y</th><th>w_x</th><th>w_y</th><th class=\"l\"></th></tr>",
-        r["snooping"]["alpha"],
-        fmt(&r["snooping"]["critical_w"], 2),
-        if flagged > 0 { "bad" } else { "ok" }
-    );
-    for (_, o) in w.iter().take(15) {
-        let _ = write!(
-            h,
-            "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"l\">{}</td></tr>",
-            escape(o["photo"].as_str().unwrap_or("")),
-            escape(o["point"].as_str().unwrap_or("")),
-            fmt(&o["vx"], 4),
-            fmt(&o["vy"], 4),
-            fmt(&o["redundancy"][0], 3),
-            fmt(&o["redundancy"][1], 3),
-            fmt(&o["w"][0], 2),
-            fmt(&o["w"][1], 2),
-            if o["flagged"].as_bool() == Some(true) { "<span class=\"bad\">suspect</span>" } else { "" }
-        );
-    }
-    h.push_str("</table>");
-}
-
-fn points_table(h: &mut String, r: &Value) {
-    let Some(points) = r["points"].as_object() else { return };
-    if let Some(rmse) = r["check_rmse"].as_object() {
-        let _ = write!(
-            h,
-            "<h2>Check points</h2><p id=\"check_rmse\">RMSE of adjusted minus known coordinates: X {} m, Y {} m, Z {} m.</p><table><tr><th class=\"l\">point</th><th>dX [m]</th><th>dY [m]</th><th>dZ [m]</th></tr>",
-            fmt(&rmse["X"], 4),
-            fmt(&rmse["Y"], 4),
-            fmt(&rmse["Z"], 4)
-        );
-        for (id, p) in points {
-            if let Some(d) = p["check_difference"].as_object() {
-                let _ = write!(
-                    h,
-                    "<tr><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
-                    escape(id),
-                    fmt(&d["dX"], 4),
-                    fmt(&d["dY"], 4),
-                    fmt(&d["dZ"], 4)
-                );
+    let frame = Frame::new(-ext, ext, -ext, ext, 240.0, 8.0);
+    let (w, h) = (format!("{:.0}", frame.width), format!("{:.0}", frame.height));
+    let (ax, ay) = frame.map(-ext, ext);
+    let (bx, by) = frame.map(ext, -ext);
+    html! {
+        h2 { "Residuals per photo" }
+        p.small { "Residual vectors v = computed − measured, exaggerated ×" (factor) " (photo units; the same scale in every photo); red: flagged by data snooping." }
+        div.grid {
+            @for (id, list) in &by_photo {
+                div.photo {
+                    div { "photo " (id) " (" (list.len()) " points)" }
+                    svg xmlns="http://www.w3.org/2000/svg" width=(w) height=(h) viewBox=(format!("0 0 {w} {h}")) {
+                        rect.frame x=(px(ax)) y=(px(ay)) width=(px(bx - ax)) height=(px(by - ay)) {}
+                        @for o in list {
+                            @if let (Some(x), Some(y), Some(vx), Some(vy)) = (o.x.finite(), o.y.finite(), o.vx.finite(), o.vy.finite()) {
+                                @let (cx, cy) = frame.map(x, y);
+                                circle.tie cx=(px(cx)) cy=(px(cy)) r="1" {}
+                                (arrow(cx, cy, vx * factor * frame.scale(), -vy * factor * frame.scale(), if o.flagged { "flag" } else { "res" }))
+                            }
+                        }
+                    }
+                }
             }
         }
-        h.push_str("</table>");
     }
-    // A large block lists its control and check points (the ties are in
-    // the points table beside).
-    let subset = r["subset"].is_object();
-    h.push_str(if subset {
-        "<h2>Control and check points</h2><table>"
-    } else {
-        "<h2>Object points</h2><table>"
-    });
-    h.push_str("<tr><th class=\"l\">point</th><th class=\"l\">role</th><th>X [m]</th><th>Y [m]</th><th>Z [m]</th><th>σX</th><th>σY</th><th>σZ</th><th>rays</th></tr>");
-    for (id, p) in points {
-        if subset && p["role"] == "tie" {
-            continue;
-        }
-        let _ = write!(
-            h,
-            "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
-            escape(id),
-            escape(p["role"].as_str().unwrap_or("")),
-            fmt(&p["X"], 4),
-            fmt(&p["Y"], 4),
-            fmt(&p["Z"], 4),
-            fmt_std(&p["std"][0]),
-            fmt_std(&p["std"][1]),
-            fmt_std(&p["std"][2]),
-            p["rays"]
-        );
-    }
-    h.push_str("</table>");
 }
 
-fn findings(h: &mut String, r: &Value) {
-    let list = r["findings"].as_array().cloned().unwrap_or_default();
-    h.push_str("<h2>Findings of the check</h2>");
-    if list.is_empty() {
-        h.push_str("<p>None.</p>");
-        return;
+fn snooping(r: &Results) -> Markup {
+    let worst = |o: &colinear_results::Observation| {
+        o.w.iter()
+            .flatten()
+            .filter_map(|v| v.finite())
+            .fold(0.0f64, |a, b| a.max(b.abs()))
+    };
+    let mut w: Vec<(f64, &colinear_results::Observation)> = r.observations.iter().map(|o| (worst(o), o)).collect();
+    w.sort_by(|a, b| b.0.total_cmp(&a.0));
+    // The total from the results (a large block's subset holds only the worst).
+    let flagged = r.snooping.flagged;
+    html! {
+        h2 { "Data snooping" }
+        p {
+            "Baarda's w-test per coordinate, α = " (r.snooping.alpha.get()) ", critical |w| = " (fmt(r.snooping.critical_w, 2)) ": "
+            span #flagged class=(if flagged > 0 { "bad" } else { "ok" }) { (flagged) " observation(s) flagged" }
+            "."
+        }
+        table {
+            tr {
+                th.l { "photo" } th.l { "point" } th { "vx [photo units]" } th { "vy [photo units]" }
+                th { "r_x" } th { "r_y" } th { "w_x" } th { "w_y" } th.l {}
+            }
+            @for (_, o) in w.iter().take(15) {
+                tr {
+                    td.l { (o.photo) }
+                    td.l { (o.point) }
+                    td { (fmt(o.vx, 4)) }
+                    td { (fmt(o.vy, 4)) }
+                    td { (fmt(o.redundancy[0], 3)) }
+                    td { (fmt(o.redundancy[1], 3)) }
+                    td { (fmt(o.w[0].unwrap_or(Real(f64::NAN)), 2)) }
+                    td { (fmt(o.w[1].unwrap_or(Real(f64::NAN)), 2)) }
+                    td.l { @if o.flagged { span.bad { "suspect" } } }
+                }
+            }
+        }
     }
-    h.push_str("<ul>");
-    for fnd in list {
-        let class = if fnd["severity"] == "error" { "bad" } else { "warn" };
-        let _ = write!(
-            h,
-            "<li class=\"{class}\">{}: {}</li>",
-            escape(fnd["severity"].as_str().unwrap_or("")),
-            escape(fnd["message"].as_str().unwrap_or(""))
-        );
+}
+
+fn points_table(r: &Results) -> Markup {
+    // A large block lists its control and check points (the ties are in
+    // the points table beside).
+    let subset = r.subset.is_some();
+    html! {
+        @if let Some(rmse) = &r.check_rmse {
+            h2 { "Check points" }
+            p #check_rmse {
+                "RMSE of adjusted minus known coordinates: X " (fmt(rmse.x, 4)) " m, Y " (fmt(rmse.y, 4)) " m, Z " (fmt(rmse.z, 4)) " m."
+            }
+            table {
+                tr { th.l { "point" } th { "dX [m]" } th { "dY [m]" } th { "dZ [m]" } }
+                @for (id, p) in &r.points {
+                    @if let Some(d) = &p.check_difference {
+                        tr { td.l { (id) } td { (fmt(d.x, 4)) } td { (fmt(d.y, 4)) } td { (fmt(d.z, 4)) } }
+                    }
+                }
+            }
+        }
+        h2 { (if subset { "Control and check points" } else { "Object points" }) }
+        table {
+            tr {
+                th.l { "point" } th.l { "role" } th { "X [m]" } th { "Y [m]" } th { "Z [m]" }
+                th { "σX" } th { "σY" } th { "σZ" } th { "rays" }
+            }
+            @for (id, p) in &r.points {
+                @if !(subset && p.role == Role::Tie) {
+                    tr {
+                        td.l { (id) }
+                        td.l { (label(&p.role)) }
+                        td { (fmt(p.x, 4)) }
+                        td { (fmt(p.y, 4)) }
+                        td { (fmt(p.z, 4)) }
+                        td { (fmt_std(Some(p.std.x))) }
+                        td { (fmt_std(Some(p.std.y))) }
+                        td { (fmt_std(Some(p.std.z))) }
+                        td { (p.rays) }
+                    }
+                }
+            }
+        }
     }
-    h.push_str("</ul>");
+}
+
+fn findings(r: &Results) -> Markup {
+    let list = &r.check.findings;
+    html! {
+        h2 { "Findings of the check" }
+        @if list.is_empty() {
+            p { "None." }
+        } @else {
+            ul {
+                @for f in list {
+                    li class=(if f.severity == Severity::Error { "bad" } else { "warn" }) {
+                        (label(&f.severity)) ": " (f.message)
+                    }
+                }
+            }
+        }
+    }
 }

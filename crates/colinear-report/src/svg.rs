@@ -2,7 +2,7 @@
 //! arrows, scale bars. Drawing y grows downwards; world y (north, photo y)
 //! grows upwards, so the transform flips it.
 
-use std::fmt::Write;
+use maud::{html, Markup};
 
 /// Maps a world rectangle onto a drawing of `width × height` pixels with
 /// a margin, keeping the aspect ratio (one scale for x and y).
@@ -60,35 +60,38 @@ pub fn ellipse_axes(sxx: f64, sxy: f64, syy: f64) -> (f64, f64, f64) {
     (l1.sqrt(), l2.sqrt(), angle)
 }
 
+/// One decimal, as every drawing coordinate is written.
+pub fn px(v: f64) -> String {
+    format!("{v:.1}")
+}
+
 /// An ellipse element at world (x, y), axes exaggerated by `factor`.
-pub fn ellipse(out: &mut String, f: &Frame, x: f64, y: f64, cov: (f64, f64, f64), factor: f64, class: &str) {
+pub fn ellipse(f: &Frame, x: f64, y: f64, cov: (f64, f64, f64), factor: f64, class: &str) -> Markup {
     let (a, b, angle) = ellipse_axes(cov.0, cov.1, cov.2);
     let (cx, cy) = f.map(x, y);
     let (rx, ry) = (a * factor * f.scale(), b * factor * f.scale());
-    if rx.is_finite() && ry.is_finite() && rx > 0.05 {
-        let _ = write!(
-            out,
-            r#"<ellipse class="{class}" cx="{cx:.1}" cy="{cy:.1}" rx="{rx:.2}" ry="{ry:.2}" transform="rotate({:.2} {cx:.1} {cy:.1})"/>"#,
-            -angle.to_degrees()
-        );
+    html! {
+        @if rx.is_finite() && ry.is_finite() && rx > 0.05 {
+            ellipse class=(class) cx=(px(cx)) cy=(px(cy)) rx=(format!("{rx:.2}")) ry=(format!("{ry:.2}"))
+                transform=(format!("rotate({:.2} {cx:.1} {cy:.1})", -angle.to_degrees())) {}
+        }
     }
 }
 
 /// A line with an arrow head from (x, y) along (dx, dy), drawing units.
-pub fn arrow(out: &mut String, x: f64, y: f64, dx: f64, dy: f64, class: &str) {
+pub fn arrow(x: f64, y: f64, dx: f64, dy: f64, class: &str) -> Markup {
     let len = dx.hypot(dy);
     if len.is_nan() || len <= 0.3 {
-        return;
+        return html! {};
     }
     let (ux, uy) = (dx / len, dy / len);
     let (hx, hy) = (x + dx, y + dy);
     let head = 4.0f64.min(0.4 * len);
     let (l1x, l1y) = (hx - head * (ux - 0.5 * uy), hy - head * (uy + 0.5 * ux));
     let (l2x, l2y) = (hx - head * (ux + 0.5 * uy), hy - head * (uy - 0.5 * ux));
-    let _ = write!(
-        out,
-        r#"<path class="{class}" d="M{x:.1},{y:.1} L{hx:.1},{hy:.1} M{l1x:.1},{l1y:.1} L{hx:.1},{hy:.1} L{l2x:.1},{l2y:.1}"/>"#
-    );
+    html! {
+        path class=(class) d=(format!("M{x:.1},{y:.1} L{hx:.1},{hy:.1} M{l1x:.1},{l1y:.1} L{hx:.1},{hy:.1} L{l2x:.1},{l2y:.1}")) {}
+    }
 }
 
 /// A "nice" round length near `target` (1, 2 or 5 × 10ⁿ).
@@ -112,16 +115,11 @@ pub fn nice(target: f64) -> f64 {
 
 /// A scale bar of `length` world units labelled `label`, at the drawing's
 /// lower left.
-pub fn scale_bar(out: &mut String, f: &Frame, length: f64, label: &str) {
-    let px = length * f.scale();
+pub fn scale_bar(f: &Frame, length: f64, label: &str) -> Markup {
+    let w = length * f.scale();
     let (x, y) = (12.0, f.height - 12.0);
-    let _ = write!(
-        out,
-        r#"<path class="bar" d="M{x:.1},{y:.1} h{px:.1} M{x:.1},{:.1} v8 M{:.1},{:.1} v8"/><text class="small" x="{x:.1}" y="{:.1}">{}</text>"#,
-        y - 4.0,
-        x + px,
-        y - 4.0,
-        y - 7.0,
-        crate::escape(label)
-    );
+    html! {
+        path class="bar" d=(format!("M{x:.1},{y:.1} h{w:.1} M{x:.1},{:.1} v8 M{:.1},{:.1} v8", y - 4.0, x + w, y - 4.0)) {}
+        text class="small" x=(px(x)) y=(px(y - 7.0)) { (label) }
+    }
 }

@@ -2,11 +2,15 @@
 //! results JSON, and its snapshot (`UPDATE_SNAPSHOTS=1` rewrites it).
 #![allow(clippy::unwrap_used)]
 
-use colinear_report::html_report;
 use std::path::PathBuf;
 
 fn dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests")
+}
+
+/// The report of results given as JSON (the tests edit the fixture's JSON).
+fn html_report(r: &serde_json::Value, title: &str) -> String {
+    colinear_report::html_report(&serde_json::from_value(r.clone()).unwrap(), title)
 }
 
 fn fixture() -> serde_json::Value {
@@ -101,7 +105,7 @@ fn report_matches_its_snapshot() {
 fn a_run_that_did_not_converge_reports_its_history_only() {
     let mut r = fixture();
     r["converged"] = serde_json::json!(false);
-    r["termination"] = serde_json::json!("MaxIterations");
+    r["termination"] = serde_json::json!("max_iterations");
     let html = html_report(&r, "pair.toml");
     assert!(html.contains("did not converge"));
     assert!(!html.contains("Plan view"));
@@ -132,6 +136,7 @@ fn the_correlation_heat_map_names_the_rotation_parameters() {
     }
     assert!(!html.contains("<th>r1</th>"));
     r["rotation"] = serde_json::json!("pok");
+    r["photo_parameters"] = serde_json::json!(["X0", "Y0", "Z0", "phi", "omega", "kappa"]);
     let html = html_report(&r, "pair.toml");
     let (phi, omega) = (html.find("<th>phi</th>").unwrap(), html.find("<th>omega</th>").unwrap());
     assert!(phi < omega, "phi-omega-kappa order");

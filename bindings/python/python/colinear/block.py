@@ -282,10 +282,10 @@ class Result:
     """
 
     def __init__(self, data: Dict[str, Any], name: str = "block") -> None:
-        schema = data.get("schema") if isinstance(data, Mapping) else None
-        if not (isinstance(schema, str) and schema.startswith("colinear.results/")) or "converged" not in data:
-            raise InputError("not colinear results (no schema colinear.results/…): a Result comes from Block.adjust or a results file")
-        self.data = dict(data)
+        if not isinstance(data, Mapping):
+            raise InputError(f"not colinear results (a {type(data).__name__}): a Result comes from Block.adjust or a results file")
+        # Checked field by field against the results model (docs/results.schema.json).
+        self.data: Dict[str, Any] = _native.results_checked(dict(data))
         self.name = name
 
     def __getstate__(self) -> Dict[str, Any]:
@@ -311,8 +311,8 @@ class Result:
         return list(self.data.get("photos", {}))
 
     def _photo_names(self) -> List[str]:
-        first: Dict[str, Any] = next(iter(self.data.get("photos", {}).values()), {})
-        return [k for k in first if k not in ("std", "correlation", "covariance", "footprint")]
+        names: List[str] = self.data["photo_parameters"]
+        return names
 
     @property
     def photo_parameters(self) -> np.ndarray:
@@ -344,7 +344,7 @@ class Result:
     @property
     def point_std(self) -> np.ndarray:
         """(n, 3) standard deviations."""
-        return np.array([p["std"] for p in self.data.get("points", {}).values()], dtype=np.float64).reshape(-1, 3)
+        return np.array([[p["std"][k] for k in ("X", "Y", "Z")] for p in self.data.get("points", {}).values()], dtype=np.float64).reshape(-1, 3)
 
     @property
     def point_covariances(self) -> np.ndarray:

@@ -1,0 +1,364 @@
+//! The results file of `colinear adjust` (`NAME.results.json`), field by
+//! field. Angles are in the project's `angle_unit` (quaternion components
+//! are unitless), coordinates in object units, camera parameters in photo
+//! units; every standard deviation is in the unit of its value.
+
+use crate::{Check, Matrix, Real};
+use indexmap::IndexMap;
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+/// Why the iteration stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Termination {
+    /// The largest scaled correction fell below its tolerance (converged).
+    ParameterTolerance,
+    /// vᵀPv stopped decreasing by more than its tolerance (converged).
+    FunctionTolerance,
+    /// The gradient vanished (converged).
+    GradientTolerance,
+    /// Nothing to estimate (converged).
+    NoUnknowns,
+    /// The iteration limit was reached (not converged).
+    MaxIterations,
+    /// No step decreased vᵀPv (not converged).
+    NoDescent,
+    /// The time limit was reached (not converged).
+    TimeLimit,
+    /// Stopped by the user (Ctrl-C; not converged).
+    Interrupted,
+}
+
+impl Termination {
+    /// Did the iteration converge?
+    pub fn converged(self) -> bool {
+        matches!(
+            self,
+            Termination::ParameterTolerance
+                | Termination::FunctionTolerance
+                | Termination::GradientTolerance
+                | Termination::NoUnknowns
+        )
+    }
+}
+
+/// Which cofactor scale the covariances carry.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum CovarianceScale {
+    /// σ0²·Qxx, with σ0 estimated (r > 0).
+    APosteriori,
+    /// Qxx, with the a-priori σ0 = 1 (r = 0).
+    APriori,
+}
+
+/// The angle unit of the project, in which angles are written.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum AngleUnit {
+    /// Radians.
+    Rad,
+    /// Degrees.
+    Deg,
+    /// Gon (grads, 400 to the turn).
+    Gon,
+}
+
+/// The rotation parameters of the photos.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Rotation {
+    /// omega, phi, kappa (R = Rκ Rφ Rω).
+    Opk,
+    /// phi, omega, kappa.
+    Pok,
+    /// q0 (scalar), q1, q2, q3.
+    Quaternion,
+}
+
+/// One iteration of the least-squares solution.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct Iteration {
+    /// 1-based.
+    pub iteration: usize,
+    /// vᵀPv after the step (accepted) or of the rejected trial.
+    pub vtpv: Real,
+    /// The largest scaled correction |dx|/(|x| + 1).
+    pub max_correction: Real,
+    /// The damping λ of the step.
+    pub lambda: Real,
+    /// Was the step applied?
+    pub accepted: bool,
+}
+
+/// The two-sided χ² test of vᵀPv against r degrees of freedom.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct Chi2Test {
+    /// vᵀPv.
+    pub statistic: Real,
+    /// Degrees of freedom r.
+    pub dof: Real,
+    /// The test's level α.
+    pub alpha: Real,
+    /// χ²(α/2, r).
+    pub lower: Real,
+    /// χ²(1 − α/2, r).
+    pub upper: Real,
+    /// lower ≤ vᵀPv ≤ upper.
+    pub passed: bool,
+}
+
+/// Baarda's data snooping of the photo observations.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct Snooping {
+    /// The test's level α per coordinate.
+    pub alpha: Real,
+    /// The critical |w|.
+    pub critical_w: Real,
+    /// How many observations are flagged, of all of them (in either layout).
+    pub flagged: usize,
+}
+
+/// X, Y, Z in object units: a standard deviation, a difference or an RMSE.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct Xyz {
+    /// Along X.
+    #[serde(rename = "X")]
+    pub x: Real,
+    /// Along Y.
+    #[serde(rename = "Y")]
+    pub y: Real,
+    /// Along Z.
+    #[serde(rename = "Z")]
+    pub z: Real,
+}
+
+/// The adjusted exterior orientation of one photo.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct Photo {
+    /// The values keyed by the names of [`Results::photo_parameters`]: the
+    /// projection centre X0, Y0, Z0 and the rotation's parameters.
+    #[serde(flatten)]
+    pub values: IndexMap<String, Real>,
+    /// Their standard deviations, under the same names.
+    pub std: IndexMap<String, Real>,
+    /// The correlation matrix, rows and columns in the order of
+    /// [`Results::photo_parameters`].
+    pub correlation: Matrix,
+    /// The covariance matrix in that order (angles in `angle_unit`).
+    pub covariance: Matrix,
+    /// Ground X, Y corners of the part of the photo its measurements span,
+    /// at the mean height of the points.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub footprint: Option<Vec<[Real; 2]>>,
+}
+
+/// The interior orientation of one camera.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct Camera {
+    /// The values keyed by the names of [`Results::camera_parameters`].
+    #[serde(flatten)]
+    pub values: IndexMap<String, Real>,
+    /// The names of the parameters that were estimated.
+    pub estimated: Vec<String>,
+    /// Standard deviations under the same names, null for fixed ones.
+    pub std: IndexMap<String, Option<Real>>,
+    /// Where any parameter is estimated: per photo of this camera (those the
+    /// file holds), the correlations of the estimated parameters (rows) with
+    /// the photo's parameters (columns).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub correlation_with_photos: Option<IndexMap<String, Matrix>>,
+}
+
+/// What an object point is in the adjustment.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Role {
+    /// Known coordinates, weighted or fixed: they define the datum.
+    Control,
+    /// Known coordinates used only to check the result.
+    Check,
+    /// Unknown coordinates.
+    Tie,
+}
+
+/// An adjusted object point.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct Point {
+    /// Control, check or tie.
+    pub role: Role,
+    /// Object X.
+    #[serde(rename = "X")]
+    pub x: Real,
+    /// Object Y.
+    #[serde(rename = "Y")]
+    pub y: Real,
+    /// Object Z.
+    #[serde(rename = "Z")]
+    pub z: Real,
+    /// Standard deviations.
+    pub std: Xyz,
+    /// The 3×3 covariance of X, Y, Z.
+    pub covariance: Matrix,
+    /// How many photos observe the point.
+    pub rays: usize,
+    /// Check points: adjusted minus known coordinates.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub check_difference: Option<Xyz>,
+}
+
+/// One measured photo point and what the adjustment says of it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct Observation {
+    /// Photo id.
+    pub photo: String,
+    /// Point id.
+    pub point: String,
+    /// Measured x in photo units.
+    pub x: Real,
+    /// Measured y in photo units.
+    pub y: Real,
+    /// Residual v = computed − measured, x.
+    pub vx: Real,
+    /// Residual, y.
+    pub vy: Real,
+    /// Redundancy numbers r_x, r_y.
+    pub redundancy: [Real; 2],
+    /// Standardised residuals w_x, w_y; null where uncontrolled.
+    pub w: [Option<Real>; 2],
+    /// Flagged by data snooping.
+    pub flagged: bool,
+}
+
+/// The full covariance of every unknown (`--full-covariance`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct FullCovariance {
+    /// The unknowns, in the order of the matrix.
+    pub parameters: Vec<String>,
+    /// Always `internal`: radians, object units and photo units.
+    pub unit: CovarianceUnit,
+    /// The matrix.
+    pub matrix: Matrix,
+}
+
+/// The units of the full covariance.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum CovarianceUnit {
+    /// Radians, object units and photo units.
+    Internal,
+}
+
+/// The format of the tables beside the results.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum TableFormat {
+    /// Apache Parquet.
+    Parquet,
+}
+
+/// The tables layout: the file names beside this one.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct Tables {
+    /// Parquet.
+    pub format: TableFormat,
+    /// One row per photo.
+    pub photos: String,
+    /// One row per point.
+    pub points: String,
+    /// One row per observation.
+    pub observations: String,
+}
+
+/// How many of how many this file holds, and how they were chosen.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct Shown {
+    /// Held here.
+    pub shown: usize,
+    /// In the block.
+    pub of: usize,
+    /// How they were chosen, in words.
+    pub chosen: String,
+}
+
+/// The tables layout: what this file holds of the photos, points and
+/// observations.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct Subset {
+    /// Photos.
+    pub photos: Shown,
+    /// Points.
+    pub points: Shown,
+    /// Observations.
+    pub observations: Shown,
+}
+
+/// The results of one adjustment (`colinear.results/2`).
+///
+/// When the iteration did not converge the file holds the counts,
+/// `converged: false`, `termination` and the `history`, and no estimates.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct Results {
+    /// `colinear.results/2`.
+    #[schemars(extend("const" = crate::SCHEMA))]
+    pub schema: String,
+    /// Did the iteration converge?
+    pub converged: bool,
+    /// Why it stopped.
+    pub termination: Termination,
+    /// Accepted iterations.
+    pub iterations: usize,
+    /// The verdict and counts of the check.
+    #[serde(flatten)]
+    pub check: Check,
+    /// sqrt(vᵀPv / r); null when r = 0.
+    pub sigma0: Option<Real>,
+    /// vᵀPv at the solution.
+    pub vtpv: Real,
+    /// Whether the covariances are scaled by σ0².
+    pub covariance_scale: CovarianceScale,
+    /// The unit of every angle in this file.
+    pub angle_unit: AngleUnit,
+    /// The rotation parameters of the photos.
+    pub rotation: Rotation,
+    /// The names of a photo's values, in the order of its covariance:
+    /// X0, Y0, Z0 and the rotation's parameters.
+    pub photo_parameters: Vec<String>,
+    /// The names of a camera's values.
+    pub camera_parameters: Vec<String>,
+    /// Every iteration, accepted or not.
+    pub history: Vec<Iteration>,
+    /// The χ² test of vᵀPv; null when r = 0.
+    pub chi2_test: Option<Chi2Test>,
+    /// Data snooping.
+    pub snooping: Snooping,
+    /// The tables layout: the Parquet files with every photo, point and
+    /// observation.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tables: Option<Tables>,
+    /// The tables layout: what this file holds.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub subset: Option<Subset>,
+    /// The tables layout: X0, Y0 of every photo, for the plan view.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub photo_centres: Option<Vec<[Real; 2]>>,
+    /// Photos by id, in the project's order.
+    #[serde(default, skip_serializing_if = "IndexMap::is_empty")]
+    pub photos: IndexMap<String, Photo>,
+    /// Cameras by id.
+    #[serde(default, skip_serializing_if = "IndexMap::is_empty")]
+    pub cameras: IndexMap<String, Camera>,
+    /// Object points by id.
+    #[serde(default, skip_serializing_if = "IndexMap::is_empty")]
+    pub points: IndexMap<String, Point>,
+    /// RMSE of the check points' differences; null without check points.
+    #[serde(default)]
+    pub check_rmse: Option<Xyz>,
+    /// The observations.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub observations: Vec<Observation>,
+    /// The full covariance (`--full-covariance` only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub covariance: Option<FullCovariance>,
+}
