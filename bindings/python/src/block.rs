@@ -5,13 +5,13 @@
 //! Python dicts. Every long call releases the GIL, and the adjustment asks
 //! for Ctrl-C between iterations.
 
-use crate::errors::raise;
+use crate::errors::{class, geometry_error_as, raise};
 use crate::signals::watching_signals;
 use colinear_formats::project::project_from_value;
 use colinear_formats::project_json::project_json;
 use colinear_formats::results::{check_model, results_model, Layout};
 use colinear_formats::{read_project, FormatError};
-use colinear_lsq::{Interrupt, LinearSolver, Options};
+use colinear_lsq::{Interrupt, LinearSolver, LsqError, Options};
 use colinear_photogrammetry::adjust::{adjust, check_with_rank, AdjustError, AdjustmentSettings, Severity};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
@@ -35,7 +35,7 @@ fn input(py: Python<'_>, e: FormatError) -> PyErr {
         FormatError::Geometry { entry, id, .. } => named(entry, id, None),
         _ => {}
     }
-    raise(py, "InputError", e.to_string(), &attrs)
+    raise::<class::InputError>(py, e.to_string(), &attrs)
 }
 
 /// A Python value as a value of the project tree, `at` naming it in errors
@@ -53,7 +53,7 @@ fn to_value(v: &Bound<'_, PyAny>, at: &str) -> PyResult<toml::Value> {
         return v
             .extract::<i64>()
             .map(toml::Value::Integer)
-            .map_err(|_| raise(py, "InputError", format!("{at}: integer {v} is out of range"), &[]));
+            .map_err(|_| raise::<class::InputError>(py, format!("{at}: integer {v} is out of range"), &[]));
     }
     if v.is_instance_of::<PyFloat>() {
         return Ok(toml::Value::Float(v.extract()?));
@@ -63,7 +63,7 @@ fn to_value(v: &Bound<'_, PyAny>, at: &str) -> PyResult<toml::Value> {
         for (k, x) in d.iter() {
             let key: String = k
                 .extract()
-                .map_err(|_| raise(py, "InputError", format!("{at}: key {k} is not a string"), &[]))?;
+                .map_err(|_| raise::<class::InputError>(py, format!("{at}: key {k} is not a string"), &[]))?;
             if !x.is_none() {
                 let value = to_value(&x, &format!("{at}.{key}"))?;
                 t.insert(key, value);
@@ -90,9 +90,7 @@ fn to_value(v: &Bound<'_, PyAny>, at: &str) -> PyResult<toml::Value> {
         return Ok(toml::Value::Float(f));
     }
     let type_name = v.get_type().name().map(|n| n.to_string()).unwrap_or_default();
-    Err(raise(
-        py,
-        "InputError",
+    Err(raise::<class::InputError>(py,
         format!("{at}: a {type_name} is not a number, text, list or mapping"),
         &[],
     ))
@@ -136,7 +134,7 @@ fn to_python(py: Python<'_>, v: &serde_json::Value) -> PyResult<Py<PyAny>> {
 fn model_to_python<T: serde::Serialize>(py: Python<'_>, v: &T) -> PyResult<Py<PyAny>> {
     pythonize::pythonize(py, v)
         .map(Bound::unbind)
-        .map_err(|e| raise(py, "InputError", format!("results: {e}"), &[]))
+        .map_err(|e| raise::<class::InputError>(py, format!("results: {e}"), &[]))
 }
 
 fn settings(
@@ -152,9 +150,7 @@ fn settings(
         "sparse-schur" => LinearSolver::SparseSchur,
         "dense-normal" => LinearSolver::DenseNormal,
         other => {
-            return Err(raise(
-                py,
-                "InputError",
+            return Err(raise::<class::InputError>(py,
                 format!("solver {other:?} is not auto, dense-schur, sparse-schur or dense-normal"),
                 &[],
             ))
@@ -186,16 +182,32 @@ fn adjust_error(py: Python<'_>, e: AdjustError) -> PyErr {
                 Ok(o) => vec![("findings", o.into_any().unbind())],
                 Err(_) => Vec::new(),
             };
-            raise(
-                py,
-                "NotSolvableError",
+            raise::<class::NotSolvableError>(py,
                 format!("not solvable: {}", findings.join("; ")),
                 &attrs,
             )
         }
-        AdjustError::NoApproximation { .. } => raise(py, "NotSolvableError", e.to_string(), &[]),
-        AdjustError::Engine(_) => raise(py, "NotConvergedError", e.to_string(), &[]),
-        _ => raise(py, "InputError", e.to_string(), &[]),
+        AdjustError::NoApproximation { .. } => raise::<class::NotSolvableError>(py, e.to_string(), &[]),
+        AdjustError::NoPhotoSigma { .. } | AdjustError::BadCovariance { .. } | AdjustError::PartlyFixedQuaternion(_) => {
+            raise::<class::InputError>(py, e.to_string(), &[])
+        }
+        AdjustError::Geometry { source, .. } => geometry_error_as(py, source, e.to_string(), None),
+        AdjustError::TiePoint { .. } => raise::<class::GeometryError>(py, e.to_string(), &[]),
+        AdjustError::Block(_) => raise::<class::InternalError>(py, e.to_string(), &[]),
+        AdjustError::Engine(engine) => match engine {
+            LsqError::RankDeficient { .. } | LsqError::EliminatedBlockSingular { .. } => {
+                raise::<class::NotSolvableError>(py, e.to_string(), &[])
+            }
+            LsqError::Evaluation { .. } | LsqError::Preparation { .. } | LsqError::NonFiniteCost { .. } => {
+                raise::<class::NotConvergedError>(py, e.to_string(), &[])
+            }
+            LsqError::TooLargeForDense { .. } => raise::<class::InputError>(py, e.to_string(), &[]),
+            LsqError::TwoEliminatedBlocks { .. }
+            | LsqError::LinearAlgebra { .. }
+            | LsqError::UnknownBlock { .. }
+            | LsqError::EliminatedBlockSizes { .. }
+            | LsqError::TooLarge => raise::<class::InternalError>(py, e.to_string(), &[]),
+        },
     }
 }
 
@@ -294,7 +306,7 @@ impl PyProject {
 #[pyfunction]
 fn report_html(py: Python<'_>, results: &Bound<'_, PyDict>, title: &str) -> PyResult<String> {
     let r: colinear_results::Results =
-        pythonize::depythonize(results.as_any()).map_err(|e| raise(py, "InputError", format!("results: {e}"), &[]))?;
+        pythonize::depythonize(results.as_any()).map_err(|e| raise::<class::InputError>(py, format!("results: {e}"), &[]))?;
     Ok(colinear_report::html_report(&r, title))
 }
 
@@ -310,9 +322,7 @@ fn results_checked(py: Python<'_>, results: &Bound<'_, PyAny>) -> PyResult<Py<Py
         .and_then(|s| s.extract::<String>().ok());
     if schema.as_deref() != Some(colinear_results::SCHEMA) {
         let found = schema.map_or("no schema".to_string(), |s| format!("schema {s:?}"));
-        return Err(raise(
-            py,
-            "InputError",
+        return Err(raise::<class::InputError>(py,
             format!(
                 "not colinear results of schema {} ({found}): a Result comes from Block.adjust or a results file of this colinear",
                 colinear_results::SCHEMA
@@ -321,7 +331,7 @@ fn results_checked(py: Python<'_>, results: &Bound<'_, PyAny>) -> PyResult<Py<Py
         ));
     }
     let r: colinear_results::Results =
-        pythonize::depythonize(results).map_err(|e| raise(py, "InputError", format!("results: {e}"), &[]))?;
+        pythonize::depythonize(results).map_err(|e| raise::<class::InputError>(py, format!("results: {e}"), &[]))?;
     model_to_python(py, &r)
 }
 

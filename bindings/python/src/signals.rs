@@ -1,7 +1,7 @@
 //! Long native calls under Ctrl-C: the work runs on a thread of its own
 //! and the calling thread, which alone receives signals, watches for them.
 
-use crate::errors::raise;
+use crate::errors::{class, raise};
 use pyo3::prelude::*;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -44,7 +44,7 @@ pub fn watching_signals<T: Send + 'static>(
                 *s = Slot::Done(v);
             }
         })
-        .map_err(|e| raise(py, "InternalError", format!("cannot start a thread: {e}"), &[]))?;
+        .map_err(|e| raise::<class::InternalError>(py, format!("cannot start a thread: {e}"), &[]))?;
     loop {
         let waited = {
             let shared = Arc::clone(&shared);
@@ -67,9 +67,7 @@ pub fn watching_signals<T: Send + 'static>(
         match waited {
             Some(Slot::Done(v)) => return Ok(v),
             Some(_) => {
-                return Err(raise(
-                    py,
-                    "InternalError",
+                return Err(raise::<class::InternalError>(py,
                     "the adjustment's thread ended without a result (a panic in the core)".into(),
                     &[],
                 ))

@@ -2,7 +2,7 @@
 //! monoplotting on flat float64 arrays; results as dicts of numpy arrays
 //! that the Python layer wraps in dataclasses.
 
-use crate::errors::{geometry_error, input_error, raise};
+use crate::errors::{class, geometry_error, input_error, raise_as};
 use crate::geometry::interior;
 use crate::rotation::{parse_kind, parse_unit};
 use colinear_geometry::terrain::GridDtm;
@@ -40,22 +40,26 @@ fn task_error(py: Python<'_>, e: TaskError) -> PyErr {
     // a point behind the photo PointBehindCameraError, bad values
     // InputError; each from its typed variant.
     let class = match &e {
-        TaskError::LengthMismatch { .. } | TaskError::BadValue { .. } | TaskError::TwoRaysOnly { .. } => "InputError",
+        TaskError::LengthMismatch { .. } | TaskError::BadValue { .. } | TaskError::TwoRaysOnly { .. } => {
+            py.get_type::<class::InputError>()
+        }
         TaskError::Geometry(g) => return geometry_error(py, g, None),
         TaskError::TooFewPoints { .. }
         | TaskError::CoplanarControl
         | TaskError::CollinearControl
         | TaskError::GimbalLock
-        | TaskError::Adjust(AdjustError::NotSolvable(_)) => "NotSolvableError",
-        TaskError::MonoplotNotConverged { .. } | TaskError::NotConverged { .. } => "NotConvergedError",
-        TaskError::Behind { .. } => "PointBehindCameraError",
-        TaskError::Block(_) | TaskError::Internal(_) => "InternalError",
+        | TaskError::Adjust(AdjustError::NotSolvable(_)) => py.get_type::<class::NotSolvableError>(),
+        TaskError::MonoplotNotConverged { .. } | TaskError::NotConverged { .. } => {
+            py.get_type::<class::NotConvergedError>()
+        }
+        TaskError::Behind { .. } => py.get_type::<class::PointBehindCameraError>(),
+        TaskError::Block(_) | TaskError::Internal(_) => py.get_type::<class::InternalError>(),
         TaskError::NoApproximation(_)
         | TaskError::Intersection(_)
         | TaskError::OutsideTerrain { .. }
-        | TaskError::Adjust(_) => "GeometryError",
+        | TaskError::Adjust(_) => py.get_type::<class::GeometryError>(),
     };
-    raise(py, class, e.to_string(), &[])
+    raise_as(class, e.to_string(), &[])
 }
 
 fn rows<const N: usize>(py: Python<'_>, a: &PyReadonlyArray2<'_, f64>, what: &str) -> PyResult<Vec<[f64; N]>> {

@@ -353,9 +353,7 @@ pub fn complete_approximations(
     // near-vertical photo included).
     grow(&ctx, &mut eo, &mut method, &mut xyz, 3);
     let mut out = ImageBlock::new();
-    let err = |e: crate::PhotogrammetryError| {
-        AdjustError::Engine(colinear_lsq::LsqError::LinearAlgebra { what: e.to_string() })
-    };
+    let err = AdjustError::Block;
     for c in block.cameras() {
         out.add_camera(c.clone()).map_err(err)?;
     }

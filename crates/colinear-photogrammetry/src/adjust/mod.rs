@@ -118,7 +118,12 @@ pub enum AdjustError {
     /// Only some quaternion components are fixed.
     #[error("photo {0}: fix all four quaternion components or none")]
     PartlyFixedQuaternion(PhotoId),
-    /// Any other engine failure.
+    /// The block with the computed approximations could not be formed
+    /// (a bug: it is the given block with orientations filled in).
+    #[error("the block with its approximations: {0}")]
+    Block(crate::PhotogrammetryError),
+    /// The engine failed: a rank defect found while factorising, a cost that
+    /// is not finite, or a limit of the chosen solver.
     #[error("adjustment engine: {0}")]
     Engine(LsqError),
 }

@@ -734,7 +734,8 @@ fn adjust(
         let c = Vector3::new(x[3], x[4], x[5]);
         // The packed loops run with the widest vector unit the processor
         // has (pulp detects it once); the arithmetic is the same in every
-        // variant (no fused multiply-add), so results do not depend on it.
+        // variant (the same fused multiply-adds, the same order of sums), so
+        // results do not depend on it.
         let (n_local, g_local, in_front) = if plain {
             arch.dispatch(PlainStep {
                 io,
@@ -871,9 +872,9 @@ mod tests {
     use pulp::WithSimd;
 
     /// The packed step compiled for the processor's vector unit gives the
-    /// same bits as the same code compiled without one (no fused
-    /// multiply-add, the same order of sums), so results never depend on
-    /// the machine.
+    /// same bits as the same code on pulp's portable lanes (fused
+    /// multiply-adds in both, the same order of sums), so results never
+    /// depend on the machine.
     #[test]
     fn the_dispatched_step_equals_the_scalar_one_bit_for_bit() {
         let io = InteriorOrientation::new(152.0, 0.01, -0.02).expect("io");
