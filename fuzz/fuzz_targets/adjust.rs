@@ -12,8 +12,9 @@ fuzz_target!(|data: &[u8]| {
     if p.block.observations().len() > 200 {
         return;
     }
+    let Ok(rotation) = p.settings.rotation.try_into() else { return };
     let settings = colinear_photogrammetry::adjust::AdjustmentSettings {
-        rotation: p.settings.rotation,
+        rotation,
         photo_sigma: p.settings.photo_sigma,
         options: colinear_lsq::Options { max_iterations: 10, ..Default::default() },
         ..Default::default()

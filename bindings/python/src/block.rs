@@ -12,7 +12,9 @@ use colinear_formats::project_json::project_json;
 use colinear_formats::results::{check_model, results_model, Layout};
 use colinear_formats::{read_project, FormatError};
 use colinear_lsq::{Interrupt, LinearSolver, LsqError, Options};
-use colinear_photogrammetry::adjust::{adjust, check_with_rank, AdjustError, AdjustmentSettings, Severity};
+use colinear_photogrammetry::adjust::{
+    adjust, check_with_rank, AdjustError, AdjustedRotation, AdjustmentSettings, Severity,
+};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 use std::path::Path;
@@ -90,7 +92,8 @@ fn to_value(v: &Bound<'_, PyAny>, at: &str) -> PyResult<toml::Value> {
         return Ok(toml::Value::Float(f));
     }
     let type_name = v.get_type().name().map(|n| n.to_string()).unwrap_or_default();
-    Err(raise::<class::InputError>(py,
+    Err(raise::<class::InputError>(
+        py,
         format!("{at}: a {type_name} is not a number, text, list or mapping"),
         &[],
     ))
@@ -150,14 +153,17 @@ fn settings(
         "sparse-schur" => LinearSolver::SparseSchur,
         "dense-normal" => LinearSolver::DenseNormal,
         other => {
-            return Err(raise::<class::InputError>(py,
+            return Err(raise::<class::InputError>(
+                py,
                 format!("solver {other:?} is not auto, dense-schur, sparse-schur or dense-normal"),
                 &[],
             ))
         }
     };
+    let rotation = AdjustedRotation::try_from(p.settings.rotation)
+        .map_err(|e| raise::<class::NotSolvableError>(py, format!("not solvable: {e}"), &[]))?;
     Ok(AdjustmentSettings {
-        rotation: p.settings.rotation,
+        rotation,
         photo_sigma: p.settings.photo_sigma,
         options: Options {
             max_iterations,
@@ -182,15 +188,12 @@ fn adjust_error(py: Python<'_>, e: AdjustError) -> PyErr {
                 Ok(o) => vec![("findings", o.into_any().unbind())],
                 Err(_) => Vec::new(),
             };
-            raise::<class::NotSolvableError>(py,
-                format!("not solvable: {}", findings.join("; ")),
-                &attrs,
-            )
+            raise::<class::NotSolvableError>(py, format!("not solvable: {}", findings.join("; ")), &attrs)
         }
         AdjustError::NoApproximation { .. } => raise::<class::NotSolvableError>(py, e.to_string(), &[]),
-        AdjustError::NoPhotoSigma { .. } | AdjustError::BadCovariance { .. } | AdjustError::PartlyFixedQuaternion(_) => {
-            raise::<class::InputError>(py, e.to_string(), &[])
-        }
+        AdjustError::NoPhotoSigma { .. }
+        | AdjustError::BadCovariance { .. }
+        | AdjustError::PartlyFixedQuaternion(_) => raise::<class::InputError>(py, e.to_string(), &[]),
         AdjustError::Geometry { source, .. } => geometry_error_as(py, source, e.to_string(), None),
         AdjustError::TiePoint { .. } => raise::<class::GeometryError>(py, e.to_string(), &[]),
         AdjustError::Block(_) => raise::<class::InternalError>(py, e.to_string(), &[]),
@@ -305,8 +308,8 @@ impl PyProject {
 /// The HTML report of a results dict (as `Block.adjust` returns it).
 #[pyfunction]
 fn report_html(py: Python<'_>, results: &Bound<'_, PyDict>, title: &str) -> PyResult<String> {
-    let r: colinear_results::Results =
-        pythonize::depythonize(results.as_any()).map_err(|e| raise::<class::InputError>(py, format!("results: {e}"), &[]))?;
+    let r: colinear_results::Results = pythonize::depythonize(results.as_any())
+        .map_err(|e| raise::<class::InputError>(py, format!("results: {e}"), &[]))?;
     Ok(colinear_report::html_report(&r, title))
 }
 

@@ -43,9 +43,10 @@ fn geometry_class<'py>(py: Python<'py>, e: &GeometryError) -> (Bound<'py, PyType
         GeometryError::PointBehindCamera { depth } => {
             (py.get_type::<class::PointBehindCameraError>(), Some(("depth", *depth)))
         }
-        GeometryError::GimbalLock { cos_middle, .. } => {
-            (py.get_type::<class::GimbalLockError>(), Some(("cos_middle", *cos_middle)))
-        }
+        GeometryError::GimbalLock { cos_middle, .. } => (
+            py.get_type::<class::GimbalLockError>(),
+            Some(("cos_middle", *cos_middle)),
+        ),
         GeometryError::RayParallelToPlane { z } | GeometryError::IntersectionBehindCamera { z } => {
             (py.get_type::<class::RayError>(), Some(("z", *z)))
         }

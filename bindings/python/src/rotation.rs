@@ -14,6 +14,15 @@ pub fn parse_kind(py: Python<'_>, kind: &str) -> PyResult<RotationKind> {
     kind.parse().map_err(|e| geometry_error(py, &e, None))
 }
 
+/// A rotation kind an adjustment estimates (opk, pok or quaternion).
+pub fn parse_adjusted(py: Python<'_>, kind: &str) -> PyResult<colinear_photogrammetry::adjust::AdjustedRotation> {
+    use colinear_photogrammetry::adjust::NotAdjustable;
+    kind.parse().map_err(|e| match e {
+        NotAdjustable::Unknown(g) => geometry_error(py, &g, None),
+        NotAdjustable::AngleAxis => input_error(py, e.to_string()),
+    })
+}
+
 /// (N, k) parameters → (N, 3, 3) matrices R (photo → object).
 #[pyfunction]
 fn rotation_matrices<'py>(

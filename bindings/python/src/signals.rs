@@ -67,7 +67,8 @@ pub fn watching_signals<T: Send + 'static>(
         match waited {
             Some(Slot::Done(v)) => return Ok(v),
             Some(_) => {
-                return Err(raise::<class::InternalError>(py,
+                return Err(raise::<class::InternalError>(
+                    py,
                     "the adjustment's thread ended without a result (a panic in the core)".into(),
                     &[],
                 ))

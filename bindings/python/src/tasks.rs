@@ -4,10 +4,11 @@
 
 use crate::errors::{class, geometry_error, input_error, raise_as};
 use crate::geometry::interior;
-use crate::rotation::{parse_kind, parse_unit};
+use crate::rotation::{parse_adjusted, parse_kind, parse_unit};
 use colinear_geometry::terrain::GridDtm;
 use colinear_geometry::{RotationMatrix, Vector2, Vector3};
 use colinear_photogrammetry::adjust::AdjustError;
+use colinear_photogrammetry::adjust::AdjustedRotation;
 use colinear_photogrammetry::tasks::{
     intersect, intersect_closed_form, resect, resect_exterior, resect_exterior_batch, ExteriorResection,
     IntersectionRay, MonoplotSurface, ResectionInput, ResectionOptions, TaskError,
@@ -113,9 +114,9 @@ fn resect_photo<'py>(
         .map(Vector2::from)
         .collect();
     let io = interior(py, io.as_slice()?)?;
-    let rotation = parse_kind(py, kind)?;
+    let rotation = parse_adjusted(py, kind)?;
     let unit = parse_unit(py, unit)?;
-    if !estimate_io && rotation == colinear_geometry::RotationKind::Opk {
+    if !estimate_io && rotation == AdjustedRotation::Opk {
         // The exterior orientation alone in omega-phi-kappa: the fixed-size
         // resection (microseconds), tested against the general adjustment
         // below to the same solution and statistics.
@@ -128,7 +129,7 @@ fn resect_photo<'py>(
         } else {
             Vec::new()
         };
-        d.set_item("alternatives", alternatives(py, &others, rotation, unit)?)?;
+        d.set_item("alternatives", alternatives(py, &others, rotation.kind(), unit)?)?;
         return Ok(d);
     }
     let opts = ResectionOptions {
@@ -148,7 +149,7 @@ fn resect_photo<'py>(
         "centre",
         Array1::from(vec![p.centre_in_object.x, p.centre_in_object.y, p.centre_in_object.z]).into_pyarray(py),
     )?;
-    let is_angle = rotation != colinear_geometry::RotationKind::Quaternion;
+    let is_angle = rotation != AdjustedRotation::Quaternion;
     let conv = |v: f64| if is_angle { unit.from_rad(v) } else { v };
     d.set_item(
         "rotation",
@@ -175,7 +176,10 @@ fn resect_photo<'py>(
     d.set_item("verdict", a.check.verdict.name())?;
     d.set_item("approximation", format!("{:?}", r.method).to_lowercase())?;
     d.set_item("residuals", residual_rows(py, a.observations.iter().map(|o| o.v))?)?;
-    d.set_item("alternatives", alternatives(py, &r.alternatives, rotation, unit)?)?;
+    d.set_item(
+        "alternatives",
+        alternatives(py, &r.alternatives, rotation.kind(), unit)?,
+    )?;
     Ok(d)
 }
 

@@ -6,7 +6,7 @@ use colinear_formats::results_tables::{table_paths, write_result_tables};
 use colinear_formats::{read_project, write_atomic, Project};
 use colinear_lsq::{LinearSolver, Options, Verdict};
 use colinear_photogrammetry::adjust::{
-    adjust as run_adjustment, check_with_rank, AdjustError, AdjustmentSettings, Severity,
+    adjust as run_adjustment, check_with_rank, AdjustError, AdjustedRotation, AdjustmentSettings, Severity,
 };
 use std::path::PathBuf;
 
@@ -31,9 +31,18 @@ pub struct AdjustArgs {
 /// Above this many observations `--tables auto` writes Parquet tables.
 pub const INLINE_LIMIT: usize = 20_000;
 
-fn settings(project: &Project, args: &AdjustArgs) -> AdjustmentSettings {
-    AdjustmentSettings {
-        rotation: project.settings.rotation,
+/// The project's rotation as the adjustment estimates it; angle_axis (which
+/// `colinear project` takes) is not solvable, as the check used to say.
+fn adjusted_rotation(project: &Project, path: &std::path::Path) -> Result<AdjustedRotation, Failure> {
+    AdjustedRotation::try_from(project.settings.rotation).map_err(|e| Failure {
+        status: exit::NOT_SOLVABLE,
+        message: format!("{}: not solvable: {e}", path.display()),
+    })
+}
+
+fn settings(project: &Project, args: &AdjustArgs) -> Result<AdjustmentSettings, Failure> {
+    Ok(AdjustmentSettings {
+        rotation: adjusted_rotation(project, &args.project)?,
         photo_sigma: project.settings.photo_sigma,
         options: Options {
             max_iterations: args.max_iterations,
@@ -46,7 +55,7 @@ fn settings(project: &Project, args: &AdjustArgs) -> AdjustmentSettings {
         },
         full_covariance: args.full_covariance,
         ..AdjustmentSettings::default()
-    }
+    })
 }
 
 /// NAME.toml → NAME.SUFFIX beside it.
@@ -141,7 +150,7 @@ fn first_error(report: &colinear_photogrammetry::adjust::CheckReport) -> String 
 pub fn check(path: PathBuf, json: bool) -> Result<(), Failure> {
     let project = read_project(&path).map_err(Failure::input)?;
     let st = AdjustmentSettings {
-        rotation: project.settings.rotation,
+        rotation: adjusted_rotation(&project, &path)?,
         photo_sigma: project.settings.photo_sigma,
         ..AdjustmentSettings::default()
     };
@@ -194,7 +203,7 @@ pub fn adjust(args: AdjustArgs) -> Result<(), Failure> {
             b.observations().len()
         );
     }
-    let mut st = settings(&project, &args);
+    let mut st = settings(&project, &args)?;
     if watched {
         st.options.progress = Some(crate::progress::iterations(started));
         st.options.phase = Some(crate::progress::phases(started));

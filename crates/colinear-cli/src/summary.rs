@@ -2,7 +2,7 @@
 //! aerial-triangulation programs (sections, aligned columns, units).
 
 use colinear_formats::Project;
-use colinear_geometry::RotationKind;
+use colinear_photogrammetry::adjust::AdjustedRotation;
 use colinear_photogrammetry::adjust::{Adjustment, AdjustmentSettings, CheckReport, Severity};
 use std::fmt::Write;
 
@@ -95,7 +95,7 @@ pub fn adjustment_text(project: &Project, a: &Adjustment) -> String {
         s,
         "\nEXTERIOR ORIENTATION  (X0 Y0 Z0 [m], {} [{}], std below)",
         angle_names.join(" "),
-        if a.rotation == RotationKind::Quaternion {
+        if a.rotation == AdjustedRotation::Quaternion {
             "-"
         } else {
             unit.name()
@@ -103,7 +103,7 @@ pub fn adjustment_text(project: &Project, a: &Adjustment) -> String {
     );
     for p in &a.photos {
         let conv = |v: f64| {
-            if a.rotation == RotationKind::Quaternion {
+            if a.rotation == AdjustedRotation::Quaternion {
                 v
             } else {
                 unit.from_rad(v)

@@ -1227,3 +1227,25 @@ fn resect_takes_approximations_in_any_rotation_kind() {
     assert_eq!(v[0]["approximation"], "given");
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// #15 item 7: angle_axis reaches no adjustment. `check` and `adjust` say it
+/// is not solvable and what to use, before any work.
+#[test]
+fn an_angle_axis_project_is_not_solvable_and_says_what_to_use() {
+    let d = copy_example("angle-axis");
+    let p = d.join("project.toml");
+    let text = std::fs::read_to_string(&p).unwrap();
+    assert!(text.contains("rotation = \"opk\""));
+    std::fs::write(&p, text.replace("rotation = \"opk\"", "rotation = \"angle_axis\"")).unwrap();
+    for cmd in ["check", "adjust"] {
+        let out = colinear().arg(cmd).arg(&p).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(3), "{cmd}: {err}");
+        assert!(
+            err.contains("project.toml") && err.contains("opk, pok or quaternion"),
+            "{cmd}: {err}"
+        );
+    }
+    assert!(!d.join("project.results.json").exists());
+    std::fs::remove_dir_all(&d).unwrap();
+}

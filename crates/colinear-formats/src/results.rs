@@ -4,9 +4,9 @@
 //! angle unit, with standard deviations in the same units as the values.
 
 use crate::Project;
-use colinear_geometry::{AngleUnit, RotationKind};
+use colinear_geometry::AngleUnit;
 use colinear_lsq::{Termination, Verdict};
-use colinear_photogrammetry::adjust::{Adjustment, CheckReport, Severity};
+use colinear_photogrammetry::adjust::{AdjustedRotation, Adjustment, CheckReport, Severity};
 use colinear_photogrammetry::CAMERA_PARAMETERS;
 use colinear_results::{self as model, Matrix, Real, Results, Xyz};
 use indexmap::IndexMap;
@@ -56,7 +56,7 @@ fn footprint(
     if n < 2 {
         return None;
     }
-    let r = colinear_photogrammetry::adjust::rotation_matrix(a.rotation, &p.rotation);
+    let r = a.rotation.matrix(&p.rotation).ok()?;
     [(x0, y0), (x1, y0), (x1, y1), (x0, y1)]
         .iter()
         .map(|&(x, y)| {
@@ -278,11 +278,9 @@ pub fn results_model(project: &Project, a: &Adjustment, layout: Layout<'_>) -> R
         },
         angle_unit: angle_unit(unit),
         rotation: match kind {
-            RotationKind::Pok => model::Rotation::Pok,
-            RotationKind::Quaternion => model::Rotation::Quaternion,
-            // The adjustment parameterises opk, pok or quaternions; the
-            // block refuses others before solving.
-            _ => model::Rotation::Opk,
+            AdjustedRotation::Opk => model::Rotation::Opk,
+            AdjustedRotation::Pok => model::Rotation::Pok,
+            AdjustedRotation::Quaternion => model::Rotation::Quaternion,
         },
         photo_parameters,
         camera_parameters: CAMERA_PARAMETERS.iter().map(|n| n.to_string()).collect(),
@@ -376,7 +374,7 @@ pub fn results_model(project: &Project, a: &Adjustment, layout: Layout<'_>) -> R
         });
     }
     let shown_photos: std::collections::HashSet<&str> = photo_set.iter().map(|&i| a.photos[i].id.as_str()).collect();
-    let is_angle = |i: usize| i >= 3 && kind != RotationKind::Quaternion;
+    let is_angle = |i: usize| i >= 3 && kind != AdjustedRotation::Quaternion;
     let conv = |i: usize, v: f64| if is_angle(i) { unit.from_rad(v) } else { v };
     for p in photo_set.iter().map(|&i| &a.photos[i]) {
         let values: Vec<f64> = p

@@ -7,7 +7,8 @@
 //! values are doubles that barely compress), each file atomically.
 
 use crate::{write_atomic, FormatError};
-use colinear_geometry::{AngleUnit, RotationKind};
+use colinear_geometry::AngleUnit;
+use colinear_photogrammetry::adjust::AdjustedRotation;
 use colinear_photogrammetry::adjust::Adjustment;
 use parquet::data_type::{BoolType, ByteArray, ByteArrayType, DoubleType, Int64Type};
 use parquet::file::properties::{EnabledStatistics, WriterProperties};
@@ -212,7 +213,7 @@ fn photos_table(path: &Path, a: &Adjustment, unit: AngleUnit) -> Result<(), Form
         .into_iter()
         .chain(kind.param_names().iter().copied())
         .collect();
-    let is_angle = |i: usize| i >= 3 && kind != RotationKind::Quaternion;
+    let is_angle = |i: usize| i >= 3 && kind != AdjustedRotation::Quaternion;
     // As the JSON converts: values and standard deviations through the
     // unit, covariances by the unit's factor.
     let conv = |i: usize, v: f64| if is_angle(i) { unit.from_rad(v) } else { v };

@@ -56,8 +56,11 @@ fn adjustment_never_panics_on_replayed_inputs() {
         let Ok(p) = colinear_formats::project::parse_project(text, Path::new("/nonexistent/fuzz.toml")) else {
             continue;
         };
+        let Ok(rotation) = p.settings.rotation.try_into() else {
+            continue;
+        };
         let settings = colinear_photogrammetry::adjust::AdjustmentSettings {
-            rotation: p.settings.rotation,
+            rotation,
             photo_sigma: p.settings.photo_sigma,
             options: colinear_lsq::Options {
                 max_iterations: 10,

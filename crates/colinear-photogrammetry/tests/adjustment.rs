@@ -1,8 +1,9 @@
 //! The photogrammetric adjustment on synthetic blocks with known truth.
 #![allow(clippy::unwrap_used, clippy::needless_range_loop)]
 
-use colinear_geometry::{Rotation, RotationKind, Vector3};
+use colinear_geometry::{Rotation, Vector3};
 use colinear_lsq::{LinearSolver, Options, Verdict};
+use colinear_photogrammetry::adjust::AdjustedRotation;
 use colinear_photogrammetry::adjust::{adjust, check, AdjustError, AdjustmentSettings, Finding};
 use colinear_photogrammetry::synthetic::{aerial, convergent, AerialConfig, ConvergentConfig};
 use colinear_photogrammetry::PointRole;
@@ -21,7 +22,7 @@ fn aerial_block_counts_are_exact() {
     let n_obs = b.observations().len();
     let n_control = b.points().iter().filter(|p| p.role == PointRole::Control).count();
     let n_other = b.points().len() - n_control;
-    let report = check(b, RotationKind::Opk);
+    let report = check(b, AdjustedRotation::Opk);
     assert_eq!(report.equations, 2 * n_obs);
     assert_eq!(report.unknowns, 6 * b.photos().len() + 3 * n_other);
     assert_eq!(
@@ -68,7 +69,7 @@ fn quaternion_solution_equals_opk_solution() {
     let q = adjust(
         &s.block,
         &AdjustmentSettings {
-            rotation: RotationKind::Quaternion,
+            rotation: AdjustedRotation::Quaternion,
             ..settings()
         },
     )
@@ -316,7 +317,7 @@ fn chapter_pair_cases_have_the_chapters_counts() {
                 .unwrap();
             }
         }
-        let r = check(&b, RotationKind::Opk);
+        let r = check(&b, AdjustedRotation::Opk);
         (r.equations, r.unknowns, r.verdict)
     };
     use Verdict::*;
@@ -350,7 +351,7 @@ fn no_datum_is_not_solvable() {
     for o in s.block.observations() {
         b.add_observation(o.clone()).unwrap();
     }
-    let r = check(&b, RotationKind::Opk);
+    let r = check(&b, AdjustedRotation::Opk);
     assert_eq!(r.verdict, Verdict::NotSolvable);
     assert!(r.findings.contains(&Finding::NoDatum));
     assert!(matches!(adjust(&b, &settings()), Err(AdjustError::NotSolvable(_))));
@@ -385,7 +386,7 @@ fn gnss_priors_replace_ground_control() {
     for o in s.block.observations() {
         b.add_observation(o.clone()).unwrap();
     }
-    let r = check(&b, RotationKind::Opk);
+    let r = check(&b, AdjustedRotation::Opk);
     assert_eq!(r.equations, 2 * b.observations().len() + 3 * b.photos().len());
     let a = adjust(&b, &settings()).unwrap();
     for (p, t) in a.photos.iter().zip(&s.truth.photos) {

@@ -595,7 +595,7 @@ fn fixed_size_intersection_equals_the_general_adjustment() {
 /// non-finite input first and names the row.
 #[test]
 fn resection_refuses_non_finite_input_on_every_path_naming_the_row() {
-    use colinear_geometry::RotationKind;
+    use colinear_photogrammetry::adjust::AdjustedRotation;
     let e = eo(Opk::new(0.02, -0.01, 0.3), Vector3::new(20.0, -30.0, 1500.0));
     let pts = ground(8, 60.0, 3);
     let xy = observe(&io(), &e, &pts, 0.0, 4);
@@ -609,10 +609,10 @@ fn resection_refuses_non_finite_input_on_every_path_naming_the_row() {
                     p[row].z = bad;
                 }
                 for (estimate_io, rotation) in [
-                    (false, RotationKind::Opk),
-                    (false, RotationKind::Pok),
-                    (false, RotationKind::Quaternion),
-                    (true, RotationKind::Opk),
+                    (false, AdjustedRotation::Opk),
+                    (false, AdjustedRotation::Pok),
+                    (false, AdjustedRotation::Quaternion),
+                    (true, AdjustedRotation::Opk),
                 ] {
                     let opts = ResectionOptions {
                         estimate_io,

@@ -283,7 +283,7 @@ fn refine(
         return None;
     }
     let p = a.photos.first()?;
-    let r = super::rotation_matrix(settings.rotation, &p.rotation);
+    let r = settings.rotation.matrix(&p.rotation).ok()?;
     Some(ExteriorOrientation {
         centre_in_object: p.centre_in_object,
         cam_to_object: RotationMatrix::new(r).ok()?,

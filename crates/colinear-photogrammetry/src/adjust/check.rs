@@ -1,8 +1,8 @@
 //! The verdict before solving: the chapter's count of equations against
 //! unknowns, and the structural defects that make a block unsolvable.
 
+use super::AdjustedRotation;
 use crate::{ImageBlock, OrientationState, PhotoId, PointId, PointRole, Treatment};
-use colinear_geometry::RotationKind;
 use colinear_lsq::Verdict;
 use std::fmt;
 
@@ -62,11 +62,6 @@ pub enum Finding {
     /// Nothing fixes the block in object space: no control point, no photo
     /// of known orientation, no orientation prior.
     NoDatum,
-    /// The rotation parameterisation cannot be adjusted.
-    RotationNotAdjustable {
-        /// The kind.
-        kind: RotationKind,
-    },
     /// After the adjustment: two unknowns, one of them of the interior
     /// orientation, correlated above 0.95 (`adjust/correlations.rs`).
     HighCorrelation {
@@ -142,7 +137,6 @@ impl Finding {
             Finding::PhotoNotObserved { .. } => "photo_not_observed",
             Finding::MissingApproximation { .. } => "missing_approximation",
             Finding::NoDatum => "no_datum",
-            Finding::RotationNotAdjustable { .. } => "rotation_not_adjustable",
             Finding::HighCorrelation { .. } => "high_correlation",
             Finding::ApproximationsReplaced { .. } => "approximations_replaced",
             Finding::FlatObjectField { .. } => "flat_object_field",
@@ -209,9 +203,6 @@ impl fmt::Display for Finding {
                 f,
                 "no datum: no control point, no photo of known orientation and no orientation prior fix the block in object space"
             ),
-            Finding::RotationNotAdjustable { kind } => {
-                write!(f, "rotation = {kind} cannot be adjusted; use opk, pok or quaternion")
-            }
             Finding::RankDefect { parameters, explanation } => {
                 write!(f, "{explanation} (involved: {})", parameters.join(", "))
             }
@@ -305,7 +296,7 @@ pub(crate) fn participation(block: &ImageBlock) -> Participation {
 }
 
 /// Does the photo's orientation contain unknowns?
-pub(crate) fn photo_has_unknowns(photo: &crate::Photo, kind: RotationKind) -> bool {
+pub(crate) fn photo_has_unknowns(photo: &crate::Photo, kind: AdjustedRotation) -> bool {
     match photo.orientation {
         Some(OrientationState::Known(_)) => false,
         _ => photo.fixed.len() < 3 + kind.len(),
@@ -313,14 +304,11 @@ pub(crate) fn photo_has_unknowns(photo: &crate::Photo, kind: RotationKind) -> bo
 }
 
 /// The verdict before solving: counts and structural findings.
-pub fn check(block: &ImageBlock, kind: RotationKind) -> CheckReport {
+pub fn check(block: &ImageBlock, kind: AdjustedRotation) -> CheckReport {
     let part = participation(block);
     let mut findings = Vec::new();
     if block.observations().is_empty() {
         findings.push(Finding::EmptyBlock);
-    }
-    if kind == RotationKind::AngleAxis {
-        findings.push(Finding::RotationNotAdjustable { kind });
     }
     let mut equations = 0;
     let mut unknowns = 0;
@@ -371,7 +359,7 @@ pub fn check(block: &ImageBlock, kind: RotationKind) -> CheckReport {
             .count();
         let fixed = ph.fixed.len();
         unknowns += n - fixed;
-        if kind == RotationKind::Quaternion && fixed_rotation == 0 {
+        if kind == AdjustedRotation::Quaternion && fixed_rotation == 0 {
             conditions += 1;
         }
         if fixed > 0 {

@@ -5,14 +5,15 @@
 //! derivatives, computed once per evaluation for all the photo's
 //! observations instead of the trigonometry once per observation.
 
+use super::AdjustedRotation;
 use colinear_geometry::{
     project_with_derivatives, BrownDistortion, GeometryError, InteriorOrientation, Matrix3, Opk, Pok,
-    ProjectionJacobians, RotationKind, RotationParameterisation, UnitQuaternion, Vector2, Vector3,
+    ProjectionJacobians, RotationParameterisation, UnitQuaternion, Vector2, Vector3,
 };
 use colinear_lsq::{BlockValues, CostFunction, EvaluationError, Preparation};
 
 /// Number of values of a photo block: X0, Y0, Z0 and the rotation's.
-pub fn photo_block_len(kind: RotationKind) -> usize {
+pub fn photo_block_len(kind: AdjustedRotation) -> usize {
     3 + kind.len()
 }
 
@@ -20,7 +21,7 @@ pub fn photo_block_len(kind: RotationKind) -> usize {
 /// object) and `∂R/∂θᵢ` for each rotation parameter, column-major 3 × 3 each.
 pub struct PhotoPreparation {
     /// The rotation parameterisation of the photo blocks.
-    pub kind: RotationKind,
+    pub kind: AdjustedRotation,
 }
 
 fn write_matrices<const N: usize, R: RotationParameterisation<N>>(rot: &R, out: &mut [f64]) {
@@ -37,14 +38,9 @@ impl Preparation for PhotoPreparation {
 
     fn prepare(&self, v: &[f64], out: &mut [f64]) -> Result<(), EvaluationError> {
         match self.kind {
-            RotationKind::Opk => write_matrices(&Opk::new(v[3], v[4], v[5]), out),
-            RotationKind::Pok => write_matrices(&Pok::new(v[3], v[4], v[5]), out),
-            RotationKind::Quaternion => write_matrices(&UnitQuaternion::new(v[3], v[4], v[5], v[6])?, out),
-            RotationKind::AngleAxis => {
-                return Err(Box::new(GeometryError::UnknownRotationKind(
-                    "angle_axis (not adjustable)".into(),
-                )))
-            }
+            AdjustedRotation::Opk => write_matrices(&Opk::new(v[3], v[4], v[5]), out),
+            AdjustedRotation::Pok => write_matrices(&Pok::new(v[3], v[4], v[5]), out),
+            AdjustedRotation::Quaternion => write_matrices(&UnitQuaternion::new(v[3], v[4], v[5], v[6])?, out),
         }
         Ok(())
     }
@@ -59,7 +55,7 @@ pub struct ImageObservationCost {
     /// Measured photo coordinates.
     pub measured: Vector2<f64>,
     /// Rotation parameterisation of the photo block.
-    pub kind: RotationKind,
+    pub kind: AdjustedRotation,
 }
 
 fn fill<const N: usize>(
@@ -135,15 +131,10 @@ impl CostFunction for ImageObservationCost {
         let point = Vector3::new(pt[0], pt[1], pt[2]);
         let m = &self.measured;
         match self.kind {
-            RotationKind::Opk | RotationKind::Pok => {
+            AdjustedRotation::Opk | AdjustedRotation::Pok => {
                 fill::<3>(ph.prepared, &io, &centre, &point, m, residuals, jacobians)?
             }
-            RotationKind::Quaternion => fill::<4>(ph.prepared, &io, &centre, &point, m, residuals, jacobians)?,
-            RotationKind::AngleAxis => {
-                return Err(Box::new(GeometryError::UnknownRotationKind(
-                    "angle_axis (not adjustable)".into(),
-                )))
-            }
+            AdjustedRotation::Quaternion => fill::<4>(ph.prepared, &io, &centre, &point, m, residuals, jacobians)?,
         }
         Ok(())
     }

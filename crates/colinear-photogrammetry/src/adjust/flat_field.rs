@@ -13,9 +13,10 @@
 //! calibration sheet) is not flat in this sense: its axes are tilted.
 
 use super::check::Finding;
-use super::{rotation_matrix, Built};
+use super::AdjustedRotation;
+use super::Built;
 use crate::{ImageBlock, Treatment};
-use colinear_geometry::{RotationKind, Vector3};
+use colinear_geometry::Vector3;
 
 /// Points off their plane by at most this fraction of the distance from
 /// which they are seen (1.5 m of relief at 1,500 m) are a flat field.
@@ -27,7 +28,7 @@ pub const SQUARE_AXIS: f64 = 0.1745;
 
 /// One finding per camera whose c, x0 or y0 is free and whose photos see
 /// a flat field squarely.
-pub(crate) fn flat_field_findings(block: &ImageBlock, built: &Built, kind: RotationKind) -> Vec<Finding> {
+pub(crate) fn flat_field_findings(block: &ImageBlock, built: &Built, kind: AdjustedRotation) -> Vec<Finding> {
     let mut out = Vec::new();
     let free = |c: &crate::Camera| c.treatment[..3].iter().any(|t| matches!(t, Treatment::Free));
     if !block.cameras().iter().any(free) {
@@ -82,7 +83,9 @@ pub(crate) fn flat_field_findings(block: &ImageBlock, built: &Built, kind: Rotat
             let Some(b) = built.photo_blocks[p] else { continue };
             let v = built.problem.values(b);
             let centre = Vector3::new(v[0], v[1], v[2]);
-            let axis = rotation_matrix(kind, &v[3..]) * Vector3::new(0.0, 0.0, -1.0);
+            // The values were formed from a rotation matrix: they form one.
+            let Ok(r) = kind.matrix(&v[3..]) else { continue };
+            let axis = r * Vector3::new(0.0, 0.0, -1.0);
             distance = distance.max((centre - centroid).dot(&normal).abs());
             tilt = tilt.max(axis.dot(&normal).abs().clamp(0.0, 1.0).acos());
         }

@@ -16,8 +16,10 @@ pub mod cost;
 pub mod flat_field;
 pub mod intersect;
 mod result;
+mod rotation;
 
 pub use check::{check, CheckReport, Finding, Severity};
+pub use rotation::{AdjustedRotation, NotAdjustable};
 
 pub use result::{
     correlation, Adjustment, AdjustmentTimings, CameraResult, Chi2Test, ObservationResult, PhotoResult, PointResult,
@@ -29,7 +31,7 @@ use crate::{
 };
 use check::participation;
 use colinear_geometry::estimate::RayObservation;
-use colinear_geometry::{GeometryError, Matrix3, Opk, Pok, Rotation, RotationKind, UnitQuaternion, Vector3};
+use colinear_geometry::{GeometryError, Matrix3, Vector3};
 use colinear_lsq::{solve, BlockId, LsqError, Manifold, NullDirection, Options, Problem, Weight};
 use cost::{ImageObservationCost, PhotoPreparation, PriorCost};
 use intersect::{intersect_rays, IntersectionFailure};
@@ -40,7 +42,7 @@ use thiserror::Error;
 #[derive(Debug, Clone)]
 pub struct AdjustmentSettings {
     /// Rotation parameterisation of the photos [opk].
-    pub rotation: RotationKind,
+    pub rotation: AdjustedRotation,
     /// A-priori sigma of photo coordinates where an observation gives none.
     pub photo_sigma: Option<f64>,
     /// How the engine iterates.
@@ -58,7 +60,7 @@ pub struct AdjustmentSettings {
 impl Default for AdjustmentSettings {
     fn default() -> Self {
         AdjustmentSettings {
-            rotation: RotationKind::Opk,
+            rotation: AdjustedRotation::Opk,
             photo_sigma: None,
             options: Options::default(),
             snooping_alpha: 0.001,
@@ -157,31 +159,6 @@ pub(crate) struct Built {
     pub origin: Vector3,
 }
 
-fn rotation_values(kind: RotationKind, r: &Matrix3) -> Result<Vec<f64>, GeometryError> {
-    Ok(match kind {
-        RotationKind::Opk => {
-            let o = Opk::try_from_matrix(r)?;
-            vec![o.omega, o.phi, o.kappa]
-        }
-        RotationKind::Pok => {
-            let p = Pok::try_from_matrix(r)?;
-            vec![p.phi, p.omega, p.kappa]
-        }
-        RotationKind::Quaternion | RotationKind::AngleAxis => UnitQuaternion::try_from_matrix(r)?.as_array().to_vec(),
-    })
-}
-
-/// The rotation matrix of a photo block's values.
-pub fn rotation_matrix(kind: RotationKind, v: &[f64]) -> Matrix3 {
-    match kind {
-        RotationKind::Opk => Opk::new(v[0], v[1], v[2]).matrix(),
-        RotationKind::Pok => Pok::new(v[0], v[1], v[2]).matrix(),
-        _ => UnitQuaternion::new(v[0], v[1], v[2], v[3])
-            .map(|q| q.matrix())
-            .unwrap_or_else(|_| Matrix3::identity()),
-    }
-}
-
 fn sqrt_information(
     precision: ObservationPrecision,
     default: Option<f64>,
@@ -269,7 +246,7 @@ pub(crate) fn build(block: &ImageBlock, settings: &AdjustmentSettings) -> Result
             point: None,
             source,
         };
-        let rot = rotation_values(kind, eo.cam_to_object.as_matrix()).map_err(geo)?;
+        let rot = kind.values(eo.cam_to_object.as_matrix()).map_err(geo)?;
         let c = eo.centre_in_object - origin;
         let mut values = vec![c.x, c.y, c.z];
         values.extend(&rot);
@@ -277,7 +254,7 @@ pub(crate) fn build(block: &ImageBlock, settings: &AdjustmentSettings) -> Result
         let is_fixed = |name: &str| known || ph.fixed.iter().any(|f| f == name);
         let centre_fixed: Vec<bool> = ["X0", "Y0", "Z0"].iter().map(|n| is_fixed(n)).collect();
         let rot_fixed: Vec<bool> = kind.param_names().iter().map(|n| is_fixed(n)).collect();
-        let manifold = if kind == RotationKind::Quaternion {
+        let manifold = if kind == AdjustedRotation::Quaternion {
             let n = rot_fixed.iter().filter(|f| **f).count();
             if n != 0 && n != 4 {
                 return Err(AdjustError::PartlyFixedQuaternion(ph.id.clone()));
@@ -307,13 +284,20 @@ pub(crate) fn build(block: &ImageBlock, settings: &AdjustmentSettings) -> Result
     // rotation is formed once.
     let photo_frames: Vec<Option<(Matrix3, Vector3)>> = photo_blocks
         .iter()
-        .map(|pb| {
+        .zip(block.photos())
+        .map(|(pb, photo)| {
             pb.map(|pb| {
                 let v = problem.values(pb);
-                (rotation_matrix(kind, &v[3..]), Vector3::new(v[0], v[1], v[2]))
+                let r = kind.matrix(&v[3..]).map_err(|source| AdjustError::Geometry {
+                    photo: Some(photo.id.clone()),
+                    point: None,
+                    source,
+                })?;
+                Ok((r, Vector3::new(v[0], v[1], v[2])))
             })
+            .transpose()
         })
-        .collect();
+        .collect::<Result<_, AdjustError>>()?;
     let approximations: Vec<Result<Vector3, AdjustError>> = block
         .points()
         .par_iter()
@@ -451,7 +435,7 @@ pub(crate) fn parameter_name(
     built: &Built,
     b: BlockId,
     tangent: usize,
-    kind: RotationKind,
+    kind: AdjustedRotation,
 ) -> String {
     let ambient = built
         .problem
@@ -466,7 +450,7 @@ pub(crate) fn parameter_name(
                 .into_iter()
                 .chain(kind.param_names().iter().copied())
                 .collect();
-            let name = if kind == RotationKind::Quaternion && ambient >= 3 {
+            let name = if kind == AdjustedRotation::Quaternion && ambient >= 3 {
                 "rotation"
             } else {
                 names[ambient]
@@ -479,7 +463,7 @@ pub(crate) fn parameter_name(
 }
 
 /// Explains a null direction in photogrammetric terms.
-fn explain(block: &ImageBlock, built: &Built, dir: &NullDirection, kind: RotationKind) -> Finding {
+fn explain(block: &ImageBlock, built: &Built, dir: &NullDirection, kind: AdjustedRotation) -> Finding {
     let parameters: Vec<String> = dir
         .parameters
         .iter()
@@ -585,7 +569,7 @@ pub fn check_with_rank(block: &ImageBlock, settings: &AdjustmentSettings) -> Res
 }
 
 /// The findings of a rank-defect error, or None for other errors.
-fn rank_findings(block: &ImageBlock, built: &Built, e: &LsqError, kind: RotationKind) -> Option<Vec<Finding>> {
+fn rank_findings(block: &ImageBlock, built: &Built, e: &LsqError, kind: AdjustedRotation) -> Option<Vec<Finding>> {
     match e {
         LsqError::RankDeficient { directions } => {
             Some(directions.iter().map(|d| explain(block, built, d, kind)).collect())

@@ -2,9 +2,10 @@
 //! their statistics, the global test, check-point differences.
 //! Internal units: radians, object units (world frame), photo units.
 
+use super::AdjustedRotation;
 use super::{check::participation, AdjustmentSettings, Built, CheckReport, ResidualOwner};
 use crate::{CameraId, ImageBlock, PhotoId, PointId, PointRole};
-use colinear_geometry::{RotationKind, Vector2, Vector3};
+use colinear_geometry::{Vector2, Vector3};
 use colinear_lsq::stats::{chi2_quantile, normal_quantile};
 use colinear_lsq::{BlockId, Cofactors, ResidualId, Solution, Summary};
 use nalgebra::DMatrix;
@@ -141,7 +142,7 @@ pub struct Adjustment {
     /// Iterations, termination, n, u, r, vᵀPv, sigma0.
     pub summary: Summary,
     /// The rotation parameterisation.
-    pub rotation: RotationKind,
+    pub rotation: AdjustedRotation,
     /// Factor applied to the cofactors: σ0² when r > 0, else 1 (a priori).
     pub covariance_scale: f64,
     /// Adjusted photos (those that took part), input order.

@@ -11,9 +11,7 @@ use crate::ExteriorOrientation;
 use colinear_geometry::estimate::{
     intersect_n_rays, intersect_two_rays, intersection_angle, EstimateError, RayObservation,
 };
-use colinear_geometry::{
-    photo_from_photo_space, InteriorOrientation, Rotation, RotationKind, UnitQuaternion, Vector2, Vector3,
-};
+use colinear_geometry::{photo_from_photo_space, InteriorOrientation, Rotation, UnitQuaternion, Vector2, Vector3};
 use colinear_lsq::{solve, Manifold, Options, Problem};
 use nalgebra::{DMatrix, Matrix3};
 
@@ -210,7 +208,7 @@ pub fn intersect_general(rays: &[IntersectionRay]) -> Result<Intersection, TaskE
     let point = p.add_block((approximation - origin).as_slice(), Manifold::euclidean(3), true);
     let preparation: std::sync::Arc<dyn colinear_lsq::Preparation> =
         std::sync::Arc::new(crate::adjust::cost::PhotoPreparation {
-            kind: RotationKind::Quaternion,
+            kind: crate::adjust::AdjustedRotation::Quaternion,
         });
     for r in rays {
         // Quaternions: held fixed, and free of gimbal lock whatever the attitude.
@@ -235,7 +233,7 @@ pub fn intersect_general(rays: &[IntersectionRay]) -> Result<Intersection, TaskE
         p.add_residual(
             Box::new(ImageObservationCost {
                 measured: r.xy,
-                kind: RotationKind::Quaternion,
+                kind: crate::adjust::AdjustedRotation::Quaternion,
             }),
             &[photo, cam, point],
             colinear_lsq::Weight::Diagonal(vec![1.0 / r.sigma; 2]),

@@ -3,13 +3,14 @@
 
 use super::TaskError;
 use crate::adjust::approximate::{resect_approximately, ApproximationMethod};
+use crate::adjust::AdjustedRotation;
 use crate::adjust::{adjust, Adjustment, AdjustmentSettings};
 use crate::{
     Camera, CameraId, ExteriorOrientation, ImageBlock, ImageObservation, ObjectPoint, ObservationPrecision,
     OrientationState, Photo, PhotoId, PointId, PointRole, Treatment,
 };
 use colinear_geometry::estimate::{dlt, EstimateError};
-use colinear_geometry::{InteriorOrientation, RotationKind, RotationMatrix, Vector2, Vector3};
+use colinear_geometry::{InteriorOrientation, RotationMatrix, Vector2, Vector3};
 
 /// What varies between resections.
 #[derive(Debug, Clone)]
@@ -24,7 +25,7 @@ pub struct ResectionOptions {
     /// (a CSV's sigma column) [none: `sigma` for all].
     pub point_sigmas: Option<Vec<f64>>,
     /// Rotation parameterisation of the result [opk].
-    pub rotation: RotationKind,
+    pub rotation: AdjustedRotation,
 }
 
 impl Default for ResectionOptions {
@@ -34,7 +35,7 @@ impl Default for ResectionOptions {
             approx: None,
             sigma: 0.005,
             point_sigmas: None,
-            rotation: RotationKind::Opk,
+            rotation: AdjustedRotation::Opk,
         }
     }
 }
@@ -170,7 +171,7 @@ pub fn resect(
         .photos
         .first()
         .ok_or(TaskError::Internal("the adjustment returned no photo"))?;
-    let r = crate::adjust::rotation_matrix(options.rotation, &p.rotation);
+    let r = options.rotation.matrix(&p.rotation)?;
     let eo = ExteriorOrientation {
         centre_in_object: p.centre_in_object,
         cam_to_object: RotationMatrix::new(r)?,
