@@ -88,7 +88,7 @@ fn eo_of(py: Python<'_>, centre: &[f64], rotation: &[f64], kind: &str, unit: &st
     }
     Ok(ExteriorOrientation {
         centre_in_object: Vector3::new(centre[0], centre[1], centre[2]),
-        cam_to_object: RotationMatrix::new(r).map_err(|e| crate::errors::geometry_error(py, &e, None))?,
+        object_from_photo: RotationMatrix::new(r).map_err(|e| crate::errors::geometry_error(py, &e, None))?,
     })
 }
 
@@ -195,7 +195,7 @@ fn alternatives<'py>(
     for e in eos {
         let c = e.centre_in_object;
         let params = kind
-            .params_from_matrix(e.cam_to_object.as_matrix(), unit)
+            .params_from_matrix(e.object_from_photo.as_matrix(), unit)
             .map_err(|g| crate::errors::geometry_error(py, &g, None))?;
         list.append((
             Array1::from(vec![c.x, c.y, c.z]).into_pyarray(py),

@@ -175,7 +175,7 @@ pub fn aerial(args: AerialArgs) -> Result<(), Failure> {
     for (p, t) in s.block.photos().iter().zip(&s.truth.photos) {
         let c = t.centre_in_object;
         let a = RotationKind::Opk
-            .params_from_matrix(t.cam_to_object.as_matrix(), AngleUnit::Rad)
+            .params_from_matrix(t.object_from_photo.as_matrix(), AngleUnit::Rad)
             .map_err(|e| Failure::input(format!("photo {}: {e}", p.id)))?;
         let _ = writeln!(
             truth,

@@ -156,7 +156,7 @@ impl Common {
 }
 
 fn opk_row(eo: &ExteriorOrientation, unit: AngleUnit) -> [f64; 6] {
-    let o = Opk::try_from_matrix(eo.cam_to_object.as_matrix()).unwrap_or(Opk::new(f64::NAN, f64::NAN, f64::NAN));
+    let o = Opk::try_from_matrix(eo.object_from_photo.as_matrix()).unwrap_or(Opk::new(f64::NAN, f64::NAN, f64::NAN));
     let c = eo.centre_in_object;
     [
         c.x,

@@ -291,7 +291,7 @@ fn task_inputs(name: &str) -> (PathBuf, colinear_photogrammetry::synthetic::Synt
     let mut orient = String::from("photo,X0,Y0,Z0,omega,phi,kappa\n");
     for (p, t) in s.block.photos().iter().zip(&s.truth.photos) {
         use colinear_geometry::Rotation;
-        let o = colinear_geometry::Opk::try_from_matrix(t.cam_to_object.as_matrix()).unwrap();
+        let o = colinear_geometry::Opk::try_from_matrix(t.object_from_photo.as_matrix()).unwrap();
         let c = t.centre_in_object;
         orient.push_str(&format!(
             "{},{},{},{},{},{},{}\n",
@@ -1085,7 +1085,7 @@ fn intersect_reads_orientations_in_every_rotation_kind() {
     let mut quat = String::from("photo,X0,Y0,Z0,q0,q1,q2,q3\n");
     for (p, t) in s.block.photos().iter().zip(&s.truth.photos) {
         use colinear_geometry::Rotation;
-        let q = colinear_geometry::UnitQuaternion::try_from_matrix(t.cam_to_object.as_matrix()).unwrap();
+        let q = colinear_geometry::UnitQuaternion::try_from_matrix(t.object_from_photo.as_matrix()).unwrap();
         let [q0, q1, q2, q3] = q.as_array();
         let c = t.centre_in_object;
         quat.push_str(&format!("{},{},{},{},{q0},{q1},{q2},{q3}\n", p.id, c.x, c.y, c.z));

@@ -39,7 +39,7 @@ pub fn read_orientations_csv(
         let r = kind.matrix_from_params(&v[3..], unit).map_err(geo)?;
         let eo = ExteriorOrientation {
             centre_in_object: Vector3::new(v[0], v[1], v[2]),
-            cam_to_object: RotationMatrix::new(r).map_err(geo)?,
+            object_from_photo: RotationMatrix::new(r).map_err(geo)?,
         };
         out.push((row.line, id, eo));
     }

@@ -129,7 +129,7 @@ fn photo_row(
                 .map_err(geometry)?;
             let eo = ExteriorOrientation {
                 centre_in_object: Vector3::new(v[0], v[1], v[2]),
-                cam_to_object: RotationMatrix::new(r).map_err(geometry)?,
+                object_from_photo: RotationMatrix::new(r).map_err(geometry)?,
             };
             Some(if known {
                 OrientationState::Known(eo)

@@ -804,9 +804,9 @@ fn orientation_from_table(
         .rotation
         .matrix_from_params(&params, settings.angle_unit)
         .map_err(|x| e.geometry(x))?;
-    let cam_to_object = RotationMatrix::new(r).map_err(|x| e.geometry(x))?;
+    let object_from_photo = RotationMatrix::new(r).map_err(|x| e.geometry(x))?;
     Ok(ExteriorOrientation {
         centre_in_object: centre,
-        cam_to_object,
+        object_from_photo,
     })
 }

@@ -62,7 +62,7 @@ fn orientation_values(photo: &Photo, settings: &ProjectSettings, file: &str) -> 
     let mut v = vec![c.x, c.y, c.z];
     let params = settings
         .rotation
-        .params_from_matrix(eo.cam_to_object.as_matrix(), settings.angle_unit)
+        .params_from_matrix(eo.object_from_photo.as_matrix(), settings.angle_unit)
         .map_err(|source| FormatError::Geometry {
             at: Location {
                 path: PathBuf::from(file),

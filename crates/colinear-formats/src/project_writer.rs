@@ -118,7 +118,7 @@ pub(crate) fn orientation_params(
 ) -> Result<Vec<f64>, FormatError> {
     settings
         .rotation
-        .params_from_matrix(eo.cam_to_object.as_matrix(), settings.angle_unit)
+        .params_from_matrix(eo.object_from_photo.as_matrix(), settings.angle_unit)
         .map_err(|source| FormatError::Geometry {
             at: Location::in_memory(),
             entry: "photo",

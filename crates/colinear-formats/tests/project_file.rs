@@ -47,7 +47,7 @@ fn reads_a_good_project() {
     assert_eq!(p.settings.angle_unit, AngleUnit::Gon);
     assert_eq!(p.settings.rotation, RotationKind::Opk);
     let photo = p.block.photo(&PhotoId("101".into())).unwrap();
-    let r = photo.orientation.unwrap().orientation().cam_to_object;
+    let r = photo.orientation.unwrap().orientation().object_from_photo;
     // kappa = 100 gon: photo x along object Y.
     assert!((r.as_matrix()[(1, 0)] - 1.0).abs() < 1e-15);
 }
@@ -320,7 +320,7 @@ fn writers_refuse_an_orientation_they_cannot_write() {
         camera: CameraId("k".into()),
         orientation: Some(OrientationState::Known(ExteriorOrientation {
             centre_in_object: Vector3::new(0.0, 0.0, 100.0),
-            cam_to_object: RotationMatrix::new(r).unwrap(),
+            object_from_photo: RotationMatrix::new(r).unwrap(),
         })),
         fixed: vec![],
         prior: None,

@@ -44,7 +44,7 @@ fn eo(v: &Value) -> ExteriorOrientation {
     .matrix();
     ExteriorOrientation {
         centre_in_object: Vector3::new(f(&v["XL"]), f(&v["YL"]), f(&v["ZL"])),
-        cam_to_object: RotationMatrix::new(r).unwrap(),
+        object_from_photo: RotationMatrix::new(r).unwrap(),
     }
 }
 
@@ -143,7 +143,7 @@ fn compare_images(c: &Value, a: &Adjustment, which: &str, tol: &Value) {
         let photo = a.photos.iter().find(|p| p.id.as_str() == id(&e["id"])).unwrap();
         let got = Opk::new(photo.rotation[0], photo.rotation[1], photo.rotation[2]);
         let want = eo(r);
-        let diff = got.matrix().transpose() * want.cam_to_object.as_matrix();
+        let diff = got.matrix().transpose() * want.object_from_photo.as_matrix();
         let angle = d.from_rad(colinear_geometry::AngleAxis::try_from_matrix(&diff).unwrap().angle());
         let pos = (photo.centre_in_object - want.centre_in_object).abs().max();
         worst.0 = worst.0.max(angle);

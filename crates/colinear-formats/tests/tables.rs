@@ -278,7 +278,7 @@ mod round_trip {
                     );
                     let (x, y) = (x.orientation(), y.orientation());
                     assert_eq!(x.centre_in_object, y.centre_in_object, "{}", p.id);
-                    let d = (x.cam_to_object.as_matrix() - y.cam_to_object.as_matrix()).amax();
+                    let d = (x.object_from_photo.as_matrix() - y.object_from_photo.as_matrix()).amax();
                     assert!(d < 1e-14, "photo {}: rotation differs by {d}", p.id);
                 }
                 _ => panic!("photo {}: orientation lost", p.id),

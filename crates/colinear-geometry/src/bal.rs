@@ -48,7 +48,7 @@ pub struct BalJacobians {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BalCamera {
     /// `R(ω)`, world → camera.
-    pub cam_from_world: Matrix3,
+    pub cam_from_object: Matrix3,
     /// `J_r(ω)`.
     pub right_jacobian: Matrix3,
     /// t.
@@ -66,7 +66,7 @@ impl BalCamera {
     pub fn new(camera: &[f64; 9]) -> Self {
         let w = Vector3::new(camera[0], camera[1], camera[2]);
         BalCamera {
-            cam_from_world: AngleAxis::from_vector(w).matrix(),
+            cam_from_object: AngleAxis::from_vector(w).matrix(),
             right_jacobian: right_jacobian(&w),
             translation: Vector3::new(camera[3], camera[4], camera[5]),
             f: camera[6],
@@ -80,7 +80,7 @@ impl BalCamera {
     /// `None` when P.z is 0 or not finite.
     #[inline]
     pub fn project(&self, point_in_world: &Vector3, jac: Option<&mut BalJacobians>) -> Option<(Vector2<f64>, bool)> {
-        let r = &self.cam_from_world;
+        let r = &self.cam_from_object;
         let p3 = r * point_in_world + self.translation;
         let (f, k1, k2) = (self.f, self.k1, self.k2);
         if p3.z == 0.0 || !p3.z.is_finite() {
@@ -120,6 +120,6 @@ pub fn bal_project(
 ) -> Result<(Vector2<f64>, bool), GeometryError> {
     let cam = BalCamera::new(camera);
     cam.project(point, jac).ok_or_else(|| GeometryError::PointBehindCamera {
-        depth: (cam.cam_from_world * point + cam.translation).z,
+        depth: (cam.cam_from_object * point + cam.translation).z,
     })
 }

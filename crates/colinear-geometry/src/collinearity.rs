@@ -48,19 +48,23 @@ impl<const N: usize> Default for ProjectionJacobians<N> {
 
 /// The point in photo space, `p = (Nx, Ny, D) = Rᵀ (X − X0)`; the depth D is
 /// negative in front of the camera (photo z points back to the centre).
-pub fn point_in_photo_space(cam_to_object: &Matrix3, centre_in_object: &Vector3, point_in_object: &Vector3) -> Vector3 {
-    cam_to_object.transpose() * (point_in_object - centre_in_object)
+pub fn point_in_photo_space(
+    object_from_photo: &Matrix3,
+    centre_in_object: &Vector3,
+    point_in_object: &Vector3,
+) -> Vector3 {
+    object_from_photo.transpose() * (point_in_object - centre_in_object)
 }
 
 /// Photo coordinates of an object point, given the rotation matrix only (no
 /// Jacobians). See [`project`].
 pub fn project_with_matrix(
     io: &InteriorOrientation,
-    cam_to_object: &Matrix3,
+    object_from_photo: &Matrix3,
     centre_in_object: &Vector3,
     point_in_object: &Vector3,
 ) -> Result<Vector2<f64>, GeometryError> {
-    let p = point_in_photo_space(cam_to_object, centre_in_object, point_in_object);
+    let p = point_in_photo_space(object_from_photo, centre_in_object, point_in_object);
     let (xy, _, _) = project_photo_space(io, &p)?;
     Ok(xy)
 }
@@ -195,13 +199,13 @@ pub fn project<const N: usize, R: RotationParameterisation<N>>(
 /// rotation Jacobians `∂(x, y)/∂p · (∂R/∂δᵢ)ᵀ (X − X0)`.
 pub fn project_with_derivatives<const N: usize>(
     io: &InteriorOrientation,
-    cam_to_object: &Matrix3,
+    object_from_photo: &Matrix3,
     d_cam_to_object: &[Matrix3; N],
     centre_in_object: &Vector3,
     point_in_object: &Vector3,
     jac: Option<&mut ProjectionJacobians<N>>,
 ) -> Result<Vector2<f64>, GeometryError> {
-    let r = cam_to_object;
+    let r = object_from_photo;
     let d_object = point_in_object - centre_in_object;
     let p = r.transpose() * d_object;
     let (xy, dxy_dp, d_io) = project_photo_space(io, &p)?;
@@ -240,12 +244,12 @@ impl Ray {
 /// (principal point subtracted, distortion corrected).
 pub fn photo_ray(
     io: &InteriorOrientation,
-    cam_to_object: &Matrix3,
+    object_from_photo: &Matrix3,
     centre_in_object: &Vector3,
     xy_in_photo: &Vector2<f64>,
 ) -> Ray {
     let red = io.reduced_ideal_from_photo(xy_in_photo);
-    let dir = cam_to_object * Vector3::new(red.x, red.y, -io.c);
+    let dir = object_from_photo * Vector3::new(red.x, red.y, -io.c);
     Ray {
         origin: *centre_in_object,
         direction: dir.normalize(),
@@ -263,7 +267,7 @@ pub fn photo_ray(
 /// Fails if the ray is parallel to the plane or meets it behind the camera.
 pub fn object_from_photo_at_z(
     io: &InteriorOrientation,
-    cam_to_object: &Matrix3,
+    object_from_photo: &Matrix3,
     centre_in_object: &Vector3,
     xy_in_photo: &Vector2<f64>,
     z: f64,
@@ -275,7 +279,7 @@ pub fn object_from_photo_at_z(
         });
     }
     let red = io.reduced_ideal_from_photo(xy_in_photo);
-    let dir = cam_to_object * Vector3::new(red.x, red.y, -io.c);
+    let dir = object_from_photo * Vector3::new(red.x, red.y, -io.c);
     if dir.z.abs() <= 1e-12 * dir.norm() {
         return Err(GeometryError::RayParallelToPlane { z });
     }

@@ -57,7 +57,7 @@ fn dlt_recovers_interior_and_exterior_orientation() {
             d.x0,
             d.y0
         );
-        assert!((d.cam_to_object - p.r).abs().max() < 1e-9);
+        assert!((d.object_from_photo - p.r).abs().max() < 1e-9);
         assert!((d.centre - c).norm() < 1e-6);
     }
 }
@@ -112,7 +112,7 @@ fn two_ray_closed_form_and_n_rays_recover_the_point() {
         fn obs<'a>(p: &'a Photo, x: &Vector3) -> RayObservation<'a> {
             RayObservation {
                 io: &p.io,
-                cam_to_object: &p.r,
+                object_from_photo: &p.r,
                 centre: p.c,
                 xy: observe(p, &[*x])[0],
             }
@@ -134,13 +134,13 @@ fn parallel_rays_are_refused() {
     let xy = Vector2::new(10.0, 5.0);
     let oa = RayObservation {
         io: &a.io,
-        cam_to_object: &a.r,
+        object_from_photo: &a.r,
         centre: a.c,
         xy,
     };
     let ob = RayObservation {
         io: &b.io,
-        cam_to_object: &b.r,
+        object_from_photo: &b.r,
         centre: b.c,
         xy,
     };
@@ -277,7 +277,7 @@ fn every_estimator_returns_on_non_finite_input() {
                     .iter()
                     .map(|(c, xy)| RayObservation {
                         io: &io,
-                        cam_to_object: &r,
+                        object_from_photo: &r,
                         centre: *c,
                         xy: *xy,
                     })

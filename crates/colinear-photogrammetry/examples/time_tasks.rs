@@ -75,7 +75,7 @@ fn main() {
     }
     let eo = |opk: Opk, c: Vector3| ExteriorOrientation {
         centre_in_object: c,
-        cam_to_object: RotationMatrix::new(opk.matrix()).expect("r"),
+        object_from_photo: RotationMatrix::new(opk.matrix()).expect("r"),
     };
     let a = eo(Opk::new(0.01, 0.02, 0.1), Vector3::new(0.0, 0.0, 1500.0));
     let b = eo(Opk::new(-0.02, 0.01, 0.05), Vector3::new(900.0, 20.0, 1510.0));
@@ -91,7 +91,7 @@ fn main() {
                 .map(|e| IntersectionRay {
                     io,
                     eo: *e,
-                    xy: project_with_matrix(&io, e.cam_to_object.as_matrix(), &e.centre_in_object, &x).expect("xy")
+                    xy: project_with_matrix(&io, e.object_from_photo.as_matrix(), &e.centre_in_object, &x).expect("xy")
                         + Vector2::new(rng.normal(), rng.normal()) * 0.005,
                     sigma: 0.005,
                 })

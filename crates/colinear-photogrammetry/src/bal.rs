@@ -30,7 +30,7 @@ impl Preparation for BalPreparation {
         let mut c = [0.0; 9];
         c.copy_from_slice(v);
         let cam = BalCamera::new(&c);
-        out[..9].copy_from_slice(cam.cam_from_world.as_slice());
+        out[..9].copy_from_slice(cam.cam_from_object.as_slice());
         out[9..].copy_from_slice(cam.right_jacobian.as_slice());
         Ok(())
     }
@@ -66,7 +66,7 @@ impl CostFunction for BalCost {
         let (c, q) = (blocks[0], blocks[1].values);
         let want = jacobians.iter().any(|j| j.is_some());
         let cam = BalCamera {
-            cam_from_world: Matrix3::from_column_slice(&c.prepared[..9]),
+            cam_from_object: Matrix3::from_column_slice(&c.prepared[..9]),
             // J_r(ω) enters the Jacobians only.
             right_jacobian: if want {
                 Matrix3::from_column_slice(&c.prepared[9..18])
@@ -268,7 +268,7 @@ pub struct BalCovariance {
 /// (s − 1)(t₁ − R₁R₀ᵀt₀)). Needs two cameras.
 pub fn bal_datum(cameras: &[[f64; 9]]) -> Option<Vec<(usize, usize)>> {
     let (c0, c1) = (cameras.first()?, cameras.get(1)?);
-    let r = |c: &[f64; 9]| BalCamera::new(c).cam_from_world;
+    let r = |c: &[f64; 9]| BalCamera::new(c).cam_from_object;
     let t = |c: &[f64; 9]| Vector3::new(c[3], c[4], c[5]);
     let d = t(c1) - r(c1) * r(c0).transpose() * t(c0);
     let k = d.iamax();

@@ -70,7 +70,7 @@ pub struct ExteriorOrientation {
     /// Projection centre in object coordinates.
     pub centre_in_object: Vector3,
     /// R, photo → object.
-    pub cam_to_object: RotationMatrix,
+    pub object_from_photo: RotationMatrix,
 }
 
 /// How much of a photo's exterior orientation is known.

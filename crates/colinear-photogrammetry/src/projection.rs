@@ -44,7 +44,7 @@ pub fn project_block(block: &ImageBlock) -> Result<BlockProjection, Photogrammet
             })?;
         for point in block.points() {
             let Some(x) = point.point_in_object else { continue };
-            match project_with_matrix(&camera.io, eo.cam_to_object.as_matrix(), &eo.centre_in_object, &x) {
+            match project_with_matrix(&camera.io, eo.object_from_photo.as_matrix(), &eo.centre_in_object, &x) {
                 Ok(xy) => out.projected.push(ProjectedPoint {
                     photo: photo.id.clone(),
                     point: point.id.clone(),

@@ -54,7 +54,7 @@ fn noise_free_aerial_block_recovers_truth() {
             (r.centre_in_object - t.centre_in_object).norm()
         );
         let r_adj = colinear_geometry::Opk::new(r.rotation[0], r.rotation[1], r.rotation[2]).matrix();
-        assert!((r_adj - t.cam_to_object.as_matrix()).abs().max() < 1e-10);
+        assert!((r_adj - t.object_from_photo.as_matrix()).abs().max() < 1e-10);
     }
     for (p, t) in a.points.iter().zip(&s.truth.points) {
         assert!((p.point_in_object - t).norm() < 1e-6 * 1e-0, "{}", p.id);

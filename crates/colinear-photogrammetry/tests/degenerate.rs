@@ -19,7 +19,7 @@ fn single_photo_at(pts: &[Vector3], free: &[usize], omega: f64) -> ImageBlock {
     let io = InteriorOrientation::new(100.0, 0.0, 0.0).unwrap();
     let truth = ExteriorOrientation {
         centre_in_object: Vector3::new(10.0, -20.0, 1000.0),
-        cam_to_object: RotationMatrix::new(Opk::new(omega, -0.03, 0.4).matrix()).unwrap(),
+        object_from_photo: RotationMatrix::new(Opk::new(omega, -0.03, 0.4).matrix()).unwrap(),
     };
     let mut t = [Treatment::Fixed; 8];
     for &i in free {
@@ -36,7 +36,7 @@ fn single_photo_at(pts: &[Vector3], free: &[usize], omega: f64) -> ImageBlock {
     .unwrap();
     let approx = ExteriorOrientation {
         centre_in_object: truth.centre_in_object + Vector3::new(5.0, 5.0, 10.0),
-        cam_to_object: RotationMatrix::new(Opk::new(omega - 0.02, 0.0, 0.38).matrix()).unwrap(),
+        object_from_photo: RotationMatrix::new(Opk::new(omega - 0.02, 0.0, 0.38).matrix()).unwrap(),
     };
     b.add_photo(Photo {
         id: PhotoId("12".into()),
@@ -55,7 +55,7 @@ fn single_photo_at(pts: &[Vector3], free: &[usize], omega: f64) -> ImageBlock {
             sigma: None,
         })
         .unwrap();
-        let xy = project_with_matrix(&io, truth.cam_to_object.as_matrix(), &truth.centre_in_object, x).unwrap();
+        let xy = project_with_matrix(&io, truth.object_from_photo.as_matrix(), &truth.centre_in_object, x).unwrap();
         b.add_observation(ImageObservation {
             photo: PhotoId("12".into()),
             point: id,
@@ -226,7 +226,7 @@ fn coincident_projection_centres_cannot_intersect_tie_points() {
     for (k, opk) in [Opk::new(0.0, 0.0, 0.0), Opk::new(0.02, -0.03, 0.5)].iter().enumerate() {
         let e = ExteriorOrientation {
             centre_in_object: centre,
-            cam_to_object: RotationMatrix::new(opk.matrix()).unwrap(),
+            object_from_photo: RotationMatrix::new(opk.matrix()).unwrap(),
         };
         let id = PhotoId(format!("{k}"));
         b.add_photo(Photo {
@@ -249,7 +249,7 @@ fn coincident_projection_centres_cannot_intersect_tie_points() {
                 })
                 .unwrap();
             }
-            let xy = project_with_matrix(&io, e.cam_to_object.as_matrix(), &centre, x).unwrap();
+            let xy = project_with_matrix(&io, e.object_from_photo.as_matrix(), &centre, x).unwrap();
             b.add_observation(ImageObservation {
                 photo: id.clone(),
                 point: pid,

@@ -13,7 +13,7 @@ use colinear_photogrammetry::ExteriorOrientation;
 fn eo(opk: Opk, c: Vector3) -> ExteriorOrientation {
     ExteriorOrientation {
         centre_in_object: c,
-        cam_to_object: RotationMatrix::new(opk.matrix()).unwrap(),
+        object_from_photo: RotationMatrix::new(opk.matrix()).unwrap(),
     }
 }
 
@@ -38,7 +38,7 @@ fn observe(
     let mut r = Rng::new(seed);
     pts.iter()
         .map(|x| {
-            project_with_matrix(io, e.cam_to_object.as_matrix(), &e.centre_in_object, x).unwrap()
+            project_with_matrix(io, e.object_from_photo.as_matrix(), &e.centre_in_object, x).unwrap()
                 + Vector2::new(r.normal(), r.normal()) * noise
         })
         .collect()
@@ -67,7 +67,7 @@ fn resection_from_three_points_is_exact_and_not_controllable() {
         r.eo.centre_in_object - truth.centre_in_object
     );
     assert!(
-        (r.eo.cam_to_object.as_matrix() - truth.cam_to_object.as_matrix())
+        (r.eo.object_from_photo.as_matrix() - truth.object_from_photo.as_matrix())
             .abs()
             .max()
             < 1e-9
@@ -156,7 +156,7 @@ fn rays(x: &Vector3, photos: &[ExteriorOrientation], noise: f64, seed: u64) -> V
         .map(|e| IntersectionRay {
             io: io(),
             eo: *e,
-            xy: project_with_matrix(&io(), e.cam_to_object.as_matrix(), &e.centre_in_object, x).unwrap()
+            xy: project_with_matrix(&io(), e.object_from_photo.as_matrix(), &e.centre_in_object, x).unwrap()
                 + Vector2::new(r.normal(), r.normal()) * noise,
             sigma: 0.005,
         })
@@ -245,7 +245,7 @@ fn monoplot_at_a_height_and_on_terrain() {
         heights,
     };
     let x = Vector3::new(620.0, 330.0, z(620.0, 330.0));
-    let xy = project_with_matrix(&io(), e.cam_to_object.as_matrix(), &e.centre_in_object, &x).unwrap();
+    let xy = project_with_matrix(&io(), e.object_from_photo.as_matrix(), &e.centre_in_object, &x).unwrap();
     let m = monoplot(&io(), &e, &xy, &MonoplotSurface::Terrain(&dtm, 0.1), 0.005, None).unwrap();
     assert!((m.point_in_object - x).norm() < 1e-3, "{}", m.point_in_object - x);
     assert!(m.iterations > 1);
@@ -259,7 +259,7 @@ fn monoplot_at_a_height_and_on_terrain() {
     // Off the terrain model: a clear error.
     let far = project_with_matrix(
         &io(),
-        e.cam_to_object.as_matrix(),
+        e.object_from_photo.as_matrix(),
         &e.centre_in_object,
         &Vector3::new(-500.0, 400.0, 100.0),
     )
@@ -379,7 +379,7 @@ fn fixed_size_resection_equals_the_general_adjustment() {
             "case {k}: {}",
             fast.eo.centre_in_object - general.eo.centre_in_object
         );
-        let dr = (fast.eo.cam_to_object.as_matrix() - general.eo.cam_to_object.as_matrix())
+        let dr = (fast.eo.object_from_photo.as_matrix() - general.eo.object_from_photo.as_matrix())
             .abs()
             .max();
         assert!(dr < 1e-10, "case {k}: rotation differs by {dr}");

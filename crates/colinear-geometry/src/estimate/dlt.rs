@@ -21,7 +21,7 @@ pub struct DltResult {
     /// Principal point y.
     pub y0: f64,
     /// R (photo → object), orthonormal.
-    pub cam_to_object: Matrix3,
+    pub object_from_photo: Matrix3,
     /// Projection centre.
     pub centre: Vector3,
 }
@@ -177,7 +177,7 @@ pub fn dlt(points: &[Vector3], xy: &[Vector2<f64>]) -> Result<DltResult, Estimat
         c,
         x0: kk[(0, 2)],
         y0: kk[(1, 2)],
-        cam_to_object: r,
+        object_from_photo: r,
         centre,
     };
     // Every control point must lie in front of the photo.

@@ -39,7 +39,7 @@ pub struct RayObservation<'a> {
     /// Interior orientation of the photo.
     pub io: &'a InteriorOrientation,
     /// R (photo → object).
-    pub cam_to_object: &'a Matrix3,
+    pub object_from_photo: &'a Matrix3,
     /// Projection centre.
     pub centre: Vector3,
     /// Measured photo coordinates.
@@ -50,7 +50,7 @@ pub struct RayObservation<'a> {
 /// and `(r21 x' + …) / (…)` of the object-from-photo equations.
 fn ratios(o: &RayObservation<'_>) -> Option<(f64, f64)> {
     let red = o.io.reduced_ideal_from_photo(&o.xy);
-    let d = o.cam_to_object * Vector3::new(red.x, red.y, -o.io.c);
+    let d = o.object_from_photo * Vector3::new(red.x, red.y, -o.io.c);
     (d.z.abs() > 1e-12 * d.norm()).then(|| (d.x / d.z, d.y / d.z))
 }
 
@@ -90,7 +90,7 @@ pub fn intersect_two_rays(a: &RayObservation<'_>, b: &RayObservation<'_>) -> Res
 
 fn check_in_front(p: &Vector3, rays: &[RayObservation<'_>]) -> Result<(), EstimateError> {
     for (i, r) in rays.iter().enumerate() {
-        let ray = photo_ray(r.io, r.cam_to_object, &r.centre, &r.xy);
+        let ray = photo_ray(r.io, r.object_from_photo, &r.centre, &r.xy);
         if (p - ray.origin).dot(&ray.direction) <= 0.0 {
             return Err(EstimateError::BehindPhoto { index: i });
         }
@@ -110,7 +110,7 @@ pub fn intersect_n_rays(rays: &[RayObservation<'_>]) -> Result<Vector3, Estimate
     let mut a = Matrix3::zeros();
     let mut b = Vector3::zeros();
     for r in rays {
-        let ray = photo_ray(r.io, r.cam_to_object, &r.centre, &r.xy);
+        let ray = photo_ray(r.io, r.object_from_photo, &r.centre, &r.xy);
         let p = Matrix3::identity() - ray.direction * ray.direction.transpose();
         a += p;
         b += p * r.centre;

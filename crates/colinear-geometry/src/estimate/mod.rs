@@ -42,7 +42,7 @@ fn finite_pose((r, c): (Matrix3, Vector3)) -> Result<(Matrix3, Vector3), Estimat
 fn finite_rays(rays: &[&RayObservation<'_>]) -> Result<(), EstimateError> {
     finite(
         rays.iter()
-            .flat_map(|r| r.centre.iter().chain(r.xy.iter()).chain(r.cam_to_object.iter())),
+            .flat_map(|r| r.centre.iter().chain(r.xy.iter()).chain(r.object_from_photo.iter())),
     )
 }
 
@@ -54,7 +54,7 @@ pub fn dlt(points: &[Vector3], xy: &[Vector2<f64>]) -> Result<DltResult, Estimat
     finite(
         [d.c, d.x0, d.y0]
             .iter()
-            .chain(d.cam_to_object.iter())
+            .chain(d.object_from_photo.iter())
             .chain(d.centre.iter()),
     )?;
     Ok(d)

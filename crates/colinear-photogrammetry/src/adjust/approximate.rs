@@ -101,7 +101,7 @@ fn grow(
                 .iter()
                 .map(|(io, e, xy)| RayObservation {
                     io,
-                    cam_to_object: e.cam_to_object.as_matrix(),
+                    object_from_photo: e.object_from_photo.as_matrix(),
                     centre: e.centre_in_object,
                     xy: *xy,
                 })
@@ -153,11 +153,11 @@ fn model_approximations(
     let mut eo: Vec<Option<ExteriorOrientation>> = vec![None; n];
     eo[pa] = Some(ExteriorOrientation {
         centre_in_object: Vector3::zeros(),
-        cam_to_object: RotationMatrix::identity(),
+        object_from_photo: RotationMatrix::identity(),
     });
     eo[pb] = Some(ExteriorOrientation {
         centre_in_object: base,
-        cam_to_object: RotationMatrix::new(r2).ok()?,
+        object_from_photo: RotationMatrix::new(r2).ok()?,
     });
     let mut method = vec![None; n];
     let mut xyz: Vec<Option<Vector3>> = vec![None; block.points().len()];
@@ -175,10 +175,10 @@ fn model_approximations(
         eo.into_iter()
             .map(|e| {
                 let e = e?;
-                let rot = RotationMatrix::new(r * e.cam_to_object.as_matrix()).ok()?;
+                let rot = RotationMatrix::new(r * e.object_from_photo.as_matrix()).ok()?;
                 Some(ExteriorOrientation {
                     centre_in_object: r * e.centre_in_object * s + t,
-                    cam_to_object: rot,
+                    object_from_photo: rot,
                 })
             })
             .collect(),
@@ -194,7 +194,7 @@ pub fn resect_approximately(
 ) -> Option<(ExteriorOrientation, ApproximationMethod)> {
     let mut candidates: Vec<(Matrix3, Vector3, ApproximationMethod)> = Vec::new();
     if let Ok(d) = dlt(points, xy) {
-        candidates.push((d.cam_to_object, d.centre, ApproximationMethod::Dlt));
+        candidates.push((d.object_from_photo, d.centre, ApproximationMethod::Dlt));
     }
     if points.len() == 3 {
         // Three points admit up to four exact solutions and nothing in the
@@ -223,7 +223,7 @@ pub fn resect_approximately(
         let Ok(rot) = RotationMatrix::new(r) else { continue };
         let eo = ExteriorOrientation {
             centre_in_object: c,
-            cam_to_object: rot,
+            object_from_photo: rot,
         };
         if points.len() >= 3 {
             if let Some(refined) = refine(io, points, xy, &eo) {
@@ -286,7 +286,7 @@ fn refine(
     let r = settings.rotation.matrix(&p.rotation).ok()?;
     Some(ExteriorOrientation {
         centre_in_object: p.centre_in_object,
-        cam_to_object: RotationMatrix::new(r).ok()?,
+        object_from_photo: RotationMatrix::new(r).ok()?,
     })
 }
 

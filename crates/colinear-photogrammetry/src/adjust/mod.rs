@@ -246,7 +246,7 @@ pub(crate) fn build(block: &ImageBlock, settings: &AdjustmentSettings) -> Result
             point: None,
             source,
         };
-        let rot = kind.values(eo.cam_to_object.as_matrix()).map_err(geo)?;
+        let rot = kind.values(eo.object_from_photo.as_matrix()).map_err(geo)?;
         let c = eo.centre_in_object - origin;
         let mut values = vec![c.x, c.y, c.z];
         values.extend(&rot);
@@ -313,7 +313,7 @@ pub(crate) fn build(block: &ImageBlock, settings: &AdjustmentSettings) -> Result
                         let ((r, c), ci) = (photo_frames[pi].as_ref()?, photo_camera[pi]?);
                         Some(RayObservation {
                             io: &block.cameras()[ci].io,
-                            cam_to_object: r,
+                            object_from_photo: r,
                             centre: *c,
                             xy: block.observations()[oi].xy_in_photo,
                         })

@@ -47,7 +47,7 @@ impl AdjustedRotation {
         self.kind().name()
     }
 
-    /// The matrix R (`cam_to_object`) of a photo's rotation values
+    /// The matrix R (`object_from_photo`) of a photo's rotation values
     /// (radians); a quaternion of zero norm is an error.
     pub fn matrix(self, v: &[f64]) -> Result<Matrix3, GeometryError> {
         if v.len() != self.len() {

@@ -90,7 +90,7 @@ pub fn aerial(cfg: &AerialConfig, seed: u64) -> Synthetic {
                 + Vector3::new(rng.range(-20.0, 20.0), rng.range(-20.0, 20.0), rng.range(-15.0, 15.0));
             let eo = ExteriorOrientation {
                 centre_in_object: centre,
-                cam_to_object: RotationMatrix::new(opk.matrix()).unwrap_or(RotationMatrix::identity()),
+                object_from_photo: RotationMatrix::new(opk.matrix()).unwrap_or(RotationMatrix::identity()),
             };
             truth.photos.push(eo);
             let approx = perturbed(&eo, &mut rng, 20.0, 0.02);

@@ -191,7 +191,7 @@ pub fn aerial_block(cfg: &AerialBlockConfig, seed: u64) -> Synthetic {
             );
             let eo = ExteriorOrientation {
                 centre_in_object: cfg.offset + Vector3::new(x, y, z),
-                cam_to_object: RotationMatrix::new(opk.matrix()).unwrap_or(RotationMatrix::identity()),
+                object_from_photo: RotationMatrix::new(opk.matrix()).unwrap_or(RotationMatrix::identity()),
             };
             truth.photos.push(eo);
             let gnss_error = |rng: &mut Rng, s: f64| Vector3::new(rng.normal(), rng.normal(), rng.normal()) * s;
@@ -208,7 +208,7 @@ pub fn aerial_block(cfg: &AerialBlockConfig, seed: u64) -> Synthetic {
                     );
                     Some(OrientationState::Approximate(ExteriorOrientation {
                         centre_in_object: eo.centre_in_object + gnss_error(&mut rng, centre_sigma),
-                        cam_to_object: RotationMatrix::new(a.matrix()).unwrap_or(eo.cam_to_object),
+                        object_from_photo: RotationMatrix::new(a.matrix()).unwrap_or(eo.object_from_photo),
                     }))
                 }
             };
@@ -262,7 +262,8 @@ pub fn aerial_block(cfg: &AerialBlockConfig, seed: u64) -> Synthetic {
                 for k in k0..=k1 {
                     let p = s * nk + k;
                     let eo = &truth.photos[p];
-                    let Ok(xy) = project_with_matrix(&io, eo.cam_to_object.as_matrix(), &eo.centre_in_object, &ground)
+                    let Ok(xy) =
+                        project_with_matrix(&io, eo.object_from_photo.as_matrix(), &eo.centre_in_object, &ground)
                     else {
                         continue;
                     };

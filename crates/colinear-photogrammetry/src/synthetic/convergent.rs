@@ -106,7 +106,7 @@ pub fn convergent(cfg: &ConvergentConfig, seed: u64) -> Synthetic {
         let r = colinear_geometry::Matrix3::from_columns(&[xr, yr, back]);
         let eo = ExteriorOrientation {
             centre_in_object: centre,
-            cam_to_object: RotationMatrix::new(r).unwrap_or(RotationMatrix::identity()),
+            object_from_photo: RotationMatrix::new(r).unwrap_or(RotationMatrix::identity()),
         };
         truth.photos.push(eo);
         let approx = perturbed(&eo, &mut rng, 0.05, 0.02);

@@ -90,7 +90,7 @@ pub(crate) fn add_points_and_observations(
                 let eo = truth.photos[pi];
                 let xy = project_with_matrix(
                     &truth.cameras[*ci],
-                    eo.cam_to_object.as_matrix(),
+                    eo.object_from_photo.as_matrix(),
                     &eo.centre_in_object,
                     &x,
                 )
@@ -118,7 +118,7 @@ pub(crate) fn add_points_and_observations(
 }
 
 pub(crate) fn perturbed(eo: &ExteriorOrientation, rng: &mut Rng, metres: f64, radians: f64) -> ExteriorOrientation {
-    let opk = Opk::try_from_matrix(eo.cam_to_object.as_matrix()).unwrap_or(Opk::new(0.0, 0.0, 0.0));
+    let opk = Opk::try_from_matrix(eo.object_from_photo.as_matrix()).unwrap_or(Opk::new(0.0, 0.0, 0.0));
     let o = Opk::new(
         opk.omega + rng.range(-radians, radians),
         opk.phi + rng.range(-radians, radians),
@@ -132,6 +132,6 @@ pub(crate) fn perturbed(eo: &ExteriorOrientation, rng: &mut Rng, metres: f64, ra
         );
     ExteriorOrientation {
         centre_in_object: c,
-        cam_to_object: RotationMatrix::new(o.matrix()).unwrap_or(eo.cam_to_object),
+        object_from_photo: RotationMatrix::new(o.matrix()).unwrap_or(eo.object_from_photo),
     }
 }

@@ -120,7 +120,7 @@ fn resect_exterior_in(
             "no method applies",
         )))
     })?;
-    adjust(eo.cam_to_object.as_matrix(), &eo.centre_in_object, method)
+    adjust(eo.object_from_photo.as_matrix(), &eo.centre_in_object, method)
 }
 
 /// Three points spanning a large triangle in the photo, in O(n): the one
@@ -684,21 +684,21 @@ fn finish<S: pulp::Simd>(
     }
 }
 
-/// Gauss–Newton from (cam_to_object, centre) with the statistics; the
+/// Gauss–Newton from (object_from_photo, centre) with the statistics; the
 /// control is in `scratch` (loaded from `points`).
 fn adjust(
     scratch: &mut Scratch,
     io: &InteriorOrientation,
     points: &[Vector3],
     sigma: f64,
-    cam_to_object: &Matrix3,
+    object_from_photo: &Matrix3,
     centre: &Vector3,
     method: ApproximationMethod,
 ) -> Result<ExteriorResection, TaskError> {
     let n = points.len();
     let Scratch { input, rows, leverage } = scratch;
     let rows = &mut rows[..input.len()];
-    let rot = RotationMatrix::new(*cam_to_object)?;
+    let rot = RotationMatrix::new(*object_from_photo)?;
     let opk0 = Opk::try_from_matrix(rot.as_matrix())?;
     let mut x = Vector6::new(opk0.omega, opk0.phi, opk0.kappa, centre.x, centre.y, centre.z);
     let plain = io.distortion.is_zero();
@@ -801,7 +801,7 @@ fn adjust(
     let opk = Opk::new(x[0], x[1], x[2]);
     let eo = ExteriorOrientation {
         centre_in_object: Vector3::new(x[3], x[4], x[5]),
-        cam_to_object: RotationMatrix::new(opk.matrix())?,
+        object_from_photo: RotationMatrix::new(opk.matrix())?,
     };
     // Unweighted N = AᵀA; with P = I/σ²: Qxx = σ² N⁻¹ and
     // Qvv = σ² I − A Qxx Aᵀ. In the camera frame (Σ bᵢᵀbᵢ = L Lᵀ):

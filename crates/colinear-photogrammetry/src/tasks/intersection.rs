@@ -74,7 +74,7 @@ pub fn intersect(rays: &[IntersectionRay]) -> Result<Intersection, TaskError> {
         let mut g = Vector3::zeros();
         residuals.clear();
         for (i, r) in rays.iter().enumerate() {
-            let r_t = r.eo.cam_to_object.as_matrix().transpose();
+            let r_t = r.eo.object_from_photo.as_matrix().transpose();
             let p = r_t * (x - r.eo.centre_in_object);
             let (q, dq_dp) =
                 photo_from_photo_space(&r.io, &p).map_err(|_| TaskError::Behind { item: "ray", index: i })?;
@@ -102,7 +102,7 @@ pub fn intersect(rays: &[IntersectionRay]) -> Result<Intersection, TaskError> {
         if delta.iter().all(|d| d.abs() <= 1e-8 * (reach + 1.0)) {
             // v at the solution, to first order in the last (negligible) step.
             for (v, r) in residuals.iter_mut().zip(rays) {
-                let r_t = r.eo.cam_to_object.as_matrix().transpose();
+                let r_t = r.eo.object_from_photo.as_matrix().transpose();
                 let p = r_t * (x - r.eo.centre_in_object);
                 if let Ok((_, dq_dp)) = photo_from_photo_space(&r.io, &p) {
                     *v += dq_dp * r_t * delta;
@@ -172,7 +172,7 @@ fn approximate(rays: &[IntersectionRay]) -> Result<Vector3, TaskError> {
     fn ray(r: &IntersectionRay) -> RayObservation<'_> {
         RayObservation {
             io: &r.io,
-            cam_to_object: r.eo.cam_to_object.as_matrix(),
+            object_from_photo: r.eo.object_from_photo.as_matrix(),
             centre: r.eo.centre_in_object,
             xy: r.xy,
         }
@@ -212,7 +212,7 @@ pub fn intersect_general(rays: &[IntersectionRay]) -> Result<Intersection, TaskE
         });
     for r in rays {
         // Quaternions: held fixed, and free of gimbal lock whatever the attitude.
-        let q = UnitQuaternion::try_from_matrix(r.eo.cam_to_object.as_matrix())?;
+        let q = UnitQuaternion::try_from_matrix(r.eo.object_from_photo.as_matrix())?;
         let [q0, q1, q2, q3] = q.as_array();
         let c = r.eo.centre_in_object - origin;
         let photo = p.add_block(

@@ -44,7 +44,7 @@ fn cut(
     xy: &Vector2<f64>,
     surface: &MonoplotSurface<'_>,
 ) -> Result<(Vector3, usize), TaskError> {
-    let r = eo.cam_to_object.as_matrix();
+    let r = eo.object_from_photo.as_matrix();
     let c = &eo.centre_in_object;
     let geo = TaskError::Geometry;
     match surface {
@@ -100,7 +100,7 @@ pub fn monoplot(
         }
     }
     let (point, iterations) = cut(io, eo, xy, surface)?;
-    let opk = Opk::try_from_matrix(eo.cam_to_object.as_matrix())?;
+    let opk = Opk::try_from_matrix(eo.object_from_photo.as_matrix())?;
     let sigma_z = match surface {
         MonoplotSurface::Height(_) => 0.0,
         MonoplotSurface::Terrain(_, s) => *s,
@@ -113,7 +113,7 @@ pub fn monoplot(
         };
         let e = ExteriorOrientation {
             centre_in_object: eo.centre_in_object + Vector3::new(d[2], d[3], d[4]),
-            cam_to_object: rot,
+            object_from_photo: rot,
         };
         let q = xy + Vector2::new(d[0], d[1]);
         let p = match surface {

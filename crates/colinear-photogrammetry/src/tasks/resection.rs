@@ -97,7 +97,7 @@ pub fn resect(
         None if options.estimate_io && points.len() >= 6 => {
             // The DLT also gives c, x0, y0 to start from.
             let d = dlt(points, xy).map_err(TaskError::NoApproximation)?;
-            let rot = RotationMatrix::new(d.cam_to_object)
+            let rot = RotationMatrix::new(d.object_from_photo)
                 .map_err(|_| TaskError::NoApproximation(EstimateError::Degenerate("DLT rotation")))?;
             let start = InteriorOrientation {
                 c: d.c.abs(),
@@ -108,7 +108,7 @@ pub fn resect(
             (
                 ExteriorOrientation {
                     centre_in_object: d.centre,
-                    cam_to_object: rot,
+                    object_from_photo: rot,
                 },
                 ApproximationMethod::Dlt,
                 start,
@@ -174,7 +174,7 @@ pub fn resect(
     let r = options.rotation.matrix(&p.rotation)?;
     let eo = ExteriorOrientation {
         centre_in_object: p.centre_in_object,
-        cam_to_object: RotationMatrix::new(r)?,
+        object_from_photo: RotationMatrix::new(r)?,
     };
     let v = a
         .cameras
@@ -216,10 +216,10 @@ pub fn other_p3p_solutions(
     for (r, c) in sols {
         let far = |e: &ExteriorOrientation| (e.centre_in_object - c).norm() > 1e-6 * reach;
         if far(chosen) && out.iter().all(far) {
-            if let Ok(cam_to_object) = RotationMatrix::new(r) {
+            if let Ok(object_from_photo) = RotationMatrix::new(r) {
                 out.push(ExteriorOrientation {
                     centre_in_object: c,
-                    cam_to_object,
+                    object_from_photo,
                 });
             }
         }
