@@ -469,7 +469,7 @@ fn intersect_many<'py>(
         let r = r.map_err(|e| indexed_task_error(py, e, i))?;
         pts.extend(r.point_in_object.iter());
         covs.extend((0..9).map(|k| r.covariance[(k / 3, k % 3)]));
-        s0.push(r.sigma0.unwrap_or(1.0));
+        s0.push(r.sigma0.unwrap_or(f64::NAN)); // NaN where r = 0: no estimate (None for one photo or point)
         red.push(r.redundancy);
         ang.push(unit.from_rad(r.angle));
         gl.push(r.glancing);
@@ -635,7 +635,7 @@ fn resect_many<'py>(
             let (i, j) = (ORDER[e / 6], ORDER[e % 6]);
             r.covariance[(i, j)] * f(i) * f(j)
         }));
-        s0.push(r.sigma0.unwrap_or(1.0));
+        s0.push(r.sigma0.unwrap_or(f64::NAN)); // NaN where r = 0: no estimate (None for one photo or point)
         red.push(r.redundancy);
         its.push(r.iterations as i64);
     }

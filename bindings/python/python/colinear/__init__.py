@@ -8,6 +8,7 @@ unless a function takes an ``angle_unit`` / ``unit`` (rad, deg, gon).
 from __future__ import annotations
 
 from . import errors, examples
+from ._types import AdjustedRotationName, AngleUnitName, RotationKindName
 from .block import Block, Camera, Photo, Point, Result
 from ._native import __version__
 from .errors import (
@@ -37,6 +38,9 @@ __all__ = [
     "__version__",
     "errors",
     "examples",
+    "AdjustedRotationName",
+    "AngleUnitName",
+    "RotationKindName",
     "Block",
     "Camera",
     "Photo",

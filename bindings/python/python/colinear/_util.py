@@ -117,8 +117,27 @@ def scalar(v: Any, what: str) -> float:
     return float(arr.reshape(-1)[0])
 
 
-def interior(c: Any, x0: Any, y0: Any, distortion: Optional[Sequence[float]]) -> np.ndarray:
-    """(c, x0, y0, k1, k2, k3, p1, p2) as the core takes it."""
+def interior(c: Any, x0: Any, y0: Any, distortion: Optional[Sequence[float]], camera: Any = None) -> np.ndarray:
+    """(c, x0, y0, k1, k2, k3, p1, p2) as the core takes it, from a
+    :class:`~colinear.Camera` or from the loose ``c, x0, y0, distortion``
+    (one of the two: both is an error, as is neither)."""
+    if camera is not None:
+        loose = [k for k, v in (("c", c), ("x0", x0), ("y0", y0), ("distortion", distortion)) if v is not None]
+        if loose:
+            raise InputError(f"give camera= or {', '.join(loose)}, not both")
+        if not all(hasattr(camera, k) for k in ("c", "x0", "y0", "k1", "k2", "k3", "p1", "p2")):
+            raise InputError(f"camera must be a colinear.Camera, not a {type(camera).__name__}")
+        if getattr(camera, "estimate", ()) or getattr(camera, "sigma", {}):
+            raise InputError(
+                f"camera {getattr(camera, 'id', '')}: estimate and sigma apply to Block adjustments; the tasks use the camera's values"
+                " (resect(estimate_interior=True) estimates c, x0, y0)"
+            )
+        c, x0, y0 = camera.c, camera.x0, camera.y0
+        distortion = (camera.k1, camera.k2, camera.k3, camera.p1, camera.p2)
+    if c is None:
+        raise InputError("the interior orientation is missing: give camera=colinear.Camera(...) or c=")
+    x0 = 0.0 if x0 is None else x0
+    y0 = 0.0 if y0 is None else y0
     d = np.zeros(5) if distortion is None else _real(distortion, "distortion").reshape(-1)
     if d.size != 5:
         raise InputError(f"distortion must be (k1, k2, k3, p1, p2), got {d.size} values")

@@ -14,6 +14,7 @@ parameters in photo units (mm), angles in the block's ``angle_unit``
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 from dataclasses import asdict, dataclass, field
@@ -23,6 +24,7 @@ import numpy as np
 import numpy.typing as npt
 
 from . import _native
+from ._types import AdjustedRotationName, AngleUnitName
 from ._util import guard_panics
 from .errors import InputError, NotConvergedError
 
@@ -136,8 +138,8 @@ class Block:
         points: Sequence[Point],
         observations: Any,
         *,
-        angle_unit: str = "rad",
-        rotation: str = "opk",
+        angle_unit: AngleUnitName = "rad",
+        rotation: AdjustedRotationName = "opk",
         photo_sigma: Optional[float] = None,
         name: str = "block",
     ) -> None:
@@ -274,11 +276,20 @@ def _observation(o: Dict[str, Any], i: int) -> Dict[str, Any]:
     return row
 
 
+def _read_only(a: np.ndarray) -> np.ndarray:
+    """An array built once from a Result's data: read-only, since the data
+    is the source."""
+    a.setflags(write=False)
+    return a
+
+
 class Result:
     """The results of an adjustment (``docs/results.md``) as numpy arrays.
 
-    ``data`` is the results JSON as a dict; the properties below are views
-    of it, in the block's angle unit.
+    ``data`` is the results as a dict, field for field as the results file
+    (``docs/results.schema.json``); the array properties below are built
+    from it once, on first access, and are read-only (the dict is the
+    source). Angles are in the block's angle unit.
     """
 
     def __init__(self, data: Dict[str, Any], name: str = "block") -> None:
@@ -314,58 +325,58 @@ class Result:
         names: List[str] = self.data["photo_parameters"]
         return names
 
-    @property
+    @functools.cached_property
     def photo_parameters(self) -> np.ndarray:
         """(p, 3 + k): X0, Y0, Z0 and the rotation's parameters."""
         names = self._photo_names()
-        return np.array([[p[n] for n in names] for p in self.data.get("photos", {}).values()], dtype=np.float64).reshape(-1, len(names))
+        return _read_only(np.array([[p[n] for n in names] for p in self.data.get("photos", {}).values()], dtype=np.float64).reshape(-1, len(names)))
 
-    @property
+    @functools.cached_property
     def photo_std(self) -> np.ndarray:
         """(p, 3 + k) standard deviations."""
         names = self._photo_names()
-        return np.array([[p["std"][n] for n in names] for p in self.data.get("photos", {}).values()], dtype=np.float64).reshape(-1, len(names))
+        return _read_only(np.array([[p["std"][n] for n in names] for p in self.data.get("photos", {}).values()], dtype=np.float64).reshape(-1, len(names)))
 
-    @property
+    @functools.cached_property
     def photo_covariances(self) -> np.ndarray:
         """(p, 3 + k, 3 + k) covariance blocks."""
-        return np.array([p["covariance"] for p in self.data.get("photos", {}).values()], dtype=np.float64)
+        return _read_only(np.array([p["covariance"] for p in self.data.get("photos", {}).values()], dtype=np.float64))
 
     @property
     def point_ids(self) -> List[str]:
         """Point ids, in the order of the point arrays."""
         return list(self.data.get("points", {}))
 
-    @property
+    @functools.cached_property
     def points(self) -> np.ndarray:
         """(n, 3) adjusted X, Y, Z."""
-        return np.array([[p["X"], p["Y"], p["Z"]] for p in self.data.get("points", {}).values()], dtype=np.float64).reshape(-1, 3)
+        return _read_only(np.array([[p["X"], p["Y"], p["Z"]] for p in self.data.get("points", {}).values()], dtype=np.float64).reshape(-1, 3))
 
-    @property
+    @functools.cached_property
     def point_std(self) -> np.ndarray:
         """(n, 3) standard deviations."""
-        return np.array([[p["std"][k] for k in ("X", "Y", "Z")] for p in self.data.get("points", {}).values()], dtype=np.float64).reshape(-1, 3)
+        return _read_only(np.array([[p["std"][k] for k in ("X", "Y", "Z")] for p in self.data.get("points", {}).values()], dtype=np.float64).reshape(-1, 3))
 
-    @property
+    @functools.cached_property
     def point_covariances(self) -> np.ndarray:
         """(n, 3, 3) covariance blocks."""
-        return np.array([p["covariance"] for p in self.data.get("points", {}).values()], dtype=np.float64).reshape(-1, 3, 3)
+        return _read_only(np.array([p["covariance"] for p in self.data.get("points", {}).values()], dtype=np.float64).reshape(-1, 3, 3))
 
-    @property
+    @functools.cached_property
     def residuals(self) -> np.ndarray:
         """(m, 2) v = computed - measured per observation."""
-        return np.array([[o["vx"], o["vy"]] for o in self.data.get("observations", [])], dtype=np.float64).reshape(-1, 2)
+        return _read_only(np.array([[o["vx"], o["vy"]] for o in self.data.get("observations", [])], dtype=np.float64).reshape(-1, 2))
 
-    @property
+    @functools.cached_property
     def redundancy_numbers(self) -> np.ndarray:
         """(m, 2) diagonal of Qvv P."""
-        return np.array([o["redundancy"] for o in self.data.get("observations", [])], dtype=np.float64).reshape(-1, 2)
+        return _read_only(np.array([o["redundancy"] for o in self.data.get("observations", [])], dtype=np.float64).reshape(-1, 2))
 
-    @property
+    @functools.cached_property
     def standardized_residuals(self) -> np.ndarray:
         """(m, 2) Baarda's w (NaN where the observation is uncontrolled)."""
         w = [[np.nan if v is None else v for v in o["w"]] for o in self.data.get("observations", [])]
-        return np.array(w, dtype=np.float64).reshape(-1, 2)
+        return _read_only(np.array(w, dtype=np.float64).reshape(-1, 2))
 
     @property
     def observation_ids(self) -> List[Tuple[str, str]]:
@@ -396,10 +407,10 @@ class Result:
         r = self.data.get("check_rmse")
         return None if r is None else np.array([r["X"], r["Y"], r["Z"]], dtype=np.float64)
 
-    @property
+    @functools.cached_property
     def flagged(self) -> np.ndarray:
         """(m,) suspected blunders."""
-        return np.array([o["flagged"] for o in self.data.get("observations", [])], dtype=bool)
+        return _read_only(np.array([o["flagged"] for o in self.data.get("observations", [])], dtype=bool))
 
     def to_dataframe(self, what: str = "photos") -> Any:
         """``photos``, ``points`` or ``observations`` as a pandas DataFrame

@@ -19,6 +19,8 @@ import numpy.typing as npt
 
 from . import _native
 from ._util import _real, finite_result, guard_panics, interior, pair, positive, rows, vector
+from ._types import AngleUnitName, RotationKindName
+from .block import Camera
 from .errors import InputError
 from .rotation import param_count
 
@@ -39,13 +41,14 @@ Distortion = Optional[Sequence[float]]
 def project(
     points_in_object: npt.ArrayLike,
     *,
-    c: float,
+    camera: Optional[Camera] = None,
+    c: Optional[float] = None,
     centre: npt.ArrayLike,
     rotation: npt.ArrayLike,
-    rotation_kind: str = "opk",
-    angle_unit: str = "rad",
-    x0: float = 0.0,
-    y0: float = 0.0,
+    rotation_kind: RotationKindName = "opk",
+    angle_unit: AngleUnitName = "rad",
+    x0: Optional[float] = None,
+    y0: Optional[float] = None,
     distortion: Distortion = None,
 ) -> np.ndarray:
     """Photo coordinates of object points seen from one photo.
@@ -62,7 +65,7 @@ def project(
     pts, single = rows(points_in_object, 3, "points_in_object")
     rot = vector(rotation, param_count(rotation_kind), f"{rotation_kind} rotation")
     xy = finite_result(
-        _native.project_points(pts, interior(c, x0, y0, distortion), vector(centre, 3, "centre"), rot, rotation_kind, angle_unit),
+        _native.project_points(pts, interior(c, x0, y0, distortion, camera), vector(centre, 3, "centre"), rot, rotation_kind, angle_unit),
         "project",
     )
     return xy[0] if single else xy
@@ -72,13 +75,14 @@ def project(
 def project_jacobians(
     points_in_object: npt.ArrayLike,
     *,
-    c: float,
+    camera: Optional[Camera] = None,
+    c: Optional[float] = None,
     centre: npt.ArrayLike,
     rotation: npt.ArrayLike,
-    rotation_kind: str = "opk",
-    angle_unit: str = "rad",
-    x0: float = 0.0,
-    y0: float = 0.0,
+    rotation_kind: RotationKindName = "opk",
+    angle_unit: AngleUnitName = "rad",
+    x0: Optional[float] = None,
+    y0: Optional[float] = None,
     distortion: Distortion = None,
 ) -> Tuple[np.ndarray, Dict[str, np.ndarray]]:
     """Photo coordinates (N, 2) and their Jacobians, from one computation.
@@ -92,7 +96,7 @@ def project_jacobians(
     pts, _ = rows(points_in_object, 3, "points_in_object")
     rot = vector(rotation, param_count(rotation_kind), f"{rotation_kind} rotation")
     xy, d_io, d_dist, d_rot, d_centre, d_point = _native.project_jacobians(
-        pts, interior(c, x0, y0, distortion), vector(centre, 3, "centre"), rot, rotation_kind, angle_unit
+        pts, interior(c, x0, y0, distortion, camera), vector(centre, 3, "centre"), rot, rotation_kind, angle_unit
     )
     return xy, {
         "d_xy_d_io": d_io,
@@ -108,13 +112,14 @@ def object_from_photo(
     xy_in_photo: npt.ArrayLike,
     z: Union[float, npt.ArrayLike],
     *,
-    c: float,
+    camera: Optional[Camera] = None,
+    c: Optional[float] = None,
     centre: npt.ArrayLike,
     rotation: npt.ArrayLike,
-    rotation_kind: str = "opk",
-    angle_unit: str = "rad",
-    x0: float = 0.0,
-    y0: float = 0.0,
+    rotation_kind: RotationKindName = "opk",
+    angle_unit: AngleUnitName = "rad",
+    x0: Optional[float] = None,
+    y0: Optional[float] = None,
     distortion: Distortion = None,
 ) -> np.ndarray:
     """Object points of photo points at given heights Z (the chapter's second
@@ -128,7 +133,7 @@ def object_from_photo(
     zz = _heights(z, xy.shape[0])
     rot = vector(rotation, param_count(rotation_kind), f"{rotation_kind} rotation")
     out = finite_result(
-        _native.object_from_photo(xy, zz, interior(c, x0, y0, distortion), vector(centre, 3, "centre"), rot, rotation_kind, angle_unit),
+        _native.object_from_photo(xy, zz, interior(c, x0, y0, distortion, camera), vector(centre, 3, "centre"), rot, rotation_kind, angle_unit),
         "object_from_photo",
     )
     return out[0] if single else out

@@ -24,6 +24,7 @@ import numpy as np
 import numpy.typing as npt
 
 from . import _native
+from ._types import AngleUnitName, RotationKindName
 from ._util import guard_panics, rows
 from .errors import InputError
 
@@ -41,7 +42,7 @@ def param_count(kind: str) -> int:
 
 
 @guard_panics
-def rotation_matrix(params: npt.ArrayLike, kind: str = "opk", unit: str = "rad") -> np.ndarray:
+def rotation_matrix(params: npt.ArrayLike, kind: RotationKindName = "opk", unit: AngleUnitName = "rad") -> np.ndarray:
     """R (photo -> object) of rotation parameters.
 
     ``params``: shape (k,) or (N, k), k = 3 (4 for quaternion). Returns shape
@@ -53,7 +54,7 @@ def rotation_matrix(params: npt.ArrayLike, kind: str = "opk", unit: str = "rad")
 
 
 @guard_panics
-def rotation_params(matrix: npt.ArrayLike, kind: str = "opk", unit: str = "rad") -> np.ndarray:
+def rotation_params(matrix: npt.ArrayLike, kind: RotationKindName = "opk", unit: AngleUnitName = "rad") -> np.ndarray:
     """Parameters of rotation matrices R (photo -> object).
 
     ``matrix``: shape (3, 3) or (N, 3, 3). Returns (k,) or (N, k). Raises
@@ -73,10 +74,10 @@ def rotation_params(matrix: npt.ArrayLike, kind: str = "opk", unit: str = "rad")
 
 def convert_rotation(
     params: npt.ArrayLike,
-    from_kind: str,
-    to_kind: str,
-    unit: str = "rad",
-    to_unit: Optional[str] = None,
+    from_kind: RotationKindName,
+    to_kind: RotationKindName,
+    unit: AngleUnitName = "rad",
+    to_unit: Optional[AngleUnitName] = None,
 ) -> np.ndarray:
     """Converts rotation parameters between kinds (and angle units).
 
@@ -85,11 +86,11 @@ def convert_rotation(
     return rotation_params(rotation_matrix(params, from_kind, unit), to_kind, to_unit or unit)
 
 
-def to_rad(values: npt.ArrayLike, unit: str) -> np.ndarray:
+def to_rad(values: npt.ArrayLike, unit: AngleUnitName) -> np.ndarray:
     """Angles in ``unit`` (rad, deg, gon) to radians."""
     return np.asarray(values, dtype=np.float64) * _native.radians_per_unit(unit)
 
 
-def from_rad(values: npt.ArrayLike, unit: str) -> np.ndarray:
+def from_rad(values: npt.ArrayLike, unit: AngleUnitName) -> np.ndarray:
     """Angles in radians to ``unit`` (rad, deg, gon)."""
     return np.asarray(values, dtype=np.float64) / _native.radians_per_unit(unit)

@@ -17,6 +17,8 @@ import numpy.typing as npt
 
 from . import _native
 from ._util import guard_panics, indices, interior, pair, positive, rows, vector
+from ._types import AngleUnitName, RotationKindName
+from .block import Camera
 from .errors import InputError
 from .geometry import _heights
 from .rotation import param_count
@@ -81,14 +83,15 @@ def resect(
     points_in_object: npt.ArrayLike,
     xy_in_photo: npt.ArrayLike,
     *,
-    c: float,
-    x0: float = 0.0,
-    y0: float = 0.0,
+    camera: Optional[Camera] = None,
+    c: Optional[float] = None,
+    x0: Optional[float] = None,
+    y0: Optional[float] = None,
     distortion: Optional[Sequence[float]] = None,
     sigma: float = 0.005,
     estimate_interior: bool = False,
-    rotation_kind: str = "opk",
-    angle_unit: str = "rad",
+    rotation_kind: RotationKindName = "opk",
+    angle_unit: AngleUnitName = "rad",
 ) -> Resection:
     """Space resection of one photo from n >= 3 control points (n >= 5 with
     ``estimate_interior``: c, x0, y0 unknown too; coplanar control is then
@@ -99,7 +102,7 @@ def resect(
     """
     pts, _ = rows(points_in_object, 3, "points_in_object", finite=False)
     xy, _ = rows(xy_in_photo, 2, "xy_in_photo", finite=False)
-    d = _native.resect_photo(pts, xy, interior(c, x0, y0, distortion), positive(sigma, "sigma"), bool(estimate_interior), rotation_kind, angle_unit)
+    d = _native.resect_photo(pts, xy, interior(c, x0, y0, distortion, camera), positive(sigma, "sigma"), bool(estimate_interior), rotation_kind, angle_unit)
     d["alternatives"] = tuple(tuple(a) for a in d.get("alternatives", ()))
     return Resection(**d)
 
@@ -119,13 +122,14 @@ def intersect(
     centres: npt.ArrayLike,
     rotations: npt.ArrayLike,
     *,
-    c: float,
-    x0: float = 0.0,
-    y0: float = 0.0,
+    camera: Optional[Camera] = None,
+    c: Optional[float] = None,
+    x0: Optional[float] = None,
+    y0: Optional[float] = None,
     distortion: Optional[Sequence[float]] = None,
     sigma: float = 0.005,
-    rotation_kind: str = "opk",
-    angle_unit: str = "rad",
+    rotation_kind: RotationKindName = "opk",
+    angle_unit: AngleUnitName = "rad",
 ) -> Intersection:
     """Space intersection of one point from n >= 2 oriented photos (one camera).
 
@@ -134,7 +138,7 @@ def intersect(
     the linear n-ray solution, then least squares in dX, dY, dZ.
     """
     xy, cen, rot = _rays(xy_in_photo, centres, rotations, rotation_kind)
-    d = _native.intersect_point(xy, cen, rot, rotation_kind, angle_unit, interior(c, x0, y0, distortion), positive(sigma, "sigma"), False)
+    d = _native.intersect_point(xy, cen, rot, rotation_kind, angle_unit, interior(c, x0, y0, distortion, camera), positive(sigma, "sigma"), False)
     return Intersection(**d)
 
 
@@ -144,12 +148,13 @@ def intersect_two_rays(
     centres: npt.ArrayLike,
     rotations: npt.ArrayLike,
     *,
-    c: float,
-    x0: float = 0.0,
-    y0: float = 0.0,
+    camera: Optional[Camera] = None,
+    c: Optional[float] = None,
+    x0: Optional[float] = None,
+    y0: Optional[float] = None,
     distortion: Optional[Sequence[float]] = None,
-    rotation_kind: str = "opk",
-    angle_unit: str = "rad",
+    rotation_kind: RotationKindName = "opk",
+    angle_unit: AngleUnitName = "rad",
 ) -> np.ndarray:
     """The chapter's closed-form intersection of one point from exactly two
     oriented photos: with ``Kx = (r11 x' + r12 y' - r13 c) / (r31 x' + r32 y'
@@ -160,7 +165,7 @@ def intersect_two_rays(
     statistics: :func:`intersect` starts from it. Returns (3,).
     """
     xy, cen, rot = _rays(xy_in_photo, centres, rotations, rotation_kind)
-    d = _native.intersect_point(xy, cen, rot, rotation_kind, angle_unit, interior(c, x0, y0, distortion), 1.0, True)
+    d = _native.intersect_point(xy, cen, rot, rotation_kind, angle_unit, interior(c, x0, y0, distortion, camera), 1.0, True)
     point: np.ndarray = d["point"]
     return point
 
@@ -171,12 +176,13 @@ def resect_many(
     xy_in_photo: npt.ArrayLike,
     photo_index: npt.ArrayLike,
     *,
-    c: float,
-    x0: float = 0.0,
-    y0: float = 0.0,
+    camera: Optional[Camera] = None,
+    c: Optional[float] = None,
+    x0: Optional[float] = None,
+    y0: Optional[float] = None,
     distortion: Optional[Sequence[float]] = None,
     sigma: float = 0.005,
-    angle_unit: str = "rad",
+    angle_unit: AngleUnitName = "rad",
 ) -> Dict[str, np.ndarray]:
     """Resects the exterior orientation of many photos at once, in parallel
     (the GIL is released), interior orientation fixed: the fixed-size path
@@ -188,7 +194,7 @@ def resect_many(
     (p, 3: omega, phi, kappa in ``angle_unit``), ``covariances`` (p, 6, 6)
     of [X0, Y0, Z0, omega, phi, kappa] as :func:`resect` orders them (angles
     in ``angle_unit``), ``sigma0`` (p,;
-    1.0 where r = 0), ``redundancy`` (p,), ``iterations`` (p,), and per
+    NaN where r = 0: no estimate, as :func:`resect` says None), ``redundancy`` (p,), ``iterations`` (p,), and per
     control row, in the order given: ``residuals`` (m, 2) computed − measured,
     ``redundancy_numbers`` (m, 2) and Baarda's ``w`` (m, 2). A photo that
     cannot be resected raises with its ``index``.
@@ -196,7 +202,7 @@ def resect_many(
     pts, _ = rows(points_in_object, 3, "points_in_object", finite=False)
     xy, _ = rows(xy_in_photo, 2, "xy_in_photo", finite=False)
     ph = indices(photo_index, "photo_index")
-    return dict(_native.resect_many(pts, xy, ph, interior(c, x0, y0, distortion), positive(sigma, "sigma"), angle_unit))
+    return dict(_native.resect_many(pts, xy, ph, interior(c, x0, y0, distortion, camera), positive(sigma, "sigma"), angle_unit))
 
 
 @guard_panics
@@ -207,20 +213,21 @@ def intersect_many(
     centres: npt.ArrayLike,
     rotations: npt.ArrayLike,
     *,
-    c: float,
-    x0: float = 0.0,
-    y0: float = 0.0,
+    camera: Optional[Camera] = None,
+    c: Optional[float] = None,
+    x0: Optional[float] = None,
+    y0: Optional[float] = None,
     distortion: Optional[Sequence[float]] = None,
     sigma: float = 0.005,
-    rotation_kind: str = "opk",
-    angle_unit: str = "rad",
+    rotation_kind: RotationKindName = "opk",
+    angle_unit: AngleUnitName = "rad",
 ) -> Dict[str, np.ndarray]:
     """Intersects many points at once, in parallel (the GIL is released).
 
     Observations: ``xy_in_photo`` (m, 2) with ``photo_index`` (m,) into the
     photos ``centres`` (p, 3) / ``rotations`` (p, k) and ``point_index`` (m,)
     numbering the points 0..n-1. Returns arrays over the points: ``points``
-    (n, 3), ``covariances`` (n, 3, 3), ``sigma0`` (n,; 1.0 where r = 0),
+    (n, 3), ``covariances`` (n, 3, 3), ``sigma0`` (n,; NaN where r = 0),
     ``redundancy`` (n,), ``angle`` (n,), ``glancing`` (n,). A point that
     cannot be intersected raises with its ``index``.
     """
@@ -228,7 +235,7 @@ def intersect_many(
     ph = indices(photo_index, "photo_index")
     pt = indices(point_index, "point_index")
     return dict(
-        _native.intersect_many(xy, ph, pt, cen, rot, rotation_kind, angle_unit, interior(c, x0, y0, distortion), positive(sigma, "sigma"))
+        _native.intersect_many(xy, ph, pt, cen, rot, rotation_kind, angle_unit, interior(c, x0, y0, distortion, camera), positive(sigma, "sigma"))
     )
 
 
@@ -236,7 +243,8 @@ def intersect_many(
 def monoplot(
     xy_in_photo: npt.ArrayLike,
     *,
-    c: float,
+    camera: Optional[Camera] = None,
+    c: Optional[float] = None,
     centre: npt.ArrayLike,
     rotation: npt.ArrayLike,
     z: Union[float, npt.ArrayLike, None] = None,
@@ -244,12 +252,12 @@ def monoplot(
     dtm_origin: Optional[Tuple[float, float]] = None,
     dtm_cell: Optional[float] = None,
     dtm_sigma: float = 0.0,
-    x0: float = 0.0,
-    y0: float = 0.0,
+    x0: Optional[float] = None,
+    y0: Optional[float] = None,
     distortion: Optional[Sequence[float]] = None,
     sigma: float = 0.005,
-    rotation_kind: str = "opk",
-    angle_unit: str = "rad",
+    rotation_kind: RotationKindName = "opk",
+    angle_unit: AngleUnitName = "rad",
 ) -> Tuple[np.ndarray, np.ndarray]:
     """Object points of photo points on heights ``z`` (scalar or (n,)) or on a
     terrain model ``dtm`` (rows from the north; ``dtm_origin`` = lower-left
@@ -271,7 +279,7 @@ def monoplot(
             raise InputError("a dtm needs dtm_origin (x, y of its lower-left corner) and dtm_cell")
         origin, cell = pair(dtm_origin, "dtm_origin"), positive(dtm_cell, "dtm_cell")
     pts, cov = _native.monoplot_points(
-        xy, vector(centre, 3, "centre"), rot, rotation_kind, angle_unit, interior(c, x0, y0, distortion),
+        xy, vector(centre, 3, "centre"), rot, rotation_kind, angle_unit, interior(c, x0, y0, distortion, camera),
         positive(sigma, "sigma"), z=zz, dtm=grid, dtm_origin=origin, dtm_cell=cell,
         dtm_sigma=positive(dtm_sigma, "dtm_sigma", zero=True),
     )
