@@ -469,7 +469,7 @@ fn intersect_many<'py>(
         let r = r.map_err(|e| indexed_task_error(py, e, i))?;
         pts.extend(r.point_in_object.iter());
         covs.extend((0..9).map(|k| r.covariance[(k / 3, k % 3)]));
-        s0.push(r.sigma0.unwrap_or(f64::NAN)); // NaN where r = 0: no estimate (None for one photo or point)
+        s0.push(r.sigma0.unwrap_or(f64::NAN)); // NaN marks r = 0 (no estimate); Python masks it
         red.push(r.redundancy);
         ang.push(unit.from_rad(r.angle));
         gl.push(r.glancing);
@@ -624,7 +624,8 @@ fn resect_many<'py>(
             let row = if sorted { start[i] + k } else { order[start[i] + k] };
             res[2 * row..2 * row + 2].copy_from_slice(v.as_slice());
             rn[2 * row..2 * row + 2].copy_from_slice(q);
-            ws[2 * row..2 * row + 2].copy_from_slice(w);
+            // NaN marks an uncontrolled coordinate; Python masks it.
+            ws[2 * row..2 * row + 2].copy_from_slice(&w.map(|w| w.unwrap_or(f64::NAN)));
         }
         cen.extend(r.eo.centre_in_object.iter());
         rot.extend(r.opk.iter().map(|&v| unit.from_rad(v)));
@@ -635,7 +636,7 @@ fn resect_many<'py>(
             let (i, j) = (ORDER[e / 6], ORDER[e % 6]);
             r.covariance[(i, j)] * f(i) * f(j)
         }));
-        s0.push(r.sigma0.unwrap_or(f64::NAN)); // NaN where r = 0: no estimate (None for one photo or point)
+        s0.push(r.sigma0.unwrap_or(f64::NAN)); // NaN marks r = 0 (no estimate); Python masks it
         red.push(r.redundancy);
         its.push(r.iterations as i64);
     }

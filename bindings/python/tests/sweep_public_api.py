@@ -67,19 +67,21 @@ index = st.one_of(
 
 
 def check_result(name: str, out: Any) -> None:
-    """Every number returned is finite (w is NaN where uncontrolled, as
-    documented)."""
+    """Every number returned is finite; an undefined value (σ0 at r = 0, the
+    w of an uncontrolled coordinate) is masked, never NaN."""
 
     def walk(v: Any, path: str) -> None:
         if isinstance(v, dict):
             for k, x in v.items():
-                if k not in ("w", "standardized_residuals"):
-                    walk(x, f"{path}.{k}")
+                walk(x, f"{path}.{k}")
         elif isinstance(v, (tuple, list)):
             for i, x in enumerate(v):
                 walk(x, f"{path}[{i}]")
         elif dataclasses.is_dataclass(v) and not isinstance(v, type):
             walk({f.name: getattr(v, f.name) for f in dataclasses.fields(v)}, path)
+        elif isinstance(v, np.ma.MaskedArray):
+            if not np.isfinite(np.ma.getdata(v)).all():
+                raise AssertionError(f"{name}: non-finite output at {path}: {v}")
         elif isinstance(v, np.ndarray) and v.dtype.kind in "fc":
             if not np.isfinite(v).all():
                 raise AssertionError(f"{name}: non-finite output at {path}: {v}")

@@ -48,19 +48,22 @@ def test_camera_and_loose_parameters_are_one_or_the_other() -> None:
 
 
 def test_sigma0_is_missing_where_r_is_zero_in_batches_too() -> None:
-    """resect said None and resect_many 1.0 at r = 0; a batch now gives NaN
-    (no estimate), a single call None."""
+    """resect said None and resect_many 1.0 at r = 0; a batch now masks it
+    (no estimate, and no NaN either), a single call says None."""
     pts, xy, centre, rot = _scene(n=3)
     one = colinear.resect(pts, xy, camera=CAM)
     assert one.redundancy == 0 and one.sigma0 is None
     many = colinear.resect_many(pts, xy, np.zeros(3, dtype=int), camera=CAM)
-    assert many["redundancy"][0] == 0 and np.isnan(many["sigma0"][0])
+    assert many["redundancy"][0] == 0 and many["sigma0"].mask[0]
+    assert np.isfinite(np.ma.getdata(many["sigma0"])).all()
+    # With r = 0 every coordinate is uncontrolled: w is masked, not 0.
+    assert many["w"].mask.all()
     # Two rays of one point: r = 1, σ0 estimated; the closed form has no σ0.
     xy2 = np.array([[1.0, 2.0], [-3.0, 2.1]])
     centres = np.array([[0.0, 0.0, 1500.0], [600.0, 0.0, 1500.0]])
     rots = np.zeros((2, 3))
     pts2 = colinear.intersect_many(xy2, [0, 1], [0, 0], centres, rots, camera=CAM)
-    assert pts2["redundancy"][0] == 1 and np.isfinite(pts2["sigma0"][0])
+    assert pts2["redundancy"][0] == 1 and not np.ma.is_masked(pts2["sigma0"][0])
 
 
 def test_result_arrays_are_built_once_and_read_only(tmp_path: Path) -> None:

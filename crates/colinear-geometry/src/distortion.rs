@@ -41,6 +41,78 @@ pub struct BrownDistortion {
     pub p2: f64,
 }
 
+/// The arithmetic the Brown formula needs, so that [`brown_correction`] is
+/// written once for one number (`f64`) and for the lanes of a vector unit
+/// (`colinear-photogrammetry`'s fast resection implements it on pulp's
+/// registers, with fused multiply-adds).
+pub trait BrownArithmetic: Copy {
+    /// The constant `v` in this arithmetic.
+    fn lit(self, v: f64) -> Self;
+    /// `self + o`.
+    fn add(self, o: Self) -> Self;
+    /// `self · o`.
+    fn mul(self, o: Self) -> Self;
+    /// `self · a + b` (fused where the arithmetic is).
+    fn mul_add(self, a: Self, b: Self) -> Self;
+}
+
+/// One number: plain (unfused) multiply and add.
+impl BrownArithmetic for f64 {
+    #[inline(always)]
+    fn lit(self, v: f64) -> f64 {
+        v
+    }
+    #[inline(always)]
+    fn add(self, o: f64) -> f64 {
+        self + o
+    }
+    #[inline(always)]
+    fn mul(self, o: f64) -> f64 {
+        self * o
+    }
+    #[inline(always)]
+    fn mul_add(self, a: f64, b: f64) -> f64 {
+        self * a + b
+    }
+}
+
+/// Brown's correction `Δ(x_d) = (dx, dy)` at the reduced distorted point
+/// (x, y) and `∂x_u/∂x_d = [jxx, jxy, jyx, jyy]` (row-major), for the
+/// coefficients `k = [k1, k2, k3, p1, p2]`:
+///
+/// ```text
+/// r² = x² + y²,  ρ = r² (k1 + r² (k2 + r² k3)),  ρ' = dρ/d(r²) = k1 + r² (2 k2 + 3 k3 r²)
+/// dx = x ρ + p1 (r² + 2x²) + 2 p2 x y        dy = y ρ + p2 (r² + 2y²) + 2 p1 x y
+/// jxx = 1 + ρ + 2x² ρ' + 6 p1 x + 2 p2 y      jxy = 2xy ρ' + 2 (p1 y + p2 x)
+/// jyx = 2xy ρ' + 2 (p2 x + p1 y)              jyy = 1 + ρ + 2y² ρ' + 6 p2 y + 2 p1 x
+/// ```
+#[inline(always)]
+pub fn brown_correction<T: BrownArithmetic>(k: [T; 5], x: T, y: T) -> (T, T, [T; 4]) {
+    let [k1, k2, k3, p1, p2] = k;
+    let c = |v: f64| x.lit(v);
+    let (xx, yy, xy) = (x.mul(x), y.mul(y), x.mul(y));
+    let r2 = xx.add(yy);
+    let radial = r2.mul(r2.mul_add(r2.mul_add(k3, k2), k1));
+    let d_radial = r2.mul_add(c(3.0).mul_add(k3.mul(r2), c(2.0).mul(k2)), k1);
+    let two_p2_xy = c(2.0).mul(p2.mul(xy));
+    let two_p1_xy = c(2.0).mul(p1.mul(xy));
+    let dx = x.mul(radial).add(p1.mul_add(c(2.0).mul_add(xx, r2), two_p2_xy));
+    let dy = y.mul(radial).add(p2.mul_add(c(2.0).mul_add(yy, r2), two_p1_xy));
+    let base = c(1.0).add(radial);
+    let jxx = c(2.0)
+        .mul(xx)
+        .mul_add(d_radial, base)
+        .add(c(6.0).mul(p1.mul(x)).add(c(2.0).mul(p2.mul(y))));
+    let cross = c(2.0).mul(xy).mul(d_radial);
+    let jxy = cross.add(c(2.0).mul(p1.mul_add(y, p2.mul(x))));
+    let jyx = cross.add(c(2.0).mul(p2.mul_add(x, p1.mul(y))));
+    let jyy = c(2.0)
+        .mul(yy)
+        .mul_add(d_radial, base)
+        .add(c(6.0).mul(p2.mul(y)).add(c(2.0).mul(p1.mul(x))));
+    (dx, dy, [jxx, jxy, jyx, jyy])
+}
+
 /// The correction `Δ(x_d)` and its derivatives.
 #[derive(Debug, Clone, Copy)]
 pub struct DistortionCorrection {
@@ -79,21 +151,14 @@ impl BrownDistortion {
         self.to_array().iter().all(|&v| v == 0.0)
     }
 
-    /// The correction at a distorted reduced point, with its derivatives.
+    /// The correction at a distorted reduced point, with its derivatives
+    /// (the formula is [`brown_correction`], written once for this and for
+    /// the four-lane kernels of the fast resection).
     pub fn correction(&self, xd: &Vector2<f64>) -> DistortionCorrection {
         let (x, y) = (xd.x, xd.y);
+        let (dx, dy, [dxx, dxy, dyx, dyy]) = brown_correction(self.to_array(), x, y);
+        let delta = Vector2::new(dx, dy);
         let r2 = x * x + y * y;
-        let radial = r2 * (self.k1 + r2 * (self.k2 + r2 * self.k3));
-        // d(radial)/d(r²)
-        let d_radial = self.k1 + r2 * (2.0 * self.k2 + 3.0 * self.k3 * r2);
-        let delta = Vector2::new(
-            x * radial + self.p1 * (r2 + 2.0 * x * x) + 2.0 * self.p2 * x * y,
-            y * radial + self.p2 * (r2 + 2.0 * y * y) + 2.0 * self.p1 * x * y,
-        );
-        let dxx = 1.0 + radial + 2.0 * x * x * d_radial + 6.0 * self.p1 * x + 2.0 * self.p2 * y;
-        let dxy = 2.0 * x * y * d_radial + 2.0 * self.p1 * y + 2.0 * self.p2 * x;
-        let dyx = 2.0 * x * y * d_radial + 2.0 * self.p2 * x + 2.0 * self.p1 * y;
-        let dyy = 1.0 + radial + 2.0 * y * y * d_radial + 6.0 * self.p2 * y + 2.0 * self.p1 * x;
         let (r4, r6) = (r2 * r2, r2 * r2 * r2);
         let d_params = SMatrix::<f64, 2, 5>::new(
             x * r2,

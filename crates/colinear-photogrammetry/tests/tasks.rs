@@ -498,7 +498,7 @@ fn fixed_size_resection_on_arbitrary_input_errs_or_is_finite() {
                         .copied()
                         .chain(r.residuals.iter().flat_map(|v| [v.x, v.y]))
                         .chain(r.redundancy_numbers.iter().flatten().copied())
-                        .chain(r.w.iter().flatten().copied())
+                        .chain(r.w.iter().flatten().flatten().copied())
                         .collect::<Vec<f64>>();
                 assert!(numbers.iter().all(|v| v.is_finite()), "case {case}: {r:?}");
             }

@@ -158,3 +158,11 @@ def pair(v: Any, what: str) -> Tuple[float, float]:
     if arr.size != 2:
         raise InputError(f"{what} must be two numbers, got {arr.size}")
     return float(arr[0]), float(arr[1])
+
+
+def missing(a: np.ndarray) -> "np.ma.MaskedArray[Any, Any]":
+    """An array in which the core marks an undefined value (σ0 where r = 0,
+    Baarda's w of an uncontrolled coordinate) as NaN, as a masked array:
+    those entries are masked (and hold 0), never a number."""
+    undefined = np.isnan(a)
+    return np.ma.MaskedArray(np.where(undefined, 0.0, a), mask=undefined)

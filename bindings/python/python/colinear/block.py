@@ -25,7 +25,7 @@ import numpy.typing as npt
 
 from . import _native
 from ._types import AdjustedRotationName, AngleUnitName
-from ._util import guard_panics
+from ._util import guard_panics, missing
 from .errors import InputError, NotConvergedError
 
 __all__ = ["Camera", "Photo", "Point", "Block", "Result"]
@@ -373,10 +373,13 @@ class Result:
         return _read_only(np.array([o["redundancy"] for o in self.data.get("observations", [])], dtype=np.float64).reshape(-1, 2))
 
     @functools.cached_property
-    def standardized_residuals(self) -> np.ndarray:
-        """(m, 2) Baarda's w (NaN where the observation is uncontrolled)."""
+    def standardized_residuals(self) -> "np.ma.MaskedArray[Any, Any]":
+        """(m, 2) Baarda's w, a masked array: masked where the observation is
+        uncontrolled (its w is null in the results)."""
         w = [[np.nan if v is None else v for v in o["w"]] for o in self.data.get("observations", [])]
-        return _read_only(np.array(w, dtype=np.float64).reshape(-1, 2))
+        m = missing(np.array(w, dtype=np.float64).reshape(-1, 2))
+        m.setflags(write=False)
+        return m
 
     @property
     def observation_ids(self) -> List[Tuple[str, str]]:
@@ -433,7 +436,8 @@ class Result:
             )
         if what == "observations":
             obs = self.data.get("observations", [])
-            v, r, w = self.residuals, self.redundancy_numbers, self.standardized_residuals
+            # pandas marks a missing value as NaN (its own convention).
+            v, r, w = self.residuals, self.redundancy_numbers, self.standardized_residuals.filled(np.nan)
             return pd.DataFrame(
                 {
                     "photo": [o["photo"] for o in obs],

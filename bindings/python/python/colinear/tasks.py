@@ -16,7 +16,7 @@ import numpy as np
 import numpy.typing as npt
 
 from . import _native
-from ._util import guard_panics, indices, interior, pair, positive, rows, vector
+from ._util import guard_panics, indices, interior, missing, pair, positive, rows, vector
 from ._types import AngleUnitName, RotationKindName
 from .block import Camera
 from .errors import InputError
@@ -193,16 +193,19 @@ def resect_many(
     each). Returns arrays over the photos: ``centres`` (p, 3), ``rotations``
     (p, 3: omega, phi, kappa in ``angle_unit``), ``covariances`` (p, 6, 6)
     of [X0, Y0, Z0, omega, phi, kappa] as :func:`resect` orders them (angles
-    in ``angle_unit``), ``sigma0`` (p,;
-    NaN where r = 0: no estimate, as :func:`resect` says None), ``redundancy`` (p,), ``iterations`` (p,), and per
+    in ``angle_unit``), ``sigma0`` (p,; a masked array, masked where r = 0:
+    no estimate, as :func:`resect` says None), ``redundancy`` (p,), ``iterations`` (p,), and per
     control row, in the order given: ``residuals`` (m, 2) computed − measured,
-    ``redundancy_numbers`` (m, 2) and Baarda's ``w`` (m, 2). A photo that
+    ``redundancy_numbers`` (m, 2) and Baarda's ``w`` (m, 2; masked where a
+    coordinate is uncontrolled, r ≈ 0). A photo that
     cannot be resected raises with its ``index``.
     """
     pts, _ = rows(points_in_object, 3, "points_in_object", finite=False)
     xy, _ = rows(xy_in_photo, 2, "xy_in_photo", finite=False)
     ph = indices(photo_index, "photo_index")
-    return dict(_native.resect_many(pts, xy, ph, interior(c, x0, y0, distortion, camera), positive(sigma, "sigma"), angle_unit))
+    out = dict(_native.resect_many(pts, xy, ph, interior(c, x0, y0, distortion, camera), positive(sigma, "sigma"), angle_unit))
+    out["sigma0"], out["w"] = missing(out["sigma0"]), missing(out["w"])
+    return out
 
 
 @guard_panics
@@ -227,16 +230,18 @@ def intersect_many(
     Observations: ``xy_in_photo`` (m, 2) with ``photo_index`` (m,) into the
     photos ``centres`` (p, 3) / ``rotations`` (p, k) and ``point_index`` (m,)
     numbering the points 0..n-1. Returns arrays over the points: ``points``
-    (n, 3), ``covariances`` (n, 3, 3), ``sigma0`` (n,; NaN where r = 0),
+    (n, 3), ``covariances`` (n, 3, 3), ``sigma0`` (n,; masked where r = 0),
     ``redundancy`` (n,), ``angle`` (n,), ``glancing`` (n,). A point that
     cannot be intersected raises with its ``index``.
     """
     xy, cen, rot = _rays(xy_in_photo, centres, rotations, rotation_kind)
     ph = indices(photo_index, "photo_index")
     pt = indices(point_index, "point_index")
-    return dict(
+    out = dict(
         _native.intersect_many(xy, ph, pt, cen, rot, rotation_kind, angle_unit, interior(c, x0, y0, distortion, camera), positive(sigma, "sigma"))
     )
+    out["sigma0"] = missing(out["sigma0"])
+    return out
 
 
 @guard_panics
