@@ -306,8 +306,15 @@ pub(super) fn linearize_distorted_lanes<S: pulp::Simd>(
     true
 }
 
-/// [`linearize_distorted_lanes`] for [`pulp::Arch::dispatch`].
-pub(super) struct DistortedStep<'a> {
+/// One linearisation of the control and its normal equations, as one
+/// operation for [`pulp::Arch::dispatch`], which compiles it for each vector
+/// unit (everything it calls must be inlined into it to inherit that):
+/// [`linearize_plain`] without distortion, else
+/// [`linearize_distorted_lanes`]. Gives `(Σ bᵢᵀbᵢ, Σ bᵢᵀvᵢ, all in front)`,
+/// or None where the distorted lanes decided nothing (the caller then
+/// takes [`linearize_distorted`], point by point, and [`Normals`]).
+pub(super) struct Step<'a> {
+    pub(super) distorted: bool,
     pub(super) io: &'a InteriorOrientation,
     pub(super) input: &'a [InputBlock],
     pub(super) rows: &'a mut [RowBlock],
@@ -315,34 +322,23 @@ pub(super) struct DistortedStep<'a> {
     pub(super) c: &'a Vector3,
 }
 
-impl pulp::WithSimd for DistortedStep<'_> {
-    type Output = bool;
-    #[inline(always)]
-    fn with_simd<S: pulp::Simd>(self, simd: S) -> bool {
-        four_lanes!(
-            simd,
-            linearize_distorted_lanes(self.io, self.input, self.rows, self.rt, self.c)
-        )
-    }
-}
-
-/// [`linearize_plain`] and [`normal_equations`] as one operation for
-/// [`pulp::Arch::dispatch`], which compiles it for each vector unit
-/// (everything it calls must be inlined into it to inherit that).
-pub(super) struct PlainStep<'a> {
-    pub(super) io: &'a InteriorOrientation,
-    pub(super) input: &'a [InputBlock],
-    pub(super) rows: &'a mut [RowBlock],
-    pub(super) rt: &'a Matrix3,
-    pub(super) c: &'a Vector3,
-}
-
-impl pulp::WithSimd for PlainStep<'_> {
-    type Output = (Matrix6, Vector6, bool);
+impl pulp::WithSimd for Step<'_> {
+    type Output = Option<(Matrix6, Vector6, bool)>;
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, simd: S) -> Self::Output {
-        let in_front = four_lanes!(simd, linearize_plain(self.io, self.input, self.rows, self.rt, self.c));
+        let in_front = if self.distorted {
+            let decided = four_lanes!(
+                simd,
+                linearize_distorted_lanes(self.io, self.input, self.rows, self.rt, self.c)
+            );
+            if !decided {
+                return None;
+            }
+            true
+        } else {
+            four_lanes!(simd, linearize_plain(self.io, self.input, self.rows, self.rt, self.c))
+        };
         let (nm, g) = four_lanes!(simd, normal_equations(self.rows));
-        (nm, g, in_front)
+        Some((nm, g, in_front))
     }
 }

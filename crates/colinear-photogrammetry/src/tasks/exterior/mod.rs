@@ -202,27 +202,21 @@ fn adjust(
         // has (pulp detects it once); the arithmetic is the same in every
         // variant (the same fused multiply-adds, the same order of sums), so
         // results do not depend on it.
-        let (n_local, g_local, in_front) = if plain {
-            arch.dispatch(PlainStep {
-                io,
-                input,
-                rows,
-                rt: &r_t,
-                c: &c,
-            })
-        } else {
-            let done = arch.dispatch(DistortedStep {
-                io,
-                input,
-                rows,
-                rt: &r_t,
-                c: &c,
-            });
-            if !done {
+        let step = Step {
+            distorted: !plain,
+            io,
+            input,
+            rows,
+            rt: &r_t,
+            c: &c,
+        };
+        let (n_local, g_local, in_front) = match arch.dispatch(step) {
+            Some(normals) => normals,
+            None => {
                 linearize_distorted(io, points, input, rows, &r_t, &c)?;
+                let (nm, g) = arch.dispatch(Normals(rows));
+                (nm, g, true)
             }
-            let (nm, g) = arch.dispatch(Normals(rows));
-            (nm, g, true)
         };
         if !in_front {
             let behind = (0..n)
@@ -316,7 +310,8 @@ mod tests {
             let mut s = Scratch::default();
             s.load(&points, &xy);
             let Scratch { input, rows, .. } = &mut s;
-            let op = PlainStep {
+            let op = Step {
+                distorted: false,
                 io: &io,
                 input,
                 rows,
@@ -326,7 +321,8 @@ mod tests {
             let (n, g, in_front) = match simd {
                 Some(scalar) => op.with_simd(scalar),
                 None => pulp::Arch::new().dispatch(op),
-            };
+            }
+            .expect("the distortion-free step always decides");
             (n, g, in_front, s.rows.iter().map(|o| o.b).collect::<Vec<_>>())
         };
         let (n1, g1, f1, b1) = step(None);
@@ -419,14 +415,15 @@ mod tests {
         reference.load(&points, &xy);
         reference.rows.fill(ZERO_ROWS);
         let Scratch { input, rows, .. } = &mut lanes;
-        let step = DistortedStep {
+        let step = Step {
+            distorted: true,
             io: &io,
             input,
             rows,
             rt: &r_t,
             c: &c,
         };
-        assert!(pulp::Arch::new().dispatch(step));
+        assert!(pulp::Arch::new().dispatch(step).is_some());
         {
             let Scratch { input, rows, .. } = &mut reference;
             linearize_distorted(&io, &points, input, rows, &r_t, &c).expect("in front");
@@ -449,14 +446,15 @@ mod tests {
         let mut emulated = Scratch::default();
         emulated.load(&points, &xy);
         let Scratch { input, rows, .. } = &mut emulated;
-        let step = DistortedStep {
+        let step = Step {
+            distorted: true,
             io: &io,
             input,
             rows,
             rt: &r_t,
             c: &c,
         };
-        assert!(pulp::WithSimd::with_simd(step, pulp::Scalar));
+        assert!(pulp::WithSimd::with_simd(step, pulp::Scalar).is_some());
         let bits = |s: &Scratch| -> Vec<u64> {
             s.rows
                 .iter()

@@ -12,7 +12,7 @@ use colinear_geometry::Vector2;
 /// (`delta` = T δ, the camera-frame step),
 /// and the diagonal of A N⁻¹ Aᵀ = B (Σ bᵢᵀbᵢ)⁻¹ Bᵀ per block and row,
 /// ‖L⁻¹ bᵢᵀ‖² with Σ bᵢᵀbᵢ = L Lᵀ (`l_inv` = L⁻¹); dispatched like
-/// [`PlainStep`].
+/// [`Step`](super::kernels::Step).
 pub(super) struct Finish<'a> {
     pub(super) rows: &'a mut [RowBlock],
     pub(super) delta: &'a Vector6,
