@@ -74,3 +74,25 @@ def test_result_arrays_are_built_once_and_read_only(tmp_path: Path) -> None:
         first[0, 0] = 1.0
     assert r.photo_parameters.shape == (len(r.photo_ids), 6)
     assert r.point_std.shape == (len(r.point_ids), 3)
+
+
+def test_one_result_type_per_task_family(tmp_path: Path) -> None:
+    """Batches are dicts whose keys are attributes (SciPy's OptimizeResult
+    shape), monoplot a named tuple, check a Verdict; each pickles."""
+    import pickle
+
+    pts, xy, centre, rot = _scene()
+    many = colinear.resect_many(pts, xy, np.zeros(len(pts), dtype=int), camera=CAM)
+    assert isinstance(many, colinear.ResectionBatch) and many.centres is many["centres"]
+    assert "centres" in dir(many) and "ResectionBatch(centres=(1, 3)" in repr(many)
+    with pytest.raises(AttributeError, match="no field 'centre'.*centres"):
+        many.centre
+    back = pickle.loads(pickle.dumps(many))
+    assert isinstance(back, colinear.ResectionBatch) and np.array_equal(back.centres, many.centres)
+    mono = colinear.monoplot(xy, camera=CAM, centre=centre, rotation=rot, z=pts[:, 2])
+    assert isinstance(mono, colinear.Monoplot) and mono.points is mono[0]
+    points, covariances = mono
+    assert covariances.shape == (len(pts), 3, 3)
+    v = colinear.Block.load(colinear.examples.write("pair", tmp_path)).check()
+    assert isinstance(v, colinear.Verdict) and v.verdict == v["verdict"] == "controllable"
+    assert pickle.loads(pickle.dumps(v)) == v

@@ -32,6 +32,7 @@ from .geometry import (
     undistort,
 )
 from .rotation import convert_rotation, from_rad, rotation_matrix, rotation_params, to_rad
+from ._results import IntersectionBatch, Monoplot, ResectionBatch, Verdict
 from .tasks import Intersection, Resection, intersect, intersect_many, intersect_two_rays, monoplot, resect, resect_many
 
 __all__ = [
@@ -46,6 +47,10 @@ __all__ = [
     "Photo",
     "Point",
     "Result",
+    "Verdict",
+    "ResectionBatch",
+    "IntersectionBatch",
+    "Monoplot",
     "ColinearError",
     "GeometryError",
     "GimbalLockError",

@@ -24,6 +24,7 @@ import numpy as np
 import numpy.typing as npt
 
 from . import _native
+from ._results import Verdict
 from ._types import AdjustedRotationName, AngleUnitName
 from ._util import guard_panics, missing
 from .errors import InputError, NotConvergedError
@@ -202,12 +203,11 @@ class Block:
         self.name = state.get("name", "block")
 
     @guard_panics
-    def check(self) -> Dict[str, Any]:
+    def check(self) -> Verdict:
         """The verdict before solving: ``verdict`` (not_solvable,
         solvable_not_controllable, controllable), ``equations``, ``unknowns``,
         ``conditions``, ``redundancy`` and ``findings``."""
-        verdict: Dict[str, Any] = self._native.check()
-        return verdict
+        return Verdict(self._native.check())
 
     @guard_panics
     def adjust(self, *, max_iterations: int = 50, solver: str = "auto", full_covariance: bool = False) -> "Result":

@@ -17,13 +17,14 @@ import numpy.typing as npt
 
 from . import _native
 from ._util import guard_panics, indices, interior, missing, pair, positive, rows, vector
+from ._results import IntersectionBatch, Monoplot, ResectionBatch
 from ._types import AngleUnitName, RotationKindName
 from .block import Camera
 from .errors import InputError
 from .geometry import _heights
 from .rotation import param_count
 
-__all__ = ["Resection", "Intersection", "resect", "intersect", "intersect_many", "monoplot"]
+__all__ = ["Resection", "Intersection", "ResectionBatch", "IntersectionBatch", "Monoplot", "resect", "intersect", "intersect_many", "monoplot"]
 
 
 
@@ -183,7 +184,7 @@ def resect_many(
     distortion: Optional[Sequence[float]] = None,
     sigma: float = 0.005,
     angle_unit: AngleUnitName = "rad",
-) -> Dict[str, np.ndarray]:
+) -> ResectionBatch:
     """Resects the exterior orientation of many photos at once, in parallel
     (the GIL is released), interior orientation fixed: the fixed-size path
     with the same solution and statistics as :func:`resect`.
@@ -203,7 +204,7 @@ def resect_many(
     pts, _ = rows(points_in_object, 3, "points_in_object", finite=False)
     xy, _ = rows(xy_in_photo, 2, "xy_in_photo", finite=False)
     ph = indices(photo_index, "photo_index")
-    out = dict(_native.resect_many(pts, xy, ph, interior(c, x0, y0, distortion, camera), positive(sigma, "sigma"), angle_unit))
+    out = ResectionBatch(_native.resect_many(pts, xy, ph, interior(c, x0, y0, distortion, camera), positive(sigma, "sigma"), angle_unit))
     out["sigma0"], out["w"] = missing(out["sigma0"]), missing(out["w"])
     return out
 
@@ -224,7 +225,7 @@ def intersect_many(
     sigma: float = 0.005,
     rotation_kind: RotationKindName = "opk",
     angle_unit: AngleUnitName = "rad",
-) -> Dict[str, np.ndarray]:
+) -> IntersectionBatch:
     """Intersects many points at once, in parallel (the GIL is released).
 
     Observations: ``xy_in_photo`` (m, 2) with ``photo_index`` (m,) into the
@@ -237,7 +238,7 @@ def intersect_many(
     xy, cen, rot = _rays(xy_in_photo, centres, rotations, rotation_kind)
     ph = indices(photo_index, "photo_index")
     pt = indices(point_index, "point_index")
-    out = dict(
+    out = IntersectionBatch(
         _native.intersect_many(xy, ph, pt, cen, rot, rotation_kind, angle_unit, interior(c, x0, y0, distortion, camera), positive(sigma, "sigma"))
     )
     out["sigma0"] = missing(out["sigma0"])
@@ -263,7 +264,7 @@ def monoplot(
     sigma: float = 0.005,
     rotation_kind: RotationKindName = "opk",
     angle_unit: AngleUnitName = "rad",
-) -> Tuple[np.ndarray, np.ndarray]:
+) -> Monoplot:
     """Object points of photo points on heights ``z`` (scalar or (n,)) or on a
     terrain model ``dtm`` (rows from the north; ``dtm_origin`` = lower-left
     corner (x, y), ``dtm_cell`` = cell size; NaN = no data), iterating ray and
@@ -288,4 +289,4 @@ def monoplot(
         positive(sigma, "sigma"), z=zz, dtm=grid, dtm_origin=origin, dtm_cell=cell,
         dtm_sigma=positive(dtm_sigma, "dtm_sigma", zero=True),
     )
-    return pts, cov
+    return Monoplot(pts, cov)
