@@ -166,3 +166,31 @@ def missing(a: np.ndarray) -> "np.ma.MaskedArray[Any, Any]":
     those entries are masked (and hold 0), never a number."""
     undefined = np.isnan(a)
     return np.ma.MaskedArray(np.where(undefined, 0.0, a), mask=undefined)
+
+
+#: numpydoc text of the parameters every task and projection shares; a
+#: docstring names them as ``{camera}``, ``{rotation}``, ``{sigma}``.
+SHARED_PARAMETERS = {
+    "camera": """camera : colinear.Camera, optional
+        The interior orientation: c, x0, y0 and Brown distortion k1, k2, k3,
+        p1, p2 (photo units, mm). Or give the loose parameters below.
+    c, x0, y0 : float, optional
+        Principal distance (> 0) and principal point, photo units; x0 and y0
+        default to 0. Not together with ``camera``.
+    distortion : sequence of 5 floats, optional
+        k1, k2, k3, p1, p2 (correction form). Not together with ``camera``.""",
+    "rotation": """rotation_kind : {'opk', 'pok', 'quaternion', 'angle_axis'}, default 'opk'
+        The parameters of the rotations R (photo to object).
+    angle_unit : {'rad', 'deg', 'gon'}, default 'rad'
+        The unit of every angle in and out.""",
+    "sigma": """sigma : float, default 0.005
+        A-priori standard deviation of a photo coordinate (photo units).""",
+}
+
+
+def shared_doc(fn: F) -> F:
+    """Fills the ``{camera}``, ``{rotation}`` and ``{sigma}`` parameter
+    sections of ``fn``'s numpydoc docstring."""
+    if fn.__doc__:
+        fn.__doc__ = fn.__doc__.format(**SHARED_PARAMETERS)
+    return fn

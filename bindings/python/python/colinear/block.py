@@ -122,14 +122,34 @@ def _clean(d: Dict[str, Any]) -> Dict[str, Any]:
 class Block:
     """An image block: cameras, photos, points and image observations.
 
-    ``observations``: a mapping or DataFrame with columns ``photo``,
-    ``point``, ``x``, ``y`` and optionally ``sigma`` (of equal length), or
-    rows ``(photo, point, x, y[, sigma])`` as a list of tuples or an
-    ``(N, 4)`` / ``(N, 5)`` array. ``angle_unit`` is radians unless given,
-    as everywhere in colinear.
-
     The block is validated into the compiled core when it is made: an
     error names the camera, photo, point or observation concerned.
+
+    Parameters
+    ----------
+    cameras : sequence of Camera
+        The cameras.
+    photos : sequence of Photo
+        The photos, each naming its camera.
+    points : sequence of Point
+        Control, check and tie points.
+    observations : mapping, DataFrame, list of tuples or ndarray
+        Columns ``photo``, ``point``, ``x``, ``y`` and optionally ``sigma``
+        (of equal length), or rows ``(photo, point, x, y[, sigma])`` as
+        tuples or an ``(N, 4)`` / ``(N, 5)`` array; photo units.
+    angle_unit : {'rad', 'deg', 'gon'}, default 'rad'
+        The unit of every angle of the block, in and out.
+    rotation : {'opk', 'pok', 'quaternion'}, default 'opk'
+        The rotation parameters the adjustment estimates.
+    photo_sigma : float, optional
+        A-priori sigma of photo coordinates where an observation gives none.
+    name : str, default 'block'
+        The name reports give it.
+
+    Raises
+    ------
+    InputError
+        With ``entry``, ``id`` and ``field`` naming what is wrong.
     """
 
     def __init__(
@@ -204,16 +224,43 @@ class Block:
 
     @guard_panics
     def check(self) -> Verdict:
-        """The verdict before solving: ``verdict`` (not_solvable,
-        solvable_not_controllable, controllable), ``equations``, ``unknowns``,
-        ``conditions``, ``redundancy`` and ``findings``."""
+        """The verdict before solving.
+
+        Returns
+        -------
+        Verdict
+            ``verdict`` (not_solvable, solvable_not_controllable,
+            controllable), ``equations``, ``unknowns``, ``conditions``,
+            ``redundancy`` and ``findings``. Ctrl-C interrupts it.
+        """
         return Verdict(self._native.check())
 
     @guard_panics
     def adjust(self, *, max_iterations: int = 50, solver: str = "auto", full_covariance: bool = False) -> "Result":
-        """The rigorous adjustment. Raises NotSolvableError (with
-        ``findings``) or NotConvergedError (with ``result``: the history).
-        Ctrl-C stops it between iterations (KeyboardInterrupt)."""
+        """The rigorous adjustment. Ctrl-C stops it between iterations
+        (KeyboardInterrupt).
+
+        Parameters
+        ----------
+        max_iterations : int, default 50
+            Iteration limit (1..100000).
+        solver : {'auto', 'dense-schur', 'sparse-schur', 'dense-normal'}, default 'auto'
+            The linear algebra of each iteration.
+        full_covariance : bool, default False
+            Also the covariance of every unknown (``data["covariance"]``).
+
+        Returns
+        -------
+        Result
+            Estimates, standard deviations, residuals and statistics.
+
+        Raises
+        ------
+        NotSolvableError
+            With ``findings``: the block cannot be solved.
+        NotConvergedError
+            With ``result``: the history of the iteration.
+        """
         if not isinstance(max_iterations, (int, np.integer)) or not 1 <= int(max_iterations) <= 100_000:
             raise InputError(f"max_iterations = {max_iterations!r} must be a whole number in 1..100000")
         data = self._native.adjust(int(max_iterations), solver, bool(full_covariance))

@@ -18,7 +18,7 @@ import numpy as np
 import numpy.typing as npt
 
 from . import _native
-from ._util import _real, finite_result, guard_panics, interior, pair, positive, rows, vector
+from ._util import _real, finite_result, guard_panics, interior, pair, positive, rows, shared_doc, vector
 from ._types import AngleUnitName, RotationKindName
 from .block import Camera
 from .errors import InputError
@@ -37,6 +37,7 @@ __all__ = [
 Distortion = Optional[Sequence[float]]
 
 
+@shared_doc
 @guard_panics
 def project(
     points_in_object: npt.ArrayLike,
@@ -51,16 +52,29 @@ def project(
     y0: Optional[float] = None,
     distortion: Distortion = None,
 ) -> np.ndarray:
-    """Photo coordinates of object points seen from one photo.
+    """Photo coordinates of object points seen from one photo (the
+    collinearity equations).
 
-    ``points_in_object``: (3,) or (N, 3) object coordinates X, Y, Z.
-    ``centre``: projection centre (X0, Y0, Z0). ``rotation``: parameters of R
-    (photo -> object) in ``rotation_kind`` and ``angle_unit``.
-    ``distortion``: (k1, k2, k3, p1, p2) in photo units, or None.
-    Returns (2,) or (N, 2) photo coordinates (x, y), float64.
+    Parameters
+    ----------
+    points_in_object : array_like, shape (3,) or (N, 3)
+        Object coordinates X, Y, Z.
+    centre : array_like, shape (3,)
+        The projection centre X0, Y0, Z0.
+    rotation : array_like, shape (k,)
+        The parameters of R (photo to object).
+    {rotation}
+    {camera}
 
-    Raises :class:`~colinear.errors.PointBehindCameraError` (``index`` = row)
-    for a point with D >= 0.
+    Returns
+    -------
+    ndarray, shape (2,) or (N, 2)
+        Photo coordinates x, y (photo units, y up).
+
+    Raises
+    ------
+    PointBehindCameraError
+        For a point with D >= 0, with ``index`` (its row) and ``depth``.
     """
     pts, single = rows(points_in_object, 3, "points_in_object")
     rot = vector(rotation, param_count(rotation_kind), f"{rotation_kind} rotation")
@@ -71,6 +85,7 @@ def project(
     return xy[0] if single else xy
 
 
+@shared_doc
 @guard_panics
 def project_jacobians(
     points_in_object: npt.ArrayLike,
@@ -85,13 +100,28 @@ def project_jacobians(
     y0: Optional[float] = None,
     distortion: Distortion = None,
 ) -> Tuple[np.ndarray, Dict[str, np.ndarray]]:
-    """Photo coordinates (N, 2) and their Jacobians, from one computation.
+    """Photo coordinates and their Jacobians, from one computation.
 
-    Returns ``(xy, jac)`` with ``jac`` holding ``d_xy_d_io`` (N, 2, 3: c, x0,
-    y0), ``d_xy_d_distortion`` (N, 2, 5), ``d_xy_d_rotation`` (N, 2, k: per
-    *radian* of the ``rotation_kind`` angles, or per quaternion component),
-    ``d_xy_d_centre`` (N, 2, 3) and ``d_xy_d_point`` (N, 2, 3).
-    ``rotation_kind`` must be opk, pok or quaternion.
+    Parameters
+    ----------
+    points_in_object : array_like, shape (3,) or (N, 3)
+        Object coordinates X, Y, Z.
+    centre : array_like, shape (3,)
+        The projection centre.
+    rotation : array_like, shape (k,)
+        The parameters of R; ``rotation_kind`` opk, pok or quaternion.
+    {rotation}
+    {camera}
+
+    Returns
+    -------
+    xy : ndarray, shape (N, 2)
+        Photo coordinates.
+    jac : dict of ndarray
+        ``d_xy_d_io`` (N, 2, 3: c, x0, y0), ``d_xy_d_distortion`` (N, 2, 5),
+        ``d_xy_d_rotation`` (N, 2, k: per *radian* of the angles, or per
+        quaternion component), ``d_xy_d_centre`` (N, 2, 3) and
+        ``d_xy_d_point`` (N, 2, 3).
     """
     pts, _ = rows(points_in_object, 3, "points_in_object")
     rot = vector(rotation, param_count(rotation_kind), f"{rotation_kind} rotation")
@@ -107,6 +137,7 @@ def project_jacobians(
     }
 
 
+@shared_doc
 @guard_panics
 def object_from_photo(
     xy_in_photo: npt.ArrayLike,
@@ -122,12 +153,31 @@ def object_from_photo(
     y0: Optional[float] = None,
     distortion: Distortion = None,
 ) -> np.ndarray:
-    """Object points of photo points at given heights Z (the chapter's second
-    form of the collinearity equations).
+    """Object points of photo points at given heights Z (the chapter's
+    second form of the collinearity equations).
 
-    ``xy_in_photo``: (2,) or (N, 2); ``z``: a scalar or (N,). Returns (3,) or
-    (N, 3). Raises :class:`~colinear.errors.RayError` where a ray is parallel
-    to the plane or meets it behind the photo.
+    Parameters
+    ----------
+    xy_in_photo : array_like, shape (2,) or (N, 2)
+        Photo coordinates.
+    z : float or array_like, shape (N,)
+        The heights.
+    centre : array_like, shape (3,)
+        The projection centre.
+    rotation : array_like, shape (k,)
+        The parameters of R.
+    {rotation}
+    {camera}
+
+    Returns
+    -------
+    ndarray, shape (3,) or (N, 3)
+        X, Y, Z.
+
+    Raises
+    ------
+    RayError
+        Where a ray is parallel to the plane or meets it behind the photo.
     """
     xy, single = rows(xy_in_photo, 2, "xy_in_photo")
     zz = _heights(z, xy.shape[0])
@@ -153,8 +203,17 @@ def _heights(z: Union[float, npt.ArrayLike], n: int) -> np.ndarray:
 def undistort(xy_reduced: npt.ArrayLike, distortion: Sequence[float]) -> np.ndarray:
     """Ideal reduced coordinates ``x_d + Delta(x_d)`` of measured ones.
 
-    Coordinates are reduced to the principal point; ``distortion`` is
-    (k1, k2, k3, p1, p2). Shapes (2,) or (N, 2).
+    Parameters
+    ----------
+    xy_reduced : array_like, shape (2,) or (N, 2)
+        Measured photo coordinates reduced to the principal point.
+    distortion : sequence of 5 floats
+        k1, k2, k3, p1, p2 (correction form, photo units).
+
+    Returns
+    -------
+    ndarray, shape (2,) or (N, 2)
+        The ideal reduced coordinates.
     """
     xy, single = rows(xy_reduced, 2, "xy_reduced")
     out = finite_result(_native.undistort(xy, vector(distortion, 5, "distortion")), "undistort")
@@ -163,10 +222,25 @@ def undistort(xy_reduced: npt.ArrayLike, distortion: Sequence[float]) -> np.ndar
 
 @guard_panics
 def distort(xy_reduced: npt.ArrayLike, distortion: Sequence[float]) -> np.ndarray:
-    """Measured (distorted) reduced coordinates of ideal ones: the inverse of
-    :func:`undistort`, by Newton's method to 1e-12 photo units.
+    """Measured (distorted) reduced coordinates of ideal ones: the inverse
+    of :func:`undistort`, by Newton's method to 1e-12 photo units.
 
-    Raises :class:`~colinear.errors.GeometryError` beyond the lens' fold radius.
+    Parameters
+    ----------
+    xy_reduced : array_like, shape (2,) or (N, 2)
+        Ideal reduced coordinates.
+    distortion : sequence of 5 floats
+        k1, k2, k3, p1, p2.
+
+    Returns
+    -------
+    ndarray, shape (2,) or (N, 2)
+        The measured reduced coordinates.
+
+    Raises
+    ------
+    GeometryError
+        Beyond the lens' fold radius, where the correction has no inverse.
     """
     xy, single = rows(xy_reduced, 2, "xy_reduced")
     out = finite_result(_native.distort(xy, vector(distortion, 5, "distortion")), "distort")
@@ -190,12 +264,24 @@ def _grid(pixel_size: Union[float, Tuple[float, float]], origin: Tuple[float, fl
 def photo_from_pixel(
     uv: npt.ArrayLike, *, pixel_size: Union[float, Tuple[float, float]], origin: Tuple[float, float]
 ) -> np.ndarray:
-    """Photo coordinates (y up) of pixel coordinates (u right, v down; origin
-    at the top-left corner of the top-left pixel, so pixel (i, j)'s centre is
-    (i + 0.5, j + 0.5)). ``origin``: where photo (0, 0) lies, in pixels
-    (the image centre ``(width/2, height/2)`` for the fiducial centre).
-
+    """Photo coordinates (y up) of pixel coordinates:
     ``x = (u - u0) * sx``, ``y = (v0 - v) * sy``.
+
+    Parameters
+    ----------
+    uv : array_like, shape (2,) or (N, 2)
+        Pixel coordinates, u right, v down, origin at the top-left corner of
+        the top-left pixel (pixel (i, j)'s centre is (i + 0.5, j + 0.5)).
+    pixel_size : float or (float, float)
+        The pixel's size (sx, sy) in photo units.
+    origin : (float, float)
+        Where photo (0, 0) lies, in pixels (the image centre
+        ``(width/2, height/2)`` for the fiducial centre).
+
+    Returns
+    -------
+    ndarray, shape (2,) or (N, 2)
+        Photo coordinates.
     """
     a, single = rows(uv, 2, "uv")
     out = finite_result(_native.photo_from_pixel(a, _grid(pixel_size, origin)), "photo_from_pixel")
@@ -206,7 +292,23 @@ def photo_from_pixel(
 def pixel_from_photo(
     xy: npt.ArrayLike, *, pixel_size: Union[float, Tuple[float, float]], origin: Tuple[float, float]
 ) -> np.ndarray:
-    """Pixel coordinates of photo coordinates; inverse of :func:`photo_from_pixel`."""
+    """Pixel coordinates of photo coordinates, the inverse of
+    :func:`photo_from_pixel`.
+
+    Parameters
+    ----------
+    xy : array_like, shape (2,) or (N, 2)
+        Photo coordinates (y up).
+    pixel_size : float or (float, float)
+        The pixel's size (sx, sy) in photo units.
+    origin : (float, float)
+        Where photo (0, 0) lies, in pixels.
+
+    Returns
+    -------
+    ndarray, shape (2,) or (N, 2)
+        Pixel coordinates u, v.
+    """
     a, single = rows(xy, 2, "xy")
     out = finite_result(_native.pixel_from_photo(a, _grid(pixel_size, origin)), "pixel_from_photo")
     return out[0] if single else out

@@ -43,10 +43,21 @@ def param_count(kind: str) -> int:
 
 @guard_panics
 def rotation_matrix(params: npt.ArrayLike, kind: RotationKindName = "opk", unit: AngleUnitName = "rad") -> np.ndarray:
-    """R (photo -> object) of rotation parameters.
+    """R (photo to object) of rotation parameters.
 
-    ``params``: shape (k,) or (N, k), k = 3 (4 for quaternion). Returns shape
-    (3, 3) or (N, 3, 3), float64.
+    Parameters
+    ----------
+    params : array_like, shape (k,) or (N, k)
+        k = 3, or 4 for the quaternion (q0 scalar first).
+    kind : {'opk', 'pok', 'quaternion', 'angle_axis'}, default 'opk'
+        The parameterisation.
+    unit : {'rad', 'deg', 'gon'}, default 'rad'
+        The unit of the angles.
+
+    Returns
+    -------
+    ndarray, shape (3, 3) or (N, 3, 3)
+        The rotation matrices.
     """
     p, single = rows(params, param_count(kind), f"{kind} parameters")
     m = _native.rotation_matrices(p, kind, unit)
@@ -55,12 +66,28 @@ def rotation_matrix(params: npt.ArrayLike, kind: RotationKindName = "opk", unit:
 
 @guard_panics
 def rotation_params(matrix: npt.ArrayLike, kind: RotationKindName = "opk", unit: AngleUnitName = "rad") -> np.ndarray:
-    """Parameters of rotation matrices R (photo -> object).
+    """Parameters of rotation matrices R (photo to object).
 
-    ``matrix``: shape (3, 3) or (N, 3, 3). Returns (k,) or (N, k). Raises
-    :class:`~colinear.errors.GimbalLockError` at phi = +-90 deg (opk) or
-    omega = +-90 deg (pok), :class:`~colinear.errors.InputError` for a matrix
-    that is not a rotation.
+    Parameters
+    ----------
+    matrix : array_like, shape (3, 3) or (N, 3, 3)
+        Rotation matrices.
+    kind : {'opk', 'pok', 'quaternion', 'angle_axis'}, default 'opk'
+        The parameterisation wanted.
+    unit : {'rad', 'deg', 'gon'}, default 'rad'
+        The unit of the angles.
+
+    Returns
+    -------
+    ndarray, shape (k,) or (N, k)
+        The parameters.
+
+    Raises
+    ------
+    GimbalLockError
+        At phi = +-90 deg (opk) or omega = +-90 deg (pok).
+    InputError
+        For a matrix that is not a rotation.
     """
     m = np.asarray(matrix, dtype=np.float64)
     single = m.ndim == 2
@@ -81,16 +108,56 @@ def convert_rotation(
 ) -> np.ndarray:
     """Converts rotation parameters between kinds (and angle units).
 
-    ``to_unit`` defaults to ``unit``. Shapes as in :func:`rotation_matrix`.
+    Parameters
+    ----------
+    params : array_like, shape (k,) or (N, k)
+        Parameters in ``from_kind`` and ``unit``.
+    from_kind, to_kind : {'opk', 'pok', 'quaternion', 'angle_axis'}
+        The parameterisations.
+    unit : {'rad', 'deg', 'gon'}, default 'rad'
+        The unit of the given angles.
+    to_unit : {'rad', 'deg', 'gon'}, optional
+        The unit of the returned angles; ``unit`` when not given.
+
+    Returns
+    -------
+    ndarray, shape (k',) or (N, k')
+        The parameters in ``to_kind``.
     """
     return rotation_params(rotation_matrix(params, from_kind, unit), to_kind, to_unit or unit)
 
 
 def to_rad(values: npt.ArrayLike, unit: AngleUnitName) -> np.ndarray:
-    """Angles in ``unit`` (rad, deg, gon) to radians."""
+    """Angles in ``unit`` to radians.
+
+    Parameters
+    ----------
+    values : array_like
+        Angles.
+    unit : {'rad', 'deg', 'gon'}
+        Their unit.
+
+    Returns
+    -------
+    ndarray
+        The angles in radians.
+    """
     return np.asarray(values, dtype=np.float64) * _native.radians_per_unit(unit)
 
 
 def from_rad(values: npt.ArrayLike, unit: AngleUnitName) -> np.ndarray:
-    """Angles in radians to ``unit`` (rad, deg, gon)."""
+    """Angles in radians to ``unit``.
+
+    Parameters
+    ----------
+    values : array_like
+        Angles in radians.
+    unit : {'rad', 'deg', 'gon'}
+        The unit wanted.
+
+    Returns
+    -------
+    ndarray
+        The angles in ``unit``.
+    """
     return np.asarray(values, dtype=np.float64) / _native.radians_per_unit(unit)

@@ -16,7 +16,7 @@ import numpy as np
 import numpy.typing as npt
 
 from . import _native
-from ._util import guard_panics, indices, interior, missing, pair, positive, rows, vector
+from ._util import guard_panics, indices, interior, missing, pair, positive, rows, shared_doc, vector
 from ._results import IntersectionBatch, Monoplot, ResectionBatch
 from ._types import AngleUnitName, RotationKindName
 from .block import Camera
@@ -79,6 +79,7 @@ class Intersection:
     glancing: bool
 
 
+@shared_doc
 @guard_panics
 def resect(
     points_in_object: npt.ArrayLike,
@@ -94,12 +95,34 @@ def resect(
     rotation_kind: RotationKindName = "opk",
     angle_unit: AngleUnitName = "rad",
 ) -> Resection:
-    """Space resection of one photo from n >= 3 control points (n >= 5 with
-    ``estimate_interior``: c, x0, y0 unknown too; coplanar control is then
-    refused with :class:`~colinear.errors.NotSolvableError`).
+    """Space resection of one photo from control points.
 
-    ``points_in_object`` (n, 3), ``xy_in_photo`` (n, 2) measured photo
-    coordinates with ``sigma``. No approximate values are needed.
+    No approximate values are needed: they come from the vertical-photo
+    similarity, P3P, the DLT or a homography, then the rigorous least squares.
+
+    Parameters
+    ----------
+    points_in_object : array_like, shape (n, 3)
+        Control points X, Y, Z; n >= 3 (n >= 5 with ``estimate_interior``).
+    xy_in_photo : array_like, shape (n, 2)
+        Their measured photo coordinates (photo units, x right, y up).
+    {camera}
+    {sigma}
+    estimate_interior : bool, default False
+        Estimate c, x0, y0 too (coplanar control is then not solvable).
+    {rotation}
+
+    Returns
+    -------
+    Resection
+        The orientation, its covariance and the statistics.
+
+    Raises
+    ------
+    NotSolvableError
+        Too few points, or coplanar control with ``estimate_interior``.
+    PointBehindCameraError
+        A control point ends up behind the photo.
     """
     pts, _ = rows(points_in_object, 3, "points_in_object", finite=False)
     xy, _ = rows(xy_in_photo, 2, "xy_in_photo", finite=False)
@@ -117,6 +140,7 @@ def _rays(xy_in_photo: npt.ArrayLike, centres: npt.ArrayLike, rotations: npt.Arr
     return xy, cen, rot
 
 
+@shared_doc
 @guard_panics
 def intersect(
     xy_in_photo: npt.ArrayLike,
@@ -132,17 +156,35 @@ def intersect(
     rotation_kind: RotationKindName = "opk",
     angle_unit: AngleUnitName = "rad",
 ) -> Intersection:
-    """Space intersection of one point from n >= 2 oriented photos (one camera).
+    """Space intersection of one point from n >= 2 oriented photos of one
+    camera.
 
-    ``xy_in_photo`` (n, 2), ``centres`` (n, 3), ``rotations`` (n, k) of the
-    photos. The first approximation is the chapter's closed form (n = 2) or
-    the linear n-ray solution, then least squares in dX, dY, dZ.
+    The first approximation is the chapter's closed form (n = 2) or the
+    linear n-ray solution, then least squares in dX, dY, dZ.
+
+    Parameters
+    ----------
+    xy_in_photo : array_like, shape (n, 2)
+        The point's photo coordinates in each photo.
+    centres : array_like, shape (n, 3)
+        The photos' projection centres.
+    rotations : array_like, shape (n, k)
+        The photos' rotation parameters (k = 3, or 4 for quaternions).
+    {camera}
+    {sigma}
+    {rotation}
+
+    Returns
+    -------
+    Intersection
+        The point, its covariance, σ0, r and the largest angle between rays.
     """
     xy, cen, rot = _rays(xy_in_photo, centres, rotations, rotation_kind)
     d = _native.intersect_point(xy, cen, rot, rotation_kind, angle_unit, interior(c, x0, y0, distortion, camera), positive(sigma, "sigma"), False)
     return Intersection(**d)
 
 
+@shared_doc
 @guard_panics
 def intersect_two_rays(
     xy_in_photo: npt.ArrayLike,
@@ -158,12 +200,29 @@ def intersect_two_rays(
     angle_unit: AngleUnitName = "rad",
 ) -> np.ndarray:
     """The chapter's closed-form intersection of one point from exactly two
-    oriented photos: with ``Kx = (r11 x' + r12 y' - r13 c) / (r31 x' + r32 y'
-    - r33 c)`` and ``Ky`` alike for each photo,
-    ``Z = (X02 - Z02 Kx2 + Z01 Kx1 - X01) / (Kx1 - Kx2)``,
-    ``X = X01 + (Z - Z01) Kx1``, ``Y`` the mean of ``Y0i + (Z - Z0i) Kyi``
-    (X and Y exchanged where the base runs along Y). No least squares and no
-    statistics: :func:`intersect` starts from it. Returns (3,).
+    oriented photos.
+
+    With ``Kx = (r11 x' + r12 y' - r13 c) / (r31 x' + r32 y' - r33 c)`` and
+    ``Ky`` alike for each photo, ``Z = (X02 - Z02 Kx2 + Z01 Kx1 - X01) /
+    (Kx1 - Kx2)``, ``X = X01 + (Z - Z01) Kx1``, ``Y`` the mean of
+    ``Y0i + (Z - Z0i) Kyi`` (X and Y exchanged where the base runs along Y).
+    No least squares and no statistics: :func:`intersect` starts from it.
+
+    Parameters
+    ----------
+    xy_in_photo : array_like, shape (2, 2)
+        The point in each photo.
+    centres : array_like, shape (2, 3)
+        The two projection centres.
+    rotations : array_like, shape (2, k)
+        The two rotations.
+    {camera}
+    {rotation}
+
+    Returns
+    -------
+    ndarray, shape (3,)
+        X, Y, Z.
     """
     xy, cen, rot = _rays(xy_in_photo, centres, rotations, rotation_kind)
     d = _native.intersect_point(xy, cen, rot, rotation_kind, angle_unit, interior(c, x0, y0, distortion, camera), 1.0, True)
@@ -171,6 +230,7 @@ def intersect_two_rays(
     return point
 
 
+@shared_doc
 @guard_panics
 def resect_many(
     points_in_object: npt.ArrayLike,
@@ -186,20 +246,35 @@ def resect_many(
     angle_unit: AngleUnitName = "rad",
 ) -> ResectionBatch:
     """Resects the exterior orientation of many photos at once, in parallel
-    (the GIL is released), interior orientation fixed: the fixed-size path
+    (the GIL is released), interior orientation fixed: the fixed-size path,
     with the same solution and statistics as :func:`resect`.
 
-    Control: ``points_in_object`` (m, 3) with their ``xy_in_photo`` (m, 2)
-    and ``photo_index`` (m,) numbering the photos 0..p-1 (at least 3 points
-    each). Returns arrays over the photos: ``centres`` (p, 3), ``rotations``
-    (p, 3: omega, phi, kappa in ``angle_unit``), ``covariances`` (p, 6, 6)
-    of [X0, Y0, Z0, omega, phi, kappa] as :func:`resect` orders them (angles
-    in ``angle_unit``), ``sigma0`` (p,; a masked array, masked where r = 0:
-    no estimate, as :func:`resect` says None), ``redundancy`` (p,), ``iterations`` (p,), and per
-    control row, in the order given: ``residuals`` (m, 2) computed − measured,
-    ``redundancy_numbers`` (m, 2) and Baarda's ``w`` (m, 2; masked where a
-    coordinate is uncontrolled, r ≈ 0). A photo that
-    cannot be resected raises with its ``index``.
+    Parameters
+    ----------
+    points_in_object : array_like, shape (m, 3)
+        Control points of all photos.
+    xy_in_photo : array_like, shape (m, 2)
+        Their photo coordinates.
+    photo_index : array_like of int, shape (m,)
+        The photo of each row, numbering the photos 0..p-1 (at least 3
+        points each; any order).
+    {camera}
+    {sigma}
+    angle_unit : {{'rad', 'deg', 'gon'}}, default 'rad'
+        The unit of the rotations and their covariances.
+
+    Returns
+    -------
+    ResectionBatch
+        Per photo: ``centres``, ``rotations`` (omega, phi, kappa),
+        ``covariances``, ``sigma0`` (masked where r = 0), ``redundancy``,
+        ``iterations``; per control row in the order given: ``residuals``,
+        ``redundancy_numbers`` and ``w`` (masked where uncontrolled).
+
+    Raises
+    ------
+    ColinearError
+        For a photo that cannot be resected, with its ``index``.
     """
     pts, _ = rows(points_in_object, 3, "points_in_object", finite=False)
     xy, _ = rows(xy_in_photo, 2, "xy_in_photo", finite=False)
@@ -209,6 +284,7 @@ def resect_many(
     return out
 
 
+@shared_doc
 @guard_panics
 def intersect_many(
     xy_in_photo: npt.ArrayLike,
@@ -228,12 +304,32 @@ def intersect_many(
 ) -> IntersectionBatch:
     """Intersects many points at once, in parallel (the GIL is released).
 
-    Observations: ``xy_in_photo`` (m, 2) with ``photo_index`` (m,) into the
-    photos ``centres`` (p, 3) / ``rotations`` (p, k) and ``point_index`` (m,)
-    numbering the points 0..n-1. Returns arrays over the points: ``points``
-    (n, 3), ``covariances`` (n, 3, 3), ``sigma0`` (n,; masked where r = 0),
-    ``redundancy`` (n,), ``angle`` (n,), ``glancing`` (n,). A point that
-    cannot be intersected raises with its ``index``.
+    Parameters
+    ----------
+    xy_in_photo : array_like, shape (m, 2)
+        The observations.
+    photo_index : array_like of int, shape (m,)
+        The photo of each observation, into ``centres`` and ``rotations``.
+    point_index : array_like of int, shape (m,)
+        The point of each observation, numbering the points 0..n-1.
+    centres : array_like, shape (p, 3)
+        The photos' projection centres.
+    rotations : array_like, shape (p, k)
+        The photos' rotations.
+    {camera}
+    {sigma}
+    {rotation}
+
+    Returns
+    -------
+    IntersectionBatch
+        Per point: ``points``, ``covariances``, ``sigma0`` (masked where
+        r = 0), ``redundancy``, ``angle``, ``glancing``.
+
+    Raises
+    ------
+    ColinearError
+        For a point that cannot be intersected, with its ``index``.
     """
     xy, cen, rot = _rays(xy_in_photo, centres, rotations, rotation_kind)
     ph = indices(photo_index, "photo_index")
@@ -245,6 +341,7 @@ def intersect_many(
     return out
 
 
+@shared_doc
 @guard_panics
 def monoplot(
     xy_in_photo: npt.ArrayLike,
@@ -265,11 +362,36 @@ def monoplot(
     rotation_kind: RotationKindName = "opk",
     angle_unit: AngleUnitName = "rad",
 ) -> Monoplot:
-    """Object points of photo points on heights ``z`` (scalar or (n,)) or on a
-    terrain model ``dtm`` (rows from the north; ``dtm_origin`` = lower-left
-    corner (x, y), ``dtm_cell`` = cell size; NaN = no data), iterating ray and
-    surface. Returns points (n, 3) and their covariances (n, 3, 3) from the
-    photo-point ``sigma`` and ``dtm_sigma``. Give one of ``z`` and ``dtm``.
+    """Object points of photo points on known heights or on a terrain
+    model, iterating between ray and surface.
+
+    Parameters
+    ----------
+    xy_in_photo : array_like, shape (n, 2)
+        The photo points.
+    centre : array_like, shape (3,)
+        The photo's projection centre.
+    rotation : array_like, shape (k,)
+        Its rotation parameters.
+    z : float or array_like, shape (n,), optional
+        Heights of the points. Give one of ``z`` and ``dtm``.
+    dtm : array_like, shape (rows, cols), optional
+        A grid of heights, rows from the north; NaN where there is no data.
+    dtm_origin : (float, float), optional
+        X, Y of the grid's lower-left corner.
+    dtm_cell : float, optional
+        The grid's cell size.
+    dtm_sigma : float, default 0
+        Standard deviation of the terrain heights.
+    {camera}
+    {sigma}
+    {rotation}
+
+    Returns
+    -------
+    Monoplot
+        ``points`` (n, 3) and ``covariances`` (n, 3, 3), from ``sigma`` and
+        ``dtm_sigma``.
     """
     if (z is None) == (dtm is None):
         raise InputError("monoplot needs one of z (heights) and dtm (a terrain model), " + ("not both" if dtm is not None else "got neither"))
