@@ -264,7 +264,7 @@ class Block:
         if not isinstance(max_iterations, (int, np.integer)) or not 1 <= int(max_iterations) <= 100_000:
             raise InputError(f"max_iterations = {max_iterations!r} must be a whole number in 1..100000")
         data = self._native.adjust(int(max_iterations), solver, bool(full_covariance))
-        result = Result(data, name=self.name)
+        result = Result._of_model(data, name=self.name)
         if not result.converged:
             err = NotConvergedError(f"not converged ({result.data.get('termination')}) after {len(result.data.get('history', []))} iterations")
             err.result = result  # type: ignore[attr-defined]
@@ -345,6 +345,14 @@ class Result:
         # Checked field by field against the results model (docs/results.schema.json).
         self.data: Dict[str, Any] = _native.results_checked(dict(data))
         self.name = name
+
+    @classmethod
+    def _of_model(cls, data: Dict[str, Any], name: str) -> "Result":
+        """A Result of what the core's results model just wrote (checking it
+        again would convert every value twice: 1.6 s at 150k observations)."""
+        r = cls.__new__(cls)
+        r.data, r.name = data, name
+        return r
 
     def __getstate__(self) -> Dict[str, Any]:
         return {"data": self.data, "name": self.name}
