@@ -50,7 +50,9 @@ fn geometry_class<'py>(py: Python<'py>, e: &GeometryError) -> (Bound<'py, PyType
         GeometryError::RayParallelToPlane { z } | GeometryError::IntersectionBehindCamera { z } => {
             (py.get_type::<class::RayError>(), Some(("z", *z)))
         }
-        GeometryError::DistortionNotInvertible { .. } => (py.get_type::<class::GeometryError>(), None),
+        GeometryError::DistortionNotInvertible { .. } | GeometryError::DistortionPole { .. } => {
+            (py.get_type::<class::GeometryError>(), None)
+        }
         GeometryError::NotARotation { .. }
         | GeometryError::InvalidPrincipalDistance { .. }
         | GeometryError::NonFinite { .. }

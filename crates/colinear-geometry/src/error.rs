@@ -70,6 +70,15 @@ pub enum GeometryError {
         /// Iterations spent.
         iterations: usize,
     },
+    /// The denominator `1 + k4 r² + k5 r⁴ + k6 r⁶` of OpenCV's rational
+    /// distortion vanishes at this normalised point: the model has a pole.
+    #[error("rational distortion has a pole at the normalised point ({x}, {y})")]
+    DistortionPole {
+        /// Normalised x' = X/Z.
+        x: f64,
+        /// Normalised y' = Y/Z.
+        y: f64,
+    },
     /// The photo ray is parallel to the plane Z = const it should meet.
     #[error("photo ray parallel to the plane Z = {z}")]
     RayParallelToPlane {

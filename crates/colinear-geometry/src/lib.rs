@@ -53,6 +53,7 @@ pub mod interior;
 pub mod limits;
 pub mod linalg;
 pub mod numdiff;
+pub mod opencv;
 pub mod rotation;
 pub mod terrain;
 
