@@ -202,8 +202,10 @@ impl BrownDistortion {
             if residual.norm() <= DISTORT_TOLERANCE * (1.0 + xu.norm()) {
                 // Only the root on the lens' monotone branch is the image:
                 // beyond the fold radius (det ≤ 0) lie spurious roots of the
-                // polynomial, as do "corrections" larger than the point.
-                if corr.d_undistorted_d_distorted.determinant() > 0.0 && (xd - xu).norm() < xu.norm() {
+                // polynomial, as do "corrections" larger than the point (the
+                // principal point itself is its own image: no correction).
+                let shift = (xd - xu).norm();
+                if corr.d_undistorted_d_distorted.determinant() > 0.0 && (shift < xu.norm() || shift == 0.0) {
                     return Ok(xd);
                 }
                 break;

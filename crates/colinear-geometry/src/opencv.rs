@@ -214,6 +214,42 @@ impl OpenCvCamera {
         Ok((Vector2::new(xd, yd), Matrix2::new(jxx, jxy, jyx, jyy), d_coeffs))
     }
 
+    /// The normalised pixel `(x'', y'')` of a pixel: `K⁻¹ (u, v, 1)`.
+    pub fn normalised(&self, uv: &Vector2<f64>) -> Vector2<f64> {
+        let yd = (uv.y - self.cy) / self.fy;
+        Vector2::new((uv.x - self.cx - self.skew * yd) / self.fx, yd)
+    }
+
+    /// The ideal normalised point `(x', y')` whose distortion is `xd`: the
+    /// inverse of [`distort`](Self::distort), by Newton's method from
+    /// `x' = x''` to [`DISTORT_TOLERANCE`](crate::distortion::DISTORT_TOLERANCE)
+    /// (normalised units); a root the lens folds over (`det ≤ 0`) or none
+    /// within [`DISTORT_MAX_ITERATIONS`](crate::distortion::DISTORT_MAX_ITERATIONS)
+    /// is an error.
+    pub fn undistort(&self, xd: &Vector2<f64>) -> Result<Vector2<f64>, GeometryError> {
+        use crate::distortion::{DISTORT_MAX_ITERATIONS, DISTORT_TOLERANCE};
+        let mut x = *xd;
+        for _ in 0..DISTORT_MAX_ITERATIONS {
+            let (f, j, _) = self.distort(&x)?;
+            let r = f - xd;
+            if r.norm() <= DISTORT_TOLERANCE * (1.0 + xd.norm()) {
+                if j.determinant() > 0.0 {
+                    return Ok(x);
+                }
+                break;
+            }
+            let Some(step) = j.try_inverse().map(|ji| ji * r) else {
+                break;
+            };
+            x -= step;
+        }
+        Err(GeometryError::DistortionNotInvertible {
+            x: xd.x,
+            y: xd.y,
+            iterations: DISTORT_MAX_ITERATIONS,
+        })
+    }
+
     /// The pixel of a point of the OpenCV camera frame (Z > 0: in front),
     /// with its Jacobians.
     pub fn project(&self, p: &Vector3<f64>) -> Result<(Vector2<f64>, OpenCvJacobians), GeometryError> {
@@ -256,6 +292,19 @@ mod tests {
             -0.0002, 0.0003, 0.0001,
         ])
         .unwrap()
+    }
+
+    #[test]
+    fn undistort_inverts_distort() {
+        let c = camera();
+        for (x, y) in [(0.0, 0.0), (0.3, -0.2), (-0.45, 0.35), (0.5, 0.4)] {
+            let xn = Vector2::new(x, y);
+            let (xd, _, _) = c.distort(&xn).unwrap();
+            assert!((c.undistort(&xd).unwrap() - xn).norm() < 1e-12, "({x}, {y})");
+        }
+        let (uv, _) = c.project(&Vector3::new(0.2, 0.1, 1.0)).unwrap();
+        let back = c.undistort(&c.normalised(&uv)).unwrap();
+        assert!((back - Vector2::new(0.2, 0.1)).norm() < 1e-12);
     }
 
     #[test]

@@ -163,6 +163,26 @@ fn distortion_beyond_the_fold_radius_is_an_error() {
     assert!(d.distort(&Vector2::new(30.0, 0.0)).is_ok());
 }
 
+/// The principal point is its own image under any distortion: `distort`
+/// refused it (the "correction smaller than the point" test compared 0 < 0),
+/// and with it every projection of a point on the optical axis.
+#[test]
+fn the_principal_point_is_its_own_distorted_image() {
+    let d = BrownDistortion {
+        k1: 2e-4,
+        k2: -3e-7,
+        p1: 1e-5,
+        p2: -2e-5,
+        ..BrownDistortion::none()
+    };
+    assert_eq!(d.distort(&Vector2::new(0.0, 0.0)).unwrap(), Vector2::new(0.0, 0.0));
+    assert_eq!(d.distort(&Vector2::new(0.0, -0.0)).unwrap().norm(), 0.0);
+    // A point on the optical axis images at the principal point.
+    let io = colinear_geometry::InteriorOrientation::with_distortion(150.0, 0.01, -0.02, d).unwrap();
+    let (xy, _) = colinear_geometry::photo_from_photo_space(&io, &nalgebra::Vector3::new(0.0, 0.0, -900.0)).unwrap();
+    assert_eq!(xy, Vector2::new(0.01, -0.02));
+}
+
 #[test]
 fn pixel_grid_centre_and_corner_convention() {
     // 4000 × 3000 px of 5 µm: the image centre is photo (0, 0), the top-left

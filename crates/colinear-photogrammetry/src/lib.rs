@@ -34,6 +34,7 @@
 pub mod adjust;
 pub mod bal;
 pub mod block;
+pub mod camera_convert;
 pub mod error;
 pub mod ids;
 pub mod projection;

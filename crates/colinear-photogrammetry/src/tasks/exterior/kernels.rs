@@ -257,7 +257,9 @@ pub(super) fn linearize_distorted_lanes<S: pulp::Simd>(
         // The monotone branch: det > 0 and a correction smaller than the point.
         let (ex, ey) = (simd.sub_f64s(xd, xu), simd.sub_f64s(yd, yu));
         let shift = simd.sqrt_f64s(simd.mul_add_f64s(ex, ex, simd.mul_f64s(ey, ey)));
-        if !all(simd.and_m64s(simd.greater_than_f64s(det, zero), simd.less_than_f64s(shift, norm_u))) {
+        // (A point at the principal point is its own image: shift 0.)
+        let small = simd.or_m64s(simd.less_than_f64s(shift, norm_u), simd.equal_f64s(shift, zero));
+        if !all(simd.and_m64s(simd.greater_than_f64s(det, zero), small)) {
             return false;
         }
         // D = J⁻¹ ∂x_u/∂p, ∂x_u/∂p = [[−c/z, 0, −x_u/z], [0, −c/z, −y_u/z]]; times the weight.

@@ -1,0 +1,420 @@
+//! Conversion between the two descriptions of a camera (#16 item 3):
+//! colinear's photogrammetric interior orientation (c, x0, y0 and Brown's
+//! correction of the measured point, mm, y up) and OpenCV's (fx, fy, cx, cy,
+//! skew and forward distortion of the ideal point, pixels, v down), over an
+//! image format whose photo origin is the image centre.
+//!
+//! **Exact** where a pure relabelling exists: no distortion, fx = fy and no
+//! skew. Then `c = fx·ps`, `x0 = (cx + ½ − w/2)·ps`, `y0 = (h/2 − cy − ½)·ps`
+//! (ps the pixel size, w × h the format; the ½ is OpenCV's pixel-centre
+//! origin against colinear's corner origin, docs/conventions.md).
+//!
+//! **Otherwise a least-squares fit** of the target model to the source
+//! camera's rays through a grid of pixels covering the format (Gauss–Newton
+//! on c, x0, y0, k1, k2, k3, p1, p2; or on f = fx = fy, cx, cy, k1, k2, p1,
+//! p2, k3), reporting the largest and the RMS difference **in pixels**
+//! between where the two cameras image the same rays, over the grid.
+
+use colinear_geometry::opencv::OpenCvCamera;
+use colinear_geometry::{BrownDistortion, GeometryError, InteriorOrientation, Vector2, Vector3};
+use nalgebra::{DMatrix, DVector};
+use thiserror::Error;
+
+/// The image format shared by both descriptions.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ImageFormat {
+    /// Width in pixels.
+    pub width: f64,
+    /// Height in pixels.
+    pub height: f64,
+    /// Pixel size in photo units (mm), square pixels.
+    pub pixel_size: f64,
+}
+
+/// A converted camera and how well it reproduces the source.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Converted<T> {
+    /// The camera in the target description.
+    pub camera: T,
+    /// A pure relabelling (the residuals are rounding).
+    pub exact: bool,
+    /// Largest image distance between the two cameras' pixels of one ray,
+    /// over the grid (pixels).
+    pub max_residual_px: f64,
+    /// Their RMS (pixels).
+    pub rms_residual_px: f64,
+}
+
+/// Why a conversion failed.
+#[derive(Debug, Error)]
+pub enum ConvertError {
+    /// The format is not a positive width, height and pixel size.
+    #[error("image format {width} x {height} px of {pixel_size} mm: every value must be finite and > 0")]
+    Format {
+        /// Width.
+        width: f64,
+        /// Height.
+        height: f64,
+        /// Pixel size.
+        pixel_size: f64,
+    },
+    /// A camera's geometry failed on the grid (its distortion not invertible
+    /// inside the format, a pole of the rational model).
+    #[error("{0}")]
+    Geometry(#[from] GeometryError),
+    /// The fit did not settle.
+    #[error("the least-squares fit of the camera did not converge in {0} iterations")]
+    NotConverged(usize),
+}
+
+/// Grid points per side over the format.
+const GRID: usize = 25;
+/// Gauss–Newton iterations at most.
+const MAX_ITERATIONS: usize = 50;
+
+impl ImageFormat {
+    fn check(&self) -> Result<(), ConvertError> {
+        let ok = |v: f64| v.is_finite() && v > 0.0;
+        if ok(self.width) && ok(self.height) && ok(self.pixel_size) {
+            Ok(())
+        } else {
+            Err(ConvertError::Format {
+                width: self.width,
+                height: self.height,
+                pixel_size: self.pixel_size,
+            })
+        }
+    }
+
+    /// Pixel centres (OpenCV's convention) of a grid covering the format.
+    fn grid(&self) -> Vec<Vector2<f64>> {
+        let at = |i: usize, n: f64| (n - 1.0) * i as f64 / (GRID - 1) as f64;
+        (0..GRID)
+            .flat_map(|i| (0..GRID).map(move |j| (i, j)))
+            .map(|(i, j)| Vector2::new(at(i, self.width), at(j, self.height)))
+            .collect()
+    }
+
+    /// Photo coordinates (mm, y up, origin at the image centre) of an
+    /// OpenCV pixel.
+    fn photo(&self, uv: &Vector2<f64>) -> Vector2<f64> {
+        Vector2::new(
+            (uv.x + 0.5 - 0.5 * self.width) * self.pixel_size,
+            (0.5 * self.height - uv.y - 0.5) * self.pixel_size,
+        )
+    }
+}
+
+/// The ideal normalised ray `(x', y')` (OpenCV frame: X/Z, Y/Z) of a
+/// measured photo point through a photogrammetric camera.
+fn ray_of_photogrammetric(io: &InteriorOrientation, xy: &Vector2<f64>) -> Vector2<f64> {
+    let xu = io.distortion.undistort(&(xy - Vector2::new(io.x0, io.y0)));
+    // x_u = −c Nx/D with photo space (x', −y', −1): x_u = c x', y_u = −c y'.
+    Vector2::new(xu.x / io.c, -xu.y / io.c)
+}
+
+/// The OpenCV pixel at which a photogrammetric camera images the ray.
+fn pixel_of_photogrammetric(
+    io: &InteriorOrientation,
+    f: &ImageFormat,
+    ray: &Vector2<f64>,
+) -> Result<Vector2<f64>, GeometryError> {
+    let xu = Vector2::new(io.c * ray.x, -io.c * ray.y);
+    let xy = io.distortion.distort(&xu)? + Vector2::new(io.x0, io.y0);
+    Ok(Vector2::new(
+        xy.x / f.pixel_size + 0.5 * f.width - 0.5,
+        0.5 * f.height - xy.y / f.pixel_size - 0.5,
+    ))
+}
+
+/// Largest and RMS distance between the pixels two cameras give the rays.
+fn spread(
+    pairs: impl Iterator<Item = Result<(Vector2<f64>, Vector2<f64>), GeometryError>>,
+) -> Result<(f64, f64), GeometryError> {
+    let (mut max, mut sum, mut n) = (0.0f64, 0.0, 0usize);
+    for p in pairs {
+        let (a, b) = p?;
+        let d = (a - b).norm();
+        max = max.max(d);
+        sum += d * d;
+        n += 1;
+    }
+    Ok((max, (sum / n.max(1) as f64).sqrt()))
+}
+
+/// Gauss–Newton on `theta` for the residuals and Jacobian that `eval`
+/// stacks, with step halving where a step raises the sum of squares; done
+/// when a step changes it by less than 1e-13 of itself (the fit of one
+/// model to another leaves a residual, so the steps shrink only linearly).
+fn gauss_newton(
+    theta: &mut DVector<f64>,
+    eval: impl Fn(&DVector<f64>) -> Result<(DVector<f64>, DMatrix<f64>), GeometryError>,
+) -> Result<(), ConvertError> {
+    let (mut r, mut j) = eval(theta)?;
+    let mut cost = r.norm_squared();
+    for _ in 0..MAX_ITERATIONS {
+        let n = j.transpose() * &j;
+        let g = j.transpose() * &r;
+        // Columns scaled to unit norm: the unknowns differ by many orders.
+        let scale = DVector::from_iterator(n.nrows(), (0..n.nrows()).map(|i| n[(i, i)].sqrt().max(1e-300)));
+        let ns = DMatrix::from_fn(n.nrows(), n.ncols(), |a, b| n[(a, b)] / (scale[a] * scale[b]));
+        let gs = DVector::from_iterator(g.len(), (0..g.len()).map(|a| g[a] / scale[a]));
+        let Some(chol) = nalgebra::Cholesky::new(ns) else {
+            return Err(ConvertError::NotConverged(0));
+        };
+        let step = DVector::from_iterator(g.len(), chol.solve(&gs).iter().zip(scale.iter()).map(|(s, c)| -s / c));
+        let mut t = 1.0;
+        let accepted = loop {
+            let trial = &*theta + &step * t;
+            if let Ok((rt, jt)) = eval(&trial) {
+                let c = rt.norm_squared();
+                if c <= cost {
+                    break Some((trial, rt, jt, c));
+                }
+            }
+            t *= 0.5;
+            if t < 1e-6 {
+                break None;
+            }
+        };
+        let Some((trial, rt, jt, c)) = accepted else {
+            // No step lowers the cost: the minimum, to rounding.
+            return Ok(());
+        };
+        let change = cost - c;
+        *theta = trial;
+        (r, j, cost) = (rt, jt, c);
+        if change <= 1e-13 * cost.max(1e-300) || cost == 0.0 {
+            return Ok(());
+        }
+    }
+    Err(ConvertError::NotConverged(MAX_ITERATIONS))
+}
+
+/// OpenCV's description of a photogrammetric camera: exact without
+/// distortion, else fx = fy, cx, cy and k1, k2, p1, p2, k3 fitted.
+pub fn opencv_from_photogrammetric(
+    io: &InteriorOrientation,
+    f: &ImageFormat,
+) -> Result<Converted<OpenCvCamera>, ConvertError> {
+    f.check()?;
+    let ps = f.pixel_size;
+    let relabelled = OpenCvCamera::pinhole(
+        io.c / ps,
+        io.c / ps,
+        io.x0 / ps + 0.5 * f.width - 0.5,
+        0.5 * f.height - io.y0 / ps - 0.5,
+    )?;
+    let grid = f.grid();
+    let rays: Vec<Vector2<f64>> = grid.iter().map(|uv| ray_of_photogrammetric(io, &f.photo(uv))).collect();
+    let exact = io.distortion.is_zero();
+    let camera = if exact {
+        relabelled
+    } else {
+        // θ = (f, cx, cy, k1, k2, p1, p2, k3); columns of OPENCV_PARAMETERS.
+        const COLUMNS: [usize; 7] = [2, 3, 5, 6, 11, 12, 7];
+        let build = |t: &DVector<f64>| {
+            let mut v = relabelled.values();
+            v[0] = t[0];
+            v[1] = t[0];
+            for (k, &c) in COLUMNS.iter().enumerate() {
+                v[c] = t[1 + k];
+            }
+            OpenCvCamera::from_values(&v)
+        };
+        let mut theta = DVector::from_vec(vec![
+            relabelled.fx,
+            relabelled.cx,
+            relabelled.cy,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+        ]);
+        gauss_newton(&mut theta, |t| {
+            let cam = build(t)?;
+            let mut r = DVector::zeros(2 * rays.len());
+            let mut j = DMatrix::zeros(2 * rays.len(), 8);
+            for (i, (ray, uv)) in rays.iter().zip(&grid).enumerate() {
+                let (p, jac) = cam.project(&Vector3::new(ray.x, ray.y, 1.0))?;
+                for row in 0..2 {
+                    r[2 * i + row] = p[row] - uv[row];
+                    j[(2 * i + row, 0)] = jac.d_uv_d_params[(row, 0)] + jac.d_uv_d_params[(row, 1)];
+                    for (k, &c) in COLUMNS.iter().enumerate() {
+                        j[(2 * i + row, 1 + k)] = jac.d_uv_d_params[(row, c)];
+                    }
+                }
+            }
+            Ok((r, j))
+        })?;
+        build(&theta)?
+    };
+    let (max, rms) = spread(rays.iter().zip(&grid).map(|(ray, uv)| {
+        let (p, _) = camera.project(&Vector3::new(ray.x, ray.y, 1.0))?;
+        Ok((p, *uv))
+    }))?;
+    Ok(Converted {
+        camera,
+        exact,
+        max_residual_px: max,
+        rms_residual_px: rms,
+    })
+}
+
+/// colinear's photogrammetric description of an OpenCV camera: exact for a
+/// distortion-free camera with fx = fy and no skew, else c, x0, y0, k1, k2,
+/// k3, p1, p2 fitted (fx ≠ fy and skew have no photogrammetric parameter
+/// yet: they show in the residual).
+pub fn photogrammetric_from_opencv(
+    cv: &OpenCvCamera,
+    f: &ImageFormat,
+) -> Result<Converted<InteriorOrientation>, ConvertError> {
+    f.check()?;
+    let ps = f.pixel_size;
+    let relabelled = InteriorOrientation::new(
+        0.5 * (cv.fx + cv.fy) * ps,
+        (cv.cx + 0.5 - 0.5 * f.width) * ps,
+        (0.5 * f.height - cv.cy - 0.5) * ps,
+    )?;
+    let grid = f.grid();
+    let rays: Vec<Vector2<f64>> = grid
+        .iter()
+        .map(|uv| cv.undistort(&cv.normalised(uv)))
+        .collect::<Result<_, _>>()?;
+    let v = cv.values();
+    let exact = v[5..].iter().all(|&d| d == 0.0) && cv.skew == 0.0 && cv.fx == cv.fy;
+    let io = if exact {
+        relabelled
+    } else {
+        let measured: Vec<Vector2<f64>> = grid.iter().map(|uv| f.photo(uv)).collect();
+        let build = |t: &DVector<f64>| {
+            InteriorOrientation::with_distortion(
+                t[0],
+                t[1],
+                t[2],
+                BrownDistortion::from_array([t[3], t[4], t[5], t[6], t[7]]),
+            )
+        };
+        let mut theta = DVector::from_vec(vec![
+            relabelled.c,
+            relabelled.x0,
+            relabelled.y0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+        ]);
+        // Residual in the corrected frame: x_d + Δ(x_d) − (c x', −c y'),
+        // x_d the measured point reduced to the principal point.
+        gauss_newton(&mut theta, |t| {
+            let io = build(t)?;
+            let mut r = DVector::zeros(2 * rays.len());
+            let mut j = DMatrix::zeros(2 * rays.len(), 8);
+            for (i, (ray, xy)) in rays.iter().zip(&measured).enumerate() {
+                let xd = xy - Vector2::new(io.x0, io.y0);
+                let corr = io.distortion.correction(&xd);
+                let ideal = Vector2::new(io.c * ray.x, -io.c * ray.y);
+                let res = xd + corr.delta - ideal;
+                let jd = corr.d_undistorted_d_distorted;
+                for row in 0..2 {
+                    r[2 * i + row] = res[row];
+                    j[(2 * i + row, 0)] = -[ray.x, -ray.y][row];
+                    j[(2 * i + row, 1)] = -jd[(row, 0)];
+                    j[(2 * i + row, 2)] = -jd[(row, 1)];
+                    for k in 0..5 {
+                        j[(2 * i + row, 3 + k)] = corr.d_undistorted_d_params[(row, k)];
+                    }
+                }
+            }
+            Ok((r, j))
+        })?;
+        build(&theta)?
+    };
+    let (max, rms) = spread(
+        rays.iter()
+            .zip(&grid)
+            .map(|(ray, uv)| Ok((pixel_of_photogrammetric(&io, f, ray)?, *uv))),
+    )?;
+    Ok(Converted {
+        camera: io,
+        exact,
+        max_residual_px: max,
+        rms_residual_px: rms,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const FORMAT: ImageFormat = ImageFormat {
+        width: 4000.0,
+        height: 3000.0,
+        pixel_size: 0.004,
+    };
+
+    #[test]
+    fn a_pinhole_is_relabelled_exactly_both_ways() {
+        let io = InteriorOrientation::new(24.0, 0.012, -0.031).unwrap();
+        let cv = opencv_from_photogrammetric(&io, &FORMAT).unwrap();
+        assert!(cv.exact && cv.max_residual_px < 1e-9, "{cv:?}");
+        assert_eq!(cv.camera.fx, 6000.0);
+        assert!((cv.camera.cx - (2000.0 + 3.0 - 0.5)).abs() < 1e-9);
+        assert!((cv.camera.cy - (1500.0 + 7.75 - 0.5)).abs() < 1e-9);
+        let back = photogrammetric_from_opencv(&cv.camera, &FORMAT).unwrap();
+        assert!(back.exact && back.max_residual_px < 1e-9);
+        assert!((back.camera.c - io.c).abs() < 1e-12);
+        assert!((back.camera.x0 - io.x0).abs() < 1e-12 && (back.camera.y0 - io.y0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_distorted_camera_is_fitted_and_its_residual_is_what_the_cameras_differ_by() {
+        let io = InteriorOrientation::with_distortion(
+            24.0,
+            0.012,
+            -0.031,
+            BrownDistortion::from_array([2.0e-4, -3.0e-7, 0.0, 1.0e-5, -2.0e-5]),
+        )
+        .unwrap();
+        let cv = opencv_from_photogrammetric(&io, &FORMAT).unwrap();
+        assert!(!cv.exact);
+        // Forward and correction forms differ: small but not zero.
+        assert!(cv.max_residual_px > 1e-6 && cv.max_residual_px < 0.5, "{cv:?}");
+        // The residual is the image distance at points off the grid too.
+        for (u, v) in [(123.4, 2871.2), (3999.0, 0.0), (2500.5, 1700.25)] {
+            let uv = Vector2::new(u, v);
+            let ray = ray_of_photogrammetric(&io, &FORMAT.photo(&uv));
+            let (p, _) = cv.camera.project(&Vector3::new(ray.x, ray.y, 1.0)).unwrap();
+            assert!((p - uv).norm() <= 1.5 * cv.max_residual_px + 1e-9, "({u}, {v})");
+        }
+        // And back: the photogrammetric fit of that OpenCV camera is the
+        // original camera to the same order.
+        let back = photogrammetric_from_opencv(&cv.camera, &FORMAT).unwrap();
+        assert!(!back.exact && back.max_residual_px < 0.5);
+        assert!((back.camera.c - io.c).abs() < 1e-3, "{:?}", back.camera);
+    }
+
+    #[test]
+    fn what_the_photogrammetric_model_cannot_express_shows_in_the_residual() {
+        let cv = OpenCvCamera::pinhole(6000.0, 6060.0, 1999.5, 1499.5).unwrap();
+        let pg = photogrammetric_from_opencv(&cv, &FORMAT).unwrap();
+        assert!(!pg.exact);
+        // 1 % aspect over ±1500 px: about 15 px at the top and bottom edges, less the fit's compromise.
+        assert!(pg.max_residual_px > 3.0, "{pg:?}");
+    }
+
+    #[test]
+    fn a_bad_format_is_an_error() {
+        let io = InteriorOrientation::new(24.0, 0.0, 0.0).unwrap();
+        let f = ImageFormat {
+            pixel_size: 0.0,
+            ..FORMAT
+        };
+        assert!(matches!(
+            opencv_from_photogrammetric(&io, &f),
+            Err(ConvertError::Format { .. })
+        ));
+    }
+}
