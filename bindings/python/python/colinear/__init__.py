@@ -33,6 +33,7 @@ from .geometry import (
 )
 from .rotation import convert_rotation, from_rad, rotation_matrix, rotation_params, to_rad
 from ._results import IntersectionBatch, Monoplot, ResectionBatch, Verdict
+from .opencv import Conversion, ImageFormat, OpenCvCamera
 from .tasks import Intersection, Resection, intersect, intersect_many, intersect_two_rays, monoplot, resect, resect_many
 
 __all__ = [
@@ -48,6 +49,9 @@ __all__ = [
     "Point",
     "Result",
     "Verdict",
+    "OpenCvCamera",
+    "ImageFormat",
+    "Conversion",
     "ResectionBatch",
     "IntersectionBatch",
     "Monoplot",

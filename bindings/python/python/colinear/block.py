@@ -18,7 +18,7 @@ import functools
 import json
 import os
 from dataclasses import asdict, dataclass, field
-from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
+from typing import TYPE_CHECKING, Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -28,6 +28,9 @@ from ._results import Verdict
 from ._types import AdjustedRotationName, AngleUnitName
 from ._util import guard_panics, missing
 from .errors import InputError, NotConvergedError
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .opencv import Conversion, ImageFormat, OpenCvCamera
 
 __all__ = ["Camera", "Photo", "Point", "Block", "Result"]
 
@@ -63,6 +66,27 @@ class Camera:
 
     def __post_init__(self) -> None:
         _native_check("camera", _clean(asdict(self)))
+
+    def convert(self, image: "ImageFormat") -> "Conversion[OpenCvCamera]":
+        """OpenCV's description of this camera over ``image``: exact without
+        distortion (fx = fy = c / pixel size), else fx = fy, cx, cy, k1, k2,
+        p1, p2, k3 fitted to this camera's rays, with the residual in pixels.
+
+        Parameters
+        ----------
+        image : colinear.ImageFormat
+            Width and height in pixels, pixel size in photo units; the photo
+            origin is the image centre.
+
+        Returns
+        -------
+        Conversion
+            ``camera`` (an :class:`~colinear.OpenCvCamera`), ``exact``,
+            ``max_residual_px``, ``rms_residual_px``.
+        """
+        from .opencv import opencv_of
+
+        return opencv_of(self, image)
 
 
 @dataclass

@@ -1,0 +1,169 @@
+"""OpenCV's camera model, and conversion between it and colinear's
+photogrammetric :class:`~colinear.Camera` (docs/conventions.md, "The OpenCV
+camera model").
+
+OpenCV's camera frame is x right, y down, z forward; pixels have their origin
+at the centre of the top-left pixel, v down. Distortion acts forward on the
+ideal normalised point::
+
+    x' = X/Z, y' = Y/Z, r² = x'² + y'²
+    x'' = x' (1 + k1 r² + k2 r⁴ + k3 r⁶)/(1 + k4 r² + k5 r⁴ + k6 r⁶) + 2 p1 x'y' + p2 (r² + 2x'²) + s1 r² + s2 r⁴
+    y'' = y' (same ratio) + p1 (r² + 2y'²) + 2 p2 x'y' + s3 r² + s4 r⁴
+    u = fx x'' + skew y'' + cx,  v = fy y'' + cy
+"""
+
+from __future__ import annotations
+
+from dataclasses import astuple, dataclass
+from typing import Generic, Optional, Sequence, TypeVar
+
+import numpy as np
+import numpy.typing as npt
+
+from . import _native
+from ._util import guard_panics, rows
+from .block import Camera
+from .errors import InputError
+
+__all__ = ["OpenCvCamera", "ImageFormat", "Conversion"]
+
+T = TypeVar("T")
+
+
+@dataclass(frozen=True)
+class ImageFormat:
+    """An image format: ``width`` and ``height`` in pixels and the square
+    ``pixel_size`` in photo units (mm); the photo origin is the image centre.
+    """
+
+    width: float
+    height: float
+    pixel_size: float
+
+
+@dataclass(frozen=True)
+class Conversion(Generic[T]):
+    """A camera converted to the other description.
+
+    Attributes
+    ----------
+    camera : Camera or OpenCvCamera
+        The camera in the target description.
+    exact : bool
+        A pure relabelling (no distortion, fx = fy, no skew).
+    max_residual_px, rms_residual_px : float
+        Largest and RMS distance, in pixels, between where the source and the
+        converted camera image the same ray, over a 25 x 25 grid covering the
+        format (0 to rounding when exact; otherwise the fit's quality).
+    """
+
+    camera: T
+    exact: bool
+    max_residual_px: float
+    rms_residual_px: float
+
+
+@dataclass(frozen=True)
+class OpenCvCamera:
+    """OpenCV's camera: ``fx``, ``fy``, ``cx``, ``cy`` and ``skew`` in pixels,
+    rational radial ``k1..k6``, tangential ``p1, p2``, thin prism ``s1..s4``.
+    Validated when made (fx, fy > 0, every value finite)."""
+
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+    skew: float = 0.0
+    k1: float = 0.0
+    k2: float = 0.0
+    k3: float = 0.0
+    k4: float = 0.0
+    k5: float = 0.0
+    k6: float = 0.0
+    p1: float = 0.0
+    p2: float = 0.0
+    s1: float = 0.0
+    s2: float = 0.0
+    s3: float = 0.0
+    s4: float = 0.0
+
+    def __post_init__(self) -> None:
+        guard_panics(_native.opencv_project)(self._values(), np.zeros((0, 3)))
+
+    def _values(self) -> np.ndarray:
+        return np.ascontiguousarray(astuple(self), dtype=np.float64)
+
+    @classmethod
+    def from_opencv(cls, camera_matrix: npt.ArrayLike, dist_coeffs: Sequence[float]) -> "OpenCvCamera":
+        """From OpenCV's 3 x 3 camera matrix and ``distCoeffs`` (4, 5, 8 or 12
+        values in OpenCV's order k1, k2, p1, p2, k3, k4, k5, k6, s1..s4)."""
+        k = np.asarray(camera_matrix, dtype=np.float64)
+        d = [float(v) for v in np.asarray(dist_coeffs, dtype=np.float64).reshape(-1)]
+        if k.shape != (3, 3):
+            raise InputError(f"camera_matrix must be 3 x 3, got shape {k.shape}")
+        if len(d) not in (4, 5, 8, 12):
+            raise InputError(f"dist_coeffs takes 4, 5, 8 or 12 values, got {len(d)}")
+        d = d + [0.0] * (12 - len(d))
+        return cls(k[0, 0], k[1, 1], k[0, 2], k[1, 2], k[0, 1], d[0], d[1], d[4], d[5], d[6], d[7], d[2], d[3], d[8], d[9], d[10], d[11])
+
+    @property
+    def camera_matrix(self) -> np.ndarray:
+        """OpenCV's 3 x 3 camera matrix K."""
+        return np.array([[self.fx, self.skew, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
+
+    @property
+    def dist_coeffs(self) -> np.ndarray:
+        """OpenCV's ``distCoeffs`` (12 values, its order)."""
+        return np.array([self.k1, self.k2, self.p1, self.p2, self.k3, self.k4, self.k5, self.k6, self.s1, self.s2, self.s3, self.s4])
+
+    @guard_panics
+    def project(self, points_in_camera: npt.ArrayLike) -> np.ndarray:
+        """Pixels of points of the OpenCV camera frame.
+
+        Parameters
+        ----------
+        points_in_camera : array_like, shape (3,) or (N, 3)
+            X right, Y down, Z forward (> 0).
+
+        Returns
+        -------
+        ndarray, shape (2,) or (N, 2)
+            u, v in OpenCV's pixels.
+        """
+        p, single = rows(points_in_camera, 3, "points_in_camera")
+        uv: np.ndarray = _native.opencv_project(self._values(), p)
+        return uv[0] if single else uv
+
+    @guard_panics
+    def convert(self, image: ImageFormat, *, id: Optional[str] = None) -> "Conversion[Camera]":
+        """colinear's photogrammetric camera of this one over ``image``:
+        exact for a distortion-free camera with fx = fy and no skew, else
+        c, x0, y0, k1, k2, k3, p1, p2 fitted (what the photogrammetric camera
+        cannot express, fx != fy or skew, shows in the residual).
+
+        Parameters
+        ----------
+        image : ImageFormat
+            The format both describe.
+        id : str, optional
+            The id of the new Camera (default ``"camera"``).
+
+        Returns
+        -------
+        Conversion
+            ``camera`` (a :class:`~colinear.Camera`), ``exact`` and the
+            residuals in pixels.
+        """
+        v, exact, mx, rms = _native.camera_from_opencv(self._values(), (image.width, image.height, image.pixel_size))
+        c, x0, y0, k1, k2, k3, p1, p2 = v
+        cam = Camera(id or "camera", c, x0, y0, k1, k2, k3, p1, p2)
+        return Conversion(cam, exact, mx, rms)
+
+
+@guard_panics
+def opencv_of(camera: Camera, image: ImageFormat) -> Conversion[OpenCvCamera]:
+    """OpenCV's description of a photogrammetric camera over ``image``
+    (:meth:`colinear.Camera.convert`)."""
+    io = np.ascontiguousarray([camera.c, camera.x0, camera.y0, camera.k1, camera.k2, camera.k3, camera.p1, camera.p2], dtype=np.float64)
+    v, exact, mx, rms = _native.opencv_from_camera(io, (image.width, image.height, image.pixel_size))
+    return Conversion(OpenCvCamera(*v), exact, mx, rms)
