@@ -21,6 +21,7 @@ macro_rules! errln {
 
 mod adjust;
 mod bal;
+mod camera;
 pub mod examples;
 mod generate;
 mod progress;
@@ -194,6 +195,11 @@ enum Command {
         #[command(subcommand)]
         what: GenerateCommand,
     },
+    /// Cameras from other programs: `colinear camera convert FILE`.
+    Camera {
+        #[command(subcommand)]
+        what: CameraCommand,
+    },
     /// Write a bundled example (its project file and tables) into a
     /// directory; without NAME, list the examples.
     Example {
@@ -294,6 +300,15 @@ pub enum Tables {
     Inline,
     /// Parquet tables beside the JSON (NAME.photos/points/observations.parquet).
     Parquet,
+}
+
+/// What `colinear camera` does.
+#[derive(Subcommand)]
+enum CameraCommand {
+    /// The cameras of an OpenCV calibration (FileStorage .yml/.json) or of
+    /// COLMAP's cameras.txt as colinear [[camera]] tables, each exact where
+    /// a relabelling exists, else fitted with its residual in pixels.
+    Convert(camera::ConvertArgs),
 }
 
 /// What `colinear generate` writes.
@@ -468,6 +483,9 @@ pub fn run(args: Vec<String>) -> u8 {
         }),
         Command::Report { results, output } => adjust::report(results, output),
         Command::Example { name, output } => examples::run(name, output),
+        Command::Camera {
+            what: CameraCommand::Convert(args),
+        } => camera::convert(args),
         Command::Generate {
             what: GenerateCommand::Aerial(args),
         } => generate::aerial(args),

@@ -1249,3 +1249,46 @@ fn an_angle_axis_project_is_not_solvable_and_says_what_to_use() {
     assert!(!d.join("project.results.json").exists());
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// #16 item 6: cameras users have, converted to colinear's; what is written
+/// reads back as a project's cameras.
+#[test]
+fn camera_convert_reads_opencv_and_colmap_files() {
+    let d = tmpdir("camera-convert");
+    let out = d.join("cameras.toml");
+    let o = colinear()
+        .args(["camera", "convert", "--pixel-size", "0.004", "-o"])
+        .arg(&out)
+        .arg(repo().join("testdata/cameras/calib.yml"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert!(text.contains("fitted: largest residual 0.0215 px"), "{text}");
+    // The tables are a project's cameras: add a photo and read it back.
+    std::fs::write(
+        d.join("p.toml"),
+        format!(
+            "[project]\n{}\n[[photo]]\nid = \"1\"\ncamera = \"calib\"\n",
+            text.replace("[project]", "")
+        ),
+    )
+    .unwrap();
+    let o = colinear().arg("check").arg(d.join("p.toml")).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!err.contains("p.toml:"), "the converted camera must read: {err}");
+    let o = colinear()
+        .args(["camera", "convert"])
+        .arg(repo().join("testdata/cameras/cameras.txt"))
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success() && text.matches("[[camera]]").count() == 4, "{text}");
+    assert!(
+        text.contains("camera 1: exact") && text.contains("photo units: pixels"),
+        "{text}"
+    );
+    let o = colinear().args(["camera", "convert", "x.csv"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    std::fs::remove_dir_all(&d).unwrap();
+}

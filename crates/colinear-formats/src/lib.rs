@@ -11,6 +11,7 @@
 mod angle_check;
 pub mod atomic;
 pub mod bal;
+pub mod camera_files;
 pub mod cameras_csv;
 mod csv_util;
 pub mod error;

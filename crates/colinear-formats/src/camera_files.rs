@@ -1,0 +1,318 @@
+//! Camera files users already have (#16 item 6), read into OpenCV's camera
+//! model with their image size:
+//!
+//! - an OpenCV FileStorage calibration, YAML (`%YAML 1.2` or the older
+//!   `%YAML:1.0`) or JSON, as `cv2.FileStorage` writes one: `camera_matrix`
+//!   and `distortion_coefficients` (`!!opencv-matrix` with `rows`, `cols`,
+//!   `dt`, `data`), `image_width`, `image_height`; other keys are ignored;
+//! - COLMAP's `cameras.txt`: `CAMERA_ID MODEL WIDTH HEIGHT PARAMS…` for the
+//!   models SIMPLE_PINHOLE, PINHOLE, SIMPLE_RADIAL, RADIAL, OPENCV and
+//!   FULL_OPENCV. COLMAP puts the centre of the top-left pixel at (0.5, 0.5),
+//!   OpenCV at (0, 0): its principal point is moved by half a pixel.
+
+use crate::csv_util::read_text;
+use crate::{FormatError, Location};
+use colinear_geometry::opencv::OpenCvCamera;
+use std::path::Path;
+
+/// A camera read from a file, with its image size in pixels.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CameraRecord {
+    /// Its id: COLMAP's CAMERA_ID, or the file's stem for OpenCV.
+    pub id: String,
+    /// The camera, in OpenCV's pixel convention.
+    pub camera: OpenCvCamera,
+    /// Image width in pixels.
+    pub width: f64,
+    /// Image height in pixels.
+    pub height: f64,
+}
+
+fn syntax(path: &Path, line: Option<usize>, message: impl Into<String>) -> FormatError {
+    FormatError::Syntax {
+        at: Location {
+            path: path.to_path_buf(),
+            line,
+        },
+        message: message.into(),
+    }
+}
+
+fn camera_of(
+    path: &Path,
+    line: Option<usize>,
+    id: &str,
+    k: &[f64; 9],
+    dist: &[f64],
+) -> Result<OpenCvCamera, FormatError> {
+    OpenCvCamera::from_opencv(k, dist).map_err(|source| FormatError::Geometry {
+        at: Location {
+            path: path.to_path_buf(),
+            line,
+        },
+        entry: "camera",
+        id: id.to_string(),
+        source,
+    })
+}
+
+/// An OpenCV FileStorage calibration (`.yml`, `.yaml` or `.json`).
+pub fn read_opencv_storage(path: &Path) -> Result<CameraRecord, FormatError> {
+    let text = read_text(path)?;
+    let json = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("json"));
+    let fields = if json {
+        json_fields(path, &text)?
+    } else {
+        yaml_fields(path, &text)?
+    };
+    let get = |key: &str| {
+        fields
+            .iter()
+            .find(|(k, _, _)| k == key)
+            .ok_or_else(|| syntax(path, None, format!("no {key} (an OpenCV calibration has camera_matrix, distortion_coefficients, image_width, image_height)")))
+    };
+    let (_, k, k_line) = get("camera_matrix")?;
+    let k: [f64; 9] = k
+        .as_slice()
+        .try_into()
+        .map_err(|_| syntax(path, *k_line, format!("camera_matrix has {} values, not 9", k.len())))?;
+    let (_, dist, d_line) = get("distortion_coefficients")?;
+    let (_, w, w_line) = get("image_width")?;
+    let (_, h, _) = get("image_height")?;
+    let size = |v: &[f64], line: Option<usize>, what: &str| match v {
+        [x] if x.is_finite() && *x >= 1.0 => Ok(*x),
+        _ => Err(syntax(path, line, format!("{what} {v:?} is not a size in pixels"))),
+    };
+    let id = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    Ok(CameraRecord {
+        camera: camera_of(path, *d_line, &id, &k, dist)?,
+        width: size(w, *w_line, "image_width")?,
+        height: size(h, *w_line, "image_height")?,
+        id,
+    })
+}
+
+/// A top-level entry of a FileStorage: key, its numbers, its line.
+type Field = (String, Vec<f64>, Option<usize>);
+
+/// Key, numbers and line of each top-level entry of a FileStorage JSON.
+fn json_fields(path: &Path, text: &str) -> Result<Vec<Field>, FormatError> {
+    let v: serde_json::Value = serde_json::from_str(text).map_err(|e| syntax(path, Some(e.line()), e.to_string()))?;
+    let Some(map) = v.as_object() else {
+        return Err(syntax(path, None, "not an OpenCV FileStorage object"));
+    };
+    let mut out = Vec::new();
+    for (k, v) in map {
+        let numbers = match v {
+            serde_json::Value::Number(n) => n.as_f64().map(|x| vec![x]),
+            serde_json::Value::Object(m) => m
+                .get("data")
+                .and_then(|d| d.as_array())
+                .and_then(|a| a.iter().map(|x| x.as_f64()).collect()),
+            _ => None,
+        };
+        if let Some(numbers) = numbers {
+            out.push((k.clone(), numbers, None));
+        }
+    }
+    Ok(out)
+}
+
+/// Key, numbers and line of each top-level entry of a FileStorage YAML:
+/// `key: number`, or `key: !!opencv-matrix` with its indented `data: [...]`
+/// (which may run over several lines). Other entries are skipped.
+fn yaml_fields(path: &Path, text: &str) -> Result<Vec<Field>, FormatError> {
+    let lines: Vec<&str> = text.lines().collect();
+    if !lines.first().is_some_and(|l| l.starts_with("%YAML")) {
+        return Err(syntax(
+            path,
+            Some(1),
+            "not an OpenCV FileStorage YAML (no %YAML header)",
+        ));
+    }
+    let mut out = Vec::new();
+    let mut i = 1;
+    while i < lines.len() {
+        let line = lines[i];
+        let number = i + 1;
+        i += 1;
+        if line.trim().is_empty() || line.starts_with('#') || line.starts_with("---") || line.starts_with(' ') {
+            continue;
+        }
+        let Some((key, value)) = line.split_once(':') else {
+            return Err(syntax(path, Some(number), format!("{line:?} is not `key: value`")));
+        };
+        let value = value.trim();
+        if value.starts_with("!!opencv-matrix") {
+            // The matrix's indented fields; `data` may continue until `]`.
+            let mut data = String::new();
+            while i < lines.len() && lines[i].starts_with(' ') {
+                let l = lines[i].trim();
+                i += 1;
+                if let Some(rest) = l.strip_prefix("data:") {
+                    data.push_str(rest);
+                    while !data.contains(']') && i < lines.len() {
+                        data.push_str(lines[i]);
+                        i += 1;
+                    }
+                }
+            }
+            let inner = data.trim().trim_start_matches('[').trim_end_matches(']');
+            let numbers = inner
+                .split(',')
+                .map(|s| s.trim())
+                .filter(|s| !s.is_empty())
+                .map(|s| {
+                    s.parse::<f64>()
+                        .map_err(|_| syntax(path, Some(number), format!("{key}: {s:?} is not a number")))
+                })
+                .collect::<Result<Vec<f64>, _>>()?;
+            out.push((key.trim().to_string(), numbers, Some(number)));
+        } else if let Ok(x) = value.parse::<f64>() {
+            out.push((key.trim().to_string(), vec![x], Some(number)));
+        }
+    }
+    Ok(out)
+}
+
+/// COLMAP's `cameras.txt`.
+pub fn read_colmap_cameras(path: &Path) -> Result<Vec<CameraRecord>, FormatError> {
+    let text = read_text(path)?;
+    let mut out = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let line_no = Some(i + 1);
+        let line = line.trim();
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        let f: Vec<&str> = line.split_whitespace().collect();
+        if f.len() < 4 {
+            return Err(syntax(
+                path,
+                line_no,
+                "a camera is CAMERA_ID MODEL WIDTH HEIGHT PARAMS…",
+            ));
+        }
+        let num = |s: &str| {
+            s.parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| syntax(path, line_no, format!("camera {}: {s:?} is not a finite number", f[0])))
+        };
+        let p = f[4..].iter().map(|s| num(s)).collect::<Result<Vec<f64>, _>>()?;
+        // The parameter count, then (fx, fy, cx, cy) and distCoeffs in
+        // OpenCV's order (k1, k2, p1, p2[, k3, k4, k5, k6]) per model.
+        let count = match f[1] {
+            "SIMPLE_PINHOLE" => 3,
+            "PINHOLE" | "SIMPLE_RADIAL" => 4,
+            "RADIAL" => 5,
+            "OPENCV" => 8,
+            "FULL_OPENCV" => 12,
+            other => {
+                return Err(syntax(
+                    path,
+                    line_no,
+                    format!("camera {}: model {other} is not one colinear reads (SIMPLE_PINHOLE, PINHOLE, SIMPLE_RADIAL, RADIAL, OPENCV, FULL_OPENCV)", f[0]),
+                ))
+            }
+        };
+        if p.len() != count {
+            return Err(syntax(
+                path,
+                line_no,
+                format!("camera {}: {} takes {count} parameters, {} given", f[0], f[1], p.len()),
+            ));
+        }
+        let (fx, fy, cx, cy, dist) = match f[1] {
+            "SIMPLE_PINHOLE" => (p[0], p[0], p[1], p[2], vec![0.0; 4]),
+            "PINHOLE" => (p[0], p[1], p[2], p[3], vec![0.0; 4]),
+            "SIMPLE_RADIAL" => (p[0], p[0], p[1], p[2], vec![p[3], 0.0, 0.0, 0.0]),
+            "RADIAL" => (p[0], p[0], p[1], p[2], vec![p[3], p[4], 0.0, 0.0]),
+            // OPENCV and FULL_OPENCV: fx, fy, cx, cy, then OpenCV's order.
+            _ => (p[0], p[1], p[2], p[3], p[4..].to_vec()),
+        };
+        // COLMAP's pixel centres are at +0.5: OpenCV's principal point is half a pixel less.
+        let k = [fx, 0.0, cx - 0.5, 0.0, fy, cy - 0.5, 0.0, 0.0, 1.0];
+        let (width, height) = (num(f[2])?, num(f[3])?);
+        if width < 1.0 || height < 1.0 {
+            return Err(syntax(
+                path,
+                line_no,
+                format!("camera {}: image size {width} x {height}", f[0]),
+            ));
+        }
+        out.push(CameraRecord {
+            id: f[0].to_string(),
+            camera: camera_of(path, line_no, f[0], &k, &dist)?,
+            width,
+            height,
+        });
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn data(name: &str) -> std::path::PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../testdata/cameras")
+            .join(name)
+    }
+
+    #[test]
+    fn opencv_yaml_and_json_as_cv2_writes_them_read_the_same() {
+        let y = read_opencv_storage(&data("calib.yml")).unwrap();
+        let j = read_opencv_storage(&data("calib.json")).unwrap();
+        assert_eq!(y.camera, j.camera);
+        assert_eq!((y.width, y.height), (4000.0, 3000.0));
+        assert_eq!((y.camera.fx, y.camera.cx, y.camera.cy), (6000.0, 2002.5, 1507.25));
+        assert_eq!(y.camera.k[..3], [-0.12, 0.05, 0.003]);
+        assert_eq!(y.camera.p, [1e-4, -2e-4]);
+        let old = read_opencv_storage(&data("calib_yaml10.yml")).unwrap();
+        assert_eq!(old.camera, y.camera);
+    }
+
+    #[test]
+    fn colmap_models_read_with_the_half_pixel_moved() {
+        let c = read_colmap_cameras(&data("cameras.txt")).unwrap();
+        assert_eq!(c.len(), 4);
+        assert_eq!(
+            (c[0].camera.fx, c[0].camera.fy, c[0].camera.cx),
+            (2559.81, 2559.81, 1535.5)
+        );
+        assert_eq!(c[1].camera.fy, 2560.56);
+        assert_eq!(c[2].camera.k[0], -0.0123);
+        assert_eq!((c[3].camera.p, c[3].camera.cy), ([1e-4, -2e-4], 1507.25));
+    }
+
+    #[test]
+    fn bad_files_name_the_file_and_line() {
+        let dir = std::env::temp_dir().join(format!("colinear-camera-files-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("cameras.txt");
+        std::fs::write(&p, "# x\n1 PINHOLE 100 100 50 50 1 2 3\n").unwrap();
+        let e = read_colmap_cameras(&p).unwrap_err().to_string();
+        assert!(
+            e.contains("cameras.txt:2:") && e.contains("PINHOLE takes 4 parameters, 5 given"),
+            "{e}"
+        );
+        std::fs::write(&p, "1 THIN_PRISM_FISHEYE 100 100 1 2 3\n").unwrap();
+        let e = read_colmap_cameras(&p).unwrap_err().to_string();
+        assert!(e.contains("THIN_PRISM_FISHEYE is not one colinear reads"), "{e}");
+        std::fs::write(&p, "1 PINHOLE 100 100 -5 5 50 50\n").unwrap();
+        let e = read_colmap_cameras(&p).unwrap_err().to_string();
+        assert!(e.contains("cameras.txt:1:") && e.contains("camera 1"), "{e}");
+        let y = dir.join("c.yml");
+        std::fs::write(&y, "%YAML 1.2\n---\nimage_width: 10\nimage_height: 10\n").unwrap();
+        let e = read_opencv_storage(&y).unwrap_err().to_string();
+        assert!(e.contains("c.yml") && e.contains("no camera_matrix"), "{e}");
+        std::fs::write(&y, "not yaml\n").unwrap();
+        assert!(read_opencv_storage(&y).unwrap_err().to_string().contains("%YAML"));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
