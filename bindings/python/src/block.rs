@@ -165,6 +165,7 @@ fn settings(
     Ok(AdjustmentSettings {
         rotation,
         photo_sigma: p.settings.photo_sigma,
+        residual_frame: p.settings.residual_frame,
         options: Options {
             max_iterations,
             linear_solver,

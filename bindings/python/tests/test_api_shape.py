@@ -96,3 +96,18 @@ def test_one_result_type_per_task_family(tmp_path: Path) -> None:
     v = colinear.Block.load(colinear.examples.write("pair", tmp_path)).check()
     assert isinstance(v, colinear.Verdict) and v.verdict == v["verdict"] == "controllable"
     assert pickle.loads(pickle.dumps(v)) == v
+
+
+def test_the_residual_frame_is_a_block_setting(tmp_path: Path) -> None:
+    """#16 item 1: residual_frame; without distortion both frames are the
+    same adjustment, and the results say which was used."""
+    b = colinear.Block.load(colinear.examples.write("pair", tmp_path))
+    p = b.project
+    m = colinear.Block.from_project(p).adjust()
+    p["project"]["residual_frame"] = "corrected"
+    c = colinear.Block.from_project(p).adjust()
+    assert (m.data["residual_frame"], c.data["residual_frame"]) == ("measured", "corrected")
+    assert c.sigma0 == pytest.approx(m.sigma0, rel=1e-9)
+    p["project"]["residual_frame"] = "ideal"
+    with pytest.raises(colinear.InputError, match="residual_frame"):
+        colinear.Block.from_project(p)

@@ -44,6 +44,7 @@ fn settings(project: &Project, args: &AdjustArgs) -> Result<AdjustmentSettings, 
     Ok(AdjustmentSettings {
         rotation: adjusted_rotation(project, &args.project)?,
         photo_sigma: project.settings.photo_sigma,
+        residual_frame: project.settings.residual_frame,
         options: Options {
             max_iterations: args.max_iterations,
             time_limit: args
@@ -152,6 +153,7 @@ pub fn check(path: PathBuf, json: bool) -> Result<(), Failure> {
     let st = AdjustmentSettings {
         rotation: adjusted_rotation(&project, &path)?,
         photo_sigma: project.settings.photo_sigma,
+        residual_frame: project.settings.residual_frame,
         ..AdjustmentSettings::default()
     };
     let report = check_with_rank(&project.block, &st).map_err(Failure::input)?;

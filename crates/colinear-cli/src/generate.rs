@@ -153,6 +153,7 @@ pub fn aerial(args: AerialArgs) -> Result<(), Failure> {
         angle_unit: AngleUnit::Rad,
         rotation: RotationKind::Opk,
         photo_sigma: Some(cfg.sigma),
+        residual_frame: colinear_photogrammetry::adjust::ResidualFrame::Measured,
     };
     let comment = format!(
         "A synthetic aerial block written by `colinear generate aerial` (seed {}):\n\

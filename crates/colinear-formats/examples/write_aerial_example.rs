@@ -52,6 +52,7 @@ fn main() -> std::io::Result<()> {
         angle_unit: AngleUnit::Gon,
         rotation: RotationKind::Opk,
         photo_sigma: Some(cfg.sigma),
+        residual_frame: colinear_photogrammetry::adjust::ResidualFrame::Measured,
     };
     let comment = if pair {
         "A synthetic stereo pair (c = 153 mm, 1:10 000, 60 % overlap) with weighted control, check and tie\n\

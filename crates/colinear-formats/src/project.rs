@@ -12,6 +12,7 @@ use crate::{FormatError, Location};
 use colinear_geometry::{
     AngleUnit, BrownDistortion, InteriorOrientation, RotationKind, RotationMatrix, Vector2, Vector3,
 };
+use colinear_photogrammetry::adjust::ResidualFrame;
 use colinear_photogrammetry::{
     Camera, CameraId, ExteriorOrientation, ImageBlock, ImageObservation, ObjectPoint, ObservationPrecision,
     OrientationPrior, OrientationState, Photo, PhotoId, PointId, PointRole, Treatment, CAMERA_PARAMETERS,
@@ -29,6 +30,8 @@ pub struct ProjectSettings {
     pub rotation: RotationKind,
     /// A-priori sigma of photo coordinates (photo units) where none is given.
     pub photo_sigma: Option<f64>,
+    /// Where photo residuals are formed (`residual_frame`, [measured]).
+    pub residual_frame: ResidualFrame,
 }
 
 /// A project read and validated.
@@ -64,6 +67,7 @@ struct RawHeader {
     angle_unit: Option<String>,
     rotation: Option<String>,
     photo_sigma: Option<f64>,
+    residual_frame: Option<String>,
     observations: Option<String>,
     points: Option<String>,
     photos: Option<String>,
@@ -394,10 +398,17 @@ fn validate(
         .photo_sigma
         .map(|s| project_entry.positive("photo_sigma", s))
         .transpose()?;
+    let residual_frame = match &header.residual_frame {
+        None => ResidualFrame::Measured,
+        Some(f) => f
+            .parse()
+            .map_err(|_| project_entry.invalid("residual_frame", format!("{f:?} is not measured or corrected")))?,
+    };
     let settings = ProjectSettings {
         angle_unit,
         rotation,
         photo_sigma,
+        residual_frame,
     };
 
     let mut block = ImageBlock::new();

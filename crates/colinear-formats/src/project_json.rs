@@ -16,6 +16,9 @@ pub fn project_json(block: &ImageBlock, settings: &ProjectSettings) -> Result<Va
     if let Some(s) = settings.photo_sigma {
         header["photo_sigma"] = json!(s);
     }
+    if settings.residual_frame != colinear_photogrammetry::adjust::ResidualFrame::Measured {
+        header["residual_frame"] = json!(settings.residual_frame.name());
+    }
     let cameras: Vec<Value> = block
         .cameras()
         .iter()

@@ -282,6 +282,10 @@ pub fn results_model(project: &Project, a: &Adjustment, layout: Layout<'_>) -> R
             AdjustedRotation::Pok => model::Rotation::Pok,
             AdjustedRotation::Quaternion => model::Rotation::Quaternion,
         },
+        residual_frame: match project.settings.residual_frame {
+            colinear_photogrammetry::adjust::ResidualFrame::Measured => model::ResidualFrame::Measured,
+            colinear_photogrammetry::adjust::ResidualFrame::Corrected => model::ResidualFrame::Corrected,
+        },
         photo_parameters,
         camera_parameters: CAMERA_PARAMETERS.iter().map(|n| n.to_string()).collect(),
         history: a

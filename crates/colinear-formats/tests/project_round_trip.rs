@@ -54,6 +54,11 @@ fn project(seed: u64) -> (ImageBlock, ProjectSettings) {
         angle_unit,
         rotation,
         photo_sigma: g.chance(0.5).then(|| g.real(0.001, 0.01)),
+        residual_frame: if g.chance(0.5) {
+            colinear_photogrammetry::adjust::ResidualFrame::Corrected
+        } else {
+            colinear_photogrammetry::adjust::ResidualFrame::Measured
+        },
     };
     let mut b = ImageBlock::new();
     let cameras: Vec<CameraId> = (0..1 + g.below(3) as usize).map(|i| CameraId(g.id("cam", i))).collect();

@@ -449,6 +449,7 @@ fn shipped_project_files_are_the_cases_and_adjust_to_the_same_result() {
             angle_unit: AngleUnit::Deg,
             rotation: colinear_geometry::RotationKind::Opk,
             photo_sigma: None,
+            residual_frame: colinear_photogrammetry::adjust::ResidualFrame::Measured,
         };
         let comment = format!(
             "{name}: {}\nConverted from testdata/reference/cases/{name}.json (see testdata/SOURCES.md);\n\
@@ -495,5 +496,91 @@ fn shipped_project_files_are_the_cases_and_adjust_to_the_same_result() {
                 p.id
             );
         }
+    }
+}
+
+/// The block of a cam case from the *raw* pixels (`u_px`, `v_px`) with
+/// PhotoModeler's lens distortion held fixed, instead of the coordinates the
+/// case has already corrected.
+fn raw_block_of(c: &Value) -> ImageBlock {
+    let corrected = block_of(c);
+    let cam = &c["camera"];
+    let (ps, xp, yp) = (
+        f(&cam["pixel_size_mm"]),
+        f(&cam["xp_mm_from_topleft"]),
+        f(&cam["yp_mm_from_topleft"]),
+    );
+    let mut b = ImageBlock::new();
+    let mut camera = corrected.cameras()[0].clone();
+    camera.io.distortion = colinear_geometry::BrownDistortion::from_array([
+        f(&cam["K1"]),
+        f(&cam["K2"]),
+        f(&cam["K3"]),
+        f(&cam["P1"]),
+        f(&cam["P2"]),
+    ]);
+    b.add_camera(camera).unwrap();
+    for p in corrected.photos() {
+        b.add_photo(p.clone()).unwrap();
+    }
+    for p in corrected.points() {
+        b.add_point(p.clone()).unwrap();
+    }
+    for (o, raw) in corrected
+        .observations()
+        .iter()
+        .zip(c["observations"].as_array().unwrap())
+    {
+        let mut o = o.clone();
+        // PhotoModeler's image frame: x = u·ps − xp, y = yp − v·ps (y up).
+        o.xy_in_photo = Vector2::new(f(&raw["u_px"]) * ps - xp, yp - f(&raw["v_px"]) * ps);
+        b.add_observation(o).unwrap();
+    }
+    b
+}
+
+/// #16 item 1: DBAT and PhotoModeler form the residual on the corrected
+/// coordinates. From the raw pixels with their lens distortion fixed,
+/// `residual_frame = corrected` is the same adjustment as the case's own
+/// pre-corrected coordinates (σ0 to 2e-8: those are rounded to 1e-9 mm) and
+/// matches DBAT; the measured
+/// frame is a different (rigorous) adjustment, and says so in σ0.
+#[test]
+fn the_corrected_residual_frame_reproduces_dbat_from_raw_pixels() {
+    use colinear_photogrammetry::adjust::ResidualFrame;
+    for name in ["dbat_cam_c1_fixed_cp.json", "dbat_cam_c2_weighted_cp.json"] {
+        let c = case(name);
+        let reference = run(&c);
+        let raw = raw_block_of(&c);
+        let corrected = adjust(
+            &raw,
+            &AdjustmentSettings {
+                residual_frame: ResidualFrame::Corrected,
+                ..AdjustmentSettings::default()
+            },
+        )
+        .unwrap();
+        let (s_ref, s_cor) = (reference.summary.sigma0.unwrap(), corrected.summary.sigma0.unwrap());
+        assert!(
+            (s_cor - s_ref).abs() <= 2e-8 * s_ref,
+            "{name}: corrected {s_cor} against {s_ref}"
+        );
+        compare_statistics(
+            &c,
+            &corrected,
+            "sigma0_dbat",
+            f(&c["tolerances"]["vs_dbat"]["sigma0_rel"]),
+        );
+        compare_images(&c, &corrected, "dbat", &c["tolerances"]["vs_dbat"]);
+        let measured = adjust(&raw, &AdjustmentSettings::default()).unwrap();
+        let s_meas = measured.summary.sigma0.unwrap();
+        assert!(
+            (s_meas - s_ref).abs() > 1e-7 * s_ref,
+            "{name}: the frames differ with distortion"
+        );
+        eprintln!(
+            "{name}: sigma0 corrected frame {s_cor:.7}, measured frame {s_meas:.7}, DBAT {}",
+            c["expected"]["statistics"]["sigma0_dbat"]
+        );
     }
 }

@@ -343,6 +343,7 @@ mod round_trip {
                 angle_unit: *unit,
                 rotation: RotationKind::Opk,
                 photo_sigma: Some(0.003),
+                residual_frame: colinear_photogrammetry::adjust::ResidualFrame::Measured,
             };
             round_trip(&s.block, &settings, &format!("aerial{seed}"));
         }
@@ -409,6 +410,7 @@ mod round_trip {
                 angle_unit: AngleUnit::Deg,
                 rotation,
                 photo_sigma: Some(0.0005),
+                residual_frame: colinear_photogrammetry::adjust::ResidualFrame::Measured,
             };
             if rotation == RotationKind::Quaternion {
                 // The table has no IMU prior for quaternions: drop it.

@@ -16,7 +16,7 @@
 
 mod svg;
 
-use colinear_results::{CovarianceScale, Matrix, Real, Results, Role, Severity, Verdict};
+use colinear_results::{CovarianceScale, Matrix, Real, ResidualFrame, Results, Role, Severity, Verdict};
 use maud::{html, Markup, PreEscaped, DOCTYPE};
 use svg::{arrow, ellipse, nice, px, scale_bar, Frame};
 
@@ -419,7 +419,13 @@ fn residual_plots(r: &Results) -> Markup {
     let (bx, by) = frame.map(ext, -ext);
     html! {
         h2 { "Residuals per photo" }
-        p.small { "Residual vectors v = computed − measured, exaggerated ×" (factor) " (photo units; the same scale in every photo); red: flagged by data snooping." }
+        p.small {
+            (match r.residual_frame {
+                ResidualFrame::Measured => "Residual vectors v = computed − measured",
+                ResidualFrame::Corrected => "Residual vectors v = ideal projection − measurement corrected for distortion",
+            })
+            ", exaggerated ×" (factor) " (photo units; the same scale in every photo); red: flagged by data snooping."
+        }
         div.grid {
             @for (id, list) in &by_photo {
                 div.photo {

@@ -77,6 +77,18 @@ pub enum Rotation {
     Quaternion,
 }
 
+/// Where the photo residuals `vx, vy` are formed (docs/adjustment.md).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum ResidualFrame {
+    /// The predicted measurement (ideal projection, distorted) minus the
+    /// measured point.
+    Measured,
+    /// The ideal projection minus the measured point corrected for
+    /// distortion (DBAT, PhotoModeler).
+    Corrected,
+}
+
 /// One iteration of the least-squares solution.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct Iteration {
@@ -322,6 +334,8 @@ pub struct Results {
     pub angle_unit: AngleUnit,
     /// The rotation parameters of the photos.
     pub rotation: Rotation,
+    /// Where `vx, vy` of the observations are formed.
+    pub residual_frame: ResidualFrame,
     /// The names of a photo's values, in the order of its covariance:
     /// X0, Y0, Z0 and the rotation's parameters.
     pub photo_parameters: Vec<String>,

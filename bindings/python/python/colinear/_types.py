@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from typing import Literal
 
-__all__ = ["RotationKindName", "AdjustedRotationName", "AngleUnitName"]
+__all__ = ["RotationKindName", "AdjustedRotationName", "AngleUnitName", "ResidualFrameName"]
 
 #: ``opk`` (omega-phi-kappa), ``pok`` (phi-omega-kappa), ``quaternion``
 #: (q0 scalar first) or ``angle_axis`` (rotation vector; not for adjustments).
@@ -16,3 +16,6 @@ AdjustedRotationName = Literal["opk", "pok", "quaternion"]
 
 #: ``rad`` (the default everywhere), ``deg`` or ``gon``.
 AngleUnitName = Literal["rad", "deg", "gon"]
+
+#: Where photo residuals are formed (docs/adjustment.md).
+ResidualFrameName = Literal["measured", "corrected"]

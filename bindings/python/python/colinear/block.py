@@ -25,7 +25,7 @@ import numpy.typing as npt
 
 from . import _native
 from ._results import Verdict
-from ._types import AdjustedRotationName, AngleUnitName
+from ._types import AdjustedRotationName, AngleUnitName, ResidualFrameName
 from ._util import guard_panics, missing
 from .errors import InputError, NotConvergedError
 
@@ -167,6 +167,9 @@ class Block:
         The rotation parameters the adjustment estimates.
     photo_sigma : float, optional
         A-priori sigma of photo coordinates where an observation gives none.
+    residual_frame : {'measured', 'corrected'}, default 'measured'
+        Where photo residuals are formed: the measured point (rigorous), or
+        the measurement corrected for distortion (DBAT, PhotoModeler).
     name : str, default 'block'
         The name reports give it.
 
@@ -186,9 +189,10 @@ class Block:
         angle_unit: AngleUnitName = "rad",
         rotation: AdjustedRotationName = "opk",
         photo_sigma: Optional[float] = None,
+        residual_frame: ResidualFrameName = "measured",
         name: str = "block",
     ) -> None:
-        header: Dict[str, Any] = {"angle_unit": angle_unit, "rotation": rotation}
+        header: Dict[str, Any] = {"angle_unit": angle_unit, "rotation": rotation, "residual_frame": residual_frame}
         if photo_sigma is not None:
             header["photo_sigma"] = float(photo_sigma)
         tables = {

@@ -5,7 +5,7 @@
 //! derivatives, computed once per evaluation for all the photo's
 //! observations instead of the trigonometry once per observation.
 
-use super::AdjustedRotation;
+use super::{AdjustedRotation, ResidualFrame};
 use colinear_geometry::{
     project_with_derivatives, BrownDistortion, GeometryError, InteriorOrientation, Matrix3, Opk, Pok,
     ProjectionJacobians, RotationParameterisation, UnitQuaternion, Vector2, Vector3,
@@ -56,14 +56,18 @@ pub struct ImageObservationCost {
     pub measured: Vector2<f64>,
     /// Rotation parameterisation of the photo block.
     pub kind: AdjustedRotation,
+    /// Where the residual is formed.
+    pub frame: ResidualFrame,
 }
 
+#[allow(clippy::too_many_arguments)]
 fn fill<const N: usize>(
     prepared: &[f64],
     io: &InteriorOrientation,
     centre: &Vector3,
     point: &Vector3,
     measured: &Vector2<f64>,
+    frame: ResidualFrame,
     r: &mut [f64],
     jac: &mut [Option<&mut [f64]>],
 ) -> Result<(), GeometryError> {
@@ -74,9 +78,37 @@ fn fill<const N: usize>(
         *d = Matrix3::from_column_slice(&prepared[9 * (i + 1)..9 * (i + 2)]);
     }
     let mut j = ProjectionJacobians::<N>::default();
-    let xy = project_with_derivatives(io, &rot, &d_rot, centre, point, want.then_some(&mut j))?;
-    r[0] = xy.x - measured.x;
-    r[1] = xy.y - measured.y;
+    match frame {
+        ResidualFrame::Measured => {
+            let xy = project_with_derivatives(io, &rot, &d_rot, centre, point, want.then_some(&mut j))?;
+            r[0] = xy.x - measured.x;
+            r[1] = xy.y - measured.y;
+        }
+        ResidualFrame::Corrected => {
+            // (x0, y0) + x_u from the distortion-free projection, against the
+            // measurement corrected at x_d = x_measured − (x0, y0):
+            // ∂/∂(x0, y0) = ∂x_u/∂x_d, ∂/∂(k, p) = −∂Δ/∂(k, p).
+            let ideal = InteriorOrientation {
+                distortion: BrownDistortion::none(),
+                ..*io
+            };
+            let xy = project_with_derivatives(&ideal, &rot, &d_rot, centre, point, want.then_some(&mut j))?;
+            let corr = io.distortion.correction(&(measured - Vector2::new(io.x0, io.y0)));
+            let corrected = measured + corr.delta;
+            r[0] = xy.x - corrected.x;
+            r[1] = xy.y - corrected.y;
+            if want {
+                let jd = corr.d_undistorted_d_distorted;
+                for row in 0..2 {
+                    j.d_xy_d_io[(row, 1)] = jd[(row, 0)];
+                    j.d_xy_d_io[(row, 2)] = jd[(row, 1)];
+                    for c in 0..5 {
+                        j.d_xy_d_distortion[(row, c)] = -corr.d_undistorted_d_params[(row, c)];
+                    }
+                }
+            }
+        }
+    }
     // Row-major 2 × ambient: photo (3 + N), camera (8), point (3).
     if let Some(m) = jac[0].as_deref_mut() {
         let a = 3 + N;
@@ -129,12 +161,12 @@ impl CostFunction for ImageObservationCost {
             BrownDistortion::from_array([cam[3], cam[4], cam[5], cam[6], cam[7]]),
         )?;
         let point = Vector3::new(pt[0], pt[1], pt[2]);
-        let m = &self.measured;
+        let (m, f) = (&self.measured, self.frame);
         match self.kind {
             AdjustedRotation::Opk | AdjustedRotation::Pok => {
-                fill::<3>(ph.prepared, &io, &centre, &point, m, residuals, jacobians)?
+                fill::<3>(ph.prepared, &io, &centre, &point, m, f, residuals, jacobians)?
             }
-            AdjustedRotation::Quaternion => fill::<4>(ph.prepared, &io, &centre, &point, m, residuals, jacobians)?,
+            AdjustedRotation::Quaternion => fill::<4>(ph.prepared, &io, &centre, &point, m, f, residuals, jacobians)?,
         }
         Ok(())
     }
@@ -180,5 +212,95 @@ impl CostFunction for PriorCost {
         }
         debug_assert!(x.len() == self.block_len);
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use colinear_geometry::numdiff;
+    use nalgebra::{SMatrix, SVector};
+
+    const PHOTO: [f64; 6] = [12.0, -30.0, 1500.0, 0.02, -0.03, 0.4];
+    const CAMERA: [f64; 8] = [152.0, 0.011, -0.017, 2.0e-5, -3.0e-9, 1.0e-13, 4.0e-6, -5.0e-6];
+    const POINT: [f64; 3] = [310.0, -220.0, 25.0];
+
+    /// The residual and its three Jacobians (row-major) at the given values.
+    fn evaluate(frame: ResidualFrame, ph: &[f64], cam: &[f64], pt: &[f64]) -> (Vector2<f64>, [Vec<f64>; 3]) {
+        let prep = PhotoPreparation {
+            kind: AdjustedRotation::Opk,
+        };
+        let mut prepared = vec![0.0; prep.len()];
+        prep.prepare(ph, &mut prepared).unwrap();
+        let cost = ImageObservationCost {
+            measured: Vector2::new(21.3, -14.9),
+            kind: AdjustedRotation::Opk,
+            frame,
+        };
+        let blocks = [
+            BlockValues {
+                values: ph,
+                prepared: &prepared,
+            },
+            BlockValues {
+                values: cam,
+                prepared: &[],
+            },
+            BlockValues {
+                values: pt,
+                prepared: &[],
+            },
+        ];
+        let mut r = [0.0; 2];
+        let (mut a, mut b, mut c) = (vec![0.0; 12], vec![0.0; 16], vec![0.0; 6]);
+        cost.evaluate(&blocks, &mut r, &mut [Some(&mut a), Some(&mut b), Some(&mut c)])
+            .unwrap();
+        (Vector2::new(r[0], r[1]), [a, b, c])
+    }
+
+    fn check<const N: usize>(frame: ResidualFrame, which: usize, base: &[f64], step: f64) {
+        let analytic = SMatrix::<f64, 2, N>::from_row_slice(&evaluate(frame, &PHOTO, &CAMERA, &POINT).1[which]);
+        let f = |d: &SVector<f64, N>| {
+            let v: Vec<f64> = base.iter().zip(d.iter()).map(|(b, d)| b + d).collect();
+            let (ph, cam, pt) = match which {
+                0 => (v.as_slice(), &CAMERA[..], &POINT[..]),
+                1 => (&PHOTO[..], v.as_slice(), &POINT[..]),
+                _ => (&PHOTO[..], &CAMERA[..], v.as_slice()),
+            };
+            evaluate(frame, ph, cam, pt).0
+        };
+        // Each column scaled by its parameter's size (the distortion
+        // coefficients span 1e-13..1e-5).
+        let scale: Vec<f64> = base.iter().map(|b| if *b == 0.0 { 1.0 } else { b.abs() }).collect();
+        let g = |d: &SVector<f64, N>| {
+            f(&SVector::<f64, N>::from_iterator(
+                d.iter().zip(&scale).map(|(d, s)| d * s),
+            ))
+        };
+        let numeric = numdiff::jacobian(g, step);
+        let scaled = SMatrix::<f64, 2, N>::from_fn(|r, c| analytic[(r, c)] * scale[c]);
+        // Entries below 1e-6 of a photo unit per unit are compared absolutely.
+        let err = numdiff::max_relative_error(&scaled, &numeric, 1e-6);
+        assert!(err < 1e-6, "{frame:?}, block {which}: {err:e}\n{scaled}\n{numeric}");
+    }
+
+    #[test]
+    fn both_residual_frames_have_jacobians_that_match_numerical_differentiation() {
+        for frame in [ResidualFrame::Measured, ResidualFrame::Corrected] {
+            check::<6>(frame, 0, &PHOTO, 1e-4);
+            check::<8>(frame, 1, &CAMERA, 1e-4);
+            check::<3>(frame, 2, &POINT, 1e-4);
+        }
+    }
+
+    #[test]
+    fn the_frames_agree_without_distortion_and_differ_with_it() {
+        let plain = [152.0, 0.011, -0.017, 0.0, 0.0, 0.0, 0.0, 0.0];
+        let m = evaluate(ResidualFrame::Measured, &PHOTO, &plain, &POINT).0;
+        let c = evaluate(ResidualFrame::Corrected, &PHOTO, &plain, &POINT).0;
+        assert!((m - c).norm() < 1e-12);
+        let m = evaluate(ResidualFrame::Measured, &PHOTO, &CAMERA, &POINT).0;
+        let c = evaluate(ResidualFrame::Corrected, &PHOTO, &CAMERA, &POINT).0;
+        assert!((m - c).norm() > 1e-6, "{m} {c}");
     }
 }

@@ -55,6 +55,47 @@ pub struct AdjustmentSettings {
     /// Also return the full covariance matrix of all unknowns [false]
     /// (n² memory: small blocks only).
     pub full_covariance: bool,
+    /// Where a photo observation's residual is formed [measured]
+    /// (docs/adjustment.md, "The residual frame").
+    pub residual_frame: ResidualFrame,
+}
+
+/// Where the residual of a photo observation is formed, once lens
+/// distortion is in the model (without distortion the two are the same).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ResidualFrame {
+    /// `v = (x0, y0) + x_d − x_measured`, with `x_d + Δ(x_d) = x_u` the
+    /// distorted image of the ideal projection `x_u = −c (Nx, Ny)/D`: the
+    /// residual of the observation itself (the default).
+    #[default]
+    Measured,
+    /// `v = (x0, y0) + x_u − (x_measured + Δ(x_measured − (x0, y0)))`: the
+    /// measurement corrected for distortion against the ideal projection, as
+    /// DBAT and PhotoModeler form it.
+    Corrected,
+}
+
+impl ResidualFrame {
+    /// `measured` or `corrected`.
+    pub fn name(self) -> &'static str {
+        match self {
+            ResidualFrame::Measured => "measured",
+            ResidualFrame::Corrected => "corrected",
+        }
+    }
+}
+
+impl std::str::FromStr for ResidualFrame {
+    type Err = String;
+
+    /// Exactly `measured` or `corrected`.
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "measured" => Ok(ResidualFrame::Measured),
+            "corrected" => Ok(ResidualFrame::Corrected),
+            _ => Err(format!("residual_frame {s:?} is not measured or corrected")),
+        }
+    }
 }
 
 impl Default for AdjustmentSettings {
@@ -66,6 +107,7 @@ impl Default for AdjustmentSettings {
             snooping_alpha: 0.001,
             test_alpha: 0.05,
             full_covariance: false,
+            residual_frame: ResidualFrame::Measured,
         }
     }
 }
@@ -361,6 +403,7 @@ pub(crate) fn build(block: &ImageBlock, settings: &AdjustmentSettings) -> Result
         let cost = ImageObservationCost {
             measured: o.xy_in_photo,
             kind,
+            frame: settings.residual_frame,
         };
         problem.add_residual(Box::new(cost), &[pb, cb, qb], info);
         residual_owners.push(ResidualOwner::Observation(oi));

@@ -234,6 +234,7 @@ pub fn intersect_general(rays: &[IntersectionRay]) -> Result<Intersection, TaskE
             Box::new(ImageObservationCost {
                 measured: r.xy,
                 kind: crate::adjust::AdjustedRotation::Quaternion,
+                frame: crate::adjust::ResidualFrame::Measured,
             }),
             &[photo, cam, point],
             colinear_lsq::Weight::Diagonal(vec![1.0 / r.sigma; 2]),
