@@ -185,6 +185,19 @@ def block_objects(c: Any, xyz: Any, role: str) -> None:
     call("Point", lambda: colinear.Point("p", *xyz, role=role))
 
 
+@sweep
+@common
+@given(st.lists(number, min_size=4, max_size=4), st.lists(number, min_size=0, max_size=13), array(3), c_value, st.tuples(number, number, number))
+def opencv_cameras(k: Any, dist: Any, p: Any, c: Any, fmt: Any) -> None:
+    fx, fy, cx, cy = k
+    call("OpenCvCamera", lambda: colinear.OpenCvCamera(fx, fy, cx, cy))
+    call("OpenCvCamera.from_opencv", lambda: colinear.OpenCvCamera.from_opencv([[fx, 0, cx], [0, fy, cy], [0, 0, 1]], dist))
+    call("OpenCvCamera.project", lambda: colinear.OpenCvCamera(1000.0, 1000.0, cx, cy, k1=dist[0] if dist else 0.0).project(p))
+    image = colinear.ImageFormat(*fmt)
+    call("Camera.convert", lambda: colinear.Camera("k", c=c).convert(image))
+    call("OpenCvCamera.convert", lambda: colinear.OpenCvCamera(fx, fy, cx, cy).convert(image))
+
+
 def main() -> int:
     for name, fn in SWEEPS.items():
         print(f"sweeping {name} ({EXAMPLES} examples)", flush=True)
