@@ -109,7 +109,32 @@ fn camera_from_opencv(py: Python<'_>, camera: PyReadonlyArray1<'_, f64>, fmt: (f
     }))
 }
 
+/// The cameras of an OpenCV calibration (.yml/.yaml/.json) or COLMAP's
+/// cameras.txt: (id, 17 values, width, height) each.
+#[pyfunction]
+fn read_camera_file(py: Python<'_>, path: &str) -> PyResult<Vec<(String, Vec<f64>, f64, f64)>> {
+    use colinear_formats::camera_files::{read_colmap_cameras, read_opencv_storage};
+    let p = std::path::Path::new(path);
+    let ext = p.extension().map(|e| e.to_string_lossy().to_ascii_lowercase());
+    let records = match ext.as_deref() {
+        Some("yml" | "yaml" | "json") => read_opencv_storage(p).map(|r| vec![r]),
+        Some("txt") => read_colmap_cameras(p),
+        _ => {
+            return Err(input_error(
+                py,
+                format!("{path}: unknown camera file (expected an OpenCV .yml/.yaml/.json or COLMAP's cameras.txt)"),
+            ))
+        }
+    }
+    .map_err(|e| input_error(py, e.to_string()))?;
+    Ok(records
+        .into_iter()
+        .map(|r| (r.id, r.camera.values().to_vec(), r.width, r.height))
+        .collect())
+}
+
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(read_camera_file, m)?)?;
     m.add_function(wrap_pyfunction!(opencv_project, m)?)?;
     m.add_function(wrap_pyfunction!(opencv_from_camera, m)?)?;
     m.add_function(wrap_pyfunction!(camera_from_opencv, m)?)?;

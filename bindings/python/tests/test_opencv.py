@@ -59,3 +59,18 @@ def test_bad_cameras_and_formats_are_input_errors() -> None:
         colinear.Camera("k", c=24.0).convert(colinear.ImageFormat(4000, 3000, 0.0))
     with pytest.raises(colinear.PointBehindCameraError):
         colinear.OpenCvCamera(1000.0, 1000.0, 0.0, 0.0).project([0.0, 0.0, -1.0])
+
+
+def test_camera_files_users_have_are_read() -> None:
+    cams = DATA.parent.parent / "cameras"
+    yml = colinear.read_cameras(str(cams / "calib.yml"))
+    js = colinear.read_cameras(str(cams / "calib.json"))
+    assert len(yml) == 1 and yml[0].camera == js[0].camera and (yml[0].width, yml[0].height) == (4000, 3000)
+    colmap = colinear.read_cameras(str(cams / "cameras.txt"))
+    assert [r.id for r in colmap] == ["1", "2", "3", "4"] and colmap[0].camera.cx == 1535.5
+    conv = yml[0].camera.convert(colinear.ImageFormat(yml[0].width, yml[0].height, 0.004), id=yml[0].id)
+    assert conv.camera.id == "calib" and not conv.exact
+    with pytest.raises(colinear.InputError, match="unknown camera file"):
+        colinear.read_cameras("x.csv")
+    with pytest.raises(colinear.InputError, match="No such file|not found|os error"):
+        colinear.read_cameras(str(cams / "missing.yml"))

@@ -33,7 +33,7 @@ from .geometry import (
 )
 from .rotation import convert_rotation, from_rad, rotation_matrix, rotation_params, to_rad
 from ._results import IntersectionBatch, Monoplot, ResectionBatch, Verdict
-from .opencv import Conversion, ImageFormat, OpenCvCamera
+from .opencv import CameraRecord, Conversion, ImageFormat, OpenCvCamera, read_cameras
 from .tasks import Intersection, Resection, intersect, intersect_many, intersect_two_rays, monoplot, resect, resect_many
 
 __all__ = [
@@ -52,6 +52,8 @@ __all__ = [
     "OpenCvCamera",
     "ImageFormat",
     "Conversion",
+    "CameraRecord",
+    "read_cameras",
     "ResectionBatch",
     "IntersectionBatch",
     "Monoplot",

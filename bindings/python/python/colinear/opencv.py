@@ -15,7 +15,7 @@ ideal normalised point::
 from __future__ import annotations
 
 from dataclasses import astuple, dataclass
-from typing import Generic, Optional, Sequence, TypeVar
+from typing import Generic, List, NamedTuple, Optional, Sequence, TypeVar
 
 import numpy as np
 import numpy.typing as npt
@@ -25,7 +25,7 @@ from ._util import guard_panics, rows
 from .block import Camera
 from .errors import InputError
 
-__all__ = ["OpenCvCamera", "ImageFormat", "Conversion"]
+__all__ = ["OpenCvCamera", "ImageFormat", "Conversion", "CameraRecord", "read_cameras"]
 
 T = TypeVar("T")
 
@@ -167,3 +167,35 @@ def opencv_of(camera: Camera, image: ImageFormat) -> Conversion[OpenCvCamera]:
     io = np.ascontiguousarray([camera.c, camera.x0, camera.y0, camera.k1, camera.k2, camera.k3, camera.p1, camera.p2], dtype=np.float64)
     v, exact, mx, rms = _native.opencv_from_camera(io, (image.width, image.height, image.pixel_size))
     return Conversion(OpenCvCamera(*v), exact, mx, rms)
+
+
+class CameraRecord(NamedTuple):
+    """A camera read from a file: its ``id``, the ``camera`` and the image
+    size ``width`` x ``height`` in pixels."""
+
+    id: str
+    camera: OpenCvCamera
+    width: float
+    height: float
+
+
+@guard_panics
+def read_cameras(path: str) -> List[CameraRecord]:
+    """The cameras of a file users have.
+
+    Parameters
+    ----------
+    path : str
+        An OpenCV calibration as ``cv2.FileStorage`` writes it (.yml, .yaml
+        or .json: ``camera_matrix``, ``distortion_coefficients``,
+        ``image_width``, ``image_height``) or COLMAP's ``cameras.txt``
+        (SIMPLE_PINHOLE, PINHOLE, SIMPLE_RADIAL, RADIAL, OPENCV, FULL_OPENCV;
+        its principal point moved by COLMAP's half pixel).
+
+    Returns
+    -------
+    list of CameraRecord
+        In the file's order; ``ImageFormat(r.width, r.height, pixel_size)``
+        converts one with :meth:`OpenCvCamera.convert`.
+    """
+    return [CameraRecord(i, OpenCvCamera(*v), w, h) for i, v, w, h in _native.read_camera_file(str(path))]
