@@ -109,10 +109,13 @@ fn camera_from_opencv(py: Python<'_>, camera: PyReadonlyArray1<'_, f64>, fmt: (f
     }))
 }
 
+/// id, the 17 values of an OpenCV camera, width, height.
+type CameraRow = (String, Vec<f64>, f64, f64);
+
 /// The cameras of an OpenCV calibration (.yml/.yaml/.json) or COLMAP's
 /// cameras.txt: (id, 17 values, width, height) each.
 #[pyfunction]
-fn read_camera_file(py: Python<'_>, path: &str) -> PyResult<Vec<(String, Vec<f64>, f64, f64)>> {
+fn read_camera_file(py: Python<'_>, path: &str) -> PyResult<Vec<CameraRow>> {
     use colinear_formats::camera_files::{read_colmap_cameras, read_opencv_storage};
     let p = std::path::Path::new(path);
     let ext = p.extension().map(|e| e.to_string_lossy().to_ascii_lowercase());
