@@ -38,6 +38,7 @@ fn convert_error(py: Python<'_>, e: ConvertError) -> PyErr {
     match e {
         ConvertError::Format { .. } => input_error(py, e.to_string()),
         ConvertError::Geometry(g) => geometry_error(py, &g, None),
+        ConvertError::Singular => raise::<class::NotSolvableError>(py, e.to_string(), &[]),
         ConvertError::NotConverged(_) => raise::<class::NotConvergedError>(py, e.to_string(), &[]),
     }
 }

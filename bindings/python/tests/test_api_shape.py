@@ -106,7 +106,7 @@ def test_the_residual_frame_is_a_block_setting(tmp_path: Path) -> None:
     m = colinear.Block.from_project(p).adjust()
     p["project"]["residual_frame"] = "corrected"
     c = colinear.Block.from_project(p).adjust()
-    assert (m.data["residual_frame"], c.data["residual_frame"]) == ("measured", "corrected")
+    assert (m.residual_frame, c.residual_frame) == ("measured", "corrected")
     assert c.sigma0 == pytest.approx(m.sigma0, rel=1e-9)
     p["project"]["residual_frame"] = "ideal"
     with pytest.raises(colinear.InputError, match="residual_frame"):

@@ -57,6 +57,15 @@ def test_bad_cameras_and_formats_are_input_errors() -> None:
         colinear.OpenCvCamera.from_opencv(np.eye(3), [0.1] * 6)
     with pytest.raises(colinear.InputError, match="image format"):
         colinear.Camera("k", c=24.0).convert(colinear.ImageFormat(4000, 3000, 0.0))
+    with pytest.raises(colinear.InputError, match="camera_matrix"):
+        colinear.OpenCvCamera.from_opencv([[1000.0, 0, 500], [0, 1000.0, 400], [0, 0, 2.0]], [0.0] * 4)
+    # cv2.calibrateCamera with CALIB_TILTED_MODEL returns 14 coefficients.
+    cam = colinear.OpenCvCamera.from_opencv(np.eye(3) * [1000.0, 1000.0, 1.0], [0.1] + [0.0] * 13)
+    assert cam.k1 == 0.1
+    with pytest.raises(colinear.InputError, match="tilted"):
+        colinear.OpenCvCamera.from_opencv(np.eye(3), [0.0] * 12 + [0.01, 0.0])
+    with pytest.raises(colinear.NotSolvableError, match="singular"):
+        colinear.Camera("k", c=24.0, k1=1e-4).convert(colinear.ImageFormat(1, 1, 0.004))
     with pytest.raises(colinear.PointBehindCameraError):
         colinear.OpenCvCamera(1000.0, 1000.0, 0.0, 0.0).project([0.0, 0.0, -1.0])
 

@@ -50,7 +50,8 @@ def test_every_example_validates_against_the_published_schemas(name: str, tmp_pa
         assert ("tables" in data) == (layout == "parquet")
     # What Python hands over is the same model.
     r = colinear.Block.load(project).adjust()
-    assert not list(results.iter_errors(json.loads(json.dumps(r.data))))
+    assert not list(results.iter_errors(r.data)), "the dict itself, lists and all"
+    assert r.data == json.loads(json.dumps(r.data)), "equal to the file it would write"
 
 
 def test_the_schema_rejects_what_the_model_does_not_write(tmp_path: Path) -> None:

@@ -65,67 +65,118 @@ pub fn read_opencv_storage(path: &Path) -> Result<CameraRecord, FormatError> {
     } else {
         yaml_fields(path, &text)?
     };
-    let get = |key: &str| {
-        fields
-            .iter()
-            .find(|(k, _, _)| k == key)
-            .ok_or_else(|| syntax(path, None, format!("no {key} (an OpenCV calibration has camera_matrix, distortion_coefficients, image_width, image_height)")))
+    // Only the four entries a camera needs are read; others (per-view
+    // errors, extrinsics, binary blocks) may hold anything.
+    let get = |key: &str| -> Result<(Vec<f64>, Option<usize>), FormatError> {
+        let f = fields.iter().find(|f| f.key == key).ok_or_else(|| {
+            syntax(
+                path,
+                None,
+                format!("no {key} (an OpenCV calibration has camera_matrix, distortion_coefficients, image_width, image_height)"),
+            )
+        })?;
+        let numbers = numbers(path, f)?;
+        if let Some((rows, cols)) = f.shape {
+            if rows * cols != numbers.len() {
+                return Err(syntax(
+                    path,
+                    f.line,
+                    format!("{key}: {rows} x {cols} matrix with {} values", numbers.len()),
+                ));
+            }
+        }
+        Ok((numbers, f.line))
     };
-    let (_, k, k_line) = get("camera_matrix")?;
+    let (k, k_line) = get("camera_matrix")?;
     let k: [f64; 9] = k
         .as_slice()
         .try_into()
-        .map_err(|_| syntax(path, *k_line, format!("camera_matrix has {} values, not 9", k.len())))?;
-    let (_, dist, d_line) = get("distortion_coefficients")?;
-    let (_, w, w_line) = get("image_width")?;
-    let (_, h, _) = get("image_height")?;
-    let size = |v: &[f64], line: Option<usize>, what: &str| match v {
-        [x] if x.is_finite() && *x >= 1.0 => Ok(*x),
-        _ => Err(syntax(path, line, format!("{what} {v:?} is not a size in pixels"))),
+        .map_err(|_| syntax(path, k_line, format!("camera_matrix has {} values, not 9", k.len())))?;
+    let (dist, d_line) = get("distortion_coefficients")?;
+    let size = |key: &str| -> Result<f64, FormatError> {
+        let (v, line) = get(key)?;
+        match v[..] {
+            [x] if x.is_finite() && x >= 1.0 => Ok(x),
+            _ => Err(syntax(path, line, format!("{key} {v:?} is not a size in pixels"))),
+        }
     };
     let id = path
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default();
     Ok(CameraRecord {
-        camera: camera_of(path, *d_line, &id, &k, dist)?,
-        width: size(w, *w_line, "image_width")?,
-        height: size(h, *w_line, "image_height")?,
+        camera: camera_of(path, k_line.or(d_line), &id, &k, &dist)?,
+        width: size("image_width")?,
+        height: size("image_height")?,
         id,
     })
 }
 
-/// A top-level entry of a FileStorage: key, its numbers, its line.
-type Field = (String, Vec<f64>, Option<usize>);
+/// One top-level entry of a FileStorage: its key, the text of its value
+/// (a scalar, or a matrix's `data` list), the matrix's rows and columns,
+/// and its line.
+struct Field {
+    key: String,
+    text: String,
+    shape: Option<(usize, usize)>,
+    line: Option<usize>,
+}
 
-/// Key, numbers and line of each top-level entry of a FileStorage JSON.
+/// The numbers of an entry's text: comma- or space-separated, in brackets
+/// or not, with YAML's `.nan`, `.inf` and `-.inf`.
+fn numbers(path: &Path, f: &Field) -> Result<Vec<f64>, FormatError> {
+    f.text
+        .trim()
+        .trim_start_matches('[')
+        .trim_end_matches(']')
+        .split([',', ' '])
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+        .map(|s| match s.to_ascii_lowercase().as_str() {
+            ".nan" => Ok(f64::NAN),
+            ".inf" | "+.inf" => Ok(f64::INFINITY),
+            "-.inf" => Ok(f64::NEG_INFINITY),
+            _ => s
+                .parse::<f64>()
+                .map_err(|_| syntax(path, f.line, format!("{}: {s:?} is not a number", f.key))),
+        })
+        .collect()
+}
+
+/// The top-level entries of a FileStorage JSON.
 fn json_fields(path: &Path, text: &str) -> Result<Vec<Field>, FormatError> {
     let v: serde_json::Value = serde_json::from_str(text).map_err(|e| syntax(path, Some(e.line()), e.to_string()))?;
     let Some(map) = v.as_object() else {
         return Err(syntax(path, None, "not an OpenCV FileStorage object"));
     };
-    let mut out = Vec::new();
-    for (k, v) in map {
-        let numbers = match v {
-            serde_json::Value::Number(n) => n.as_f64().map(|x| vec![x]),
-            serde_json::Value::Object(m) => m
-                .get("data")
-                .and_then(|d| d.as_array())
-                .and_then(|a| a.iter().map(|x| x.as_f64()).collect()),
-            _ => None,
-        };
-        if let Some(numbers) = numbers {
-            out.push((k.clone(), numbers, None));
-        }
-    }
-    Ok(out)
+    let list = |a: &[serde_json::Value]| a.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(",");
+    Ok(map
+        .iter()
+        .filter_map(|(k, v)| {
+            let (text, shape) = match v {
+                serde_json::Value::Number(n) => (n.to_string(), None),
+                serde_json::Value::Object(m) => {
+                    let data = m.get("data")?.as_array()?;
+                    let dim = |d: &str| m.get(d).and_then(|x| x.as_u64()).map(|x| x as usize);
+                    (list(data), dim("rows").zip(dim("cols")))
+                }
+                _ => return None,
+            };
+            Some(Field {
+                key: k.clone(),
+                text,
+                shape,
+                line: None,
+            })
+        })
+        .collect())
 }
 
-/// Key, numbers and line of each top-level entry of a FileStorage YAML:
-/// `key: number`, or `key: !!opencv-matrix` with its indented `data: [...]`
-/// (which may run over several lines). Other entries are skipped.
+/// The top-level entries of a FileStorage YAML: `key: value`, or
+/// `key: !!opencv-matrix` with its indented `rows`, `cols` and `data: [...]`
+/// (which may run over the following indented lines). ` #` starts a comment.
 fn yaml_fields(path: &Path, text: &str) -> Result<Vec<Field>, FormatError> {
-    let lines: Vec<&str> = text.lines().collect();
+    let lines: Vec<&str> = text.lines().map(|l| l.split(" #").next().unwrap_or(l)).collect();
     if !lines.first().is_some_and(|l| l.starts_with("%YAML")) {
         return Err(syntax(
             path,
@@ -133,46 +184,52 @@ fn yaml_fields(path: &Path, text: &str) -> Result<Vec<Field>, FormatError> {
             "not an OpenCV FileStorage YAML (no %YAML header)",
         ));
     }
+    let indented = |l: &str| l.starts_with(' ') || l.starts_with('\t');
     let mut out = Vec::new();
     let mut i = 1;
     while i < lines.len() {
         let line = lines[i];
         let number = i + 1;
         i += 1;
-        if line.trim().is_empty() || line.starts_with('#') || line.starts_with("---") || line.starts_with(' ') {
+        if line.trim().is_empty() || line.starts_with('#') || line.starts_with("---") || indented(line) {
             continue;
         }
         let Some((key, value)) = line.split_once(':') else {
             return Err(syntax(path, Some(number), format!("{line:?} is not `key: value`")));
         };
-        let value = value.trim();
+        let (key, value) = (key.trim().to_string(), value.trim());
         if value.starts_with("!!opencv-matrix") {
-            // The matrix's indented fields; `data` may continue until `]`.
-            let mut data = String::new();
-            while i < lines.len() && lines[i].starts_with(' ') {
+            let (mut data, mut rows, mut cols) = (String::new(), None, None);
+            while i < lines.len() && indented(lines[i]) {
                 let l = lines[i].trim();
                 i += 1;
                 if let Some(rest) = l.strip_prefix("data:") {
                     data.push_str(rest);
-                    while !data.contains(']') && i < lines.len() {
+                    // The list runs on over indented lines until its `]`.
+                    while !data.contains(']') && i < lines.len() && indented(lines[i]) {
+                        data.push(' ');
                         data.push_str(lines[i]);
                         i += 1;
                     }
+                } else if let Some(r) = l.strip_prefix("rows:") {
+                    rows = r.trim().parse::<usize>().ok();
+                } else if let Some(c) = l.strip_prefix("cols:") {
+                    cols = c.trim().parse::<usize>().ok();
                 }
             }
-            let inner = data.trim().trim_start_matches('[').trim_end_matches(']');
-            let numbers = inner
-                .split(',')
-                .map(|s| s.trim())
-                .filter(|s| !s.is_empty())
-                .map(|s| {
-                    s.parse::<f64>()
-                        .map_err(|_| syntax(path, Some(number), format!("{key}: {s:?} is not a number")))
-                })
-                .collect::<Result<Vec<f64>, _>>()?;
-            out.push((key.trim().to_string(), numbers, Some(number)));
-        } else if let Ok(x) = value.parse::<f64>() {
-            out.push((key.trim().to_string(), vec![x], Some(number)));
+            out.push(Field {
+                key,
+                text: data,
+                shape: rows.zip(cols),
+                line: Some(number),
+            });
+        } else {
+            out.push(Field {
+                key,
+                text: value.trim_matches('"').to_string(),
+                shape: None,
+                line: Some(number),
+            });
         }
     }
     Ok(out)
@@ -311,6 +368,19 @@ mod tests {
         std::fs::write(&y, "%YAML 1.2\n---\nimage_width: 10\nimage_height: 10\n").unwrap();
         let e = read_opencv_storage(&y).unwrap_err().to_string();
         assert!(e.contains("c.yml") && e.contains("no camera_matrix"), "{e}");
+        // Entries a camera does not need may hold anything: NaN in
+        // per-view errors, a base64 block, a commented value.
+        std::fs::write(
+            &y,
+            "%YAML:1.0\n---\nimage_width: 4000 # px\nimage_height: \"3000\"\nper_view_errors: !!opencv-matrix\n   rows: 2\n   cols: 1\n   dt: d\n   data: [ .Nan, -.Inf ]\nblob: !!binary |\n   AAAA]\ncamera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ 6000., 0., 2002.5, 0., 6000.,\n       1507.25, 0., 0., 1. ]\ndistortion_coefficients: !!opencv-matrix\n   rows: 1\n   cols: 4\n   dt: d\n   data: [ -0.12, 0.05, 1e-4, -2e-4 ]\n",
+        )
+        .unwrap();
+        let r = read_opencv_storage(&y).unwrap();
+        assert_eq!((r.width, r.height, r.camera.cy), (4000.0, 3000.0, 1507.25));
+        let bad = std::fs::read_to_string(&y).unwrap().replace("cols: 4", "cols: 5");
+        std::fs::write(&y, bad).unwrap();
+        let e = read_opencv_storage(&y).unwrap_err().to_string();
+        assert!(e.contains("1 x 5 matrix with 4 values"), "{e}");
         std::fs::write(&y, "not yaml\n").unwrap();
         assert!(read_opencv_storage(&y).unwrap_err().to_string().contains("%YAML"));
         std::fs::remove_dir_all(&dir).unwrap();

@@ -154,8 +154,8 @@ fn observation(o: &colinear_photogrammetry::adjust::ObservationResult) -> model:
         y: Real(o.xy_in_photo.y),
         vx: Real(o.v.x),
         vy: Real(o.v.y),
-        redundancy: o.redundancy.map(Real),
-        w: o.standardized.map(|w| w.map(Real)),
+        redundancy: model::Pair(o.redundancy.map(Real)),
+        w: model::Pair(o.standardized.map(|w| w.map(Real))),
         flagged: o.flagged,
     }
 }
@@ -351,7 +351,7 @@ pub fn results_model(project: &Project, a: &Adjustment, layout: Layout<'_>) -> R
             r.photo_centres = Some(
                 a.photos
                     .iter()
-                    .map(|p| [Real(p.centre_in_object.x), Real(p.centre_in_object.y)])
+                    .map(|p| model::Pair([Real(p.centre_in_object.x), Real(p.centre_in_object.y)]))
                     .collect(),
             );
             subset(a)
@@ -406,7 +406,7 @@ pub fn results_model(project: &Project, a: &Adjustment, layout: Layout<'_>) -> R
                 p.covariance[(i, j)] * f[i] * f[j]
             }),
             footprint: footprint(project, a, p, extents.get(p.id.as_str()), mean_z)
-                .map(|fp| fp.into_iter().map(|c| c.map(Real)).collect()),
+                .map(|fp| fp.into_iter().map(|c| model::Pair(c.map(Real))).collect()),
         };
         r.photos.insert(p.id.to_string(), photo);
     }

@@ -133,6 +133,18 @@ impl OpenCvCamera {
                 max: 0.0,
             });
         }
+        // K = [[fx, skew, cx], [0, fy, cy], [0, 0, 1]]: anything else (a K
+        // not normalised, not upper triangular) is refused, not misread.
+        for (i, want) in [(3, 0.0), (6, 0.0), (7, 0.0), (8, 1.0)] {
+            if k_matrix[i] != want {
+                return Err(GeometryError::OutOfRange {
+                    what: "camera matrix entry (of [[fx, skew, cx], [0, fy, cy], [0, 0, 1]])",
+                    value: k_matrix[i],
+                    min: want,
+                    max: want,
+                });
+            }
+        }
         let d = |i: usize| dist.get(i).copied().unwrap_or(0.0);
         Self::from_values(&[
             k_matrix[0],
@@ -355,6 +367,13 @@ mod tests {
         let mut tilted = [0.0; 14];
         tilted[12] = 0.01;
         assert!(OpenCvCamera::from_opencv(&k, &tilted).is_err());
+        // A camera matrix that is not normalised or not upper triangular.
+        let mut scaled = k;
+        scaled[8] = 2.0;
+        assert!(OpenCvCamera::from_opencv(&scaled, &d).is_err());
+        let mut lower = k;
+        lower[3] = 0.5;
+        assert!(OpenCvCamera::from_opencv(&lower, &d).is_err());
     }
 
     #[test]

@@ -62,6 +62,10 @@ pub enum ConvertError {
     /// inside the format, a pole of the rational model).
     #[error("{0}")]
     Geometry(#[from] GeometryError),
+    /// The fit's normal equations are singular: the grid does not determine
+    /// the target camera (a degenerate format).
+    #[error("the least-squares fit of the camera is singular: the image format does not determine it")]
+    Singular,
     /// The fit did not settle.
     #[error("the least-squares fit of the camera did not converge in {0} iterations")]
     NotConverged(usize),
@@ -160,7 +164,7 @@ fn gauss_newton(
         let ns = DMatrix::from_fn(n.nrows(), n.ncols(), |a, b| n[(a, b)] / (scale[a] * scale[b]));
         let gs = DVector::from_iterator(g.len(), (0..g.len()).map(|a| g[a] / scale[a]));
         let Some(chol) = nalgebra::Cholesky::new(ns) else {
-            return Err(ConvertError::NotConverged(0));
+            return Err(ConvertError::Singular);
         };
         let step = DVector::from_iterator(g.len(), chol.solve(&gs).iter().zip(scale.iter()).map(|(s, c)| -s / c));
         let mut t = 1.0;

@@ -18,7 +18,7 @@ mod real;
 mod results;
 
 pub use check::{Check, Finding, Severity, Verdict};
-pub use real::{matrix, Matrix, Real};
+pub use real::{matrix, Matrix, Pair, Real};
 pub use results::*;
 
 /// The schema's name and version, the `schema` field of every file;

@@ -62,3 +62,46 @@ pub type Matrix = Vec<Vec<Real>>;
 pub fn matrix(rows: usize, cols: usize, at: impl Fn(usize, usize) -> f64) -> Matrix {
     (0..rows).map(|i| (0..cols).map(|j| Real(at(i, j))).collect()).collect()
 }
+
+/// Two values written as a JSON list (as serde writes an array), kept a
+/// list, not a tuple, where the results cross into Python.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Pair<T>(pub [T; 2]);
+
+impl<T> std::ops::Deref for Pair<T> {
+    type Target = [T; 2];
+    fn deref(&self) -> &[T; 2] {
+        &self.0
+    }
+}
+
+impl<T: Serialize> Serialize for Pair<T> {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_seq(self.0.iter())
+    }
+}
+
+impl<'de, T: Deserialize<'de>> Deserialize<'de> for Pair<T> {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let v: Vec<T> = Vec::deserialize(d)?;
+        let n = v.len();
+        let a: [T; 2] = v
+            .try_into()
+            .map_err(|_| serde::de::Error::invalid_length(n, &"two values"))?;
+        Ok(Pair(a))
+    }
+}
+
+impl<T: JsonSchema> JsonSchema for Pair<T> {
+    fn inline_schema() -> bool {
+        <[T; 2]>::inline_schema()
+    }
+
+    fn schema_name() -> Cow<'static, str> {
+        <[T; 2]>::schema_name()
+    }
+
+    fn json_schema(g: &mut SchemaGenerator) -> Schema {
+        <[T; 2]>::json_schema(g)
+    }
+}

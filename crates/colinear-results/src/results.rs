@@ -3,7 +3,7 @@
 //! are unitless), coordinates in object units, camera parameters in photo
 //! units; every standard deviation is in the unit of its value.
 
-use crate::{Check, Matrix, Real};
+use crate::{Check, Matrix, Pair, Real};
 use indexmap::IndexMap;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
@@ -163,7 +163,7 @@ pub struct Photo {
     /// Ground X, Y corners of the part of the photo its measurements span,
     /// at the mean height of the points.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub footprint: Option<Vec<[Real; 2]>>,
+    pub footprint: Option<Vec<Pair<Real>>>,
 }
 
 /// The interior orientation of one camera.
@@ -236,9 +236,9 @@ pub struct Observation {
     /// Residual, y.
     pub vy: Real,
     /// Redundancy numbers r_x, r_y.
-    pub redundancy: [Real; 2],
+    pub redundancy: Pair<Real>,
     /// Standardised residuals w_x, w_y; null where uncontrolled.
-    pub w: [Option<Real>; 2],
+    pub w: Pair<Option<Real>>,
     /// Flagged by data snooping.
     pub flagged: bool,
 }
@@ -356,7 +356,7 @@ pub struct Results {
     pub subset: Option<Subset>,
     /// The tables layout: X0, Y0 of every photo, for the plan view.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub photo_centres: Option<Vec<[Real; 2]>>,
+    pub photo_centres: Option<Vec<Pair<Real>>>,
     /// Photos by id, in the project's order.
     #[serde(default, skip_serializing_if = "IndexMap::is_empty")]
     pub photos: IndexMap<String, Photo>,

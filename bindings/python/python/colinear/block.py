@@ -400,6 +400,11 @@ class Result:
     unknowns = property(lambda self: int(self.data["unknowns"]), doc="u.")
 
     @property
+    def residual_frame(self) -> str:
+        """``measured`` or ``corrected``: where :attr:`residuals` are formed."""
+        return str(self.data["residual_frame"])
+
+    @property
     def photo_ids(self) -> List[str]:
         """Photo ids, in the order of the photo arrays."""
         return list(self.data.get("photos", {}))
@@ -447,7 +452,9 @@ class Result:
 
     @functools.cached_property
     def residuals(self) -> np.ndarray:
-        """(m, 2) v = computed - measured per observation."""
+        """(m, 2) residuals v per observation, in :attr:`residual_frame`:
+        computed - measured (``measured``), or ideal projection - measurement
+        corrected for distortion (``corrected``)."""
         return _read_only(np.array([[o["vx"], o["vy"]] for o in self.data.get("observations", [])], dtype=np.float64).reshape(-1, 2))
 
     @functools.cached_property

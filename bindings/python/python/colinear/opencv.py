@@ -95,15 +95,20 @@ class OpenCvCamera:
 
     @classmethod
     def from_opencv(cls, camera_matrix: npt.ArrayLike, dist_coeffs: Sequence[float]) -> "OpenCvCamera":
-        """From OpenCV's 3 x 3 camera matrix and ``distCoeffs`` (4, 5, 8 or 12
-        values in OpenCV's order k1, k2, p1, p2, k3, k4, k5, k6, s1..s4)."""
+        """From OpenCV's 3 x 3 camera matrix and ``distCoeffs`` (4, 5, 8, 12
+        or 14 values in OpenCV's order k1, k2, p1, p2, k3, k4, k5, k6,
+        s1..s4, tau_x, tau_y; the tilted-sensor tau must be 0)."""
         k = np.asarray(camera_matrix, dtype=np.float64)
         d = [float(v) for v in np.asarray(dist_coeffs, dtype=np.float64).reshape(-1)]
         if k.shape != (3, 3):
             raise InputError(f"camera_matrix must be 3 x 3, got shape {k.shape}")
-        if len(d) not in (4, 5, 8, 12):
-            raise InputError(f"dist_coeffs takes 4, 5, 8 or 12 values, got {len(d)}")
-        d = d + [0.0] * (12 - len(d))
+        if (k[1, 0], k[2, 0], k[2, 1], k[2, 2]) != (0.0, 0.0, 0.0, 1.0):
+            raise InputError(f"camera_matrix must be [[fx, skew, cx], [0, fy, cy], [0, 0, 1]], got {k.tolist()}")
+        if len(d) not in (4, 5, 8, 12, 14):
+            raise InputError(f"dist_coeffs takes 4, 5, 8, 12 or 14 values, got {len(d)}")
+        if len(d) == 14 and (d[12], d[13]) != (0.0, 0.0):
+            raise InputError(f"the tilted-sensor coefficients tau_x, tau_y = {d[12]}, {d[13]} are not represented (give them as 0)")
+        d = (d + [0.0] * (12 - len(d)))[:12]
         return cls(k[0, 0], k[1, 1], k[0, 2], k[1, 2], k[0, 1], d[0], d[1], d[4], d[5], d[6], d[7], d[2], d[3], d[8], d[9], d[10], d[11])
 
     @property

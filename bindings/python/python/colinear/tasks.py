@@ -18,7 +18,7 @@ import numpy.typing as npt
 from . import _native
 from ._util import guard_panics, indices, interior, missing, pair, positive, rows, shared_doc, vector
 from ._results import IntersectionBatch, Monoplot, ResectionBatch
-from ._types import AngleUnitName, RotationKindName
+from ._types import AdjustedRotationName, AngleUnitName, RotationKindName
 from .block import Camera
 from .errors import InputError
 from .geometry import _heights
@@ -92,7 +92,7 @@ def resect(
     distortion: Optional[Sequence[float]] = None,
     sigma: float = 0.005,
     estimate_interior: bool = False,
-    rotation_kind: RotationKindName = "opk",
+    rotation_kind: AdjustedRotationName = "opk",
     angle_unit: AngleUnitName = "rad",
 ) -> Resection:
     """Space resection of one photo from control points.
@@ -110,7 +110,10 @@ def resect(
     {sigma}
     estimate_interior : bool, default False
         Estimate c, x0, y0 too (coplanar control is then not solvable).
-    {rotation}
+    rotation_kind : {{'opk', 'pok', 'quaternion'}}, default 'opk'
+        The rotation parameters estimated (angle_axis is not one).
+    angle_unit : {{'rad', 'deg', 'gon'}}, default 'rad'
+        The unit of every angle in and out.
 
     Returns
     -------
