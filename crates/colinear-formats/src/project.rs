@@ -45,7 +45,7 @@ pub struct Project {
     pub block: ImageBlock,
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Clone, Deserialize)]
 #[serde(untagged)]
 enum RawId {
     Text(String),
@@ -77,21 +77,20 @@ struct RawHeader {
 #[serde(deny_unknown_fields)]
 struct RawCamera {
     id: RawId,
-    c: f64,
-    #[serde(default)]
-    x0: f64,
-    #[serde(default)]
-    y0: f64,
-    #[serde(default)]
-    k1: f64,
-    #[serde(default)]
-    k2: f64,
-    #[serde(default)]
-    k3: f64,
-    #[serde(default)]
-    p1: f64,
-    #[serde(default)]
-    p2: f64,
+    c: Option<f64>,
+    x0: Option<f64>,
+    y0: Option<f64>,
+    k1: Option<f64>,
+    k2: Option<f64>,
+    k3: Option<f64>,
+    p1: Option<f64>,
+    p2: Option<f64>,
+    /// An OpenCV calibration (FileStorage .yml/.yaml/.json) to convert.
+    file: Option<String>,
+    /// Its pixel size in photo units (with `file`).
+    pixel_size: Option<f64>,
+    /// The largest residual of the conversion accepted, pixels [0.1].
+    file_tolerance_px: Option<f64>,
     #[serde(default)]
     estimate: Vec<String>,
     #[serde(default)]
@@ -414,20 +413,13 @@ fn validate(
     let mut block = ImageBlock::new();
     for (i, cam) in raw.camera.into_iter().enumerate() {
         let line = lines(&table_lines.camera, i);
-        let id = cam.id.into_string();
+        let id = cam.id.clone().into_string();
         let e = Entry {
             at: at(line),
             entry: "camera",
             id: &id,
         };
-        let distortion = BrownDistortion {
-            k1: cam.k1,
-            k2: cam.k2,
-            k3: cam.k3,
-            p1: cam.p1,
-            p2: cam.p2,
-        };
-        let io = InteriorOrientation::with_distortion(cam.c, cam.x0, cam.y0, distortion).map_err(|x| e.geometry(x))?;
+        let io = camera_io(&cam, &e, dir)?;
         let mut treatment = [Treatment::Fixed; 8];
         let index = |name: &str, field: &str| {
             CAMERA_PARAMETERS.iter().position(|p| *p == name).ok_or_else(|| {
@@ -673,6 +665,61 @@ impl ObservationProblem {
             },
         }
     }
+}
+
+/// A camera's interior orientation: its values, or its OpenCV calibration
+/// `file` converted over the file's image size with `pixel_size` (refused
+/// when the conversion leaves more than `file_tolerance_px`, 0.1 px by
+/// default: the photogrammetric camera cannot express that lens).
+fn camera_io(cam: &RawCamera, e: &Entry<'_>, dir: &Path) -> Result<InteriorOrientation, FormatError> {
+    let values = [cam.c, cam.x0, cam.y0, cam.k1, cam.k2, cam.k3, cam.p1, cam.p2];
+    let Some(file) = &cam.file else {
+        let Some(c) = cam.c else {
+            return Err(e.invalid("c", "is missing (give c, or file = an OpenCV calibration)"));
+        };
+        if cam.pixel_size.is_some() || cam.file_tolerance_px.is_some() {
+            return Err(e.invalid("pixel_size", "goes with file = an OpenCV calibration"));
+        }
+        let v = |x: Option<f64>| x.unwrap_or(0.0);
+        let distortion = BrownDistortion::from_array([v(cam.k1), v(cam.k2), v(cam.k3), v(cam.p1), v(cam.p2)]);
+        return InteriorOrientation::with_distortion(c, v(cam.x0), v(cam.y0), distortion).map_err(|x| e.geometry(x));
+    };
+    if let Some(i) = values.iter().position(Option::is_some) {
+        return Err(e.invalid(
+            CAMERA_PARAMETERS[i],
+            format!("and file = {file:?} are both given; give one"),
+        ));
+    }
+    let Some(ps) = cam.pixel_size else {
+        return Err(e.invalid(
+            "pixel_size",
+            format!("is needed with file = {file:?} (the pixel size in photo units, e.g. 0.004 mm)"),
+        ));
+    };
+    let ps = e.positive("pixel_size", ps)?;
+    let tolerance = cam
+        .file_tolerance_px
+        .map(|t| e.positive("file_tolerance_px", t))
+        .transpose()?
+        .unwrap_or(0.1);
+    let record = crate::camera_files::read_opencv_storage(&dir.join(file))?;
+    let format = colinear_photogrammetry::camera_convert::ImageFormat {
+        width: record.width,
+        height: record.height,
+        pixel_size: ps,
+    };
+    let converted = colinear_photogrammetry::camera_convert::photogrammetric_from_opencv(&record.camera, &format)
+        .map_err(|x| e.invalid("file", format!("{file}: {x}")))?;
+    if converted.max_residual_px > tolerance {
+        return Err(e.invalid(
+            "file",
+            format!(
+                "{file} converts to the photogrammetric camera with {:.3} px at most, more than file_tolerance_px = {tolerance} (fx != fy, skew or k4..k6 it cannot express?)",
+                converted.max_residual_px
+            ),
+        ));
+    }
+    Ok(converted.camera)
 }
 
 /// The precision of an observation from its sigma or covariance, checked.

@@ -342,3 +342,37 @@ fn writers_refuse_an_orientation_they_cannot_write() {
     };
     assert!(project_texts(&b, &quaternion, "o.csv", "").is_ok());
 }
+
+/// #16 item 6: `[[camera]] file = "calib.yml"`, an OpenCV calibration
+/// converted to the photogrammetric camera over its image size.
+#[test]
+fn a_camera_can_be_an_opencv_calibration_file() {
+    let dir = std::env::temp_dir().join(format!("colinear-camera-file-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../testdata/cameras/calib.yml");
+    std::fs::copy(&data, dir.join("calib.yml")).unwrap();
+    let project = |camera: &str| {
+        let text = format!("[project]\n\n[[camera]]\nid = \"k\"\n{camera}\n\n[[photo]]\nid = \"1\"\ncamera = \"k\"\n");
+        std::fs::write(dir.join("p.toml"), text).unwrap();
+        read_project(&dir.join("p.toml"))
+    };
+    let p = project("file = \"calib.yml\"\npixel_size = 0.004").unwrap();
+    let io = p.block.cameras()[0].io;
+    assert!((io.c - 24.0).abs() < 1e-4 && (io.x0 - 0.012).abs() < 1e-4, "{io:?}");
+    assert!(io.distortion.k1 > 0.0);
+    for (camera, want) in [
+        ("file = \"calib.yml\"", "pixel_size is needed"),
+        ("file = \"calib.yml\"\npixel_size = 0.004\nc = 24.0", "c and file"),
+        (
+            "file = \"calib.yml\"\npixel_size = 0.004\nfile_tolerance_px = 0.001",
+            "more than file_tolerance_px",
+        ),
+        ("file = \"missing.yml\"\npixel_size = 0.004", "missing.yml"),
+        ("x0 = 0.1", "c is missing"),
+        ("c = 24.0\npixel_size = 0.004", "pixel_size goes with file"),
+    ] {
+        let e = project(camera).unwrap_err().to_string();
+        assert!(e.contains(want), "{camera}: {e}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
