@@ -354,7 +354,7 @@ fn a_camera_can_be_an_opencv_calibration_file() {
     let project = |camera: &str| {
         let text = format!("[project]\n\n[[camera]]\nid = \"k\"\n{camera}\n\n[[photo]]\nid = \"1\"\ncamera = \"k\"\n");
         std::fs::write(dir.join("p.toml"), text).unwrap();
-        read_project(&dir.join("p.toml"))
+        read_project(&dir.join("p.toml")).map_err(|e| e.to_string())
     };
     let p = project("file = \"calib.yml\"\npixel_size = 0.004").unwrap();
     let io = p.block.cameras()[0].io;
@@ -371,7 +371,7 @@ fn a_camera_can_be_an_opencv_calibration_file() {
         ("x0 = 0.1", "c is missing"),
         ("c = 24.0\npixel_size = 0.004", "pixel_size goes with file"),
     ] {
-        let e = project(camera).unwrap_err().to_string();
+        let e = project(camera).unwrap_err();
         assert!(e.contains(want), "{camera}: {e}");
     }
     std::fs::remove_dir_all(&dir).unwrap();
