@@ -1,21 +1,44 @@
 //! `colinear camera convert FILE`: the cameras of an OpenCV calibration
 //! (FileStorage YAML or JSON) or of COLMAP's cameras.txt as colinear
-//! `[[camera]]` tables, with how exactly each converts.
+//! `[[camera]]` tables, with how exactly each converts; with `--to opencv`,
+//! a project's camera as an OpenCV calibration.
 
 use crate::Failure;
-use colinear_formats::camera_files::{read_colmap_cameras, read_opencv_storage, CameraRecord};
+use colinear_formats::camera_files::{opencv_storage_yaml, read_colmap_cameras, read_opencv_storage, CameraRecord};
 use colinear_formats::write_atomic;
-use colinear_photogrammetry::camera_convert::{photogrammetric_from_opencv, ImageFormat};
+use colinear_photogrammetry::camera_convert::{opencv_from_photogrammetric, photogrammetric_from_opencv, ImageFormat};
 use colinear_photogrammetry::CAMERA_PARAMETERS;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
+
+/// Which description `camera convert` writes.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Target {
+    /// colinear [[camera]] tables, from an OpenCV or COLMAP file.
+    #[default]
+    Colinear,
+    /// An OpenCV calibration (FileStorage YAML), from a project's camera.
+    Opencv,
+}
 
 /// `camera convert` arguments.
 #[derive(clap::Args, Debug)]
 pub struct ConvertArgs {
     /// An OpenCV calibration (.yml, .yaml, .json, as cv2.FileStorage writes
-    /// it) or COLMAP's cameras.txt.
+    /// it) or COLMAP's cameras.txt; with --to opencv, a project file.
     pub file: PathBuf,
+    /// What to write.
+    #[arg(long, value_enum, default_value_t = Target::Colinear)]
+    pub to: Target,
+    /// With --to opencv: the project's camera [default: its only one].
+    #[arg(long)]
+    pub camera: Option<String>,
+    /// With --to opencv: the image width in pixels.
+    #[arg(long)]
+    pub width: Option<f64>,
+    /// With --to opencv: the image height in pixels.
+    #[arg(long)]
+    pub height: Option<f64>,
     /// Pixel size in the photo units wanted (e.g. 0.004 for 4 µm pixels in
     /// mm) [default: 1, photo units are pixels].
     #[arg(long)]
@@ -37,8 +60,84 @@ fn records(path: &Path) -> Result<Vec<CameraRecord>, Failure> {
     }
 }
 
+/// A project's camera as an OpenCV calibration over `--width` x `--height`
+/// pixels of `--pixel-size`.
+fn to_opencv(args: &ConvertArgs) -> Result<String, Failure> {
+    let (Some(width), Some(height), Some(ps)) = (args.width, args.height, args.pixel_size) else {
+        return Err(Failure::input(
+            "--to opencv needs the image: --width, --height (pixels) and --pixel-size (photo units)",
+        ));
+    };
+    let project = colinear_formats::read_project(&args.file).map_err(Failure::input)?;
+    let cameras = project.block.cameras();
+    let camera = match &args.camera {
+        Some(id) => cameras
+            .iter()
+            .find(|c| c.id.as_str() == id)
+            .ok_or_else(|| Failure::input(format!("{}: no camera {id}", args.file.display())))?,
+        None if cameras.len() == 1 => &cameras[0],
+        None => {
+            return Err(Failure::input(format!(
+                "{}: {} cameras; name one with --camera",
+                args.file.display(),
+                cameras.len()
+            )))
+        }
+    };
+    let format = ImageFormat {
+        width,
+        height,
+        pixel_size: ps,
+    };
+    let c = opencv_from_photogrammetric(&camera.io, &format)
+        .map_err(|e| Failure::input(format!("{}: camera {}: {e}", args.file.display(), camera.id)))?;
+    let how = if c.exact {
+        "exact (a relabelling)".to_string()
+    } else {
+        format!(
+            "fitted: largest residual {}, RMS {} px",
+            px(c.max_residual_px),
+            px(c.rms_residual_px)
+        )
+    };
+    let comment = format!(
+        "colinear camera convert --to opencv {} (camera {}, {width} x {height} px of {ps}): {how}",
+        args.file.display(),
+        camera.id
+    );
+    Ok(opencv_storage_yaml(&c.camera, width, height, &comment))
+}
+
+/// A residual in pixels, with the digits it has.
+fn px(v: f64) -> String {
+    if v < 1e-3 {
+        format!("{v:.1e}")
+    } else {
+        format!("{v:.4}")
+    }
+}
+
 /// Runs `camera convert`.
 pub fn convert(args: ConvertArgs) -> Result<(), Failure> {
+    if args.to == Target::Opencv {
+        let text = to_opencv(&args)?;
+        return match &args.output {
+            Some(p) => {
+                write_atomic(p, text.as_bytes()).map_err(Failure::input)?;
+                outln!("calibration written to {}", p.display());
+                Ok(())
+            }
+            None => {
+                out!("{text}");
+                Ok(())
+            }
+        };
+    }
+    if args.camera.is_some() || args.width.is_some() || args.height.is_some() {
+        return Err(Failure::input(
+            "--camera, --width and --height go with --to opencv (an OpenCV or COLMAP file gives its own image size)",
+        ));
+    }
     let ps = args.pixel_size.unwrap_or(1.0);
     if !(ps.is_finite() && ps > 0.0) {
         return Err(Failure::input(format!("--pixel-size {ps} must be finite and > 0")));

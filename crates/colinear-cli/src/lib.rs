@@ -307,7 +307,8 @@ pub enum Tables {
 enum CameraCommand {
     /// The cameras of an OpenCV calibration (FileStorage .yml/.json) or of
     /// COLMAP's cameras.txt as colinear [[camera]] tables, each exact where
-    /// a relabelling exists, else fitted with its residual in pixels.
+    /// a relabelling exists, else fitted with its residual in pixels; with
+    /// --to opencv, a project's camera as an OpenCV calibration.
     Convert(camera::ConvertArgs),
 }
 

@@ -1292,3 +1292,61 @@ fn camera_convert_reads_opencv_and_colmap_files() {
     assert_eq!(o.status.code(), Some(2));
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// #16 item 3: `camera convert --to opencv` writes a project's camera as an
+/// OpenCV calibration (cv2.FileStorage reads it: checked by hand), and the
+/// way back gives the camera again.
+#[test]
+fn camera_convert_to_opencv_and_back() {
+    let d = tmpdir("camera-to-opencv");
+    std::fs::write(
+        d.join("p.toml"),
+        "[project]\n\n[[camera]]\nid = \"k\"\nc = 24.0\nx0 = 0.012\ny0 = -0.031\nk1 = 2e-4\np1 = 1e-5\n",
+    )
+    .unwrap();
+    let yml = d.join("k.yml");
+    let o = colinear()
+        .args([
+            "camera",
+            "convert",
+            "--to",
+            "opencv",
+            "--width",
+            "4000",
+            "--height",
+            "3000",
+            "--pixel-size",
+            "0.004",
+            "-o",
+        ])
+        .arg(&yml)
+        .arg(d.join("p.toml"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&yml).unwrap();
+    assert!(
+        text.starts_with("%YAML:1.0\n") && text.contains("fitted: largest residual"),
+        "{text}"
+    );
+    let o = colinear()
+        .args(["camera", "convert", "--pixel-size", "0.004"])
+        .arg(&yml)
+        .output()
+        .unwrap();
+    let back = String::from_utf8_lossy(&o.stdout);
+    let c: f64 = back
+        .lines()
+        .find_map(|l| l.strip_prefix("c = "))
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!((c - 24.0).abs() < 1e-3, "{back}");
+    let o = colinear()
+        .args(["camera", "convert", "--to", "opencv"])
+        .arg(d.join("p.toml"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    std::fs::remove_dir_all(&d).unwrap();
+}

@@ -235,6 +235,36 @@ fn yaml_fields(path: &Path, text: &str) -> Result<Vec<Field>, FormatError> {
     Ok(out)
 }
 
+/// An OpenCV FileStorage YAML of a camera, as `cv2.FileStorage` writes a
+/// calibration (readable by `cv2.FileStorage(path, cv2.FILE_STORAGE_READ)`
+/// and by [`read_opencv_storage`]); `comment` lines go first, after `---`.
+/// The coefficients are written as 5 (k1, k2, p1, p2, k3) unless k4..k6 or
+/// s1..s4 are used, then as 12.
+pub fn opencv_storage_yaml(camera: &OpenCvCamera, width: f64, height: f64, comment: &str) -> String {
+    let c = camera;
+    let mut dist = vec![c.k[0], c.k[1], c.p[0], c.p[1], c.k[2]];
+    if c.k[3..].iter().chain(&c.s).any(|v| *v != 0.0) {
+        dist.extend([c.k[3], c.k[4], c.k[5], c.s[0], c.s[1], c.s[2], c.s[3]]);
+    }
+    let list = |v: &[f64]| v.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(", ");
+    let mut t = String::from("%YAML:1.0\n---\n");
+    for line in comment.lines() {
+        t.push_str(&format!("# {line}\n"));
+    }
+    t.push_str(&format!("image_width: {width}\nimage_height: {height}\n"));
+    let k = [c.fx, c.skew, c.cx, 0.0, c.fy, c.cy, 0.0, 0.0, 1.0];
+    t.push_str(&format!(
+        "camera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ {} ]\n",
+        list(&k)
+    ));
+    t.push_str(&format!(
+        "distortion_coefficients: !!opencv-matrix\n   rows: 1\n   cols: {}\n   dt: d\n   data: [ {} ]\n",
+        dist.len(),
+        list(&dist)
+    ));
+    t
+}
+
 /// COLMAP's `cameras.txt`.
 pub fn read_colmap_cameras(path: &Path) -> Result<Vec<CameraRecord>, FormatError> {
     let text = read_text(path)?;
@@ -332,6 +362,26 @@ mod tests {
         assert_eq!(y.camera.p, [1e-4, -2e-4]);
         let old = read_opencv_storage(&data("calib_yaml10.yml")).unwrap();
         assert_eq!(old.camera, y.camera);
+    }
+
+    #[test]
+    fn what_is_written_reads_back() {
+        let y = read_opencv_storage(&data("calib.yml")).unwrap();
+        let dir = std::env::temp_dir().join(format!("colinear-camera-write-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        for cam in [
+            y.camera,
+            OpenCvCamera {
+                s: [1e-4, 0.0, 0.0, -2e-4],
+                ..y.camera
+            },
+        ] {
+            let p = dir.join("out.yml");
+            std::fs::write(&p, opencv_storage_yaml(&cam, 4000.0, 3000.0, "a\nb")).unwrap();
+            let back = read_opencv_storage(&p).unwrap();
+            assert_eq!((back.camera, back.width, back.height), (cam, 4000.0, 3000.0));
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
