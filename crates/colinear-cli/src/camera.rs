@@ -6,6 +6,7 @@
 use crate::Failure;
 use colinear_formats::camera_files::{opencv_storage_yaml, read_colmap_cameras, read_opencv_storage, CameraRecord};
 use colinear_formats::write_atomic;
+use colinear_geometry::CameraModel;
 use colinear_photogrammetry::camera_convert::{opencv_from_photogrammetric, photogrammetric_from_opencv, ImageFormat};
 use colinear_photogrammetry::CAMERA_PARAMETERS;
 use std::fmt::Write;
@@ -89,7 +90,18 @@ fn to_opencv(args: &ConvertArgs) -> Result<String, Failure> {
         height,
         pixel_size: ps,
     };
-    let c = opencv_from_photogrammetric(&camera.io, &format)
+    let io = match camera.model {
+        CameraModel::Photogrammetric(io) => io,
+        CameraModel::OpenCv(cam) => {
+            let comment = format!(
+                "colinear camera convert --to opencv {} (camera {}, an opencv camera already): exact",
+                args.file.display(),
+                camera.id
+            );
+            return Ok(opencv_storage_yaml(&cam, width, height, &comment));
+        }
+    };
+    let c = opencv_from_photogrammetric(&io, &format)
         .map_err(|e| Failure::input(format!("{}: camera {}: {e}", args.file.display(), camera.id)))?;
     let how = if c.exact {
         "exact (a relabelling)".to_string()

@@ -9,8 +9,10 @@ use crate::observations_csv::{for_each_located_observation, ObservationRow};
 use crate::photos_csv::read_photos_csv;
 use crate::points_csv::read_points_csv;
 use crate::{FormatError, Location};
+use colinear_geometry::opencv::OPENCV_PARAMETERS;
 use colinear_geometry::{
-    AngleUnit, BrownDistortion, InteriorOrientation, RotationKind, RotationMatrix, Vector2, Vector3,
+    AngleUnit, BrownDistortion, CameraModel, CameraModelKind, InteriorOrientation, RotationKind, RotationMatrix,
+    Vector2, Vector3,
 };
 use colinear_photogrammetry::adjust::ResidualFrame;
 use colinear_photogrammetry::{
@@ -85,6 +87,20 @@ struct RawCamera {
     k3: Option<f64>,
     p1: Option<f64>,
     p2: Option<f64>,
+    /// `photogrammetric` (the default) or `opencv`.
+    model: Option<String>,
+    fx: Option<f64>,
+    fy: Option<f64>,
+    cx: Option<f64>,
+    cy: Option<f64>,
+    skew: Option<f64>,
+    k4: Option<f64>,
+    k5: Option<f64>,
+    k6: Option<f64>,
+    s1: Option<f64>,
+    s2: Option<f64>,
+    s3: Option<f64>,
+    s4: Option<f64>,
     /// An OpenCV calibration (FileStorage .yml/.yaml/.json) to convert.
     file: Option<String>,
     /// Its pixel size in photo units (with `file`).
@@ -419,13 +435,18 @@ fn validate(
             entry: "camera",
             id: &id,
         };
-        let io = camera_io(&cam, &e, dir)?;
-        let mut treatment = [Treatment::Fixed; 8];
+        let model = camera_model(&cam, &e, dir)?;
+        let names = model.parameter_names();
+        let mut treatment = vec![Treatment::Fixed; names.len()];
         let index = |name: &str, field: &str| {
-            CAMERA_PARAMETERS.iter().position(|p| *p == name).ok_or_else(|| {
+            names.iter().position(|p| *p == name).ok_or_else(|| {
                 e.invalid(
                     field,
-                    format!("names {name:?}, not one of {}", CAMERA_PARAMETERS.join(", ")),
+                    format!(
+                        "names {name:?}, not a parameter of the {} camera ({})",
+                        model.kind().name(),
+                        names.join(", ")
+                    ),
                 )
             })
         };
@@ -441,7 +462,7 @@ fn validate(
         block
             .add_camera(Camera {
                 id: CameraId(id.clone()),
-                io,
+                model,
                 treatment,
             })
             .map_err(block_err(line))?;
@@ -667,10 +688,87 @@ impl ObservationProblem {
     }
 }
 
-/// A camera's interior orientation: its values, or its OpenCV calibration
-/// `file` converted over the file's image size with `pixel_size` (refused
-/// when the conversion leaves more than `file_tolerance_px`, 0.1 px by
-/// default: the photogrammetric camera cannot express that lens).
+/// A camera's model and values. `model = "photogrammetric"` (the default):
+/// c, x0, y0, k1..p2, or an OpenCV calibration `file` converted over the
+/// file's image size with `pixel_size` (refused when the conversion leaves
+/// more than `file_tolerance_px`, 0.1 px by default: the photogrammetric
+/// camera cannot express that lens). `model = "opencv"`: fx, fy, cx, cy,
+/// skew, k1..k6, p1, p2, s1..s4 in pixels, or a `file` taken as it is.
+fn camera_model(cam: &RawCamera, e: &Entry<'_>, dir: &Path) -> Result<CameraModel, FormatError> {
+    let kind = match cam.model.as_deref() {
+        None | Some("photogrammetric") => CameraModelKind::Photogrammetric,
+        Some("opencv") => CameraModelKind::OpenCv,
+        Some(other) => {
+            return Err(e.invalid("model", format!("{other:?} is not photogrammetric or opencv")));
+        }
+    };
+    match kind {
+        CameraModelKind::Photogrammetric => {
+            let opencv_only = [
+                ("fx", cam.fx),
+                ("fy", cam.fy),
+                ("cx", cam.cx),
+                ("cy", cam.cy),
+                ("skew", cam.skew),
+                ("k4", cam.k4),
+                ("k5", cam.k5),
+                ("k6", cam.k6),
+                ("s1", cam.s1),
+                ("s2", cam.s2),
+                ("s3", cam.s3),
+                ("s4", cam.s4),
+            ];
+            if let Some((name, _)) = opencv_only.iter().find(|(_, v)| v.is_some()) {
+                return Err(e.invalid(
+                    *name,
+                    "is a parameter of the opencv camera: set model = \"opencv\" (the photogrammetric camera has c, x0, y0, k1, k2, k3, p1, p2)",
+                ));
+            }
+            Ok(camera_io(cam, e, dir)?.into())
+        }
+        CameraModelKind::OpenCv => {
+            for (name, v) in [
+                ("c", cam.c),
+                ("x0", cam.x0),
+                ("y0", cam.y0),
+                ("pixel_size", cam.pixel_size),
+            ] {
+                if v.is_some() {
+                    return Err(e.invalid(
+                        name,
+                        "is not a parameter of the opencv camera (fx, fy, cx, cy, skew, k1..k6, p1, p2, s1..s4, in pixels)",
+                    ));
+                }
+            }
+            let values = [
+                cam.fx, cam.fy, cam.cx, cam.cy, cam.skew, cam.k1, cam.k2, cam.k3, cam.k4, cam.k5, cam.k6, cam.p1,
+                cam.p2, cam.s1, cam.s2, cam.s3, cam.s4,
+            ];
+            if let Some(file) = &cam.file {
+                if let Some(i) = values.iter().position(Option::is_some) {
+                    return Err(e.invalid(
+                        OPENCV_PARAMETERS[i],
+                        format!("and file = {file:?} are both given; give one"),
+                    ));
+                }
+                let record = crate::camera_files::read_opencv_storage(&dir.join(file))?;
+                return Ok(record.camera.into());
+            }
+            for name in ["fx", "fy", "cx", "cy"] {
+                let i = OPENCV_PARAMETERS.iter().position(|n| *n == name).unwrap_or(0);
+                if values[i].is_none() {
+                    return Err(e.invalid(
+                        name,
+                        "is missing (give fx, fy, cx, cy in pixels, or file = an OpenCV calibration)",
+                    ));
+                }
+            }
+            let v: Vec<f64> = values.iter().map(|v| v.unwrap_or(0.0)).collect();
+            CameraModel::from_values(kind, &v).map_err(|x| e.geometry(x))
+        }
+    }
+}
+
 fn camera_io(cam: &RawCamera, e: &Entry<'_>, dir: &Path) -> Result<InteriorOrientation, FormatError> {
     let values = [cam.c, cam.x0, cam.y0, cam.k1, cam.k2, cam.k3, cam.p1, cam.p2];
     let Some(file) = &cam.file else {

@@ -3,9 +3,8 @@
 //! with the Python package, read back by [`parse_project`](crate::project::parse_project).
 
 use crate::{FormatError, ProjectSettings};
-use colinear_photogrammetry::{
-    ImageBlock, ObservationPrecision, OrientationState, PointRole, Treatment, CAMERA_PARAMETERS,
-};
+use colinear_geometry::CameraModelKind;
+use colinear_photogrammetry::{ImageBlock, ObservationPrecision, OrientationState, PointRole, Treatment};
 use serde_json::{json, Map, Value};
 
 /// The project as JSON; an orientation that cannot be written in the
@@ -26,18 +25,22 @@ pub fn project_json(block: &ImageBlock, settings: &ProjectSettings) -> Result<Va
             let v = c.values();
             let mut m = Map::new();
             m.insert("id".into(), json!(c.id.as_str()));
-            for (i, n) in CAMERA_PARAMETERS.iter().enumerate() {
+            if c.model.kind() != CameraModelKind::Photogrammetric {
+                m.insert("model".into(), json!(c.model.kind().name()));
+            }
+            for (i, n) in c.parameter_names().iter().enumerate() {
                 m.insert((*n).into(), json!(v[i]));
             }
-            let est: Vec<&str> = CAMERA_PARAMETERS
+            let est: Vec<&str> = c
+                .parameter_names()
                 .iter()
-                .zip(c.treatment)
+                .zip(&c.treatment)
                 .filter(|(_, t)| matches!(t, Treatment::Free))
                 .map(|(n, _)| *n)
                 .collect();
             m.insert("estimate".into(), json!(est));
             let mut sig = Map::new();
-            for (n, t) in CAMERA_PARAMETERS.iter().zip(c.treatment) {
+            for (n, t) in c.parameter_names().iter().zip(&c.treatment) {
                 if let Treatment::Observed { sigma } = t {
                     sig.insert((*n).into(), json!(sigma));
                 }

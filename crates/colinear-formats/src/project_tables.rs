@@ -8,10 +8,9 @@
 //! the TOML file, which keeps their order.
 
 use crate::{write_atomic, FormatError, Location, ProjectSettings};
+use colinear_geometry::CameraModelKind;
 use colinear_geometry::RotationKind;
-use colinear_photogrammetry::{
-    ImageBlock, ObservationPrecision, OrientationState, Photo, PointRole, Treatment, CAMERA_PARAMETERS,
-};
+use colinear_photogrammetry::{ImageBlock, ObservationPrecision, OrientationState, Photo, PointRole, Treatment};
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
@@ -134,23 +133,33 @@ pub fn project_tables(
     for c in block.cameras() {
         let v = c.values();
         let _ = writeln!(t, "\n[[camera]]\nid = {}", quoted(&c.id.to_string()));
-        for (i, n) in CAMERA_PARAMETERS.iter().enumerate() {
-            if i == 0 || v[i] != 0.0 {
+        // The values a camera cannot do without: c, or fx, fy, cx, cy.
+        let required = match c.model.kind() {
+            CameraModelKind::Photogrammetric => 1,
+            CameraModelKind::OpenCv => {
+                let _ = writeln!(t, "model = {}", quoted(c.model.kind().name()));
+                4
+            }
+        };
+        for (i, n) in c.parameter_names().iter().enumerate() {
+            if i < required || v[i] != 0.0 {
                 let _ = writeln!(t, "{n} = {:?}", v[i]);
             }
         }
-        let free: Vec<String> = CAMERA_PARAMETERS
+        let free: Vec<String> = c
+            .parameter_names()
             .iter()
-            .zip(c.treatment)
+            .zip(&c.treatment)
             .filter(|(_, t)| matches!(t, Treatment::Free))
             .map(|(n, _)| quoted(n))
             .collect();
         if !free.is_empty() {
             let _ = writeln!(t, "estimate = [{}]", free.join(", "));
         }
-        let observed: Vec<String> = CAMERA_PARAMETERS
+        let observed: Vec<String> = c
+            .parameter_names()
             .iter()
-            .zip(c.treatment)
+            .zip(&c.treatment)
             .filter_map(|(n, t)| match t {
                 Treatment::Observed { sigma } => Some(format!("{n} = {sigma:?}")),
                 _ => None,

@@ -8,6 +8,7 @@
 //! CSV fields with the quoting they need.
 
 use crate::{FormatError, Location, ProjectSettings};
+use colinear_geometry::opencv::OPENCV_PARAMETERS;
 use colinear_photogrammetry::{ExteriorOrientation, ImageBlock, ObservationPrecision, Photo, CAMERA_PARAMETERS};
 use serde_json::Value;
 use std::fmt::Write;
@@ -33,8 +34,14 @@ pub fn project_texts(
     t.push_str("[project]\n");
     entries(&mut t, &project["project"], &[]);
     let _ = writeln!(t, "observations = {}", string(observations_file));
-    // Distortion terms default to zero: a camera without them lists none.
-    let distortion = &CAMERA_PARAMETERS[3..];
+    // Distortion terms and skew default to zero: a camera without them
+    // lists none.
+    let distortion: Vec<&str> = CAMERA_PARAMETERS[3..]
+        .iter()
+        .chain(&OPENCV_PARAMETERS[4..])
+        .copied()
+        .collect();
+    let distortion = distortion.as_slice();
     for (table, defaults) in [("camera", distortion), ("photo", &[]), ("point", &[])] {
         for entry in project[table].as_array().into_iter().flatten() {
             let _ = write!(t, "\n[[{table}]]\n");

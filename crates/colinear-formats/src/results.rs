@@ -5,9 +5,9 @@
 
 use crate::Project;
 use colinear_geometry::AngleUnit;
+use colinear_geometry::CameraModelKind;
 use colinear_lsq::{Termination, Verdict};
 use colinear_photogrammetry::adjust::{AdjustedRotation, Adjustment, CheckReport, Severity};
-use colinear_photogrammetry::CAMERA_PARAMETERS;
 use colinear_results::{self as model, Matrix, Real, Results, Xyz};
 use indexmap::IndexMap;
 
@@ -40,17 +40,12 @@ fn footprint(
     z: Option<f64>,
 ) -> Option<Vec<[f64; 2]>> {
     let ph = project.block.photo(&p.id)?;
-    let io = project.block.camera(&ph.camera)?.io;
-    let cam = a.cameras.iter().find(|c| c.id == ph.camera).map(|c| c.values);
-    let io = match cam {
-        Some(v) => colinear_geometry::InteriorOrientation {
-            c: v[0],
-            x0: v[1],
-            y0: v[2],
-            ..io
-        },
-        None => io,
+    // The adjusted camera, distortion included.
+    let model = match a.cameras.iter().find(|c| c.id == ph.camera) {
+        Some(c) => colinear_geometry::CameraModel::from_values(c.model, &c.values).ok()?,
+        None => project.block.camera(&ph.camera)?.model,
     };
+    let io = model.approximation_interior();
     let &([x0, x1, y0, y1], n) = extent?;
     let z = z?;
     if n < 2 {
@@ -64,7 +59,9 @@ fn footprint(
                 &io,
                 &r,
                 &p.centre_in_object,
-                &colinear_geometry::Vector2::new(x, y),
+                &model
+                    .ideal_photo_coordinates(&colinear_geometry::Vector2::new(x, y))
+                    .ok()?,
                 z,
             )
             .ok()
@@ -287,7 +284,6 @@ pub fn results_model(project: &Project, a: &Adjustment, layout: Layout<'_>) -> R
             colinear_photogrammetry::adjust::ResidualFrame::Corrected => model::ResidualFrame::Corrected,
         },
         photo_parameters,
-        camera_parameters: CAMERA_PARAMETERS.iter().map(|n| n.to_string()).collect(),
         history: a
             .summary
             .iterations
@@ -421,7 +417,7 @@ pub fn results_model(project: &Project, a: &Adjustment, layout: Layout<'_>) -> R
                     continue;
                 }
                 if let Some(m) = a.camera_photo_correlation(ci, pi) {
-                    let rows: Vec<usize> = (0..CAMERA_PARAMETERS.len()).filter(|&i| c.estimated[i]).collect();
+                    let rows: Vec<usize> = (0..c.values.len()).filter(|&i| c.estimated[i]).collect();
                     corr.insert(
                         ph.id.to_string(),
                         model::matrix(rows.len(), m.ncols(), |i, j| m[(rows[i], j)]),
@@ -430,19 +426,25 @@ pub fn results_model(project: &Project, a: &Adjustment, layout: Layout<'_>) -> R
             }
             correlation_with_photos = Some(corr);
         }
+        let names = c.model.parameter_names();
         let camera = model::Camera {
-            values: CAMERA_PARAMETERS
+            model: match c.model {
+                CameraModelKind::Photogrammetric => model::CameraModel::Photogrammetric,
+                CameraModelKind::OpenCv => model::CameraModel::Opencv,
+            },
+            parameters: names.iter().map(|n| n.to_string()).collect(),
+            values: names
                 .iter()
-                .zip(c.values)
-                .map(|(n, v)| (n.to_string(), Real(v)))
+                .zip(&c.values)
+                .map(|(n, v)| (n.to_string(), Real(*v)))
                 .collect(),
-            estimated: CAMERA_PARAMETERS
+            estimated: names
                 .iter()
-                .zip(c.estimated)
-                .filter(|(_, e)| *e)
+                .zip(&c.estimated)
+                .filter(|(_, e)| **e)
                 .map(|(n, _)| n.to_string())
                 .collect(),
-            std: CAMERA_PARAMETERS
+            std: names
                 .iter()
                 .enumerate()
                 .map(|(i, n)| {

@@ -5,7 +5,7 @@
 use colinear_formats::project::parse_project;
 use colinear_formats::{read_project, write_atomic, FormatError};
 use colinear_geometry::{AngleUnit, GeometryError, RotationKind};
-use colinear_photogrammetry::{PhotoId, PhotogrammetryError};
+use colinear_photogrammetry::{PhotoId, PhotogrammetryError, Treatment};
 use std::path::{Path, PathBuf};
 
 const GOOD: &str = r#"
@@ -357,7 +357,7 @@ fn a_camera_can_be_an_opencv_calibration_file() {
         read_project(&dir.join("p.toml")).map_err(|e| e.to_string())
     };
     let p = project("file = \"calib.yml\"\npixel_size = 0.004").unwrap();
-    let io = p.block.cameras()[0].io;
+    let io = *p.block.cameras()[0].interior().unwrap();
     assert!((io.c - 24.0).abs() < 1e-4 && (io.x0 - 0.012).abs() < 1e-4, "{io:?}");
     assert!(io.distortion.k1 > 0.0);
     for (camera, want) in [
@@ -373,6 +373,71 @@ fn a_camera_can_be_an_opencv_calibration_file() {
     ] {
         let e = project(camera).unwrap_err();
         assert!(e.contains(want), "{camera}: {e}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// #16 item 2: `model = "opencv"`, OpenCV's camera adjusted as it is, its
+/// values in pixels or from a calibration file taken unconverted.
+#[test]
+fn a_camera_can_be_an_opencv_camera() {
+    let dir = std::env::temp_dir().join(format!("colinear-opencv-model-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../testdata/cameras/calib.yml");
+    std::fs::copy(&data, dir.join("calib.yml")).unwrap();
+    let project = |camera: &str| {
+        let text = format!("[project]\n\n[[camera]]\nid = \"k\"\n{camera}\n\n[[photo]]\nid = \"1\"\ncamera = \"k\"\n");
+        std::fs::write(dir.join("p.toml"), text).unwrap();
+        read_project(&dir.join("p.toml")).map_err(|e| e.to_string())
+    };
+    let p = project(
+        "model = \"opencv\"\nfx = 1500.0\nfy = 1490.0\ncx = 639.5\ncy = 479.5\nk1 = -0.2\ns3 = 1e-4\nestimate = [\"fx\", \"k1\"]\nsigma = { cy = 0.5 }",
+    )
+    .unwrap();
+    let cam = &p.block.cameras()[0];
+    assert_eq!(cam.model.kind(), colinear_geometry::CameraModelKind::OpenCv);
+    let v = cam.values();
+    assert_eq!(
+        (v[0], v[1], v[2], v[3], v[5], v[15]),
+        (1500.0, 1490.0, 639.5, 479.5, -0.2, 1e-4)
+    );
+    assert_eq!(cam.treatment_of("fx"), Some(Treatment::Free));
+    assert_eq!(cam.treatment_of("cy"), Some(Treatment::Observed { sigma: 0.5 }));
+    assert_eq!(cam.treatment_of("fy"), Some(Treatment::Fixed));
+    // A calibration file is taken as it is: OpenCV's own values.
+    let p = project("model = \"opencv\"\nfile = \"calib.yml\"").unwrap();
+    let colinear_geometry::CameraModel::OpenCv(c) = p.block.cameras()[0].model else {
+        panic!("not an opencv camera");
+    };
+    let record = colinear_formats::camera_files::read_opencv_storage(&dir.join("calib.yml")).unwrap();
+    assert_eq!(c, record.camera);
+    for (camera, want) in [
+        (
+            "model = \"opencv\"\nfx = 1500.0\nfy = 1500.0\ncx = 640.0",
+            "cy is missing",
+        ),
+        (
+            "model = \"opencv\"\nfx = 1500.0\nfy = 1500.0\ncx = 640.0\ncy = 480.0\nc = 24.0",
+            "c is not a parameter of the opencv camera",
+        ),
+        ("c = 24.0\nfx = 1500.0", "fx is a parameter of the opencv camera"),
+        (
+            "model = \"opencv\"\nfx = 1500.0\nfy = 1500.0\ncx = 640.0\ncy = 480.0\nestimate = [\"c\"]",
+            "not a parameter of the opencv camera",
+        ),
+        (
+            "model = \"opencv\"\nfx = -1.0\nfy = 1500.0\ncx = 640.0\ncy = 480.0",
+            "fx",
+        ),
+        ("model = \"opencv\"\nfile = \"calib.yml\"\nfx = 1.0", "fx and file"),
+        (
+            "model = \"fisheye\"\nc = 24.0",
+            "\"fisheye\" is not photogrammetric or opencv",
+        ),
+    ] {
+        let e = project(camera).unwrap_err();
+        assert!(e.contains(want), "{camera}: {e}");
+        assert!(e.contains("camera k"), "{camera}: {e}");
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -11,7 +11,8 @@
 use colinear_formats::project_writer::project_texts;
 use colinear_formats::{read_project, ProjectSettings};
 use colinear_geometry::{
-    AngleUnit, BrownDistortion, InteriorOrientation, Rotation, RotationKind, RotationMatrix, Vector2, Vector3,
+    AngleUnit, BrownDistortion, CameraModel, InteriorOrientation, OpenCvCamera, Rotation, RotationKind, RotationMatrix,
+    Vector2, Vector3,
 };
 use colinear_photogrammetry::{
     Camera, CameraId, ExteriorOrientation, ImageBlock, ImageObservation, ObjectPoint, ObservationPrecision,
@@ -63,17 +64,32 @@ fn project(seed: u64) -> (ImageBlock, ProjectSettings) {
     let mut b = ImageBlock::new();
     let cameras: Vec<CameraId> = (0..1 + g.below(3) as usize).map(|i| CameraId(g.id("cam", i))).collect();
     for id in &cameras {
-        let mut io = InteriorOrientation::new(g.real(20.0, 200.0), g.real(-0.1, 0.1), g.real(-0.1, 0.1)).unwrap();
-        if g.chance(0.5) {
-            io.distortion = BrownDistortion {
-                k1: g.real(-1e-5, 1e-5),
-                k2: 0.0,
-                k3: 0.0,
-                p1: g.real(-1e-6, 1e-6),
-                p2: 0.0,
-            };
-        }
-        let mut treatment = [Treatment::Fixed; 8];
+        let model: CameraModel = if g.chance(0.3) {
+            let mut v = [0.0; 17];
+            v[0] = g.real(500.0, 5000.0);
+            v[1] = v[0] * g.real(0.99, 1.01);
+            v[2] = g.real(300.0, 2000.0);
+            v[3] = g.real(300.0, 2000.0);
+            if g.chance(0.5) {
+                v[5] = g.real(-0.3, 0.3);
+                v[11] = g.real(-1e-3, 1e-3);
+                v[15] = g.real(-1e-3, 1e-3);
+            }
+            OpenCvCamera::from_values(&v).unwrap().into()
+        } else {
+            let mut io = InteriorOrientation::new(g.real(20.0, 200.0), g.real(-0.1, 0.1), g.real(-0.1, 0.1)).unwrap();
+            if g.chance(0.5) {
+                io.distortion = BrownDistortion {
+                    k1: g.real(-1e-5, 1e-5),
+                    k2: 0.0,
+                    k3: 0.0,
+                    p1: g.real(-1e-6, 1e-6),
+                    p2: 0.0,
+                };
+            }
+            io.into()
+        };
+        let mut treatment = vec![Treatment::Fixed; model.parameter_names().len()];
         for t in &mut treatment {
             *t = match g.below(4) {
                 0 => Treatment::Free,
@@ -85,7 +101,7 @@ fn project(seed: u64) -> (ImageBlock, ProjectSettings) {
         }
         b.add_camera(Camera {
             id: id.clone(),
-            io,
+            model,
             treatment,
         })
         .unwrap();

@@ -69,8 +69,8 @@ fn block_of(c: &Value) -> ImageBlock {
     // x_mm, y_mm are already corrected for distortion: the camera has none.
     b.add_camera(Camera {
         id: CameraId("cam".into()),
-        io,
-        treatment,
+        model: io.into(),
+        treatment: treatment.to_vec(),
     })
     .unwrap();
     for im in c["images"].as_array().unwrap() {
@@ -512,13 +512,15 @@ fn raw_block_of(c: &Value) -> ImageBlock {
     );
     let mut b = ImageBlock::new();
     let mut camera = corrected.cameras()[0].clone();
-    camera.io.distortion = colinear_geometry::BrownDistortion::from_array([
+    let mut io = *camera.interior().unwrap();
+    io.distortion = colinear_geometry::BrownDistortion::from_array([
         f(&cam["K1"]),
         f(&cam["K2"]),
         f(&cam["K3"]),
         f(&cam["P1"]),
         f(&cam["P2"]),
     ]);
+    camera.model = io.into();
     b.add_camera(camera).unwrap();
     for p in corrected.photos() {
         b.add_photo(p.clone()).unwrap();

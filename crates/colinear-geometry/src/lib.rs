@@ -45,6 +45,7 @@
 
 pub mod angle;
 pub mod bal;
+pub mod camera_model;
 pub mod collinearity;
 pub mod distortion;
 pub mod error;
@@ -58,6 +59,7 @@ pub mod rotation;
 pub mod terrain;
 
 pub use angle::AngleUnit;
+pub use camera_model::{CameraModel, CameraModelKind, PHOTOGRAMMETRIC_PARAMETERS};
 pub use collinearity::{
     object_from_photo_at_z, photo_from_photo_space, photo_ray, project, project_with_derivatives, project_with_matrix,
     ProjectionJacobians, Ray,
@@ -66,6 +68,7 @@ pub use distortion::BrownDistortion;
 pub use error::GeometryError;
 pub use interior::{InteriorOrientation, PixelGrid};
 pub use nalgebra::Vector2;
+pub use opencv::OpenCvCamera;
 pub use rotation::{
     AngleAxis, Matrix3, Opk, Pok, Rotation, RotationKind, RotationMatrix, RotationParameterisation, UnitQuaternion,
     Vector3,

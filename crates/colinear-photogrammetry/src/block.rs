@@ -1,7 +1,7 @@
 //! The image block: cameras, photos, object points and image observations.
 
 use crate::{CameraId, PhotoId, PhotogrammetryError, PointId};
-use colinear_geometry::{InteriorOrientation, RotationMatrix, Vector2, Vector3};
+use colinear_geometry::{CameraModel, InteriorOrientation, RotationMatrix, Vector2, Vector3};
 use nalgebra::Matrix2;
 /// The block's id maps: foldhash (randomly seeded, several times faster
 /// than SipHash on short ids) — reading a million observations is mostly
@@ -32,34 +32,59 @@ impl Treatment {
     }
 }
 
-/// Names of a camera's parameters, in the order of [`Camera::treatment`].
-pub const CAMERA_PARAMETERS: [&str; 8] = ["c", "x0", "y0", "k1", "k2", "k3", "p1", "p2"];
+/// Names of the photogrammetric camera's parameters, in the order of
+/// [`Camera::treatment`] for that model.
+pub const CAMERA_PARAMETERS: [&str; 8] = colinear_geometry::PHOTOGRAMMETRIC_PARAMETERS;
 
-/// A camera: the interior orientation shared by its photos.
+/// A camera: the interior orientation shared by its photos, in one of the
+/// descriptions of [`CameraModel`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct Camera {
     /// Its id.
     pub id: CameraId,
-    /// c, x0, y0 and distortion (photo units, normally mm).
-    pub io: InteriorOrientation,
-    /// Per parameter (c, x0, y0, k1, k2, k3, p1, p2): fixed, free or observed.
-    pub treatment: [Treatment; 8],
+    /// Its model and values: photo units (normally mm) for the
+    /// photogrammetric camera, pixels for the OpenCV camera.
+    pub model: CameraModel,
+    /// Per parameter, in the order of the model's
+    /// [`parameter_names`](CameraModel::parameter_names): fixed, free or
+    /// observed.
+    pub treatment: Vec<Treatment>,
 }
 
 impl Camera {
-    /// A calibrated (fully fixed) camera.
+    /// A calibrated (fully fixed) photogrammetric camera.
     pub fn calibrated(id: CameraId, io: InteriorOrientation) -> Self {
+        Self::fixed(id, io.into())
+    }
+
+    /// A camera of any model, every parameter fixed.
+    pub fn fixed(id: CameraId, model: CameraModel) -> Self {
         Camera {
             id,
-            io,
-            treatment: [Treatment::Fixed; 8],
+            treatment: vec![Treatment::Fixed; model.parameter_names().len()],
+            model,
         }
     }
 
-    /// The parameter values in the order of [`CAMERA_PARAMETERS`].
-    pub fn values(&self) -> [f64; 8] {
-        let d = self.io.distortion.to_array();
-        [self.io.c, self.io.x0, self.io.y0, d[0], d[1], d[2], d[3], d[4]]
+    /// The parameter values in the order of the model's parameter names.
+    pub fn values(&self) -> Vec<f64> {
+        self.model.values()
+    }
+
+    /// The parameter names of its model.
+    pub fn parameter_names(&self) -> &'static [&'static str] {
+        self.model.parameter_names()
+    }
+
+    /// The photogrammetric interior orientation, if that is its model.
+    pub fn interior(&self) -> Option<&InteriorOrientation> {
+        self.model.interior()
+    }
+
+    /// The treatment of the parameter `name` (`None`: not one of the model's).
+    pub fn treatment_of(&self, name: &str) -> Option<Treatment> {
+        let i = self.parameter_names().iter().position(|n| *n == name)?;
+        self.treatment.get(i).copied()
     }
 }
 
@@ -219,6 +244,14 @@ impl ImageBlock {
     pub fn add_camera(&mut self, camera: Camera) -> Result<(), PhotogrammetryError> {
         if self.camera_index.contains_key(&camera.id) {
             return Err(PhotogrammetryError::DuplicateCamera(camera.id));
+        }
+        let expected = camera.parameter_names().len();
+        if camera.treatment.len() != expected {
+            return Err(PhotogrammetryError::CameraTreatments {
+                expected,
+                got: camera.treatment.len(),
+                camera: camera.id,
+            });
         }
         self.camera_index.insert(camera.id.clone(), self.cameras.len());
         self.cameras.push(camera);

@@ -11,6 +11,16 @@ pub enum PhotogrammetryError {
     /// Two cameras share an id.
     #[error("duplicate camera id {0}")]
     DuplicateCamera(CameraId),
+    /// A camera's treatments do not match its model's parameters.
+    #[error("camera {camera}: {got} parameter treatments for the {expected} parameters of its model")]
+    CameraTreatments {
+        /// The camera.
+        camera: CameraId,
+        /// The model's parameter count.
+        expected: usize,
+        /// The treatments given.
+        got: usize,
+    },
     /// Two photos share an id.
     #[error("duplicate photo id {0}")]
     DuplicatePhoto(PhotoId),

@@ -2,7 +2,8 @@
 //! (the collinearity equations applied forward, chapter §1).
 
 use crate::{ImageBlock, PhotoId, PhotogrammetryError, PointId};
-use colinear_geometry::{project_with_matrix, GeometryError, Vector2};
+use colinear_geometry::collinearity::point_in_photo_space;
+use colinear_geometry::{GeometryError, Vector2};
 
 /// One projected point.
 #[derive(Debug, Clone, PartialEq)]
@@ -44,7 +45,8 @@ pub fn project_block(block: &ImageBlock) -> Result<BlockProjection, Photogrammet
             })?;
         for point in block.points() {
             let Some(x) = point.point_in_object else { continue };
-            match project_with_matrix(&camera.io, eo.object_from_photo.as_matrix(), &eo.centre_in_object, &x) {
+            let p = point_in_photo_space(eo.object_from_photo.as_matrix(), &eo.centre_in_object, &x);
+            match camera.model.project_photo_space(&p) {
                 Ok(xy) => out.projected.push(ProjectedPoint {
                     photo: photo.id.clone(),
                     point: point.id.clone(),

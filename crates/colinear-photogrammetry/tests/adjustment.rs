@@ -273,17 +273,17 @@ fn chapter_pair_cases_have_the_chapters_counts() {
             t[1] = Treatment::Free;
             t[2] = Treatment::Free;
         }
-        let io = s.block.cameras()[0].io;
+        let io = s.block.cameras()[0].model;
         b.add_camera(Camera {
             id: CameraId("a".into()),
-            io,
-            treatment: t,
+            model: io,
+            treatment: t.to_vec(),
         })
         .unwrap();
         b.add_camera(Camera {
             id: CameraId("b".into()),
-            io,
-            treatment: t,
+            model: io,
+            treatment: t.to_vec(),
         })
         .unwrap();
         for (k, p) in s.block.photos().iter().enumerate() {

@@ -30,8 +30,8 @@ fn single_photo_at(pts: &[Vector3], free: &[usize], omega: f64) -> ImageBlock {
     start.c = 101.0;
     b.add_camera(Camera {
         id: CameraId("k".into()),
-        io: start,
-        treatment: t,
+        model: start.into(),
+        treatment: t.to_vec(),
     })
     .unwrap();
     let approx = ExteriorOrientation {
@@ -359,8 +359,8 @@ fn the_chapters_36_by_36_pair_has_one_verdict_and_its_cause() {
         let cam = CameraId(format!("cam{k}"));
         b.add_camera(Camera {
             id: cam.clone(),
-            io: s.block.cameras()[0].io,
-            treatment: t,
+            model: s.block.cameras()[0].model,
+            treatment: t.to_vec(),
         })
         .unwrap();
         let mut p = p.clone();
@@ -442,8 +442,8 @@ fn a_flat_field_seen_squarely_with_interior_unknowns_is_named_before_solving() {
         for k in 0..cameras {
             b.add_camera(Camera {
                 id: CameraId(format!("k{k}")),
-                io: s.block.cameras()[0].io,
-                treatment: t,
+                model: s.block.cameras()[0].model,
+                treatment: t.to_vec(),
             })
             .unwrap();
         }

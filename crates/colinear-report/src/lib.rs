@@ -16,7 +16,7 @@
 
 mod svg;
 
-use colinear_results::{CovarianceScale, Matrix, Real, ResidualFrame, Results, Role, Severity, Verdict};
+use colinear_results::{CameraModel, CovarianceScale, Matrix, Real, ResidualFrame, Results, Role, Severity, Verdict};
 use maud::{html, Markup, PreEscaped, DOCTYPE};
 use svg::{arrow, ellipse, nice, px, scale_bar, Frame};
 
@@ -335,12 +335,13 @@ fn orientation_tables(r: &Results) -> Markup {
             table {
                 tr { th.l { "camera" } th.l { "parameter" } th { "value" } th { "σ" } th.l { "estimated" } }
                 @for (id, c) in &r.cameras {
-                    @for (i, n) in r.camera_parameters.iter().enumerate() {
+                    @let required = match c.model { CameraModel::Photogrammetric => 3, CameraModel::Opencv => 4 };
+                    @for (i, n) in c.parameters.iter().enumerate() {
                         @let e = c.estimated.contains(n);
                         @let v = c.values.get(n).copied().unwrap_or(Real(f64::NAN));
-                        // c, x0, y0 always; a distortion term where it is
-                        // estimated or not zero.
-                        @if e || i < 3 || v.get() != 0.0 {
+                        // c, x0, y0 (fx, fy, cx, cy) always; a distortion
+                        // term where it is estimated or not zero.
+                        @if e || i < required || v.get() != 0.0 {
                             tr {
                                 td.l { (id) }
                                 td.l { (n) }

@@ -166,10 +166,24 @@ pub struct Photo {
     pub footprint: Option<Vec<Pair<Real>>>,
 }
 
+/// A camera's description (docs/conventions.md gives each one's formula).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum CameraModel {
+    /// `c, x0, y0, k1, k2, k3, p1, p2` in photo units.
+    Photogrammetric,
+    /// OpenCV's `fx, fy, cx, cy, skew, k1..k6, p1, p2, s1..s4` in pixels.
+    Opencv,
+}
+
 /// The interior orientation of one camera.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct Camera {
-    /// The values keyed by the names of [`Results::camera_parameters`].
+    /// Its model.
+    pub model: CameraModel,
+    /// The names of its values, in the order of its covariance.
+    pub parameters: Vec<String>,
+    /// The values keyed by the names of `parameters`.
     #[serde(flatten)]
     pub values: IndexMap<String, Real>,
     /// The names of the parameters that were estimated.
@@ -339,8 +353,6 @@ pub struct Results {
     /// The names of a photo's values, in the order of its covariance:
     /// X0, Y0, Z0 and the rotation's parameters.
     pub photo_parameters: Vec<String>,
-    /// The names of a camera's values.
-    pub camera_parameters: Vec<String>,
     /// Every iteration, accepted or not.
     pub history: Vec<Iteration>,
     /// The χ² test of vᵀPv; null when r = 0.

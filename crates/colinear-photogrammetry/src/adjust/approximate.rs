@@ -44,6 +44,12 @@ struct Context<'a> {
     block: &'a ImageBlock,
     per_photo: &'a [Vec<usize>],
     per_point: &'a [Vec<usize>],
+    /// Per photo: the camera the approximations take
+    /// ([`CameraModel::approximation_interior`](colinear_geometry::CameraModel::approximation_interior)).
+    io: &'a [Option<InteriorOrientation>],
+    /// Per observation: its coordinates in that camera (`None`: the lens
+    /// cannot be inverted there).
+    xy: &'a [Option<Vector2<f64>>],
 }
 
 /// Alternates resection of unoriented photos (from ≥ `min_points` points of
@@ -57,7 +63,7 @@ fn grow(
     min_points: usize,
 ) {
     let block = ctx.block;
-    let io_of = |pi: usize| block.camera(&block.photos()[pi].camera).map(|c| c.io);
+    let io_of = |pi: usize| ctx.io[pi];
     loop {
         let mut progress = false;
         for pi in 0..eo.len() {
@@ -67,10 +73,9 @@ fn grow(
             let Some(io) = io_of(pi) else { continue };
             let (mut pts, mut xy) = (Vec::new(), Vec::new());
             for &oi in &ctx.per_photo[pi] {
-                let o = &block.observations()[oi];
-                if let Some(x) = xyz[block.observation_links()[oi].1] {
+                if let (Some(x), Some(q)) = (xyz[block.observation_links()[oi].1], ctx.xy[oi]) {
                     pts.push(x);
-                    xy.push(o.xy_in_photo);
+                    xy.push(q);
                 }
             }
             if pts.len() < min_points.max(3) {
@@ -89,9 +94,8 @@ fn grow(
             let rays: Vec<(InteriorOrientation, ExteriorOrientation, Vector2<f64>)> = obs
                 .iter()
                 .filter_map(|&oi| {
-                    let o = &block.observations()[oi];
                     let pi = block.observation_links()[oi].0;
-                    Some((io_of(pi)?, eo[pi]?, o.xy_in_photo))
+                    Some((io_of(pi)?, eo[pi]?, ctx.xy[oi]?))
                 })
                 .collect();
             if rays.len() < 2 {
@@ -118,10 +122,7 @@ fn grow(
 }
 
 /// Orientations of every photo the model reaches, in the object frame.
-fn model_approximations(
-    ctx: &Context<'_>,
-    io_of: &dyn Fn(usize) -> Option<InteriorOrientation>,
-) -> Option<Vec<Option<ExteriorOrientation>>> {
+fn model_approximations(ctx: &Context<'_>) -> Option<Vec<Option<ExteriorOrientation>>> {
     let block = ctx.block;
     let n = block.photos().len();
     // The seed: the pair sharing the most points (≥ 8).
@@ -140,15 +141,9 @@ fn model_approximations(
         .into_iter()
         .filter(|(_, v)| v.len() >= 8)
         .max_by_key(|(k, v)| (v.len(), std::cmp::Reverse(*k)))?;
-    let (ioa, iob) = (io_of(pa)?, io_of(pb)?);
-    let xa: Vec<Vector2<f64>> = pairs
-        .iter()
-        .map(|&(oa, _)| block.observations()[oa].xy_in_photo)
-        .collect();
-    let xb: Vec<Vector2<f64>> = pairs
-        .iter()
-        .map(|&(_, ob)| block.observations()[ob].xy_in_photo)
-        .collect();
+    let (ioa, iob) = (ctx.io[pa]?, ctx.io[pb]?);
+    let xa: Vec<Vector2<f64>> = pairs.iter().map(|&(oa, _)| ctx.xy[oa]).collect::<Option<_>>()?;
+    let xb: Vec<Vector2<f64>> = pairs.iter().map(|&(_, ob)| ctx.xy[ob]).collect::<Option<_>>()?;
     let (r2, base) = relative_orientation(&ioa, &xa, &iob, &xb).ok()?;
     let mut eo: Vec<Option<ExteriorOrientation>> = vec![None; n];
     eo[pa] = Some(ExteriorOrientation {
@@ -324,11 +319,26 @@ pub fn complete_approximations(
         per_photo[p].push(oi);
         per_point[q].push(oi);
     }
-    let io_of = |pi: usize| block.camera(&block.photos()[pi].camera).map(|c| c.io);
+    let io: Vec<Option<InteriorOrientation>> = block
+        .photos()
+        .iter()
+        .map(|p| block.camera(&p.camera).map(|c| c.model.approximation_interior()))
+        .collect();
+    let xy: Vec<Option<Vector2<f64>>> = block
+        .observations()
+        .iter()
+        .zip(block.observation_links())
+        .map(|(o, &(p, _))| {
+            let cam = block.camera(&block.photos()[p].camera)?;
+            cam.model.ideal_photo_coordinates(&o.xy_in_photo).ok()
+        })
+        .collect();
     let ctx = Context {
         block,
         per_photo: &per_photo,
         per_point: &per_point,
+        io: &io,
+        xy: &xy,
     };
     // A: resection from ≥ 6 known points (DLT or homography: reliable at
     // any attitude), alternating with intersection.
@@ -337,7 +347,7 @@ pub fn complete_approximations(
     // orientation of the best pair, grown by resection and intersection in
     // the model frame, brought onto the control by a 3D similarity.
     if (0..n_photos).any(|pi| eo[pi].is_none() && !per_photo[pi].is_empty()) {
-        if let Some(model) = model_approximations(&ctx, &io_of) {
+        if let Some(model) = model_approximations(&ctx) {
             for pi in 0..n_photos {
                 if eo[pi].is_none() {
                     if let Some(e) = model[pi] {

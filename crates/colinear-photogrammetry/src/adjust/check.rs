@@ -385,7 +385,7 @@ pub fn check(block: &ImageBlock, kind: AdjustedRotation) -> CheckReport {
         if !used {
             continue;
         }
-        for t in cam.treatment {
+        for t in &cam.treatment {
             match t {
                 Treatment::Fixed => {}
                 Treatment::Free => unknowns += 1,

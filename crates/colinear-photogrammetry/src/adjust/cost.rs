@@ -6,9 +6,10 @@
 //! observations instead of the trigonometry once per observation.
 
 use super::{AdjustedRotation, ResidualFrame};
+use colinear_geometry::opencv::opencv_from_photo_space;
 use colinear_geometry::{
-    project_with_derivatives, BrownDistortion, GeometryError, InteriorOrientation, Matrix3, Opk, Pok,
-    ProjectionJacobians, RotationParameterisation, UnitQuaternion, Vector2, Vector3,
+    project_with_derivatives, BrownDistortion, CameraModelKind, GeometryError, InteriorOrientation, Matrix3,
+    OpenCvCamera, Opk, Pok, ProjectionJacobians, RotationParameterisation, UnitQuaternion, Vector2, Vector3,
 };
 use colinear_lsq::{BlockValues, CostFunction, EvaluationError, Preparation};
 
@@ -47,17 +48,80 @@ impl Preparation for PhotoPreparation {
 }
 
 /// Collinearity residual `project(photo, camera, point) − measured`
-/// (2 components, photo units). Parameter blocks: photo
-/// `[X0, Y0, Z0, rotation…]` (local object frame, prepared by
-/// [`PhotoPreparation`]), camera `[c, x0, y0, k1, k2, k3, p1, p2]`, point
-/// `[X, Y, Z]` (local object frame).
+/// (2 components, in the camera's units: photo units for the
+/// photogrammetric camera, pixels for the OpenCV camera). Parameter blocks:
+/// photo `[X0, Y0, Z0, rotation…]` (local object frame, prepared by
+/// [`PhotoPreparation`]), camera (its model's values:
+/// `[c, x0, y0, k1, k2, k3, p1, p2]` or OpenCV's 17), point `[X, Y, Z]`
+/// (local object frame).
 pub struct ImageObservationCost {
-    /// Measured photo coordinates.
+    /// Measured coordinates.
     pub measured: Vector2<f64>,
     /// Rotation parameterisation of the photo block.
     pub kind: AdjustedRotation,
-    /// Where the residual is formed.
+    /// Where the residual is formed (the photogrammetric camera's choice;
+    /// the OpenCV camera's residual is in pixels, on the distorted point).
     pub frame: ResidualFrame,
+    /// The camera's model.
+    pub model: CameraModelKind,
+}
+
+/// The OpenCV camera's residual `uv(p) − measured`, `p = Rᵀ (X − X0)` in
+/// photo space turned to OpenCV's frame, `diag(1, −1, −1) p`; with
+/// `A = ∂uv/∂p`: `∂/∂X = A Rᵀ`, `∂/∂X0 = −A Rᵀ`, `∂/∂θᵢ = A (∂R/∂θᵢ)ᵀ (X − X0)`.
+fn fill_opencv<const N: usize>(
+    prepared: &[f64],
+    cam: &[f64],
+    centre: &Vector3,
+    point: &Vector3,
+    measured: &Vector2<f64>,
+    r: &mut [f64],
+    jac: &mut [Option<&mut [f64]>],
+) -> Result<(), GeometryError> {
+    let mut v = [0.0; 17];
+    v.copy_from_slice(cam);
+    let camera = OpenCvCamera::from_values(&v)?;
+    let rot = Matrix3::from_column_slice(&prepared[..9]);
+    let d = point - centre;
+    let p = rot.transpose() * d;
+    let (uv, j) = camera.project(&opencv_from_photo_space(&p))?;
+    r[0] = uv.x - measured.x;
+    r[1] = uv.y - measured.y;
+    let mut a = j.d_uv_d_point;
+    for row in 0..2 {
+        a[(row, 1)] = -a[(row, 1)];
+        a[(row, 2)] = -a[(row, 2)];
+    }
+    let d_point = a * rot.transpose();
+    if let Some(m) = jac[0].as_deref_mut() {
+        let w = 3 + N;
+        for i in 0..N {
+            let d_rot = Matrix3::from_column_slice(&prepared[9 * (i + 1)..9 * (i + 2)]);
+            let col = a * (d_rot.transpose() * d);
+            m[3 + i] = col.x;
+            m[w + 3 + i] = col.y;
+        }
+        for row in 0..2 {
+            for c in 0..3 {
+                m[row * w + c] = -d_point[(row, c)];
+            }
+        }
+    }
+    if let Some(m) = jac[1].as_deref_mut() {
+        for row in 0..2 {
+            for c in 0..17 {
+                m[row * 17 + c] = j.d_uv_d_params[(row, c)];
+            }
+        }
+    }
+    if let Some(m) = jac[2].as_deref_mut() {
+        for row in 0..2 {
+            for c in 0..3 {
+                m[row * 3 + c] = d_point[(row, c)];
+            }
+        }
+    }
+    Ok(())
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -154,6 +218,19 @@ impl CostFunction for ImageObservationCost {
     ) -> Result<(), EvaluationError> {
         let (ph, cam, pt) = (blocks[0], blocks[1].values, blocks[2].values);
         let centre = Vector3::new(ph.values[0], ph.values[1], ph.values[2]);
+        if self.model == CameraModelKind::OpenCv {
+            let point = Vector3::new(pt[0], pt[1], pt[2]);
+            let m = &self.measured;
+            match self.kind {
+                AdjustedRotation::Opk | AdjustedRotation::Pok => {
+                    fill_opencv::<3>(ph.prepared, cam, &centre, &point, m, residuals, jacobians)?
+                }
+                AdjustedRotation::Quaternion => {
+                    fill_opencv::<4>(ph.prepared, cam, &centre, &point, m, residuals, jacobians)?
+                }
+            }
+            return Ok(());
+        }
         let io = InteriorOrientation::with_distortion(
             cam[0],
             cam[1],
@@ -232,10 +309,16 @@ mod tests {
         };
         let mut prepared = vec![0.0; prep.len()];
         prep.prepare(ph, &mut prepared).unwrap();
+        let model = if cam.len() == 17 {
+            CameraModelKind::OpenCv
+        } else {
+            CameraModelKind::Photogrammetric
+        };
         let cost = ImageObservationCost {
             measured: Vector2::new(21.3, -14.9),
             kind: AdjustedRotation::Opk,
             frame,
+            model,
         };
         let blocks = [
             BlockValues {
@@ -252,20 +335,20 @@ mod tests {
             },
         ];
         let mut r = [0.0; 2];
-        let (mut a, mut b, mut c) = (vec![0.0; 12], vec![0.0; 16], vec![0.0; 6]);
+        let (mut a, mut b, mut c) = (vec![0.0; 12], vec![0.0; 2 * cam.len()], vec![0.0; 6]);
         cost.evaluate(&blocks, &mut r, &mut [Some(&mut a), Some(&mut b), Some(&mut c)])
             .unwrap();
         (Vector2::new(r[0], r[1]), [a, b, c])
     }
 
-    fn check<const N: usize>(frame: ResidualFrame, which: usize, base: &[f64], step: f64) {
-        let analytic = SMatrix::<f64, 2, N>::from_row_slice(&evaluate(frame, &PHOTO, &CAMERA, &POINT).1[which]);
+    fn check<const N: usize>(frame: ResidualFrame, camera: &[f64], which: usize, base: &[f64], step: f64) {
+        let analytic = SMatrix::<f64, 2, N>::from_row_slice(&evaluate(frame, &PHOTO, camera, &POINT).1[which]);
         let f = |d: &SVector<f64, N>| {
             let v: Vec<f64> = base.iter().zip(d.iter()).map(|(b, d)| b + d).collect();
             let (ph, cam, pt) = match which {
-                0 => (v.as_slice(), &CAMERA[..], &POINT[..]),
+                0 => (v.as_slice(), camera, &POINT[..]),
                 1 => (&PHOTO[..], v.as_slice(), &POINT[..]),
-                _ => (&PHOTO[..], &CAMERA[..], v.as_slice()),
+                _ => (&PHOTO[..], camera, v.as_slice()),
             };
             evaluate(frame, ph, cam, pt).0
         };
@@ -279,18 +362,45 @@ mod tests {
         };
         let numeric = numdiff::jacobian(g, step);
         let scaled = SMatrix::<f64, 2, N>::from_fn(|r, c| analytic[(r, c)] * scale[c]);
-        // Entries below 1e-6 of a photo unit per unit are compared absolutely.
-        let err = numdiff::max_relative_error(&scaled, &numeric, 1e-6);
+        // Entries below 1e-6 of a photo unit per unit are compared
+        // absolutely; in pixels (residuals of ~1000 px, whose rounding the
+        // difference quotient magnifies) below 1e-2 px per unit.
+        let floor = if camera.len() == 17 { 1e-2 } else { 1e-6 };
+        let err = numdiff::max_relative_error(&scaled, &numeric, floor);
         assert!(err < 1e-6, "{frame:?}, block {which}: {err:e}\n{scaled}\n{numeric}");
     }
 
     #[test]
     fn both_residual_frames_have_jacobians_that_match_numerical_differentiation() {
         for frame in [ResidualFrame::Measured, ResidualFrame::Corrected] {
-            check::<6>(frame, 0, &PHOTO, 1e-4);
-            check::<8>(frame, 1, &CAMERA, 1e-4);
-            check::<3>(frame, 2, &POINT, 1e-4);
+            check::<6>(frame, &CAMERA, 0, &PHOTO, 1e-4);
+            check::<8>(frame, &CAMERA, 1, &CAMERA, 1e-4);
+            check::<3>(frame, &CAMERA, 2, &POINT, 1e-4);
         }
+    }
+
+    /// fx, fy, cx, cy, skew, k1..k6, p1, p2, s1..s4: every term non-zero.
+    const OPENCV: [f64; 17] = [
+        2400.0, 2390.0, 1000.5, 760.2, 0.7, -0.12, 0.05, -0.01, 0.003, -0.002, 0.001, 4e-4, -3e-4, 2e-4, -1e-4, 3e-4,
+        1e-4,
+    ];
+
+    #[test]
+    fn the_opencv_residual_has_jacobians_that_match_numerical_differentiation() {
+        check::<6>(ResidualFrame::Measured, &OPENCV, 0, &PHOTO, 1e-4);
+        check::<17>(ResidualFrame::Measured, &OPENCV, 1, &OPENCV, 1e-4);
+        check::<3>(ResidualFrame::Measured, &OPENCV, 2, &POINT, 1e-4);
+    }
+
+    #[test]
+    fn the_opencv_residual_is_the_pixel_of_the_point_turned_to_opencv_s_frame() {
+        // The photo looks straight down (R = I): a point below and to the
+        // north lies up the photo (y up), so at v < cy in OpenCV's pixels.
+        let pinhole = OpenCvCamera::pinhole(2400.0, 2400.0, 1000.0, 750.0).unwrap().values();
+        let ph = [0.0, 0.0, 1000.0, 0.0, 0.0, 0.0];
+        let (r, _) = evaluate(ResidualFrame::Measured, &ph, &pinhole, &[100.0, 200.0, 0.0]);
+        let uv = r + Vector2::new(21.3, -14.9);
+        assert!((uv - Vector2::new(1000.0 + 240.0, 750.0 - 480.0)).norm() < 1e-9, "{uv}");
     }
 
     #[test]

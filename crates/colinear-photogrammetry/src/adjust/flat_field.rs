@@ -30,7 +30,11 @@ pub const SQUARE_AXIS: f64 = 0.1745;
 /// a flat field squarely.
 pub(crate) fn flat_field_findings(block: &ImageBlock, built: &Built, kind: AdjustedRotation) -> Vec<Finding> {
     let mut out = Vec::new();
-    let free = |c: &crate::Camera| c.treatment[..3].iter().any(|t| matches!(t, Treatment::Free));
+    let free = |c: &crate::Camera| {
+        c.treatment[c.model.kind().focal_and_principal_point()]
+            .iter()
+            .any(|t| matches!(t, Treatment::Free))
+    };
     if !block.cameras().iter().any(free) {
         return out;
     }

@@ -31,7 +31,7 @@ use crate::{
 };
 use check::participation;
 use colinear_geometry::estimate::RayObservation;
-use colinear_geometry::{GeometryError, Matrix3, Vector3};
+use colinear_geometry::{CameraModelKind, GeometryError, Matrix3, Vector3};
 use colinear_lsq::{solve, BlockId, LsqError, Manifold, NullDirection, Options, Problem, Weight};
 use cost::{ImageObservationCost, PhotoPreparation, PriorCost};
 use intersect::{intersect_rays, IntersectionFailure};
@@ -340,6 +340,11 @@ pub(crate) fn build(block: &ImageBlock, settings: &AdjustmentSettings) -> Result
             .transpose()
         })
         .collect::<Result<_, AdjustError>>()?;
+    let ray_cameras: Vec<_> = block
+        .cameras()
+        .iter()
+        .map(|c| c.model.approximation_interior())
+        .collect();
     let approximations: Vec<Result<Vector3, AdjustError>> = block
         .points()
         .par_iter()
@@ -353,11 +358,14 @@ pub(crate) fn build(block: &ImageBlock, settings: &AdjustmentSettings) -> Result
                     .filter_map(|&oi| {
                         let pi = block.observation_links()[oi].0;
                         let ((r, c), ci) = (photo_frames[pi].as_ref()?, photo_camera[pi]?);
+                        let xy = block.cameras()[ci]
+                            .model
+                            .ideal_photo_coordinates(&block.observations()[oi].xy_in_photo);
                         Some(RayObservation {
-                            io: &block.cameras()[ci].io,
+                            io: &ray_cameras[ci],
                             object_from_photo: r,
                             centre: *c,
-                            xy: block.observations()[oi].xy_in_photo,
+                            xy: xy.ok()?,
                         })
                     })
                     .collect();
@@ -392,6 +400,10 @@ pub(crate) fn build(block: &ImageBlock, settings: &AdjustmentSettings) -> Result
         }
     }
 
+    let camera_kinds: Vec<CameraModelKind> = photo_camera
+        .iter()
+        .map(|c| c.map_or(CameraModelKind::Photogrammetric, |c| block.cameras()[c].model.kind()))
+        .collect();
     for (oi, (o, &(pi, qi))) in block.observations().iter().zip(block.observation_links()).enumerate() {
         let (Some(pb), Some(qb)) = (photo_blocks[pi], point_blocks[qi]) else {
             continue;
@@ -404,6 +416,7 @@ pub(crate) fn build(block: &ImageBlock, settings: &AdjustmentSettings) -> Result
             measured: o.xy_in_photo,
             kind,
             frame: settings.residual_frame,
+            model: camera_kinds[pi],
         };
         problem.add_residual(Box::new(cost), &[pb, cb, qb], info);
         residual_owners.push(ResidualOwner::Observation(oi));
@@ -455,7 +468,7 @@ pub(crate) fn build(block: &ImageBlock, settings: &AdjustmentSettings) -> Result
             components: observed.iter().map(|o| o.0).collect(),
             values: observed.iter().map(|o| values[o.0]).collect(),
             angle: vec![false; observed.len()],
-            block_len: 8,
+            block_len: values.len(),
         };
         let sigmas: Vec<f64> = observed.iter().map(|o| o.1).collect();
         problem.add_residual(Box::new(cost), &[cb], inverse_sigmas(&sigmas));

@@ -5,6 +5,7 @@
 use super::AdjustedRotation;
 use super::{check::participation, AdjustmentSettings, Built, CheckReport, ResidualOwner};
 use crate::{CameraId, ImageBlock, PhotoId, PointId, PointRole};
+use colinear_geometry::CameraModelKind;
 use colinear_geometry::{Vector2, Vector3};
 use colinear_lsq::stats::{chi2_quantile, normal_quantile};
 use colinear_lsq::{BlockId, Cofactors, ResidualId, Solution, Summary};
@@ -54,11 +55,13 @@ pub fn correlation(c: &DMatrix<f64>) -> DMatrix<f64> {
 pub struct CameraResult {
     /// Its id.
     pub id: CameraId,
-    /// `c, x0, y0, k1, k2, k3, p1, p2`.
-    pub values: [f64; 8],
+    /// Its model, which names the values.
+    pub model: CameraModelKind,
+    /// The values in the order of the model's parameter names.
+    pub values: Vec<f64>,
     /// Which of them were unknowns.
-    pub estimated: [bool; 8],
-    /// Their covariance (8 × 8, zero rows for fixed).
+    pub estimated: Vec<bool>,
+    /// Their covariance (n × n, zero rows for fixed).
     pub covariance: DMatrix<f64>,
 }
 
@@ -239,14 +242,13 @@ pub(crate) fn assemble(
         .zip(&built.camera_blocks)
         .filter_map(|(cam, b)| {
             let b = (*b)?;
-            let v = problem.values(b);
-            let mut values = [0.0; 8];
-            values.copy_from_slice(v);
+            let values = problem.values(b).to_vec();
             Some(CameraResult {
                 id: cam.id.clone(),
+                model: cam.model.kind(),
+                estimated: cam.treatment.iter().map(|t| t.is_unknown()).collect(),
+                covariance: block_cov(b, values.len()),
                 values,
-                estimated: cam.treatment.map(|t| t.is_unknown()),
-                covariance: block_cov(b, 8),
             })
         })
         .collect();

@@ -167,8 +167,8 @@ pub fn aerial_block(cfg: &AerialBlockConfig, seed: u64) -> Synthetic {
     let camera = CameraId("cam".into());
     let _ = block.add_camera(Camera {
         id: camera.clone(),
-        io,
-        treatment,
+        model: io.into(),
+        treatment: treatment.to_vec(),
     });
     let mut truth = Truth {
         photos: Vec::with_capacity(ns * nk),

@@ -84,8 +84,8 @@ pub fn convergent(cfg: &ConvergentConfig, seed: u64) -> Synthetic {
     start.distortion = colinear_geometry::BrownDistortion::from_array(d);
     let _ = block.add_camera(Camera {
         id: CameraId("cam".into()),
-        io: start,
-        treatment,
+        model: start.into(),
+        treatment: treatment.to_vec(),
     });
     let mut truth = Truth {
         photos: Vec::new(),

@@ -7,10 +7,12 @@
 mod aerial;
 mod aerial_block;
 mod convergent;
+mod planar_target;
 
 pub use aerial::{aerial, AerialConfig};
 pub use aerial_block::{aerial_block, AerialBlockConfig, Approximations};
 pub use convergent::{convergent, ConvergentConfig};
+pub use planar_target::{planar_target, PlanarTargetConfig};
 
 use crate::{ExteriorOrientation, ImageBlock, ImageObservation, ObjectPoint, ObservationPrecision, PhotoId};
 use colinear_geometry::{project_with_matrix, InteriorOrientation, Opk, Rotation, RotationMatrix, Vector2, Vector3};
@@ -52,7 +54,8 @@ pub struct Truth {
     pub photos: Vec<ExteriorOrientation>,
     /// Per point (block order): the true coordinates.
     pub points: Vec<Vector3>,
-    /// Per camera: the true interior orientation.
+    /// Per camera: the true interior orientation (photogrammetric cameras;
+    /// [`planar_target`] returns its OpenCV camera beside the truth).
     pub cameras: Vec<InteriorOrientation>,
 }
 

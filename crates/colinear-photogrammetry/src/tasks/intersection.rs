@@ -235,6 +235,7 @@ pub fn intersect_general(rays: &[IntersectionRay]) -> Result<Intersection, TaskE
                 measured: r.xy,
                 kind: crate::adjust::AdjustedRotation::Quaternion,
                 frame: crate::adjust::ResidualFrame::Measured,
+                model: colinear_geometry::CameraModelKind::Photogrammetric,
             }),
             &[photo, cam, point],
             colinear_lsq::Weight::Diagonal(vec![1.0 / r.sigma; 2]),

@@ -133,8 +133,8 @@ pub fn resect(
     let internal = TaskError::Block;
     b.add_camera(Camera {
         id: cam.clone(),
-        io: start_io,
-        treatment,
+        model: start_io.into(),
+        treatment: treatment.to_vec(),
     })
     .map_err(internal)?;
     b.add_photo(Photo {
@@ -176,11 +176,11 @@ pub fn resect(
         centre_in_object: p.centre_in_object,
         object_from_photo: RotationMatrix::new(r)?,
     };
-    let v = a
+    let v = &a
         .cameras
         .first()
-        .map(|c| c.values)
-        .unwrap_or([io.c, io.x0, io.y0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        .ok_or(TaskError::Internal("the adjustment returned no camera"))?
+        .values;
     let io_out = InteriorOrientation {
         c: v[0],
         x0: v[1],
