@@ -41,9 +41,13 @@ fn task_error(py: Python<'_>, e: TaskError) -> PyErr {
     // a point behind the photo PointBehindCameraError, bad values
     // InputError; each from its typed variant.
     let class = match &e {
-        TaskError::LengthMismatch { .. } | TaskError::BadValue { .. } | TaskError::TwoRaysOnly { .. } => {
-            py.get_type::<class::InputError>()
-        }
+        TaskError::LengthMismatch { .. }
+        | TaskError::BadValue { .. }
+        | TaskError::TwoRaysOnly { .. }
+        | TaskError::UnknownParameter(_)
+        | TaskError::TargetNotPlanar { .. }
+        | TaskError::UnknownTargetPoint { .. }
+        | TaskError::Target(_) => py.get_type::<class::InputError>(),
         TaskError::Geometry(g) => return geometry_error(py, g, None),
         TaskError::TooFewPoints { .. }
         | TaskError::CoplanarControl
@@ -56,6 +60,7 @@ fn task_error(py: Python<'_>, e: TaskError) -> PyErr {
         TaskError::Behind { .. } => py.get_type::<class::PointBehindCameraError>(),
         TaskError::Block(_) | TaskError::Internal(_) => py.get_type::<class::InternalError>(),
         TaskError::NoApproximation(_)
+        | TaskError::View { .. }
         | TaskError::Intersection(_)
         | TaskError::OutsideTerrain { .. }
         | TaskError::Adjust(_) => py.get_type::<class::GeometryError>(),

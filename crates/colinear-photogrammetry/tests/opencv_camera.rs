@@ -2,8 +2,12 @@
 //! `cv2.calibrateCamera` is used, from photos without approximations.
 #![allow(clippy::unwrap_used)]
 
+use colinear_geometry::{AngleAxis, Rotation, Vector3};
 use colinear_photogrammetry::adjust::{adjust, AdjustmentSettings};
 use colinear_photogrammetry::synthetic::{planar_target, PlanarTargetConfig};
+use colinear_photogrammetry::tasks::calibrate::{calibrate, CalibrationSettings, Mark, OPENCV_DEFAULT_ESTIMATE};
+use colinear_photogrammetry::tasks::TaskError;
+use colinear_photogrammetry::PointId;
 
 #[test]
 fn a_planar_target_calibrates_an_opencv_camera_within_its_standard_deviations() {
@@ -38,4 +42,95 @@ fn a_planar_target_calibrates_an_opencv_camera_within_its_standard_deviations() 
     for (p, t) in a.photos.iter().zip(&s.truth.photos) {
         assert!((p.centre_in_object - t.centre_in_object).norm() < 2e-3, "{}", p.id);
     }
+}
+
+fn target_and_marks(block: &colinear_photogrammetry::ImageBlock) -> (Vec<(PointId, Vector3)>, Vec<Mark>) {
+    let target = block
+        .points()
+        .iter()
+        .map(|p| (p.id.clone(), p.point_in_object.unwrap()))
+        .collect();
+    let marks = block
+        .observations()
+        .iter()
+        .map(|o| Mark {
+            photo: o.photo.clone(),
+            point: o.point.clone(),
+            uv: o.xy_in_photo,
+        })
+        .collect();
+    (target, marks)
+}
+
+#[test]
+fn calibrate_starts_from_zhang_and_reports_opencv_s_terms() {
+    let cfg = PlanarTargetConfig::default();
+    let (s, truth) = planar_target(&cfg, 11).unwrap();
+    let (target, marks) = target_and_marks(&s.block);
+    let settings = CalibrationSettings {
+        sigma_px: cfg.sigma_px,
+        ..CalibrationSettings::default()
+    };
+    let c = calibrate(&target, &marks, &settings).unwrap();
+    // Zhang's closed form, distortion ignored, is within a few per cent.
+    assert!((c.start.fx / truth.fx - 1.0).abs() < 0.05, "{:?}", c.start);
+    assert!((c.start.cx - truth.cx).abs() < 40.0, "{:?}", c.start);
+    // The adjusted camera: OpenCV's default unknowns, each within 4 σ.
+    let cam = &c.adjustment.cameras[0];
+    let names = cam.model.parameter_names();
+    let tv = truth.values();
+    for (i, n) in names.iter().enumerate() {
+        let free = OPENCV_DEFAULT_ESTIMATE.contains(n);
+        assert_eq!(cam.estimated[i], free, "{n}");
+        if free {
+            let z = (cam.values[i] - tv[i]) / cam.covariance[(i, i)].sqrt();
+            assert!(z.abs() < 4.0, "{n}: {} against {} (z = {z})", cam.values[i], tv[i]);
+        }
+    }
+    assert_eq!(c.camera.values().to_vec(), cam.values);
+    // RMS over the marks: √2 σ √(r/n) for noise of σ per coordinate.
+    let n = marks.len() as f64;
+    let expected = cfg.sigma_px * 2f64.sqrt() * ((2.0 * n - c.adjustment.summary.unknowns as f64) / (2.0 * n)).sqrt();
+    assert!(
+        (c.rms_px / expected - 1.0).abs() < 0.1,
+        "rms {} against {expected}",
+        c.rms_px
+    );
+    // rvec, tvec map the target into OpenCV's camera frame: the projected
+    // target equals the adjusted observations.
+    for v in &c.views {
+        let r = AngleAxis::from_vector(v.rvec).matrix();
+        for o in c.adjustment.observations.iter().filter(|o| o.photo == v.photo) {
+            let x = target.iter().find(|t| t.0 == o.point).unwrap().1;
+            let (uv, _) = c.camera.project(&(r * x + v.tvec)).unwrap();
+            assert!((uv - (o.xy_in_photo + o.v)).norm() < 1e-6, "{} {}", v.photo, o.point);
+        }
+    }
+}
+
+#[test]
+fn calibrate_names_what_is_wrong() {
+    let (s, _) = planar_target(&PlanarTargetConfig::default(), 3).unwrap();
+    let (mut target, mut marks) = target_and_marks(&s.block);
+    let settings = CalibrationSettings::default();
+    let bad = CalibrationSettings {
+        estimate: vec!["c".into()],
+        ..CalibrationSettings::default()
+    };
+    assert!(matches!(calibrate(&target, &marks, &bad), Err(TaskError::UnknownParameter(n)) if n == "c"));
+    marks[5].point = PointId("nowhere".into());
+    let e = calibrate(&target, &marks, &settings).unwrap_err().to_string();
+    assert!(e.contains("nowhere") && e.contains("view00"), "{e}");
+    let (_, m) = target_and_marks(&s.block);
+    marks = m;
+    target[4].1.z = 0.05;
+    assert!(matches!(
+        calibrate(&target, &marks, &settings),
+        Err(TaskError::TargetNotPlanar { .. })
+    ));
+    target[4].1.z = f64::NAN;
+    assert!(matches!(
+        calibrate(&target, &marks, &settings),
+        Err(TaskError::BadValue { index: 4, .. })
+    ));
 }

@@ -189,6 +189,36 @@ pub fn dlt(points: &[Vector3], xy: &[Vector2<f64>]) -> Result<DltResult, Estimat
     Ok(res)
 }
 
+/// The homography `H` with `(x, y, 1) ~ H (u, v, 1)` from n ≥ 4 point
+/// pairs, no three collinear: the normalised DLT (Hartley), both sides
+/// moved to their centroid and scaled to a mean distance of √2.
+pub(crate) fn plane_homography(from: &[Vector2<f64>], to: &[Vector2<f64>]) -> Result<Matrix3, EstimateError> {
+    let n = from.len().min(to.len());
+    if n < 4 {
+        return Err(EstimateError::TooFewPoints { got: n, needed: 4 });
+    }
+    let (tu, tx) = (normalise2(&from[..n]), normalise2(&to[..n]));
+    let mut a = DMatrix::zeros(2 * n, 9);
+    for i in 0..n {
+        let p = tu * from[i].push(1.0);
+        let q = tx * to[i].push(1.0);
+        let (x, y) = (q.x / q.z, q.y / q.z);
+        for k in 0..3 {
+            a[(2 * i, k)] = p[k];
+            a[(2 * i, 6 + k)] = -x * p[k];
+            a[(2 * i + 1, 3 + k)] = p[k];
+            a[(2 * i + 1, 6 + k)] = -y * p[k];
+        }
+    }
+    let (v, _) = null_vector(&a).ok_or(EstimateError::Degenerate("homography system"))?;
+    let hn = Matrix3::from_row_slice(&v);
+    Ok(tx
+        .try_inverse()
+        .ok_or(EstimateError::Degenerate("photo points coincide"))?
+        * hn
+        * tu)
+}
+
 /// Exterior orientation from n ≥ 4 coplanar (or nearly coplanar) control
 /// points with known interior orientation, by the plane-to-photo
 /// homography `(x', y', 1) ~ K [Rᵀe₁, Rᵀe₂, Rᵀ(m − X0)] (u, v, 1)` with
@@ -222,26 +252,7 @@ pub fn homography_resection(
         .map(|p| Vector2::new((p - m).dot(&e1), (p - m).dot(&e2)))
         .collect();
     let red: Vec<Vector2<f64>> = xy[..n].iter().map(|q| io.reduced_ideal_from_photo(q)).collect();
-    let (tu, tx) = (normalise2(&uv), normalise2(&red));
-    let mut a = DMatrix::zeros(2 * n, 9);
-    for i in 0..n {
-        let p = tu * uv[i].push(1.0);
-        let q = tx * red[i].push(1.0);
-        let (x, y) = (q.x / q.z, q.y / q.z);
-        for k in 0..3 {
-            a[(2 * i, k)] = p[k];
-            a[(2 * i, 6 + k)] = -x * p[k];
-            a[(2 * i + 1, 3 + k)] = p[k];
-            a[(2 * i + 1, 6 + k)] = -y * p[k];
-        }
-    }
-    let (v, _) = null_vector(&a).ok_or(EstimateError::Degenerate("homography system"))?;
-    let hn = Matrix3::from_row_slice(&v);
-    let h = tx
-        .try_inverse()
-        .ok_or(EstimateError::Degenerate("photo points coincide"))?
-        * hn
-        * tu;
+    let h = plane_homography(&uv, &red)?;
     let kinv = Matrix3::from_diagonal(&Vector3::new(-1.0 / io.c, -1.0 / io.c, 1.0));
     let mut g = kinv * h;
     let lambda = 2.0 / (g.column(0).norm() + g.column(1).norm());

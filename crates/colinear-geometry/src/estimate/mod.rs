@@ -9,9 +9,11 @@ mod intersection;
 mod p3p;
 mod relative;
 mod similarity;
+mod zhang;
 
 pub use dlt::{flatness, DltResult};
 pub use intersection::{intersection_angle, EstimateError, RayObservation};
+pub use zhang::{plane_to_image_homography, zhang_camera_matrix};
 
 use crate::{InteriorOrientation, Matrix3, Vector2, Vector3};
 

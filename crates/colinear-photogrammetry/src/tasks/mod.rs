@@ -3,6 +3,7 @@
 //! adjustment and its statistics: space resection (with or without
 //! interior orientation), space intersection, monoplotting.
 
+pub mod calibrate;
 mod exterior;
 mod intersection;
 mod monoplot;
@@ -182,6 +183,35 @@ pub enum TaskError {
     /// A state the task's code rules out (a bug).
     #[error("internal: {0}")]
     Internal(&'static str),
+    /// A calibration names a parameter its camera does not have.
+    #[error("{0:?} is not a parameter of the opencv camera (fx, fy, cx, cy, skew, k1..k6, p1, p2, s1..s4)")]
+    UnknownParameter(String),
+    /// A calibration target whose points are not on a plane.
+    #[error("the target's points are off their plane by {flatness:.1e} of its extent: a planar target is needed")]
+    TargetNotPlanar {
+        /// The spread off the plane over the largest spread.
+        flatness: f64,
+    },
+    /// A mark of a point the target does not have.
+    #[error("photo {photo}: point {point} is not a target point")]
+    UnknownTargetPoint {
+        /// The view.
+        photo: crate::PhotoId,
+        /// The point.
+        point: crate::PointId,
+    },
+    /// A view whose marks give no homography.
+    #[error("photo {photo}: {source}")]
+    View {
+        /// The view.
+        photo: crate::PhotoId,
+        /// Why.
+        source: EstimateError,
+    },
+    /// The target or the marks cannot form a block (a duplicate id, a
+    /// duplicate mark).
+    #[error("{0}")]
+    Target(Box<crate::PhotogrammetryError>),
     /// The closed-form intersection was given other than two rays.
     #[error("the closed form takes exactly two rays, {got} given (the least-squares intersection takes any number)")]
     TwoRaysOnly {
