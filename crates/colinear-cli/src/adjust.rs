@@ -175,6 +175,12 @@ pub fn check(path: PathBuf, json: bool) -> Result<(), Failure> {
 }
 
 pub fn adjust(args: AdjustArgs) -> Result<(), Failure> {
+    adjusted(args).map(|_| ())
+}
+
+/// [`adjust`], returning the project and its adjustment (`None` with
+/// `--show-config`).
+pub fn adjusted(args: AdjustArgs) -> Result<Option<(Project, colinear_photogrammetry::adjust::Adjustment)>, Failure> {
     let started = std::time::Instant::now();
     // Refused before the work, not after it.
     if args.output.is_none() && !args.show_config {
@@ -212,7 +218,7 @@ pub fn adjust(args: AdjustArgs) -> Result<(), Failure> {
     }
     if args.show_config {
         outln!("{}", summary::config_text(&project, &st));
-        return Ok(());
+        return Ok(None);
     }
     let adjustment = match run_adjustment(&project.block, &st) {
         Ok(a) => a,
@@ -337,5 +343,5 @@ pub fn adjust(args: AdjustArgs) -> Result<(), Failure> {
             ),
         });
     }
-    Ok(())
+    Ok(Some((project, adjustment)))
 }

@@ -21,6 +21,7 @@ macro_rules! errln {
 
 mod adjust;
 mod bal;
+mod calibrate;
 mod camera;
 pub mod examples;
 mod generate;
@@ -190,6 +191,11 @@ enum Command {
         #[arg(long, value_name = "FILE")]
         covariance: Option<PathBuf>,
     },
+    /// Calibrate an OpenCV camera from a planar target (as
+    /// cv2.calibrateCamera): Zhang's closed form, then the rigorous bundle;
+    /// writes the calibration project, its results and report, and an
+    /// OpenCV calibration file (with --width, --height).
+    Calibrate(calibrate::CalibrateArgs),
     /// Write a seeded synthetic project (a block of known truth).
     Generate {
         #[command(subcommand)]
@@ -483,6 +489,7 @@ pub fn run(args: Vec<String>) -> u8 {
             tables,
         }),
         Command::Report { results, output } => adjust::report(results, output),
+        Command::Calibrate(args) => calibrate::run(args),
         Command::Example { name, output } => examples::run(name, output),
         Command::Camera {
             what: CameraCommand::Convert(args),

@@ -126,15 +126,18 @@ pub fn adjustment_text(project: &Project, a: &Adjustment) -> String {
     }
     let est: Vec<_> = a.cameras.iter().filter(|c| c.estimated.iter().any(|e| *e)).collect();
     if !est.is_empty() {
-        let _ = writeln!(s, "\nINTERIOR ORIENTATION  (value ± std, photo units)");
+        let _ = writeln!(
+            s,
+            "\nINTERIOR ORIENTATION  (value ± std; photo units, pixels for an opencv camera)"
+        );
         for c in est {
-            for (i, n) in colinear_photogrammetry::CAMERA_PARAMETERS.iter().enumerate() {
+            for (i, n) in c.model.parameter_names().iter().enumerate() {
                 if c.estimated[i] {
                     let sd = c.covariance[(i, i)].max(0.0).sqrt();
                     let d = decimals_for(sd).unwrap_or(6);
                     let _ = writeln!(
                         s,
-                        "  {:<10} {:<3} {:>14.d$} ± {:.d$}",
+                        "  {:<10} {:<4} {:>14.d$} ± {:.d$}",
                         c.id.as_str(),
                         n,
                         c.values[i],

@@ -1350,3 +1350,124 @@ fn camera_convert_to_opencv_and_back() {
     assert_eq!(o.status.code(), Some(2));
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// #16 item 5: `colinear calibrate` reproduces OpenCV's own
+/// `cv2.calibrateCamera` of the same marks (testdata/calibration, written by
+/// bench/calibrate.py): the RMS to 1e-6 px, every parameter within a
+/// hundredth of its standard deviation, and the views' rvec/tvec.
+#[test]
+fn calibrate_reproduces_opencv_s_calibrate_camera() {
+    let d = tmpdir("calibrate");
+    for f in ["target.csv", "marks.csv"] {
+        std::fs::copy(repo().join("testdata/calibration").join(f), d.join(f)).unwrap();
+    }
+    let o = colinear()
+        .args([
+            "calibrate",
+            "--width",
+            "1280",
+            "--height",
+            "960",
+            "--sigma",
+            "0.2",
+            "--json",
+            "--target",
+        ])
+        .arg(d.join("target.csv"))
+        .arg("--marks")
+        .arg(d.join("marks.csv"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let got: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let want: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(repo().join("testdata/calibration/opencv_calibrate_camera.json")).unwrap(),
+    )
+    .unwrap();
+    let f = |v: &serde_json::Value| v.as_f64().unwrap();
+    let rms = (f(&got["rms_px"]) - f(&want["rms_px"])).abs();
+    assert!(rms < 1e-6, "RMS {} against OpenCV's {}", got["rms_px"], want["rms_px"]);
+    let results: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("calibration.results.json")).unwrap()).unwrap();
+    let cam = &results["cameras"]["opencv"];
+    assert_eq!(cam["model"], "opencv");
+    let k = &want["camera_matrix"];
+    let dist = &want["dist_coeffs"];
+    for (name, opencv) in [
+        ("fx", f(&k[0][0])),
+        ("fy", f(&k[1][1])),
+        ("cx", f(&k[0][2])),
+        ("cy", f(&k[1][2])),
+        ("k1", f(&dist[0])),
+        ("k2", f(&dist[1])),
+        ("p1", f(&dist[2])),
+        ("p2", f(&dist[3])),
+        ("k3", f(&dist[4])),
+    ] {
+        let z = (f(&cam[name]) - opencv) / f(&cam["std"][name]);
+        assert!(
+            z.abs() < 0.01,
+            "{name}: {} against OpenCV's {opencv} ({z} σ)",
+            cam[name]
+        );
+    }
+    for (v, (r, t)) in got["views"].as_array().unwrap().iter().zip(
+        want["rvecs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .zip(want["tvecs"].as_array().unwrap()),
+    ) {
+        for i in 0..3 {
+            assert!((f(&v["rvec"][i]) - f(&r[i])).abs() < 1e-5, "{} rvec", v["photo"]);
+            assert!((f(&v["tvec"][i]) - f(&t[i])).abs() < 1e-6, "{} tvec", v["photo"]);
+        }
+    }
+    // The calibration is a project: colinear adjust runs it again.
+    let o = colinear()
+        .arg("adjust")
+        .arg(d.join("calibration.toml"))
+        .arg("--quiet")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // OpenCV's calibration file, the report.
+    let yml = std::fs::read_to_string(d.join("calibration.opencv.yml")).unwrap();
+    assert!(
+        yml.contains("image_width: 1280") && yml.contains("distortion_coefficients"),
+        "{yml}"
+    );
+    assert!(d.join("calibration.report.html").exists());
+}
+
+#[test]
+fn calibrate_names_the_file_and_the_row_of_bad_input() {
+    let d = tmpdir("calibrate-bad");
+    std::fs::copy(repo().join("testdata/calibration/target.csv"), d.join("target.csv")).unwrap();
+    let marks = std::fs::read_to_string(repo().join("testdata/calibration/marks.csv")).unwrap();
+    let run = |marks: &str, extra: &[&str]| {
+        std::fs::write(d.join("marks.csv"), marks).unwrap();
+        let o = colinear()
+            .args(["calibrate", "--quiet", "--target"])
+            .arg(d.join("target.csv"))
+            .arg("--marks")
+            .arg(d.join("marks.csv"))
+            .args(extra)
+            .output()
+            .unwrap();
+        (o.status.code(), String::from_utf8_lossy(&o.stderr).into_owned())
+    };
+    let (code, err) = run(&marks.replace("view03,c7,", "view03,c777,"), &[]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("view03") && err.contains("c777"), "{err}");
+    let (code, err) = run(&marks, &["--estimate", "fx,c"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("\"c\" is not a parameter"), "{err}");
+    let lines: Vec<&str> = marks.lines().collect();
+    let bad = format!("{}\n{}\nview00,c1,NaN,3.0\n", lines[0], lines[1]);
+    let (code, err) = run(&bad, &[]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("marks.csv:3"), "{err}");
+    // Nothing is written before the input is good.
+    assert!(!d.join("calibration.toml").exists());
+}

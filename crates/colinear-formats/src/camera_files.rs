@@ -241,18 +241,14 @@ fn yaml_fields(path: &Path, text: &str) -> Result<Vec<Field>, FormatError> {
 /// The coefficients are written as 5 (k1, k2, p1, p2, k3) unless k4..k6 or
 /// s1..s4 are used, then as 12.
 pub fn opencv_storage_yaml(camera: &OpenCvCamera, width: f64, height: f64, comment: &str) -> String {
-    let c = camera;
-    let mut dist = vec![c.k[0], c.k[1], c.p[0], c.p[1], c.k[2]];
-    if c.k[3..].iter().chain(&c.s).any(|v| *v != 0.0) {
-        dist.extend([c.k[3], c.k[4], c.k[5], c.s[0], c.s[1], c.s[2], c.s[3]]);
-    }
+    let dist = camera.dist_coeffs();
     let list = |v: &[f64]| v.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(", ");
     let mut t = String::from("%YAML:1.0\n---\n");
     for line in comment.lines() {
         t.push_str(&format!("# {line}\n"));
     }
     t.push_str(&format!("image_width: {width}\nimage_height: {height}\n"));
-    let k = [c.fx, c.skew, c.cx, 0.0, c.fy, c.cy, 0.0, 0.0, 1.0];
+    let k = camera.camera_matrix();
     t.push_str(&format!(
         "camera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ {} ]\n",
         list(&k)

@@ -167,6 +167,23 @@ impl OpenCvCamera {
         ])
     }
 
+    /// OpenCV's camera matrix K, row-major `[[fx, skew, cx], [0, fy, cy],
+    /// [0, 0, 1]]`.
+    pub fn camera_matrix(&self) -> [f64; 9] {
+        [self.fx, self.skew, self.cx, 0.0, self.fy, self.cy, 0.0, 0.0, 1.0]
+    }
+
+    /// OpenCV's `distCoeffs` (the inverse of [`from_opencv`](Self::from_opencv)):
+    /// 5 (k1, k2, p1, p2, k3) unless k4..k6 or s1..s4 are used, then 12.
+    pub fn dist_coeffs(&self) -> Vec<f64> {
+        let (k, p, s) = (self.k, self.p, self.s);
+        let mut d = vec![k[0], k[1], p[0], p[1], k[2]];
+        if k[3..].iter().chain(&s).any(|v| *v != 0.0) {
+            d.extend([k[3], k[4], k[5], s[0], s[1], s[2], s[3]]);
+        }
+        d
+    }
+
     /// The values in the order of [`OPENCV_PARAMETERS`].
     pub fn values(&self) -> [f64; 17] {
         let (k, p, s) = (self.k, self.p, self.s);

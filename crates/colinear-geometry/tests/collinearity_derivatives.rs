@@ -11,7 +11,7 @@ use colinear_geometry::{
     project, BrownDistortion, InteriorOrientation, Pok, ProjectionJacobians, Rotation, RotationMatrix,
     RotationParameterisation, UnitQuaternion, Vector3,
 };
-use common::{assert_jacobian, config, Config};
+use common::{assert_jacobian, assert_jacobian_above, config, Config};
 use nalgebra::{SVector, Vector2};
 use proptest::prelude::*;
 
@@ -88,7 +88,10 @@ fn check_all<const N: usize, R: RotationParameterisation<N>>(cfg: &Config, rot: 
         let col = n_dist.column(i) / scale[i];
         n_dist.set_column(i, &col);
     }
-    assert_jacobian("d_xy_d_distortion", &jac.d_xy_d_distortion, &n_dist);
+    // Within ~0.2 mm of the principal point every column is below 1e-2
+    // and the unscaled k2, k3 columns are rounding (~1e-13): entries are
+    // compared absolutely below 1e-6 photo units per unit coefficient.
+    assert_jacobian_above("d_xy_d_distortion", &jac.d_xy_d_distortion, &n_dist, 1e-6);
 }
 
 proptest! {

@@ -57,6 +57,7 @@ fn target_and_marks(block: &colinear_photogrammetry::ImageBlock) -> (Vec<(PointI
             photo: o.photo.clone(),
             point: o.point.clone(),
             uv: o.xy_in_photo,
+            sigma: None,
         })
         .collect();
     (target, marks)

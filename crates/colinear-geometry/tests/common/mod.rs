@@ -81,7 +81,19 @@ pub fn assert_jacobian<const M: usize, const N: usize>(
     analytic: &SMatrix<f64, M, N>,
     numeric: &SMatrix<f64, M, N>,
 ) {
-    let floor = numeric.abs().max().max(1e-300) * 1e-4;
+    assert_jacobian_above(what, analytic, numeric, 0.0);
+}
+
+/// [`assert_jacobian`] with the floor at least `min_floor`: for a block
+/// whose entries may all be rounding-sized (distortion at the principal
+/// point), where a floor relative to its largest entry compares noise.
+pub fn assert_jacobian_above<const M: usize, const N: usize>(
+    what: &str,
+    analytic: &SMatrix<f64, M, N>,
+    numeric: &SMatrix<f64, M, N>,
+    min_floor: f64,
+) {
+    let floor = (numeric.abs().max().max(1e-300) * 1e-4).max(min_floor);
     let err = max_relative_error(analytic, numeric, floor);
     assert!(
         err < 1e-6,

@@ -12,7 +12,6 @@
 
 use super::check::Finding;
 use super::result::{correlation, Adjustment};
-use crate::CAMERA_PARAMETERS;
 
 /// |ρ| above this is a finding.
 pub const HIGH_CORRELATION: f64 = 0.95;
@@ -31,12 +30,14 @@ pub(crate) fn high_correlations(block: &crate::ImageBlock, a: &Adjustment) -> Ve
             continue;
         }
         let r = correlation(&cam.covariance);
-        for i in 0..8 {
-            for j in i + 1..8 {
+        let names = cam.model.parameter_names();
+        let n = names.len();
+        for i in 0..n {
+            for j in i + 1..n {
                 if cam.estimated[i] && cam.estimated[j] && r[(i, j)].abs() > HIGH_CORRELATION {
                     out.push(Finding::HighCorrelation {
-                        first: format!("camera {} {}", cam.id, CAMERA_PARAMETERS[i]),
-                        second: CAMERA_PARAMETERS[j].to_string(),
+                        first: format!("camera {} {}", cam.id, names[i]),
+                        second: names[j].to_string(),
                         rho: r[(i, j)],
                         photos: 0,
                     });
@@ -44,7 +45,7 @@ pub(crate) fn high_correlations(block: &crate::ImageBlock, a: &Adjustment) -> Ve
             }
         }
         // (camera parameter, EO component) → (largest |ρ| with its photo, count).
-        let mut worst: Vec<Option<(f64, usize, usize)>> = vec![None; 8 * eo_names.len()];
+        let mut worst: Vec<Option<(f64, usize, usize)>> = vec![None; n * eo_names.len()];
         // The camera's own photos only (the work is linear in the photos
         // however many cameras there are), by their index in the block, as
         // the covariance blocks are kept.
@@ -56,7 +57,7 @@ pub(crate) fn high_correlations(block: &crate::ImageBlock, a: &Adjustment) -> Ve
             let Some(m) = a.camera_photo_correlation(ci, pi) else {
                 continue;
             };
-            for i in (0..8).filter(|&i| cam.estimated[i]) {
+            for i in (0..n).filter(|&i| cam.estimated[i]) {
                 for j in 0..m.ncols().min(eo_names.len()) {
                     let rho = m[(i, j)];
                     if rho.abs() <= HIGH_CORRELATION {
@@ -75,7 +76,7 @@ pub(crate) fn high_correlations(block: &crate::ImageBlock, a: &Adjustment) -> Ve
             if let Some((rho, pi, n)) = w {
                 let (i, j) = (k / eo_names.len(), k % eo_names.len());
                 out.push(Finding::HighCorrelation {
-                    first: format!("camera {} {}", cam.id, CAMERA_PARAMETERS[i]),
+                    first: format!("camera {} {}", cam.id, names[i]),
                     second: format!("{} of photo {}", eo_names[j], block.photos()[pi].id),
                     rho,
                     photos: n,

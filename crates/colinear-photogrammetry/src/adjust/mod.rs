@@ -25,10 +25,7 @@ pub use result::{
     correlation, Adjustment, AdjustmentTimings, CameraResult, Chi2Test, ObservationResult, PhotoResult, PointResult,
 };
 
-use crate::{
-    CameraId, ImageBlock, ObservationPrecision, OrientationState, PhotoId, PointId, PointRole, Treatment,
-    CAMERA_PARAMETERS,
-};
+use crate::{CameraId, ImageBlock, ObservationPrecision, OrientationState, PhotoId, PointId, PointRole, Treatment};
 use check::participation;
 use colinear_geometry::estimate::RayObservation;
 use colinear_geometry::{CameraModelKind, GeometryError, Matrix3, Vector3};
@@ -513,7 +510,11 @@ pub(crate) fn parameter_name(
             };
             format!("photo {} {name}", block.photos()[i].id)
         }
-        Owner::Camera(i) => format!("camera {} {}", block.cameras()[i].id, CAMERA_PARAMETERS[ambient]),
+        Owner::Camera(i) => {
+            let cam = &block.cameras()[i];
+            let name = cam.parameter_names().get(ambient).copied().unwrap_or("?");
+            format!("camera {} {name}", cam.id)
+        }
         Owner::Point(i) => format!("point {} {}", block.points()[i].id, ["X", "Y", "Z"][ambient]),
     }
 }

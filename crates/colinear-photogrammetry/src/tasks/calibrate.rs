@@ -34,6 +34,8 @@ pub struct Mark {
     pub point: PointId,
     /// Its pixel, u right, v down, from the centre of the top-left pixel.
     pub uv: Vector2<f64>,
+    /// Its own sigma (pixels); `None`: the settings' `sigma_px`.
+    pub sigma: Option<f64>,
 }
 
 /// What the calibration estimates and how it weighs the marks.
@@ -45,7 +47,7 @@ pub struct CalibrationSettings {
     /// A start camera (OpenCV's `CALIB_USE_INTRINSIC_GUESS`); `None`: from
     /// Zhang's closed form, without distortion.
     pub start: Option<OpenCvCamera>,
-    /// The marks' sigma, pixels [1].
+    /// The sigma of marks that give none, pixels [1].
     pub sigma_px: f64,
     /// The adjustment's settings (iterations, significance levels).
     pub adjustment: AdjustmentSettings,
@@ -108,7 +110,7 @@ impl std::fmt::Debug for Calibration {
 type ViewMarks = Vec<(usize, Vector2<f64>)>;
 
 /// The id of the camera a calibration block holds.
-pub const CALIBRATED_CAMERA: &str = "camera";
+pub const CALIBRATED_CAMERA: &str = "opencv";
 
 /// The calibration block: the target's points as fixed control, one photo
 /// per view (in the order of the marks), their marks, and the camera
@@ -259,7 +261,7 @@ pub fn calibration_block(
                 photo: m.photo.clone(),
                 point: m.point.clone(),
                 xy_in_photo: m.uv,
-                precision: ObservationPrecision::Sigma(settings.sigma_px),
+                precision: ObservationPrecision::Sigma(m.sigma.unwrap_or(settings.sigma_px)),
             })
             .map_err(|e| TaskError::Target(Box::new(e)))?;
     }
