@@ -133,6 +133,19 @@ def main() -> int:
             "rvecs": [r.ravel().tolist() for r in rvecs],
             "tvecs": [t.ravel().tolist() for t in tvecs],
         }
+        # CALIB_FIX_ASPECT_RATIO keeps fx/fy of the given matrix: fx = fy
+        # from Zhang's start, as colinear's start.
+        k0 = cv2.initCameraMatrix2D(obj, img, SIZE, aspectRatio=1.0)
+        rms, k, dist, rvecs, tvecs = cv2.calibrateCamera(
+            obj, img, SIZE, k0, None, flags=cv2.CALIB_FIX_ASPECT_RATIO, criteria=crit
+        )
+        ref["fix_aspect_ratio"] = {
+            "call": "the same with cv2.initCameraMatrix2D(..., aspectRatio=1.0) as the camera matrix and "
+                    "flags=cv2.CALIB_FIX_ASPECT_RATIO",
+            "rms_px": rms,
+            "camera_matrix": k.tolist(),
+            "dist_coeffs": dist.ravel().tolist(),
+        }
         (d / "opencv_calibrate_camera.json").write_text(json.dumps(ref, indent=1) + "\n")
         return 0
     repeat = int(os.environ.get("REPEAT", "3"))

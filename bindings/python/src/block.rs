@@ -194,7 +194,8 @@ fn adjust_error(py: Python<'_>, e: AdjustError) -> PyErr {
         AdjustError::NoApproximation { .. } => raise::<class::NotSolvableError>(py, e.to_string(), &[]),
         AdjustError::NoPhotoSigma { .. }
         | AdjustError::BadCovariance { .. }
-        | AdjustError::PartlyFixedQuaternion(_) => raise::<class::InputError>(py, e.to_string(), &[]),
+        | AdjustError::PartlyFixedQuaternion(_)
+        | AdjustError::Tie { .. } => raise::<class::InputError>(py, e.to_string(), &[]),
         AdjustError::Geometry { source, .. } => geometry_error_as(py, source, e.to_string(), None),
         AdjustError::TiePoint { .. } => raise::<class::GeometryError>(py, e.to_string(), &[]),
         AdjustError::Block(_) => raise::<class::InternalError>(py, e.to_string(), &[]),

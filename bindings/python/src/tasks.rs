@@ -45,6 +45,7 @@ fn task_error(py: Python<'_>, e: TaskError) -> PyErr {
         | TaskError::BadValue { .. }
         | TaskError::TwoRaysOnly { .. }
         | TaskError::UnknownParameter(_)
+        | TaskError::AspectRatio
         | TaskError::TargetNotPlanar { .. }
         | TaskError::UnknownTargetPoint { .. }
         | TaskError::Target(_) => py.get_type::<class::InputError>(),

@@ -43,6 +43,10 @@ pub struct CalibrateArgs {
     /// what cv2.calibrateCamera estimates by default].
     #[arg(long, value_delimiter = ',')]
     estimate: Option<Vec<String>>,
+    /// fy moves with fx (OpenCV's CALIB_FIX_ASPECT_RATIO; with --estimate,
+    /// list fx and not fy).
+    #[arg(long)]
+    fix_aspect_ratio: bool,
     /// The marks' sigma in pixels where a row gives none.
     #[arg(long, default_value_t = 1.0)]
     sigma: f64,
@@ -98,10 +102,14 @@ pub fn run(args: CalibrateArgs) -> Result<(), Failure> {
         })
         .collect();
     let settings = CalibrationSettings {
-        estimate: args
-            .estimate
-            .clone()
-            .unwrap_or_else(|| OPENCV_DEFAULT_ESTIMATE.iter().map(|s| s.to_string()).collect()),
+        estimate: args.estimate.clone().unwrap_or_else(|| {
+            OPENCV_DEFAULT_ESTIMATE
+                .iter()
+                .filter(|n| !(args.fix_aspect_ratio && **n == "fy"))
+                .map(|s| s.to_string())
+                .collect()
+        }),
+        fix_aspect_ratio: args.fix_aspect_ratio,
         sigma_px: args.sigma,
         ..CalibrationSettings::default()
     };

@@ -1471,3 +1471,77 @@ fn calibrate_names_the_file_and_the_row_of_bad_input() {
     // Nothing is written before the input is good.
     assert!(!d.join("calibration.toml").exists());
 }
+
+/// `--fix-aspect-ratio` is OpenCV's `CALIB_FIX_ASPECT_RATIO`: fy moves with
+/// fx (here from fx = fy), reproducing OpenCV's calibration with that flag.
+#[test]
+fn calibrate_with_a_fixed_aspect_ratio_reproduces_opencv_s() {
+    let d = tmpdir("calibrate-aspect");
+    for f in ["target.csv", "marks.csv"] {
+        std::fs::copy(repo().join("testdata/calibration").join(f), d.join(f)).unwrap();
+    }
+    let o = colinear()
+        .args([
+            "calibrate",
+            "--fix-aspect-ratio",
+            "--sigma",
+            "0.2",
+            "--json",
+            "--no-report",
+            "--target",
+        ])
+        .arg(d.join("target.csv"))
+        .arg("--marks")
+        .arg(d.join("marks.csv"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let got: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let all: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(repo().join("testdata/calibration/opencv_calibrate_camera.json")).unwrap(),
+    )
+    .unwrap();
+    let want = &all["fix_aspect_ratio"];
+    let f = |v: &serde_json::Value| v.as_f64().unwrap();
+    assert!(
+        (f(&got["rms_px"]) - f(&want["rms_px"])).abs() < 1e-6,
+        "{} {}",
+        got["rms_px"],
+        want["rms_px"]
+    );
+    let results: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("calibration.results.json")).unwrap()).unwrap();
+    let cam = &results["cameras"]["opencv"];
+    // fy follows fx: not estimated, equal, with fx's standard deviation.
+    assert_eq!(cam["fx"], cam["fy"]);
+    assert_eq!(cam["std"]["fx"], cam["std"]["fy"]);
+    assert!(!cam["estimated"].as_array().unwrap().contains(&"fy".into()));
+    let k = &want["camera_matrix"];
+    let dist = &want["dist_coeffs"];
+    for (name, opencv) in [
+        ("fx", f(&k[0][0])),
+        ("cx", f(&k[0][2])),
+        ("cy", f(&k[1][2])),
+        ("k1", f(&dist[0])),
+        ("k3", f(&dist[4])),
+    ] {
+        let z = (f(&cam[name]) - opencv) / f(&cam["std"][name]);
+        assert!(
+            z.abs() < 0.01,
+            "{name}: {} against OpenCV's {opencv} ({z} σ)",
+            cam[name]
+        );
+    }
+    // The project says it and reads back.
+    let toml = std::fs::read_to_string(d.join("calibration.toml")).unwrap();
+    assert!(toml.contains("fix_aspect_ratio = true"), "{toml}");
+    let o = colinear()
+        .args(["calibrate", "--fix-aspect-ratio", "--estimate", "fx,fy", "--target"])
+        .arg(d.join("target.csv"))
+        .arg("--marks")
+        .arg(d.join("marks.csv"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("ties fy to fx"));
+}

@@ -89,6 +89,10 @@ struct RawCamera {
     p2: Option<f64>,
     /// `photogrammetric` (the default) or `opencv`.
     model: Option<String>,
+    /// OpenCV's `CALIB_FIX_ASPECT_RATIO`: fy moves with fx at their given
+    /// ratio (an opencv camera whose fx is an unknown).
+    #[serde(default)]
+    fix_aspect_ratio: bool,
     fx: Option<f64>,
     fy: Option<f64>,
     cx: Option<f64>,
@@ -458,6 +462,24 @@ fn validate(
             treatment[k] = Treatment::Observed {
                 sigma: e.positive(&format!("sigma.{name}"), s)?,
             };
+        }
+        if cam.fix_aspect_ratio {
+            if model.kind() != CameraModelKind::OpenCv {
+                return Err(e.invalid(
+                    "fix_aspect_ratio",
+                    "is an opencv camera's (the photogrammetric camera has one c)",
+                ));
+            }
+            if !treatment[0].is_unknown() {
+                return Err(e.invalid("fix_aspect_ratio", "needs fx among the unknowns (estimate or sigma)"));
+            }
+            if treatment[1] != Treatment::Fixed {
+                return Err(e.invalid(
+                    "fix_aspect_ratio",
+                    "and fy in estimate or sigma are both given: fy follows fx",
+                ));
+            }
+            treatment[1] = Treatment::Tied { leader: 0 };
         }
         block
             .add_camera(Camera {

@@ -46,9 +46,12 @@ pub fn project_json(block: &ImageBlock, settings: &ProjectSettings) -> Result<Va
                 }
             }
             m.insert("sigma".into(), Value::Object(sig));
-            Value::Object(m)
+            if fix_aspect_ratio(c)? {
+                m.insert("fix_aspect_ratio".into(), json!(true));
+            }
+            Ok(Value::Object(m))
         })
-        .collect();
+        .collect::<Result<_, FormatError>>()?;
     let photos: Vec<Value> = block
         .photos()
         .iter()
@@ -126,4 +129,30 @@ pub fn project_json(block: &ImageBlock, settings: &ProjectSettings) -> Result<Va
         })
         .collect();
     Ok(json!({"project": header, "camera": cameras, "photo": photos, "point": points, "observation": observations}))
+}
+
+/// Whether a camera's file says `fix_aspect_ratio = true`: an opencv
+/// camera's fy tied to fx, the one tie a project file can say. Any other
+/// is an error naming the camera, not a tie dropped.
+pub(crate) fn fix_aspect_ratio(c: &colinear_photogrammetry::Camera) -> Result<bool, FormatError> {
+    let mut fixed = false;
+    for (i, t) in c.treatment.iter().enumerate() {
+        if let Treatment::Tied { leader } = *t {
+            if c.model.kind() == CameraModelKind::OpenCv && i == 1 && leader == 0 {
+                fixed = true;
+            } else {
+                return Err(FormatError::InvalidValue {
+                    at: crate::Location {
+                        path: std::path::PathBuf::new(),
+                        line: None,
+                    },
+                    entry: "camera",
+                    id: c.id.to_string(),
+                    field: c.parameter_names().get(i).copied().unwrap_or("?").to_string(),
+                    problem: "is tied to another parameter, which a project file cannot say (only an opencv camera's fy to fx: fix_aspect_ratio)".into(),
+                });
+            }
+        }
+    }
+    Ok(fixed)
 }

@@ -165,6 +165,9 @@ pub fn project_tables(
                 _ => None,
             })
             .collect();
+        if crate::project_json::fix_aspect_ratio(c)? {
+            let _ = writeln!(t, "fix_aspect_ratio = true");
+        }
         if !observed.is_empty() {
             let _ = writeln!(t, "sigma = {{ {} }}", observed.join(", "));
         }

@@ -448,7 +448,9 @@ pub fn results_model(project: &Project, a: &Adjustment, layout: Layout<'_>) -> R
                 .iter()
                 .enumerate()
                 .map(|(i, n)| {
-                    let s = c.estimated[i].then(|| Real(c.covariance[(i, i)].max(0.0).sqrt()));
+                    // A tied parameter (fy with fx) has the std its leader gives it.
+                    let var = c.covariance[(i, i)];
+                    let s = (c.estimated[i] || var > 0.0).then(|| Real(var.max(0.0).sqrt()));
                     (n.to_string(), s)
                 })
                 .collect(),

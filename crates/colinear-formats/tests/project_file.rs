@@ -411,7 +411,16 @@ fn a_camera_can_be_an_opencv_camera() {
     };
     let record = colinear_formats::camera_files::read_opencv_storage(&dir.join("calib.yml")).unwrap();
     assert_eq!(c, record.camera);
+    let p = project("model = \"opencv\"\nfx = 1500.0\nfy = 1500.0\ncx = 640.0\ncy = 480.0\nestimate = [\"fx\"]\nfix_aspect_ratio = true")
+        .unwrap();
+    assert_eq!(
+        p.block.cameras()[0].treatment_of("fy"),
+        Some(Treatment::Tied { leader: 0 })
+    );
     for (camera, want) in [
+        ("c = 24.0\nestimate = [\"c\"]\nfix_aspect_ratio = true", "fix_aspect_ratio is an opencv camera's"),
+        ("model = \"opencv\"\nfx = 1500.0\nfy = 1500.0\ncx = 640.0\ncy = 480.0\nfix_aspect_ratio = true", "needs fx among the unknowns"),
+        ("model = \"opencv\"\nfx = 1500.0\nfy = 1500.0\ncx = 640.0\ncy = 480.0\nestimate = [\"fx\", \"fy\"]\nfix_aspect_ratio = true", "fy follows fx"),
         (
             "model = \"opencv\"\nfx = 1500.0\nfy = 1500.0\ncx = 640.0",
             "cy is missing",

@@ -99,6 +99,9 @@ fn project(seed: u64) -> (ImageBlock, ProjectSettings) {
                 _ => Treatment::Fixed,
             };
         }
+        if model.kind() == colinear_geometry::CameraModelKind::OpenCv && treatment[0].is_unknown() && g.chance(0.5) {
+            treatment[1] = Treatment::Tied { leader: 0 };
+        }
         b.add_camera(Camera {
             id: id.clone(),
             model,

@@ -19,6 +19,17 @@ pub enum Manifold {
         /// Per ambient component: held constant?
         fixed: Vec<bool>,
     },
+    /// A vector space whose `dependent` components move with a leader:
+    /// `x ⊕ δ = x + E δ` with `E[dependent, leader's column] = ratio`, so
+    /// that `x_dependent / x_leader` stays the ratio it starts with (a
+    /// camera's fy tied to fx, OpenCV's `CALIB_FIX_ASPECT_RATIO`). A
+    /// dependent component is marked fixed: it is no unknown of its own.
+    Tied {
+        /// Per ambient component: held constant (or dependent)?
+        fixed: Vec<bool>,
+        /// `(dependent, leader, ratio)`: the leader free, the dependent fixed.
+        ties: Vec<(usize, usize, f64)>,
+    },
     /// Euclidean components followed by a unit quaternion.
     EuclideanQuaternion {
         /// Per Euclidean component: held constant?
@@ -37,7 +48,7 @@ impl Manifold {
     /// Number of ambient values.
     pub fn ambient(&self) -> usize {
         match self {
-            Manifold::Euclidean { fixed } => fixed.len(),
+            Manifold::Euclidean { fixed } | Manifold::Tied { fixed, .. } => fixed.len(),
             Manifold::EuclideanQuaternion { fixed, .. } => fixed.len() + 4,
         }
     }
@@ -46,7 +57,7 @@ impl Manifold {
     /// a free quaternion counts four).
     pub fn unknowns(&self) -> usize {
         match self {
-            Manifold::Euclidean { fixed } => fixed.iter().filter(|f| !**f).count(),
+            Manifold::Euclidean { fixed } | Manifold::Tied { fixed, .. } => fixed.iter().filter(|f| !**f).count(),
             Manifold::EuclideanQuaternion {
                 fixed,
                 quaternion_fixed,
@@ -82,7 +93,7 @@ impl Manifold {
                 .collect::<Vec<_>>()
         };
         match self {
-            Manifold::Euclidean { fixed } => free(fixed),
+            Manifold::Euclidean { fixed } | Manifold::Tied { fixed, .. } => free(fixed),
             Manifold::EuclideanQuaternion {
                 fixed,
                 quaternion_fixed,
@@ -105,7 +116,9 @@ impl Manifold {
     pub fn plus_jacobian(&self, x: &[f64]) -> DMatrix<f64> {
         let mut p = DMatrix::zeros(self.ambient(), self.tangent());
         let fixed = match self {
-            Manifold::Euclidean { fixed } | Manifold::EuclideanQuaternion { fixed, .. } => fixed,
+            Manifold::Euclidean { fixed }
+            | Manifold::Tied { fixed, .. }
+            | Manifold::EuclideanQuaternion { fixed, .. } => fixed,
         };
         let mut col = 0;
         for (i, f) in fixed.iter().enumerate() {
@@ -113,6 +126,9 @@ impl Manifold {
                 p[(i, col)] = 1.0;
                 col += 1;
             }
+        }
+        for (dependent, c, ratio) in self.tie_columns() {
+            p[(dependent, c)] = ratio;
         }
         if let Manifold::EuclideanQuaternion {
             fixed,
@@ -137,7 +153,9 @@ impl Manifold {
     pub fn tangent_jacobian(&self, x: &[f64], ambient: &[f64], m: usize, out: &mut [f64]) {
         let (a, t) = (self.ambient(), self.tangent());
         let fixed = match self {
-            Manifold::Euclidean { fixed } | Manifold::EuclideanQuaternion { fixed, .. } => fixed,
+            Manifold::Euclidean { fixed }
+            | Manifold::Tied { fixed, .. }
+            | Manifold::EuclideanQuaternion { fixed, .. } => fixed,
         };
         for i in 0..m {
             let row = &ambient[i * a..(i + 1) * a];
@@ -148,6 +166,9 @@ impl Manifold {
                     o[col] = row[k];
                     col += 1;
                 }
+            }
+            for (dependent, c, ratio) in self.tie_columns() {
+                o[c] += ratio * row[dependent];
             }
             if let Manifold::EuclideanQuaternion {
                 fixed,
@@ -163,11 +184,26 @@ impl Manifold {
         }
     }
 
+    /// Per tie: the dependent ambient component, its leader's tangent
+    /// column and the ratio (a leader that is fixed ties nothing).
+    fn tie_columns(&self) -> impl Iterator<Item = (usize, usize, f64)> + '_ {
+        let (fixed, ties): (&[bool], &[(usize, usize, f64)]) = match self {
+            Manifold::Tied { fixed, ties } => (fixed, ties),
+            _ => (&[], &[]),
+        };
+        ties.iter().filter_map(move |&(dependent, leader, ratio)| {
+            let free = !*fixed.get(leader)?;
+            free.then(|| (dependent, fixed[..leader].iter().filter(|f| !**f).count(), ratio))
+        })
+    }
+
     /// `x ⊕ δ` into `out`.
     pub fn plus(&self, x: &[f64], delta: &[f64], out: &mut [f64]) {
         out.copy_from_slice(x);
         let fixed = match self {
-            Manifold::Euclidean { fixed } | Manifold::EuclideanQuaternion { fixed, .. } => fixed,
+            Manifold::Euclidean { fixed }
+            | Manifold::Tied { fixed, .. }
+            | Manifold::EuclideanQuaternion { fixed, .. } => fixed,
         };
         let mut col = 0;
         for (i, f) in fixed.iter().enumerate() {
@@ -175,6 +211,9 @@ impl Manifold {
                 out[i] += delta[col];
                 col += 1;
             }
+        }
+        for (dependent, c, ratio) in self.tie_columns() {
+            out[dependent] += ratio * delta[c];
         }
         if let Manifold::EuclideanQuaternion {
             fixed,
@@ -207,6 +246,27 @@ fn quaternion_complement(q: &[f64]) -> [[f64; 3]; 4] {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_tied_component_moves_with_its_leader_in_every_map() {
+        // [fx, fy, cx] with fy = 0.99 fx, cx free.
+        let m = Manifold::Tied {
+            fixed: vec![false, true, false],
+            ties: vec![(1, 0, 0.99)],
+        };
+        assert_eq!((m.unknowns(), m.tangent(), m.conditions()), (2, 2, 0));
+        let x = [1000.0, 990.0, 500.0];
+        let mut out = [0.0; 3];
+        m.plus(&x, &[10.0, -1.0], &mut out);
+        assert_eq!(out, [1010.0, 990.0 + 9.9, 499.0]);
+        let p = m.plus_jacobian(&x);
+        assert_eq!(p, DMatrix::from_row_slice(3, 2, &[1.0, 0.0, 0.99, 0.0, 0.0, 1.0]));
+        // J P for J = [a, b, c]: [a + 0.99 b, c].
+        let mut t = [0.0; 2];
+        m.tangent_jacobian(&x, &[2.0, 3.0, 5.0], 1, &mut t);
+        assert_eq!(t, [2.0 + 0.99 * 3.0, 5.0]);
+        assert!(!m.is_identity());
+    }
 
     #[test]
     fn quaternion_complement_is_orthonormal_and_orthogonal_to_q() {

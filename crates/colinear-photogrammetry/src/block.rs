@@ -23,12 +23,20 @@ pub enum Treatment {
         /// A-priori standard deviation.
         sigma: f64,
     },
+    /// No unknown of its own: it moves with parameter `leader` (an index
+    /// into the same camera's parameters), keeping the ratio of their
+    /// given values (an OpenCV camera's fy with fx,
+    /// `fix_aspect_ratio = true`).
+    Tied {
+        /// The parameter it follows.
+        leader: usize,
+    },
 }
 
 impl Treatment {
     /// Is it an unknown?
     pub fn is_unknown(self) -> bool {
-        !matches!(self, Treatment::Fixed)
+        matches!(self, Treatment::Free | Treatment::Observed { .. })
     }
 }
 

@@ -387,7 +387,7 @@ pub fn check(block: &ImageBlock, kind: AdjustedRotation) -> CheckReport {
         }
         for t in &cam.treatment {
             match t {
-                Treatment::Fixed => {}
+                Treatment::Fixed | Treatment::Tied { .. } => {}
                 Treatment::Free => unknowns += 1,
                 Treatment::Observed { .. } => {
                     unknowns += 1;

@@ -115,6 +115,17 @@ pub enum AdjustError {
     /// The check (or the factorisation) found the block not solvable.
     #[error("not solvable: {}", .0.findings.iter().filter(|f| f.severity() == Severity::Error).map(|f| f.to_string()).collect::<Vec<_>>().join("; "))]
     NotSolvable(Box<CheckReport>),
+    /// A tied camera parameter whose leader is no unknown, or whose ratio
+    /// to it is not finite (a leader of zero).
+    #[error("camera {camera}: {parameter} is tied to {leader}, which must be an unknown with a non-zero value")]
+    Tie {
+        /// The camera.
+        camera: CameraId,
+        /// The tied parameter.
+        parameter: &'static str,
+        /// The parameter it follows.
+        leader: &'static str,
+    },
     /// An observation has no sigma and the project sets no `photo_sigma`.
     #[error("photo {photo}, point {point}: observation has no sigma and the project sets no photo_sigma")]
     NoPhotoSigma {
@@ -267,8 +278,32 @@ pub(crate) fn build(block: &ImageBlock, settings: &AdjustmentSettings) -> Result
         if !part.camera_used[ci] {
             continue;
         }
-        let fixed = cam.treatment.iter().map(|t| !t.is_unknown()).collect();
-        camera_blocks[ci] = Some(problem.add_block(&cam.values(), Manifold::Euclidean { fixed }, false));
+        let fixed: Vec<bool> = cam.treatment.iter().map(|t| !t.is_unknown()).collect();
+        let values = cam.values();
+        let ties: Vec<(usize, usize, f64)> = cam
+            .treatment
+            .iter()
+            .enumerate()
+            .filter_map(|(i, t)| match *t {
+                Treatment::Tied { leader } => Some((i, leader, values[i] / values[leader])),
+                _ => None,
+            })
+            .collect();
+        for &(i, leader, ratio) in &ties {
+            if !(ratio.is_finite() && fixed.get(leader) == Some(&false)) {
+                return Err(AdjustError::Tie {
+                    camera: cam.id.clone(),
+                    parameter: cam.parameter_names()[i],
+                    leader: cam.parameter_names().get(leader).copied().unwrap_or("?"),
+                });
+            }
+        }
+        let manifold = if ties.is_empty() {
+            Manifold::Euclidean { fixed }
+        } else {
+            Manifold::Tied { fixed, ties }
+        };
+        camera_blocks[ci] = Some(problem.add_block(&values, manifold, false));
         owners.push(Owner::Camera(ci));
     }
 

@@ -47,6 +47,9 @@ pub struct CalibrationSettings {
     /// A start camera (OpenCV's `CALIB_USE_INTRINSIC_GUESS`); `None`: from
     /// Zhang's closed form, without distortion.
     pub start: Option<OpenCvCamera>,
+    /// OpenCV's `CALIB_FIX_ASPECT_RATIO`: fy moves with fx at the start's
+    /// ratio (Zhang's start then has fy = fx).
+    pub fix_aspect_ratio: bool,
     /// The sigma of marks that give none, pixels [1].
     pub sigma_px: f64,
     /// The adjustment's settings (iterations, significance levels).
@@ -58,6 +61,7 @@ impl Default for CalibrationSettings {
         CalibrationSettings {
             estimate: OPENCV_DEFAULT_ESTIMATE.iter().map(|s| s.to_string()).collect(),
             start: None,
+            fix_aspect_ratio: false,
             sigma_px: 1.0,
             adjustment: AdjustmentSettings::default(),
         }
@@ -127,6 +131,10 @@ pub fn calibration_block(
             return Err(TaskError::UnknownParameter(n.clone()));
         }
     }
+    let estimated = |n: &str| settings.estimate.iter().any(|e| e == n);
+    if settings.fix_aspect_ratio && (!estimated("fx") || estimated("fy")) {
+        return Err(TaskError::AspectRatio);
+    }
     if !(settings.sigma_px.is_finite() && settings.sigma_px > 0.0) {
         return Err(TaskError::Geometry(colinear_geometry::GeometryError::OutOfRange {
             what: "mark sigma (pixels)",
@@ -194,9 +202,15 @@ pub fn calibration_block(
             }
             let skew_free = settings.estimate.iter().any(|n| n == "skew");
             let k = zhang_camera_matrix(&hs, !skew_free).map_err(TaskError::NoApproximation)?;
+            // With the aspect fixed, fy = fx: OpenCV's start too.
+            let fy = if settings.fix_aspect_ratio {
+                k[(0, 0)]
+            } else {
+                k[(1, 1)]
+            };
             OpenCvCamera::from_values(&[
                 k[(0, 0)],
-                k[(1, 1)],
+                fy,
                 k[(0, 2)],
                 k[(1, 2)],
                 k[(0, 1)],
@@ -225,8 +239,10 @@ pub fn calibration_block(
             treatment: names
                 .iter()
                 .map(|n| {
-                    if settings.estimate.iter().any(|e| e == n) {
+                    if estimated(n) {
                         Treatment::Free
+                    } else if *n == "fy" && settings.fix_aspect_ratio {
+                        Treatment::Tied { leader: 0 }
                     } else {
                         Treatment::Fixed
                     }

@@ -186,6 +186,9 @@ pub enum TaskError {
     /// A calibration names a parameter its camera does not have.
     #[error("{0:?} is not a parameter of the opencv camera (fx, fy, cx, cy, skew, k1..k6, p1, p2, s1..s4)")]
     UnknownParameter(String),
+    /// A fixed aspect ratio without fx among the unknowns, or with fy too.
+    #[error("a fixed aspect ratio ties fy to fx: estimate fx, not fy")]
+    AspectRatio,
     /// A calibration target whose points are not on a plane.
     #[error("the target's points are off their plane by {flatness:.1e} of its extent: a planar target is needed")]
     TargetNotPlanar {
