@@ -134,7 +134,7 @@ fn to_python(py: Python<'_>, v: &serde_json::Value) -> PyResult<Py<PyAny>> {
 
 /// A typed value of the results model (colinear-results) as Python dicts
 /// and lists, field for field as the results file has them.
-fn model_to_python<T: serde::Serialize>(py: Python<'_>, v: &T) -> PyResult<Py<PyAny>> {
+pub(crate) fn model_to_python<T: serde::Serialize>(py: Python<'_>, v: &T) -> PyResult<Py<PyAny>> {
     pythonize::pythonize(py, v)
         .map(Bound::unbind)
         .map_err(|e| raise::<class::InputError>(py, format!("results: {e}"), &[]))

@@ -5,6 +5,7 @@
 #![cfg_attr(test, allow(clippy::unwrap_used))]
 
 mod block;
+mod calibrate;
 mod camera;
 mod errors;
 mod examples;
@@ -21,6 +22,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     rotation::register(m)?;
     block::register(m)?;
+    calibrate::register(m)?;
     camera::register(m)?;
     examples::register(m)?;
     geometry::register(m)?;

@@ -35,7 +35,7 @@ fn row_error(py: Python<'_>, message: String, index: i64, row: usize) -> PyErr {
     err
 }
 
-fn task_error(py: Python<'_>, e: TaskError) -> PyErr {
+pub(crate) fn task_error(py: Python<'_>, e: TaskError) -> PyErr {
     // docs/python.md: too few points or an unseparable configuration is
     // NotSolvableError, an iteration that did not settle NotConvergedError,
     // a point behind the photo PointBehindCameraError, bad values

@@ -83,3 +83,73 @@ def test_camera_files_users_have_are_read() -> None:
         colinear.read_cameras("x.csv")
     with pytest.raises(colinear.InputError, match="No such file|not found|os error"):
         colinear.read_cameras(str(cams / "missing.yml"))
+
+
+CALIBRATION = Path(__file__).resolve().parents[3] / "testdata" / "calibration"
+
+
+def _calibration_block(camera: colinear.Camera) -> colinear.Block:
+    """The bundled planar-target calibration (written by bench/calibrate.py
+    with OpenCV) as a Block: the target fixed, the views unoriented."""
+    target = [line.split(",") for line in (CALIBRATION / "target.csv").read_text().splitlines()[1:]]
+    marks = [line.split(",") for line in (CALIBRATION / "marks.csv").read_text().splitlines()[1:]]
+    views = sorted({m[0] for m in marks})
+    return colinear.Block(
+        cameras=[camera],
+        photos=[colinear.Photo(v, camera.id) for v in views],
+        points=[colinear.Point(i, float(x), float(y), float(z)) for i, x, y, z in target],
+        observations=[(m[0], m[1], float(m[2]), float(m[3]), 0.2) for m in marks],
+    )
+
+
+def test_an_opencv_camera_is_adjusted_in_a_block_as_cv2_calibrate_camera_does() -> None:
+    ref = json.loads((CALIBRATION / "opencv_calibrate_camera.json").read_text())
+    start = colinear.OpenCvCamera(1510.0, 1515.0, 630.0, 474.0)
+    names = ["fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3"]
+    r = _calibration_block(colinear.Camera("board", opencv=start, estimate=names)).adjust()
+    cam = r.interior["board"]
+    assert cam["model"] == "opencv" and cam["parameters"][:4] == ["fx", "fy", "cx", "cy"]
+    k, d = ref["camera_matrix"], ref["dist_coeffs"]
+    opencv = dict(zip(names, [k[0][0], k[1][1], k[0][2], k[1][2], d[0], d[1], d[2], d[3], d[4]]))
+    for n in names:
+        assert abs(cam[n] - opencv[n]) < 0.01 * cam["std"][n], n
+    # Pixels residuals: OpenCV's RMS over the marks.
+    rms = float(np.sqrt((r.residuals**2).sum(axis=1).mean()))
+    assert abs(rms - ref["rms_px"]) < 1e-6
+    # fix_aspect_ratio: fy follows fx.
+    tied = colinear.Camera(
+        "board", opencv=colinear.OpenCvCamera(1510.0, 1510.0, 630.0, 474.0), estimate=[n for n in names if n != "fy"], fix_aspect_ratio=True
+    )
+    cam = _calibration_block(tied).adjust().interior["board"]
+    assert cam["fx"] == cam["fy"] and abs(cam["fx"] - ref["fix_aspect_ratio"]["camera_matrix"][0][0]) < 0.01 * cam["std"]["fx"]
+
+
+def test_an_opencv_camera_is_refused_where_it_cannot_go() -> None:
+    cv = colinear.OpenCvCamera(1500.0, 1500.0, 640.0, 480.0)
+    with pytest.raises(colinear.InputError, match="c and opencv= are both given"):
+        colinear.Camera("k", c=24.0, opencv=cv)
+    with pytest.raises(colinear.InputError, match="not a parameter of the opencv camera"):
+        colinear.Camera("k", opencv=cv, estimate=["c"])
+    with pytest.raises(colinear.InputError, match="fix_aspect_ratio needs fx"):
+        colinear.Camera("k", opencv=cv, fix_aspect_ratio=True)
+    with pytest.raises(colinear.InputError, match="single-photo tasks take the photogrammetric camera"):
+        colinear.resect(np.zeros((4, 3)), np.zeros((4, 2)), camera=colinear.Camera("k", opencv=cv))
+
+
+def test_calibrate_from_python_reproduces_cv2_calibrate_camera() -> None:
+    ref = json.loads((CALIBRATION / "opencv_calibrate_camera.json").read_text())
+    target = {i: (float(x), float(y), float(z)) for i, x, y, z in (l.split(",") for l in (CALIBRATION / "target.csv").read_text().splitlines()[1:])}
+    marks = [(m[0], m[1], float(m[2]), float(m[3])) for m in (l.split(",") for l in (CALIBRATION / "marks.csv").read_text().splitlines()[1:])]
+    c = colinear.calibrate(target, marks, sigma=0.2)
+    assert abs(c.rms_px - ref["rms_px"]) < 1e-6
+    assert np.allclose(c.camera.camera_matrix, ref["camera_matrix"], rtol=0, atol=0.01)
+    assert np.allclose(c.rvecs, ref["rvecs"], atol=1e-5) and np.allclose(c.tvecs, ref["tvecs"], atol=1e-6)
+    assert c.view_ids[0] == "view00" and c.result.sigma0 is not None and 0.9 < c.result.sigma0 < 1.1
+    assert abs(c.start.fx / 1500.0 - 1.0) < 0.05
+    tied = colinear.calibrate(target, marks, sigma=0.2, fix_aspect_ratio=True)
+    assert tied.camera.fx == tied.camera.fy
+    assert abs(tied.rms_px - ref["fix_aspect_ratio"]["rms_px"]) < 1e-6
+    with pytest.raises(colinear.InputError, match="nowhere"):
+        colinear.calibrate(target, [("view00", "nowhere", 1.0, 2.0)] + marks)
+    with pytest.raises(colinear.InputError, match="planar target"):
+        colinear.calibrate({**target, "c0": (0.0, 0.0, 0.05)}, marks)

@@ -30,6 +30,7 @@ __all__ = [
     "opencv_from_camera",
     "camera_from_opencv",
     "read_camera_file",
+    "calibrate",
     "results_checked",
     "RESULTS_SCHEMA",
     "write_atomic",
@@ -128,6 +129,18 @@ def opencv_project(camera: np.ndarray, points: np.ndarray) -> np.ndarray: ...
 def opencv_from_camera(io: np.ndarray, fmt: Tuple[float, float, float]) -> Tuple[List[float], bool, float, float]: ...
 def camera_from_opencv(camera: np.ndarray, fmt: Tuple[float, float, float]) -> Tuple[List[float], bool, float, float]: ...
 def read_camera_file(path: str) -> List[Tuple[str, List[float], float, float]]: ...
+def calibrate(
+    target_ids: List[str],
+    target: np.ndarray,
+    photos: List[str],
+    points: List[str],
+    uv: np.ndarray,
+    sigma: Optional[np.ndarray],
+    estimate: List[str],
+    fix_aspect_ratio: bool,
+    start: Optional[np.ndarray],
+    default_sigma: float,
+) -> Tuple[Dict[str, Any], List[float], List[float], List[Tuple[str, Tuple[float, float, float], Tuple[float, float, float]]], float]: ...
 def results_checked(results: Any) -> Dict[str, Any]: ...
 def write_atomic(path: str, text: str) -> None: ...
 def run_cli(argv: List[str]) -> int: ...

@@ -127,6 +127,11 @@ def interior(c: Any, x0: Any, y0: Any, distortion: Optional[Sequence[float]], ca
             raise InputError(f"give camera= or {', '.join(loose)}, not both")
         if not all(hasattr(camera, k) for k in ("c", "x0", "y0", "k1", "k2", "k3", "p1", "p2")):
             raise InputError(f"camera must be a colinear.Camera, not a {type(camera).__name__}")
+        if getattr(camera, "opencv", None) is not None:
+            raise InputError(
+                f"camera {getattr(camera, 'id', '')}: the single-photo tasks take the photogrammetric camera; "
+                "an OpenCV camera is adjusted in a Block (or converted with OpenCvCamera.convert)"
+            )
         if getattr(camera, "estimate", ()) or getattr(camera, "sigma", {}):
             raise InputError(
                 f"camera {getattr(camera, 'id', '')}: estimate and sigma apply to Block adjustments; the tasks use the camera's values"

@@ -47,13 +47,19 @@ def _native_check(table: str, entry: Dict[str, Any]) -> None:
 
 @dataclass
 class Camera:
-    """Interior orientation: ``c`` (> 0), ``x0``, ``y0`` and Brown distortion
-    ``k1, k2, k3, p1, p2`` (correction form), photo units. ``estimate`` names
-    unknown parameters; ``sigma`` maps parameters observed with a prior to
-    their sigma. Validated when made (``InputError`` naming the camera)."""
+    """A camera of a block. Photogrammetric (the default): ``c`` (> 0),
+    ``x0``, ``y0`` and Brown distortion ``k1, k2, k3, p1, p2`` (correction
+    form), photo units. Or OpenCV's camera, adjusted as it is:
+    ``opencv=colinear.OpenCvCamera(...)`` instead of ``c`` and the rest, its
+    photos measured in pixels (OpenCV's origin, y down), its parameters
+    named ``fx, fy, cx, cy, skew, k1..k6, p1, p2, s1..s4``;
+    ``fix_aspect_ratio`` ties fy to fx (OpenCV's ``CALIB_FIX_ASPECT_RATIO``).
+    ``estimate`` names unknown parameters; ``sigma`` maps parameters
+    observed with a prior to their sigma. Validated when made
+    (``InputError`` naming the camera)."""
 
     id: str
-    c: float
+    c: Optional[float] = None
     x0: float = 0.0
     y0: float = 0.0
     k1: float = 0.0
@@ -63,9 +69,28 @@ class Camera:
     p2: float = 0.0
     estimate: Sequence[str] = ()
     sigma: Mapping[str, float] = field(default_factory=dict)
+    opencv: Optional["OpenCvCamera"] = None
+    fix_aspect_ratio: bool = False
 
     def __post_init__(self) -> None:
-        _native_check("camera", _clean(asdict(self)))
+        _native_check("camera", self._table())
+
+    def _table(self) -> Dict[str, Any]:
+        """The ``[[camera]]`` table of the project file."""
+        d = _clean({k: v for k, v in asdict(self).items() if k not in ("opencv", "fix_aspect_ratio")})
+        if self.fix_aspect_ratio:
+            d["fix_aspect_ratio"] = True
+        if self.opencv is None:
+            return d
+        for k in ("x0", "y0", "k1", "k2", "k3", "p1", "p2"):
+            if d.get(k) != 0.0:
+                raise InputError(f"camera {self.id}: {k} and opencv= are both given; the OpenCV camera holds its values")
+            d.pop(k)
+        if self.c is not None:
+            raise InputError(f"camera {self.id}: c and opencv= are both given; the OpenCV camera holds its values")
+        d["model"] = "opencv"
+        d.update({k: float(v) for k, v in asdict(self.opencv).items()})
+        return d
 
     def convert(self, image: "ImageFormat") -> "Conversion[OpenCvCamera]":
         """OpenCV's description of this camera over ``image``: exact without
@@ -197,7 +222,7 @@ class Block:
             header["photo_sigma"] = float(photo_sigma)
         tables = {
             "project": header,
-            "camera": [_clean(asdict(c)) for c in cameras],
+            "camera": [c._table() for c in cameras],
             "photo": [_clean(asdict(p)) for p in photos],
             "point": [_clean(asdict(p)) for p in points],
             "observation": _observations(observations),

@@ -15,7 +15,7 @@ ideal normalised point::
 from __future__ import annotations
 
 from dataclasses import astuple, dataclass
-from typing import Generic, List, NamedTuple, Optional, Sequence, TypeVar
+from typing import TYPE_CHECKING, Any, Generic, List, Mapping, NamedTuple, Optional, Sequence, TypeVar
 
 import numpy as np
 import numpy.typing as npt
@@ -25,7 +25,10 @@ from ._util import guard_panics, rows
 from .block import Camera
 from .errors import InputError
 
-__all__ = ["OpenCvCamera", "ImageFormat", "Conversion", "CameraRecord", "read_cameras"]
+if TYPE_CHECKING:  # pragma: no cover
+    from .block import Result
+
+__all__ = ["OpenCvCamera", "ImageFormat", "Conversion", "CameraRecord", "read_cameras", "Calibration", "calibrate"]
 
 T = TypeVar("T")
 
@@ -169,6 +172,8 @@ class OpenCvCamera:
 def opencv_of(camera: Camera, image: ImageFormat) -> Conversion[OpenCvCamera]:
     """OpenCV's description of a photogrammetric camera over ``image``
     (:meth:`colinear.Camera.convert`)."""
+    if camera.c is None or camera.opencv is not None:
+        raise InputError(f"camera {camera.id}: an OpenCV camera already (its opencv= is the description)")
     io = np.ascontiguousarray([camera.c, camera.x0, camera.y0, camera.k1, camera.k2, camera.k3, camera.p1, camera.p2], dtype=np.float64)
     v, exact, mx, rms = _native.opencv_from_camera(io, (image.width, image.height, image.pixel_size))
     return Conversion(OpenCvCamera(*v), exact, mx, rms)
@@ -204,3 +209,107 @@ def read_cameras(path: str) -> List[CameraRecord]:
         converts one with :meth:`OpenCvCamera.convert`.
     """
     return [CameraRecord(i, OpenCvCamera(*v), w, h) for i, v, w, h in _native.read_camera_file(str(path))]
+
+
+OPENCV_DEFAULT_ESTIMATE = ("fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3")
+
+
+@dataclass(frozen=True)
+class Calibration:
+    """A planar-target calibration (:func:`calibrate`): the adjustment's
+    ``result``, and OpenCV's terms — the ``camera``, Zhang's ``start``, per
+    view (``view_ids``) ``rvecs`` and ``tvecs`` ((n, 3) arrays: ``x_cv =
+    R(rvec) X + tvec``, X in the target's frame) and ``rms_px``, OpenCV's
+    RMS reprojection error in pixels."""
+
+    result: "Result"
+    camera: OpenCvCamera
+    start: OpenCvCamera
+    view_ids: List[str]
+    rvecs: np.ndarray
+    tvecs: np.ndarray
+    rms_px: float
+
+
+@guard_panics
+def calibrate(
+    target: Any,
+    marks: Any,
+    *,
+    estimate: Optional[Sequence[str]] = None,
+    fix_aspect_ratio: bool = False,
+    start: Optional[OpenCvCamera] = None,
+    sigma: float = 1.0,
+) -> Calibration:
+    """Calibrates an OpenCV camera from views of a planar target, as
+    ``cv2.calibrateCamera`` does: Zhang's closed form starts the camera,
+    the rigorous bundle (target fixed, views and camera unknown) gives it
+    with the adjustment's statistics (``docs/tasks.md``).
+
+    Parameters
+    ----------
+    target : mapping id -> (X, Y, Z), or (n, 3) array-like
+        The target's points, on a plane (ids ``"0".."n-1"`` for an array).
+    marks : mapping, DataFrame, rows or ndarray
+        ``photo, point, x, y[, sigma]`` as a :class:`~colinear.Block` takes
+        observations: pixels with OpenCV's origin (the centre of the
+        top-left pixel), u right, v down.
+    estimate : sequence of str, optional
+        The unknowns among fx, fy, cx, cy, skew, k1..k6, p1, p2, s1..s4;
+        default what ``cv2.calibrateCamera`` estimates: fx, fy, cx, cy, k1,
+        k2, p1, p2, k3 (without fy with ``fix_aspect_ratio``).
+    fix_aspect_ratio : bool, default False
+        fy moves with fx (OpenCV's ``CALIB_FIX_ASPECT_RATIO``).
+    start : OpenCvCamera, optional
+        The start camera (``CALIB_USE_INTRINSIC_GUESS``); default Zhang's.
+    sigma : float, default 1.0
+        The sigma of marks that give none, pixels.
+
+    Returns
+    -------
+    Calibration
+
+    Raises
+    ------
+    InputError
+        A target off its plane, a mark of an unknown point, a bad name.
+    NotSolvableError
+        Too few views or marks for the unknowns.
+    """
+    from .block import Result, _observations
+
+    if isinstance(target, Mapping):
+        ids = [str(k) for k in target]
+        xyz = rows(np.asarray(list(target.values()), dtype=np.float64).reshape(-1, 3), 3, "target")[0]
+    else:
+        xyz = rows(target, 3, "target")[0]
+        ids = [str(i) for i in range(len(xyz))]
+    obs = _observations(marks)
+    if any("cov" in o for o in obs):
+        raise InputError("marks: a covariance is not taken by calibrate; give sigma")
+    uv = np.ascontiguousarray([[o["x"], o["y"]] for o in obs], dtype=np.float64).reshape(-1, 2)
+    sig = None
+    if any("sigma" in o for o in obs):
+        sig = np.ascontiguousarray([o.get("sigma", sigma) for o in obs], dtype=np.float64)
+    names = list(estimate) if estimate is not None else [n for n in OPENCV_DEFAULT_ESTIMATE if not (fix_aspect_ratio and n == "fy")]
+    model, camera, first, views, rms = _native.calibrate(
+        ids,
+        xyz,
+        [o["photo"] for o in obs],
+        [o["point"] for o in obs],
+        uv,
+        sig,
+        [str(n) for n in names],
+        bool(fix_aspect_ratio),
+        None if start is None else start._values(),
+        float(sigma),
+    )
+    return Calibration(
+        result=Result._of_model(model, name="calibration"),
+        camera=OpenCvCamera(*camera),
+        start=OpenCvCamera(*first),
+        view_ids=[v[0] for v in views],
+        rvecs=np.array([v[1] for v in views], dtype=np.float64).reshape(-1, 3),
+        tvecs=np.array([v[2] for v in views], dtype=np.float64).reshape(-1, 3),
+        rms_px=float(rms),
+    )

@@ -1,0 +1,125 @@
+//! Mirror of `colinear_photogrammetry::tasks::calibrate`: an OpenCV camera
+//! from a planar target, with the results model the Python `Result` wraps.
+
+use crate::block::model_to_python;
+use crate::errors::input_error;
+use crate::signals::watching_signals;
+use crate::tasks::task_error;
+use colinear_formats::results::{results_model, Layout};
+use colinear_formats::{Project, ProjectSettings};
+use colinear_geometry::{AngleUnit, OpenCvCamera, RotationKind, Vector2, Vector3};
+use colinear_photogrammetry::adjust::ResidualFrame;
+use colinear_photogrammetry::tasks::calibrate::{calibrate as run, CalibrationSettings, Mark};
+use colinear_photogrammetry::{PhotoId, PointId};
+use numpy::{PyReadonlyArray1, PyReadonlyArray2};
+use pyo3::prelude::*;
+
+/// (results model, camera values, start values, views (id, rvec, tvec), RMS px).
+type Calibrated = (Py<PyAny>, Vec<f64>, Vec<f64>, Vec<(String, [f64; 3], [f64; 3])>, f64);
+
+/// Calibrates: target ids and (n, 3) coordinates, marks as photo and
+/// point ids with (m, 2) pixels and optional (m,) sigmas, the unknowns'
+/// names, the aspect tie, an optional start camera (17 values) and the
+/// sigma of marks without one.
+#[pyfunction]
+#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (target_ids, target, photos, points, uv, sigma, estimate, fix_aspect_ratio, start, default_sigma))]
+fn calibrate(
+    py: Python<'_>,
+    target_ids: Vec<String>,
+    target: PyReadonlyArray2<'_, f64>,
+    photos: Vec<String>,
+    points: Vec<String>,
+    uv: PyReadonlyArray2<'_, f64>,
+    sigma: Option<PyReadonlyArray1<'_, f64>>,
+    estimate: Vec<String>,
+    fix_aspect_ratio: bool,
+    start: Option<PyReadonlyArray1<'_, f64>>,
+    default_sigma: f64,
+) -> PyResult<Calibrated> {
+    let (t, u) = (target.as_array(), uv.as_array());
+    if t.shape() != [target_ids.len(), 3] {
+        return Err(input_error(
+            py,
+            format!("target must have shape ({}, 3)", target_ids.len()),
+        ));
+    }
+    if u.shape() != [photos.len(), 2] || points.len() != photos.len() {
+        return Err(input_error(
+            py,
+            "marks: photo, point and (x, y) must have one row each".into(),
+        ));
+    }
+    let sigmas = sigma.map(|s| s.as_array().to_vec());
+    if sigmas.as_ref().is_some_and(|s| s.len() != photos.len()) {
+        return Err(input_error(py, "marks: sigma must have one value per mark".into()));
+    }
+    let target: Vec<(PointId, Vector3)> = target_ids
+        .into_iter()
+        .enumerate()
+        .map(|(i, id)| (PointId(id), Vector3::new(t[(i, 0)], t[(i, 1)], t[(i, 2)])))
+        .collect();
+    let marks: Vec<Mark> = photos
+        .into_iter()
+        .zip(points)
+        .enumerate()
+        .map(|(i, (ph, pt))| Mark {
+            photo: PhotoId(ph),
+            point: PointId(pt),
+            uv: Vector2::new(u[(i, 0)], u[(i, 1)]),
+            sigma: sigmas.as_ref().map(|s| s[i]),
+        })
+        .collect();
+    let start = match start {
+        None => None,
+        Some(s) => {
+            let v: Vec<f64> = s.as_array().to_vec();
+            let a: [f64; 17] = v
+                .try_into()
+                .map_err(|_| input_error(py, "start must be an OpenCvCamera".into()))?;
+            Some(OpenCvCamera::from_values(&a).map_err(|e| input_error(py, format!("start: {e}")))?)
+        }
+    };
+    let settings = CalibrationSettings {
+        estimate,
+        start,
+        fix_aspect_ratio,
+        sigma_px: default_sigma,
+        ..CalibrationSettings::default()
+    };
+    let r = watching_signals(py, None, move || {
+        run(&target, &marks, &settings).map(|c| {
+            let views: Vec<(String, [f64; 3], [f64; 3])> = c
+                .views
+                .iter()
+                .map(|v| (v.photo.to_string(), v.rvec.into(), v.tvec.into()))
+                .collect();
+            let (camera, start, rms) = (c.camera.values().to_vec(), c.start.values().to_vec(), c.rms_px);
+            let project = Project {
+                path: "calibration".into(),
+                settings: ProjectSettings {
+                    angle_unit: AngleUnit::Rad,
+                    rotation: RotationKind::Opk,
+                    photo_sigma: None,
+                    residual_frame: ResidualFrame::Measured,
+                },
+                block: c.block,
+            };
+            (
+                results_model(&project, &c.adjustment, Layout::Inline),
+                camera,
+                start,
+                views,
+                rms,
+            )
+        })
+    })?;
+    let (model, camera, start, views, rms) = r.map_err(|e| task_error(py, e))?;
+    Ok((model_to_python(py, &model)?, camera, start, views, rms))
+}
+
+/// Registers the function.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(calibrate, m)?)?;
+    Ok(())
+}
