@@ -586,3 +586,81 @@ fn the_corrected_residual_frame_reproduces_dbat_from_raw_pixels() {
         );
     }
 }
+
+/// #16: DBAT's self-calibration of the cam network
+/// (`dbat/dbatexports/camcal-dbatreport-model1.txt`, PhotoModeler's lens
+/// model, backward model 1: c, px, py, K1..K3, P1, P2 estimated, 4 fixed
+/// control, r = 3726). DBAT forms the residual on the corrected
+/// coordinates: `residual_frame = corrected` from the raw pixels reproduces
+/// its σ0 1.68901 and every parameter. DBAT's pixel is square, of its format
+/// height over the image height (5.43764 mm / 1704 px), not PhotoModeler's
+/// 0.0031924 mm; with PhotoModeler's the focal length scales by their ratio
+/// (3σ) and σ0 stays. The measured frame, the rigorous one, gives σ0
+/// 1.62587: the other optimum the issue found.
+#[test]
+fn the_corrected_frame_reproduces_dbat_s_self_calibration() {
+    use colinear_photogrammetry::adjust::ResidualFrame;
+    use colinear_photogrammetry::{ObservationPrecision, Treatment};
+    let c = case("dbat_cam_c1_fixed_cp.json");
+    let raw = raw_block_of(&c);
+    let cam = &c["camera"];
+    let (ps, xp, yp) = (
+        f(&cam["pixel_size_mm"]),
+        f(&cam["xp_mm_from_topleft"]),
+        f(&cam["yp_mm_from_topleft"]),
+    );
+    let dbat_ps = 5.43764 / 1704.0;
+    let mut b = ImageBlock::new();
+    let mut camera = raw.cameras()[0].clone();
+    camera.treatment = vec![Treatment::Free; 8];
+    b.add_camera(camera).unwrap();
+    for p in raw.photos() {
+        b.add_photo(p.clone()).unwrap();
+    }
+    for p in raw.points() {
+        b.add_point(p.clone()).unwrap();
+    }
+    for o in raw.observations() {
+        let mut o = o.clone();
+        // Back to pixels, then to DBAT's millimetres (sigma 0.1 px).
+        let (u, v) = ((o.xy_in_photo.x + xp) / ps, (yp - o.xy_in_photo.y) / ps);
+        o.xy_in_photo = Vector2::new(u * dbat_ps - xp, yp - v * dbat_ps);
+        o.precision = ObservationPrecision::Sigma(0.1 * dbat_ps);
+        b.add_observation(o).unwrap();
+    }
+    let settings = |frame| AdjustmentSettings {
+        residual_frame: frame,
+        ..AdjustmentSettings::default()
+    };
+    let a = adjust(&b, &settings(ResidualFrame::Corrected)).unwrap();
+    assert_eq!(a.summary.redundancy, 3726);
+    let s0 = a.summary.sigma0.unwrap();
+    assert!((s0 - 1.68901).abs() < 5e-6, "σ0 {s0} against DBAT's 1.68901");
+    // DBAT's report: value and deviation; px, py from the top-left corner.
+    let dbat = [
+        ("c", 7.4574, 0.00109),
+        ("x0", 3.61589 - xp, 0.000858),
+        ("y0", yp - 2.60842, 0.000988),
+        ("k1", 0.00457215, 2.31e-05),
+        ("k2", -4.26222e-05, 2.76e-06),
+        ("k3", -2.16112e-06, 1.05e-07),
+        ("p1", -6.56706e-05, 3.67e-06),
+        ("p2", -2.96421e-05, 4.05e-06),
+    ];
+    let cam = &a.cameras[0];
+    for (i, (name, value, deviation)) in dbat.iter().enumerate() {
+        let sd = cam.covariance[(i, i)].sqrt();
+        assert!(
+            (cam.values[i] - value).abs() < 0.05 * deviation,
+            "{name}: {} against DBAT's {value}",
+            cam.values[i]
+        );
+        assert!(
+            (sd / deviation - 1.0).abs() < 0.01,
+            "{name}: σ {sd} against DBAT's {deviation}"
+        );
+    }
+    let m = adjust(&b, &settings(ResidualFrame::Measured)).unwrap();
+    let s0 = m.summary.sigma0.unwrap();
+    assert!((s0 - 1.62587).abs() < 1e-4, "measured frame σ0 {s0}");
+}
