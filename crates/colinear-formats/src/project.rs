@@ -75,7 +75,7 @@ struct RawHeader {
     photos: Option<String>,
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawCamera {
     id: RawId,
@@ -105,6 +105,10 @@ struct RawCamera {
     s2: Option<f64>,
     s3: Option<f64>,
     s4: Option<f64>,
+    /// COLMAP's one focal length (SIMPLE_PINHOLE, SIMPLE_RADIAL, RADIAL).
+    f: Option<f64>,
+    /// COLMAP's one radial coefficient (SIMPLE_RADIAL).
+    k: Option<f64>,
     /// An OpenCV calibration (FileStorage .yml/.yaml/.json) to convert.
     file: Option<String>,
     /// Its pixel size in photo units (with `file`).
@@ -439,6 +443,7 @@ fn validate(
             entry: "camera",
             id: &id,
         };
+        let cam = colmap_subset(cam, &e)?;
         let model = camera_model(&cam, &e, dir)?;
         let names = model.parameter_names();
         let mut treatment = vec![Treatment::Fixed; names.len()];
@@ -710,6 +715,95 @@ impl ObservationProblem {
     }
 }
 
+/// COLMAP's camera models as the subsets of OpenCV's they are: their
+/// parameter names, in COLMAP's order (`f` is fx = fy, `k` is k1).
+const COLMAP_MODELS: [(&str, &[&str]); 6] = [
+    ("SIMPLE_PINHOLE", &["f", "cx", "cy"]),
+    ("PINHOLE", &["fx", "fy", "cx", "cy"]),
+    ("SIMPLE_RADIAL", &["f", "cx", "cy", "k"]),
+    ("RADIAL", &["f", "cx", "cy", "k1", "k2"]),
+    ("OPENCV", &["fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2"]),
+    (
+        "FULL_OPENCV",
+        &["fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3", "k4", "k5", "k6"],
+    ),
+];
+
+/// `model = "colmap:NAME"` rewritten as the opencv camera it is: `f` as
+/// fx = fy (an unknown f ties fy to fx), `k` as k1, every other parameter
+/// zero and fixed; a value or an unknown outside the subset is an error
+/// naming it. Pixels are OpenCV's, as for any opencv camera
+/// (`colinear camera convert` moves COLMAP's half pixel).
+fn colmap_subset(mut cam: RawCamera, e: &Entry<'_>) -> Result<RawCamera, FormatError> {
+    let Some(name) = cam.model.as_deref().and_then(|m| m.strip_prefix("colmap:")) else {
+        if cam.f.is_some() || cam.k.is_some() {
+            return Err(e.invalid(
+                if cam.f.is_some() { "f" } else { "k" },
+                "is a COLMAP model's parameter: set model = \"colmap:SIMPLE_RADIAL\" (or another with it)",
+            ));
+        }
+        return Ok(cam);
+    };
+    let Some((_, allowed)) = COLMAP_MODELS.iter().find(|(n, _)| *n == name) else {
+        let names: Vec<&str> = COLMAP_MODELS.iter().map(|m| m.0).collect();
+        return Err(e.invalid(
+            "model",
+            format!("colmap:{name} is not one of colmap:{}", names.join(", colmap:")),
+        ));
+    };
+    let given = [
+        ("f", cam.f),
+        ("k", cam.k),
+        ("fx", cam.fx),
+        ("fy", cam.fy),
+        ("cx", cam.cx),
+        ("cy", cam.cy),
+        ("skew", cam.skew),
+        ("k1", cam.k1),
+        ("k2", cam.k2),
+        ("k3", cam.k3),
+        ("k4", cam.k4),
+        ("k5", cam.k5),
+        ("k6", cam.k6),
+        ("p1", cam.p1),
+        ("p2", cam.p2),
+        ("s1", cam.s1),
+        ("s2", cam.s2),
+        ("s3", cam.s3),
+        ("s4", cam.s4),
+    ];
+    let outside = format!("is not a parameter of colmap:{name} ({})", allowed.join(", "));
+    if let Some((n, _)) = given.iter().find(|(n, v)| v.is_some() && !allowed.contains(n)) {
+        return Err(e.invalid(*n, outside));
+    }
+    for n in cam.estimate.iter().chain(cam.sigma.keys()) {
+        if !allowed.contains(&n.as_str()) {
+            return Err(e.invalid(n, outside));
+        }
+    }
+    if cam.fix_aspect_ratio {
+        return Err(e.invalid("fix_aspect_ratio", format!("is not an option of colmap:{name}")));
+    }
+    let rename = |n: &String| match n.as_str() {
+        "k" => "k1".to_string(),
+        "f" => "fx".to_string(),
+        _ => n.clone(),
+    };
+    if allowed.contains(&"f") {
+        let Some(f) = cam.f.take() else {
+            return Err(e.invalid("f", format!("is missing (colmap:{name}: {})", allowed.join(", "))));
+        };
+        cam.fx = Some(f);
+        cam.fy = Some(f);
+        cam.fix_aspect_ratio = cam.estimate.iter().any(|n| n == "f") || cam.sigma.contains_key("f");
+    }
+    cam.k1 = cam.k1.or(cam.k.take());
+    cam.estimate = cam.estimate.iter().map(rename).collect();
+    cam.sigma = cam.sigma.iter().map(|(n, s)| (rename(n), *s)).collect();
+    cam.model = Some("opencv".into());
+    Ok(cam)
+}
+
 /// A camera's model and values. `model = "photogrammetric"` (the default):
 /// c, x0, y0, k1..p2, or an OpenCV calibration `file` converted over the
 /// file's image size with `pixel_size` (refused when the conversion leaves
@@ -721,7 +815,10 @@ fn camera_model(cam: &RawCamera, e: &Entry<'_>, dir: &Path) -> Result<CameraMode
         None | Some("photogrammetric") => CameraModelKind::Photogrammetric,
         Some("opencv") => CameraModelKind::OpenCv,
         Some(other) => {
-            return Err(e.invalid("model", format!("{other:?} is not photogrammetric or opencv")));
+            return Err(e.invalid(
+                "model",
+                format!("{other:?} is not photogrammetric, opencv or colmap:NAME (SIMPLE_PINHOLE, PINHOLE, SIMPLE_RADIAL, RADIAL, OPENCV, FULL_OPENCV)"),
+            ));
         }
     };
     match kind {

@@ -417,6 +417,19 @@ fn a_camera_can_be_an_opencv_camera() {
         p.block.cameras()[0].treatment_of("fy"),
         Some(Treatment::Tied { leader: 0 })
     );
+    // COLMAP's models are named subsets: SIMPLE_RADIAL's f is fx = fy
+    // (an unknown f ties them), its k is k1.
+    let p = project("model = \"colmap:SIMPLE_RADIAL\"\nf = 1500.0\ncx = 640.0\ncy = 480.0\nk = -0.1\nestimate = [\"f\", \"cx\", \"k\"]")
+        .unwrap();
+    let cam = &p.block.cameras()[0];
+    let v = cam.values();
+    assert_eq!((v[0], v[1], v[2], v[3], v[5]), (1500.0, 1500.0, 640.0, 480.0, -0.1));
+    assert_eq!(cam.treatment_of("fx"), Some(Treatment::Free));
+    assert_eq!(cam.treatment_of("fy"), Some(Treatment::Tied { leader: 0 }));
+    assert_eq!(cam.treatment_of("k1"), Some(Treatment::Free));
+    assert_eq!(cam.treatment_of("cy"), Some(Treatment::Fixed));
+    let p = project("model = \"colmap:OPENCV\"\nfx = 1500.0\nfy = 1490.0\ncx = 640.0\ncy = 480.0\np2 = 1e-4\nestimate = [\"fy\", \"p2\"]").unwrap();
+    assert_eq!(p.block.cameras()[0].treatment_of("fy"), Some(Treatment::Free));
     for (camera, want) in [
         ("c = 24.0\nestimate = [\"c\"]\nfix_aspect_ratio = true", "fix_aspect_ratio is an opencv camera's"),
         ("model = \"opencv\"\nfx = 1500.0\nfy = 1500.0\ncx = 640.0\ncy = 480.0\nfix_aspect_ratio = true", "needs fx among the unknowns"),
@@ -441,8 +454,13 @@ fn a_camera_can_be_an_opencv_camera() {
         ("model = \"opencv\"\nfile = \"calib.yml\"\nfx = 1.0", "fx and file"),
         (
             "model = \"fisheye\"\nc = 24.0",
-            "\"fisheye\" is not photogrammetric or opencv",
+            "\"fisheye\" is not photogrammetric, opencv or colmap:NAME",
         ),
+        ("model = \"colmap:FISHEYE\"\nf = 1.0", "colmap:FISHEYE is not one of colmap:SIMPLE_PINHOLE"),
+        ("model = \"colmap:SIMPLE_RADIAL\"\nf = 1500.0\ncx = 1.0\ncy = 1.0\np1 = 0.1", "p1 is not a parameter of colmap:SIMPLE_RADIAL (f, cx, cy, k)"),
+        ("model = \"colmap:SIMPLE_PINHOLE\"\nf = 1500.0\ncx = 1.0\ncy = 1.0\nestimate = [\"fy\"]", "fy is not a parameter of colmap:SIMPLE_PINHOLE"),
+        ("model = \"colmap:RADIAL\"\ncx = 1.0\ncy = 1.0", "f is missing"),
+        ("model = \"opencv\"\nf = 1500.0", "f is a COLMAP model's parameter"),
     ] {
         let e = project(camera).unwrap_err();
         assert!(e.contains(want), "{camera}: {e}");
