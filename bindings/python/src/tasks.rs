@@ -51,6 +51,7 @@ pub(crate) fn task_error(py: Python<'_>, e: TaskError) -> PyErr {
         | TaskError::Target(_) => py.get_type::<class::InputError>(),
         TaskError::Geometry(g) => return geometry_error(py, g, None),
         TaskError::TooFewPoints { .. }
+        | TaskError::TooFewViews { .. }
         | TaskError::CoplanarControl
         | TaskError::CollinearControl
         | TaskError::GimbalLock

@@ -124,6 +124,11 @@ fn calibrate_names_what_is_wrong() {
     assert!(e.contains("nowhere") && e.contains("view00"), "{e}");
     let (_, m) = target_and_marks(&s.block);
     marks = m;
+    let one: Vec<Mark> = marks.iter().filter(|m| m.photo.as_str() == "view00").cloned().collect();
+    assert!(matches!(
+        calibrate(&target, &one, &settings),
+        Err(TaskError::TooFewViews { got: 1, needed: 2 })
+    ));
     target[4].1.z = 0.05;
     assert!(matches!(
         calibrate(&target, &marks, &settings),

@@ -190,6 +190,13 @@ pub fn calibration_block(
     let start = match settings.start {
         Some(s) => s,
         None => {
+            let needed = if estimated("skew") { 3 } else { 2 };
+            if views.len() < needed {
+                return Err(TaskError::TooFewViews {
+                    got: views.len(),
+                    needed,
+                });
+            }
             let mut hs = Vec::with_capacity(views.len());
             for (photo, obs) in &views {
                 let plane: Vec<Vector2<f64>> = obs.iter().map(|(q, _)| frame.coordinates(&points[*q])).collect();

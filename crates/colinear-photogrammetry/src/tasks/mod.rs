@@ -186,6 +186,16 @@ pub enum TaskError {
     /// A calibration names a parameter its camera does not have.
     #[error("{0:?} is not a parameter of the opencv camera (fx, fy, cx, cy, skew, k1..k6, p1, p2, s1..s4)")]
     UnknownParameter(String),
+    /// Too few views of the target for Zhang's closed form.
+    #[error(
+        "{got} view(s) of the target: Zhang's closed form needs {needed} or more in different tilts (3 with skew)"
+    )]
+    TooFewViews {
+        /// Views given.
+        got: usize,
+        /// Views needed.
+        needed: usize,
+    },
     /// A fixed aspect ratio without fx among the unknowns, or with fy too.
     #[error("a fixed aspect ratio ties fy to fx: estimate fx, not fy")]
     AspectRatio,
