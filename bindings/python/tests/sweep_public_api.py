@@ -198,6 +198,23 @@ def opencv_cameras(k: Any, dist: Any, p: Any, c: Any, fmt: Any) -> None:
     call("OpenCvCamera.convert", lambda: colinear.OpenCvCamera(fx, fy, cx, cy).convert(image))
 
 
+@sweep
+@common
+@given(st.lists(number, min_size=4, max_size=4), array(3), array(2), st.sampled_from([None, ["fx"], ["fx", "k1"], ["c"], []]), st.booleans())
+def calibration(k: Any, target: Any, uv: Any, estimate: Any, tie: bool) -> None:
+    fx, fy, cx, cy = k
+    cv = lambda: colinear.OpenCvCamera(fx, fy, cx, cy)
+    call("Camera(opencv=)", lambda: colinear.Camera("k", opencv=cv(), estimate=estimate or (), fix_aspect_ratio=tie))
+    t, q = np.asarray(target, dtype=float), np.asarray(uv, dtype=float)
+    if t.ndim == 2 and t.shape[1] == 3 and q.ndim == 2 and q.shape[1] == 2:
+        n = min(len(t), len(q))
+        marks: Any = [(f"v{i % 3}", f"t{i}", float(q[i, 0]), float(q[i, 1])) for i in range(n)]
+        points: Any = {f"t{i}": tuple(float(x) for x in t[i]) for i in range(n)}
+    else:
+        marks, points = uv, target
+    call("calibrate", lambda: colinear.calibrate(points, marks, estimate=estimate, fix_aspect_ratio=tie))
+
+
 def main() -> int:
     for name, fn in SWEEPS.items():
         print(f"sweeping {name} ({EXAMPLES} examples)", flush=True)
