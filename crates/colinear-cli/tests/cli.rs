@@ -1545,3 +1545,23 @@ fn calibrate_with_a_fixed_aspect_ratio_reproduces_opencv_s() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("ties fy to fx"));
 }
+
+/// `colinear project` through an opencv camera: OpenCV's pixels (y down,
+/// distortion forward), by hand: x' = 0.1, y' = −0.2 (north is up the
+/// photo, down the pixel rows), (1 − 0.2 r²) = 0.99.
+#[test]
+fn project_through_an_opencv_camera_gives_opencv_pixels() {
+    let d = tmpdir("project-opencv");
+    std::fs::write(
+        d.join("p.toml"),
+        "[project]\n\n[[camera]]\nid = \"cv\"\nmodel = \"opencv\"\nfx = 1500.0\nfy = 1500.0\ncx = 639.5\ncy = 479.5\nk1 = -0.2\n\n\
+         [[photo]]\nid = \"down\"\ncamera = \"cv\"\nknown = { X0 = 0.0, Y0 = 0.0, Z0 = 10.0, omega = 0.0, phi = 0.0, kappa = 0.0 }\n\n\
+         [[point]]\nid = \"A\"\nX = 1.0\nY = 2.0\nZ = 0.0\n",
+    )
+    .unwrap();
+    let o = colinear().arg("project").arg(d.join("p.toml")).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = String::from_utf8_lossy(&o.stdout);
+    let (u, v) = (1500.0 * 0.1 * 0.99 + 639.5, -1500.0 * 0.2 * 0.99 + 479.5);
+    assert!(out.contains(&format!("down,A,{u:.6},{v:.6}")), "{out}");
+}
