@@ -504,9 +504,12 @@ class Result:
 
     @property
     def interior(self) -> Dict[str, Dict[str, Any]]:
-        """Per camera id: its parameters c, x0, y0, k1, k2, k3, p1, p2
-        (photo units; estimated or as given), ``std`` (None where fixed) and
-        ``estimated`` (the names estimated)."""
+        """Per camera id: its ``model`` (``photogrammetric`` or ``opencv``),
+        ``parameters`` (their names: c, x0, y0, k1, k2, k3, p1, p2 in photo
+        units, or fx, fy, cx, cy, skew, k1..k6, p1, p2, s1..s4 in pixels),
+        the values under those names (estimated or as given), ``std`` (None
+        where fixed; a tied fy has fx's times their ratio) and ``estimated``
+        (the names estimated)."""
         cams: Dict[str, Dict[str, Any]] = self.data.get("cameras", {})
         return {k: dict(v) for k, v in cams.items()}
 
