@@ -8,11 +8,14 @@ use crate::tasks::task_error;
 use colinear_formats::results::{results_model, Layout};
 use colinear_formats::{Project, ProjectSettings};
 use colinear_geometry::{AngleUnit, OpenCvCamera, RotationKind, Vector2, Vector3};
+use colinear_lsq::Interrupt;
 use colinear_photogrammetry::adjust::ResidualFrame;
 use colinear_photogrammetry::tasks::calibrate::{calibrate as run, CalibrationSettings, Mark};
 use colinear_photogrammetry::{PhotoId, PointId};
 use numpy::{PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 
 /// (results model, camera values, start values, views (id, rvec, tvec), RMS px).
 type Calibrated = (Py<PyAny>, Vec<f64>, Vec<f64>, Vec<(String, [f64; 3], [f64; 3])>, f64);
@@ -80,14 +83,19 @@ fn calibrate(
             Some(OpenCvCamera::from_values(&a).map_err(|e| input_error(py, format!("start: {e}")))?)
         }
     };
-    let settings = CalibrationSettings {
+    // Ctrl-C raises KeyboardInterrupt at once and stops the adjustment at
+    // its next iteration or phase, as Block.adjust does.
+    let stop = Arc::new(AtomicBool::new(false));
+    let asked = Arc::clone(&stop);
+    let mut settings = CalibrationSettings {
         estimate,
         start,
         fix_aspect_ratio,
         sigma_px: default_sigma,
         ..CalibrationSettings::default()
     };
-    let r = watching_signals(py, None, move || {
+    settings.adjustment.options.interrupt = Some(Interrupt(Arc::new(move || asked.load(Ordering::Relaxed))));
+    let r = watching_signals(py, Some(stop), move || {
         run(&target, &marks, &settings).map(|c| {
             let views: Vec<(String, [f64; 3], [f64; 3])> = c
                 .views
