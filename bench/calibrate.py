@@ -169,7 +169,7 @@ def main() -> int:
             t_co, out = best(lambda: subprocess.run(cmd, capture_output=True, text=True, check=True).stdout, repeat)
             co = json.loads(out)
             res = json.loads((d / "calibration.results.json").read_text())
-            cam = res["cameras"]["opencv"]
+            cam = res["cameras"]["calibrated"]
             k_co = np.array(co["camera_matrix"])
             d_co = np.array(co["dist_coeffs"])
             cv_values = {"fx": k_cv[0, 0], "fy": k_cv[1, 1], "cx": k_cv[0, 2], "cy": k_cv[1, 2],

@@ -10,15 +10,21 @@ use colinear_formats::{Project, ProjectSettings};
 use colinear_geometry::{AngleUnit, OpenCvCamera, RotationKind, Vector2, Vector3};
 use colinear_lsq::Interrupt;
 use colinear_photogrammetry::adjust::ResidualFrame;
-use colinear_photogrammetry::tasks::calibrate::{calibrate as run, CalibrationSettings, Mark};
+use colinear_photogrammetry::camera_convert::ImageFormat;
+use colinear_photogrammetry::tasks::calibrate::{calibrate as run, CalibratedModel, CalibrationSettings, Mark};
 use colinear_photogrammetry::{PhotoId, PointId};
 use numpy::{PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
-/// (results model, camera values, start values, views (id, rvec, tvec), RMS px).
-type Calibrated = (Py<PyAny>, Vec<f64>, Vec<f64>, Vec<(String, [f64; 3], [f64; 3])>, f64);
+/// One view: id, rvec, tvec.
+type View = (String, [f64; 3], [f64; 3]);
+
+/// (results model, camera values, start values (in the model estimated),
+/// the camera in OpenCV's terms, that conversion's largest residual, views,
+/// RMS px).
+type Calibrated = (Py<PyAny>, Vec<f64>, Vec<f64>, Vec<f64>, f64, Vec<View>, f64);
 
 /// Calibrates: target ids and (n, 3) coordinates, marks as photo and
 /// point ids with (m, 2) pixels and optional (m,) sigmas, the unknowns'
@@ -26,7 +32,7 @@ type Calibrated = (Py<PyAny>, Vec<f64>, Vec<f64>, Vec<(String, [f64; 3], [f64; 3
 /// sigma of marks without one.
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
-#[pyo3(signature = (target_ids, target, photos, points, uv, sigma, estimate, fix_aspect_ratio, start, default_sigma))]
+#[pyo3(signature = (target_ids, target, photos, points, uv, sigma, estimate, fix_aspect_ratio, start, default_sigma, photogrammetric))]
 fn calibrate(
     py: Python<'_>,
     target_ids: Vec<String>,
@@ -39,6 +45,7 @@ fn calibrate(
     fix_aspect_ratio: bool,
     start: Option<PyReadonlyArray1<'_, f64>>,
     default_sigma: f64,
+    photogrammetric: Option<(f64, f64, f64)>,
 ) -> PyResult<Calibrated> {
     let (t, u) = (target.as_array(), uv.as_array());
     if t.shape() != [target_ids.len(), 3] {
@@ -87,7 +94,16 @@ fn calibrate(
     // its next iteration or phase, as Block.adjust does.
     let stop = Arc::new(AtomicBool::new(false));
     let asked = Arc::clone(&stop);
+    let model = match photogrammetric {
+        None => CalibratedModel::OpenCv,
+        Some((width, height, pixel_size)) => CalibratedModel::Photogrammetric(ImageFormat {
+            width,
+            height,
+            pixel_size,
+        }),
+    };
     let mut settings = CalibrationSettings {
+        model,
         estimate,
         start,
         fix_aspect_ratio,
@@ -97,12 +113,13 @@ fn calibrate(
     settings.adjustment.options.interrupt = Some(Interrupt(Arc::new(move || asked.load(Ordering::Relaxed))));
     let r = watching_signals(py, Some(stop), move || {
         run(&target, &marks, &settings).map(|c| {
-            let views: Vec<(String, [f64; 3], [f64; 3])> = c
+            let views: Vec<View> = c
                 .views
                 .iter()
                 .map(|v| (v.photo.to_string(), v.rvec.into(), v.tvec.into()))
                 .collect();
-            let (camera, start, rms) = (c.camera.values().to_vec(), c.start.values().to_vec(), c.rms_px);
+            let (camera, start, rms) = (c.camera.values(), c.start.values(), c.rms_px);
+            let (opencv, residual) = (c.opencv.values().to_vec(), c.opencv_residual_px);
             let project = Project {
                 path: "calibration".into(),
                 settings: ProjectSettings {
@@ -113,17 +130,20 @@ fn calibrate(
                 },
                 block: c.block,
             };
-            (
-                results_model(&project, &c.adjustment, Layout::Inline),
-                camera,
-                start,
-                views,
-                rms,
-            )
+            let results = results_model(&project, &c.adjustment, Layout::Inline);
+            (results, camera, start, opencv, residual, views, rms)
         })
     })?;
-    let (model, camera, start, views, rms) = r.map_err(|e| task_error(py, e))?;
-    Ok((model_to_python(py, &model)?, camera, start, views, rms))
+    let (results, camera, start, opencv, residual, views, rms) = r.map_err(|e| task_error(py, e))?;
+    Ok((
+        model_to_python(py, &results)?,
+        camera,
+        start,
+        opencv,
+        residual,
+        views,
+        rms,
+    ))
 }
 
 /// Registers the function.

@@ -44,7 +44,7 @@ pub(crate) fn task_error(py: Python<'_>, e: TaskError) -> PyErr {
         TaskError::LengthMismatch { .. }
         | TaskError::BadValue { .. }
         | TaskError::TwoRaysOnly { .. }
-        | TaskError::UnknownParameter(_)
+        | TaskError::UnknownParameter { .. }
         | TaskError::AspectRatio
         | TaskError::TargetNotPlanar { .. }
         | TaskError::UnknownTargetPoint { .. }
@@ -63,6 +63,7 @@ pub(crate) fn task_error(py: Python<'_>, e: TaskError) -> PyErr {
         TaskError::Block(_) | TaskError::Internal(_) => py.get_type::<class::InternalError>(),
         TaskError::NoApproximation(_)
         | TaskError::View { .. }
+        | TaskError::Conversion(_)
         | TaskError::Intersection(_)
         | TaskError::OutsideTerrain { .. }
         | TaskError::Adjust(_) => py.get_type::<class::GeometryError>(),

@@ -149,6 +149,12 @@ def test_calibrate_from_python_reproduces_cv2_calibrate_camera() -> None:
     tied = colinear.calibrate(target, marks, sigma=0.2, fix_aspect_ratio=True)
     assert tied.camera.fx == tied.camera.fy
     assert abs(tied.rms_px - ref["fix_aspect_ratio"]["rms_px"]) < 1e-6
+    assert c.opencv == c.camera and c.opencv_residual_px == 0.0
+    # The photogrammetric camera from the same marks, over a 5 µm pixel.
+    p = colinear.calibrate(target, marks, sigma=0.2, photogrammetric=colinear.ImageFormat(1280, 960, 0.005))
+    assert isinstance(p.camera, colinear.Camera) and p.camera.c is not None
+    assert abs(p.camera.c / 0.005 - ref["camera_matrix"][0][0]) < 3 * p.result.interior["calibrated"]["std"]["c"] / 0.005
+    assert abs(p.rms_px - ref["rms_px"]) < 0.01 and 0.0 < p.opencv_residual_px < 1.0
     with pytest.raises(colinear.InputError, match="nowhere"):
         colinear.calibrate(target, [("view00", "nowhere", 1.0, 2.0)] + marks)
     with pytest.raises(colinear.InputError, match="planar target"):

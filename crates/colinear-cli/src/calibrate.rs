@@ -14,10 +14,13 @@ use colinear_formats::observations_csv::read_observations_csv;
 use colinear_formats::points_csv::read_points_csv;
 use colinear_formats::project_writer::project_texts;
 use colinear_formats::{write_atomic, ProjectSettings};
+use colinear_geometry::CameraModel;
 use colinear_geometry::{AngleUnit, RotationKind};
 use colinear_photogrammetry::adjust::ResidualFrame;
+use colinear_photogrammetry::camera_convert::ImageFormat;
 use colinear_photogrammetry::tasks::calibrate::{
-    calibration_block, calibration_of, Calibration, CalibrationSettings, Mark, OPENCV_DEFAULT_ESTIMATE,
+    calibration_block, calibration_of, CalibratedModel, Calibration, CalibrationSettings, Mark,
+    OPENCV_DEFAULT_ESTIMATE, PHOTOGRAMMETRIC_DEFAULT_ESTIMATE,
 };
 use colinear_photogrammetry::{PhotoId, PointId};
 use serde_json::json;
@@ -43,6 +46,14 @@ pub struct CalibrateArgs {
     /// what cv2.calibrateCamera estimates by default].
     #[arg(long, value_delimiter = ',')]
     estimate: Option<Vec<String>>,
+    /// The camera to estimate: opencv (pixels), or photogrammetric (c, x0,
+    /// y0, k1..p2 in photo units over --width x --height pixels of
+    /// --pixel-size, photo origin at the image centre).
+    #[arg(long, value_enum, default_value_t = ModelArg::Opencv)]
+    model: ModelArg,
+    /// The pixel size in photo units (mm), with --model photogrammetric.
+    #[arg(long)]
+    pixel_size: Option<f64>,
     /// fy moves with fx (OpenCV's CALIB_FIX_ASPECT_RATIO; with --estimate,
     /// list fx and not fy).
     #[arg(long)]
@@ -66,6 +77,15 @@ pub struct CalibrateArgs {
     /// Write no HTML report.
     #[arg(long)]
     no_report: bool,
+}
+
+/// The camera `calibrate` estimates.
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum ModelArg {
+    /// OpenCV's, in pixels.
+    Opencv,
+    /// c, x0, y0, k1..p2 in photo units.
+    Photogrammetric,
 }
 
 /// Runs `calibrate`.
@@ -101,9 +121,33 @@ pub fn run(args: CalibrateArgs) -> Result<(), Failure> {
             sigma: r.sigma,
         })
         .collect();
+    let (model, defaults): (CalibratedModel, &[&str]) = match args.model {
+        ModelArg::Opencv => {
+            if args.pixel_size.is_some() {
+                return Err(Failure::input("--pixel-size goes with --model photogrammetric"));
+            }
+            (CalibratedModel::OpenCv, &OPENCV_DEFAULT_ESTIMATE)
+        }
+        ModelArg::Photogrammetric => {
+            let (Some(width), Some(height), Some(pixel_size)) = (args.width, args.height, args.pixel_size) else {
+                return Err(Failure::input(
+                    "--model photogrammetric needs the image: --width, --height (pixels) and --pixel-size (photo units)",
+                ));
+            };
+            (
+                CalibratedModel::Photogrammetric(ImageFormat {
+                    width,
+                    height,
+                    pixel_size,
+                }),
+                &PHOTOGRAMMETRIC_DEFAULT_ESTIMATE,
+            )
+        }
+    };
     let settings = CalibrationSettings {
+        model,
         estimate: args.estimate.clone().unwrap_or_else(|| {
-            OPENCV_DEFAULT_ESTIMATE
+            defaults
                 .iter()
                 .filter(|n| !(args.fix_aspect_ratio && **n == "fy"))
                 .map(|s| s.to_string())
@@ -133,13 +177,10 @@ pub fn run(args: CalibrateArgs) -> Result<(), Failure> {
         residual_frame: ResidualFrame::Measured,
     };
     let comment = format!(
-        "colinear calibrate --target {} --marks {}: the camera starts from Zhang's closed form\nfx = {:.3}, fy = {:.3}, cx = {:.3}, cy = {:.3} (distortion zero); adjust it again with colinear adjust",
+        "colinear calibrate --target {} --marks {}: the camera starts from Zhang's closed form\n{} (distortion zero); adjust it again with colinear adjust",
         args.target.display(),
         args.marks.display(),
-        start.fx,
-        start.fy,
-        start.cx,
-        start.cy
+        named_values(&start)
     );
     let (toml, csv) = project_texts(&block, &project_settings, &observations, &comment).map_err(Failure::input)?;
     write_atomic(&project.with_file_name(&observations), csv.as_bytes()).map_err(Failure::input)?;
@@ -161,17 +202,23 @@ pub fn run(args: CalibrateArgs) -> Result<(), Failure> {
     else {
         return Ok(());
     };
-    let c = calibration_of(project_read.block, start, adjustment).map_err(Failure::input)?;
+    let c = calibration_of(project_read.block, start, adjustment, settings.model).map_err(Failure::input)?;
     let yaml = match (args.width, args.height) {
         (Some(w), Some(h)) => {
             let path = project.with_file_name(format!("{stem}.opencv.yml"));
-            let comment = format!(
+            let mut comment = format!(
                 "colinear calibrate: RMS reprojection error {:.6} px over {} marks in {} views",
                 c.rms_px,
                 c.adjustment.observations.len(),
                 c.views.len()
             );
-            write_atomic(&path, opencv_storage_yaml(&c.camera, w, h, &comment).as_bytes()).map_err(Failure::input)?;
+            if c.opencv_residual_px > 0.0 {
+                comment.push_str(&format!(
+                    "\nthe photogrammetric camera converted: largest residual {:.4} px",
+                    c.opencv_residual_px
+                ));
+            }
+            write_atomic(&path, opencv_storage_yaml(&c.opencv, w, h, &comment).as_bytes()).map_err(Failure::input)?;
             Some(path)
         }
         _ => None,
@@ -188,13 +235,39 @@ pub fn run(args: CalibrateArgs) -> Result<(), Failure> {
     Ok(())
 }
 
+/// A camera's values by name, as JSON.
+fn named(m: &CameraModel) -> serde_json::Value {
+    let names = m.parameter_names();
+    serde_json::Value::Object(
+        names
+            .iter()
+            .zip(m.values())
+            .map(|(n, v)| (n.to_string(), json!(v)))
+            .collect(),
+    )
+}
+
+/// The non-zero values of a camera (the first four always), as text.
+fn named_values(m: &CameraModel) -> String {
+    m.parameter_names()
+        .iter()
+        .zip(m.values())
+        .enumerate()
+        .filter(|(i, (_, v))| *i < 4 || *v != 0.0)
+        .map(|(_, (n, v))| format!("{n} = {v:.6}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 fn opencv_json(c: &Calibration) -> serde_json::Value {
     json!({
-        "camera_matrix": c.camera.camera_matrix().chunks(3).map(|r| r.to_vec()).collect::<Vec<_>>(),
-        "dist_coeffs": c.camera.dist_coeffs(),
+        "camera_matrix": c.opencv.camera_matrix().chunks(3).map(|r| r.to_vec()).collect::<Vec<_>>(),
+        "dist_coeffs": c.opencv.dist_coeffs(),
+        "opencv_residual_px": c.opencv_residual_px,
+        "camera": named(&c.camera),
         "rms_px": c.rms_px,
         "sigma0": c.adjustment.summary.sigma0,
-        "start": {"fx": c.start.fx, "fy": c.start.fy, "cx": c.start.cx, "cy": c.start.cy, "skew": c.start.skew},
+        "start": named(&c.start),
         "views": c.views.iter().map(|v| json!({
             "photo": v.photo.as_str(),
             "rvec": [v.rvec.x, v.rvec.y, v.rvec.z],
@@ -207,19 +280,22 @@ fn opencv_text(c: &Calibration) -> String {
     use std::fmt::Write;
     let mut t = String::new();
     let _ = writeln!(t, "\nIN OPENCV'S TERMS");
-    let _ = writeln!(
-        t,
-        "  start (Zhang)     fx {:.3}  fy {:.3}  cx {:.3}  cy {:.3}",
-        c.start.fx, c.start.fy, c.start.cx, c.start.cy
-    );
-    for row in c.camera.camera_matrix().chunks(3) {
+    let _ = writeln!(t, "  start (Zhang)     {}", named_values(&c.start));
+    if c.opencv_residual_px > 0.0 {
+        let _ = writeln!(
+            t,
+            "  (the photogrammetric camera converted: largest residual {:.4} px)",
+            c.opencv_residual_px
+        );
+    }
+    for row in c.opencv.camera_matrix().chunks(3) {
         let _ = writeln!(
             t,
             "  camera matrix     [{:>14.6} {:>14.6} {:>14.6}]",
             row[0], row[1], row[2]
         );
     }
-    let d: Vec<String> = c.camera.dist_coeffs().iter().map(|v| format!("{v:.6e}")).collect();
+    let d: Vec<String> = c.opencv.dist_coeffs().iter().map(|v| format!("{v:.6e}")).collect();
     let _ = writeln!(t, "  distCoeffs        [{}]", d.join(", "));
     let _ = writeln!(t, "  RMS reprojection  {:.6} px", c.rms_px);
     let _ = writeln!(t, "  view      rvec (rad)                              tvec");

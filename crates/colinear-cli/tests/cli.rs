@@ -1389,7 +1389,7 @@ fn calibrate_reproduces_opencv_s_calibrate_camera() {
     assert!(rms < 1e-6, "RMS {} against OpenCV's {}", got["rms_px"], want["rms_px"]);
     let results: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(d.join("calibration.results.json")).unwrap()).unwrap();
-    let cam = &results["cameras"]["opencv"];
+    let cam = &results["cameras"]["calibrated"];
     assert_eq!(cam["model"], "opencv");
     let k = &want["camera_matrix"];
     let dist = &want["dist_coeffs"];
@@ -1511,7 +1511,7 @@ fn calibrate_with_a_fixed_aspect_ratio_reproduces_opencv_s() {
     );
     let results: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(d.join("calibration.results.json")).unwrap()).unwrap();
-    let cam = &results["cameras"]["opencv"];
+    let cam = &results["cameras"]["calibrated"];
     // fy follows fx: not estimated, equal, with fx's standard deviation.
     assert_eq!(cam["fx"], cam["fy"]);
     assert_eq!(cam["std"]["fx"], cam["std"]["fy"]);
@@ -1543,7 +1543,7 @@ fn calibrate_with_a_fixed_aspect_ratio_reproduces_opencv_s() {
         .output()
         .unwrap();
     assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("ties fy to fx"));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("fy to fx"));
 }
 
 /// `colinear project` through an opencv camera: OpenCV's pixels (y down,
@@ -1564,4 +1564,47 @@ fn project_through_an_opencv_camera_gives_opencv_pixels() {
     let out = String::from_utf8_lossy(&o.stdout);
     let (u, v) = (1500.0 * 0.1 * 0.99 + 639.5, -1500.0 * 0.2 * 0.99 + 479.5);
     assert!(out.contains(&format!("down,A,{u:.6},{v:.6}")), "{out}");
+}
+
+/// `--model photogrammetric`: c, x0, y0, k1..p2 in millimetres over the
+/// format, from the same marks; in OpenCV's terms by the conversion, with
+/// its residual said.
+#[test]
+fn calibrate_the_photogrammetric_camera() {
+    let d = tmpdir("calibrate-photogrammetric");
+    for f in ["target.csv", "marks.csv"] {
+        std::fs::copy(repo().join("testdata/calibration").join(f), d.join(f)).unwrap();
+    }
+    let run = |extra: &[&str]| {
+        colinear()
+            .args([
+                "calibrate",
+                "--model",
+                "photogrammetric",
+                "--sigma",
+                "0.2",
+                "--no-report",
+                "--target",
+            ])
+            .arg(d.join("target.csv"))
+            .arg("--marks")
+            .arg(d.join("marks.csv"))
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let o = run(&["--width", "1280", "--height", "960", "--pixel-size", "0.005", "--json"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let got: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let c = got["camera"]["c"].as_f64().unwrap();
+    assert!((c / 0.005 - 1500.0).abs() < 10.0, "c = {c}");
+    assert!(got["opencv_residual_px"].as_f64().unwrap() > 0.0);
+    let toml = std::fs::read_to_string(d.join("calibration.toml")).unwrap();
+    assert!(
+        !toml.contains("model = ") && toml.contains("estimate = [\"c\""),
+        "{toml}"
+    );
+    let o = run(&[]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--pixel-size"));
 }

@@ -100,8 +100,8 @@ impl ImageFormat {
     }
 
     /// Photo coordinates (mm, y up, origin at the image centre) of an
-    /// OpenCV pixel.
-    fn photo(&self, uv: &Vector2<f64>) -> Vector2<f64> {
+    /// OpenCV pixel (origin at the centre of the top-left pixel).
+    pub fn photo(&self, uv: &Vector2<f64>) -> Vector2<f64> {
         Vector2::new(
             (uv.x + 0.5 - 0.5 * self.width) * self.pixel_size,
             (0.5 * self.height - uv.y - 0.5) * self.pixel_size,

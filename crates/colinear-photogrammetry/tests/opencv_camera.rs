@@ -2,10 +2,13 @@
 //! `cv2.calibrateCamera` is used, from photos without approximations.
 #![allow(clippy::unwrap_used)]
 
-use colinear_geometry::{AngleAxis, Rotation, Vector3};
+use colinear_geometry::{AngleAxis, CameraModel, Rotation, Vector3};
 use colinear_photogrammetry::adjust::{adjust, AdjustmentSettings};
+use colinear_photogrammetry::camera_convert::ImageFormat;
 use colinear_photogrammetry::synthetic::{planar_target, PlanarTargetConfig};
-use colinear_photogrammetry::tasks::calibrate::{calibrate, CalibrationSettings, Mark, OPENCV_DEFAULT_ESTIMATE};
+use colinear_photogrammetry::tasks::calibrate::{
+    calibrate, CalibratedModel, CalibrationSettings, Mark, OPENCV_DEFAULT_ESTIMATE, PHOTOGRAMMETRIC_DEFAULT_ESTIMATE,
+};
 use colinear_photogrammetry::tasks::TaskError;
 use colinear_photogrammetry::PointId;
 
@@ -74,8 +77,13 @@ fn calibrate_starts_from_zhang_and_reports_opencv_s_terms() {
     };
     let c = calibrate(&target, &marks, &settings).unwrap();
     // Zhang's closed form, distortion ignored, is within a few per cent.
-    assert!((c.start.fx / truth.fx - 1.0).abs() < 0.05, "{:?}", c.start);
-    assert!((c.start.cx - truth.cx).abs() < 40.0, "{:?}", c.start);
+    let CameraModel::OpenCv(start) = c.start else {
+        panic!("{:?}", c.start)
+    };
+    assert!((start.fx / truth.fx - 1.0).abs() < 0.05, "{start:?}");
+    assert!((start.cx - truth.cx).abs() < 40.0, "{start:?}");
+    assert_eq!(c.camera, CameraModel::OpenCv(c.opencv));
+    assert_eq!(c.opencv_residual_px, 0.0);
     // The adjusted camera: OpenCV's default unknowns, each within 4 σ.
     let cam = &c.adjustment.cameras[0];
     let names = cam.model.parameter_names();
@@ -88,7 +96,7 @@ fn calibrate_starts_from_zhang_and_reports_opencv_s_terms() {
             assert!(z.abs() < 4.0, "{n}: {} against {} (z = {z})", cam.values[i], tv[i]);
         }
     }
-    assert_eq!(c.camera.values().to_vec(), cam.values);
+    assert_eq!(c.camera.values(), cam.values);
     // RMS over the marks: √2 σ √(r/n) for noise of σ per coordinate.
     let n = marks.len() as f64;
     let expected = cfg.sigma_px * 2f64.sqrt() * ((2.0 * n - c.adjustment.summary.unknowns as f64) / (2.0 * n)).sqrt();
@@ -103,7 +111,7 @@ fn calibrate_starts_from_zhang_and_reports_opencv_s_terms() {
         let r = AngleAxis::from_vector(v.rvec).matrix();
         for o in c.adjustment.observations.iter().filter(|o| o.photo == v.photo) {
             let x = target.iter().find(|t| t.0 == o.point).unwrap().1;
-            let (uv, _) = c.camera.project(&(r * x + v.tvec)).unwrap();
+            let (uv, _) = c.opencv.project(&(r * x + v.tvec)).unwrap();
             assert!((uv - (o.xy_in_photo + o.v)).norm() < 1e-6, "{} {}", v.photo, o.point);
         }
     }
@@ -118,7 +126,7 @@ fn calibrate_names_what_is_wrong() {
         estimate: vec!["c".into()],
         ..CalibrationSettings::default()
     };
-    assert!(matches!(calibrate(&target, &marks, &bad), Err(TaskError::UnknownParameter(n)) if n == "c"));
+    assert!(matches!(calibrate(&target, &marks, &bad), Err(TaskError::UnknownParameter { name, .. }) if name == "c"));
     marks[5].point = PointId("nowhere".into());
     let e = calibrate(&target, &marks, &settings).unwrap_err().to_string();
     assert!(e.contains("nowhere") && e.contains("view00"), "{e}");
@@ -139,4 +147,69 @@ fn calibrate_names_what_is_wrong() {
         calibrate(&target, &marks, &settings),
         Err(TaskError::BadValue { index: 4, .. })
     ));
+}
+
+/// The photogrammetric camera calibrated from the same target: Zhang's
+/// pinhole relabelled to c, x0, y0 over the format, the marks in photo
+/// coordinates. A lens without distortion is the same camera in both
+/// descriptions: c = fx·ps and the principal point where the relabelling
+/// puts it, within their σ; with distortion the two models differ (forward
+/// against correction form) and the conversion reports its residual.
+#[test]
+fn calibrate_estimates_the_photogrammetric_camera_too() {
+    let mut cfg = PlanarTargetConfig::default();
+    cfg.camera.k = [0.0; 6];
+    cfg.camera.p = [0.0; 2];
+    cfg.estimate = vec!["fx", "fy", "cx", "cy"];
+    let (s, truth) = planar_target(&cfg, 5).unwrap();
+    let (target, marks) = target_and_marks(&s.block);
+    let format = ImageFormat {
+        width: 1280.0,
+        height: 960.0,
+        pixel_size: 0.005,
+    };
+    let settings = CalibrationSettings {
+        model: CalibratedModel::Photogrammetric(format),
+        estimate: PHOTOGRAMMETRIC_DEFAULT_ESTIMATE.iter().map(|s| s.to_string()).collect(),
+        sigma_px: cfg.sigma_px,
+        ..CalibrationSettings::default()
+    };
+    let c = calibrate(&target, &marks, &settings).unwrap();
+    let CameraModel::Photogrammetric(io) = c.camera else {
+        panic!("{:?}", c.camera)
+    };
+    let cam = &c.adjustment.cameras[0];
+    let sd = |i: usize| cam.covariance[(i, i)].sqrt();
+    assert!((io.c - truth.fx * 0.005).abs() < 4.0 * sd(0), "c {} σ {}", io.c, sd(0));
+    let x0 = (truth.cx + 0.5 - 640.0) * 0.005;
+    let y0 = (480.0 - truth.cy - 0.5) * 0.005;
+    assert!(
+        (io.x0 - x0).abs() < 4.0 * sd(1) && (io.y0 - y0).abs() < 4.0 * sd(2),
+        "{io:?}"
+    );
+    // σ0 ≈ 1: the sigmas went to millimetres with the pixel size.
+    let s0 = c.adjustment.summary.sigma0.unwrap();
+    assert!((s0 - 1.0).abs() < 0.1, "σ0 {s0}");
+    // RMS in pixels, as OpenCV's.
+    assert!((c.rms_px - cfg.sigma_px * 2f64.sqrt()).abs() < 0.05, "rms {}", c.rms_px);
+    // In OpenCV's terms: fitted (the distortion estimated from noise is
+    // no forward lens exactly; the fit covers the whole format, beyond the
+    // marks), the residual said.
+    assert!(
+        c.opencv_residual_px > 0.0 && c.opencv_residual_px < 1.0,
+        "{}",
+        c.opencv_residual_px
+    );
+    assert!(
+        (c.opencv.fx - io.c / 0.005).abs() < 2.0,
+        "{} {}",
+        c.opencv.fx,
+        io.c / 0.005
+    );
+    // A fixed aspect ratio is an opencv camera's.
+    let tied = CalibrationSettings {
+        fix_aspect_ratio: true,
+        ..settings
+    };
+    assert!(matches!(calibrate(&target, &marks, &tied), Err(TaskError::AspectRatio)));
 }

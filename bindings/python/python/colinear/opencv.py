@@ -15,7 +15,7 @@ ideal normalised point::
 from __future__ import annotations
 
 from dataclasses import astuple, dataclass
-from typing import TYPE_CHECKING, Any, Generic, List, Mapping, NamedTuple, Optional, Sequence, TypeVar
+from typing import TYPE_CHECKING, Any, Generic, List, Mapping, NamedTuple, Optional, Sequence, TypeVar, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -212,19 +212,25 @@ def read_cameras(path: str) -> List[CameraRecord]:
 
 
 OPENCV_DEFAULT_ESTIMATE = ("fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3")
+PHOTOGRAMMETRIC_DEFAULT_ESTIMATE = ("c", "x0", "y0", "k1", "k2", "k3", "p1", "p2")
 
 
 @dataclass(frozen=True)
 class Calibration:
     """A planar-target calibration (:func:`calibrate`): the adjustment's
-    ``result``, and OpenCV's terms — the ``camera``, Zhang's ``start``, per
-    view (``view_ids``) ``rvecs`` and ``tvecs`` ((n, 3) arrays: ``x_cv =
-    R(rvec) X + tvec``, X in the target's frame) and ``rms_px``, OpenCV's
-    RMS reprojection error in pixels."""
+    ``result``, the ``camera`` and Zhang's ``start`` in the model estimated
+    (an :class:`OpenCvCamera`, or a photogrammetric :class:`~colinear.Camera`),
+    and OpenCV's terms — ``opencv`` (the camera itself, or the photogrammetric
+    one converted, with ``opencv_residual_px``), per view (``view_ids``)
+    ``rvecs`` and ``tvecs`` ((n, 3) arrays: ``x_cv = R(rvec) X + tvec``, X in
+    the target's frame) and ``rms_px``, OpenCV's RMS reprojection error in
+    pixels."""
 
     result: "Result"
-    camera: OpenCvCamera
-    start: OpenCvCamera
+    camera: Union[OpenCvCamera, Camera]
+    start: Union[OpenCvCamera, Camera]
+    opencv: OpenCvCamera
+    opencv_residual_px: float
     view_ids: List[str]
     rvecs: np.ndarray
     tvecs: np.ndarray
@@ -240,6 +246,7 @@ def calibrate(
     fix_aspect_ratio: bool = False,
     start: Optional[OpenCvCamera] = None,
     sigma: float = 1.0,
+    photogrammetric: Optional[ImageFormat] = None,
 ) -> Calibration:
     """Calibrates an OpenCV camera from views of a planar target, as
     ``cv2.calibrateCamera`` does: Zhang's closed form starts the camera,
@@ -257,13 +264,18 @@ def calibrate(
     estimate : sequence of str, optional
         The unknowns among fx, fy, cx, cy, skew, k1..k6, p1, p2, s1..s4;
         default what ``cv2.calibrateCamera`` estimates: fx, fy, cx, cy, k1,
-        k2, p1, p2, k3 (without fy with ``fix_aspect_ratio``).
+        k2, p1, p2, k3 (without fy with ``fix_aspect_ratio``). With
+        ``photogrammetric``: among c, x0, y0, k1, k2, k3, p1, p2, default all.
     fix_aspect_ratio : bool, default False
         fy moves with fx (OpenCV's ``CALIB_FIX_ASPECT_RATIO``).
     start : OpenCvCamera, optional
         The start camera (``CALIB_USE_INTRINSIC_GUESS``); default Zhang's.
     sigma : float, default 1.0
         The sigma of marks that give none, pixels.
+    photogrammetric : ImageFormat, optional
+        Estimate the photogrammetric camera (c, x0, y0, k1..p2 in photo
+        units) over this format instead of OpenCV's: the marks become photo
+        coordinates (origin at the image centre, y up).
 
     Returns
     -------
@@ -291,8 +303,10 @@ def calibrate(
     sig = None
     if any("sigma" in o for o in obs):
         sig = np.ascontiguousarray([o.get("sigma", sigma) for o in obs], dtype=np.float64)
-    names = list(estimate) if estimate is not None else [n for n in OPENCV_DEFAULT_ESTIMATE if not (fix_aspect_ratio and n == "fy")]
-    model, camera, first, views, rms = _native.calibrate(
+    defaults = OPENCV_DEFAULT_ESTIMATE if photogrammetric is None else PHOTOGRAMMETRIC_DEFAULT_ESTIMATE
+    names = list(estimate) if estimate is not None else [n for n in defaults if not (fix_aspect_ratio and n == "fy")]
+    fmt = None if photogrammetric is None else (float(photogrammetric.width), float(photogrammetric.height), float(photogrammetric.pixel_size))
+    model, camera, first, opencv, residual, views, rms = _native.calibrate(
         ids,
         xyz,
         [o["photo"] for o in obs],
@@ -303,11 +317,21 @@ def calibrate(
         bool(fix_aspect_ratio),
         None if start is None else start._values(),
         float(sigma),
+        fmt,
     )
+
+    def of(v: List[float]) -> Union[OpenCvCamera, Camera]:
+        if photogrammetric is None:
+            return OpenCvCamera(*v)
+        c, x0, y0, k1, k2, k3, p1, p2 = v
+        return Camera("calibrated", c, x0, y0, k1, k2, k3, p1, p2)
+
     return Calibration(
         result=Result._of_model(model, name="calibration"),
-        camera=OpenCvCamera(*camera),
-        start=OpenCvCamera(*first),
+        camera=of(camera),
+        start=of(first),
+        opencv=OpenCvCamera(*opencv),
+        opencv_residual_px=float(residual),
         view_ids=[v[0] for v in views],
         rvecs=np.array([v[1] for v in views], dtype=np.float64).reshape(-1, 3),
         tvecs=np.array([v[2] for v in views], dtype=np.float64).reshape(-1, 3),

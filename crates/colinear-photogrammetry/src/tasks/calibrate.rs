@@ -8,18 +8,23 @@
 
 use super::TaskError;
 use crate::adjust::{adjust, Adjustment, AdjustmentSettings};
+use crate::camera_convert::{opencv_from_photogrammetric, photogrammetric_from_opencv, ImageFormat};
 use crate::{
     Camera, CameraId, ImageBlock, ImageObservation, ObjectPoint, ObservationPrecision, Photo, PhotoId, PointId,
     PointRole, Treatment,
 };
 use colinear_geometry::estimate::{flatness, plane_to_image_homography, zhang_camera_matrix, EstimateError};
 use colinear_geometry::{
-    AngleAxis, CameraModel, CameraModelKind, Matrix3, OpenCvCamera, Rotation, RotationMatrix, Vector2, Vector3,
+    AngleAxis, CameraModel, CameraModelKind, InteriorOrientation, Matrix3, OpenCvCamera, Rotation, RotationMatrix,
+    Vector2, Vector3,
 };
 use std::collections::HashMap;
 
 /// The parameters `cv2.calibrateCamera` estimates by default.
 pub const OPENCV_DEFAULT_ESTIMATE: [&str; 9] = ["fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3"];
+
+/// The same for the photogrammetric camera: all of it.
+pub const PHOTOGRAMMETRIC_DEFAULT_ESTIMATE: [&str; 8] = ["c", "x0", "y0", "k1", "k2", "k3", "p1", "p2"];
 
 /// Target points farther off their plane than this fraction of the
 /// target's extent are no planar target.
@@ -38,11 +43,26 @@ pub struct Mark {
     pub sigma: Option<f64>,
 }
 
+/// The camera a calibration estimates.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum CalibratedModel {
+    /// OpenCV's, in pixels.
+    OpenCv,
+    /// The photogrammetric camera (c, x0, y0, k1..p2 in photo units) over
+    /// this format: the marks become photo coordinates (origin at the image
+    /// centre, y up) and their sigmas are times the pixel size.
+    Photogrammetric(ImageFormat),
+}
+
 /// What the calibration estimates and how it weighs the marks.
 #[derive(Debug, Clone)]
 pub struct CalibrationSettings {
-    /// The OpenCV parameters that are unknowns (the rest held at the start
-    /// camera's values): [`OPENCV_DEFAULT_ESTIMATE`] by default.
+    /// The camera estimated [OpenCV's].
+    pub model: CalibratedModel,
+    /// The parameters that are unknowns, by the model's names (the rest
+    /// held at the start camera's values): [`OPENCV_DEFAULT_ESTIMATE`] by
+    /// default; [`PHOTOGRAMMETRIC_DEFAULT_ESTIMATE`] is the photogrammetric
+    /// camera's.
     pub estimate: Vec<String>,
     /// A start camera (OpenCV's `CALIB_USE_INTRINSIC_GUESS`); `None`: from
     /// Zhang's closed form, without distortion.
@@ -59,6 +79,7 @@ pub struct CalibrationSettings {
 impl Default for CalibrationSettings {
     fn default() -> Self {
         CalibrationSettings {
+            model: CalibratedModel::OpenCv,
             estimate: OPENCV_DEFAULT_ESTIMATE.iter().map(|s| s.to_string()).collect(),
             start: None,
             fix_aspect_ratio: false,
@@ -86,12 +107,17 @@ pub struct Calibration {
     /// The block: the camera (start values), the views, the target as fixed
     /// control, the marks.
     pub block: ImageBlock,
-    /// The start camera (Zhang's, or the one given).
-    pub start: OpenCvCamera,
+    /// The start camera (Zhang's, or the one given), in the model estimated.
+    pub start: CameraModel,
     /// The rigorous adjustment.
     pub adjustment: Adjustment,
-    /// The adjusted camera.
-    pub camera: OpenCvCamera,
+    /// The adjusted camera, in the model estimated.
+    pub camera: CameraModel,
+    /// It in OpenCV's terms: itself, or the photogrammetric camera
+    /// converted over its format (`camera_convert`).
+    pub opencv: OpenCvCamera,
+    /// The largest residual of that conversion, pixels (0: the same).
+    pub opencv_residual_px: f64,
     /// Per view, in the block's order.
     pub views: Vec<CalibrationView>,
     /// `sqrt(Σ |uv − uv_measured|² / marks)`: OpenCV's RMS reprojection
@@ -104,6 +130,7 @@ impl std::fmt::Debug for Calibration {
         f.debug_struct("Calibration")
             .field("start", &self.start)
             .field("camera", &self.camera)
+            .field("opencv", &self.opencv)
             .field("views", &self.views)
             .field("rms_px", &self.rms_px)
             .finish_non_exhaustive()
@@ -114,7 +141,7 @@ impl std::fmt::Debug for Calibration {
 type ViewMarks = Vec<(usize, Vector2<f64>)>;
 
 /// The id of the camera a calibration block holds.
-pub const CALIBRATED_CAMERA: &str = "opencv";
+pub const CALIBRATED_CAMERA: &str = "calibrated";
 
 /// The calibration block: the target's points as fixed control, one photo
 /// per view (in the order of the marks), their marks, and the camera
@@ -124,15 +151,22 @@ pub fn calibration_block(
     target: &[(PointId, Vector3)],
     marks: &[Mark],
     settings: &CalibrationSettings,
-) -> Result<(ImageBlock, OpenCvCamera), TaskError> {
-    let names = CameraModelKind::OpenCv.parameter_names();
+) -> Result<(ImageBlock, CameraModel), TaskError> {
+    let kind = match settings.model {
+        CalibratedModel::OpenCv => CameraModelKind::OpenCv,
+        CalibratedModel::Photogrammetric(_) => CameraModelKind::Photogrammetric,
+    };
+    let names = kind.parameter_names();
     for n in &settings.estimate {
         if !names.contains(&n.as_str()) {
-            return Err(TaskError::UnknownParameter(n.clone()));
+            return Err(TaskError::UnknownParameter {
+                name: n.clone(),
+                model: kind.name(),
+            });
         }
     }
     let estimated = |n: &str| settings.estimate.iter().any(|e| e == n);
-    if settings.fix_aspect_ratio && (!estimated("fx") || estimated("fy")) {
+    if settings.fix_aspect_ratio && (kind != CameraModelKind::OpenCv || !estimated("fx") || estimated("fy")) {
         return Err(TaskError::AspectRatio);
     }
     if !(settings.sigma_px.is_finite() && settings.sigma_px > 0.0) {
@@ -236,13 +270,29 @@ pub fn calibration_block(
             ])?
         }
     };
+    // The start in the model estimated, and the marks in its units.
+    let (start, format) = match settings.model {
+        CalibratedModel::OpenCv => (CameraModel::OpenCv(start), None),
+        CalibratedModel::Photogrammetric(f) => {
+            let io = if settings.start.is_some() {
+                photogrammetric_from_opencv(&start, &f)
+                    .map_err(|_| TaskError::Internal("the start camera does not convert"))?
+                    .camera
+            } else {
+                // Zhang's pinhole relabelled: exact.
+                let pp = f.photo(&Vector2::new(start.cx, start.cy));
+                InteriorOrientation::new(0.5 * (start.fx + start.fy) * f.pixel_size, pp.x, pp.y)?
+            };
+            (CameraModel::Photogrammetric(io), Some(f))
+        }
+    };
     let mut block = ImageBlock::new();
     let camera = CameraId(CALIBRATED_CAMERA.into());
     let internal = TaskError::Block;
     block
         .add_camera(Camera {
             id: camera.clone(),
-            model: CameraModel::OpenCv(start),
+            model: start,
             treatment: names
                 .iter()
                 .map(|n| {
@@ -279,12 +329,17 @@ pub fn calibration_block(
             .map_err(internal)?;
     }
     for m in marks {
+        let sigma = m.sigma.unwrap_or(settings.sigma_px);
+        let (xy, sigma) = match format {
+            None => (m.uv, sigma),
+            Some(f) => (f.photo(&m.uv), sigma * f.pixel_size),
+        };
         block
             .add_observation(ImageObservation {
                 photo: m.photo.clone(),
                 point: m.point.clone(),
-                xy_in_photo: m.uv,
-                precision: ObservationPrecision::Sigma(m.sigma.unwrap_or(settings.sigma_px)),
+                xy_in_photo: xy,
+                precision: ObservationPrecision::Sigma(sigma),
             })
             .map_err(|e| TaskError::Target(Box::new(e)))?;
     }
@@ -299,21 +354,33 @@ pub fn calibrate(
 ) -> Result<Calibration, TaskError> {
     let (block, start) = calibration_block(target, marks, settings)?;
     let adjustment = adjust(&block, &settings.adjustment).map_err(TaskError::Adjust)?;
-    calibration_of(block, start, adjustment)
+    calibration_of(block, start, adjustment, settings.model)
 }
 
 /// The OpenCV terms of an adjusted calibration block.
 pub fn calibration_of(
     block: ImageBlock,
-    start: OpenCvCamera,
+    start: CameraModel,
     adjustment: Adjustment,
+    model: CalibratedModel,
 ) -> Result<Calibration, TaskError> {
     let cam = adjustment
         .cameras
         .first()
         .ok_or(TaskError::Internal("the adjustment returned no camera"))?;
-    let CameraModel::OpenCv(camera) = CameraModel::from_values(cam.model, &cam.values)? else {
-        return Err(TaskError::Internal("the calibrated camera is not an OpenCV camera"));
+    let camera = CameraModel::from_values(cam.model, &cam.values)?;
+    // OpenCV's terms, and the pixel size that turns residuals into pixels.
+    let (opencv, opencv_residual_px, pixel) = match (camera, model) {
+        (CameraModel::OpenCv(cv), _) => (cv, 0.0, 1.0),
+        (CameraModel::Photogrammetric(io), CalibratedModel::Photogrammetric(f)) => {
+            let c = opencv_from_photogrammetric(&io, &f).map_err(TaskError::Conversion)?;
+            (c.camera, c.max_residual_px, f.pixel_size)
+        }
+        (CameraModel::Photogrammetric(_), CalibratedModel::OpenCv) => {
+            return Err(TaskError::Internal(
+                "a photogrammetric camera from an OpenCV calibration",
+            ));
+        }
     };
     let flip = Matrix3::from_diagonal(&Vector3::new(1.0, -1.0, -1.0));
     let mut views = Vec::with_capacity(adjustment.photos.len());
@@ -333,8 +400,10 @@ pub fn calibration_of(
         block,
         start,
         camera,
+        opencv,
+        opencv_residual_px,
         views,
-        rms_px: (sum / n as f64).sqrt(),
+        rms_px: (sum / n as f64).sqrt() / pixel,
         adjustment,
     })
 }

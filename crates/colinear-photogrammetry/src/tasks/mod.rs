@@ -184,8 +184,16 @@ pub enum TaskError {
     #[error("internal: {0}")]
     Internal(&'static str),
     /// A calibration names a parameter its camera does not have.
-    #[error("{0:?} is not a parameter of the opencv camera (fx, fy, cx, cy, skew, k1..k6, p1, p2, s1..s4)")]
-    UnknownParameter(String),
+    #[error("{name:?} is not a parameter of the {model} camera")]
+    UnknownParameter {
+        /// The name given.
+        name: String,
+        /// The model's name.
+        model: &'static str,
+    },
+    /// The calibrated camera in OpenCV's terms failed.
+    #[error("the calibrated camera in OpenCV's terms: {0}")]
+    Conversion(crate::camera_convert::ConvertError),
     /// Too few views of the target for Zhang's closed form.
     #[error(
         "{got} view(s) of the target: Zhang's closed form needs {needed} or more in different tilts (3 with skew)"
@@ -196,8 +204,9 @@ pub enum TaskError {
         /// Views needed.
         needed: usize,
     },
-    /// A fixed aspect ratio without fx among the unknowns, or with fy too.
-    #[error("a fixed aspect ratio ties fy to fx: estimate fx, not fy")]
+    /// A fixed aspect ratio without fx among the unknowns, or with fy too,
+    /// or for a camera without fy.
+    #[error("a fixed aspect ratio ties an opencv camera's fy to fx: estimate fx, not fy")]
     AspectRatio,
     /// A calibration target whose points are not on a plane.
     #[error("the target's points are off their plane by {flatness:.1e} of its extent: a planar target is needed")]
