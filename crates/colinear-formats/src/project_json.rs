@@ -21,36 +21,7 @@ pub fn project_json(block: &ImageBlock, settings: &ProjectSettings) -> Result<Va
     let cameras: Vec<Value> = block
         .cameras()
         .iter()
-        .map(|c| {
-            let v = c.values();
-            let mut m = Map::new();
-            m.insert("id".into(), json!(c.id.as_str()));
-            if c.model.kind() != CameraModelKind::Photogrammetric {
-                m.insert("model".into(), json!(c.model.kind().name()));
-            }
-            for (i, n) in c.parameter_names().iter().enumerate() {
-                m.insert((*n).into(), json!(v[i]));
-            }
-            let est: Vec<&str> = c
-                .parameter_names()
-                .iter()
-                .zip(&c.treatment)
-                .filter(|(_, t)| matches!(t, Treatment::Free))
-                .map(|(n, _)| *n)
-                .collect();
-            m.insert("estimate".into(), json!(est));
-            let mut sig = Map::new();
-            for (n, t) in c.parameter_names().iter().zip(&c.treatment) {
-                if let Treatment::Observed { sigma } = t {
-                    sig.insert((*n).into(), json!(sigma));
-                }
-            }
-            m.insert("sigma".into(), Value::Object(sig));
-            if fix_aspect_ratio(c)? {
-                m.insert("fix_aspect_ratio".into(), json!(true));
-            }
-            Ok(Value::Object(m))
-        })
+        .map(camera_json)
         .collect::<Result<_, FormatError>>()?;
     let photos: Vec<Value> = block
         .photos()
@@ -155,4 +126,37 @@ pub(crate) fn fix_aspect_ratio(c: &colinear_photogrammetry::Camera) -> Result<bo
         }
     }
     Ok(fixed)
+}
+
+/// One camera's `[[camera]]` entry: its model (where not the default), its
+/// values, unknowns, priors and tie.
+pub(crate) fn camera_json(c: &colinear_photogrammetry::Camera) -> Result<Value, FormatError> {
+    let v = c.values();
+    let mut m = Map::new();
+    m.insert("id".into(), json!(c.id.as_str()));
+    if c.model.kind() != CameraModelKind::Photogrammetric {
+        m.insert("model".into(), json!(c.model.kind().name()));
+    }
+    for (i, n) in c.parameter_names().iter().enumerate() {
+        m.insert((*n).into(), json!(v[i]));
+    }
+    let est: Vec<&str> = c
+        .parameter_names()
+        .iter()
+        .zip(&c.treatment)
+        .filter(|(_, t)| matches!(t, Treatment::Free))
+        .map(|(n, _)| *n)
+        .collect();
+    m.insert("estimate".into(), json!(est));
+    let mut sig = Map::new();
+    for (n, t) in c.parameter_names().iter().zip(&c.treatment) {
+        if let Treatment::Observed { sigma } = t {
+            sig.insert((*n).into(), json!(sigma));
+        }
+    }
+    m.insert("sigma".into(), Value::Object(sig));
+    if fix_aspect_ratio(c)? {
+        m.insert("fix_aspect_ratio".into(), json!(true));
+    }
+    Ok(Value::Object(m))
 }

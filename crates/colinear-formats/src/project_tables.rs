@@ -8,9 +8,8 @@
 //! the TOML file, which keeps their order.
 
 use crate::{write_atomic, FormatError, Location, ProjectSettings};
-use colinear_geometry::CameraModelKind;
 use colinear_geometry::RotationKind;
-use colinear_photogrammetry::{ImageBlock, ObservationPrecision, OrientationState, Photo, PointRole, Treatment};
+use colinear_photogrammetry::{ImageBlock, ObservationPrecision, OrientationState, Photo, PointRole};
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
@@ -131,46 +130,7 @@ pub fn project_tables(
         quoted(&obs_file)
     );
     for c in block.cameras() {
-        let v = c.values();
-        let _ = writeln!(t, "\n[[camera]]\nid = {}", quoted(&c.id.to_string()));
-        // The values a camera cannot do without: c, or fx, fy, cx, cy.
-        let required = match c.model.kind() {
-            CameraModelKind::Photogrammetric => 1,
-            CameraModelKind::OpenCv => {
-                let _ = writeln!(t, "model = {}", quoted(c.model.kind().name()));
-                4
-            }
-        };
-        for (i, n) in c.parameter_names().iter().enumerate() {
-            if i < required || v[i] != 0.0 {
-                let _ = writeln!(t, "{n} = {:?}", v[i]);
-            }
-        }
-        let free: Vec<String> = c
-            .parameter_names()
-            .iter()
-            .zip(&c.treatment)
-            .filter(|(_, t)| matches!(t, Treatment::Free))
-            .map(|(n, _)| quoted(n))
-            .collect();
-        if !free.is_empty() {
-            let _ = writeln!(t, "estimate = [{}]", free.join(", "));
-        }
-        let observed: Vec<String> = c
-            .parameter_names()
-            .iter()
-            .zip(&c.treatment)
-            .filter_map(|(n, t)| match t {
-                Treatment::Observed { sigma } => Some(format!("{n} = {sigma:?}")),
-                _ => None,
-            })
-            .collect();
-        if crate::project_json::fix_aspect_ratio(c)? {
-            let _ = writeln!(t, "fix_aspect_ratio = true");
-        }
-        if !observed.is_empty() {
-            let _ = writeln!(t, "sigma = {{ {} }}", observed.join(", "));
-        }
+        t.push_str(&crate::project_writer::camera_toml(c)?);
     }
 
     // Photos: table rows when a row can hold every photo, else all as

@@ -34,21 +34,30 @@ pub fn project_texts(
     t.push_str("[project]\n");
     entries(&mut t, &project["project"], &[]);
     let _ = writeln!(t, "observations = {}", string(observations_file));
-    // Distortion terms and skew default to zero: a camera without them
-    // lists none.
-    let distortion: Vec<&str> = CAMERA_PARAMETERS[3..]
+    for c in block.cameras() {
+        t.push_str(&camera_toml(c)?);
+    }
+    for table in ["photo", "point"] {
+        for entry in project[table].as_array().into_iter().flatten() {
+            let _ = write!(t, "\n[[{table}]]\n");
+            entries(&mut t, entry, &[]);
+        }
+    }
+    Ok((t, observations_csv(block)))
+}
+
+/// One camera as a `[[camera]]` table (after a blank line), from
+/// [`camera_json`](crate::project_json::camera_json): distortion terms and
+/// skew default to zero, so a camera without them lists none.
+pub(crate) fn camera_toml(c: &colinear_photogrammetry::Camera) -> Result<String, FormatError> {
+    let zero_default: Vec<&str> = CAMERA_PARAMETERS[3..]
         .iter()
         .chain(&OPENCV_PARAMETERS[4..])
         .copied()
         .collect();
-    let distortion = distortion.as_slice();
-    for (table, defaults) in [("camera", distortion), ("photo", &[]), ("point", &[])] {
-        for entry in project[table].as_array().into_iter().flatten() {
-            let _ = write!(t, "\n[[{table}]]\n");
-            entries(&mut t, entry, defaults);
-        }
-    }
-    Ok((t, observations_csv(block)))
+    let mut t = String::from("\n[[camera]]\n");
+    entries(&mut t, &crate::project_json::camera_json(c)?, &zero_default);
+    Ok(t)
 }
 
 /// `key = value` lines of a table, values inline; empty lists and tables
