@@ -213,3 +213,47 @@ fn calibrate_estimates_the_photogrammetric_camera_too() {
     };
     assert!(matches!(calibrate(&target, &marks, &tied), Err(TaskError::AspectRatio)));
 }
+
+/// #16 item 4: what the network hardly separates is named by the model's
+/// parameter names: skew from a flat target in three views; the radial
+/// terms k1, k2, k3 of a convergent network (k2 with k1 and with k3 above
+/// 0.95, as DBAT reports K2 with K3 at −97.9 % on its network).
+#[test]
+fn the_findings_name_the_camera_parameters_a_network_hardly_separates() {
+    let cfg = PlanarTargetConfig {
+        views: 3,
+        estimate: vec!["fx", "fy", "cx", "cy", "skew", "k1", "k2", "k3", "p1", "p2"],
+        ..PlanarTargetConfig::default()
+    };
+    let (s, _) = planar_target(&cfg, 2).unwrap();
+    let a = adjust(&s.block, &AdjustmentSettings::default()).unwrap();
+    let said: Vec<String> = a.check.findings.iter().map(|f| f.to_string()).collect();
+    assert!(
+        said.iter()
+            .any(|f| f.starts_with("camera phone skew and ") && f.contains("correlate")),
+        "{said:#?}"
+    );
+    // c, x0, y0 and k1, k2, k3 of a convergent network.
+    let cfg = colinear_photogrammetry::synthetic::ConvergentConfig {
+        io: colinear_geometry::InteriorOrientation::with_distortion(
+            100.0,
+            0.0,
+            0.0,
+            colinear_geometry::BrownDistortion::from_array([-2e-5, 0.0, 0.0, 0.0, 0.0]),
+        )
+        .unwrap(),
+        estimate: [true, true, true, true, true, true, false, false],
+        ..Default::default()
+    };
+    let s = colinear_photogrammetry::synthetic::convergent(&cfg, 4);
+    let a = adjust(&s.block, &AdjustmentSettings::default()).unwrap();
+    let said: Vec<String> = a.check.findings.iter().map(|f| f.to_string()).collect();
+    assert!(
+        said.iter().any(|f| f.contains("camera cam k1 and k2 correlate")),
+        "{said:#?}"
+    );
+    assert!(
+        said.iter().any(|f| f.contains("camera cam k2 and k3 correlate")),
+        "{said:#?}"
+    );
+}

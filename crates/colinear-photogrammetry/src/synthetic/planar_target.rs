@@ -105,7 +105,7 @@ pub fn planar_target(
             *s = 0.0;
         }
     }
-    let id = CameraId("camera".into());
+    let id = CameraId("phone".into());
     block.add_camera(Camera {
         id: id.clone(),
         model: CameraModel::OpenCv(start),
