@@ -1,5 +1,6 @@
-//! `colinear calibrate`: an OpenCV camera from a planar target, as
-//! `cv2.calibrateCamera` computes it, with the adjustment's statistics.
+//! `colinear calibrate`: a camera (OpenCV's or the photogrammetric one)
+//! from a planar target, as `cv2.calibrateCamera` computes it, with the
+//! adjustment's statistics.
 //!
 //! The calibration is written as a project (NAME.toml and its observation
 //! table), adjusted as `colinear adjust` adjusts any project (results JSON

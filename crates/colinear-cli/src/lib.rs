@@ -191,10 +191,11 @@ enum Command {
         #[arg(long, value_name = "FILE")]
         covariance: Option<PathBuf>,
     },
-    /// Calibrate an OpenCV camera from a planar target (as
-    /// cv2.calibrateCamera): Zhang's closed form, then the rigorous bundle;
-    /// writes the calibration project, its results and report, and an
-    /// OpenCV calibration file (with --width, --height).
+    /// Calibrate a camera (OpenCV's, or with --model photogrammetric the
+    /// photogrammetric one) from a planar target, as cv2.calibrateCamera
+    /// does: Zhang's closed form, then the rigorous bundle; writes the
+    /// calibration project, its results and report, and an OpenCV
+    /// calibration file (with --width, --height).
     Calibrate(calibrate::CalibrateArgs),
     /// Write a seeded synthetic project (a block of known truth).
     Generate {
