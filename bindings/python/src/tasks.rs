@@ -45,6 +45,7 @@ pub(crate) fn task_error(py: Python<'_>, e: TaskError) -> PyErr {
         | TaskError::BadValue { .. }
         | TaskError::TwoRaysOnly { .. }
         | TaskError::UnknownParameter { .. }
+        | TaskError::MarkSigma(_)
         | TaskError::AspectRatio
         | TaskError::TargetNotPlanar { .. }
         | TaskError::UnknownTargetPoint { .. }

@@ -60,7 +60,7 @@ pub struct CalibrateArgs {
     #[arg(long)]
     fix_aspect_ratio: bool,
     /// The marks' sigma in pixels where a row gives none.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
     sigma: f64,
     /// The calibration project to write [default: calibration.toml beside
     /// the marks]; its results, report and OpenCV file go beside it.

@@ -1460,6 +1460,20 @@ fn calibrate_names_the_file_and_the_row_of_bad_input() {
     let (code, err) = run(&marks.replace("view03,c7,", "view03,c777,"), &[]);
     assert_eq!(code, Some(2), "{err}");
     assert!(err.contains("view03") && err.contains("c777"), "{err}");
+    let (code, err) = run(&marks, &["--sigma", "-1"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("sigma = -1 px must be a number > 0"), "{err}");
+    // Two views of the board's first row only: no homography.
+    let row: Vec<&str> = marks
+        .lines()
+        .filter(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            f[0] == "photo" || (["view00", "view01"].contains(&f[0]) && ["c0", "c1", "c2", "c3", "c4"].contains(&f[1]))
+        })
+        .collect();
+    let (code, err) = run(&(row.join("\n") + "\n"), &[]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("photo view00") && err.contains("on a line"), "{err}");
     let (code, err) = run(&marks, &["--estimate", "fx,c"]);
     assert_eq!(code, Some(2), "{err}");
     assert!(err.contains("\"c\" is not a parameter"), "{err}");

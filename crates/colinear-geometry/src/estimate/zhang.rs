@@ -17,10 +17,14 @@ use crate::{Matrix3, Vector2};
 use nalgebra::{DMatrix, SVector};
 
 /// The homography from a plane's coordinates `(u, v)` to the pixels of one
-/// view, `(x, y, 1) ~ H (u, v, 1)`: n ≥ 4 pairs, no three collinear.
+/// view, `(x, y, 1) ~ H (u, v, 1)`: n ≥ 4 pairs, not all on a line.
 pub fn plane_to_image_homography(plane: &[Vector2<f64>], pixels: &[Vector2<f64>]) -> Result<Matrix3, EstimateError> {
     super::finite_xy(plane)?;
     super::finite_xy(pixels)?;
+    let on_plane: Vec<crate::Vector3> = plane.iter().map(|p| crate::Vector3::new(p.x, p.y, 0.0)).collect();
+    if on_plane.len() >= 2 && super::flatness(&on_plane)?.1 < 1e-6 {
+        return Err(EstimateError::Degenerate("the view's target points are on a line"));
+    }
     let h = plane_homography(plane, pixels)?;
     super::finite(h.iter())?;
     Ok(h)
@@ -167,6 +171,16 @@ mod tests {
             .collect();
         let got = zhang_camera_matrix(&hs, true).unwrap();
         assert!((got - k).abs().max() < 1e-5, "{got}");
+    }
+
+    #[test]
+    fn a_view_of_points_on_a_line_has_no_homography() {
+        let line: Vec<Vector2<f64>> = (0..6).map(|i| Vector2::new(i as f64 * 0.03, 0.0)).collect();
+        let px: Vec<Vector2<f64>> = (0..6).map(|i| Vector2::new(100.0 + 40.0 * i as f64, 200.0)).collect();
+        assert!(matches!(
+            plane_to_image_homography(&line, &px),
+            Err(EstimateError::Degenerate(m)) if m.contains("on a line")
+        ));
     }
 
     #[test]

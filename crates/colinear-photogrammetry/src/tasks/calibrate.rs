@@ -170,12 +170,7 @@ pub fn calibration_block(
         return Err(TaskError::AspectRatio);
     }
     if !(settings.sigma_px.is_finite() && settings.sigma_px > 0.0) {
-        return Err(TaskError::Geometry(colinear_geometry::GeometryError::OutOfRange {
-            what: "mark sigma (pixels)",
-            value: settings.sigma_px,
-            min: f64::MIN_POSITIVE,
-            max: f64::MAX,
-        }));
+        return Err(TaskError::MarkSigma(settings.sigma_px));
     }
     let points: Vec<Vector3> = target.iter().map(|t| t.1).collect();
     for (i, p) in points.iter().enumerate() {

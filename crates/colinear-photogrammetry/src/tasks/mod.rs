@@ -194,6 +194,9 @@ pub enum TaskError {
     /// The calibrated camera in OpenCV's terms failed.
     #[error("the calibrated camera in OpenCV's terms: {0}")]
     Conversion(crate::camera_convert::ConvertError),
+    /// The marks' sigma is not a positive number.
+    #[error("the marks' sigma = {0} px must be a number > 0")]
+    MarkSigma(f64),
     /// Too few views of the target for Zhang's closed form.
     #[error(
         "{got} view(s) of the target: Zhang's closed form needs {needed} or more in different tilts (3 with skew)"
