@@ -343,19 +343,29 @@ fn writers_refuse_an_orientation_they_cannot_write() {
     assert!(project_texts(&b, &quaternion, "o.csv", "").is_ok());
 }
 
+/// A fresh directory holding testdata's OpenCV calibration `calib.yml`.
+fn camera_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../testdata/cameras/calib.yml");
+    std::fs::copy(&data, dir.join("calib.yml")).unwrap();
+    dir
+}
+
+/// The project in `dir` of one camera (the `[[camera]]` lines after its
+/// id) and one photo of it, read.
+fn project_with_camera(dir: &Path, camera: &str) -> Result<colinear_formats::Project, String> {
+    let text = format!("[project]\n\n[[camera]]\nid = \"k\"\n{camera}\n\n[[photo]]\nid = \"1\"\ncamera = \"k\"\n");
+    std::fs::write(dir.join("p.toml"), text).unwrap();
+    read_project(&dir.join("p.toml")).map_err(|e| e.to_string())
+}
+
 /// #16 item 6: `[[camera]] file = "calib.yml"`, an OpenCV calibration
 /// converted to the photogrammetric camera over its image size.
 #[test]
 fn a_camera_can_be_an_opencv_calibration_file() {
-    let dir = std::env::temp_dir().join(format!("colinear-camera-file-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../testdata/cameras/calib.yml");
-    std::fs::copy(&data, dir.join("calib.yml")).unwrap();
-    let project = |camera: &str| {
-        let text = format!("[project]\n\n[[camera]]\nid = \"k\"\n{camera}\n\n[[photo]]\nid = \"1\"\ncamera = \"k\"\n");
-        std::fs::write(dir.join("p.toml"), text).unwrap();
-        read_project(&dir.join("p.toml")).map_err(|e| e.to_string())
-    };
+    let dir = camera_dir("colinear-camera-file");
+    let project = |camera: &str| project_with_camera(&dir, camera);
     let p = project("file = \"calib.yml\"\npixel_size = 0.004").unwrap();
     let io = *p.block.cameras()[0].interior().unwrap();
     assert!((io.c - 24.0).abs() < 1e-4 && (io.x0 - 0.012).abs() < 1e-4, "{io:?}");
@@ -381,15 +391,8 @@ fn a_camera_can_be_an_opencv_calibration_file() {
 /// values in pixels or from a calibration file taken unconverted.
 #[test]
 fn a_camera_can_be_an_opencv_camera() {
-    let dir = std::env::temp_dir().join(format!("colinear-opencv-model-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../testdata/cameras/calib.yml");
-    std::fs::copy(&data, dir.join("calib.yml")).unwrap();
-    let project = |camera: &str| {
-        let text = format!("[project]\n\n[[camera]]\nid = \"k\"\n{camera}\n\n[[photo]]\nid = \"1\"\ncamera = \"k\"\n");
-        std::fs::write(dir.join("p.toml"), text).unwrap();
-        read_project(&dir.join("p.toml")).map_err(|e| e.to_string())
-    };
+    let dir = camera_dir("colinear-opencv-model");
+    let project = |camera: &str| project_with_camera(&dir, camera);
     let p = project(
         "model = \"opencv\"\nfx = 1500.0\nfy = 1490.0\ncx = 639.5\ncy = 479.5\nk1 = -0.2\ns3 = 1e-4\nestimate = [\"fx\", \"k1\"]\nsigma = { cy = 0.5 }",
     )

@@ -266,6 +266,20 @@ pub fn opencv_from_photogrammetric(
     })
 }
 
+/// The distortion-free photogrammetric camera with an OpenCV camera's
+/// focal length (the mean of fx and fy) and principal point over the
+/// format: `c = f·ps`, `(x0, y0)` the photo coordinates of `(cx, cy)`. The
+/// exact relabelling where fx = fy and neither has distortion or skew.
+pub fn relabelled_photogrammetric(cv: &OpenCvCamera, f: &ImageFormat) -> Result<InteriorOrientation, ConvertError> {
+    f.check()?;
+    let pp = f.photo(&Vector2::new(cv.cx, cv.cy));
+    Ok(InteriorOrientation::new(
+        0.5 * (cv.fx + cv.fy) * f.pixel_size,
+        pp.x,
+        pp.y,
+    )?)
+}
+
 /// colinear's photogrammetric description of an OpenCV camera: exact for a
 /// distortion-free camera with fx = fy and no skew, else c, x0, y0, k1, k2,
 /// k3, p1, p2 fitted (fx ≠ fy and skew have no photogrammetric parameter
@@ -275,12 +289,7 @@ pub fn photogrammetric_from_opencv(
     f: &ImageFormat,
 ) -> Result<Converted<InteriorOrientation>, ConvertError> {
     f.check()?;
-    let ps = f.pixel_size;
-    let relabelled = InteriorOrientation::new(
-        0.5 * (cv.fx + cv.fy) * ps,
-        (cv.cx + 0.5 - 0.5 * f.width) * ps,
-        (0.5 * f.height - cv.cy - 0.5) * ps,
-    )?;
+    let relabelled = relabelled_photogrammetric(cv, f)?;
     let grid = f.grid();
     let rays: Vec<Vector2<f64>> = grid
         .iter()

@@ -8,15 +8,16 @@
 
 use super::TaskError;
 use crate::adjust::{adjust, Adjustment, AdjustmentSettings};
-use crate::camera_convert::{opencv_from_photogrammetric, photogrammetric_from_opencv, ImageFormat};
+use crate::camera_convert::{
+    opencv_from_photogrammetric, photogrammetric_from_opencv, relabelled_photogrammetric, ImageFormat,
+};
 use crate::{
     Camera, CameraId, ImageBlock, ImageObservation, ObjectPoint, ObservationPrecision, Photo, PhotoId, PointId,
     PointRole, Treatment,
 };
 use colinear_geometry::estimate::{flatness, plane_to_image_homography, zhang_camera_matrix, EstimateError};
 use colinear_geometry::{
-    AngleAxis, CameraModel, CameraModelKind, InteriorOrientation, Matrix3, OpenCvCamera, Rotation, RotationMatrix,
-    Vector2, Vector3,
+    AngleAxis, CameraModel, CameraModelKind, Matrix3, OpenCvCamera, Rotation, RotationMatrix, Vector2, Vector3,
 };
 use std::collections::HashMap;
 
@@ -244,25 +245,10 @@ pub fn calibration_block(
             } else {
                 k[(1, 1)]
             };
-            OpenCvCamera::from_values(&[
-                k[(0, 0)],
-                fy,
-                k[(0, 2)],
-                k[(1, 2)],
-                k[(0, 1)],
-                0.0,
-                0.0,
-                0.0,
-                0.0,
-                0.0,
-                0.0,
-                0.0,
-                0.0,
-                0.0,
-                0.0,
-                0.0,
-                0.0,
-            ])?
+            let mut pinhole = OpenCvCamera::pinhole(k[(0, 0)], fy, k[(0, 2)], k[(1, 2)])?;
+            // Finite: Zhang's matrix is checked.
+            pinhole.skew = k[(0, 1)];
+            pinhole
         }
     };
     // The start in the model estimated, and the marks in its units.
@@ -274,9 +260,8 @@ pub fn calibration_block(
                     .map_err(|_| TaskError::Internal("the start camera does not convert"))?
                     .camera
             } else {
-                // Zhang's pinhole relabelled: exact.
-                let pp = f.photo(&Vector2::new(start.cx, start.cy));
-                InteriorOrientation::new(0.5 * (start.fx + start.fy) * f.pixel_size, pp.x, pp.y)?
+                // Zhang's pinhole relabelled.
+                relabelled_photogrammetric(&start, &f).map_err(TaskError::Conversion)?
             };
             (CameraModel::Photogrammetric(io), Some(f))
         }
