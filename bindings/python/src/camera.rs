@@ -83,7 +83,7 @@ fn opencv_project<'py>(
         .into_pyarray(py))
 }
 
-/// The OpenCV camera (17 values) of a photogrammetric one (8 values), with
+/// The OpenCV camera (17 values) of a photogrammetric one (11 values), with
 /// whether it is exact and the largest and RMS residual in pixels.
 #[pyfunction]
 fn opencv_from_camera(py: Python<'_>, io: PyReadonlyArray1<'_, f64>, fmt: (f64, f64, f64)) -> PyResult<Report> {
@@ -95,7 +95,7 @@ fn opencv_from_camera(py: Python<'_>, io: PyReadonlyArray1<'_, f64>, fmt: (f64, 
     Ok(report(c, |cam| cam.values().to_vec()))
 }
 
-/// The photogrammetric camera (8 values) of an OpenCV one (17 values).
+/// The photogrammetric camera (11 values) of an OpenCV one (17 values).
 #[pyfunction]
 fn camera_from_opencv(py: Python<'_>, camera: PyReadonlyArray1<'_, f64>, fmt: (f64, f64, f64)) -> PyResult<Report> {
     let cam = opencv(py, camera.as_slice()?)?;

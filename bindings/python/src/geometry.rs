@@ -25,16 +25,16 @@ fn slice<'a>(py: Python<'_>, a: &'a PyReadonlyArray2<'_, f64>, cols: usize, what
 }
 
 pub(crate) fn interior(py: Python<'_>, io: &[f64]) -> PyResult<InteriorOrientation> {
-    if io.len() != 8 {
+    if io.len() != 11 {
         return Err(input_error(
             py,
             format!(
-                "interior orientation takes 8 values (c, x0, y0, k1, k2, k3, p1, p2), got {}",
+                "interior orientation takes 11 values (c, x0, y0, k1, k2, k3, p1, p2, b1, b2, aspect), got {}",
                 io.len()
             ),
         ));
     }
-    let d = BrownDistortion::from_array([io[3], io[4], io[5], io[6], io[7]]);
+    let d = BrownDistortion::from_array(std::array::from_fn(|i| io[3 + i]));
     InteriorOrientation::with_distortion(io[0], io[1], io[2], d).map_err(|e| geometry_error(py, &e, None))
 }
 
@@ -119,7 +119,7 @@ fn jacobians_with<const N: usize, R: RotationParameterisation<N> + Send + Sync>(
                 }
             };
             push(&mut blocks[0], &|a, b| j.d_xy_d_io[(a, b)], 3);
-            push(&mut blocks[1], &|a, b| j.d_xy_d_distortion[(a, b)], 5);
+            push(&mut blocks[1], &|a, b| j.d_xy_d_distortion[(a, b)], 8);
             push(&mut blocks[2], &|a, b| j.d_xy_d_rotation[(a, b)], N);
             push(&mut blocks[3], &|a, b| j.d_xy_d_centre[(a, b)], 3);
             push(&mut blocks[4], &|a, b| j.d_xy_d_point[(a, b)], 3);
@@ -130,7 +130,7 @@ fn jacobians_with<const N: usize, R: RotationParameterisation<N> + Send + Sync>(
 }
 
 /// Photo coordinates and the Jacobians d_xy_d_io (N,2,3), d_xy_d_distortion
-/// (N,2,5), d_xy_d_rotation (N,2,k, per radian), d_xy_d_centre (N,2,3),
+/// (N,2,8: k1, k2, k3, p1, p2, b1, b2, aspect), d_xy_d_rotation (N,2,k, per radian), d_xy_d_centre (N,2,3),
 /// d_xy_d_point (N,2,3).
 #[pyfunction]
 fn project_jacobians<'py>(
@@ -261,15 +261,17 @@ fn map_points<'py>(
 }
 
 fn distortion(py: Python<'_>, coeffs: &[f64]) -> PyResult<BrownDistortion> {
-    if coeffs.len() != 5 || coeffs.iter().any(|v| !v.is_finite()) {
+    if !matches!(coeffs.len(), 5 | 8) || coeffs.iter().any(|v| !v.is_finite()) {
         return Err(input_error(
             py,
-            format!("distortion takes 5 finite coefficients (k1, k2, k3, p1, p2), got {coeffs:?}"),
+            format!(
+                "distortion takes 5 or 8 finite coefficients (k1, k2, k3, p1, p2[, b1, b2, aspect]), got {coeffs:?}"
+            ),
         ));
     }
-    Ok(BrownDistortion::from_array([
-        coeffs[0], coeffs[1], coeffs[2], coeffs[3], coeffs[4],
-    ]))
+    Ok(BrownDistortion::from_array(std::array::from_fn(|i| {
+        coeffs.get(i).copied().unwrap_or(0.0)
+    })))
 }
 
 /// Ideal reduced coordinates from distorted ones (closed form).

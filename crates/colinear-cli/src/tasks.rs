@@ -12,12 +12,12 @@ use colinear_geometry::{AngleUnit, BrownDistortion, InteriorOrientation, Opk, Ro
 use colinear_photogrammetry::tasks::{
     intersect, intersect_closed_form, monoplot, resect, IntersectionRay, MonoplotSurface, ResectionOptions,
 };
-use colinear_photogrammetry::ExteriorOrientation;
+use colinear_photogrammetry::{ExteriorOrientation, CAMERA_PARAMETERS};
 use serde_json::{json, Value};
 use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
 
-/// `c=152.9,x0=0,y0=0[,k1=…,k2=…,k3=…,p1=…,p2=…]`.
+/// `c=152.9,x0=0,y0=0[,k1=…,k2=…,k3=…,p1=…,p2=…,b1=…,b2=…,aspect=…]`.
 pub fn parse_camera(s: &str) -> Result<InteriorOrientation, String> {
     let mut v: HashMap<&str, f64> = HashMap::new();
     for part in s.split(',').map(str::trim).filter(|p| !p.is_empty()) {
@@ -25,9 +25,10 @@ pub fn parse_camera(s: &str) -> Result<InteriorOrientation, String> {
             .split_once('=')
             .ok_or_else(|| format!("--camera: {part:?} is not name=value"))?;
         let k = k.trim();
-        if !["c", "x0", "y0", "k1", "k2", "k3", "p1", "p2"].contains(&k) {
+        if !CAMERA_PARAMETERS.contains(&k) {
             return Err(format!(
-                "--camera: unknown parameter {k:?} (c, x0, y0, k1, k2, k3, p1, p2)"
+                "--camera: unknown parameter {k:?} ({})",
+                CAMERA_PARAMETERS.join(", ")
             ));
         }
         let x: f64 = x
@@ -38,13 +39,7 @@ pub fn parse_camera(s: &str) -> Result<InteriorOrientation, String> {
     }
     let c = *v.get("c").ok_or("--camera needs c=…")?;
     let g = |k: &str| v.get(k).copied().unwrap_or(0.0);
-    let d = BrownDistortion {
-        k1: g("k1"),
-        k2: g("k2"),
-        k3: g("k3"),
-        p1: g("p1"),
-        p2: g("p2"),
-    };
+    let d = BrownDistortion::from_array(std::array::from_fn(|i| g(CAMERA_PARAMETERS[3 + i])));
     InteriorOrientation::with_distortion(c, g("x0"), g("y0"), d).map_err(|e| format!("--camera: {e}"))
 }
 

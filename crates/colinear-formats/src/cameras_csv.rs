@@ -1,6 +1,6 @@
 //! CSV table of interior orientations per photo, for the task commands
 //! (`resect`, `intersect`, `monoplot --cameras FILE`): a header naming
-//! `photo`, `c` and optionally `x0, y0, k1, k2, k3, p1, p2` (any case, any
+//! `photo`, `c` and optionally `x0, y0, k1, k2, k3, p1, p2, b1, b2, aspect` (any case, any
 //! order; missing or empty values are 0), photo units. Every value is
 //! checked as a project file's camera is.
 
@@ -9,7 +9,9 @@ use crate::FormatError;
 use colinear_geometry::{BrownDistortion, InteriorOrientation};
 use std::path::Path;
 
-const COLUMNS: [&str; 9] = ["photo", "c", "x0", "y0", "k1", "k2", "k3", "p1", "p2"];
+const COLUMNS: [&str; 12] = [
+    "photo", "c", "x0", "y0", "k1", "k2", "k3", "p1", "p2", "b1", "b2", "aspect",
+];
 
 /// Reads a camera table: (line, photo id, interior orientation) per row.
 pub fn read_cameras_csv(path: &Path) -> Result<Vec<(usize, String, InteriorOrientation)>, FormatError> {
@@ -19,17 +21,11 @@ pub fn read_cameras_csv(path: &Path) -> Result<Vec<(usize, String, InteriorOrien
     let mut out = Vec::new();
     while let Some(row) = table.next_row()? {
         let id = row.required(cols[0], "photo")?.to_string();
-        let mut v = [0.0; 8];
+        let mut v = [0.0; 11];
         for (k, name) in COLUMNS.iter().enumerate().skip(1) {
             v[k - 1] = row.number(cols[k], "photo", &id, name)?.unwrap_or(0.0);
         }
-        let distortion = BrownDistortion {
-            k1: v[3],
-            k2: v[4],
-            k3: v[5],
-            p1: v[6],
-            p2: v[7],
-        };
+        let distortion = BrownDistortion::from_array(std::array::from_fn(|i| v[3 + i]));
         let io = InteriorOrientation::with_distortion(v[0], v[1], v[2], distortion).map_err(|source| {
             FormatError::Geometry {
                 at: row.at(),

@@ -87,6 +87,12 @@ struct RawCamera {
     k3: Option<f64>,
     p1: Option<f64>,
     p2: Option<f64>,
+    /// Fraser's affinity (photogrammetric).
+    b1: Option<f64>,
+    /// Fraser's shear (photogrammetric).
+    b2: Option<f64>,
+    /// DBAT's and PhotoModeler's aspect (photogrammetric).
+    aspect: Option<f64>,
     /// `photogrammetric` (the default) or `opencv`.
     model: Option<String>,
     /// OpenCV's `CALIB_FIX_ASPECT_RATIO`: fy moves with fx at their given
@@ -805,7 +811,7 @@ fn colmap_subset(mut cam: RawCamera, e: &Entry<'_>) -> Result<RawCamera, FormatE
 }
 
 /// A camera's model and values. `model = "photogrammetric"` (the default):
-/// c, x0, y0, k1..p2, or an OpenCV calibration `file` converted over the
+/// c, x0, y0, k1..p2, b1, b2, aspect, or an OpenCV calibration `file` converted over the
 /// file's image size with `pixel_size` (refused when the conversion leaves
 /// more than `file_tolerance_px`, 0.1 px by default: the photogrammetric
 /// camera cannot express that lens). `model = "opencv"`: fx, fy, cx, cy,
@@ -840,7 +846,7 @@ fn camera_model(cam: &RawCamera, e: &Entry<'_>, dir: &Path) -> Result<CameraMode
             if let Some((name, _)) = opencv_only.iter().find(|(_, v)| v.is_some()) {
                 return Err(e.invalid(
                     *name,
-                    "is a parameter of the opencv camera: set model = \"opencv\" (the photogrammetric camera has c, x0, y0, k1, k2, k3, p1, p2)",
+                    "is a parameter of the opencv camera: set model = \"opencv\" (the photogrammetric camera has c, x0, y0, k1, k2, k3, p1, p2, b1, b2, aspect)",
                 ));
             }
             Ok(camera_io(cam, e, dir)?.into())
@@ -850,6 +856,9 @@ fn camera_model(cam: &RawCamera, e: &Entry<'_>, dir: &Path) -> Result<CameraMode
                 ("c", cam.c),
                 ("x0", cam.x0),
                 ("y0", cam.y0),
+                ("b1", cam.b1),
+                ("b2", cam.b2),
+                ("aspect", cam.aspect),
                 ("pixel_size", cam.pixel_size),
             ] {
                 if v.is_some() {
@@ -889,7 +898,9 @@ fn camera_model(cam: &RawCamera, e: &Entry<'_>, dir: &Path) -> Result<CameraMode
 }
 
 fn camera_io(cam: &RawCamera, e: &Entry<'_>, dir: &Path) -> Result<InteriorOrientation, FormatError> {
-    let values = [cam.c, cam.x0, cam.y0, cam.k1, cam.k2, cam.k3, cam.p1, cam.p2];
+    let values = [
+        cam.c, cam.x0, cam.y0, cam.k1, cam.k2, cam.k3, cam.p1, cam.p2, cam.b1, cam.b2, cam.aspect,
+    ];
     let Some(file) = &cam.file else {
         let Some(c) = cam.c else {
             return Err(e.invalid("c", "is missing (give c, or file = an OpenCV calibration)"));
@@ -898,7 +909,7 @@ fn camera_io(cam: &RawCamera, e: &Entry<'_>, dir: &Path) -> Result<InteriorOrien
             return Err(e.invalid("pixel_size", "goes with file = an OpenCV calibration"));
         }
         let v = |x: Option<f64>| x.unwrap_or(0.0);
-        let distortion = BrownDistortion::from_array([v(cam.k1), v(cam.k2), v(cam.k3), v(cam.p1), v(cam.p2)]);
+        let distortion = BrownDistortion::from_array(std::array::from_fn(|i| v(values[3 + i])));
         return InteriorOrientation::with_distortion(c, v(cam.x0), v(cam.y0), distortion).map_err(|x| e.geometry(x));
     };
     if let Some(i) = values.iter().position(Option::is_some) {

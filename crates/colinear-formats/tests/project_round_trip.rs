@@ -85,6 +85,9 @@ fn project(seed: u64) -> (ImageBlock, ProjectSettings) {
                     k3: 0.0,
                     p1: g.real(-1e-6, 1e-6),
                     p2: 0.0,
+                    b1: g.real(-1e-3, 1e-3),
+                    b2: 0.0,
+                    aspect: if g.chance(0.5) { g.real(-1e-3, 1e-3) } else { 0.0 },
                 };
             }
             io.into()

@@ -8,7 +8,7 @@ use colinear_geometry::{AngleUnit, Opk, Rotation, RotationMatrix, Vector2, Vecto
 use colinear_photogrammetry::adjust::{adjust, Adjustment, AdjustmentSettings};
 use colinear_photogrammetry::{
     Camera, CameraId, ExteriorOrientation, ImageBlock, ImageObservation, ObjectPoint, ObservationPrecision,
-    OrientationState, Photo, PhotoId, PointId, PointRole, Treatment,
+    OrientationState, Photo, PhotoId, PointId, PointRole, Treatment, CAMERA_PARAMETERS,
 };
 use serde_json::Value;
 use std::path::{Path, PathBuf};
@@ -51,7 +51,7 @@ fn eo(v: &Value) -> ExteriorOrientation {
 fn block_of(c: &Value) -> ImageBlock {
     let cam = &c["camera"];
     let mut b = ImageBlock::new();
-    let mut treatment = [Treatment::Fixed; 8];
+    let mut treatment = [Treatment::Fixed; CAMERA_PARAMETERS.len()];
     let mut io =
         colinear_geometry::InteriorOrientation::new(f(&cam["c_mm"]), f(&cam["x0_mm"]), f(&cam["y0_mm"])).unwrap();
     if let Some(est) = cam.get("estimate").and_then(|e| e.as_array()) {
@@ -513,7 +513,7 @@ fn raw_block_of(c: &Value) -> ImageBlock {
     let mut b = ImageBlock::new();
     let mut camera = corrected.cameras()[0].clone();
     let mut io = *camera.interior().unwrap();
-    io.distortion = colinear_geometry::BrownDistortion::from_array([
+    io.distortion = colinear_geometry::BrownDistortion::brown([
         f(&cam["K1"]),
         f(&cam["K2"]),
         f(&cam["K3"]),
@@ -587,20 +587,62 @@ fn the_corrected_residual_frame_reproduces_dbat_from_raw_pixels() {
     }
 }
 
-/// #16: DBAT's self-calibration of the cam network
-/// (`dbat/dbatexports/camcal-dbatreport-model1.txt`, PhotoModeler's lens
-/// model, backward model 1: c, px, py, K1..K3, P1, P2 estimated, 4 fixed
-/// control, r = 3726). DBAT forms the residual on the corrected
-/// coordinates: `residual_frame = corrected` from the raw pixels reproduces
-/// its σ0 1.68901 and every parameter. DBAT's pixel is square, of its format
-/// height over the image height (5.43764 mm / 1704 px), not PhotoModeler's
-/// 0.0031924 mm; with PhotoModeler's the focal length scales by their ratio
-/// (3σ) and σ0 stays. The measured frame, the rigorous one, gives σ0
-/// 1.62587: the other optimum the issue found.
-#[test]
-fn the_corrected_frame_reproduces_dbat_s_self_calibration() {
-    use colinear_photogrammetry::adjust::ResidualFrame;
-    use colinear_photogrammetry::{ObservationPrecision, Treatment};
+/// One of DBAT's self-calibration reports of its cam network
+/// (`testdata/reference/dbat_reports`, backward lens model `model`).
+struct DbatReport {
+    path: PathBuf,
+    text: String,
+}
+
+impl DbatReport {
+    fn read(model: u32) -> Self {
+        let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!(
+            "../../testdata/reference/dbat_reports/camcal-dbatreport-model{model}.txt"
+        ));
+        let text = std::fs::read_to_string(&path)
+            .unwrap_or_else(|e| panic!("{}: {e} (testdata/reference, see its SOURCES.md)", path.display()));
+        DbatReport { path, text }
+    }
+
+    /// The first number after `label` on its line (`Sigma0:`, `Redundancy`).
+    fn number(&self, label: &str) -> f64 {
+        self.text
+            .lines()
+            .find_map(|l| l.trim().strip_prefix(label))
+            .and_then(|rest| rest.split_whitespace().next())
+            .and_then(|v| v.parse().ok())
+            .unwrap_or_else(|| panic!("{}: no {label}", self.path.display()))
+    }
+
+    /// The value and deviation of the camera parameter headed `label`
+    /// (`Camera Constant`, `px - principal point x`, `K1 - radial
+    /// distortion 1`, ...): the `Value:` and `Deviation:` lines under it.
+    fn parameter(&self, label: &str) -> (f64, f64) {
+        let lines: Vec<&str> = self.text.lines().map(str::trim).collect();
+        let start = lines.iter().position(|l| l.starts_with("Cameras:")).unwrap_or(0);
+        let at = (start..lines.len())
+            .find(|&i| lines[i].starts_with(label))
+            .unwrap_or_else(|| panic!("{}: no {label}", self.path.display()));
+        let field = |name: &str| -> f64 {
+            lines[at + 1..at + 3]
+                .iter()
+                .find_map(|l| l.strip_prefix(name))
+                .and_then(|rest| rest.split_whitespace().next())
+                .and_then(|v| v.parse().ok())
+                .unwrap_or_else(|| panic!("{}: {label} has no {name}", self.path.display()))
+        };
+        (field("Value:"), field("Deviation:"))
+    }
+}
+
+/// The cam network from the raw pixels in DBAT's millimetres (its pixel is
+/// square, of its format height over the image height, 5.43764 mm /
+/// 1704 px, not PhotoModeler's 0.0031924 mm), σ 0.1 px, with the camera
+/// parameters `estimate` unknown; and (xp, yp), PhotoModeler's principal
+/// point from the top-left corner, which the block's photo coordinates are
+/// reduced to.
+fn dbat_self_calibration_block(estimate: &[&str]) -> (ImageBlock, f64, f64) {
+    use colinear_photogrammetry::ObservationPrecision;
     let c = case("dbat_cam_c1_fixed_cp.json");
     let raw = raw_block_of(&c);
     let cam = &c["camera"];
@@ -612,7 +654,16 @@ fn the_corrected_frame_reproduces_dbat_s_self_calibration() {
     let dbat_ps = 5.43764 / 1704.0;
     let mut b = ImageBlock::new();
     let mut camera = raw.cameras()[0].clone();
-    camera.treatment = vec![Treatment::Free; 8];
+    camera.treatment = CAMERA_PARAMETERS
+        .iter()
+        .map(|n| {
+            if estimate.contains(n) {
+                Treatment::Free
+            } else {
+                Treatment::Fixed
+            }
+        })
+        .collect();
     b.add_camera(camera).unwrap();
     for p in raw.photos() {
         b.add_photo(p.clone()).unwrap();
@@ -628,39 +679,140 @@ fn the_corrected_frame_reproduces_dbat_s_self_calibration() {
         o.precision = ObservationPrecision::Sigma(0.1 * dbat_ps);
         b.add_observation(o).unwrap();
     }
+    (b, xp, yp)
+}
+
+/// Asserts that the adjusted camera reproduces a DBAT report: σ0 to the
+/// digits it prints, the redundancy, and each parameter within 0.05 of
+/// its deviation, with the deviation to 1 %. DBAT's px, py are from the
+/// top-left corner, y down; colinear's x0, y0 from (xp, yp), y up.
+fn assert_reproduces(a: &Adjustment, report: &DbatReport, xp: f64, yp: f64, labels: &[(&str, &str)]) {
+    let name = report.path.file_name().unwrap().to_string_lossy().to_string();
+    assert_eq!(a.summary.redundancy as f64, report.number("Redundancy"), "{name}");
+    let s0 = a.summary.sigma0.unwrap();
+    let published = report.number("Sigma0:");
+    eprintln!("{name}: σ0 {s0:.7} against DBAT's {published}");
+    // Printed to 6 significant digits: within half a unit of the last.
+    let half_unit = 0.5 * 10f64.powf(published.abs().log10().floor() - 5.0);
+    assert!(
+        (s0 - published).abs() <= half_unit,
+        "{name}: σ0 {s0} against DBAT's {published}"
+    );
+    let cam = &a.cameras[0];
+    for (name_here, label) in labels {
+        let i = CAMERA_PARAMETERS.iter().position(|n| n == name_here).unwrap();
+        let (mut value, deviation) = report.parameter(label);
+        value = match *name_here {
+            "x0" => value - xp,
+            "y0" => yp - value,
+            _ => value,
+        };
+        let sd = cam.covariance[(i, i)].sqrt();
+        assert!(
+            (cam.values[i] - value).abs() < 0.05 * deviation,
+            "{name} {name_here}: {} against DBAT's {value}",
+            cam.values[i]
+        );
+        assert!(
+            (sd / deviation - 1.0).abs() < 0.01,
+            "{name} {name_here}: σ {sd} against DBAT's {deviation}"
+        );
+    }
+}
+
+/// DBAT's report headings of the photogrammetric camera's parameters.
+const DBAT_LABELS: [(&str, &str); 9] = [
+    ("c", "Camera Constant"),
+    ("x0", "px - principal point x"),
+    ("y0", "py - principal point y"),
+    ("k1", "K1 - radial distortion 1"),
+    ("k2", "K2 - radial distortion 2"),
+    ("k3", "K3 - radial distortion 3"),
+    ("p1", "P1 - decentering distortion 1"),
+    ("p2", "P2 - decentering distortion 2"),
+    ("aspect", "as - off-unit aspect parameter"),
+];
+
+/// #16: DBAT's self-calibration of the cam network
+/// (`camcal-dbatreport-model1.txt`, PhotoModeler's lens model, backward
+/// model 1: c, px, py, K1..K3, P1, P2 estimated, 4 fixed control,
+/// r = 3726). DBAT forms the residual on the corrected coordinates:
+/// `residual_frame = corrected` from the raw pixels reproduces its σ0
+/// 1.68901 and every parameter. With PhotoModeler's pixel (0.0031924 mm)
+/// instead of DBAT's the focal length scales by their ratio (3σ) and σ0
+/// stays. The measured frame, the rigorous one, gives σ0 1.62587: the
+/// other optimum the issue found.
+#[test]
+fn the_corrected_frame_reproduces_dbat_s_self_calibration() {
+    use colinear_photogrammetry::adjust::ResidualFrame;
+    let (b, xp, yp) = dbat_self_calibration_block(&CAMERA_PARAMETERS[..8]);
     let settings = |frame| AdjustmentSettings {
         residual_frame: frame,
         ..AdjustmentSettings::default()
     };
     let a = adjust(&b, &settings(ResidualFrame::Corrected)).unwrap();
     assert_eq!(a.summary.redundancy, 3726);
-    let s0 = a.summary.sigma0.unwrap();
-    assert!((s0 - 1.68901).abs() < 5e-6, "σ0 {s0} against DBAT's 1.68901");
-    // DBAT's report: value and deviation; px, py from the top-left corner.
-    let dbat = [
-        ("c", 7.4574, 0.00109),
-        ("x0", 3.61589 - xp, 0.000858),
-        ("y0", yp - 2.60842, 0.000988),
-        ("k1", 0.00457215, 2.31e-05),
-        ("k2", -4.26222e-05, 2.76e-06),
-        ("k3", -2.16112e-06, 1.05e-07),
-        ("p1", -6.56706e-05, 3.67e-06),
-        ("p2", -2.96421e-05, 4.05e-06),
-    ];
-    let cam = &a.cameras[0];
-    for (i, (name, value, deviation)) in dbat.iter().enumerate() {
-        let sd = cam.covariance[(i, i)].sqrt();
-        assert!(
-            (cam.values[i] - value).abs() < 0.05 * deviation,
-            "{name}: {} against DBAT's {value}",
-            cam.values[i]
-        );
-        assert!(
-            (sd / deviation - 1.0).abs() < 0.01,
-            "{name}: σ {sd} against DBAT's {deviation}"
-        );
-    }
+    assert_reproduces(&a, &DbatReport::read(1), xp, yp, &DBAT_LABELS[..8]);
     let m = adjust(&b, &settings(ResidualFrame::Measured)).unwrap();
     let s0 = m.summary.sigma0.unwrap();
     assert!((s0 - 1.62587).abs() < 1e-4, "measured frame σ0 {s0}");
+}
+
+/// #16 item 1: DBAT's backward model 3 (`camcal-dbatreport-model3.txt`):
+/// the aspect scales the reduced x before the lens correction, as
+/// colinear's `aspect` does; c, px, py, as, K1..K3, P1, P2 estimated,
+/// r = 3725, σ0 1.6148. Its model 5 applies the aspect to x before the
+/// principal point is subtracted, `(1 + as) x − px`: the same camera with
+/// px scaled by `1 + as`, so the same σ0 and every other value
+/// (`camcal-dbatreport-model5.txt`).
+#[test]
+fn the_aspect_reproduces_dbat_s_model_3_and_model_5() {
+    use colinear_photogrammetry::adjust::ResidualFrame;
+    let mut estimate = CAMERA_PARAMETERS[..8].to_vec();
+    estimate.push("aspect");
+    let (b, xp, yp) = dbat_self_calibration_block(&estimate);
+    let a = adjust(
+        &b,
+        &AdjustmentSettings {
+            residual_frame: ResidualFrame::Corrected,
+            ..AdjustmentSettings::default()
+        },
+    )
+    .unwrap();
+    assert_reproduces(&a, &DbatReport::read(3), xp, yp, &DBAT_LABELS);
+    let five = DbatReport::read(5);
+    assert_eq!(five.number("Sigma0:"), DbatReport::read(3).number("Sigma0:"));
+    let cam = &a.cameras[0];
+    let (px5, _) = five.parameter("px - principal point x");
+    let px = (cam.values[1] + xp) * (1.0 + cam.values[10]);
+    assert!((px - px5).abs() < 5e-6, "model 5's px {px5} against (1 + as) px = {px}");
+    let (as5, _) = five.parameter("as - off-unit aspect parameter");
+    assert!((cam.values[10] - as5).abs() < 0.05 * 2.08e-5, "{}", cam.values[10]);
+}
+
+/// #16 item 4: Fraser's b1 and DBAT's aspect both stretch x; estimated
+/// together on the cam network they correlate at −0.999, and the findings
+/// say so by their names. (b1 alone gives σ0 1.61219: DBAT's model 4, the
+/// affinity applied after the lens correction, is another camera, σ0
+/// 1.61247.)
+#[test]
+fn b1_and_the_aspect_together_are_named_as_hardly_separable() {
+    use colinear_photogrammetry::adjust::ResidualFrame;
+    let mut estimate = CAMERA_PARAMETERS[..8].to_vec();
+    estimate.extend(["b1", "aspect"]);
+    let (b, _, _) = dbat_self_calibration_block(&estimate);
+    let a = adjust(
+        &b,
+        &AdjustmentSettings {
+            residual_frame: ResidualFrame::Corrected,
+            ..AdjustmentSettings::default()
+        },
+    )
+    .unwrap();
+    let said: Vec<String> = a.check.findings.iter().map(|f| f.to_string()).collect();
+    assert!(
+        said.iter()
+            .any(|f| f.starts_with("camera cam b1 and aspect correlate at -0.99")),
+        "{said:#?}"
+    );
 }

@@ -334,7 +334,19 @@ mod round_trip {
                     }
                 },
                 gnss_prior: (seed == 2).then(|| Vector3::new(0.05, 0.05, 0.1)),
-                estimate: [seed == 0, seed == 0, seed == 0, false, false, false, false, false],
+                estimate: [
+                    seed == 0,
+                    seed == 0,
+                    seed == 0,
+                    false,
+                    false,
+                    false,
+                    false,
+                    false,
+                    false,
+                    false,
+                    false,
+                ],
                 ..AerialBlockConfig::default()
             };
             let s = aerial_block(&cfg, seed as u64);
@@ -353,7 +365,7 @@ mod round_trip {
     fn every_field_reads_back() {
         let mut s = convergent(
             &ConvergentConfig {
-                estimate: [true, true, true, true, true, false, false, false],
+                estimate: [true, true, true, true, true, false, false, false, false, false, false],
                 ..ConvergentConfig::default()
             },
             3,

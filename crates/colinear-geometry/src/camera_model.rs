@@ -10,12 +10,14 @@ use crate::{BrownDistortion, GeometryError, InteriorOrientation, OpenCvCamera};
 use nalgebra::{Vector2, Vector3};
 
 /// The names of the photogrammetric camera's parameters in their order.
-pub const PHOTOGRAMMETRIC_PARAMETERS: [&str; 8] = ["c", "x0", "y0", "k1", "k2", "k3", "p1", "p2"];
+pub const PHOTOGRAMMETRIC_PARAMETERS: [&str; 11] =
+    ["c", "x0", "y0", "k1", "k2", "k3", "p1", "p2", "b1", "b2", "aspect"];
 
 /// Which description a camera has.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum CameraModelKind {
-    /// `c, x0, y0, k1, k2, k3, p1, p2`; observations in photo units, y up.
+    /// `c, x0, y0, k1, k2, k3, p1, p2, b1, b2, aspect`; observations in
+    /// photo units, y up.
     Photogrammetric,
     /// OpenCV's `fx, fy, cx, cy, skew, k1..k6, p1, p2, s1..s4`; observations
     /// in pixels from the centre of the top-left pixel, y down.
@@ -96,8 +98,9 @@ impl CameraModel {
     pub fn values(&self) -> Vec<f64> {
         match self {
             CameraModel::Photogrammetric(io) => {
-                let d = io.distortion.to_array();
-                vec![io.c, io.x0, io.y0, d[0], d[1], d[2], d[3], d[4]]
+                let mut v = vec![io.c, io.x0, io.y0];
+                v.extend(io.distortion.to_array());
+                v
             }
             CameraModel::OpenCv(cam) => cam.values().to_vec(),
         }
@@ -119,7 +122,7 @@ impl CameraModel {
                 v[0],
                 v[1],
                 v[2],
-                BrownDistortion::from_array([v[3], v[4], v[5], v[6], v[7]]),
+                BrownDistortion::from_array(std::array::from_fn(|i| v[3 + i])),
             )?),
             CameraModelKind::OpenCv => {
                 let mut a = [0.0; 17];
@@ -190,7 +193,7 @@ mod tests {
             35.0,
             0.01,
             -0.02,
-            BrownDistortion::from_array([1e-4, -2e-7, 0.0, 3e-6, 0.0]),
+            BrownDistortion::from_array([1e-4, -2e-7, 0.0, 3e-6, 0.0, 2e-4, -1e-4, 3e-4]),
         )
         .unwrap();
         for m in [CameraModel::from(io), CameraModel::from(opencv())] {

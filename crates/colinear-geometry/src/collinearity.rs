@@ -24,8 +24,8 @@ use nalgebra::{Matrix2, SMatrix, Vector2};
 pub struct ProjectionJacobians<const N: usize> {
     /// `∂(x, y)/∂(c, x0, y0)`.
     pub d_xy_d_io: SMatrix<f64, 2, 3>,
-    /// `∂(x, y)/∂(k1, k2, k3, p1, p2)`.
-    pub d_xy_d_distortion: SMatrix<f64, 2, 5>,
+    /// `∂(x, y)/∂(k1, k2, k3, p1, p2, b1, b2, aspect)`.
+    pub d_xy_d_distortion: SMatrix<f64, 2, 8>,
     /// `∂(x, y)/∂δ` of the rotation's update rule (e.g. omega, phi, kappa).
     pub d_xy_d_rotation: SMatrix<f64, 2, N>,
     /// `∂(x, y)/∂(X0, Y0, Z0)`.
@@ -69,8 +69,8 @@ pub fn project_with_matrix(
     Ok(xy)
 }
 
-/// `(x, y)`, `∂(x, y)/∂p` and `∂(x, y)/∂(c, x0, y0, k1..p2)`.
-type PhotoSpaceProjection = (Vector2<f64>, SMatrix<f64, 2, 3>, SMatrix<f64, 2, 8>);
+/// `(x, y)`, `∂(x, y)/∂p` and `∂(x, y)/∂(c, x0, y0, k1..p2, b1, b2, aspect)`.
+type PhotoSpaceProjection = (Vector2<f64>, SMatrix<f64, 2, 3>, SMatrix<f64, 2, 11>);
 
 /// Projection of the photo-space point p, with its derivatives.
 fn project_photo_space(io: &InteriorOrientation, p: &Vector3) -> Result<PhotoSpaceProjection, GeometryError> {
@@ -109,11 +109,11 @@ fn project_photo_space(io: &InteriorOrientation, p: &Vector3) -> Result<PhotoSpa
         let (xd, inv, corr) = distort_with_derivative(io, &xu)?;
         (xd, inv, -(inv * corr.d_undistorted_d_params))
     };
-    let mut d_io = SMatrix::<f64, 2, 8>::zeros();
+    let mut d_io = SMatrix::<f64, 2, 11>::zeros();
     d_io.fixed_view_mut::<2, 1>(0, 0).copy_from(&(dxy_du * du_dc));
     d_io[(0, 1)] = 1.0;
     d_io[(1, 2)] = 1.0;
-    d_io.fixed_view_mut::<2, 5>(0, 3).copy_from(&dxy_dk);
+    d_io.fixed_view_mut::<2, 8>(0, 3).copy_from(&dxy_dk);
     Ok((Vector2::new(io.x0, io.y0) + xd, dxy_du * du_dp, d_io))
 }
 
@@ -214,7 +214,7 @@ pub fn project_with_derivatives<const N: usize>(
         j.d_xy_d_point = d_point;
         j.d_xy_d_centre = -d_point;
         j.d_xy_d_io = d_io.fixed_view::<2, 3>(0, 0).into_owned();
-        j.d_xy_d_distortion = d_io.fixed_view::<2, 5>(0, 3).into_owned();
+        j.d_xy_d_distortion = d_io.fixed_view::<2, 8>(0, 3).into_owned();
         for (i, dr) in d_cam_to_object.iter().enumerate() {
             let dp = dr.transpose() * d_object;
             j.d_xy_d_rotation.set_column(i, &(dxy_dp * dp));

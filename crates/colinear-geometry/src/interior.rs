@@ -31,7 +31,7 @@ impl InteriorOrientation {
     /// c, x0, y0 and the distortion at the radius c must lie within
     /// [`limits`](crate::limits).
     pub fn with_distortion(c: f64, x0: f64, y0: f64, distortion: BrownDistortion) -> Result<Self, GeometryError> {
-        use crate::limits::{within, MAX_DISTORTION_AT_C, MAX_PHOTO_COORDINATE, MAX_PRINCIPAL_DISTANCE};
+        use crate::limits::{within, MAX_AFFINITY, MAX_DISTORTION_AT_C, MAX_PHOTO_COORDINATE, MAX_PRINCIPAL_DISTANCE};
         if !(c.is_finite() && c > 0.0) {
             return Err(GeometryError::InvalidPrincipalDistance { c });
         }
@@ -44,7 +44,19 @@ impl InteriorOrientation {
                 value,
             });
         }
-        let BrownDistortion { k1, k2, k3, p1, p2 } = distortion;
+        let BrownDistortion {
+            k1,
+            k2,
+            k3,
+            p1,
+            p2,
+            b1,
+            b2,
+            aspect,
+        } = distortion;
+        within("affinity b1", b1, MAX_AFFINITY)?;
+        within("shear b2", b2, MAX_AFFINITY)?;
+        within("aspect", aspect, MAX_AFFINITY)?;
         let r2 = c * c;
         let radial = (k1 * r2 + k2 * r2 * r2 + k3 * r2 * r2 * r2).abs();
         within("radial distortion at the radius c", radial, MAX_DISTORTION_AT_C)?;

@@ -52,6 +52,11 @@ pub const MAX_ROTATION_PARAMETER: f64 = 1e6;
 /// no lens at all, and refuses coefficients that overflow.
 pub const MAX_DISTORTION_AT_C: f64 = 1e6;
 
+/// |b1|, |b2| and |aspect| of [`BrownDistortion`](crate::BrownDistortion):
+/// a real sensor's affinity is some 1e-4; a half is no camera and keeps
+/// `1 + aspect` away from zero, where the correction would fold the format.
+pub const MAX_AFFINITY: f64 = 0.5;
+
 /// `value` if it is finite and within `±limit`, else the error naming
 /// `what`.
 pub fn within(what: &'static str, value: f64, limit: f64) -> Result<f64, GeometryError> {

@@ -71,11 +71,16 @@ fn check_all<const N: usize, R: RotationParameterisation<N>>(cfg: &Config, rot: 
     // scales make one unit of s move the point by ~0.01 photo units at its
     // radius r, so that rounding of xy stays ~1e-12 relative.
     let r = (value - Vector2::new(cfg.io.x0, cfg.io.y0)).norm().max(1.0);
-    let scale = [3, 5, 7, 2, 2].map(|n| 1e-2 / r.powi(n));
+    // b1, b2 and the aspect scale the point itself (power 1), by 0.1
+    // photo units: the Newton inversion of the measured frame stops within
+    // 1e-12, which a step moving the point by 1e-3 would read as 1e-9 in a
+    // second-order entry (b2's effect on y).
+    let scale = [3, 5, 7, 2, 2, 1, 1, 1].map(|n| 1e-2 / r.powi(n));
+    let scale: [f64; 8] = std::array::from_fn(|i| if i < 5 { scale[i] } else { 10.0 * scale[i] });
     let mut n_dist = jacobian(
-        |s: &SVector<f64, 5>| {
+        |s: &SVector<f64, 8>| {
             let mut a = cfg.io.distortion.to_array();
-            for i in 0..5 {
+            for i in 0..8 {
                 a[i] += s[i] * scale[i];
             }
             let mut io = cfg.io;
@@ -84,7 +89,7 @@ fn check_all<const N: usize, R: RotationParameterisation<N>>(cfg: &Config, rot: 
         },
         1e-1,
     );
-    for i in 0..5 {
+    for i in 0..8 {
         let col = n_dist.column(i) / scale[i];
         n_dist.set_column(i, &col);
     }

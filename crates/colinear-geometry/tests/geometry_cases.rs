@@ -33,8 +33,23 @@ proptest! {
     }
 
     #[test]
-    fn distort_inverts_undistort(x in -25.0..25.0f64, y in -25.0..25.0f64, k1 in -5e-5..5e-5f64, p1 in -2e-5..2e-5f64) {
-        let d = BrownDistortion { k1, k2: 1e-8, k3: -1e-12, p1, p2: -p1 * 0.5 };
+    fn distort_inverts_undistort(
+        x in -25.0..25.0f64,
+        y in -25.0..25.0f64,
+        k1 in -5e-5..5e-5f64,
+        p1 in -2e-5..2e-5f64,
+        affine in -2e-3..2e-3f64,
+    ) {
+        let d = BrownDistortion {
+            k1,
+            k2: 1e-8,
+            k3: -1e-12,
+            p1,
+            p2: -p1 * 0.5,
+            b1: affine,
+            b2: -0.5 * affine,
+            aspect: 0.7 * affine,
+        };
         let xu = Vector2::new(x, y);
         let xd = d.distort(&xu).unwrap();
         prop_assert!((d.undistort(&xd) - xu).norm() <= 1e-12 * (1.0 + xu.norm()));
@@ -142,6 +157,28 @@ fn interior_orientation_rejects_bad_values() {
         InteriorOrientation::with_distortion(150.0, 0.0, 0.0, bad),
         Err(GeometryError::NonFinite { .. })
     ));
+    for bad in [
+        BrownDistortion {
+            aspect: -1.0,
+            ..BrownDistortion::none()
+        },
+        BrownDistortion {
+            b1: 0.6,
+            ..BrownDistortion::none()
+        },
+        BrownDistortion {
+            b2: f64::INFINITY,
+            ..BrownDistortion::none()
+        },
+    ] {
+        assert!(
+            matches!(
+                InteriorOrientation::with_distortion(150.0, 0.0, 0.0, bad),
+                Err(GeometryError::OutOfRange { .. } | GeometryError::NonFinite { .. })
+            ),
+            "{bad:?}"
+        );
+    }
     assert!(matches!(
         PixelGrid::centred(100.0, 100.0, 0.0),
         Err(GeometryError::InvalidPixelSize { .. })

@@ -42,7 +42,7 @@ impl Treatment {
 
 /// Names of the photogrammetric camera's parameters, in the order of
 /// [`Camera::treatment`] for that model.
-pub const CAMERA_PARAMETERS: [&str; 8] = colinear_geometry::PHOTOGRAMMETRIC_PARAMETERS;
+pub const CAMERA_PARAMETERS: [&str; 11] = colinear_geometry::PHOTOGRAMMETRIC_PARAMETERS;
 
 /// A camera: the interior orientation shared by its photos, in one of the
 /// descriptions of [`CameraModel`].

@@ -306,7 +306,7 @@ pub fn photogrammetric_from_opencv(
                 t[0],
                 t[1],
                 t[2],
-                BrownDistortion::from_array([t[3], t[4], t[5], t[6], t[7]]),
+                BrownDistortion::brown([t[3], t[4], t[5], t[6], t[7]]),
             )
         };
         let mut theta = DVector::from_vec(vec![
@@ -388,7 +388,7 @@ mod tests {
             24.0,
             0.012,
             -0.031,
-            BrownDistortion::from_array([2.0e-4, -3.0e-7, 0.0, 1.0e-5, -2.0e-5]),
+            BrownDistortion::brown([2.0e-4, -3.0e-7, 0.0, 1.0e-5, -2.0e-5]),
         )
         .unwrap();
         let cv = opencv_from_photogrammetric(&io, &FORMAT).unwrap();

@@ -6,7 +6,7 @@ use colinear_lsq::{LinearSolver, Options, Verdict};
 use colinear_photogrammetry::adjust::AdjustedRotation;
 use colinear_photogrammetry::adjust::{adjust, check, AdjustError, AdjustmentSettings, Finding};
 use colinear_photogrammetry::synthetic::{aerial, convergent, AerialConfig, ConvergentConfig};
-use colinear_photogrammetry::PointRole;
+use colinear_photogrammetry::{PointRole, CAMERA_PARAMETERS};
 
 fn settings() -> AdjustmentSettings {
     AdjustmentSettings {
@@ -175,7 +175,7 @@ fn monte_carlo_sigma0_and_covariances() {
 
 #[test]
 fn self_calibration_recovers_interior_orientation() {
-    let mut est = [false; 8];
+    let mut est = [false; CAMERA_PARAMETERS.len()];
     for i in [0, 1, 2, 3, 4, 6, 7] {
         est[i] = true;
     }
@@ -267,7 +267,7 @@ fn chapter_pair_cases_have_the_chapters_counts() {
             7,
         );
         let mut b = ImageBlock::new();
-        let mut t = [Treatment::Fixed; 8];
+        let mut t = [Treatment::Fixed; CAMERA_PARAMETERS.len()];
         if io_unknowns > 0 {
             t[0] = Treatment::Free;
             t[1] = Treatment::Free;

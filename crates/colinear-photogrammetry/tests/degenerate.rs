@@ -6,7 +6,7 @@ use colinear_geometry::{project_with_matrix, InteriorOrientation, Opk, Rotation,
 use colinear_photogrammetry::adjust::{adjust, AdjustError, AdjustmentSettings, Finding};
 use colinear_photogrammetry::{
     Camera, CameraId, ExteriorOrientation, ImageBlock, ImageObservation, ObjectPoint, ObservationPrecision,
-    OrientationState, Photo, PhotoId, PointId, PointRole, Treatment,
+    OrientationState, Photo, PhotoId, PointId, PointRole, Treatment, CAMERA_PARAMETERS,
 };
 
 /// One photo over control points `pts`, camera parameters `free` unknown.
@@ -21,7 +21,7 @@ fn single_photo_at(pts: &[Vector3], free: &[usize], omega: f64) -> ImageBlock {
         centre_in_object: Vector3::new(10.0, -20.0, 1000.0),
         object_from_photo: RotationMatrix::new(Opk::new(omega, -0.03, 0.4).matrix()).unwrap(),
     };
-    let mut t = [Treatment::Fixed; 8];
+    let mut t = [Treatment::Fixed; CAMERA_PARAMETERS.len()];
     for &i in free {
         t[i] = Treatment::Free;
     }
@@ -353,7 +353,7 @@ fn the_chapters_36_by_36_pair_has_one_verdict_and_its_cause() {
         .collect();
     assert!(both.len() >= 9, "{} points in both photos", both.len());
     let mut b = ImageBlock::new();
-    let mut t = [Treatment::Fixed; 8];
+    let mut t = [Treatment::Fixed; CAMERA_PARAMETERS.len()];
     t[..3].fill(Treatment::Free);
     for (k, p) in s.block.photos().iter().enumerate() {
         let cam = CameraId(format!("cam{k}"));
@@ -437,7 +437,7 @@ fn a_flat_field_seen_squarely_with_interior_unknowns_is_named_before_solving() {
             4,
         );
         let mut b = ImageBlock::new();
-        let mut t = [Treatment::Fixed; 8];
+        let mut t = [Treatment::Fixed; CAMERA_PARAMETERS.len()];
         t[..3].fill(Treatment::Free);
         for k in 0..cameras {
             b.add_camera(Camera {

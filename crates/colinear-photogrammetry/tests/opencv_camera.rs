@@ -239,10 +239,10 @@ fn the_findings_name_the_camera_parameters_a_network_hardly_separates() {
             100.0,
             0.0,
             0.0,
-            colinear_geometry::BrownDistortion::from_array([-2e-5, 0.0, 0.0, 0.0, 0.0]),
+            colinear_geometry::BrownDistortion::brown([-2e-5, 0.0, 0.0, 0.0, 0.0]),
         )
         .unwrap(),
-        estimate: [true, true, true, true, true, true, false, false],
+        estimate: [true, true, true, true, true, true, false, false, false, false, false],
         ..Default::default()
     };
     let s = colinear_photogrammetry::synthetic::convergent(&cfg, 4);

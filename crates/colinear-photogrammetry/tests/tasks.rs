@@ -339,6 +339,9 @@ fn fixed_size_resection_equals_the_general_adjustment() {
         k3: 0.0,
         p1: 1e-7,
         p2: -2e-7,
+        b1: 2e-4,
+        b2: -1e-4,
+        aspect: 3e-4,
     };
     let cases = [
         (
@@ -564,6 +567,9 @@ fn fixed_size_intersection_equals_the_general_adjustment() {
                     k3: 0.0,
                     p1: 1e-7,
                     p2: 0.0,
+                    b1: 0.0,
+                    b2: 2e-4,
+                    aspect: -1e-4,
                 };
             }
         }

@@ -87,6 +87,15 @@ def vector(a: npt.ArrayLike, length: int, what: str) -> np.ndarray:
     return arr
 
 
+def distortion_values(distortion: Any) -> np.ndarray:
+    """The 8 correction coefficients (k1, k2, k3, p1, p2, b1, b2, aspect)
+    from 5 (Brown's alone) or 8."""
+    d = _real(distortion, "distortion").reshape(-1)
+    if d.size not in (5, 8):
+        raise InputError(f"distortion must be (k1, k2, k3, p1, p2[, b1, b2, aspect]), got {d.size} values")
+    return np.ascontiguousarray(np.concatenate([d, np.zeros(8 - d.size)]), dtype=np.float64)
+
+
 def guard_panics(fn: F) -> F:
     """Turns a panic of the compiled core (pyo3's PanicException, a
     BaseException) into :class:`InternalError`."""
@@ -118,7 +127,7 @@ def scalar(v: Any, what: str) -> float:
 
 
 def interior(c: Any, x0: Any, y0: Any, distortion: Optional[Sequence[float]], camera: Any = None) -> np.ndarray:
-    """(c, x0, y0, k1, k2, k3, p1, p2) as the core takes it, from a
+    """(c, x0, y0, k1, k2, k3, p1, p2, b1, b2, aspect) as the core takes it, from a
     :class:`~colinear.Camera` or from the loose ``c, x0, y0, distortion``
     (one of the two: both is an error, as is neither)."""
     if camera is not None:
@@ -138,14 +147,12 @@ def interior(c: Any, x0: Any, y0: Any, distortion: Optional[Sequence[float]], ca
                 " (resect(estimate_interior=True) estimates c, x0, y0)"
             )
         c, x0, y0 = camera.c, camera.x0, camera.y0
-        distortion = (camera.k1, camera.k2, camera.k3, camera.p1, camera.p2)
+        distortion = (camera.k1, camera.k2, camera.k3, camera.p1, camera.p2, camera.b1, camera.b2, camera.aspect)
     if c is None:
         raise InputError("the interior orientation is missing: give camera=colinear.Camera(...) or c=")
     x0 = 0.0 if x0 is None else x0
     y0 = 0.0 if y0 is None else y0
-    d = np.zeros(5) if distortion is None else _real(distortion, "distortion").reshape(-1)
-    if d.size != 5:
-        raise InputError(f"distortion must be (k1, k2, k3, p1, p2), got {d.size} values")
+    d = distortion_values(np.zeros(5) if distortion is None else distortion)
     return np.ascontiguousarray([scalar(c, "c"), scalar(x0, "x0"), scalar(y0, "y0"), *d.tolist()], dtype=np.float64)
 
 
@@ -177,13 +184,15 @@ def missing(a: np.ndarray) -> "np.ma.MaskedArray[Any, Any]":
 #: docstring names them as ``{camera}``, ``{rotation}``, ``{sigma}``.
 SHARED_PARAMETERS = {
     "camera": """camera : colinear.Camera, optional
-        The interior orientation: c, x0, y0 and Brown distortion k1, k2, k3,
-        p1, p2 (photo units, mm). Or give the loose parameters below.
+        The interior orientation: c, x0, y0, Brown distortion k1, k2, k3,
+        p1, p2, Fraser's b1, b2 and the aspect (photo units, mm). Or give the
+        loose parameters below.
     c, x0, y0 : float, optional
         Principal distance (> 0) and principal point, photo units; x0 and y0
         default to 0. Not together with ``camera``.
-    distortion : sequence of 5 floats, optional
-        k1, k2, k3, p1, p2 (correction form). Not together with ``camera``.""",
+    distortion : sequence of 5 or 8 floats, optional
+        k1, k2, k3, p1, p2[, b1, b2, aspect] (correction form). Not together
+        with ``camera``.""",
     "rotation": """rotation_kind : {'opk', 'pok', 'quaternion', 'angle_axis'}, default 'opk'
         The parameters of the rotations R (photo to object).
     angle_unit : {'rad', 'deg', 'gon'}, default 'rad'

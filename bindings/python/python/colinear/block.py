@@ -35,7 +35,7 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = ["Camera", "Photo", "Point", "Block", "Result"]
 
 
-_CAMERA_PARAMETERS = ("c", "x0", "y0", "k1", "k2", "k3", "p1", "p2")
+_CAMERA_PARAMETERS = ("c", "x0", "y0", "k1", "k2", "k3", "p1", "p2", "b1", "b2", "aspect")
 
 
 def _native_check(table: str, entry: Dict[str, Any]) -> None:
@@ -48,8 +48,9 @@ def _native_check(table: str, entry: Dict[str, Any]) -> None:
 @dataclass
 class Camera:
     """A camera of a block. Photogrammetric (the default): ``c`` (> 0),
-    ``x0``, ``y0`` and Brown distortion ``k1, k2, k3, p1, p2`` (correction
-    form), photo units. Or OpenCV's camera, adjusted as it is:
+    ``x0``, ``y0``, Brown distortion ``k1, k2, k3, p1, p2``, Fraser's
+    affinity and shear ``b1, b2`` and DBAT's ``aspect`` (correction form,
+    docs/conventions.md), photo units. Or OpenCV's camera, adjusted as it is:
     ``opencv=colinear.OpenCvCamera(...)`` instead of ``c`` and the rest, its
     photos measured in pixels (OpenCV's origin, y down), its parameters
     named ``fx, fy, cx, cy, skew, k1..k6, p1, p2, s1..s4``;
@@ -67,6 +68,9 @@ class Camera:
     k3: float = 0.0
     p1: float = 0.0
     p2: float = 0.0
+    b1: float = 0.0
+    b2: float = 0.0
+    aspect: float = 0.0
     estimate: Sequence[str] = ()
     sigma: Mapping[str, float] = field(default_factory=dict)
     opencv: Optional["OpenCvCamera"] = None
@@ -82,7 +86,7 @@ class Camera:
             d["fix_aspect_ratio"] = True
         if self.opencv is None:
             return d
-        for k in ("x0", "y0", "k1", "k2", "k3", "p1", "p2"):
+        for k in _CAMERA_PARAMETERS[1:]:
             if d.get(k) != 0.0:
                 raise InputError(f"camera {self.id}: {k} and opencv= are both given; the OpenCV camera holds its values")
             d.pop(k)

@@ -118,7 +118,7 @@ def project_jacobians(
     xy : ndarray, shape (N, 2)
         Photo coordinates.
     jac : dict of ndarray
-        ``d_xy_d_io`` (N, 2, 3: c, x0, y0), ``d_xy_d_distortion`` (N, 2, 5),
+        ``d_xy_d_io`` (N, 2, 3: c, x0, y0), ``d_xy_d_distortion`` (N, 2, 8: k1, k2, k3, p1, p2, b1, b2, aspect),
         ``d_xy_d_rotation`` (N, 2, k: per *radian* of the angles, or per
         quaternion component), ``d_xy_d_centre`` (N, 2, 3) and
         ``d_xy_d_point`` (N, 2, 3).
@@ -207,8 +207,9 @@ def undistort(xy_reduced: npt.ArrayLike, distortion: Sequence[float]) -> np.ndar
     ----------
     xy_reduced : array_like, shape (2,) or (N, 2)
         Measured photo coordinates reduced to the principal point.
-    distortion : sequence of 5 floats
-        k1, k2, k3, p1, p2 (correction form, photo units).
+    distortion : sequence of 5 or 8 floats
+        k1, k2, k3, p1, p2 and optionally Fraser's b1, b2 and the aspect
+        (correction form, photo units; docs/conventions.md).
 
     Returns
     -------
@@ -216,7 +217,7 @@ def undistort(xy_reduced: npt.ArrayLike, distortion: Sequence[float]) -> np.ndar
         The ideal reduced coordinates.
     """
     xy, single = rows(xy_reduced, 2, "xy_reduced")
-    out = finite_result(_native.undistort(xy, vector(distortion, 5, "distortion")), "undistort")
+    out = finite_result(_native.undistort(xy, distortion_values(distortion)), "undistort")
     return out[0] if single else out
 
 
@@ -229,8 +230,8 @@ def distort(xy_reduced: npt.ArrayLike, distortion: Sequence[float]) -> np.ndarra
     ----------
     xy_reduced : array_like, shape (2,) or (N, 2)
         Ideal reduced coordinates.
-    distortion : sequence of 5 floats
-        k1, k2, k3, p1, p2.
+    distortion : sequence of 5 or 8 floats
+        k1, k2, k3, p1, p2[, b1, b2, aspect].
 
     Returns
     -------
@@ -243,7 +244,7 @@ def distort(xy_reduced: npt.ArrayLike, distortion: Sequence[float]) -> np.ndarra
         Beyond the lens' fold radius, where the correction has no inverse.
     """
     xy, single = rows(xy_reduced, 2, "xy_reduced")
-    out = finite_result(_native.distort(xy, vector(distortion, 5, "distortion")), "distort")
+    out = finite_result(_native.distort(xy, distortion_values(distortion)), "distort")
     return out[0] if single else out
 
 

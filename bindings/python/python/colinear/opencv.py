@@ -22,7 +22,7 @@ import numpy.typing as npt
 
 from . import _native
 from ._util import guard_panics, rows
-from .block import Camera
+from .block import _CAMERA_PARAMETERS, Camera
 from .errors import InputError
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -163,9 +163,7 @@ class OpenCvCamera:
             residuals in pixels.
         """
         v, exact, mx, rms = _native.camera_from_opencv(self._values(), (image.width, image.height, image.pixel_size))
-        c, x0, y0, k1, k2, k3, p1, p2 = v
-        cam = Camera(id or "camera", c, x0, y0, k1, k2, k3, p1, p2)
-        return Conversion(cam, exact, mx, rms)
+        return Conversion(Camera(id or "camera", *v), exact, mx, rms)
 
 
 @guard_panics
@@ -174,7 +172,7 @@ def opencv_of(camera: Camera, image: ImageFormat) -> Conversion[OpenCvCamera]:
     (:meth:`colinear.Camera.convert`)."""
     if camera.c is None or camera.opencv is not None:
         raise InputError(f"camera {camera.id}: an OpenCV camera already (its opencv= is the description)")
-    io = np.ascontiguousarray([camera.c, camera.x0, camera.y0, camera.k1, camera.k2, camera.k3, camera.p1, camera.p2], dtype=np.float64)
+    io = np.ascontiguousarray([getattr(camera, k) for k in _CAMERA_PARAMETERS], dtype=np.float64)
     v, exact, mx, rms = _native.opencv_from_camera(io, (image.width, image.height, image.pixel_size))
     return Conversion(OpenCvCamera(*v), exact, mx, rms)
 
@@ -323,8 +321,7 @@ def calibrate(
     def of(v: List[float]) -> Union[OpenCvCamera, Camera]:
         if photogrammetric is None:
             return OpenCvCamera(*v)
-        c, x0, y0, k1, k2, k3, p1, p2 = v
-        return Camera("calibrated", c, x0, y0, k1, k2, k3, p1, p2)
+        return Camera("calibrated", *v)
 
     return Calibration(
         result=Result._of_model(model, name="calibration"),

@@ -26,7 +26,23 @@ fn distortion() -> impl Strategy<Value = BrownDistortion> {
             -2e-5..2e-5f64,
             -2e-5..2e-5f64
         )
-            .prop_map(|(k1, k2, k3, p1, p2)| BrownDistortion { k1, k2, k3, p1, p2 }),
+            .prop_map(|(k1, k2, k3, p1, p2)| BrownDistortion::brown([k1, k2, k3, p1, p2])),
+        // Fraser's affinity and shear, and the aspect, with Brown's terms.
+        (
+            -5e-5..5e-5f64,
+            -2e-5..2e-5f64,
+            -2e-3..2e-3f64,
+            -2e-3..2e-3f64,
+            -2e-3..2e-3f64
+        )
+            .prop_map(|(k1, p2, b1, b2, aspect)| BrownDistortion {
+                k1,
+                p2,
+                b1,
+                b2,
+                aspect,
+                ..BrownDistortion::none()
+            }),
     ]
 }
 

@@ -52,7 +52,7 @@ impl Preparation for PhotoPreparation {
 /// photogrammetric camera, pixels for the OpenCV camera). Parameter blocks:
 /// photo `[X0, Y0, Z0, rotation…]` (local object frame, prepared by
 /// [`PhotoPreparation`]), camera (its model's values:
-/// `[c, x0, y0, k1, k2, k3, p1, p2]` or OpenCV's 17), point `[X, Y, Z]`
+/// `[c, x0, y0, k1, k2, k3, p1, p2, b1, b2, aspect]` or OpenCV's 17), point `[X, Y, Z]`
 /// (local object frame).
 pub struct ImageObservationCost {
     /// Measured coordinates.
@@ -166,14 +166,14 @@ fn fill<const N: usize>(
                 for row in 0..2 {
                     j.d_xy_d_io[(row, 1)] = jd[(row, 0)];
                     j.d_xy_d_io[(row, 2)] = jd[(row, 1)];
-                    for c in 0..5 {
+                    for c in 0..8 {
                         j.d_xy_d_distortion[(row, c)] = -corr.d_undistorted_d_params[(row, c)];
                     }
                 }
             }
         }
     }
-    // Row-major 2 × ambient: photo (3 + N), camera (8), point (3).
+    // Row-major 2 × ambient: photo (3 + N), camera (11), point (3).
     if let Some(m) = jac[0].as_deref_mut() {
         let a = 3 + N;
         for row in 0..2 {
@@ -188,10 +188,10 @@ fn fill<const N: usize>(
     if let Some(m) = jac[1].as_deref_mut() {
         for row in 0..2 {
             for c in 0..3 {
-                m[row * 8 + c] = j.d_xy_d_io[(row, c)];
+                m[row * 11 + c] = j.d_xy_d_io[(row, c)];
             }
-            for c in 0..5 {
-                m[row * 8 + 3 + c] = j.d_xy_d_distortion[(row, c)];
+            for c in 0..8 {
+                m[row * 11 + 3 + c] = j.d_xy_d_distortion[(row, c)];
             }
         }
     }
@@ -235,7 +235,7 @@ impl CostFunction for ImageObservationCost {
             cam[0],
             cam[1],
             cam[2],
-            BrownDistortion::from_array([cam[3], cam[4], cam[5], cam[6], cam[7]]),
+            BrownDistortion::from_array(std::array::from_fn(|i| cam[3 + i])),
         )?;
         let point = Vector3::new(pt[0], pt[1], pt[2]);
         let (m, f) = (&self.measured, self.frame);
@@ -299,7 +299,10 @@ mod tests {
     use nalgebra::{SMatrix, SVector};
 
     const PHOTO: [f64; 6] = [12.0, -30.0, 1500.0, 0.02, -0.03, 0.4];
-    const CAMERA: [f64; 8] = [152.0, 0.011, -0.017, 2.0e-5, -3.0e-9, 1.0e-13, 4.0e-6, -5.0e-6];
+    /// c, x0, y0, k1, k2, k3, p1, p2, b1, b2, aspect: every term non-zero.
+    const CAMERA: [f64; 11] = [
+        152.0, 0.011, -0.017, 2.0e-5, -3.0e-9, 1.0e-13, 4.0e-6, -5.0e-6, 3.0e-4, -2.0e-4, 4.0e-4,
+    ];
     const POINT: [f64; 3] = [310.0, -220.0, 25.0];
 
     /// The residual and its three Jacobians (row-major) at the given values.
@@ -374,7 +377,7 @@ mod tests {
     fn both_residual_frames_have_jacobians_that_match_numerical_differentiation() {
         for frame in [ResidualFrame::Measured, ResidualFrame::Corrected] {
             check::<6>(frame, &CAMERA, 0, &PHOTO, 1e-4);
-            check::<8>(frame, &CAMERA, 1, &CAMERA, 1e-4);
+            check::<11>(frame, &CAMERA, 1, &CAMERA, 1e-4);
             check::<3>(frame, &CAMERA, 2, &POINT, 1e-4);
         }
     }
@@ -405,7 +408,7 @@ mod tests {
 
     #[test]
     fn the_frames_agree_without_distortion_and_differ_with_it() {
-        let plain = [152.0, 0.011, -0.017, 0.0, 0.0, 0.0, 0.0, 0.0];
+        let plain = [152.0, 0.011, -0.017, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
         let m = evaluate(ResidualFrame::Measured, &PHOTO, &plain, &POINT).0;
         let c = evaluate(ResidualFrame::Corrected, &PHOTO, &plain, &POINT).0;
         assert!((m - c).norm() < 1e-12);

@@ -72,7 +72,7 @@ pub struct AerialBlockConfig {
     /// as priors in the adjustment [None].
     pub gnss_prior: Option<Vector3>,
     /// Which camera parameters are unknowns (c, x0, y0, k1, k2, k3, p1, p2) [none].
-    pub estimate: [bool; 8],
+    pub estimate: [bool; crate::CAMERA_PARAMETERS.len()],
     /// Object coordinate offset (national grids) [(500 000, 4 000 000, 0)].
     pub offset: Vector3,
 }
@@ -100,7 +100,7 @@ impl Default for AerialBlockConfig {
                 angle_sigma: 0.2f64.to_radians(),
             },
             gnss_prior: None,
-            estimate: [false; 8],
+            estimate: [false; crate::CAMERA_PARAMETERS.len()],
             offset: Vector3::new(500_000.0, 4_000_000.0, 0.0),
         }
     }
@@ -158,7 +158,7 @@ pub fn aerial_block(cfg: &AerialBlockConfig, seed: u64) -> Synthetic {
         distortion: Default::default(),
     });
     let mut block = ImageBlock::new();
-    let mut treatment = [Treatment::Fixed; 8];
+    let mut treatment = [Treatment::Fixed; crate::CAMERA_PARAMETERS.len()];
     for (t, e) in treatment.iter_mut().zip(cfg.estimate) {
         if e {
             *t = Treatment::Free;

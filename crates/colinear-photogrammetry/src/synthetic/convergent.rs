@@ -17,7 +17,7 @@ pub struct ConvergentConfig {
     /// Interior orientation of the camera (with distortion).
     pub io: InteriorOrientation,
     /// Which camera parameters the block estimates.
-    pub estimate: [bool; 8],
+    pub estimate: [bool; crate::CAMERA_PARAMETERS.len()],
     /// Photo-coordinate sigma (mm).
     pub sigma: f64,
     /// Noise scale.
@@ -41,9 +41,10 @@ impl Default for ConvergentConfig {
                     k3: 0.0,
                     p1: 1e-5,
                     p2: -2e-5,
+                    ..Default::default()
                 },
             },
-            estimate: [false; 8],
+            estimate: [false; crate::CAMERA_PARAMETERS.len()],
             sigma: 0.0005,
             noise: 1.0,
             control: 5,
@@ -57,7 +58,7 @@ impl Default for ConvergentConfig {
 pub fn convergent(cfg: &ConvergentConfig, seed: u64) -> Synthetic {
     let mut rng = Rng::new(seed);
     let mut block = ImageBlock::new();
-    let mut treatment = [Treatment::Fixed; 8];
+    let mut treatment = [Treatment::Fixed; crate::CAMERA_PARAMETERS.len()];
     for (t, e) in treatment.iter_mut().zip(cfg.estimate) {
         if e {
             *t = Treatment::Free;

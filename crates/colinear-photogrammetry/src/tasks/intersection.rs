@@ -224,10 +224,12 @@ pub fn intersect_general(rays: &[IntersectionRay]) -> Result<Intersection, TaskE
             false,
         );
         p.set_preparation(photo, preparation.clone());
-        let d = r.io.distortion.to_array();
+        let values = colinear_geometry::CameraModel::from(r.io).values();
         let cam = p.add_block(
-            &[r.io.c, r.io.x0, r.io.y0, d[0], d[1], d[2], d[3], d[4]],
-            Manifold::Euclidean { fixed: vec![true; 8] },
+            &values,
+            Manifold::Euclidean {
+                fixed: vec![true; values.len()],
+            },
             false,
         );
         p.add_residual(

@@ -121,7 +121,7 @@ pub fn resect(
             (e, m, *io)
         }
     };
-    let mut treatment = [Treatment::Fixed; 8];
+    let mut treatment = [Treatment::Fixed; crate::CAMERA_PARAMETERS.len()];
     if options.estimate_io {
         treatment[0] = Treatment::Free;
         treatment[1] = Treatment::Free;

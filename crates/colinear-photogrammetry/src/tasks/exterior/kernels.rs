@@ -211,10 +211,9 @@ pub(super) fn linearize_distorted_lanes<S: pulp::Simd>(
     let dist = &io.distortion;
     let frame = CameraFrame::new(simd, rt, c);
     let (mc, zero, one) = (k(-io.c), k(0.0), k(1.0));
-    let (k1, k2, k3, p1, p2) = (k(dist.k1), k(dist.k2), k(dist.k3), k(dist.p1), k(dist.p2));
     // Δ(x_d) and ∂x_u/∂x_d: the one Brown formula, on four lanes.
     let lane = |v: S::f64s| Lane { simd, v };
-    let coefficients = [lane(k1), lane(k2), lane(k3), lane(p1), lane(p2)];
+    let coefficients = dist.to_array().map(|v| lane(k(v)));
     let correction = |x: S::f64s, y: S::f64s| {
         let (dx, dy, j) = brown_correction(coefficients, lane(x), lane(y));
         (dx.v, dy.v, j.map(|t| t.v))

@@ -391,6 +391,10 @@ mod tests {
             k3: 1e-19,
             p1: 2e-7,
             p2: -1e-7,
+            // Fraser's affinity and the aspect go through the same lanes.
+            b1: 3e-4,
+            b2: -2e-4,
+            aspect: 1e-4,
         };
         let r_t = Opk::new(0.02, -0.04, 0.7).matrix().transpose();
         let c = Vector3::new(12.0, -30.0, 1500.0);
