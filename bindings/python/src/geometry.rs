@@ -181,7 +181,7 @@ fn project_jacobians<'py>(
         Array3::from_shape_vec((n, 2, 3), b_io)
             .map_err(shape_err)?
             .into_pyarray(py),
-        Array3::from_shape_vec((n, 2, 5), b_dist)
+        Array3::from_shape_vec((n, 2, 8), b_dist)
             .map_err(shape_err)?
             .into_pyarray(py),
         Array3::from_shape_vec((n, 2, k), b_rot)

@@ -18,7 +18,8 @@ def photo(rng, distortion=False):
         y0=rng.uniform(-1, 1),
         centre=np.array([rng.uniform(-1e3, 1e3), rng.uniform(-1e3, 1e3), rng.uniform(500, 3000)]),
         rotation=opk,
-        distortion=(3e-5, -2e-8, 1e-12, 1e-5, -2e-5) if distortion else None,
+        # k1, k2, k3, p1, p2, b1, b2, aspect.
+        distortion=(3e-5, -2e-8, 1e-12, 1e-5, -2e-5, 2e-4, -1e-4, 3e-4) if distortion else None,
     )
     r = colinear.rotation_matrix(opk)
     xy = rng.uniform(-20, 20, (50, 2))
@@ -83,7 +84,20 @@ def test_jacobians_match_central_differences(rng, kind, distortion):
     np.testing.assert_allclose(jac["d_xy_d_centre"], numeric(centre, 3, 1e-3), rtol=1e-5, atol=1e-8)
     np.testing.assert_allclose(jac["d_xy_d_point"], -jac["d_xy_d_centre"])
     np.testing.assert_allclose(jac["d_xy_d_io"], numeric(io, 3, 1e-5), rtol=1e-5, atol=1e-8)
-    assert jac["d_xy_d_distortion"].shape == (50, 2, 5)
+    assert jac["d_xy_d_distortion"].shape == (50, 2, 8)
+    if distortion:
+        # Each coefficient by a step that moves a point ~1e-4 mm at 20 mm.
+        steps = [1e-8, 1e-11, 1e-14, 1e-7, 1e-7, 1e-6, 1e-6, 1e-6]
+
+        def lens(i, h):
+            c = dict(cam)
+            d = list(cam["distortion"])
+            d[i] += h * steps[i] / steps[0]
+            c["distortion"] = tuple(d)
+            return c
+
+        n = numeric(lens, 8, steps[0]) * (steps[0] / np.array(steps))
+        np.testing.assert_allclose(jac["d_xy_d_distortion"], n, rtol=1e-5, atol=1e-6 * np.abs(n).max())
 
 
 def test_project_rejects_point_behind_camera():

@@ -5,6 +5,7 @@ with the residual in pixels."""
 
 import json
 import pickle
+from typing import Tuple
 from pathlib import Path
 
 import numpy as np
@@ -44,10 +45,16 @@ def test_a_distorted_camera_is_fitted_with_its_residual_reported() -> None:
     assert not cv.exact and 1e-6 < cv.max_residual_px < 0.1 and cv.rms_residual_px <= cv.max_residual_px
     back = cv.camera.convert(FORMAT, id="k")
     assert abs(back.camera.c - 24.0) < 1e-4 and abs(back.camera.k1 - 2e-4) < 1e-6
-    # fx != fy has no photogrammetric parameter yet: it shows, it is not hidden.
-    aspect = colinear.OpenCvCamera(6000.0, 6060.0, 1999.5, 1499.5).convert(FORMAT)
-    assert not aspect.exact and aspect.max_residual_px > 3.0
+    # fx != fy and skew are Fraser's b1 and b2: exact, both ways.
+    aspect = colinear.OpenCvCamera(6000.0, 6060.0, 1999.5, 1499.5, skew=1.5).convert(FORMAT)
+    assert aspect.exact and aspect.max_residual_px < 1e-9
+    assert abs(aspect.camera.b1 - 0.01) < 1e-15 and abs(aspect.camera.b2 - 1.5 / 6000.0) < 1e-15
+    again = aspect.camera.convert(FORMAT)
+    assert again.exact and abs(again.camera.fx - 6000.0) < 1e-9 and abs(again.camera.skew - 1.5) < 1e-9
     assert pickle.loads(pickle.dumps(aspect)).camera == aspect.camera
+    # The thin prism has no photogrammetric term: it shows, it is not hidden.
+    prism = colinear.OpenCvCamera(6000.0, 6000.0, 1999.5, 1499.5, s1=2e-2, s3=-2e-2).convert(FORMAT)
+    assert not prism.exact and prism.max_residual_px > 0.1
 
 
 def test_bad_cameras_and_formats_are_input_errors() -> None:
@@ -159,3 +166,30 @@ def test_calibrate_from_python_reproduces_cv2_calibrate_camera() -> None:
         colinear.calibrate(target, [("view00", "nowhere", 1.0, 2.0)] + marks)
     with pytest.raises(colinear.InputError, match="planar target"):
         colinear.calibrate({**target, "c0": (0.0, 0.0, 0.05)}, marks)
+
+
+def test_the_photogrammetric_aspect_is_opencv_s_fy_over_fx() -> None:
+    """The calibration target's marks in mm (5 µm pixels, origin at the
+    image centre, y up), adjusted with the photogrammetric camera and its
+    ``aspect`` an unknown: the aspect scales the reduced x before the lens
+    correction, so it is OpenCV's fy / fx - 1 (3.77e-4 here)."""
+    ref = json.loads((CALIBRATION / "opencv_calibrate_camera.json").read_text())
+    target = [line.split(",") for line in (CALIBRATION / "target.csv").read_text().splitlines()[1:]]
+    marks = [line.split(",") for line in (CALIBRATION / "marks.csv").read_text().splitlines()[1:]]
+    ps, w, h = 0.005, 1280, 960
+
+    def mm(u: str, v: str) -> Tuple[float, float]:
+        return ((float(u) + 0.5 - w / 2) * ps, (h / 2 - float(v) - 0.5) * ps)
+
+    names = ["c", "x0", "y0", "k1", "k2", "k3", "p1", "p2", "aspect"]
+    block = colinear.Block(
+        cameras=[colinear.Camera("board", c=7.5, estimate=names)],
+        photos=[colinear.Photo(v, "board") for v in sorted({m[0] for m in marks})],
+        points=[colinear.Point(i, float(x), float(y), float(z)) for i, x, y, z in target],
+        observations=[(m[0], m[1], *mm(m[2], m[3]), 0.2 * ps) for m in marks],
+    )
+    cam = block.adjust().interior["board"]
+    assert cam["parameters"][-3:] == ["b1", "b2", "aspect"] and cam["std"]["b1"] is None
+    k = ref["camera_matrix"]
+    assert abs(cam["aspect"] - (k[1][1] / k[0][0] - 1)) < 0.1 * cam["std"]["aspect"], cam["aspect"]
+    assert abs(cam["c"] - k[1][1] * ps) < 3 * cam["std"]["c"]

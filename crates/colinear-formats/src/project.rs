@@ -942,7 +942,7 @@ fn camera_io(cam: &RawCamera, e: &Entry<'_>, dir: &Path) -> Result<InteriorOrien
         return Err(e.invalid(
             "file",
             format!(
-                "{file} converts to the photogrammetric camera with {:.3} px at most, more than file_tolerance_px = {tolerance} (fx != fy, skew or k4..k6 it cannot express?)",
+                "{file} converts to the photogrammetric camera with {:.3} px at most, more than file_tolerance_px = {tolerance} (k4..k6 or s1..s4 it cannot express?)",
                 converted.max_residual_px
             ),
         ));

@@ -4,16 +4,19 @@
 //! skew and forward distortion of the ideal point, pixels, v down), over an
 //! image format whose photo origin is the image centre.
 //!
-//! **Exact** where a pure relabelling exists: no distortion, fx = fy and no
-//! skew. Then `c = fx·ps`, `x0 = (cx + ½ − w/2)·ps`, `y0 = (h/2 − cy − ½)·ps`
-//! (ps the pixel size, w × h the format; the ½ is OpenCV's pixel-centre
-//! origin against colinear's corner origin, docs/conventions.md).
+//! **Exact** where a pure relabelling exists: no lens distortion (OpenCV's
+//! k, p, s terms; colinear's k, p). Then `c = fy·ps`, `x0 = (cx + ½ −
+//! w/2)·ps`, `y0 = (h/2 − cy − ½)·ps`, and fx ≠ fy and the skew are
+//! Fraser's `b1 = fy/fx − 1`, `b2 = skew/fx` (ps the pixel size, w × h the
+//! format; the ½ is OpenCV's pixel-centre origin against colinear's corner
+//! origin, docs/conventions.md). colinear's aspect goes to fx as b1 does.
 //!
 //! **Otherwise a least-squares fit** of the target model to the source
 //! camera's rays through a grid of pixels covering the format (Gauss–Newton
-//! on c, x0, y0, k1, k2, k3, p1, p2; or on f = fx = fy, cx, cy, k1, k2, p1,
-//! p2, k3), reporting the largest and the RMS difference **in pixels**
-//! between where the two cameras image the same rays, over the grid.
+//! on c, x0, y0, k1, k2, k3, p1, p2, b1, b2; or on f = fx = fy (fx, fy and
+//! skew where the camera has b1, b2 or an aspect), cx, cy, k1, k2, p1, p2,
+//! k3), reporting the largest and the RMS difference **in pixels** between
+//! where the two cameras image the same rays, over the grid.
 
 use colinear_geometry::opencv::OpenCvCamera;
 use colinear_geometry::{BrownDistortion, GeometryError, InteriorOrientation, Vector2, Vector3};
@@ -195,58 +198,80 @@ fn gauss_newton(
     Err(ConvertError::NotConverged(MAX_ITERATIONS))
 }
 
-/// OpenCV's description of a photogrammetric camera: exact without
-/// distortion, else fx = fy, cx, cy and k1, k2, p1, p2, k3 fitted.
+/// The OpenCV pinhole (fx, fy, cx, cy, skew) that images as the
+/// photogrammetric camera does without Brown's terms: with its b1, b2 and
+/// aspect, `x_u = (1 + b1)(1 + aspect) x_d + b2 y_d`, `y_u = y_d` against
+/// OpenCV's `u − cx = fx x' + skew y'`, `v − cy = fy y'`:
+/// `fy = c/ps`, `fx = fy / ((1 + b1)(1 + aspect))`, `skew = b2 fx`.
+fn relabelled_opencv(io: &InteriorOrientation, f: &ImageFormat) -> Result<OpenCvCamera, ConvertError> {
+    let ps = f.pixel_size;
+    let d = &io.distortion;
+    let fy = io.c / ps;
+    let fx = fy / ((1.0 + d.b1) * (1.0 + d.aspect));
+    let mut cam = OpenCvCamera::pinhole(
+        fx,
+        fy,
+        io.x0 / ps + 0.5 * f.width - 0.5,
+        0.5 * f.height - io.y0 / ps - 0.5,
+    )?;
+    cam.skew = d.b2 * fx;
+    Ok(OpenCvCamera::from_values(&cam.values())?)
+}
+
+/// OpenCV's description of a photogrammetric camera: exact without Brown's
+/// terms (b1, b2 and the aspect are fx ≠ fy and skew, see
+/// [`relabelled_opencv`]), else cx, cy, k1, k2, p1, p2, k3 fitted with
+/// f = fx = fy, or with fx, fy and skew where the camera has b1, b2 or an
+/// aspect.
 pub fn opencv_from_photogrammetric(
     io: &InteriorOrientation,
     f: &ImageFormat,
 ) -> Result<Converted<OpenCvCamera>, ConvertError> {
     f.check()?;
-    let ps = f.pixel_size;
-    let relabelled = OpenCvCamera::pinhole(
-        io.c / ps,
-        io.c / ps,
-        io.x0 / ps + 0.5 * f.width - 0.5,
-        0.5 * f.height - io.y0 / ps - 0.5,
-    )?;
+    let relabelled = relabelled_opencv(io, f)?;
     let grid = f.grid();
     let rays: Vec<Vector2<f64>> = grid.iter().map(|uv| ray_of_photogrammetric(io, &f.photo(uv))).collect();
-    let exact = io.distortion.is_zero();
+    let d = &io.distortion;
+    let exact = [d.k1, d.k2, d.k3, d.p1, d.p2].iter().all(|&v| v == 0.0);
+    let affine = d.b1 != 0.0 || d.b2 != 0.0 || d.aspect != 0.0;
     let camera = if exact {
         relabelled
     } else {
-        // θ = (f, cx, cy, k1, k2, p1, p2, k3); columns of OPENCV_PARAMETERS.
-        const COLUMNS: [usize; 7] = [2, 3, 5, 6, 11, 12, 7];
+        // θ = (fx, [fy, skew,] cx, cy, k1, k2, p1, p2, k3): columns of
+        // OPENCV_PARAMETERS; fy = fx and skew = 0 without affinity.
+        let columns: &[usize] = if affine {
+            &[0, 1, 4, 2, 3, 5, 6, 11, 12, 7]
+        } else {
+            &[0, 2, 3, 5, 6, 11, 12, 7]
+        };
         let build = |t: &DVector<f64>| {
             let mut v = relabelled.values();
-            v[0] = t[0];
-            v[1] = t[0];
-            for (k, &c) in COLUMNS.iter().enumerate() {
-                v[c] = t[1 + k];
+            for (k, &c) in columns.iter().enumerate() {
+                v[c] = t[k];
+            }
+            if !affine {
+                v[1] = t[0];
             }
             OpenCvCamera::from_values(&v)
         };
-        let mut theta = DVector::from_vec(vec![
-            relabelled.fx,
-            relabelled.cx,
-            relabelled.cy,
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-        ]);
+        let start = relabelled.values();
+        let mut theta = DVector::from_iterator(
+            columns.len(),
+            columns.iter().map(|&c| if c >= 5 { 0.0 } else { start[c] }),
+        );
         gauss_newton(&mut theta, |t| {
             let cam = build(t)?;
             let mut r = DVector::zeros(2 * rays.len());
-            let mut j = DMatrix::zeros(2 * rays.len(), 8);
+            let mut j = DMatrix::zeros(2 * rays.len(), columns.len());
             for (i, (ray, uv)) in rays.iter().zip(&grid).enumerate() {
                 let (p, jac) = cam.project(&Vector3::new(ray.x, ray.y, 1.0))?;
                 for row in 0..2 {
                     r[2 * i + row] = p[row] - uv[row];
-                    j[(2 * i + row, 0)] = jac.d_uv_d_params[(row, 0)] + jac.d_uv_d_params[(row, 1)];
-                    for (k, &c) in COLUMNS.iter().enumerate() {
-                        j[(2 * i + row, 1 + k)] = jac.d_uv_d_params[(row, c)];
+                    for (k, &c) in columns.iter().enumerate() {
+                        j[(2 * i + row, k)] = jac.d_uv_d_params[(row, c)];
+                    }
+                    if !affine {
+                        j[(2 * i + row, 0)] += jac.d_uv_d_params[(row, 1)];
                     }
                 }
             }
@@ -266,24 +291,32 @@ pub fn opencv_from_photogrammetric(
     })
 }
 
-/// The distortion-free photogrammetric camera with an OpenCV camera's
-/// focal length (the mean of fx and fy) and principal point over the
-/// format: `c = f·ps`, `(x0, y0)` the photo coordinates of `(cx, cy)`. The
-/// exact relabelling where fx = fy and neither has distortion or skew.
+/// The distortion-free photogrammetric camera of an OpenCV camera's
+/// pinhole over the format: `c = fy·ps`, `(x0, y0)` the photo coordinates of
+/// `(cx, cy)`, `b1 = fy/fx − 1` and `b2 = skew/fx` (the inverse of
+/// [`relabelled_opencv`], the aspect zero). The exact relabelling where
+/// the OpenCV camera has no distortion.
 pub fn relabelled_photogrammetric(cv: &OpenCvCamera, f: &ImageFormat) -> Result<InteriorOrientation, ConvertError> {
     f.check()?;
     let pp = f.photo(&Vector2::new(cv.cx, cv.cy));
-    Ok(InteriorOrientation::new(
-        0.5 * (cv.fx + cv.fy) * f.pixel_size,
+    let affinity = BrownDistortion {
+        b1: cv.fy / cv.fx - 1.0,
+        b2: cv.skew / cv.fx,
+        ..BrownDistortion::none()
+    };
+    Ok(InteriorOrientation::with_distortion(
+        cv.fy * f.pixel_size,
         pp.x,
         pp.y,
+        affinity,
     )?)
 }
 
 /// colinear's photogrammetric description of an OpenCV camera: exact for a
-/// distortion-free camera with fx = fy and no skew, else c, x0, y0, k1, k2,
-/// k3, p1, p2 fitted (fx ≠ fy and skew have no photogrammetric parameter
-/// yet: they show in the residual).
+/// distortion-free camera (fx ≠ fy and skew are b1 and b2, see
+/// [`relabelled_photogrammetric`]), else c, x0, y0, k1, k2, k3, p1, p2, b1,
+/// b2 fitted (k4..k6 and s1..s4 have no photogrammetric parameter: they
+/// show in the residual).
 pub fn photogrammetric_from_opencv(
     cv: &OpenCvCamera,
     f: &ImageFormat,
@@ -296,35 +329,37 @@ pub fn photogrammetric_from_opencv(
         .map(|uv| cv.undistort(&cv.normalised(uv)))
         .collect::<Result<_, _>>()?;
     let v = cv.values();
-    let exact = v[5..].iter().all(|&d| d == 0.0) && cv.skew == 0.0 && cv.fx == cv.fy;
+    let exact = v[5..].iter().all(|&d| d == 0.0);
     let io = if exact {
         relabelled
     } else {
         let measured: Vec<Vector2<f64>> = grid.iter().map(|uv| f.photo(uv)).collect();
+        // θ = (c, x0, y0, k1, k2, k3, p1, p2, b1, b2), the aspect zero.
+        const N: usize = 10;
         let build = |t: &DVector<f64>| {
-            InteriorOrientation::with_distortion(
-                t[0],
-                t[1],
-                t[2],
-                BrownDistortion::brown([t[3], t[4], t[5], t[6], t[7]]),
-            )
+            let mut d = [0.0; 8];
+            d[..7].copy_from_slice(&t.as_slice()[3..N]);
+            InteriorOrientation::with_distortion(t[0], t[1], t[2], BrownDistortion::from_array(d))
         };
+        let r = &relabelled;
         let mut theta = DVector::from_vec(vec![
-            relabelled.c,
-            relabelled.x0,
-            relabelled.y0,
+            r.c,
+            r.x0,
+            r.y0,
             0.0,
             0.0,
             0.0,
             0.0,
             0.0,
+            r.distortion.b1,
+            r.distortion.b2,
         ]);
         // Residual in the corrected frame: x_d + Δ(x_d) − (c x', −c y'),
         // x_d the measured point reduced to the principal point.
         gauss_newton(&mut theta, |t| {
             let io = build(t)?;
             let mut r = DVector::zeros(2 * rays.len());
-            let mut j = DMatrix::zeros(2 * rays.len(), 8);
+            let mut j = DMatrix::zeros(2 * rays.len(), N);
             for (i, (ray, xy)) in rays.iter().zip(&measured).enumerate() {
                 let xd = xy - Vector2::new(io.x0, io.y0);
                 let corr = io.distortion.correction(&xd);
@@ -336,7 +371,7 @@ pub fn photogrammetric_from_opencv(
                     j[(2 * i + row, 0)] = -[ray.x, -ray.y][row];
                     j[(2 * i + row, 1)] = -jd[(row, 0)];
                     j[(2 * i + row, 2)] = -jd[(row, 1)];
-                    for k in 0..5 {
+                    for k in 0..N - 3 {
                         j[(2 * i + row, 3 + k)] = corr.d_undistorted_d_params[(row, k)];
                     }
                 }
@@ -409,13 +444,75 @@ mod tests {
         assert!((back.camera.c - io.c).abs() < 1e-3, "{:?}", back.camera);
     }
 
+    /// fx ≠ fy and skew are Fraser's b1 and b2: a pinhole with both is
+    /// relabelled exactly, both ways, and so is the aspect.
+    #[test]
+    fn fx_fy_and_skew_are_b1_and_b2_exactly() {
+        let mut cv = OpenCvCamera::pinhole(6000.0, 6060.0, 1999.5, 1499.5).unwrap();
+        cv.skew = 1.5;
+        let pg = photogrammetric_from_opencv(&cv, &FORMAT).unwrap();
+        assert!(pg.exact && pg.max_residual_px < 1e-9, "{pg:?}");
+        let d = pg.camera.distortion;
+        assert!(
+            (d.b1 - 0.01).abs() < 1e-15 && (d.b2 - 1.5 / 6000.0).abs() < 1e-15,
+            "{d:?}"
+        );
+        assert!((pg.camera.c - 6060.0 * 0.004).abs() < 1e-12);
+        let back = opencv_from_photogrammetric(&pg.camera, &FORMAT).unwrap();
+        assert!(back.exact && back.max_residual_px < 1e-9, "{back:?}");
+        for (a, b) in back.camera.values().iter().zip(cv.values()) {
+            assert!((a - b).abs() < 1e-9 * b.abs().max(1.0), "{a} {b}");
+        }
+        let aspect = InteriorOrientation::with_distortion(
+            24.0,
+            0.0,
+            0.0,
+            BrownDistortion {
+                aspect: 4e-4,
+                ..BrownDistortion::none()
+            },
+        )
+        .unwrap();
+        let cv = opencv_from_photogrammetric(&aspect, &FORMAT).unwrap();
+        assert!(cv.exact && cv.max_residual_px < 1e-9, "{cv:?}");
+        assert!((cv.camera.fy / cv.camera.fx - 1.0004).abs() < 1e-12);
+    }
+
+    /// With the lens and the affinity, the fit takes fx, fy and skew and
+    /// leaves the residual of forward against correction form only.
+    #[test]
+    fn an_affine_distorted_camera_is_fitted_with_fx_fy_and_skew() {
+        let io = InteriorOrientation::with_distortion(
+            24.0,
+            0.012,
+            -0.031,
+            BrownDistortion {
+                b1: 5e-4,
+                b2: -2e-4,
+                ..BrownDistortion::brown([2.0e-4, -3.0e-7, 0.0, 1.0e-5, -2.0e-5])
+            },
+        )
+        .unwrap();
+        let cv = opencv_from_photogrammetric(&io, &FORMAT).unwrap();
+        assert!(!cv.exact && cv.max_residual_px < 0.5, "{cv:?}");
+        assert!(cv.camera.fx != cv.camera.fy && cv.camera.skew != 0.0);
+        let back = photogrammetric_from_opencv(&cv.camera, &FORMAT).unwrap();
+        assert!(back.max_residual_px < 0.5, "{back:?}");
+        let d = back.camera.distortion;
+        assert!((d.b1 - 5e-4).abs() < 2e-5 && (d.b2 + 2e-4).abs() < 2e-5, "{d:?}");
+    }
+
     #[test]
     fn what_the_photogrammetric_model_cannot_express_shows_in_the_residual() {
-        let cv = OpenCvCamera::pinhole(6000.0, 6060.0, 1999.5, 1499.5).unwrap();
+        // The thin prism (s1 r² added to x, s3 r² to y) has no
+        // photogrammetric term.
+        let mut v = OpenCvCamera::pinhole(6000.0, 6000.0, 1999.5, 1499.5).unwrap().values();
+        v[13] = 2e-2;
+        v[15] = -2e-2;
+        let cv = OpenCvCamera::from_values(&v).unwrap();
         let pg = photogrammetric_from_opencv(&cv, &FORMAT).unwrap();
         assert!(!pg.exact);
-        // 1 % aspect over ±1500 px: about 15 px at the top and bottom edges, less the fit's compromise.
-        assert!(pg.max_residual_px > 3.0, "{pg:?}");
+        assert!(pg.max_residual_px > 0.1, "{pg:?}");
     }
 
     #[test]

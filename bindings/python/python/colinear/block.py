@@ -98,8 +98,10 @@ class Camera:
 
     def convert(self, image: "ImageFormat") -> "Conversion[OpenCvCamera]":
         """OpenCV's description of this camera over ``image``: exact without
-        distortion (fx = fy = c / pixel size), else fx = fy, cx, cy, k1, k2,
-        p1, p2, k3 fitted to this camera's rays, with the residual in pixels.
+        lens distortion (fy = c / pixel size; b1, b2 and the aspect give
+        fx != fy and skew), else cx, cy, k1, k2, p1, p2, k3 and f = fx = fy
+        (fx, fy, skew with b1, b2 or an aspect) fitted to this camera's rays,
+        with the residual in pixels.
 
         Parameters
         ----------

@@ -18,7 +18,7 @@ import numpy as np
 import numpy.typing as npt
 
 from . import _native
-from ._util import _real, finite_result, guard_panics, interior, pair, positive, rows, shared_doc, vector
+from ._util import _real, distortion_values, finite_result, guard_panics, interior, pair, positive, rows, shared_doc, vector
 from ._types import AngleUnitName, RotationKindName
 from .block import Camera
 from .errors import InputError

@@ -145,9 +145,10 @@ class OpenCvCamera:
     @guard_panics
     def convert(self, image: ImageFormat, *, id: Optional[str] = None) -> "Conversion[Camera]":
         """colinear's photogrammetric camera of this one over ``image``:
-        exact for a distortion-free camera with fx = fy and no skew, else
-        c, x0, y0, k1, k2, k3, p1, p2 fitted (what the photogrammetric camera
-        cannot express, fx != fy or skew, shows in the residual).
+        exact for a distortion-free camera (fx != fy and skew become
+        Fraser's b1 = fy/fx - 1 and b2 = skew/fx), else c, x0, y0, k1, k2,
+        k3, p1, p2, b1, b2 fitted (what the photogrammetric camera cannot
+        express, k4..k6 and s1..s4, shows in the residual).
 
         Parameters
         ----------

@@ -255,7 +255,7 @@ pub fn calibration_block(
     let (start, format) = match settings.model {
         CalibratedModel::OpenCv => (CameraModel::OpenCv(start), None),
         CalibratedModel::Photogrammetric(f) => {
-            let io = if settings.start.is_some() {
+            let mut io = if settings.start.is_some() {
                 photogrammetric_from_opencv(&start, &f)
                     .map_err(|_| TaskError::Internal("the start camera does not convert"))?
                     .camera
@@ -263,6 +263,14 @@ pub fn calibration_block(
                 // Zhang's pinhole relabelled.
                 relabelled_photogrammetric(&start, &f).map_err(TaskError::Conversion)?
             };
+            // fx ≠ fy and skew relabel to b1, b2: a start for them where
+            // they are unknowns, else the camera has none.
+            let d = &mut io.distortion;
+            for (name, v) in [("b1", &mut d.b1), ("b2", &mut d.b2)] {
+                if !estimated(name) {
+                    *v = 0.0;
+                }
+            }
             (CameraModel::Photogrammetric(io), Some(f))
         }
     };
