@@ -5,8 +5,9 @@
 use crate::errors::{geometry_error, input_error};
 use crate::rotation::{parse_kind, parse_unit};
 use colinear_geometry::{
-    object_from_photo_at_z, project, project_with_matrix, BrownDistortion, GeometryError, InteriorOrientation, Matrix3,
-    Opk, PixelGrid, Pok, ProjectionJacobians, RotationKind, RotationParameterisation, UnitQuaternion, Vector2, Vector3,
+    object_from_photo_at_z, project, project_with_matrix, BrownDistortion, CameraModel, CameraModelKind, GeometryError,
+    InteriorOrientation, Matrix3, Opk, PixelGrid, Pok, ProjectionJacobians, RotationKind, RotationParameterisation,
+    UnitQuaternion, Vector2, Vector3,
 };
 use numpy::ndarray::{Array2, Array3};
 use numpy::{IntoPyArray, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
@@ -36,6 +37,16 @@ pub(crate) fn interior(py: Python<'_>, io: &[f64]) -> PyResult<InteriorOrientati
     }
     let d = BrownDistortion::from_array(std::array::from_fn(|i| io[3 + i]));
     InteriorOrientation::with_distortion(io[0], io[1], io[2], d).map_err(|e| geometry_error(py, &e, None))
+}
+
+/// The camera of a task's values: the photogrammetric camera's 11 (c, x0,
+/// y0, k1..p2, b1, b2, aspect) or the OpenCV camera's 17 (fx, fy, cx, cy,
+/// skew, k1..k6, p1, p2, s1..s4); the Python layer passes one or the other.
+pub(crate) fn camera(py: Python<'_>, v: &[f64]) -> PyResult<CameraModel> {
+    match v.len() {
+        17 => CameraModel::from_values(CameraModelKind::OpenCv, v).map_err(|e| geometry_error(py, &e, None)),
+        _ => interior(py, v).map(CameraModel::from),
+    }
 }
 
 fn centre(py: Python<'_>, c: &[f64]) -> PyResult<Vector3> {

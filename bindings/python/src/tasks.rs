@@ -3,7 +3,7 @@
 //! that the Python layer wraps in dataclasses.
 
 use crate::errors::{class, geometry_error, input_error, raise_as};
-use crate::geometry::interior;
+use crate::geometry::camera;
 use crate::rotation::{parse_adjusted, parse_kind, parse_unit};
 use colinear_geometry::terrain::GridDtm;
 use colinear_geometry::{RotationMatrix, Vector2, Vector3};
@@ -49,6 +49,7 @@ pub(crate) fn task_error(py: Python<'_>, e: TaskError) -> PyErr {
         | TaskError::AspectRatio
         | TaskError::TargetNotPlanar { .. }
         | TaskError::UnknownTargetPoint { .. }
+        | TaskError::PhotogrammetricOnly { .. }
         | TaskError::Target(_) => py.get_type::<class::InputError>(),
         TaskError::Geometry(g) => return geometry_error(py, g, None),
         TaskError::TooFewPoints { .. }
@@ -108,7 +109,7 @@ fn resect_photo<'py>(
     py: Python<'py>,
     points: PyReadonlyArray2<'py, f64>,
     xy: PyReadonlyArray2<'py, f64>,
-    io: PyReadonlyArray1<'py, f64>,
+    camera_values: PyReadonlyArray1<'py, f64>,
     sigma: f64,
     estimate_io: bool,
     kind: &str,
@@ -122,10 +123,10 @@ fn resect_photo<'py>(
         .into_iter()
         .map(Vector2::from)
         .collect();
-    let io = interior(py, io.as_slice()?)?;
+    let cam = camera(py, camera_values.as_slice()?)?;
     let rotation = parse_adjusted(py, kind)?;
     let unit = parse_unit(py, unit)?;
-    if !estimate_io && rotation == AdjustedRotation::Opk {
+    if let (false, AdjustedRotation::Opk, Some(io)) = (estimate_io, rotation, cam.interior().copied()) {
         // The exterior orientation alone in omega-phi-kappa: the fixed-size
         // resection (microseconds), tested against the general adjustment
         // below to the same solution and statistics.
@@ -149,7 +150,7 @@ fn resect_photo<'py>(
         point_sigmas: None,
     };
     // The general engine: long for many points, so under Ctrl-C.
-    let r = crate::signals::watching_signals(py, None, move || resect(&io, &pts, &q, &opts))?
+    let r = crate::signals::watching_signals(py, None, move || resect(&cam, &pts, &q, &opts))?
         .map_err(|e| task_error(py, e))?;
     let a = &r.adjustment;
     let p = &a.photos[0];
@@ -169,14 +170,19 @@ fn resect_photo<'py>(
     let f = |i: usize| if i >= 3 && is_angle { unit.from_rad(1.0) } else { 1.0 };
     let cov = Array2::from_shape_fn((n, n), |(i, j)| p.covariance[(i, j)] * f(i) * f(j));
     d.set_item("covariance", cov.into_pyarray(py))?;
-    let cam = &a.cameras[0];
+    // The focal length(s) and principal point: c, x0, y0 or fx, fy, cx, cy.
+    let fp = r.camera.kind().focal_and_principal_point();
+    let adjusted = &a.cameras[0];
     d.set_item(
         "interior",
-        Array1::from(vec![cam.values[0], cam.values[1], cam.values[2]]).into_pyarray(py),
+        Array1::from(adjusted.values[fp.clone()].to_vec()).into_pyarray(py),
     )?;
     d.set_item(
         "interior_covariance",
-        Array2::from_shape_fn((3, 3), |(i, j)| cam.covariance[(i, j)]).into_pyarray(py),
+        Array2::from_shape_fn((fp.len(), fp.len()), |(i, j)| {
+            adjusted.covariance[(fp.start + i, fp.start + j)]
+        })
+        .into_pyarray(py),
     )?;
     d.set_item("sigma0", a.summary.sigma0)?;
     d.set_item("redundancy", a.summary.redundancy)?;
@@ -285,12 +291,12 @@ fn intersect_point<'py>(
     let rot = rotations
         .as_slice()
         .map_err(|_| input_error(py, "rotations must be C-contiguous".into()))?;
-    let io = interior(py, io.as_slice()?)?;
+    let cam = camera(py, io.as_slice()?)?;
     let mut rays = Vec::with_capacity(q.len());
     for i in 0..q.len() {
         let eo = eo_of(py, &c[i], &rot[i * k..(i + 1) * k], kind, unit)?;
         rays.push(IntersectionRay {
-            io,
+            camera: cam,
             eo,
             xy: Vector2::from(q[i]),
             sigma,
@@ -340,7 +346,7 @@ fn monoplot_points<'py>(
     dtm_sigma: f64,
 ) -> PyResult<Monoplotted<'py>> {
     let q = rows::<2>(py, &xy, "xy_in_photo")?;
-    let io = interior(py, io.as_slice()?)?;
+    let cam = camera(py, io.as_slice()?)?;
     let eo = eo_of(py, centre.as_slice()?, rotation.as_slice()?, kind, unit)?;
     let grid = match (&dtm, dtm_origin, dtm_cell) {
         (Some(h), Some((x_ll, y_ll)), Some(cell)) => {
@@ -374,7 +380,7 @@ fn monoplot_points<'py>(
             (None, Some(z)) => MonoplotSurface::Height(z[at + i]),
             _ => MonoplotSurface::Height(0.0),
         };
-        colinear_photogrammetry::tasks::monoplot_many(&io, &eo, &xy[r], surface, sigma)
+        colinear_photogrammetry::tasks::monoplot_many(&cam, &eo, &xy[r], surface, sigma)
     })?;
     let mut pts = Vec::with_capacity(q.len() * 3);
     let mut covs = Vec::with_capacity(q.len() * 9);
@@ -432,7 +438,7 @@ fn intersect_many<'py>(
     let rot = rotations
         .as_slice()
         .map_err(|_| input_error(py, "rotations must be C-contiguous".into()))?;
-    let io = interior(py, io.as_slice()?)?;
+    let cam = camera(py, io.as_slice()?)?;
     let eos = (0..c.len())
         .map(|i| eo_of(py, &c[i], &rot[i * k..(i + 1) * k], kind, unit))
         .collect::<PyResult<Vec<_>>>()?;
@@ -457,7 +463,7 @@ fn intersect_many<'py>(
     let rays: Vec<IntersectionRay> = order
         .iter()
         .map(|&i| IntersectionRay {
-            io,
+            camera: cam,
             eo: eos[ph[i] as usize],
             xy: Vector2::from(q[i]),
             sigma,
@@ -566,7 +572,7 @@ fn resect_many<'py>(
             "points_in_object, xy_in_photo and photo_index must have the same length".into(),
         ));
     }
-    let io = interior(py, io.as_slice()?)?;
+    let cam = camera(py, io.as_slice()?)?;
     let unit = parse_unit(py, unit)?;
     let m = dense_count(py, ph, "photo_index", "photos", 3)?;
     // Points grouped by photo: read in place when the rows already come
@@ -610,7 +616,7 @@ fn resect_many<'py>(
     let inputs: Vec<ResectionInput<'_>> = start
         .windows(2)
         .map(|w| ResectionInput {
-            io: &io,
+            camera: &cam,
             points: &xs[w[0]..w[1]],
             xy: &qs[w[0]..w[1]],
         })

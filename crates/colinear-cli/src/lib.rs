@@ -340,11 +340,13 @@ pub enum OutputFormat {
 /// Arguments shared by resect, intersect and monoplot.
 #[derive(clap::Args)]
 struct TaskArgs {
-    /// Interior orientation of every photo: c=…,x0=…,y0=…[,k1=…,k2=…,k3=…,p1=…,p2=…]
-    /// (photo units); photos in --cameras take theirs from there.
+    /// The camera of every photo: c=…,x0=…,y0=…[,k1=…,k2=…,k3=…,p1=…,p2=…,b1=…,b2=…,aspect=…]
+    /// (photo units), model=opencv,fx=…,fy=…,cx=…,cy=…[,skew=…,k1=…,…] (pixels), or
+    /// an OpenCV calibration file (.yml/.yaml/.json, pixels); photos in --cameras take
+    /// theirs from there.
     #[arg(long, required_unless_present = "cameras")]
     camera: Option<String>,
-    /// Interior orientation per photo, CSV photo,c[,x0,y0,k1,k2,k3,p1,p2].
+    /// Interior orientation per photo, CSV photo,c[,x0,y0,k1,k2,k3,p1,p2,b1,b2,aspect].
     #[arg(long)]
     cameras: Option<PathBuf>,
     /// Measured photo points, CSV photo,point,x,y[,sigma].
@@ -382,7 +384,7 @@ impl TaskArgs {
             Some(p) => colinear_formats::cameras_csv::read_cameras_csv(p)
                 .map_err(Failure::input)?
                 .into_iter()
-                .map(|(_, id, io)| (id, io))
+                .map(|(_, id, io)| (id, io.into()))
                 .collect(),
         };
         let angle_unit = self.angle_unit.parse().map_err(Failure::input)?;

@@ -8,39 +8,81 @@ use colinear_formats::observations_csv::{read_observations_csv, ObservationRow};
 use colinear_formats::orientations_csv::read_orientations_csv;
 use colinear_formats::points_csv::read_points_csv;
 use colinear_formats::write_atomic;
-use colinear_geometry::{AngleUnit, BrownDistortion, InteriorOrientation, Opk, Rotation, RotationKind, Vector3};
+use colinear_geometry::{AngleUnit, CameraModel, CameraModelKind, Opk, Rotation, RotationKind, Vector3};
 use colinear_photogrammetry::tasks::{
     intersect, intersect_closed_form, monoplot, resect, IntersectionRay, MonoplotSurface, ResectionOptions,
 };
-use colinear_photogrammetry::{ExteriorOrientation, CAMERA_PARAMETERS};
+use colinear_photogrammetry::ExteriorOrientation;
 use serde_json::{json, Value};
 use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
 
-/// `c=152.9,x0=0,y0=0[,k1=…,k2=…,k3=…,p1=…,p2=…,b1=…,b2=…,aspect=…]`.
-pub fn parse_camera(s: &str) -> Result<InteriorOrientation, String> {
+/// A camera for every photo, in one of three forms:
+/// `c=152.9,x0=0,y0=0[,k1=…,…,aspect=…]` (the photogrammetric camera, photo
+/// units), `model=opencv,fx=…,fy=…,cx=…,cy=…[,skew=…,k1=…,…,s4=…]` (OpenCV's,
+/// pixels), or the path of an OpenCV calibration file (`cv2.FileStorage`
+/// .yml/.yaml/.json), whose camera is OpenCV's.
+pub fn parse_camera(s: &str) -> Result<CameraModel, String> {
+    if !s.contains('=') {
+        let path = Path::new(s.trim());
+        return colinear_formats::camera_files::read_opencv_storage(path)
+            .map(|r| r.camera.into())
+            .map_err(|e| format!("--camera: {e}"));
+    }
     let mut v: HashMap<&str, f64> = HashMap::new();
+    let mut kind = CameraModelKind::Photogrammetric;
     for part in s.split(',').map(str::trim).filter(|p| !p.is_empty()) {
         let (k, x) = part
             .split_once('=')
             .ok_or_else(|| format!("--camera: {part:?} is not name=value"))?;
-        let k = k.trim();
-        if !CAMERA_PARAMETERS.contains(&k) {
-            return Err(format!(
-                "--camera: unknown parameter {k:?} ({})",
-                CAMERA_PARAMETERS.join(", ")
-            ));
+        let (k, x) = (k.trim(), x.trim());
+        if k == "model" {
+            kind = match x {
+                "photogrammetric" => CameraModelKind::Photogrammetric,
+                "opencv" => CameraModelKind::OpenCv,
+                other => return Err(format!("--camera: model = {other:?} is not photogrammetric or opencv")),
+            };
+            continue;
         }
         let x: f64 = x
-            .trim()
             .parse()
             .map_err(|_| format!("--camera: {k} = {x:?} is not a number"))?;
         v.insert(k, x);
     }
-    let c = *v.get("c").ok_or("--camera needs c=…")?;
-    let g = |k: &str| v.get(k).copied().unwrap_or(0.0);
-    let d = BrownDistortion::from_array(std::array::from_fn(|i| g(CAMERA_PARAMETERS[3 + i])));
-    InteriorOrientation::with_distortion(c, g("x0"), g("y0"), d).map_err(|e| format!("--camera: {e}"))
+    let names = kind.parameter_names();
+    if let Some(k) = v.keys().find(|k| !names.contains(k)) {
+        return Err(format!(
+            "--camera: unknown parameter {k:?} of the {} camera ({})",
+            kind.name(),
+            names.join(", ")
+        ));
+    }
+    let required: &[&str] = match kind {
+        CameraModelKind::Photogrammetric => &["c"],
+        CameraModelKind::OpenCv => &["fx", "fy", "cx", "cy"],
+    };
+    if let Some(k) = required.iter().find(|k| !v.contains_key(**k)) {
+        return Err(format!("--camera needs {k}=… (the {} camera)", kind.name()));
+    }
+    let values: Vec<f64> = names.iter().map(|n| v.get(n).copied().unwrap_or(0.0)).collect();
+    CameraModel::from_values(kind, &values).map_err(|e| format!("--camera: {e}"))
+}
+
+/// The columns of the focal length(s) and principal point's standard
+/// deviations, of either camera.
+const STD_COLUMNS: [(&str, &str); 7] = [
+    ("c", "sc"),
+    ("x0", "sx0"),
+    ("y0", "sy0"),
+    ("fx", "sfx"),
+    ("fy", "sfy"),
+    ("cx", "scx"),
+    ("cy", "scy"),
+];
+
+/// The column of a parameter's standard deviation.
+fn std_column(name: &str) -> &'static str {
+    STD_COLUMNS.iter().find(|(n, _)| *n == name).map_or("std", |(_, s)| s)
 }
 
 fn write(
@@ -126,10 +168,10 @@ fn group_by_photo(rows: Vec<ObservationRow>) -> BTreeMap<String, Vec<Observation
 
 /// Arguments shared by the tasks.
 pub struct Common {
-    /// The interior orientation of photos not in `cameras`.
-    pub camera: Option<InteriorOrientation>,
+    /// The camera of photos not in `cameras`.
+    pub camera: Option<CameraModel>,
     /// Per photo (`--cameras`).
-    pub cameras: HashMap<String, InteriorOrientation>,
+    pub cameras: HashMap<String, CameraModel>,
     pub photo_points: PathBuf,
     pub angle_unit: AngleUnit,
     pub rotation: RotationKind,
@@ -139,9 +181,8 @@ pub struct Common {
 }
 
 impl Common {
-    /// The interior orientation of `photo`: its row in `--cameras`, else
-    /// `--camera`.
-    fn camera_of(&self, photo: &str) -> Result<InteriorOrientation, Failure> {
+    /// The camera of `photo`: its row in `--cameras`, else `--camera`.
+    fn camera_of(&self, photo: &str) -> Result<CameraModel, Failure> {
         self.cameras.get(photo).copied().or(self.camera).ok_or_else(|| {
             Failure::input(format!(
                 "photo {photo} has no interior orientation: add it to --cameras, or give --camera for all photos"
@@ -177,6 +218,8 @@ pub fn run_resect(common: Common, control: &Path, estimate_io: bool, approx: Opt
     let unit = common.angle_unit;
     let mut rows = Vec::new();
     let mut failed = 0;
+    // The interior's columns: c, x0, y0 and/or fx, fy, cx, cy.
+    let mut io_columns: Vec<&'static str> = Vec::new();
     for (photo, list) in group_by_photo(obs) {
         let used: Vec<&ObservationRow> = list.iter().filter(|o| pts.contains_key(&o.point)).collect();
         let missing: Vec<&str> = list
@@ -225,9 +268,14 @@ pub fn run_resect(common: Common, control: &Path, estimate_io: bool, approx: Opt
                 }
                 if estimate_io {
                     let cam = &r.adjustment.cameras[0];
-                    for (k, (n, s)) in [("c", "sc"), ("x0", "sx0"), ("y0", "sy0")].iter().enumerate() {
+                    let kind = r.camera.kind();
+                    for k in kind.focal_and_principal_point() {
+                        let n = kind.parameter_names()[k];
                         row.insert(n, num(cam.values[k]));
-                        row.insert(s, num(cam.covariance[(k, k)].sqrt()));
+                        row.insert(std_column(n), num(cam.covariance[(k, k)].sqrt()));
+                        if !io_columns.contains(&n) {
+                            io_columns.push(n);
+                        }
                     }
                 }
                 row.insert("sigma0", r.adjustment.summary.sigma0.map(num).unwrap_or(Value::Null));
@@ -261,8 +309,8 @@ pub fn run_resect(common: Common, control: &Path, estimate_io: bool, approx: Opt
     let mut cols = vec![
         "photo", "points", "X0", "Y0", "Z0", "omega", "phi", "kappa", "sX0", "sY0", "sZ0", "somega", "sphi", "skappa",
     ];
-    if estimate_io {
-        cols.extend(["c", "sc", "x0", "sx0", "y0", "sy0"]);
+    for n in io_columns {
+        cols.extend([n, std_column(n)]);
     }
     cols.extend(["sigma0", "redundancy", "verdict", "approximation", "error"]);
     write(rows, &cols, common.format, common.output)?;
@@ -313,7 +361,7 @@ pub fn run_intersect(common: Common, orient: &Path, closed_form: bool) -> Result
             .iter()
             .map(|o| {
                 Ok(IntersectionRay {
-                    io: common.camera_of(&o.photo)?,
+                    camera: common.camera_of(&o.photo)?,
                     eo: eos[&o.photo],
                     xy: o.xy,
                     sigma: o.sigma.unwrap_or(common.sigma),

@@ -7,7 +7,7 @@
 
 use crate::opencv::{opencv_from_photo_space, OPENCV_PARAMETERS};
 use crate::{BrownDistortion, GeometryError, InteriorOrientation, OpenCvCamera};
-use nalgebra::{Vector2, Vector3};
+use nalgebra::{SMatrix, Vector2, Vector3};
 
 /// The names of the photogrammetric camera's parameters in their order.
 pub const PHOTOGRAMMETRIC_PARAMETERS: [&str; 11] =
@@ -141,6 +141,21 @@ impl CameraModel {
                 crate::collinearity::project_with_matrix(io, &nalgebra::Matrix3::identity(), &Vector3::zeros(), p)
             }
             CameraModel::OpenCv(cam) => Ok(cam.project(&opencv_from_photo_space(p))?.0),
+        }
+    }
+
+    /// [`project_photo_space`](Self::project_photo_space) with `∂/∂p`, the
+    /// lean form for the tasks that hold the camera fixed (intersection):
+    /// [`photo_from_photo_space`](crate::photo_from_photo_space) or
+    /// [`OpenCvCamera::project_photo_space`]. A point behind the camera
+    /// is [`GeometryError::PointBehindCamera`].
+    pub fn observed_from_photo_space(
+        &self,
+        p: &Vector3<f64>,
+    ) -> Result<(Vector2<f64>, SMatrix<f64, 2, 3>), GeometryError> {
+        match self {
+            CameraModel::Photogrammetric(io) => crate::photo_from_photo_space(io, p),
+            CameraModel::OpenCv(cam) => cam.project_photo_space(p).map(|(uv, j)| (uv, j.d_uv_d_point)),
         }
     }
 

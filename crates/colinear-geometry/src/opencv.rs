@@ -279,6 +279,18 @@ impl OpenCvCamera {
         })
     }
 
+    /// The pixel of a point `p` of colinear's photo space, with its
+    /// Jacobians, `∂(u, v)/∂p` in photo space: [`project`](Self::project)
+    /// of `diag(1, −1, −1) p`, whose point columns y and z turn sign.
+    pub fn project_photo_space(&self, p: &Vector3<f64>) -> Result<(Vector2<f64>, OpenCvJacobians), GeometryError> {
+        let (uv, mut j) = self.project(&opencv_from_photo_space(p))?;
+        for row in 0..2 {
+            j.d_uv_d_point[(row, 1)] = -j.d_uv_d_point[(row, 1)];
+            j.d_uv_d_point[(row, 2)] = -j.d_uv_d_point[(row, 2)];
+        }
+        Ok((uv, j))
+    }
+
     /// The pixel of a point of the OpenCV camera frame (Z > 0: in front),
     /// with its Jacobians.
     pub fn project(&self, p: &Vector3<f64>) -> Result<(Vector2<f64>, OpenCvJacobians), GeometryError> {

@@ -42,10 +42,11 @@ fn main() {
             its += resect_exterior(&io, p, q, 0.005).expect("resection").iterations;
         }
         let tr = t.elapsed().as_secs_f64() / photos.len() as f64;
+        let camera = io.into();
         let inputs: Vec<ResectionInput<'_>> = photos
             .iter()
             .map(|(p, q)| ResectionInput {
-                io: &io,
+                camera: &camera,
                 points: p,
                 xy: q,
             })
@@ -89,7 +90,7 @@ fn main() {
             [a, b]
                 .iter()
                 .map(|e| IntersectionRay {
-                    io,
+                    camera: io.into(),
                     eo: *e,
                     xy: project_with_matrix(&io, e.object_from_photo.as_matrix(), &e.centre_in_object, &x).expect("xy")
                         + Vector2::new(rng.normal(), rng.normal()) * 0.005,

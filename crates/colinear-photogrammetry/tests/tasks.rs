@@ -55,7 +55,7 @@ fn resection_from_three_points_is_exact_and_not_controllable() {
         .map(|p| p + Vector3::new(1.0e6, 5.0e6, 0.0))
         .collect();
     let xy = observe(&io(), &truth, &pts, 0.0, 0);
-    let r = resect(&io(), &pts, &xy, &ResectionOptions::default()).unwrap();
+    let r = resect(&io().into(), &pts, &xy, &ResectionOptions::default()).unwrap();
     assert_eq!(r.adjustment.check.verdict, Verdict::SolvableNotControllable);
     assert_eq!(
         (r.adjustment.summary.observations, r.adjustment.summary.unknowns),
@@ -79,7 +79,7 @@ fn resection_with_noise_lies_within_its_covariance() {
     let truth = eo(Opk::new(0.6, -0.3, -2.4), Vector3::new(-900.0, 300.0, 900.0));
     let pts = ground(15, 80.0, 2);
     let xy = observe(&io(), &truth, &pts, 0.005, 3);
-    let r = resect(&io(), &pts, &xy, &ResectionOptions::default()).unwrap();
+    let r = resect(&io().into(), &pts, &xy, &ResectionOptions::default()).unwrap();
     let a = &r.adjustment;
     assert_eq!(a.summary.redundancy, 30 - 6);
     let e = r.eo.centre_in_object - truth.centre_in_object;
@@ -98,7 +98,7 @@ fn resection_with_interior_orientation_recovers_c_x0_y0() {
     nominal.x0 = 0.0;
     nominal.y0 = 0.0;
     let r = resect(
-        &nominal,
+        &nominal.into(),
         &pts,
         &xy,
         &ResectionOptions {
@@ -107,15 +107,15 @@ fn resection_with_interior_orientation_recovers_c_x0_y0() {
         },
     )
     .unwrap();
+    let adjusted = r.camera.interior().unwrap();
     assert!(
-        (r.io.c - 152.0).abs() < 1e-7 && (r.io.x0 - 0.02).abs() < 1e-7 && (r.io.y0 + 0.01).abs() < 1e-7,
-        "{:?}",
-        r.io
+        (adjusted.c - 152.0).abs() < 1e-7 && (adjusted.x0 - 0.02).abs() < 1e-7 && (adjusted.y0 + 0.01).abs() < 1e-7,
+        "{adjusted:?}"
     );
     assert_eq!(r.adjustment.summary.unknowns, 9);
     // Five points: 10 equations, 9 unknowns.
     let r5 = resect(
-        &nominal,
+        &nominal.into(),
         &pts[..5],
         &xy[..5],
         &ResectionOptions {
@@ -125,7 +125,8 @@ fn resection_with_interior_orientation_recovers_c_x0_y0() {
     )
     .unwrap();
     assert_eq!(r5.adjustment.summary.redundancy, 1);
-    assert!((r5.io.c - 152.0).abs() < 1e-6, "c = {}", r5.io.c);
+    let c5 = r5.camera.interior().unwrap().c;
+    assert!((c5 - 152.0).abs() < 1e-6, "c = {c5}");
 }
 
 #[test]
@@ -134,7 +135,7 @@ fn resection_with_io_rejects_coplanar_control() {
     let pts = ground(8, 0.0, 5);
     let xy = observe(&io(), &truth, &pts, 0.0, 0);
     let r = resect(
-        &io(),
+        &io().into(),
         &pts,
         &xy,
         &ResectionOptions {
@@ -144,7 +145,7 @@ fn resection_with_io_rejects_coplanar_control() {
     );
     assert!(matches!(r, Err(TaskError::CoplanarControl)));
     assert!(matches!(
-        resect(&io(), &pts[..2], &xy[..2], &ResectionOptions::default()),
+        resect(&io().into(), &pts[..2], &xy[..2], &ResectionOptions::default()),
         Err(TaskError::TooFewPoints { needed: 3, .. })
     ));
 }
@@ -154,7 +155,7 @@ fn rays(x: &Vector3, photos: &[ExteriorOrientation], noise: f64, seed: u64) -> V
     photos
         .iter()
         .map(|e| IntersectionRay {
-            io: io(),
+            camera: io().into(),
             eo: *e,
             xy: project_with_matrix(&io(), e.object_from_photo.as_matrix(), &e.centre_in_object, x).unwrap()
                 + Vector2::new(r.normal(), r.normal()) * noise,
@@ -246,10 +247,10 @@ fn monoplot_at_a_height_and_on_terrain() {
     };
     let x = Vector3::new(620.0, 330.0, z(620.0, 330.0));
     let xy = project_with_matrix(&io(), e.object_from_photo.as_matrix(), &e.centre_in_object, &x).unwrap();
-    let m = monoplot(&io(), &e, &xy, &MonoplotSurface::Terrain(&dtm, 0.1), 0.005, None).unwrap();
+    let m = monoplot(&io().into(), &e, &xy, &MonoplotSurface::Terrain(&dtm, 0.1), 0.005, None).unwrap();
     assert!((m.point_in_object - x).norm() < 1e-3, "{}", m.point_in_object - x);
     assert!(m.iterations > 1);
-    let h = monoplot(&io(), &e, &xy, &MonoplotSurface::Height(x.z), 0.005, None).unwrap();
+    let h = monoplot(&io().into(), &e, &xy, &MonoplotSurface::Height(x.z), 0.005, None).unwrap();
     assert!((h.point_in_object - x).norm() < 1e-9);
     // Photo sigma only: planimetric sigma ≈ scale number × sigma.
     let scale = (1500.0 - x.z) / 152.0;
@@ -265,7 +266,14 @@ fn monoplot_at_a_height_and_on_terrain() {
     )
     .unwrap();
     assert!(matches!(
-        monoplot(&io(), &e, &far, &MonoplotSurface::Terrain(&dtm, 0.1), 0.005, None),
+        monoplot(
+            &io().into(),
+            &e,
+            &far,
+            &MonoplotSurface::Terrain(&dtm, 0.1),
+            0.005,
+            None
+        ),
         Err(TaskError::OutsideTerrain { .. })
     ));
 }
@@ -288,17 +296,18 @@ fn batch_forms_equal_one_by_one() {
         .map(|(k, e)| observe(&io(), e, &pts, 0.005, 50 + k as u64))
         .collect();
     let cam = io();
+    let camera = cam.into();
     let inputs: Vec<ResectionInput<'_>> = xys
         .iter()
         .map(|xy| ResectionInput {
-            io: &cam,
+            camera: &camera,
             points: &pts,
             xy,
         })
         .collect();
     let batch = resect_batch(&inputs, &ResectionOptions::default());
     for (b, xy) in batch.iter().zip(&xys) {
-        let one = resect(&cam, &pts, xy, &ResectionOptions::default()).unwrap();
+        let one = resect(&cam.into(), &pts, xy, &ResectionOptions::default()).unwrap();
         assert_eq!(b.as_ref().unwrap().eo.centre_in_object, one.eo.centre_in_object);
     }
     let per_point: Vec<Vec<IntersectionRay>> = (0..pts.len())
@@ -307,7 +316,7 @@ fn batch_forms_equal_one_by_one() {
                 .iter()
                 .zip(&xys)
                 .map(|(e, xy)| IntersectionRay {
-                    io: cam,
+                    camera: cam.into(),
                     eo: *e,
                     xy: xy[i],
                     sigma: 0.005,
@@ -375,7 +384,7 @@ fn fixed_size_resection_equals_the_general_adjustment() {
         let pts: Vec<Vector3> = ground(n, 80.0, 10 + k as u64).iter().map(|p| p + offset).collect();
         let xy = observe(&cam, &truth, &pts, 0.005, 20 + k as u64);
         let fast = resect_exterior(&cam, &pts, &xy, 0.005).unwrap();
-        let general = resect(&cam, &pts, &xy, &ResectionOptions::default()).unwrap();
+        let general = resect(&cam.into(), &pts, &xy, &ResectionOptions::default()).unwrap();
         let a = &general.adjustment;
         assert!(
             (fast.eo.centre_in_object - general.eo.centre_in_object).norm() < 1e-7,
@@ -429,7 +438,7 @@ fn fixed_size_resection_is_right_for_every_block_filling() {
         let pts = ground(n, 60.0, 40 + n as u64);
         let xy = observe(&io(), &truth, &pts, 0.005, 50 + n as u64);
         let fast = resect_exterior(&io(), &pts, &xy, 0.005).unwrap();
-        let general = resect(&io(), &pts, &xy, &ResectionOptions::default()).unwrap();
+        let general = resect(&io().into(), &pts, &xy, &ResectionOptions::default()).unwrap();
         let a = &general.adjustment;
         assert!(
             (fast.eo.centre_in_object - general.eo.centre_in_object).norm() < 1e-6,
@@ -561,7 +570,8 @@ fn fixed_size_intersection_equals_the_general_adjustment() {
         );
         if k % 3 == 0 {
             for r in &mut rs {
-                r.io.distortion = BrownDistortion {
+                let mut io = *r.camera.interior().unwrap();
+                io.distortion = BrownDistortion {
                     k1: 2e-8,
                     k2: 0.0,
                     k3: 0.0,
@@ -571,6 +581,7 @@ fn fixed_size_intersection_equals_the_general_adjustment() {
                     b2: 2e-4,
                     aspect: -1e-4,
                 };
+                r.camera = io.into();
             }
         }
         let fast = intersect(&rs).unwrap();
@@ -625,7 +636,7 @@ fn resection_refuses_non_finite_input_on_every_path_naming_the_row() {
                         rotation,
                         ..ResectionOptions::default()
                     };
-                    match resect(&io(), &p, &q, &opts) {
+                    match resect(&io().into(), &p, &q, &opts) {
                         Err(TaskError::BadValue {
                             item: "point", index, ..
                         }) if index == row => {}
@@ -639,7 +650,7 @@ fn resection_refuses_non_finite_input_on_every_path_naming_the_row() {
     // All NaN: the case of the issue.
     let nan = vec![Vector2::new(f64::NAN, f64::NAN); 8];
     assert!(matches!(
-        resect(&io(), &pts, &nan, &ResectionOptions::default()),
+        resect(&io().into(), &pts, &nan, &ResectionOptions::default()),
         Err(TaskError::BadValue { index: 0, .. })
     ));
 }

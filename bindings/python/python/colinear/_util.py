@@ -138,8 +138,8 @@ def interior(c: Any, x0: Any, y0: Any, distortion: Optional[Sequence[float]], ca
             raise InputError(f"camera must be a colinear.Camera, not a {type(camera).__name__}")
         if getattr(camera, "opencv", None) is not None:
             raise InputError(
-                f"camera {getattr(camera, 'id', '')}: the single-photo tasks take the photogrammetric camera; "
-                "an OpenCV camera is adjusted in a Block (or converted with OpenCvCamera.convert)"
+                f"camera {getattr(camera, 'id', '')}: the photo-coordinate functions take the photogrammetric camera; "
+                "an OpenCV camera projects with OpenCvCamera.project (or converts with OpenCvCamera.convert)"
             )
         if getattr(camera, "estimate", ()) or getattr(camera, "sigma", {}):
             raise InputError(
@@ -154,6 +154,26 @@ def interior(c: Any, x0: Any, y0: Any, distortion: Optional[Sequence[float]], ca
     y0 = 0.0 if y0 is None else y0
     d = distortion_values(np.zeros(5) if distortion is None else distortion)
     return np.ascontiguousarray([scalar(c, "c"), scalar(x0, "x0"), scalar(y0, "y0"), *d.tolist()], dtype=np.float64)
+
+
+def camera_values(c: Any, x0: Any, y0: Any, distortion: Optional[Sequence[float]], camera: Any = None) -> np.ndarray:
+    """The camera of a task as the core takes it: a photogrammetric
+    camera's 11 values (:func:`interior`), or an OpenCV camera's 17 (fx,
+    fy, cx, cy, skew, k1..k6, p1, p2, s1..s4; its photo points in pixels)
+    from ``camera=Camera(id, opencv=...)``."""
+    opencv = getattr(camera, "opencv", None)
+    if opencv is None:
+        return interior(c, x0, y0, distortion, camera)
+    loose = [k for k, v in (("c", c), ("x0", x0), ("y0", y0), ("distortion", distortion)) if v is not None]
+    if loose:
+        raise InputError(f"give camera= or {', '.join(loose)}, not both")
+    if getattr(camera, "estimate", ()) or getattr(camera, "sigma", {}):
+        raise InputError(
+            f"camera {getattr(camera, 'id', '')}: estimate and sigma apply to Block adjustments; the tasks use the camera's values"
+            " (resect(estimate_interior=True) estimates fx, fy, cx, cy)"
+        )
+    values: np.ndarray = opencv._values()
+    return values
 
 
 def positive(v: Any, what: str, zero: bool = False) -> float:
@@ -186,7 +206,9 @@ SHARED_PARAMETERS = {
     "camera": """camera : colinear.Camera, optional
         The interior orientation: c, x0, y0, Brown distortion k1, k2, k3,
         p1, p2, Fraser's b1, b2 and the aspect (photo units, mm). Or give the
-        loose parameters below.
+        loose parameters below. The tasks (resect, intersect, monoplot) also
+        take ``Camera(id, opencv=OpenCvCamera(...))``: photo points and
+        sigma are then pixels (OpenCV's origin, y down).
     c, x0, y0 : float, optional
         Principal distance (> 0) and principal point, photo units; x0 and y0
         default to 0. Not together with ``camera``.

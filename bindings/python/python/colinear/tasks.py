@@ -16,7 +16,7 @@ import numpy as np
 import numpy.typing as npt
 
 from . import _native
-from ._util import guard_panics, indices, interior, missing, pair, positive, rows, shared_doc, vector
+from ._util import camera_values, guard_panics, indices, missing, pair, positive, rows, shared_doc, vector
 from ._results import IntersectionBatch, Monoplot, ResectionBatch
 from ._types import AdjustedRotationName, AngleUnitName, RotationKindName
 from .block import Camera
@@ -34,8 +34,9 @@ class Resection:
     """A resected photo.
 
     ``centre`` (3,), ``rotation`` (k,) in ``angle_unit``; ``covariance``
-    (3+k, 3+k) of [X0, Y0, Z0, rotation]; ``interior`` (c, x0, y0) and its
-    ``interior_covariance`` (3, 3, zero when not estimated); ``sigma0`` (None
+    (3+k, 3+k) of [X0, Y0, Z0, rotation]; ``interior`` (c, x0, y0, or an
+    OpenCV camera's fx, fy, cx, cy) and its ``interior_covariance`` (3, 3 or
+    4, 4, zero when not estimated); ``sigma0`` (None
     when r = 0), ``redundancy``, ``equations``, ``unknowns``, ``verdict``
     (the chapter's), ``approximation`` (how it started: dlt, homography,
     verticalsimilarity, given), ``residuals`` (n, 2) computed − measured.
@@ -105,11 +106,13 @@ def resect(
     points_in_object : array_like, shape (n, 3)
         Control points X, Y, Z; n >= 3 (n >= 5 with ``estimate_interior``).
     xy_in_photo : array_like, shape (n, 2)
-        Their measured photo coordinates (photo units, x right, y up).
+        Their measured photo coordinates (photo units, x right, y up), or
+        pixels (OpenCV's origin, y down) with an OpenCV ``camera``.
     {camera}
     {sigma}
     estimate_interior : bool, default False
-        Estimate c, x0, y0 too (coplanar control is then not solvable).
+        Estimate c, x0, y0 too (an OpenCV camera's fx, fy, cx, cy, started
+        from its values; coplanar control is then not solvable).
     rotation_kind : {{'opk', 'pok', 'quaternion'}}, default 'opk'
         The rotation parameters estimated (angle_axis is not one).
     angle_unit : {{'rad', 'deg', 'gon'}}, default 'rad'
@@ -129,7 +132,7 @@ def resect(
     """
     pts, _ = rows(points_in_object, 3, "points_in_object", finite=False)
     xy, _ = rows(xy_in_photo, 2, "xy_in_photo", finite=False)
-    d = _native.resect_photo(pts, xy, interior(c, x0, y0, distortion, camera), positive(sigma, "sigma"), bool(estimate_interior), rotation_kind, angle_unit)
+    d = _native.resect_photo(pts, xy, camera_values(c, x0, y0, distortion, camera), positive(sigma, "sigma"), bool(estimate_interior), rotation_kind, angle_unit)
     d["alternatives"] = tuple(tuple(a) for a in d.get("alternatives", ()))
     return Resection(**d)
 
@@ -183,7 +186,7 @@ def intersect(
         The point, its covariance, σ0, r and the largest angle between rays.
     """
     xy, cen, rot = _rays(xy_in_photo, centres, rotations, rotation_kind)
-    d = _native.intersect_point(xy, cen, rot, rotation_kind, angle_unit, interior(c, x0, y0, distortion, camera), positive(sigma, "sigma"), False)
+    d = _native.intersect_point(xy, cen, rot, rotation_kind, angle_unit, camera_values(c, x0, y0, distortion, camera), positive(sigma, "sigma"), False)
     return Intersection(**d)
 
 
@@ -228,7 +231,7 @@ def intersect_two_rays(
         X, Y, Z.
     """
     xy, cen, rot = _rays(xy_in_photo, centres, rotations, rotation_kind)
-    d = _native.intersect_point(xy, cen, rot, rotation_kind, angle_unit, interior(c, x0, y0, distortion, camera), 1.0, True)
+    d = _native.intersect_point(xy, cen, rot, rotation_kind, angle_unit, camera_values(c, x0, y0, distortion, camera), 1.0, True)
     point: np.ndarray = d["point"]
     return point
 
@@ -282,7 +285,7 @@ def resect_many(
     pts, _ = rows(points_in_object, 3, "points_in_object", finite=False)
     xy, _ = rows(xy_in_photo, 2, "xy_in_photo", finite=False)
     ph = indices(photo_index, "photo_index")
-    out = ResectionBatch(_native.resect_many(pts, xy, ph, interior(c, x0, y0, distortion, camera), positive(sigma, "sigma"), angle_unit))
+    out = ResectionBatch(_native.resect_many(pts, xy, ph, camera_values(c, x0, y0, distortion, camera), positive(sigma, "sigma"), angle_unit))
     out["sigma0"], out["w"] = missing(out["sigma0"]), missing(out["w"])
     return out
 
@@ -338,7 +341,7 @@ def intersect_many(
     ph = indices(photo_index, "photo_index")
     pt = indices(point_index, "point_index")
     out = IntersectionBatch(
-        _native.intersect_many(xy, ph, pt, cen, rot, rotation_kind, angle_unit, interior(c, x0, y0, distortion, camera), positive(sigma, "sigma"))
+        _native.intersect_many(xy, ph, pt, cen, rot, rotation_kind, angle_unit, camera_values(c, x0, y0, distortion, camera), positive(sigma, "sigma"))
     )
     out["sigma0"] = missing(out["sigma0"])
     return out
@@ -410,7 +413,7 @@ def monoplot(
             raise InputError("a dtm needs dtm_origin (x, y of its lower-left corner) and dtm_cell")
         origin, cell = pair(dtm_origin, "dtm_origin"), positive(dtm_cell, "dtm_cell")
     pts, cov = _native.monoplot_points(
-        xy, vector(centre, 3, "centre"), rot, rotation_kind, angle_unit, interior(c, x0, y0, distortion, camera),
+        xy, vector(centre, 3, "centre"), rot, rotation_kind, angle_unit, camera_values(c, x0, y0, distortion, camera),
         positive(sigma, "sigma"), z=zz, dtm=grid, dtm_origin=origin, dtm_cell=cell,
         dtm_sigma=positive(dtm_sigma, "dtm_sigma", zero=True),
     )

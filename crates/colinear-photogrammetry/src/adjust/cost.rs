@@ -6,7 +6,6 @@
 //! observations instead of the trigonometry once per observation.
 
 use super::{AdjustedRotation, ResidualFrame};
-use colinear_geometry::opencv::opencv_from_photo_space;
 use colinear_geometry::{
     project_with_derivatives, BrownDistortion, CameraModelKind, GeometryError, InteriorOrientation, Matrix3,
     OpenCvCamera, Opk, Pok, ProjectionJacobians, RotationParameterisation, UnitQuaternion, Vector2, Vector3,
@@ -84,14 +83,10 @@ fn fill_opencv<const N: usize>(
     let rot = Matrix3::from_column_slice(&prepared[..9]);
     let d = point - centre;
     let p = rot.transpose() * d;
-    let (uv, j) = camera.project(&opencv_from_photo_space(&p))?;
+    let (uv, j) = camera.project_photo_space(&p)?;
     r[0] = uv.x - measured.x;
     r[1] = uv.y - measured.y;
-    let mut a = j.d_uv_d_point;
-    for row in 0..2 {
-        a[(row, 1)] = -a[(row, 1)];
-        a[(row, 2)] = -a[(row, 2)];
-    }
+    let a = j.d_uv_d_point;
     let d_point = a * rot.transpose();
     if let Some(m) = jac[0].as_deref_mut() {
         let w = 3 + N;

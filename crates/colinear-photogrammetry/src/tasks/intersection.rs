@@ -11,7 +11,7 @@ use crate::ExteriorOrientation;
 use colinear_geometry::estimate::{
     intersect_n_rays, intersect_two_rays, intersection_angle, EstimateError, RayObservation,
 };
-use colinear_geometry::{photo_from_photo_space, InteriorOrientation, Rotation, UnitQuaternion, Vector2, Vector3};
+use colinear_geometry::{CameraModel, InteriorOrientation, Rotation, UnitQuaternion, Vector2, Vector3};
 use colinear_lsq::{solve, Manifold, Options, Problem};
 use nalgebra::{DMatrix, Matrix3};
 
@@ -22,13 +22,13 @@ pub const GLANCING_ANGLE: f64 = 3.0 * std::f64::consts::PI / 180.0;
 /// One measured photo point of an oriented photo.
 #[derive(Debug, Clone, Copy)]
 pub struct IntersectionRay {
-    /// Interior orientation.
-    pub io: InteriorOrientation,
+    /// The camera: photogrammetric (photo coordinates) or OpenCV (pixels).
+    pub camera: CameraModel,
     /// Exterior orientation (held fixed).
     pub eo: ExteriorOrientation,
-    /// Measured photo coordinates.
+    /// Measured coordinates, in the camera's units.
     pub xy: Vector2<f64>,
-    /// Their sigma (photo units).
+    /// Their sigma (the camera's units: photo units or pixels).
     pub sigma: f64,
 }
 
@@ -76,8 +76,10 @@ pub fn intersect(rays: &[IntersectionRay]) -> Result<Intersection, TaskError> {
         for (i, r) in rays.iter().enumerate() {
             let r_t = r.eo.object_from_photo.as_matrix().transpose();
             let p = r_t * (x - r.eo.centre_in_object);
-            let (q, dq_dp) =
-                photo_from_photo_space(&r.io, &p).map_err(|_| TaskError::Behind { item: "ray", index: i })?;
+            let (q, dq_dp) = r
+                .camera
+                .observed_from_photo_space(&p)
+                .map_err(|_| TaskError::Behind { item: "ray", index: i })?;
             let a = dq_dp * r_t;
             let v = q - r.xy;
             let w = 1.0 / (r.sigma * r.sigma);
@@ -104,7 +106,7 @@ pub fn intersect(rays: &[IntersectionRay]) -> Result<Intersection, TaskError> {
             for (v, r) in residuals.iter_mut().zip(rays) {
                 let r_t = r.eo.object_from_photo.as_matrix().transpose();
                 let p = r_t * (x - r.eo.centre_in_object);
-                if let Ok((_, dq_dp)) = photo_from_photo_space(&r.io, &p) {
+                if let Ok((_, dq_dp)) = r.camera.observed_from_photo_space(&p) {
                     *v += dq_dp * r_t * delta;
                 }
             }
@@ -169,18 +171,37 @@ fn approximate(rays: &[IntersectionRay]) -> Result<Vector3, TaskError> {
                 source,
             })?;
     }
-    fn ray(r: &IntersectionRay) -> RayObservation<'_> {
-        RayObservation {
-            io: &r.io,
+    // The closed forms see each ray through its camera's photogrammetric
+    // equivalent (an OpenCV pixel undistorted to the camera c = 1).
+    let ideal: Vec<(InteriorOrientation, Vector2<f64>)> = rays
+        .iter()
+        .enumerate()
+        .map(|(i, r)| {
+            let xy = r
+                .camera
+                .ideal_photo_coordinates(&r.xy)
+                .map_err(|source| TaskError::BadValue {
+                    item: "ray",
+                    index: i,
+                    source,
+                })?;
+            Ok((r.camera.approximation_interior(), xy))
+        })
+        .collect::<Result<_, TaskError>>()?;
+    let observations: Vec<RayObservation<'_>> = rays
+        .iter()
+        .zip(&ideal)
+        .map(|(r, (io, xy))| RayObservation {
+            io,
             object_from_photo: r.eo.object_from_photo.as_matrix(),
             centre: r.eo.centre_in_object,
-            xy: r.xy,
-        }
-    }
+            xy: *xy,
+        })
+        .collect();
     if rays.len() == 2 {
-        intersect_two_rays(&ray(&rays[0]), &ray(&rays[1]))
+        intersect_two_rays(&observations[0], &observations[1])
     } else {
-        intersect_n_rays(&rays.iter().map(ray).collect::<Vec<_>>())
+        intersect_n_rays(&observations)
     }
     .map_err(TaskError::Intersection)
 }
@@ -224,7 +245,7 @@ pub fn intersect_general(rays: &[IntersectionRay]) -> Result<Intersection, TaskE
             false,
         );
         p.set_preparation(photo, preparation.clone());
-        let values = colinear_geometry::CameraModel::from(r.io).values();
+        let values = r.camera.values();
         let cam = p.add_block(
             &values,
             Manifold::Euclidean {
@@ -237,7 +258,7 @@ pub fn intersect_general(rays: &[IntersectionRay]) -> Result<Intersection, TaskE
                 measured: r.xy,
                 kind: crate::adjust::AdjustedRotation::Quaternion,
                 frame: crate::adjust::ResidualFrame::Measured,
-                model: colinear_geometry::CameraModelKind::Photogrammetric,
+                model: r.camera.kind(),
             }),
             &[photo, cam, point],
             colinear_lsq::Weight::Diagonal(vec![1.0 / r.sigma; 2]),

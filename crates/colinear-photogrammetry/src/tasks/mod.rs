@@ -19,15 +19,15 @@ pub use resection::{other_p3p_solutions, resect, Resection, ResectionOptions};
 use crate::adjust::AdjustError;
 use colinear_geometry::estimate::EstimateError;
 use colinear_geometry::GeometryError;
-use colinear_geometry::{InteriorOrientation, Vector2, Vector3};
+use colinear_geometry::{CameraModel, Vector2, Vector3};
 use rayon::prelude::*;
 use thiserror::Error;
 
 /// One photo of a batch resection: its camera, control points and their
 /// measured photo coordinates.
 pub struct ResectionInput<'a> {
-    /// Interior orientation.
-    pub io: &'a InteriorOrientation,
+    /// The camera.
+    pub camera: &'a CameraModel,
     /// Control points.
     pub points: &'a [Vector3],
     /// Their measured photo coordinates.
@@ -65,7 +65,7 @@ fn check_control(points: &[Vector3], xy: &[Vector2<f64>], sigma: f64, needed: us
 pub fn resect_batch(inputs: &[ResectionInput<'_>], options: &ResectionOptions) -> Vec<Result<Resection, TaskError>> {
     inputs
         .par_iter()
-        .map(|i| resect(i.io, i.points, i.xy, options))
+        .map(|i| resect(i.camera, i.points, i.xy, options))
         .collect()
 }
 
@@ -237,6 +237,17 @@ pub enum TaskError {
     /// duplicate mark).
     #[error("{0}")]
     Target(Box<crate::PhotogrammetryError>),
+    /// A path written for the photogrammetric camera was given another
+    /// (the fixed-size resection's four-lane kernels).
+    #[error(
+        "the {task} takes the photogrammetric camera; a {model} camera is resected by the general resection (resect)"
+    )]
+    PhotogrammetricOnly {
+        /// The path.
+        task: &'static str,
+        /// The camera's model.
+        model: &'static str,
+    },
     /// The closed-form intersection was given other than two rays.
     #[error("the closed form takes exactly two rays, {got} given (the least-squares intersection takes any number)")]
     TwoRaysOnly {

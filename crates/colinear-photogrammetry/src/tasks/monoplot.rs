@@ -5,7 +5,7 @@ use super::TaskError;
 use crate::ExteriorOrientation;
 use colinear_geometry::numdiff::jacobian;
 use colinear_geometry::terrain::GridDtm;
-use colinear_geometry::{object_from_photo_at_z, InteriorOrientation, Opk, Rotation, Vector2, Vector3};
+use colinear_geometry::{object_from_photo_at_z, CameraModel, Opk, Rotation, Vector2, Vector3};
 use nalgebra::{SMatrix, SVector};
 
 /// Where the ray is cut.
@@ -38,12 +38,16 @@ pub const TERRAIN_MAX_ITERATIONS: usize = 100;
 /// X, Y on the surface where the ray through `xy` meets it: for a
 /// terrain, Z ← dtm(X(Z), Y(Z)) is iterated from the height below the
 /// photo's nadir (converging where the terrain is less steep than the ray).
+/// The ray is the camera's: an OpenCV pixel is undistorted to the camera
+/// c = 1 first ([`CameraModel::ideal_photo_coordinates`]).
 fn cut(
-    io: &InteriorOrientation,
+    camera: &CameraModel,
     eo: &ExteriorOrientation,
     xy: &Vector2<f64>,
     surface: &MonoplotSurface<'_>,
 ) -> Result<(Vector3, usize), TaskError> {
+    let io = &camera.approximation_interior();
+    let xy = &camera.ideal_photo_coordinates(xy)?;
     let r = eo.object_from_photo.as_matrix();
     let c = &eo.centre_in_object;
     let geo = TaskError::Geometry;
@@ -72,7 +76,9 @@ fn cut(
     }
 }
 
-/// Monoplots one photo point. `sigma_xy`: sigma of the photo coordinates;
+/// Monoplots one photo point of `camera` (photo coordinates of the
+/// photogrammetric camera, pixels of the OpenCV camera). `sigma_xy`: sigma
+/// of those coordinates (photo units or pixels);
 /// `eo_covariance`: 6×6 covariance of (X0, Y0, Z0, omega, phi, kappa) or None.
 ///
 /// The covariance is propagated linearly, `C = J diag(σ²_xy, C_eo, σ²_Z) Jᵀ`,
@@ -81,7 +87,7 @@ fn cut(
 /// differences of the exact intersection (the surface's slope enters
 /// through the terrain).
 pub fn monoplot(
-    io: &InteriorOrientation,
+    camera: &CameraModel,
     eo: &ExteriorOrientation,
     xy: &Vector2<f64>,
     surface: &MonoplotSurface<'_>,
@@ -99,7 +105,7 @@ pub fn monoplot(
             }));
         }
     }
-    let (point, iterations) = cut(io, eo, xy, surface)?;
+    let (point, iterations) = cut(camera, eo, xy, surface)?;
     let opk = Opk::try_from_matrix(eo.object_from_photo.as_matrix())?;
     let sigma_z = match surface {
         MonoplotSurface::Height(_) => 0.0,
@@ -117,13 +123,13 @@ pub fn monoplot(
         };
         let q = xy + Vector2::new(d[0], d[1]);
         let p = match surface {
-            MonoplotSurface::Height(z) => cut(io, &e, &q, &MonoplotSurface::Height(z + d[8])).map(|r| r.0),
+            MonoplotSurface::Height(z) => cut(camera, &e, &q, &MonoplotSurface::Height(z + d[8])).map(|r| r.0),
             MonoplotSurface::Terrain(dtm, _) if d[8] == 0.0 => {
-                cut(io, &e, &q, &MonoplotSurface::Terrain(dtm, 0.0)).map(|r| r.0)
+                cut(camera, &e, &q, &MonoplotSurface::Terrain(dtm, 0.0)).map(|r| r.0)
             }
             MonoplotSurface::Terrain(dtm, _) => {
                 let shifted = dtm.shifted(d[8]);
-                cut(io, &e, &q, &MonoplotSurface::Terrain(&shifted, 0.0)).map(|r| r.0)
+                cut(camera, &e, &q, &MonoplotSurface::Terrain(&shifted, 0.0)).map(|r| r.0)
             }
         };
         p.map(|p| SVector::from([p.x, p.y, p.z]))
@@ -155,7 +161,7 @@ pub fn monoplot(
 /// the surface of point `i` (its height, or the terrain model). Results in
 /// input order.
 pub fn monoplot_many<'a>(
-    io: &InteriorOrientation,
+    camera: &CameraModel,
     eo: &ExteriorOrientation,
     xy: &[Vector2<f64>],
     surface: impl Fn(usize) -> MonoplotSurface<'a> + Sync,
@@ -164,6 +170,6 @@ pub fn monoplot_many<'a>(
     use rayon::prelude::*;
     xy.par_iter()
         .enumerate()
-        .map(|(i, q)| monoplot(io, eo, q, &surface(i), sigma_xy, None))
+        .map(|(i, q)| monoplot(camera, eo, q, &surface(i), sigma_xy, None))
         .collect()
 }

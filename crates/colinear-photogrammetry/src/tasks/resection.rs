@@ -10,16 +10,18 @@ use crate::{
     OrientationState, Photo, PhotoId, PointId, PointRole, Treatment,
 };
 use colinear_geometry::estimate::{dlt, EstimateError};
-use colinear_geometry::{InteriorOrientation, RotationMatrix, Vector2, Vector3};
+use colinear_geometry::{CameraModel, InteriorOrientation, RotationMatrix, Vector2, Vector3};
 
 /// What varies between resections.
 #[derive(Debug, Clone)]
 pub struct ResectionOptions {
-    /// Estimate c, x0, y0 too (≥ 5 non-coplanar points) [false].
+    /// Estimate the focal length and principal point too (c, x0, y0, or
+    /// an OpenCV camera's fx, fy, cx, cy; ≥ 5 non-coplanar points) [false].
     pub estimate_io: bool,
     /// Approximate orientation (e.g. GNSS/IMU or flight plan); computed when None.
     pub approx: Option<ExteriorOrientation>,
-    /// Sigma of the photo coordinates (photo units) [0.005].
+    /// Sigma of the photo coordinates (the camera's units: photo units, or
+    /// pixels for an OpenCV camera) [0.005].
     pub sigma: f64,
     /// A sigma per point, in the order of the points, where they differ
     /// (a CSV's sigma column) [none: `sigma` for all].
@@ -44,8 +46,9 @@ impl Default for ResectionOptions {
 pub struct Resection {
     /// The adjusted exterior orientation.
     pub eo: ExteriorOrientation,
-    /// The interior orientation (adjusted if estimated).
-    pub io: InteriorOrientation,
+    /// The camera (its focal length and principal point adjusted if
+    /// estimated).
+    pub camera: CameraModel,
     /// How the approximation was found.
     pub method: ApproximationMethod,
     /// With exactly three points and no approximation given: the other
@@ -58,11 +61,16 @@ pub struct Resection {
     pub adjustment: Adjustment,
 }
 
-/// Resects one photo from control points and their measured photo
-/// coordinates. Approximations: the given ones, else DLT / homography /
-/// vertical similarity; then the rigorous adjustment.
+/// Resects one photo from control points and their measured coordinates
+/// (photo coordinates of the photogrammetric camera, pixels of the OpenCV
+/// camera). Approximations: the given ones, else DLT / homography /
+/// vertical similarity on the camera's photogrammetric equivalent
+/// ([`CameraModel::ideal_photo_coordinates`]); then the rigorous
+/// adjustment in the camera's own model. The DLT's c, x0, y0 start a
+/// photogrammetric camera's interior; an OpenCV camera starts from its
+/// given values.
 pub fn resect(
-    io: &InteriorOrientation,
+    camera: &CameraModel,
     points: &[Vector3],
     xy: &[Vector2<f64>],
     options: &ResectionOptions,
@@ -92,18 +100,34 @@ pub fn resect(
     {
         return Err(TaskError::CoplanarControl);
     }
+    let io = &camera.approximation_interior();
+    let ideal: Vec<Vector2<f64>> = xy
+        .iter()
+        .enumerate()
+        .map(|(i, q)| {
+            camera.ideal_photo_coordinates(q).map_err(|source| TaskError::BadValue {
+                item: "point",
+                index: i,
+                source,
+            })
+        })
+        .collect::<Result<_, _>>()?;
+    let xy_ideal = &ideal[..];
     let (approx, method, start_io) = match options.approx {
-        Some(a) => (a, ApproximationMethod::Given, *io),
+        Some(a) => (a, ApproximationMethod::Given, *camera),
         None if options.estimate_io && points.len() >= 6 => {
             // The DLT also gives c, x0, y0 to start from.
-            let d = dlt(points, xy).map_err(TaskError::NoApproximation)?;
+            let d = dlt(points, xy_ideal).map_err(TaskError::NoApproximation)?;
             let rot = RotationMatrix::new(d.object_from_photo)
                 .map_err(|_| TaskError::NoApproximation(EstimateError::Degenerate("DLT rotation")))?;
-            let start = InteriorOrientation {
-                c: d.c.abs(),
-                x0: d.x0,
-                y0: d.y0,
-                distortion: io.distortion,
+            let start = match camera {
+                CameraModel::Photogrammetric(io) => CameraModel::Photogrammetric(InteriorOrientation {
+                    c: d.c.abs(),
+                    x0: d.x0,
+                    y0: d.y0,
+                    distortion: io.distortion,
+                }),
+                CameraModel::OpenCv(_) => *camera,
             };
             (
                 ExteriorOrientation {
@@ -115,17 +139,17 @@ pub fn resect(
             )
         }
         None => {
-            let (e, m) = resect_approximately(io, points, xy).ok_or(TaskError::NoApproximation(
+            let (e, m) = resect_approximately(io, points, xy_ideal).ok_or(TaskError::NoApproximation(
                 EstimateError::Degenerate("no method applies"),
             ))?;
-            (e, m, *io)
+            (e, m, *camera)
         }
     };
-    let mut treatment = [Treatment::Fixed; crate::CAMERA_PARAMETERS.len()];
+    let mut treatment = vec![Treatment::Fixed; camera.parameter_names().len()];
     if options.estimate_io {
-        treatment[0] = Treatment::Free;
-        treatment[1] = Treatment::Free;
-        treatment[2] = Treatment::Free;
+        for t in &mut treatment[camera.kind().focal_and_principal_point()] {
+            *t = Treatment::Free;
+        }
     }
     let mut b = ImageBlock::new();
     let cam = CameraId("camera".into());
@@ -133,8 +157,8 @@ pub fn resect(
     let internal = TaskError::Block;
     b.add_camera(Camera {
         id: cam.clone(),
-        model: start_io.into(),
-        treatment: treatment.to_vec(),
+        model: start_io,
+        treatment,
     })
     .map_err(internal)?;
     b.add_photo(Photo {
@@ -181,20 +205,15 @@ pub fn resect(
         .first()
         .ok_or(TaskError::Internal("the adjustment returned no camera"))?
         .values;
-    let io_out = InteriorOrientation {
-        c: v[0],
-        x0: v[1],
-        y0: v[2],
-        distortion: io.distortion,
-    };
+    let adjusted = CameraModel::from_values(camera.kind(), v)?;
     let alternatives = if points.len() == 3 && options.approx.is_none() {
-        other_p3p_solutions(io, points, xy, &eo)
+        other_p3p_solutions(io, points, xy_ideal, &eo)
     } else {
         Vec::new()
     };
     Ok(Resection {
         eo,
-        io: io_out,
+        camera: adjusted,
         method,
         alternatives,
         adjustment: a,
@@ -202,7 +221,8 @@ pub fn resect(
 }
 
 /// The exact solutions of three points other than `chosen` (centres
-/// apart by more than 1e-6 of the distance to the points).
+/// apart by more than 1e-6 of the distance to the points), of the
+/// photogrammetric camera `io` and its photo coordinates `xy`.
 pub fn other_p3p_solutions(
     io: &InteriorOrientation,
     points: &[Vector3],

@@ -87,7 +87,11 @@ pub fn resect_exterior_batch(
     inputs
         .par_iter()
         .map_init(Scratch::default, |s, i| {
-            resect_exterior_in(s, i.io, i.points, i.xy, sigma)
+            let io = i.camera.interior().ok_or(TaskError::PhotogrammetricOnly {
+                task: "fixed-size resection",
+                model: i.camera.kind().name(),
+            })?;
+            resect_exterior_in(s, io, i.points, i.xy, sigma)
         })
         .collect()
 }
