@@ -139,8 +139,8 @@ def test_an_opencv_camera_is_refused_where_it_cannot_go() -> None:
         colinear.Camera("k", opencv=cv, estimate=["c"])
     with pytest.raises(colinear.InputError, match="fix_aspect_ratio needs fx"):
         colinear.Camera("k", opencv=cv, fix_aspect_ratio=True)
-    with pytest.raises(colinear.InputError, match="single-photo tasks take the photogrammetric camera"):
-        colinear.resect(np.zeros((4, 3)), np.zeros((4, 2)), camera=colinear.Camera("k", opencv=cv))
+    with pytest.raises(colinear.InputError, match="photo-coordinate functions take the photogrammetric camera"):
+        colinear.project(np.zeros((4, 3)) + [0.0, 0.0, -10.0], camera=colinear.Camera("k", opencv=cv), centre=[0, 0, 0], rotation=[0, 0, 0])
 
 
 def test_calibrate_from_python_reproduces_cv2_calibrate_camera() -> None:
@@ -193,3 +193,40 @@ def test_the_photogrammetric_aspect_is_opencv_s_fy_over_fx() -> None:
     k = ref["camera_matrix"]
     assert abs(cam["aspect"] - (k[1][1] / k[0][0] - 1)) < 0.1 * cam["std"]["aspect"], cam["aspect"]
     assert abs(cam["c"] - k[1][1] * ps) < 3 * cam["std"]["c"]
+
+
+def test_the_single_photo_tasks_take_an_opencv_camera_in_pixels() -> None:
+    """resect, intersect and monoplot with ``Camera(id, opencv=...)``: the
+    photo points and sigma in pixels, fx, fy, cx, cy the interior unknowns."""
+    cv = colinear.OpenCvCamera(2400.0, 2395.0, 1000.5, 760.2, k1=-0.12, k2=0.05, p1=4e-4, p2=-3e-4)
+    cam = colinear.Camera("phone", opencv=cv)
+    rng = np.random.default_rng(3)
+    pts = np.column_stack([rng.uniform(-12, 12, 30), rng.uniform(-8, 8, 30), rng.uniform(0, 10, 30)])
+
+    def pixels(centre: np.ndarray, opk: np.ndarray) -> np.ndarray:
+        r = colinear.rotation_matrix(opk)
+        # Photo space (y up, z back) turned to OpenCV's frame (y down, z forward).
+        p = (pts - centre) @ r
+        uv: np.ndarray = cv.project(p * [1.0, -1.0, -1.0])
+        return uv
+
+    centre, opk = np.array([1.0, -1.0, 60.0]), np.array([0.04, -0.05, 0.1])
+    uv = pixels(centre, opk) + rng.normal(0, 0.3, (30, 2))
+    r = colinear.resect(pts, uv, camera=cam, sigma=0.3)
+    assert np.all(np.abs(r.centre - centre) < 4 * r.std[:3]), (r.centre, r.std)
+    assert 0.6 < r.sigma0 < 1.5 and np.abs(r.residuals).max() < 1.5
+    assert r.interior.shape == (4,) and r.interior[0] == 2400.0
+    # fx, fy, cx, cy unknowns, from a start 4 % and 10 px off.
+    start = colinear.Camera("phone", opencv=colinear.OpenCvCamera(2300.0, 2300.0, 990.0, 770.0, k1=-0.12, k2=0.05, p1=4e-4, p2=-3e-4))
+    e = colinear.resect(pts, uv, camera=start, sigma=0.3, estimate_interior=True)
+    sd = np.sqrt(np.diag(e.interior_covariance))
+    assert np.all(np.abs(e.interior - [2400.0, 2395.0, 1000.5, 760.2]) < 4 * sd), (e.interior, sd)
+    # Intersection from three photos, and monoplotting on the height.
+    photos = [(np.array([-6.0, 0.0, 60.0]), np.array([0.02, -0.08, 0.1])), (np.array([6.0, 1.0, 62.0]), np.array([-0.03, 0.07, 0.0])), (np.array([0.0, 2.0, 58.0]), np.array([0.04, 0.02, -0.1]))]
+    xy = np.array([pixels(c, o)[0] for c, o in photos])
+    i = colinear.intersect(xy, [c for c, _ in photos], [o for _, o in photos], camera=cam, sigma=0.3)
+    assert np.abs(i.point - pts[0]).max() < 1e-6
+    m = colinear.monoplot(pixels(centre, opk)[:5], centre=centre, rotation=opk, camera=cam, z=pts[:5, 2], sigma=0.3)
+    assert np.abs(m.points - pts[:5]).max() < 1e-6
+    with pytest.raises(colinear.InputError, match="takes the photogrammetric camera"):
+        colinear.resect_many(pts[:10], uv[:10], np.zeros(10, dtype=int), camera=cam)

@@ -243,7 +243,8 @@ enum Command {
         /// Control points, CSV id,X,Y,Z.
         #[arg(long)]
         control: PathBuf,
-        /// Estimate c, x0, y0 too.
+        /// Estimate the focal length and principal point too (c, x0, y0, or an
+        /// OpenCV camera's fx, fy, cx, cy).
         #[arg(long)]
         estimate_io: bool,
         /// Approximate orientations (a flight plan, GNSS/IMU), CSV

@@ -1622,3 +1622,125 @@ fn calibrate_the_photogrammetric_camera() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--pixel-size"));
 }
+
+/// #16: the OpenCV camera in resect and monoplot: `--camera` takes an
+/// OpenCV calibration file or `model=opencv,fx=…`, the photo points and
+/// `--sigma` are then pixels (OpenCV's origin, y down), and
+/// `--estimate-io` estimates fx, fy, cx, cy.
+#[test]
+fn resect_and_monoplot_take_an_opencv_camera_in_pixels() {
+    use colinear_formats::camera_files::read_opencv_storage;
+    use colinear_geometry::{Opk, Rotation, Vector3};
+    let d = tmpdir("opencv-tasks");
+    let calib = repo().join("testdata/cameras/calib.yml");
+    let cam = read_opencv_storage(&calib).unwrap().camera;
+    let (opk, centre) = (Opk::new(0.03, -0.02, 0.0), Vector3::new(1.0, -1.0, 60.0));
+    let rt = opk.matrix().transpose();
+    let (mut control, mut obs) = (String::from("id,X,Y,Z\n"), String::from("photo,point,x,y\n"));
+    for i in 0..12 {
+        let t = i as f64;
+        let x = Vector3::new(
+            9.0 * (1.3 * t).sin(),
+            6.0 * (0.7 * t).cos(),
+            10.0 * (0.5 * t).sin().abs(),
+        );
+        let uv = cam.project_photo_space(&(rt * (x - centre))).unwrap().0;
+        assert!(uv.x > 0.0 && uv.x < 4000.0 && uv.y > 0.0 && uv.y < 3000.0, "{uv}");
+        control.push_str(&format!("P{i},{},{},{}\n", x.x, x.y, x.z));
+        obs.push_str(&format!("img,P{i},{},{}\n", uv.x, uv.y));
+    }
+    std::fs::write(d.join("control.csv"), control).unwrap();
+    std::fs::write(d.join("obs.csv"), obs).unwrap();
+    let resect = |camera: &str, extra: &[&str]| {
+        let out = colinear()
+            .args([
+                "resect",
+                "--camera",
+                camera,
+                "--sigma",
+                "0.3",
+                "--format",
+                "json",
+                "--control",
+            ])
+            .arg(d.join("control.csv"))
+            .arg("--photo-points")
+            .arg(d.join("obs.csv"))
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        v[0].clone()
+    };
+    let row = resect(calib.to_str().unwrap(), &[]);
+    for (k, n) in ["X0", "Y0", "Z0"].iter().enumerate() {
+        assert!((row[n].as_f64().unwrap() - centre[k]).abs() < 1e-6, "{n}: {row}");
+    }
+    // The same camera written out, its focal lengths and principal point
+    // unknowns started 2 % and 8 px off.
+    let given = "model=opencv,fx=5880,fy=5880,cx=1995,cy=1515,k1=-0.12,k2=0.05,p1=0.0001,p2=-0.0002,k3=0.003";
+    let row = resect(given, &["--estimate-io"]);
+    for (n, want) in [("fx", 6000.0), ("fy", 6000.0), ("cx", 2002.5), ("cy", 1507.25)] {
+        let (got, sd) = (
+            row[n].as_f64().unwrap(),
+            row[format!("s{n}").as_str()].as_f64().unwrap(),
+        );
+        assert!((got - want).abs() < 1e-4 && sd >= 0.0, "{n}: {row}");
+    }
+    // Monoplotting the first point's pixel at its height gives it back.
+    std::fs::write(
+        d.join("orient.csv"),
+        format!(
+            "photo,X0,Y0,Z0,omega,phi,kappa\nimg,1,-1,60,{},{},{}\n",
+            opk.omega, opk.phi, opk.kappa
+        ),
+    )
+    .unwrap();
+    let first = Vector3::new(0.0, 6.0, 0.0);
+    let out = colinear()
+        .args([
+            "monoplot",
+            "--camera",
+            calib.to_str().unwrap(),
+            "--z",
+            "0",
+            "--format",
+            "json",
+        ])
+        .arg("--orientations")
+        .arg(d.join("orient.csv"))
+        .arg("--photo-points")
+        .arg(d.join("obs.csv"))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let p0 = &v[0];
+    assert!(
+        (p0["X"].as_f64().unwrap() - first.x).abs() < 1e-6 && (p0["Y"].as_f64().unwrap() - first.y).abs() < 1e-6,
+        "{p0}"
+    );
+    // Bad cameras are named.
+    for (camera, says) in [
+        ("model=opencv,fx=6000", "needs fy"),
+        (
+            "model=opencv,c=6000,fy=1,cx=1,cy=1",
+            "unknown parameter \"c\" of the opencv camera",
+        ),
+        ("model=fisheye,f=1", "not photogrammetric or opencv"),
+        ("no-such-calibration.yml", "no-such-calibration.yml"),
+    ] {
+        let out = colinear()
+            .args(["resect", "--camera", camera, "--control"])
+            .arg(d.join("control.csv"))
+            .arg("--photo-points")
+            .arg(d.join("obs.csv"))
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{camera}: {err}");
+        assert!(err.contains(says), "{camera}: {err}");
+    }
+    std::fs::remove_dir_all(&d).unwrap();
+}

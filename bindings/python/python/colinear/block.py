@@ -38,6 +38,13 @@ __all__ = ["Camera", "Photo", "Point", "Block", "Result"]
 _CAMERA_PARAMETERS = ("c", "x0", "y0", "k1", "k2", "k3", "p1", "p2", "b1", "b2", "aspect")
 
 
+def _photogrammetric(id: str, v: Sequence[float]) -> "Camera":
+    """The photogrammetric camera of the core's 11 values (c, x0, y0,
+    k1..p2, b1, b2, aspect)."""
+    c, x0, y0, k1, k2, k3, p1, p2, b1, b2, aspect = (float(x) for x in v)
+    return Camera(id, c, x0, y0, k1, k2, k3, p1, p2, b1, b2, aspect)
+
+
 def _native_check(table: str, entry: Dict[str, Any]) -> None:
     """Validates one camera or point alone, by the core's own rules (the
     same as a project file's), so that a wrong value fails where it is

@@ -22,7 +22,7 @@ import numpy.typing as npt
 
 from . import _native
 from ._util import guard_panics, rows
-from .block import _CAMERA_PARAMETERS, Camera
+from .block import _CAMERA_PARAMETERS, Camera, _photogrammetric
 from .errors import InputError
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -164,7 +164,7 @@ class OpenCvCamera:
             residuals in pixels.
         """
         v, exact, mx, rms = _native.camera_from_opencv(self._values(), (image.width, image.height, image.pixel_size))
-        return Conversion(Camera(id or "camera", *v), exact, mx, rms)
+        return Conversion(_photogrammetric(id or "camera", v), exact, mx, rms)
 
 
 @guard_panics
@@ -322,7 +322,7 @@ def calibrate(
     def of(v: List[float]) -> Union[OpenCvCamera, Camera]:
         if photogrammetric is None:
             return OpenCvCamera(*v)
-        return Camera("calibrated", *v)
+        return _photogrammetric("calibrated", v)
 
     return Calibration(
         result=Result._of_model(model, name="calibration"),
