@@ -23,6 +23,7 @@ mod adjust;
 mod bal;
 mod calibrate;
 mod camera;
+mod colmap;
 pub mod examples;
 mod generate;
 mod progress;
@@ -202,6 +203,17 @@ enum Command {
         #[command(subcommand)]
         what: GenerateCommand,
     },
+    /// Models from other programs as projects: `colinear import colmap DIR -o project.toml`.
+    Import {
+        #[command(subcommand)]
+        what: ImportCommand,
+    },
+    /// Adjusted values back into other programs' models: `colinear export
+    /// colmap RESULTS.json --model DIR -o OUT`.
+    Export {
+        #[command(subcommand)]
+        what: ExportCommand,
+    },
     /// Cameras from other programs: `colinear camera convert FILE`.
     Camera {
         #[command(subcommand)]
@@ -318,6 +330,26 @@ enum CameraCommand {
     /// a relabelling exists, else fitted with its residual in pixels; with
     /// --to opencv, a project's camera as an OpenCV calibration.
     Convert(camera::ConvertArgs),
+}
+
+/// What `colinear import` reads.
+#[derive(Subcommand)]
+enum ImportCommand {
+    /// A COLMAP sparse model (text or binary, with rigs and frames or
+    /// without) as a project: its cameras as OpenCV cameras, its images as
+    /// photos with their poses as approximations, its 3D points as tie
+    /// points, an observation per tracked 2D point (pixels, OpenCV's
+    /// origin); the free network held as COLMAP holds it.
+    Colmap(colmap::ImportArgs),
+}
+
+/// What `colinear export` writes.
+#[derive(Subcommand)]
+enum ExportCommand {
+    /// The adjusted values of an imported COLMAP model written into that
+    /// model (poses, cameras, 3D points; the rest as it was), as COLMAP's
+    /// text files.
+    Colmap(colmap::ExportArgs),
 }
 
 /// What `colinear generate` writes.
@@ -498,6 +530,12 @@ pub fn run(args: Vec<String>) -> u8 {
         Command::Camera {
             what: CameraCommand::Convert(args),
         } => camera::convert(args),
+        Command::Import {
+            what: ImportCommand::Colmap(args),
+        } => colmap::import(args),
+        Command::Export {
+            what: ExportCommand::Colmap(args),
+        } => colmap::export(args),
         Command::Generate {
             what: GenerateCommand::Aerial(args),
         } => generate::aerial(args),

@@ -1744,3 +1744,104 @@ fn resect_and_monoplot_take_an_opencv_camera_in_pixels() {
     }
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// #17 item 1: `colinear import colmap` writes a project that adjusts as it
+/// is (the free network held as COLMAP holds it), `colinear export colmap`
+/// writes the adjusted values into the model; bad input is named.
+#[test]
+fn a_colmap_model_imports_adjusts_and_exports() {
+    use colinear_formats::colmap_model::read_colmap_model;
+    let d = tmpdir("colmap");
+    let model = repo().join("testdata/colmap/bin");
+    let project = d.join("project.toml");
+    let out = colinear()
+        .args(["import", "colmap"])
+        .arg(&model)
+        .arg("-o")
+        .arg(&project)
+        .args(["--sigma", "0.5"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(d.join("project.observations.csv").exists());
+    let text = std::fs::read_to_string(&project).unwrap();
+    assert!(text.contains("held as COLMAP holds it"), "{text}");
+    let results = d.join("results.json");
+    let out = colinear()
+        .arg("adjust")
+        .arg(&project)
+        .arg("-o")
+        .arg(&results)
+        .args(["--quiet", "--no-report", "--tables", "inline"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let r: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&results).unwrap()).unwrap();
+    let s0 = r["sigma0"].as_f64().unwrap();
+    assert!((s0 - 1.0).abs() < 0.15, "σ0 {s0}");
+    let adjusted = d.join("adjusted");
+    let out = colinear()
+        .args(["export", "colmap"])
+        .arg(&results)
+        .arg("--model")
+        .arg(&model)
+        .arg("-o")
+        .arg(&adjusted)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let (a, b) = (
+        read_colmap_model(&model).unwrap(),
+        read_colmap_model(&adjusted).unwrap(),
+    );
+    assert_eq!(a.images.len(), b.images.len());
+    // The 2D points without a 3D point and the image sizes are the model's.
+    for (x, y) in a.images.iter().zip(&b.images) {
+        assert_eq!(x.points2d, y.points2d);
+    }
+    assert_eq!(
+        (a.cameras[0].width, a.cameras[0].height),
+        (b.cameras[0].width, b.cameras[0].height)
+    );
+    assert!(b.points.iter().all(|p| p.error > 0.0 && p.error < 2.0));
+    // Bad input, named.
+    for (args, says) in [
+        (
+            vec!["import", "colmap", "/no/such/model", "-o", "x.toml"],
+            "no COLMAP model here",
+        ),
+        (
+            vec![
+                "export",
+                "colmap",
+                "/no/such/results.json",
+                "--model",
+                "/no/such/model",
+                "-o",
+                "x",
+            ],
+            "results.json",
+        ),
+    ] {
+        let out = colinear().args(&args).current_dir(&d).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(err.contains(says), "{err}");
+    }
+    let broken = d.join("broken");
+    std::fs::create_dir_all(&broken).unwrap();
+    std::fs::copy(model.join("cameras.bin"), broken.join("cameras.bin")).unwrap();
+    let images = std::fs::read(model.join("images.bin")).unwrap();
+    std::fs::write(broken.join("images.bin"), &images[..images.len() / 2]).unwrap();
+    std::fs::copy(model.join("points3D.bin"), broken.join("points3D.bin")).unwrap();
+    let out = colinear()
+        .args(["import", "colmap"])
+        .arg(&broken)
+        .args(["-o", "x.toml"])
+        .current_dir(&d)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("images.bin") && err.contains("truncated"), "{err}");
+    std::fs::remove_dir_all(&d).unwrap();
+}

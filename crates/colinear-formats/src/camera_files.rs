@@ -261,80 +261,36 @@ pub fn opencv_storage_yaml(camera: &OpenCvCamera, width: f64, height: f64, comme
     t
 }
 
-/// COLMAP's `cameras.txt`.
+/// COLMAP's `cameras.txt`, each camera as the OpenCV camera it is
+/// ([`ColmapCamera::opencv`](crate::colmap_model::ColmapCamera::opencv)).
 pub fn read_colmap_cameras(path: &Path) -> Result<Vec<CameraRecord>, FormatError> {
-    let text = read_text(path)?;
-    let mut out = Vec::new();
-    for (i, line) in text.lines().enumerate() {
-        let line_no = Some(i + 1);
-        let line = line.trim();
-        if line.is_empty() || line.starts_with('#') {
-            continue;
-        }
-        let f: Vec<&str> = line.split_whitespace().collect();
-        if f.len() < 4 {
-            return Err(syntax(
-                path,
-                line_no,
-                "a camera is CAMERA_ID MODEL WIDTH HEIGHT PARAMS…",
-            ));
-        }
-        let num = |s: &str| {
-            s.parse::<f64>()
-                .ok()
-                .filter(|v| v.is_finite())
-                .ok_or_else(|| syntax(path, line_no, format!("camera {}: {s:?} is not a finite number", f[0])))
-        };
-        let p = f[4..].iter().map(|s| num(s)).collect::<Result<Vec<f64>, _>>()?;
-        // The parameter count, then (fx, fy, cx, cy) and distCoeffs in
-        // OpenCV's order (k1, k2, p1, p2[, k3, k4, k5, k6]) per model.
-        let count = match f[1] {
-            "SIMPLE_PINHOLE" => 3,
-            "PINHOLE" | "SIMPLE_RADIAL" => 4,
-            "RADIAL" => 5,
-            "OPENCV" => 8,
-            "FULL_OPENCV" => 12,
-            other => {
+    crate::colmap_model::read_cameras_text(path)?
+        .into_iter()
+        .map(|c| {
+            if c.width < 1 || c.height < 1 {
                 return Err(syntax(
                     path,
-                    line_no,
-                    format!("camera {}: model {other} is not one colinear reads (SIMPLE_PINHOLE, PINHOLE, SIMPLE_RADIAL, RADIAL, OPENCV, FULL_OPENCV)", f[0]),
-                ))
+                    None,
+                    format!("camera {}: image size {} x {}", c.id, c.width, c.height),
+                ));
             }
-        };
-        if p.len() != count {
-            return Err(syntax(
-                path,
-                line_no,
-                format!("camera {}: {} takes {count} parameters, {} given", f[0], f[1], p.len()),
-            ));
-        }
-        let (fx, fy, cx, cy, dist) = match f[1] {
-            "SIMPLE_PINHOLE" => (p[0], p[0], p[1], p[2], vec![0.0; 4]),
-            "PINHOLE" => (p[0], p[1], p[2], p[3], vec![0.0; 4]),
-            "SIMPLE_RADIAL" => (p[0], p[0], p[1], p[2], vec![p[3], 0.0, 0.0, 0.0]),
-            "RADIAL" => (p[0], p[0], p[1], p[2], vec![p[3], p[4], 0.0, 0.0]),
-            // OPENCV and FULL_OPENCV: fx, fy, cx, cy, then OpenCV's order.
-            _ => (p[0], p[1], p[2], p[3], p[4..].to_vec()),
-        };
-        // COLMAP's pixel centres are at +0.5: OpenCV's principal point is half a pixel less.
-        let k = [fx, 0.0, cx - 0.5, 0.0, fy, cy - 0.5, 0.0, 0.0, 1.0];
-        let (width, height) = (num(f[2])?, num(f[3])?);
-        if width < 1.0 || height < 1.0 {
-            return Err(syntax(
-                path,
-                line_no,
-                format!("camera {}: image size {width} x {height}", f[0]),
-            ));
-        }
-        out.push(CameraRecord {
-            id: f[0].to_string(),
-            camera: camera_of(path, line_no, f[0], &k, &dist)?,
-            width,
-            height,
-        });
-    }
-    Ok(out)
+            let camera = c.opencv().map_err(|source| FormatError::Geometry {
+                at: Location {
+                    path: path.to_path_buf(),
+                    line: None,
+                },
+                entry: "camera",
+                id: c.id.to_string(),
+                source,
+            })?;
+            Ok(CameraRecord {
+                id: c.id.to_string(),
+                camera,
+                width: c.width as f64,
+                height: c.height as f64,
+            })
+        })
+        .collect()
 }
 
 #[cfg(test)]

@@ -13,6 +13,8 @@ pub mod atomic;
 pub mod bal;
 pub mod camera_files;
 pub mod cameras_csv;
+pub mod colmap_block;
+pub mod colmap_model;
 mod csv_util;
 pub mod error;
 pub mod esri_grid;

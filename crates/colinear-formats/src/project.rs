@@ -721,20 +721,6 @@ impl ObservationProblem {
     }
 }
 
-/// COLMAP's camera models as the subsets of OpenCV's they are: their
-/// parameter names, in COLMAP's order (`f` is fx = fy, `k` is k1).
-const COLMAP_MODELS: [(&str, &[&str]); 6] = [
-    ("SIMPLE_PINHOLE", &["f", "cx", "cy"]),
-    ("PINHOLE", &["fx", "fy", "cx", "cy"]),
-    ("SIMPLE_RADIAL", &["f", "cx", "cy", "k"]),
-    ("RADIAL", &["f", "cx", "cy", "k1", "k2"]),
-    ("OPENCV", &["fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2"]),
-    (
-        "FULL_OPENCV",
-        &["fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3", "k4", "k5", "k6"],
-    ),
-];
-
 /// `model = "colmap:NAME"` rewritten as the opencv camera it is: `f` as
 /// fx = fy (an unknown f ties fy to fx), `k` as k1, every other parameter
 /// zero and fixed; a value or an unknown outside the subset is an error
@@ -750,8 +736,8 @@ fn colmap_subset(mut cam: RawCamera, e: &Entry<'_>) -> Result<RawCamera, FormatE
         }
         return Ok(cam);
     };
-    let Some((_, allowed)) = COLMAP_MODELS.iter().find(|(n, _)| *n == name) else {
-        let names: Vec<&str> = COLMAP_MODELS.iter().map(|m| m.0).collect();
+    let Some((_, _, allowed)) = crate::colmap_model::COLMAP_CAMERA_MODELS.iter().find(|m| m.1 == name) else {
+        let names: Vec<&str> = crate::colmap_model::COLMAP_CAMERA_MODELS.iter().map(|m| m.1).collect();
         return Err(e.invalid(
             "model",
             format!("colmap:{name} is not one of colmap:{}", names.join(", colmap:")),

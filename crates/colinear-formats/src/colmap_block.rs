@@ -1,0 +1,542 @@
+//! A COLMAP sparse model as colinear's image block, and back (#17 item 1).
+//!
+//! Conventions, converted explicitly:
+//!
+//! - COLMAP's image pose is `cam_from_world`: `x_cam = R_cw X + t`, camera
+//!   frame x right, y down, z forward (OpenCV's). colinear's photo space
+//!   is `diag(1, −1, −1)` of it, so `object_from_photo = R_cwᵀ diag(1, −1,
+//!   −1)` and the projection centre `X0 = −R_cwᵀ t`. `R_cw` is the rotation
+//!   of COLMAP's quaternion (w, x, y, z), Hamilton's.
+//! - COLMAP's pixels put the centre of the top-left pixel at (0.5, 0.5),
+//!   OpenCV's (and colinear's OpenCV camera) at (0, 0): 2D points and the
+//!   principal point move by half a pixel.
+//! - COLMAP's camera models are the subsets of OpenCV's camera they are
+//!   ([`ColmapCamera::opencv`]).
+//!
+//! Photos are named by the image NAME, cameras by CAMERA_ID, points by
+//! POINT3D_ID; the 3D points are tie points whose coordinates are the
+//! approximations. A 2D point without a 3D point is no observation.
+
+use crate::colmap_model::{ColmapCamera, ColmapImage, ColmapModel, ColmapPoint, COLMAP_CAMERA_MODELS};
+use crate::{FormatError, Location};
+use colinear_geometry::opencv::{OpenCvCamera, OPENCV_PARAMETERS};
+use colinear_geometry::{CameraModel, GeometryError, Matrix3, RotationMatrix, Vector2, Vector3};
+use colinear_photogrammetry::{
+    Camera, CameraId, ExteriorOrientation, ImageBlock, ImageObservation, ObjectPoint, ObservationPrecision,
+    OrientationState, Photo, PhotoId, PointId, PointRole, Treatment,
+};
+use std::collections::HashMap;
+use std::path::Path;
+
+/// `diag(1, −1, −1)`: OpenCV's camera frame from colinear's photo space (and back).
+fn flip() -> Matrix3 {
+    Matrix3::from_diagonal(&Vector3::new(1.0, -1.0, -1.0))
+}
+
+/// The rotation of a quaternion (w, x, y, z), normalised (Hamilton's
+/// convention, as Eigen's and COLMAP's).
+pub fn rotation_of_quaternion(q: [f64; 4]) -> Matrix3 {
+    let n = q.iter().map(|v| v * v).sum::<f64>().sqrt();
+    let [w, x, y, z] = q.map(|v| v / n);
+    Matrix3::new(
+        1.0 - 2.0 * (y * y + z * z),
+        2.0 * (x * y - w * z),
+        2.0 * (x * z + w * y),
+        2.0 * (x * y + w * z),
+        1.0 - 2.0 * (x * x + z * z),
+        2.0 * (y * z - w * x),
+        2.0 * (x * z - w * y),
+        2.0 * (y * z + w * x),
+        1.0 - 2.0 * (x * x + y * y),
+    )
+}
+
+/// The unit quaternion (w, x, y, z), w ≥ 0, of a rotation matrix
+/// (Shepperd's method: from the largest of the four squares, so that no
+/// division is by a small number).
+pub fn quaternion_of_rotation(r: &Matrix3) -> [f64; 4] {
+    let t = r.trace();
+    let diag = [r[(0, 0)], r[(1, 1)], r[(2, 2)]];
+    let q = if t >= diag[0].max(diag[1]).max(diag[2]) {
+        let s = 2.0 * (1.0 + t).sqrt();
+        [
+            0.25 * s,
+            (r[(2, 1)] - r[(1, 2)]) / s,
+            (r[(0, 2)] - r[(2, 0)]) / s,
+            (r[(1, 0)] - r[(0, 1)]) / s,
+        ]
+    } else if diag[0] >= diag[1] && diag[0] >= diag[2] {
+        let s = 2.0 * (1.0 + diag[0] - diag[1] - diag[2]).sqrt();
+        [
+            (r[(2, 1)] - r[(1, 2)]) / s,
+            0.25 * s,
+            (r[(0, 1)] + r[(1, 0)]) / s,
+            (r[(0, 2)] + r[(2, 0)]) / s,
+        ]
+    } else if diag[1] >= diag[2] {
+        let s = 2.0 * (1.0 - diag[0] + diag[1] - diag[2]).sqrt();
+        [
+            (r[(0, 2)] - r[(2, 0)]) / s,
+            (r[(0, 1)] + r[(1, 0)]) / s,
+            0.25 * s,
+            (r[(1, 2)] + r[(2, 1)]) / s,
+        ]
+    } else {
+        let s = 2.0 * (1.0 - diag[0] - diag[1] + diag[2]).sqrt();
+        [
+            (r[(1, 0)] - r[(0, 1)]) / s,
+            (r[(0, 2)] + r[(2, 0)]) / s,
+            (r[(1, 2)] + r[(2, 1)]) / s,
+            0.25 * s,
+        ]
+    };
+    if q[0] < 0.0 {
+        q.map(|v| -v)
+    } else {
+        q
+    }
+}
+
+/// colinear's exterior orientation of a COLMAP pose.
+pub fn orientation_of_pose(rotation: [f64; 4], translation: [f64; 3]) -> Result<ExteriorOrientation, GeometryError> {
+    let r_cw = rotation_of_quaternion(rotation);
+    let t = Vector3::from(translation);
+    Ok(ExteriorOrientation {
+        centre_in_object: -(r_cw.transpose() * t),
+        object_from_photo: RotationMatrix::new(r_cw.transpose() * flip())?,
+    })
+}
+
+/// COLMAP's pose (quaternion w, x, y, z with w ≥ 0, translation) of an
+/// exterior orientation.
+pub fn pose_of_orientation(eo: &ExteriorOrientation) -> ([f64; 4], [f64; 3]) {
+    let r_cw = flip() * eo.object_from_photo.as_matrix().transpose();
+    let t = -(r_cw * eo.centre_in_object);
+    (quaternion_of_rotation(&r_cw), [t.x, t.y, t.z])
+}
+
+/// The parameter names of a COLMAP model (`f`: fx = fy, `k`: k1).
+pub fn colmap_parameter_names(model: &str) -> Option<&'static [&'static str]> {
+    COLMAP_CAMERA_MODELS.iter().find(|m| m.1 == model).map(|m| m.2)
+}
+
+impl ColmapCamera {
+    /// OpenCV's camera this is: `f` as fx = fy, `k` as k1, the principal
+    /// point half a pixel less (COLMAP's pixel centres are at +0.5).
+    pub fn opencv(&self) -> Result<OpenCvCamera, GeometryError> {
+        let names = colmap_parameter_names(&self.model).unwrap_or(&[]);
+        let mut v = [0.0; 17];
+        for (name, value) in names.iter().zip(&self.params) {
+            let targets: &[&str] = match *name {
+                "f" => &["fx", "fy"],
+                "k" => &["k1"],
+                n => std::slice::from_ref(match OPENCV_PARAMETERS.iter().find(|o| **o == n) {
+                    Some(o) => o,
+                    None => continue,
+                }),
+            };
+            for t in targets {
+                if let Some(i) = OPENCV_PARAMETERS.iter().position(|o| o == t) {
+                    v[i] = *value;
+                }
+            }
+        }
+        v[2] -= 0.5;
+        v[3] -= 0.5;
+        OpenCvCamera::from_values(&v)
+    }
+
+    /// Its parameters set from an OpenCV camera, by name (`f` from fx,
+    /// `k` from k1, the principal point half a pixel more): the inverse
+    /// of [`opencv`](Self::opencv) on the terms the model has.
+    pub fn set_from_opencv(&mut self, cam: &OpenCvCamera) {
+        let v = cam.values();
+        let value = |n: &str| OPENCV_PARAMETERS.iter().position(|o| *o == n).map_or(0.0, |i| v[i]);
+        let names = colmap_parameter_names(&self.model).unwrap_or(&[]);
+        self.params = names
+            .iter()
+            .map(|n| match *n {
+                "f" => cam.fx,
+                "k" => value("k1"),
+                "cx" => cam.cx + 0.5,
+                "cy" => cam.cy + 0.5,
+                n => value(n),
+            })
+            .collect();
+    }
+}
+
+/// How an imported model without control is held.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Datum {
+    /// As COLMAP's bundle adjustment holds it: the first image's pose
+    /// fixed, and the scale by the centre coordinate of the second image
+    /// along which the two are farthest apart.
+    Colmap,
+    /// Nothing fixed: the control the user adds holds it.
+    None,
+}
+
+/// What an import gives.
+#[derive(Debug, Clone)]
+pub struct Import {
+    /// The block.
+    pub block: ImageBlock,
+    /// With [`Datum::Colmap`]: the photo held fixed, the photo and the
+    /// component that fix the scale.
+    pub datum: Option<(PhotoId, PhotoId, &'static str)>,
+    /// Rigs with more than one sensor, (RIG_ID, NUM_SENSORS): their images
+    /// are photos of their own, the rig's constraint not kept.
+    pub rigs_not_kept: Vec<(u32, u32)>,
+    /// 2D points without a 3D point, left out.
+    pub untracked: usize,
+}
+
+fn invalid(dir: &Path, entry: &'static str, id: impl ToString, field: &str, problem: String) -> FormatError {
+    FormatError::InvalidValue {
+        at: Location {
+            path: dir.to_path_buf(),
+            line: None,
+        },
+        entry,
+        id: id.to_string(),
+        field: field.to_string(),
+        problem,
+    }
+}
+
+/// The block of a COLMAP model read from `dir`: its cameras as OpenCV
+/// cameras (the focal length and the distortion terms of the COLMAP model
+/// unknowns where `estimate_cameras`, as COLMAP's bundle adjustment
+/// refines them; the principal point fixed), its images as photos with
+/// their poses as approximations, its 3D points as tie points, and an
+/// observation per tracked 2D point (observation sigma: the project's).
+pub fn block_of_colmap(
+    model: &ColmapModel,
+    dir: &Path,
+    datum: Datum,
+    estimate_cameras: bool,
+) -> Result<Import, FormatError> {
+    let block_error = |source| FormatError::Block {
+        at: Location {
+            path: dir.to_path_buf(),
+            line: None,
+        },
+        source: Box::new(source),
+    };
+    let mut block = ImageBlock::new();
+    for c in &model.cameras {
+        let cam = c.opencv().map_err(|source| FormatError::Geometry {
+            at: Location {
+                path: dir.to_path_buf(),
+                line: None,
+            },
+            entry: "camera",
+            id: c.id.to_string(),
+            source,
+        })?;
+        let names = colmap_parameter_names(&c.model).unwrap_or(&[]);
+        let treatment = OPENCV_PARAMETERS
+            .iter()
+            .map(|n| {
+                let in_model = names.contains(n) || (*n == "k1" && names.contains(&"k"));
+                let single_f = names.contains(&"f");
+                match *n {
+                    _ if !estimate_cameras => Treatment::Fixed,
+                    "fx" => Treatment::Free,
+                    "fy" if single_f => Treatment::Tied { leader: 0 },
+                    "fy" => Treatment::Free,
+                    "cx" | "cy" => Treatment::Fixed,
+                    _ if in_model => Treatment::Free,
+                    _ => Treatment::Fixed,
+                }
+            })
+            .collect();
+        block
+            .add_camera(Camera {
+                id: CameraId(c.id.to_string()),
+                model: CameraModel::OpenCv(cam),
+                treatment,
+            })
+            .map_err(block_error)?;
+    }
+    let mut images: Vec<&ColmapImage> = model.images.iter().collect();
+    images.sort_by_key(|i| i.id);
+    let mut orientations = Vec::with_capacity(images.len());
+    for im in &images {
+        if !model.cameras.iter().any(|c| c.id == im.camera) {
+            return Err(invalid(
+                dir,
+                "image",
+                &im.name,
+                "CAMERA_ID",
+                format!("{} names no camera", im.camera),
+            ));
+        }
+        let eo = orientation_of_pose(im.rotation, im.translation).map_err(|source| FormatError::Geometry {
+            at: Location {
+                path: dir.to_path_buf(),
+                line: None,
+            },
+            entry: "image",
+            id: im.name.clone(),
+            source,
+        })?;
+        orientations.push(eo);
+    }
+    let mut datum_used = None;
+    let scale_axis = |a: &ExteriorOrientation, b: &ExteriorOrientation| {
+        let d = b.centre_in_object - a.centre_in_object;
+        let axis = d.iamax();
+        ["X0", "Y0", "Z0"][axis]
+    };
+    for (k, (im, eo)) in images.iter().zip(&orientations).enumerate() {
+        let mut photo = Photo {
+            id: PhotoId(im.name.clone()),
+            camera: CameraId(im.camera.to_string()),
+            orientation: Some(OrientationState::Approximate(*eo)),
+            fixed: Vec::new(),
+            prior: None,
+        };
+        if datum == Datum::Colmap && images.len() >= 2 {
+            if k == 0 {
+                photo.orientation = Some(OrientationState::Known(*eo));
+            } else if k == 1 {
+                let axis = scale_axis(&orientations[0], eo);
+                photo.fixed = vec![axis.to_string()];
+                datum_used = Some((PhotoId(images[0].name.clone()), PhotoId(im.name.clone()), axis));
+            }
+        }
+        block.add_photo(photo).map_err(block_error)?;
+    }
+    let points: HashMap<u64, &ColmapPoint> = model.points.iter().map(|p| (p.id, p)).collect();
+    let mut sorted: Vec<&ColmapPoint> = model.points.iter().collect();
+    sorted.sort_by_key(|p| p.id);
+    for p in sorted {
+        block
+            .add_point(ObjectPoint {
+                id: PointId(p.id.to_string()),
+                point_in_object: Some(Vector3::from(p.xyz)),
+                role: PointRole::Tie,
+                sigma: None,
+            })
+            .map_err(block_error)?;
+    }
+    let mut untracked = 0;
+    for im in &images {
+        for (xy, point) in &im.points2d {
+            let Some(point) = point else {
+                untracked += 1;
+                continue;
+            };
+            if !points.contains_key(point) {
+                return Err(invalid(
+                    dir,
+                    "image",
+                    &im.name,
+                    "POINT3D_ID",
+                    format!("{point} of a 2D point names no 3D point"),
+                ));
+            }
+            block
+                .add_observation(ImageObservation {
+                    photo: PhotoId(im.name.clone()),
+                    point: PointId(point.to_string()),
+                    xy_in_photo: Vector2::new(xy[0] - 0.5, xy[1] - 0.5),
+                    precision: ObservationPrecision::Default,
+                })
+                .map_err(block_error)?;
+        }
+    }
+    Ok(Import {
+        block,
+        datum: datum_used,
+        rigs_not_kept: model.rig_sensors.iter().copied().filter(|r| r.1 > 1).collect(),
+        untracked,
+    })
+}
+
+/// Why adjusted values cannot be written into a COLMAP model.
+#[derive(Debug, thiserror::Error)]
+pub enum ExportError {
+    /// The adjustment did not converge: its results hold no values.
+    #[error("the adjustment did not converge: its results hold no adjusted values")]
+    NotConverged,
+    /// The results keep their photos and points in Parquet tables.
+    #[error("the results keep their photos and points in Parquet tables: adjust with --tables inline to export")]
+    Tables,
+    /// An image of the model that the results do not have.
+    #[error("image {0} is not a photo of the results (are they of this model's import?)")]
+    MissingPhoto(String),
+    /// A camera of the model that the results do not have, or not as an
+    /// OpenCV camera.
+    #[error("camera {0} is not an opencv camera of the results")]
+    MissingCamera(String),
+    /// A value of the results that does not make an orientation or camera.
+    #[error("{what} {id}: {source}")]
+    Geometry {
+        /// `photo` or `camera`.
+        what: &'static str,
+        /// Its id.
+        id: String,
+        /// Why.
+        source: GeometryError,
+    },
+}
+
+/// Writes adjusted values into the COLMAP model they came from: each
+/// image's pose from its photo, each camera's parameters from its (OpenCV)
+/// camera, each 3D point's coordinates and its ERROR (the mean length of
+/// its observations' residuals, pixels); the rest of the model (image
+/// sizes, colours, the 2D points without 3D points) as it was. Returns the ids of
+/// the 3D points the results do not have (kept where they were: a tie
+/// point the adjustment left out).
+pub fn apply_results(model: &mut ColmapModel, results: &colinear_results::Results) -> Result<Vec<u64>, ExportError> {
+    if !results.converged {
+        return Err(ExportError::NotConverged);
+    }
+    if results.tables.is_some() {
+        return Err(ExportError::Tables);
+    }
+    let kind: colinear_geometry::RotationKind = match results.rotation {
+        colinear_results::Rotation::Opk => colinear_geometry::RotationKind::Opk,
+        colinear_results::Rotation::Pok => colinear_geometry::RotationKind::Pok,
+        colinear_results::Rotation::Quaternion => colinear_geometry::RotationKind::Quaternion,
+    };
+    let unit = match results.angle_unit {
+        colinear_results::AngleUnit::Rad => colinear_geometry::AngleUnit::Rad,
+        colinear_results::AngleUnit::Deg => colinear_geometry::AngleUnit::Deg,
+        colinear_results::AngleUnit::Gon => colinear_geometry::AngleUnit::Gon,
+    };
+    for im in &mut model.images {
+        let photo = results
+            .photos
+            .get(&im.name)
+            .ok_or_else(|| ExportError::MissingPhoto(im.name.clone()))?;
+        let geometry = |source| ExportError::Geometry {
+            what: "photo",
+            id: im.name.clone(),
+            source,
+        };
+        let value = |n: &String| photo.values.get(n).map_or(f64::NAN, |v| v.get());
+        let v: Vec<f64> = results.photo_parameters.iter().map(value).collect();
+        let r = kind.matrix_from_params(&v[3.min(v.len())..], unit).map_err(geometry)?;
+        let eo = ExteriorOrientation {
+            centre_in_object: Vector3::new(v[0], v[1], v[2]),
+            object_from_photo: RotationMatrix::new(r).map_err(geometry)?,
+        };
+        (im.rotation, im.translation) = pose_of_orientation(&eo);
+    }
+    for c in &mut model.cameras {
+        let id = c.id.to_string();
+        let adjusted = results
+            .cameras
+            .get(&id)
+            .filter(|a| a.model == colinear_results::CameraModel::Opencv)
+            .ok_or_else(|| ExportError::MissingCamera(id.clone()))?;
+        let v: Vec<f64> = OPENCV_PARAMETERS
+            .iter()
+            .map(|n| adjusted.values.get(*n).map_or(f64::NAN, |v| v.get()))
+            .collect();
+        let cam = CameraModel::from_values(colinear_geometry::CameraModelKind::OpenCv, &v).map_err(|source| {
+            ExportError::Geometry {
+                what: "camera",
+                id: id.clone(),
+                source,
+            }
+        })?;
+        if let CameraModel::OpenCv(cam) = cam {
+            c.set_from_opencv(&cam);
+        }
+    }
+    // COLMAP's ERROR: the mean reprojection error of the point's rays,
+    // pixels (the residuals of its observations).
+    let mut reprojection: HashMap<&str, (f64, usize)> = HashMap::new();
+    for o in &results.observations {
+        if let (Some(vx), Some(vy)) = (o.vx.finite(), o.vy.finite()) {
+            let e = reprojection.entry(o.point.as_str()).or_default();
+            e.0 += vx.hypot(vy);
+            e.1 += 1;
+        }
+    }
+    let mut kept = Vec::new();
+    for p in &mut model.points {
+        let id = p.id.to_string();
+        match results.points.get(&id) {
+            Some(a) => {
+                p.xyz = [a.x.get(), a.y.get(), a.z.get()];
+                p.error = reprojection.get(id.as_str()).map_or(-1.0, |(s, n)| s / *n as f64);
+            }
+            None => kept.push(p.id),
+        }
+    }
+    Ok(kept)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quaternions_and_matrices_round_trip() {
+        for q in [
+            [1.0, 0.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0, 0.0],
+            [0.0, 0.0, 1.0, 0.0],
+            [0.0, 0.0, 0.0, 1.0],
+            [0.5, -0.5, 0.5, 0.5],
+            [0.896_846_731_012_670_9, -0.324_401_787_638_987_2, -0.300_714_850_395_711_9, 0.0],
+            [0.1, 0.7, -0.6, 0.37],
+        ] {
+            let n = q.iter().map(|v: &f64| v * v).sum::<f64>().sqrt();
+            let q = q.map(|v| v / n);
+            let back = quaternion_of_rotation(&rotation_of_quaternion(q));
+            let s = if q[0] < 0.0 { -1.0 } else { 1.0 };
+            for k in 0..4 {
+                assert!((back[k] - s * q[k]).abs() < 1e-15, "{q:?} {back:?}");
+            }
+        }
+    }
+
+    /// A point in front of a COLMAP camera is in front of colinear's photo
+    /// (negative photo-space depth) and projects to the same pixel.
+    #[test]
+    fn a_colmap_pose_is_the_same_camera_in_colinear_s_convention() {
+        let (q, t) = ([0.9, 0.1, -0.3, 0.2], [0.4, -1.2, 5.0]);
+        let x = Vector3::new(0.3, -0.2, 1.0);
+        let r_cw = rotation_of_quaternion(q);
+        let cam = r_cw * x + Vector3::from(t);
+        assert!(cam.z > 0.0);
+        let eo = orientation_of_pose(q, t).unwrap();
+        let p = eo.object_from_photo.as_matrix().transpose() * (x - eo.centre_in_object);
+        assert!((p - flip() * cam).norm() < 1e-14, "{p} {cam}");
+        let (q2, t2) = pose_of_orientation(&eo);
+        let n = q.iter().map(|v| v * v).sum::<f64>().sqrt();
+        for k in 0..4 {
+            assert!((q2[k] - q[k] / n).abs() < 1e-14);
+        }
+        for k in 0..3 {
+            assert!((t2[k] - t[k]).abs() < 1e-14);
+        }
+    }
+
+    #[test]
+    fn colmap_cameras_are_opencv_subsets_both_ways() {
+        let cam = ColmapCamera {
+            id: 3,
+            model: "SIMPLE_RADIAL".into(),
+            width: 1024,
+            height: 768,
+            params: vec![1280.0, 512.0, 384.0, 0.05],
+        };
+        let cv = cam.opencv().unwrap();
+        assert_eq!(
+            (cv.fx, cv.fy, cv.cx, cv.cy, cv.k[0]),
+            (1280.0, 1280.0, 511.5, 383.5, 0.05)
+        );
+        let mut back = cam.clone();
+        back.params.clear();
+        back.set_from_opencv(&cv);
+        assert_eq!(back, cam);
+    }
+}
