@@ -1845,3 +1845,127 @@ fn a_colmap_model_imports_adjusts_and_exports() {
     assert!(err.contains("images.bin") && err.contains("truncated"), "{err}");
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// #17 item 2: a COLMAP model brought onto ground control at import: the
+/// similarity from control points that are COLMAP points and from one that
+/// is only marked, one gross error left out of it and named, a check point
+/// carried along; the adjustment then holds the datum by the control.
+#[test]
+fn a_colmap_model_is_brought_onto_ground_control() {
+    use colinear_formats::colmap_block::{block_of_colmap, Datum};
+    use colinear_formats::colmap_model::read_colmap_model;
+    use colinear_geometry::{Opk, Rotation, Vector3};
+    let d = tmpdir("colmap-control");
+    let dir = repo().join("testdata/colmap/text");
+    let model = read_colmap_model(&dir).unwrap();
+    let free = block_of_colmap(&model, &dir, Datum::None, true).unwrap().block;
+    // The world: a national grid, 3.7 × the model's scale, turned.
+    let (s, r, t) = (
+        3.7,
+        Opk::new(0.3, -0.2, 1.1).matrix(),
+        Vector3::new(500_000.0, 4_000_000.0, 210.0),
+    );
+    let world = |x: &Vector3| s * (r * x) + t;
+    let (mut control, mut marks) = (
+        String::from("id,X,Y,Z,role,sX,sY,sZ\n"),
+        String::from("photo,point,x,y\n"),
+    );
+    for (k, p) in model.points.iter().take(9).enumerate() {
+        let mut w = world(&Vector3::from(p.xyz));
+        if k == 3 {
+            w.z += 5.0; // a gross error
+        }
+        let (role, sigmas) = if k == 8 {
+            ("check", ",,")
+        } else {
+            ("control", "0.01,0.01,0.02")
+        };
+        control.push_str(&format!("{},{},{},{},{role},{sigmas}\n", p.id, w.x, w.y, w.z));
+    }
+    // A ground point COLMAP does not have, marked in three images.
+    let g = Vector3::new(0.1, -0.2, 0.15);
+    let gw = world(&g);
+    control.push_str(&format!("GCP1,{},{},{},control,0.01,0.01,0.02\n", gw.x, gw.y, gw.z));
+    for photo in free.photos().iter().take(3) {
+        let eo = photo.orientation.as_ref().unwrap().orientation();
+        let cam = free.camera(&photo.camera).unwrap();
+        let p = eo.object_from_photo.as_matrix().transpose() * (g - eo.centre_in_object);
+        let uv = cam.model.project_photo_space(&p).unwrap();
+        marks.push_str(&format!("{},GCP1,{},{}\n", photo.id.0, uv.x + 0.5, uv.y + 0.5));
+    }
+    std::fs::write(d.join("control.csv"), control).unwrap();
+    std::fs::write(d.join("marks.csv"), marks).unwrap();
+    let project = d.join("project.toml");
+    let out = colinear()
+        .args(["import", "colmap"])
+        .arg(&dir)
+        .arg("-o")
+        .arg(&project)
+        .args(["--sigma", "0.5", "--control"])
+        .arg(d.join("control.csv"))
+        .arg("--marks")
+        .arg(d.join("marks.csv"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    let bad = model.points[3].id;
+    assert!(err.contains(&format!("control point {bad} lies 5.0")), "{err}");
+    let text = std::fs::read_to_string(&project).unwrap();
+    assert!(
+        text.contains("s = 3.70000") && text.contains("The control holds the datum"),
+        "{text}"
+    );
+    // The blunder is a check point now: the adjustment is not spoilt by it,
+    // and its difference shows it.
+    let results = d.join("results.json");
+    let out = colinear()
+        .arg("adjust")
+        .arg(&project)
+        .arg("-o")
+        .arg(&results)
+        .args(["--quiet", "--no-report", "--tables", "inline"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let r: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&results).unwrap()).unwrap();
+    // The photos are in the world, where the similarity puts COLMAP's.
+    for p in free.photos() {
+        let want = world(&p.orientation.as_ref().unwrap().orientation().centre_in_object);
+        let v = &r["photos"][&p.id.0];
+        let got = Vector3::new(
+            v["X0"].as_f64().unwrap(),
+            v["Y0"].as_f64().unwrap(),
+            v["Z0"].as_f64().unwrap(),
+        );
+        assert!((got - want).norm() < 0.05, "{}: {got} {want}", p.id.0);
+    }
+    let s0 = r["sigma0"].as_f64().unwrap();
+    assert!((s0 - 1.0).abs() < 0.2, "σ0 {s0}");
+    let dz = r["points"][bad.to_string()]["check_difference"]["Z"].as_f64().unwrap();
+    assert!((dz.abs() - 5.0).abs() < 0.1, "{dz}");
+    // Two control points give no similarity, and say so.
+    let two: String = std::fs::read_to_string(d.join("control.csv"))
+        .unwrap()
+        .lines()
+        .take(3)
+        .map(|l| format!("{l}\n"))
+        .collect();
+    std::fs::write(d.join("two.csv"), two).unwrap();
+    let out = colinear()
+        .args(["import", "colmap"])
+        .arg(&dir)
+        .arg("-o")
+        .arg(d.join("two.toml"))
+        .arg("--control")
+        .arg(d.join("two.csv"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("two.csv: 2 control point(s) placed in the network"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&d).unwrap();
+}

@@ -36,6 +36,7 @@ pub mod bal;
 pub mod block;
 pub mod camera_convert;
 pub mod error;
+pub mod georeference;
 pub mod ids;
 pub mod projection;
 pub mod synthetic;

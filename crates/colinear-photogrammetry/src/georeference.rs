@@ -1,0 +1,280 @@
+//! A free network (a COLMAP model: arbitrary datum) brought onto ground
+//! control (#17 item 2): each control point's place in the network (a
+//! point of the network of the same id, or the intersection of its marks),
+//! the 7-parameter similarity from the network onto the control by
+//! Umeyama's closed form, robust to a gross error (the worst point is left
+//! out of it while it lies far off the others, and named), then the
+//! network's photos and points carried into the control's frame, the
+//! control and check points and their marks added, the datum left to the
+//! control.
+
+use crate::tasks::{intersect, IntersectionRay, TaskError};
+use crate::{
+    ExteriorOrientation, ImageBlock, ImageObservation, ObjectPoint, OrientationState, Photo, PhotogrammetryError,
+    PointId, PointRole,
+};
+use colinear_geometry::estimate::{similarity_3d, EstimateError};
+use colinear_geometry::{GeometryError, Matrix3, RotationMatrix, Vector3};
+use std::collections::HashMap;
+
+/// A control or check point in the control's frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GroundPoint {
+    /// Its id: a point of the network, or one its marks name.
+    pub id: PointId,
+    /// Its coordinates.
+    pub point_in_object: Vector3,
+    /// [`PointRole::Control`] or [`PointRole::Check`].
+    pub role: PointRole,
+    /// Per-axis sigmas of weighted control (None: fixed).
+    pub sigma: Option<Vector3>,
+}
+
+/// The network on the control.
+#[derive(Debug, Clone)]
+pub struct Georeferenced {
+    /// The block in the control's frame, its datum the control's.
+    pub block: ImageBlock,
+    /// The similarity `X_control = scale · rotation · X_network + translation`.
+    pub scale: f64,
+    /// Its rotation.
+    pub rotation: Matrix3,
+    /// Its translation.
+    pub translation: Vector3,
+    /// Each control point the similarity rests on and its distance from it.
+    pub fit: Vec<(PointId, f64)>,
+    /// Control points left out of the similarity, off it by this much:
+    /// check points of the block.
+    pub left_out: Vec<(PointId, f64)>,
+    /// Ground points neither in the network nor marked in two photos.
+    pub unplaced: Vec<PointId>,
+}
+
+/// Why a network cannot be brought onto its control.
+#[derive(Debug, thiserror::Error)]
+pub enum GeoreferenceError {
+    /// Fewer than three control points are placed in the network.
+    #[error("{got} control point(s) placed in the network: the similarity needs 3 not on a line (marked in 2 photos each, or points of the network)")]
+    TooFewControl {
+        /// Placed control points.
+        got: usize,
+    },
+    /// The control points do not fix a similarity (on a line).
+    #[error("the control points give no similarity: {0}")]
+    Similarity(EstimateError),
+    /// A control point's marks do not intersect.
+    #[error("control point {point}: its marks do not intersect: {source}")]
+    Intersection {
+        /// The point.
+        point: PointId,
+        /// Why (boxed: a task error is large).
+        source: Box<TaskError>,
+    },
+    /// A mark or point that does not fit the block (an unknown photo, a
+    /// second mark of a point in one photo).
+    #[error("{0}")]
+    Block(#[from] PhotogrammetryError),
+    /// The similarity makes no orientation.
+    #[error("{0}")]
+    Geometry(#[from] GeometryError),
+}
+
+/// Where a ground point is in the network: its point of the same id, or
+/// its marks intersected in the network's oriented photos (None: neither).
+fn placed(free: &ImageBlock, id: &PointId, marks: &[&ImageObservation]) -> Result<Option<Vector3>, GeoreferenceError> {
+    if let Some(x) = free.point(id).and_then(|p| p.point_in_object) {
+        return Ok(Some(x));
+    }
+    let rays: Vec<IntersectionRay> = marks
+        .iter()
+        .filter_map(|m| {
+            let photo = free.photo(&m.photo)?;
+            let camera = free.camera(&photo.camera)?;
+            Some(IntersectionRay {
+                camera: camera.model,
+                eo: *photo.orientation.as_ref()?.orientation(),
+                xy: m.xy_in_photo,
+                sigma: 1.0,
+            })
+        })
+        .collect();
+    if rays.len() < 2 {
+        return Ok(None);
+    }
+    intersect(&rays)
+        .map(|i| Some(i.point_in_object))
+        .map_err(|source| GeoreferenceError::Intersection {
+            point: id.clone(),
+            source: Box::new(source),
+        })
+}
+
+/// The median of non-empty values.
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+/// Brings the free network `free` onto `ground` (control and check
+/// points), with `marks` (observations of ground points not in the
+/// network; photo coordinates in each camera's units).
+///
+/// The similarity rests on the control points (check points are only
+/// carried along). While more than three remain, the point farthest from
+/// the similarity of the others is left out when it lies more than five
+/// times their median distance from it plus three times its own sigma:
+/// one gross error does not spoil the similarity, and it is named
+/// ([`Georeferenced::left_out`], its distance from the others'
+/// similarity), and it becomes a check point of the block: the adjustment
+/// rests on the others, and its check difference shows the error.
+pub fn georeference(
+    free: &ImageBlock,
+    ground: &[GroundPoint],
+    marks: &[ImageObservation],
+) -> Result<Georeferenced, GeoreferenceError> {
+    let mut by_point: HashMap<&PointId, Vec<&ImageObservation>> = HashMap::new();
+    for m in marks {
+        by_point.entry(&m.point).or_default().push(m);
+    }
+    let mut control = Vec::new();
+    let mut unplaced = Vec::new();
+    for g in ground {
+        match placed(free, &g.id, by_point.get(&g.id).map_or(&[][..], |v| v.as_slice()))? {
+            Some(x) if g.role == PointRole::Control => control.push((g, x)),
+            Some(_) => {}
+            None => unplaced.push(g.id.clone()),
+        }
+    }
+    if control.len() < 3 {
+        return Err(GeoreferenceError::TooFewControl { got: control.len() });
+    }
+    let fit_of = |points: &[(&GroundPoint, Vector3)]| -> Result<_, GeoreferenceError> {
+        let network: Vec<Vector3> = points.iter().map(|(_, x)| *x).collect();
+        let world: Vec<Vector3> = points.iter().map(|(g, _)| g.point_in_object).collect();
+        similarity_3d(&network, &world).map_err(GeoreferenceError::Similarity)
+    };
+    let off = |(s, r, t): &(f64, Matrix3, Vector3), (g, x): &(&GroundPoint, Vector3)| {
+        (*s * (r * x) + t - g.point_in_object).norm()
+    };
+    let mut left_out = Vec::new();
+    // Each point against the similarity of the others (a gross error pulls
+    // the fit of all towards itself; the others' fit does not follow it).
+    while control.len() > 3 {
+        let mut worst: Option<(usize, f64, f64)> = None;
+        for i in 0..control.len() {
+            let others: Vec<(&GroundPoint, Vector3)> = control
+                .iter()
+                .enumerate()
+                .filter(|(j, _)| *j != i)
+                .map(|(_, c)| *c)
+                .collect();
+            let fit = fit_of(&others)?;
+            let e = off(&fit, &control[i]);
+            if worst.is_none_or(|w| e > w.1) {
+                let spread = median(others.iter().map(|c| off(&fit, c)).collect());
+                worst = Some((i, e, spread));
+            }
+        }
+        let Some((i, e, spread)) = worst else { break };
+        let own = control[i].0.sigma.map_or(0.0, |s| s.norm());
+        if e <= 5.0 * spread + 3.0 * own {
+            break;
+        }
+        left_out.push((control[i].0.id.clone(), e));
+        control.remove(i);
+    }
+    let (s, r, t) = fit_of(&control)?;
+    let distances: Vec<f64> = control.iter().map(|c| off(&(s, r, t), c)).collect();
+    let fit = control
+        .iter()
+        .zip(&distances)
+        .map(|(c, d)| (c.0.id.clone(), *d))
+        .collect();
+    let carry = |x: &Vector3| s * (r * x) + t;
+    let mut block = ImageBlock::new();
+    for c in free.cameras() {
+        block.add_camera(c.clone())?;
+    }
+    for p in free.photos() {
+        let orientation = match &p.orientation {
+            Some(o) => {
+                let e = o.orientation();
+                Some(OrientationState::Approximate(ExteriorOrientation {
+                    centre_in_object: carry(&e.centre_in_object),
+                    object_from_photo: RotationMatrix::new(r * e.object_from_photo.as_matrix())?,
+                }))
+            }
+            None => None,
+        };
+        // The network's own datum goes: the control holds it now.
+        block.add_photo(Photo {
+            orientation,
+            fixed: Vec::new(),
+            ..p.clone()
+        })?;
+    }
+    // The points left out are check points: their error shows, it does
+    // not spoil the adjustment.
+    let ground: Vec<GroundPoint> = ground
+        .iter()
+        .map(|g| {
+            if left_out.iter().any(|(id, _)| *id == g.id) {
+                GroundPoint {
+                    role: PointRole::Check,
+                    sigma: None,
+                    ..g.clone()
+                }
+            } else {
+                g.clone()
+            }
+        })
+        .collect();
+    let ground_of: HashMap<&PointId, &GroundPoint> = ground.iter().map(|g| (&g.id, g)).collect();
+    for p in free.points() {
+        let point = match ground_of.get(&p.id) {
+            Some(g) => ObjectPoint {
+                id: p.id.clone(),
+                point_in_object: Some(g.point_in_object),
+                role: g.role,
+                sigma: g.sigma,
+            },
+            None => ObjectPoint {
+                point_in_object: p.point_in_object.as_ref().map(carry),
+                ..p.clone()
+            },
+        };
+        block.add_point(point)?;
+    }
+    for g in &ground {
+        if free.point(&g.id).is_none() && !unplaced.contains(&g.id) {
+            block.add_point(ObjectPoint {
+                id: g.id.clone(),
+                point_in_object: Some(g.point_in_object),
+                role: g.role,
+                sigma: g.sigma,
+            })?;
+        }
+    }
+    for o in free.observations() {
+        block.add_observation(o.clone())?;
+    }
+    for m in marks {
+        if !unplaced.contains(&m.point) {
+            block.add_observation(m.clone())?;
+        }
+    }
+    Ok(Georeferenced {
+        block,
+        scale: s,
+        rotation: r,
+        translation: t,
+        fit,
+        left_out,
+        unplaced,
+    })
+}
