@@ -192,12 +192,18 @@ pub struct Import {
     pub untracked: usize,
 }
 
+/// The place of an entry of the model: its directory (a model-wide
+/// inconsistency has no one line).
+fn model_dir(dir: &Path) -> Location {
+    Location {
+        path: dir.to_path_buf(),
+        line: None,
+    }
+}
+
 fn invalid(dir: &Path, entry: &'static str, id: impl ToString, field: &str, problem: String) -> FormatError {
     FormatError::InvalidValue {
-        at: Location {
-            path: dir.to_path_buf(),
-            line: None,
-        },
+        at: model_dir(dir),
         entry,
         id: id.to_string(),
         field: field.to_string(),
@@ -218,19 +224,13 @@ pub fn block_of_colmap(
     estimate_cameras: bool,
 ) -> Result<Import, FormatError> {
     let block_error = |source| FormatError::Block {
-        at: Location {
-            path: dir.to_path_buf(),
-            line: None,
-        },
+        at: model_dir(dir),
         source: Box::new(source),
     };
     let mut block = ImageBlock::new();
     for c in &model.cameras {
         let cam = c.opencv().map_err(|source| FormatError::Geometry {
-            at: Location {
-                path: dir.to_path_buf(),
-                line: None,
-            },
+            at: model_dir(dir),
             entry: "camera",
             id: c.id.to_string(),
             source,
@@ -274,10 +274,7 @@ pub fn block_of_colmap(
             ));
         }
         let eo = orientation_of_pose(im.rotation, im.translation).map_err(|source| FormatError::Geometry {
-            at: Location {
-                path: dir.to_path_buf(),
-                line: None,
-            },
+            at: model_dir(dir),
             entry: "image",
             id: im.name.clone(),
             source,
