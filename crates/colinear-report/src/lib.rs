@@ -347,7 +347,14 @@ fn orientation_tables(r: &Results) -> Markup {
                                 td.l { (n) }
                                 td { (v.finite().map(|v| format!("{v:.6e}")).unwrap_or_default()) }
                                 td { (fmt_std(c.std.get(n).copied().flatten())) }
-                                td.l { (if e { "yes" } else { "fixed" }) }
+                                // Not an unknown of its own but with a
+                                // standard deviation: tied to another
+                                // (fy to fx with a fixed aspect ratio).
+                                td.l { (match (e, c.std.get(n).copied().flatten()) {
+                                    (true, _) => "yes",
+                                    (false, Some(_)) => "tied",
+                                    (false, None) => "fixed",
+                                }) }
                             }
                         }
                     }

@@ -141,3 +141,17 @@ fn the_correlation_heat_map_names_the_rotation_parameters() {
     let (phi, omega) = (html.find("<th>phi</th>").unwrap(), html.find("<th>omega</th>").unwrap());
     assert!(phi < omega, "phi-omega-kappa order");
 }
+
+/// A parameter tied to another (fy to fx with a fixed aspect ratio) has a
+/// standard deviation but is no unknown of its own: "tied", not "fixed".
+#[test]
+fn a_tied_parameter_is_reported_as_tied() {
+    let mut r = fixture();
+    let cam = r["cameras"].as_object_mut().unwrap().values_mut().next().unwrap();
+    cam["estimated"] = serde_json::json!(["c"]);
+    cam["std"]["c"] = serde_json::json!(0.01);
+    cam["std"]["x0"] = serde_json::json!(0.01);
+    let html = html_report(&r, "pair.toml");
+    assert!(html.contains(">tied<"), "x0 has a sigma, and is not estimated");
+    assert!(html.contains(">yes<") && html.contains(">fixed<"));
+}

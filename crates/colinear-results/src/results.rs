@@ -170,7 +170,7 @@ pub struct Photo {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum CameraModel {
-    /// `c, x0, y0, k1, k2, k3, p1, p2` in photo units.
+    /// `c, x0, y0, k1, k2, k3, p1, p2, b1, b2, aspect` in photo units.
     Photogrammetric,
     /// OpenCV's `fx, fy, cx, cy, skew, k1..k6, p1, p2, s1..s4` in pixels.
     Opencv,
