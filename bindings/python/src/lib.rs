@@ -7,6 +7,7 @@
 mod block;
 mod calibrate;
 mod camera;
+mod colmap;
 mod errors;
 mod examples;
 mod geometry;
@@ -24,6 +25,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     block::register(m)?;
     calibrate::register(m)?;
     camera::register(m)?;
+    colmap::register(m)?;
     examples::register(m)?;
     geometry::register(m)?;
     tasks::register(m)?;

@@ -83,3 +83,15 @@ def test_the_adjustment_reaches_colmap_s_bundle_adjustment(tmp_path: Path) -> No
     after = _sum_of_squares(theirs)
     # The same unknowns, the same datum: the same optimum.
     assert ours < before and abs(ours - after) <= 1e-6 * after, (before, after, ours)
+
+
+def test_import_colmap_from_python_loads_the_block(tmp_path: Path) -> None:
+    import colinear
+
+    model = _synthesised(tmp_path, binary=False)
+    imported = colinear.import_colmap(model, tmp_path / "p.toml", sigma=0.5)
+    assert imported.observations.exists() and "as COLMAP holds it" in imported.datum
+    r = imported.block.adjust()
+    assert r.converged and 0.8 < r.sigma0 < 1.2
+    with pytest.raises(colinear.InputError, match="no COLMAP model here"):
+        colinear.import_colmap(tmp_path / "nothing", tmp_path / "q.toml")

@@ -109,6 +109,14 @@ pub enum FormatError {
         /// The Parquet writer's words.
         message: String,
     },
+    /// A model that cannot be brought onto its ground control.
+    #[error("{path}: {source}")]
+    Georeference {
+        /// The control file.
+        path: PathBuf,
+        /// Why (boxed: it carries ids).
+        source: Box<colinear_photogrammetry::georeference::GeoreferenceError>,
+    },
     /// The file's extension names no format colinear reads.
     #[error("{0}: unknown file type (expected .toml or .json)")]
     UnknownFileType(PathBuf),

@@ -14,6 +14,7 @@ pub mod bal;
 pub mod camera_files;
 pub mod cameras_csv;
 pub mod colmap_block;
+pub mod colmap_import;
 pub mod colmap_model;
 mod csv_util;
 pub mod error;

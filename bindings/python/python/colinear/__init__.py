@@ -33,6 +33,7 @@ from .geometry import (
 )
 from .rotation import convert_rotation, from_rad, rotation_matrix, rotation_params, to_rad
 from ._results import IntersectionBatch, Monoplot, ResectionBatch, Verdict
+from .colmap import ColmapImport, import_colmap
 from .opencv import Calibration, CameraRecord, Conversion, ImageFormat, OpenCvCamera, calibrate, read_cameras
 from .tasks import Intersection, Resection, intersect, intersect_many, intersect_two_rays, monoplot, resect, resect_many
 
@@ -54,6 +55,8 @@ __all__ = [
     "Conversion",
     "CameraRecord",
     "read_cameras",
+    "import_colmap",
+    "ColmapImport",
     "Calibration",
     "calibrate",
     "ResectionBatch",

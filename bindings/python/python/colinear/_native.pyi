@@ -30,6 +30,7 @@ __all__ = [
     "opencv_from_camera",
     "camera_from_opencv",
     "read_camera_file",
+    "import_colmap_model",
     "calibrate",
     "results_checked",
     "RESULTS_SCHEMA",
@@ -129,6 +130,15 @@ def opencv_project(camera: np.ndarray, points: np.ndarray) -> np.ndarray: ...
 def opencv_from_camera(io: np.ndarray, fmt: Tuple[float, float, float]) -> Tuple[List[float], bool, float, float]: ...
 def camera_from_opencv(camera: np.ndarray, fmt: Tuple[float, float, float]) -> Tuple[List[float], bool, float, float]: ...
 def read_camera_file(path: str) -> List[Tuple[str, List[float], float, float]]: ...
+def import_colmap_model(
+    model: str,
+    output: str,
+    sigma: float,
+    datum: str,
+    estimate_cameras: bool,
+    control: Optional[str] = None,
+    marks: Optional[str] = None,
+) -> Tuple[str, str, List[Tuple[str, float]], List[str], List[Tuple[int, int]], int]: ...
 def calibrate(
     target_ids: List[str],
     target: np.ndarray,

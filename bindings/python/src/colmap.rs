@@ -1,0 +1,57 @@
+//! Mirror of `colinear_formats::colmap_import`: a COLMAP model written as a
+//! project.
+
+use crate::errors::input_error;
+use colinear_formats::colmap_block::Datum;
+use colinear_formats::colmap_import::{import_colmap, ImportOptions};
+use pyo3::prelude::*;
+use std::path::PathBuf;
+
+/// (observations file, how the datum is held, control points left out
+/// with their distance, ground points not placed, rigs not kept, untracked
+/// 2D points).
+type Imported = (String, String, Vec<(String, f64)>, Vec<String>, Vec<(u32, u32)>, usize);
+
+/// Writes the COLMAP model in `model` as the project `output`.
+#[pyfunction]
+#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (model, output, sigma, datum, estimate_cameras, control=None, marks=None))]
+fn import_colmap_model(
+    py: Python<'_>,
+    model: PathBuf,
+    output: PathBuf,
+    sigma: f64,
+    datum: &str,
+    estimate_cameras: bool,
+    control: Option<PathBuf>,
+    marks: Option<PathBuf>,
+) -> PyResult<Imported> {
+    let datum = match datum {
+        "colmap" => Datum::Colmap,
+        "none" => Datum::None,
+        other => return Err(input_error(py, format!("datum {other:?} is not colmap or none"))),
+    };
+    let options = ImportOptions {
+        sigma,
+        datum,
+        estimate_cameras,
+        control,
+        marks,
+    };
+    let r = py
+        .detach(|| import_colmap(&model, &output, &options).map_err(Box::new))
+        .map_err(|e| input_error(py, e.to_string()))?;
+    Ok((
+        r.observations.to_string_lossy().to_string(),
+        r.datum,
+        r.left_out,
+        r.unplaced,
+        r.rigs_not_kept,
+        r.untracked,
+    ))
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(import_colmap_model, m)?)?;
+    Ok(())
+}
