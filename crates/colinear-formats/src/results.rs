@@ -250,6 +250,32 @@ fn subset(a: &Adjustment) -> (Vec<usize>, Vec<usize>, Vec<usize>) {
     (photos, points, observations)
 }
 
+/// What holds the block's datum.
+fn datum_of(block: &colinear_photogrammetry::ImageBlock) -> model::Datum {
+    use colinear_photogrammetry::{OrientationState, PointRole};
+    let control: Vec<_> = block
+        .points()
+        .iter()
+        .filter(|p| p.role == PointRole::Control && p.point_in_object.is_some())
+        .collect();
+    let mut d = model::Datum {
+        control_points: control.len(),
+        weighted_control_points: control.iter().filter(|p| p.sigma.is_some()).count(),
+        photos_with_priors: block.photos().iter().filter(|p| p.prior.is_some()).count(),
+        ..model::Datum::default()
+    };
+    for p in block.photos() {
+        match &p.orientation {
+            Some(OrientationState::Known(_)) => d.fixed_photos.push(p.id.0.clone()),
+            _ if !p.fixed.is_empty() => {
+                d.fixed_components.insert(p.id.0.clone(), p.fixed.clone());
+            }
+            _ => {}
+        }
+    }
+    d
+}
+
 /// The full results of an adjustment (`layout`: everything inline, or the
 /// tables beside and a subset here).
 pub fn results_model(project: &Project, a: &Adjustment, layout: Layout<'_>) -> Results {
@@ -316,6 +342,7 @@ pub fn results_model(project: &Project, a: &Adjustment, layout: Layout<'_>) -> R
         cameras: IndexMap::new(),
         points: IndexMap::new(),
         check_rmse: None,
+        datum: datum_of(&project.block),
         observations: Vec::new(),
         covariance: None,
     };

@@ -128,6 +128,10 @@ fn summary(r: &Results) -> Markup {
                     })
                 }
             }
+            tr {
+                th.l { "datum" }
+                td.l #datum { (r.datum.describe()) " (the standard deviations refer to it)" }
+            }
         }
     }
 }

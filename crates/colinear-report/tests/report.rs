@@ -155,3 +155,19 @@ fn a_tied_parameter_is_reported_as_tied() {
     assert!(html.contains(">tied<"), "x0 has a sigma, and is not estimated");
     assert!(html.contains(">yes<") && html.contains(">fixed<"));
 }
+
+/// #17 item 1: the report says what holds the datum (a COLMAP model's free
+/// network: a photo and one coordinate of another fixed).
+#[test]
+fn the_report_says_what_holds_the_datum() {
+    let mut r = fixture();
+    r["datum"] = serde_json::json!({
+        "control_points": 0, "weighted_control_points": 0, "photos_with_priors": 0,
+        "fixed_photos": ["img1.png"], "fixed_components": {"img2.png": ["X0"]}
+    });
+    let html = html_report(&r, "pair.toml");
+    assert!(
+        html.contains("photo img1.png fixed; X0 of photo img2.png fixed (the standard deviations refer to it)"),
+        "{html}"
+    );
+}

@@ -176,6 +176,55 @@ pub enum CameraModel {
     Opencv,
 }
 
+/// What holds an adjustment's datum (its standard deviations refer to it):
+/// the control, the photos' priors and the orientation components held
+/// fixed.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize, JsonSchema)]
+pub struct Datum {
+    /// Control points with coordinates, fixed or weighted.
+    pub control_points: usize,
+    /// Of those, weighted by their sigmas.
+    pub weighted_control_points: usize,
+    /// Photos with GNSS/IMU priors on their orientation.
+    pub photos_with_priors: usize,
+    /// Photos whose orientation is known (every component fixed).
+    pub fixed_photos: Vec<String>,
+    /// Components held fixed of photos otherwise adjusted, by photo.
+    pub fixed_components: IndexMap<String, Vec<String>>,
+}
+
+impl Datum {
+    /// In words: `12 control points (12 weighted)`, `photo A fixed; X0 of
+    /// photo B fixed`; `nothing` for a free network without any.
+    pub fn describe(&self) -> String {
+        let mut parts = Vec::new();
+        if self.control_points > 0 {
+            parts.push(format!(
+                "{} control point{} ({} weighted)",
+                self.control_points,
+                if self.control_points == 1 { "" } else { "s" },
+                self.weighted_control_points
+            ));
+        }
+        if self.photos_with_priors > 0 {
+            parts.push(format!("priors on {} photos", self.photos_with_priors));
+        }
+        match self.fixed_photos.len() {
+            0 => {}
+            1..=3 => parts.push(format!("photo {} fixed", self.fixed_photos.join(", "))),
+            n => parts.push(format!("{n} photos fixed")),
+        }
+        for (photo, components) in &self.fixed_components {
+            parts.push(format!("{} of photo {photo} fixed", components.join(", ")));
+        }
+        if parts.is_empty() {
+            "nothing".into()
+        } else {
+            parts.join("; ")
+        }
+    }
+}
+
 /// The interior orientation of one camera.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct Camera {
@@ -381,6 +430,9 @@ pub struct Results {
     /// RMSE of the check points' differences; null without check points.
     #[serde(default)]
     pub check_rmse: Option<Xyz>,
+    /// What holds the datum, to which the standard deviations refer.
+    #[serde(default)]
+    pub datum: Datum,
     /// The observations.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub observations: Vec<Observation>,

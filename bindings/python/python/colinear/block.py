@@ -435,6 +435,10 @@ class Result:
     sigma0 = property(lambda self: self.data["sigma0"], doc="sqrt(vTPv / r), None when r = 0.")
     redundancy = property(lambda self: int(self.data["redundancy"]), doc="r = n - u + conditions.")
     equations = property(lambda self: int(self.data["equations"]), doc="n.")
+    datum = property(
+        lambda self: dict(self.data.get("datum", {})),
+        doc="What holds the datum (control points, priors, fixed photos and components); the standard deviations refer to it.",
+    )
     unknowns = property(lambda self: int(self.data["unknowns"]), doc="u.")
 
     @property
