@@ -158,7 +158,7 @@ pub fn adjustment_text(project: &Project, a: &Adjustment) -> String {
     worst.sort_by(|x, y| y.0.total_cmp(&x.0));
     let _ = writeln!(
         s,
-        "\nDATA SNOOPING  (alpha {}, critical |w| {:.2}; worst standardised residuals, vx vy in photo units)",
+        "\nDATA SNOOPING  (alpha {}, critical |w| {:.2}; worst standardised residuals, vx vy in photo units, pixels for an opencv camera)",
         a.snooping_alpha, a.snooping_critical
     );
     for (w, o) in worst.iter().take(5) {
