@@ -9,8 +9,16 @@ use std::path::PathBuf;
 
 /// (observations file, how the datum is held, control points left out
 /// with their distance, ground points not placed, rigs not kept, untracked
-/// 2D points).
-type Imported = (String, String, Vec<(String, f64)>, Vec<String>, Vec<(u32, u32)>, usize);
+/// 2D points, second 2D points of a 3D point in one image).
+type Imported = (
+    String,
+    String,
+    Vec<(String, f64)>,
+    Vec<String>,
+    Vec<(u32, u32)>,
+    usize,
+    usize,
+);
 
 /// Writes the COLMAP model in `model` as the project `output`.
 #[pyfunction]
@@ -48,6 +56,7 @@ fn import_colmap_model(
         r.unplaced,
         r.rigs_not_kept,
         r.untracked,
+        r.duplicates,
     ))
 }
 

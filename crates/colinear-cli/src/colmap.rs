@@ -75,6 +75,12 @@ pub fn import(args: ImportArgs) -> Result<(), Failure> {
              and a check point in the project (its check difference will show the error)"
         );
     }
+    if r.duplicates > 0 {
+        errln!(
+            "warning: {} second 2D points of a 3D point in one image left out (one observation per photo)",
+            r.duplicates
+        );
+    }
     for id in &r.unplaced {
         errln!("warning: point {id} of the control is neither a COLMAP point nor marked in 2 photos: left out");
     }
@@ -119,6 +125,9 @@ pub fn export(args: ExportArgs) -> Result<(), Failure> {
             kept.len(),
             kept[0]
         );
+    }
+    if let Some((rig, sensors)) = model.rig_sensors.iter().find(|r| r.1 > 1) {
+        errln!("warning: rig {rig} has {sensors} sensors: the model is written with one rig per camera");
     }
     write_colmap_text(&model, &args.output).map_err(Failure::input)?;
     errln!(

@@ -169,9 +169,13 @@ impl ColmapCamera {
 /// How an imported model without control is held.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Datum {
-    /// As COLMAP's bundle adjustment holds it: the first image's pose
-    /// fixed, and the scale by the centre coordinate of the second image
-    /// along which the two are farthest apart.
+    /// The gauge COLMAP's bundle adjustment fixes, seven degrees of
+    /// freedom: the first image's pose, and the scale by the centre
+    /// coordinate along which the next image apart from it lies farthest
+    /// (COLMAP fixes one component of that image's cam_from_world
+    /// translation instead: the same optimum and Σv², the poses in another
+    /// scale about the first camera, the standard deviations of another
+    /// datum).
     Colmap,
     /// Nothing fixed: the control the user adds holds it.
     None,
@@ -190,6 +194,9 @@ pub struct Import {
     pub rigs_not_kept: Vec<(u32, u32)>,
     /// 2D points without a 3D point, left out.
     pub untracked: usize,
+    /// Second 2D points of one 3D point in one image, left out (the first
+    /// is the observation).
+    pub duplicates: usize,
 }
 
 /// The place of an entry of the model: its directory (a model-wide
@@ -287,6 +294,11 @@ pub fn block_of_colmap(
         let axis = d.iamax();
         ["X0", "Y0", "Z0"][axis]
     };
+    // The scale's image: the first apart from the first image (a zero
+    // baseline fixes no scale).
+    let reach = orientations.first().map_or(1.0, |e| 1.0 + e.centre_in_object.norm());
+    let scale_image = (1..orientations.len())
+        .find(|&k| (orientations[k].centre_in_object - orientations[0].centre_in_object).norm() > 1e-9 * reach);
     for (k, (im, eo)) in images.iter().zip(&orientations).enumerate() {
         let mut photo = Photo {
             id: PhotoId(im.name.clone()),
@@ -298,7 +310,7 @@ pub fn block_of_colmap(
         if datum == Datum::Colmap && images.len() >= 2 {
             if k == 0 {
                 photo.orientation = Some(OrientationState::Known(*eo));
-            } else if k == 1 {
+            } else if Some(k) == scale_image {
                 let axis = scale_axis(&orientations[0], eo);
                 photo.fixed = vec![axis.to_string()];
                 datum_used = Some((PhotoId(images[0].name.clone()), PhotoId(im.name.clone()), axis));
@@ -320,12 +332,20 @@ pub fn block_of_colmap(
             .map_err(block_error)?;
     }
     let mut untracked = 0;
+    let mut duplicates = 0;
     for im in &images {
+        let mut seen = std::collections::HashSet::new();
         for (xy, point) in &im.points2d {
             let Some(point) = point else {
                 untracked += 1;
                 continue;
             };
+            // A track may hold two 2D points of one image (merged tracks):
+            // one observation of a point per photo, the first.
+            if !seen.insert(*point) {
+                duplicates += 1;
+                continue;
+            }
             if !points.contains_key(point) {
                 return Err(invalid(
                     dir,
@@ -350,6 +370,7 @@ pub fn block_of_colmap(
         datum: datum_used,
         rigs_not_kept: model.rig_sensors.iter().copied().filter(|r| r.1 > 1).collect(),
         untracked,
+        duplicates,
     })
 }
 
@@ -369,6 +390,14 @@ pub enum ExportError {
     /// OpenCV camera.
     #[error("camera {0} is not an opencv camera of the results")]
     MissingCamera(String),
+    /// The results' photos lack a value the pose needs.
+    #[error("photo {photo}: the results have no finite {name}")]
+    MissingValue {
+        /// The photo.
+        photo: String,
+        /// The value's name.
+        name: String,
+    },
     /// A value of the results that does not make an orientation or camera.
     #[error("{what} {id}: {source}")]
     Geometry {
@@ -415,9 +444,26 @@ pub fn apply_results(model: &mut ColmapModel, results: &colinear_results::Result
             id: im.name.clone(),
             source,
         };
-        let value = |n: &String| photo.values.get(n).map_or(f64::NAN, |v| v.get());
-        let v: Vec<f64> = results.photo_parameters.iter().map(value).collect();
-        let r = kind.matrix_from_params(&v[3.min(v.len())..], unit).map_err(geometry)?;
+        let names = &results.photo_parameters;
+        if names.len() != 3 + kind.len() {
+            return Err(ExportError::MissingValue {
+                photo: im.name.clone(),
+                name: format!("{} photo parameters", 3 + kind.len()),
+            });
+        }
+        let mut v = Vec::with_capacity(names.len());
+        for n in names {
+            match photo.values.get(n).and_then(|v| v.finite()) {
+                Some(x) => v.push(x),
+                None => {
+                    return Err(ExportError::MissingValue {
+                        photo: im.name.clone(),
+                        name: n.clone(),
+                    })
+                }
+            }
+        }
+        let r = kind.matrix_from_params(&v[3..], unit).map_err(geometry)?;
         let eo = ExteriorOrientation {
             centre_in_object: Vector3::new(v[0], v[1], v[2]),
             object_from_photo: RotationMatrix::new(r).map_err(geometry)?,

@@ -47,6 +47,8 @@ pub struct ImportReport {
     pub rigs_not_kept: Vec<(u32, u32)>,
     /// 2D points without a 3D point, left out.
     pub untracked: usize,
+    /// Second 2D points of a 3D point in one image, left out.
+    pub duplicates: usize,
 }
 
 /// The ground points of a control table (tie rows and rows without
@@ -182,5 +184,6 @@ pub fn import_colmap(model_dir: &Path, output: &Path, options: &ImportOptions) -
         unplaced,
         rigs_not_kept: import.rigs_not_kept,
         untracked: import.untracked,
+        duplicates: import.duplicates,
     })
 }

@@ -133,13 +133,13 @@ fn parameter_count(path: &Path, line: Option<usize>, id: u32, model: &str) -> Re
         .ok_or_else(|| unknown_model(path, line, id, model))
 }
 
-/// Reads the model in `dir`: the text files where `cameras.txt` is there,
-/// else the binary ones.
+/// Reads the model in `dir`: the binary files where `cameras.bin` is
+/// there, else the text ones (COLMAP's order).
 pub fn read_colmap_model(dir: &Path) -> Result<ColmapModel, FormatError> {
-    if dir.join("cameras.txt").exists() {
-        read_text_model(dir)
-    } else if dir.join("cameras.bin").exists() {
+    if dir.join("cameras.bin").exists() {
         read_binary_model(dir)
+    } else if dir.join("cameras.txt").exists() {
+        read_text_model(dir)
     } else {
         Err(syntax(
             dir,
@@ -549,6 +549,14 @@ fn num(v: f64) -> String {
 /// read back to the same `f64`.
 pub fn write_colmap_text(model: &ColmapModel, dir: &Path) -> Result<(), FormatError> {
     use std::fmt::Write;
+    if dir.join("cameras.bin").exists() {
+        // COLMAP reads a binary model before the text one beside it.
+        return Err(syntax(
+            dir,
+            None,
+            "holds a binary COLMAP model, which COLMAP would read instead of the text files: write to another directory",
+        ));
+    }
     std::fs::create_dir_all(dir).map_err(|source| FormatError::Io {
         path: dir.to_path_buf(),
         source,

@@ -154,3 +154,46 @@ fn the_model_adjusts_as_a_free_network_and_goes_back_adjusted() {
     assert_ne!(original.cameras[0].params[0], model.cameras[0].params[0]);
     assert_eq!(original.cameras[0].params.len(), model.cameras[0].params.len());
 }
+
+/// What the review found: a second 2D point of one 3D point in one image
+/// is left out and counted; results missing a pose value are refused by
+/// name, not written as NaN; a directory holding a binary model is not
+/// written text beside it (COLMAP would read the binary one).
+#[test]
+fn duplicates_missing_values_and_a_binary_model_beside_are_handled() {
+    let dir = data("text");
+    let mut model = read_colmap_model(&dir).unwrap();
+    let first = model.images[0].points2d.iter().find(|p| p.1.is_some()).copied().unwrap();
+    model.images[0].points2d.push(first);
+    let import = block_of_colmap(&model, &dir, Datum::Colmap, true).unwrap();
+    assert_eq!(import.duplicates, 1);
+    let a = adjust(
+        &import.block,
+        &AdjustmentSettings {
+            photo_sigma: Some(0.5),
+            ..AdjustmentSettings::default()
+        },
+    )
+    .unwrap();
+    let project = Project {
+        path: dir.join("project.toml"),
+        settings: ProjectSettings {
+            angle_unit: AngleUnit::Rad,
+            rotation: RotationKind::Opk,
+            photo_sigma: Some(0.5),
+            residual_frame: ResidualFrame::Measured,
+        },
+        block: import.block.clone(),
+    };
+    let mut results = results_model(&project, &a, Layout::Inline);
+    let name = model.images[2].name.clone();
+    results.photos.get_mut(&name).unwrap().values.shift_remove("kappa");
+    let e = apply_results(&mut model, &results).unwrap_err().to_string();
+    assert!(e.contains(&name) && e.contains("kappa"), "{e}");
+    let out = std::env::temp_dir().join(format!("colinear-colmap-bin-{}", std::process::id()));
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("cameras.bin"), b"").unwrap();
+    let e = write_colmap_text(&model, &out).unwrap_err().to_string();
+    assert!(e.contains("binary COLMAP model"), "{e}");
+    std::fs::remove_dir_all(&out).unwrap();
+}

@@ -109,6 +109,10 @@ fn placed(free: &ImageBlock, id: &PointId, marks: &[&ImageObservation]) -> Resul
         })
 }
 
+/// The most control points the gross-error search takes (it fits the
+/// similarity n² times a round); beyond, the similarity of all is taken.
+pub const MAX_ROBUST: usize = 300;
+
 /// The median of non-empty values.
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
@@ -125,9 +129,12 @@ fn median(mut v: Vec<f64>) -> f64 {
 /// network; photo coordinates in each camera's units).
 ///
 /// The similarity rests on the control points (check points are only
-/// carried along). While more than three remain, the point farthest from
-/// the similarity of the others is left out when it lies more than five
-/// times their median distance from it plus three times its own sigma:
+/// carried along). With six control points or more, the point farthest
+/// from the similarity of the others is left out when that distance is
+/// more than five times the median of the others' distances from the
+/// similarity of theirs (each predicted, none fitted to itself) plus three
+/// times its own sigma (the candidate that exceeds this most); again
+/// while six remain, at most half of them and up to [`MAX_ROBUST`] points:
 /// one gross error does not spoil the similarity, and it is named
 /// ([`Georeferenced::left_out`], its distance from the others'
 /// similarity), and it becomes a check point of the block: the adjustment
@@ -161,32 +168,59 @@ pub fn georeference(
     let off = |(s, r, t): &(f64, Matrix3, Vector3), (g, x): &(&GroundPoint, Vector3)| {
         (*s * (r * x) + t - g.point_in_object).norm()
     };
+    // The distance of point i from the similarity of the others (less
+    // `skip`), None where they give none (fewer than three, or on a line):
+    // a prediction, which a gross error at i does not pull towards itself.
+    let predicted = |points: &[(&GroundPoint, Vector3)], skip: Option<usize>, i: usize| -> Option<f64> {
+        let rest: Vec<(&GroundPoint, Vector3)> = points
+            .iter()
+            .enumerate()
+            .filter(|(j, _)| *j != i && Some(*j) != skip)
+            .map(|(_, c)| *c)
+            .collect();
+        (rest.len() >= 3).then_some(())?;
+        fit_of(&rest).ok().map(|f| off(&f, &points[i]))
+    };
+    let centre = control.iter().map(|(g, _)| g.point_in_object).sum::<Vector3>() / control.len() as f64;
+    let extent = control
+        .iter()
+        .map(|(g, _)| (g.point_in_object - centre).norm())
+        .fold(0.0, f64::max);
     let mut left_out = Vec::new();
-    // Each point against the similarity of the others (a gross error pulls
-    // the fit of all towards itself; the others' fit does not follow it).
-    while control.len() > 3 {
+    // With six points or more (the others' similarities without one more
+    // keep a redundancy), at most half of them: the point farthest from
+    // the others' similarity, against how far the others lie from each
+    // other's.
+    let limit = control.len() / 2;
+    while (6..=MAX_ROBUST).contains(&control.len()) && left_out.len() < limit {
+        // Each candidate k: its distance from the others' similarity, and
+        // the median distance of each other point from the similarity of
+        // the rest without k (a gross error elsewhere spoils those).
         let mut worst: Option<(usize, f64, f64)> = None;
-        for i in 0..control.len() {
-            let others: Vec<(&GroundPoint, Vector3)> = control
-                .iter()
-                .enumerate()
-                .filter(|(j, _)| *j != i)
-                .map(|(_, c)| *c)
+        for k in 0..control.len() {
+            let Some(e) = predicted(&control, None, k) else {
+                continue;
+            };
+            let spreads: Vec<f64> = (0..control.len())
+                .filter(|&j| j != k)
+                .filter_map(|j| predicted(&control, Some(k), j))
                 .collect();
-            let fit = fit_of(&others)?;
-            let e = off(&fit, &control[i]);
-            if worst.is_none_or(|w| e > w.1) {
-                let spread = median(others.iter().map(|c| off(&fit, c)).collect());
-                worst = Some((i, e, spread));
+            if spreads.is_empty() {
+                continue;
+            }
+            let own = control[k].0.sigma.map_or(0.0, |s| s.norm());
+            let excess = e - (5.0 * median(spreads) + 3.0 * own + 1e-9 * extent);
+            if worst.is_none_or(|w| excess > w.2) {
+                worst = Some((k, e, excess));
             }
         }
-        let Some((i, e, spread)) = worst else { break };
-        let own = control[i].0.sigma.map_or(0.0, |s| s.norm());
-        if e <= 5.0 * spread + 3.0 * own {
-            break;
+        match worst {
+            Some((k, e, excess)) if excess > 0.0 => {
+                left_out.push((control[k].0.id.clone(), e));
+                control.remove(k);
+            }
+            _ => break,
         }
-        left_out.push((control[i].0.id.clone(), e));
-        control.remove(i);
     }
     let (s, r, t) = fit_of(&control)?;
     let distances: Vec<f64> = control.iter().map(|c| off(&(s, r, t), c)).collect();
@@ -277,4 +311,100 @@ pub fn georeference(
         left_out,
         unplaced,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::synthetic::Rng;
+    use colinear_geometry::{Opk, Rotation};
+
+    /// A network of tie points only, and the same points in a world frame
+    /// 40 × larger, turned and shifted, with `noise` on the world side.
+    fn network(n: usize, noise: f64, seed: u64) -> (ImageBlock, Vec<GroundPoint>) {
+        let mut rng = Rng::new(seed);
+        let (s, r, t) = (40.0, Opk::new(0.2, -0.1, 0.9).matrix(), Vector3::new(5e5, 4e6, 100.0));
+        let mut b = ImageBlock::new();
+        let mut ground = Vec::new();
+        for i in 0..n {
+            let x = Vector3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-0.2, 0.2));
+            let id = PointId(format!("p{i}"));
+            b.add_point(ObjectPoint {
+                id: id.clone(),
+                point_in_object: Some(x),
+                role: PointRole::Tie,
+                sigma: None,
+            })
+            .unwrap();
+            let w = s * (r * x) + t + Vector3::new(rng.normal(), rng.normal(), rng.normal()) * noise;
+            ground.push(GroundPoint {
+                id,
+                point_in_object: w,
+                role: PointRole::Control,
+                sigma: Some(Vector3::repeat(noise.max(1e-3))),
+            });
+        }
+        (b, ground)
+    }
+
+    #[test]
+    fn good_control_is_never_left_out() {
+        for n in [4, 5, 6, 8, 12, 30] {
+            for seed in 0..200 {
+                for noise in [0.0, 1e-3] {
+                    let (b, ground) = network(n, noise, seed);
+                    let g = georeference(&b, &ground, &[]).unwrap();
+                    assert!(
+                        g.left_out.is_empty(),
+                        "n {n} seed {seed} noise {noise}: {:?}",
+                        g.left_out
+                    );
+                    assert!((g.scale - 40.0).abs() < 1e-2, "{}", g.scale);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_gross_error_is_left_out_and_becomes_a_check_point() {
+        for n in [6, 9, 20] {
+            let (b, mut ground) = network(n, 1e-3, 7);
+            ground[2].point_in_object.z += 0.5;
+            let g = georeference(&b, &ground, &[]).unwrap();
+            assert_eq!(g.left_out.len(), 1, "n {n}: {:?}", g.left_out);
+            assert_eq!(g.left_out[0].0, PointId("p2".into()));
+            assert!((g.left_out[0].1 - 0.5).abs() < 0.02);
+            assert_eq!(g.block.point(&PointId("p2".into())).unwrap().role, PointRole::Check);
+            assert!((g.scale - 40.0).abs() < 1e-3);
+        }
+    }
+
+    /// Three of the four on a line: the others' similarity of the fourth
+    /// does not exist, and the import does not fail on it.
+    #[test]
+    fn a_collinear_subset_does_not_fail_the_similarity() {
+        let (b, mut ground) = network(4, 0.0, 3);
+        let mut b2 = ImageBlock::new();
+        let line = [
+            Vector3::new(0.0, 0.0, 0.0),
+            Vector3::new(1.0, 0.0, 0.0),
+            Vector3::new(2.0, 0.0, 0.0),
+        ];
+        for (k, p) in b.points().iter().enumerate() {
+            let x = if k < 3 { line[k] } else { p.point_in_object.unwrap() };
+            b2.add_point(ObjectPoint {
+                point_in_object: Some(x),
+                ..p.clone()
+            })
+            .unwrap();
+            ground[k].point_in_object = 3.0 * x + Vector3::new(10.0, 20.0, 30.0);
+        }
+        let (b5, g5) = (b2, ground);
+        let g = georeference(&b5, &g5, &[]).unwrap();
+        assert!(g.left_out.is_empty() && (g.scale - 3.0).abs() < 1e-9);
+        assert!(matches!(
+            georeference(&b5, &g5[..2], &[]),
+            Err(GeoreferenceError::TooFewControl { got: 2 })
+        ));
+    }
 }

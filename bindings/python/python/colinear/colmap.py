@@ -24,7 +24,9 @@ class ColmapImport:
     the similarity (now check points) with their distance from the others'
     similarity, the ground points ``unplaced`` (neither in the model nor
     marked in two photos), the rigs of several sensors (``rigs_not_kept``,
-    (rig id, sensors)) and the 2D points without a 3D point (``untracked``)."""
+    (rig id, sensors)), the 2D points without a 3D point (``untracked``) and
+    the second 2D points of a 3D point in one image (``duplicates``), left
+    out."""
 
     block: Block
     project: Path
@@ -34,6 +36,7 @@ class ColmapImport:
     unplaced: Tuple[str, ...]
     rigs_not_kept: Tuple[Tuple[int, int], ...]
     untracked: int
+    duplicates: int
 
 
 @guard_panics
@@ -76,7 +79,7 @@ def import_colmap(
         The block and what the import did.
     """
     out = Path(project)
-    obs, held, left, unplaced, rigs, untracked = _native.import_colmap_model(
+    obs, held, left, unplaced, rigs, untracked, duplicates = _native.import_colmap_model(
         str(model),
         str(out),
         positive(sigma, "sigma"),
@@ -85,4 +88,4 @@ def import_colmap(
         None if control is None else str(control),
         None if marks is None else str(marks),
     )
-    return ColmapImport(Block.load(str(out)), out, Path(obs), held, tuple(left), tuple(unplaced), tuple(rigs), untracked)
+    return ColmapImport(Block.load(str(out)), out, Path(obs), held, tuple(left), tuple(unplaced), tuple(rigs), untracked, duplicates)
