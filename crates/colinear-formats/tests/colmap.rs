@@ -163,7 +163,12 @@ fn the_model_adjusts_as_a_free_network_and_goes_back_adjusted() {
 fn duplicates_missing_values_and_a_binary_model_beside_are_handled() {
     let dir = data("text");
     let mut model = read_colmap_model(&dir).unwrap();
-    let first = model.images[0].points2d.iter().find(|p| p.1.is_some()).copied().unwrap();
+    let first = model.images[0]
+        .points2d
+        .iter()
+        .find(|p| p.1.is_some())
+        .copied()
+        .unwrap();
     model.images[0].points2d.push(first);
     let import = block_of_colmap(&model, &dir, Datum::Colmap, true).unwrap();
     assert_eq!(import.duplicates, 1);
