@@ -90,7 +90,7 @@ def test_import_colmap_from_python_loads_the_block(tmp_path: Path) -> None:
 
     model = _synthesised(tmp_path, binary=False)
     imported = colinear.import_colmap(model, tmp_path / "p.toml", sigma=0.5)
-    assert imported.observations.exists() and "as COLMAP holds it" in imported.datum
+    assert imported.observations.exists() and "COLMAP's bundle adjustment fixes" in imported.datum
     r = imported.block.adjust()
     assert r.converged and 0.8 < r.sigma0 < 1.2
     with pytest.raises(colinear.InputError, match="no COLMAP model here"):

@@ -339,7 +339,8 @@ enum ImportCommand {
     /// without) as a project: its cameras as OpenCV cameras, its images as
     /// photos with their poses as approximations, its 3D points as tie
     /// points, an observation per tracked 2D point (pixels, OpenCV's
-    /// origin); the free network held as COLMAP holds it.
+    /// origin); the free network held by the seven degrees of freedom
+    /// COLMAP's bundle adjustment fixes.
     Colmap(colmap::ImportArgs),
 }
 

@@ -1746,7 +1746,7 @@ fn resect_and_monoplot_take_an_opencv_camera_in_pixels() {
 }
 
 /// #17 item 1: `colinear import colmap` writes a project that adjusts as it
-/// is (the free network held as COLMAP holds it), `colinear export colmap`
+/// is (the free network held by COLMAP's seven degrees of freedom), `colinear export colmap`
 /// writes the adjusted values into the model; bad input is named.
 #[test]
 fn a_colmap_model_imports_adjusts_and_exports() {
@@ -1765,7 +1765,10 @@ fn a_colmap_model_imports_adjusts_and_exports() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(d.join("project.observations.csv").exists());
     let text = std::fs::read_to_string(&project).unwrap();
-    assert!(text.contains("held as COLMAP holds it"), "{text}");
+    assert!(
+        text.contains("the seven degrees of freedom COLMAP's bundle adjustment fixes"),
+        "{text}"
+    );
     let results = d.join("results.json");
     let out = colinear()
         .arg("adjust")

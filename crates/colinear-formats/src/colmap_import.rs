@@ -146,8 +146,9 @@ pub fn import_colmap(model_dir: &Path, output: &Path, options: &ImportOptions) -
             text
         }
         (None, Some((first, second, axis))) => format!(
-            "The free network is held as COLMAP holds it: photo {} fixed, {axis} of photo {} fixed (the scale);\n\
-             the standard deviations refer to that datum.",
+            "The free network is held by the seven degrees of freedom COLMAP's bundle adjustment fixes: photo {} fixed,\n\
+             {axis} of photo {} fixed (the scale; COLMAP fixes a component of its translation instead, docs/formats.md);\n\
+             the standard deviations refer to this datum.",
             first.0, second.0
         ),
         (None, None) => "Nothing holds the datum: add control points (role = \"control\") before adjusting.".into(),

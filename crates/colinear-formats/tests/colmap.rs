@@ -89,7 +89,7 @@ fn a_model_written_reads_back_exactly() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
-/// The imported model adjusts as a free network held as COLMAP holds it
+/// The imported model adjusts as a free network held by COLMAP's seven degrees of freedom
 /// (the first image fixed, the scale by one coordinate of the second);
 /// the adjusted values go back into the model, and its reprojection error
 /// is the adjustment's.

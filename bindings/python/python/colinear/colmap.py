@@ -62,7 +62,7 @@ def import_colmap(
     sigma : float, default 1.0
         The sigma of an image point, pixels.
     datum : {'colmap', 'none'}, default 'colmap'
-        Without control: held as COLMAP holds it (the first image fixed, the
+        Without control: held by the seven degrees of freedom COLMAP fixes (the first image fixed, the
         scale by one coordinate of the second), or not at all.
     fixed_cameras : bool, default False
         Hold the cameras fixed (else their focal length and the distortion
