@@ -51,14 +51,20 @@ def sum_of_squares(rec: "pycolmap.Reconstruction") -> float:
     return total
 
 
-def run(images: int, tmp: Path) -> None:
+def synthesised(images: int, seed: int) -> "pycolmap.Reconstruction":
+    """Two rigs of one camera, `images` frames, 25 points per image seen
+    in up to 8 images each, noise-free (the truth)."""
     o = pycolmap.SyntheticDatasetOptions()
     o.num_rigs, o.num_cameras_per_rig = 2, 1
     o.num_frames_per_rig = images // 2
     o.num_points3D = 25 * images
     o.track_length = min(8, images)
-    pycolmap.set_random_seed(1)
-    rec = pycolmap.synthesize_dataset(o)
+    pycolmap.set_random_seed(seed)
+    return pycolmap.synthesize_dataset(o)
+
+
+def run(images: int, tmp: Path) -> None:
+    rec = synthesised(images, seed=1)
     noise = pycolmap.SyntheticNoiseOptions()
     noise.point2D_stddev = 0.5
     pycolmap.synthesize_noise(noise, rec)
@@ -88,13 +94,7 @@ def run(images: int, tmp: Path) -> None:
 
 
 def run_georeferenced(images: int, tmp: Path) -> None:
-    o = pycolmap.SyntheticDatasetOptions()
-    o.num_rigs, o.num_cameras_per_rig = 2, 1
-    o.num_frames_per_rig = images // 2
-    o.num_points3D = 25 * images
-    o.track_length = min(8, images)
-    pycolmap.set_random_seed(3)
-    rec = pycolmap.synthesize_dataset(o)
+    rec = synthesised(images, seed=3)
     truth = {i: np.array(p.xyz) for i, p in rec.points3D.items()}
     noise = pycolmap.SyntheticNoiseOptions()
     noise.point2D_stddev = 0.5

@@ -34,6 +34,16 @@ def _synthesised(tmp: Path, binary: bool, noise: float = 0.5) -> Path:
     return out
 
 
+def _round_trip(tmp: Path, model: Path) -> Path:
+    """``colinear import colmap``, ``adjust`` and ``export colmap``: the
+    directory of the adjusted model."""
+    project, results, out = tmp / "project.toml", tmp / "results.json", tmp / "adjusted"
+    _cli("import", "colmap", model, "-o", project, "--sigma", 0.5)
+    _cli("adjust", project, "-o", results, "--tables", "inline", "--no-report", "--quiet")
+    _cli("export", "colmap", results, "--model", model, "-o", out)
+    return out
+
+
 def _sum_of_squares(rec: "pycolmap.Reconstruction") -> float:
     total = 0.0
     for im in rec.images.values():
@@ -49,12 +59,7 @@ def test_pycolmap_reads_back_what_colinear_wrote(tmp_path: Path, binary: bool) -
     # Without noise the adjustment leaves every value where it is: what
     # comes back is what went in.
     model = _synthesised(tmp_path, binary, noise=0.0)
-    project = tmp_path / "project.toml"
-    _cli("import", "colmap", model, "-o", project, "--sigma", 0.5)
-    results = tmp_path / "results.json"
-    _cli("adjust", project, "-o", results, "--tables", "inline", "--no-report", "--quiet")
-    same = tmp_path / "same"
-    _cli("export", "colmap", results, "--model", model, "-o", same)
+    same = _round_trip(tmp_path, model)
     a, b = pycolmap.Reconstruction(str(model)), pycolmap.Reconstruction(str(same))
     assert sorted(i.name for i in a.images.values()) == sorted(i.name for i in b.images.values())
     by_name = {i.name: i for i in b.images.values()}
@@ -70,12 +75,7 @@ def test_pycolmap_reads_back_what_colinear_wrote(tmp_path: Path, binary: bool) -
 
 def test_the_adjustment_reaches_colmap_s_bundle_adjustment(tmp_path: Path) -> None:
     model = _synthesised(tmp_path, binary=True)
-    project = tmp_path / "project.toml"
-    _cli("import", "colmap", model, "-o", project, "--sigma", 0.5)
-    results = tmp_path / "results.json"
-    _cli("adjust", project, "-o", results, "--tables", "inline", "--no-report", "--quiet")
-    adjusted = tmp_path / "adjusted"
-    _cli("export", "colmap", results, "--model", model, "-o", adjusted)
+    adjusted = _round_trip(tmp_path, model)
     ours = _sum_of_squares(pycolmap.Reconstruction(str(adjusted)))
     theirs = pycolmap.Reconstruction(str(model))
     before = _sum_of_squares(theirs)

@@ -11,6 +11,7 @@
 //!   OpenCV at (0, 0): its principal point is moved by half a pixel.
 
 use crate::csv_util::read_text;
+use crate::error::syntax;
 use crate::{FormatError, Location};
 use colinear_geometry::opencv::OpenCvCamera;
 use std::path::Path;
@@ -26,16 +27,6 @@ pub struct CameraRecord {
     pub width: f64,
     /// Image height in pixels.
     pub height: f64,
-}
-
-fn syntax(path: &Path, line: Option<usize>, message: impl Into<String>) -> FormatError {
-    FormatError::Syntax {
-        at: Location {
-            path: path.to_path_buf(),
-            line,
-        },
-        message: message.into(),
-    }
 }
 
 fn camera_of(

@@ -130,10 +130,7 @@ impl ColmapCamera {
             let targets: &[&str] = match *name {
                 "f" => &["fx", "fy"],
                 "k" => &["k1"],
-                n => std::slice::from_ref(match OPENCV_PARAMETERS.iter().find(|o| **o == n) {
-                    Some(o) => o,
-                    None => continue,
-                }),
+                _ => std::slice::from_ref(name),
             };
             for t in targets {
                 if let Some(i) = OPENCV_PARAMETERS.iter().position(|o| o == t) {

@@ -22,6 +22,7 @@
 //! says how many it has.
 
 use crate::csv_util::read_text;
+use crate::error::syntax;
 use crate::{FormatError, Location};
 use std::path::{Path, PathBuf};
 
@@ -99,16 +100,6 @@ pub struct ColmapModel {
     pub points: Vec<ColmapPoint>,
     /// (RIG_ID, NUM_SENSORS) of each rig; empty in the older layout.
     pub rig_sensors: Vec<(u32, u32)>,
-}
-
-fn syntax(path: &Path, line: Option<usize>, message: impl Into<String>) -> FormatError {
-    FormatError::Syntax {
-        at: Location {
-            path: path.to_path_buf(),
-            line,
-        },
-        message: message.into(),
-    }
 }
 
 /// The error of a camera whose model colinear does not read.

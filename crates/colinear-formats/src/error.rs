@@ -39,6 +39,17 @@ impl fmt::Display for Location {
     }
 }
 
+/// A syntax error at `path` (and `line`, when known).
+pub(crate) fn syntax(path: &std::path::Path, line: Option<usize>, message: impl Into<String>) -> FormatError {
+    FormatError::Syntax {
+        at: Location {
+            path: path.to_path_buf(),
+            line,
+        },
+        message: message.into(),
+    }
+}
+
 /// `photo 101`, or `project` for the one entry without an id.
 fn named(entry: &str, id: &str) -> String {
     if id.is_empty() {

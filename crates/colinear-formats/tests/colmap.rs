@@ -8,10 +8,11 @@ use colinear_formats::colmap_model::{read_colmap_model, write_colmap_text};
 use colinear_formats::project::{Project, ProjectSettings};
 use colinear_formats::results::{results_model, Layout};
 use colinear_geometry::{AngleUnit, Matrix3, RotationKind, Vector3};
-use colinear_photogrammetry::adjust::{adjust, AdjustmentSettings, ResidualFrame};
-use colinear_photogrammetry::{OrientationState, PhotoId};
+use colinear_photogrammetry::adjust::{adjust, Adjustment, AdjustmentSettings, ResidualFrame};
+use colinear_photogrammetry::{ImageBlock, OrientationState, PhotoId};
+use colinear_results::Results;
 use serde_json::Value;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 fn data(p: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -21,6 +22,31 @@ fn data(p: &str) -> PathBuf {
 
 fn reference() -> Value {
     serde_json::from_str(&std::fs::read_to_string(data("reference.json")).unwrap()).unwrap()
+}
+
+/// The block adjusted with 0.5 px observations, and its results as
+/// `colinear adjust` writes them (the project beside the model).
+fn adjusted(block: &ImageBlock, dir: &Path) -> (Adjustment, Results) {
+    let a = adjust(
+        block,
+        &AdjustmentSettings {
+            photo_sigma: Some(0.5),
+            ..AdjustmentSettings::default()
+        },
+    )
+    .unwrap();
+    let project = Project {
+        path: dir.join("project.toml"),
+        settings: ProjectSettings {
+            angle_unit: AngleUnit::Rad,
+            rotation: RotationKind::Opk,
+            photo_sigma: Some(0.5),
+            residual_frame: ResidualFrame::Measured,
+        },
+        block: block.clone(),
+    };
+    let results = results_model(&project, &a, Layout::Inline);
+    (a, results)
 }
 
 fn f(v: &Value) -> f64 {
@@ -102,30 +128,11 @@ fn the_model_adjusts_as_a_free_network_and_goes_back_adjusted() {
     let first = import.block.photo(&fixed).unwrap();
     assert!(matches!(first.orientation, Some(OrientationState::Known(_))));
     assert_eq!(import.block.photo(&scale).unwrap().fixed, vec![axis.to_string()]);
-    let settings = ProjectSettings {
-        angle_unit: AngleUnit::Rad,
-        rotation: RotationKind::Opk,
-        photo_sigma: Some(0.5),
-        residual_frame: ResidualFrame::Measured,
-    };
-    let a = adjust(
-        &import.block,
-        &AdjustmentSettings {
-            photo_sigma: Some(0.5),
-            ..AdjustmentSettings::default()
-        },
-    )
-    .unwrap();
+    let (a, results) = adjusted(&import.block, &dir);
     assert!(a.converged());
     // 480 observations of 0.5 px noise: σ0 near 1.
     let s0 = a.summary.sigma0.unwrap();
     assert!((s0 - 1.0).abs() < 0.15, "σ0 {s0}");
-    let project = Project {
-        path: dir.join("project.toml"),
-        settings,
-        block: import.block.clone(),
-    };
-    let results = results_model(&project, &a, Layout::Inline);
     let kept = apply_results(&mut model, &results).unwrap();
     assert!(kept.is_empty());
     for im in &model.images {
@@ -172,25 +179,7 @@ fn duplicates_missing_values_and_a_binary_model_beside_are_handled() {
     model.images[0].points2d.push(first);
     let import = block_of_colmap(&model, &dir, Datum::Colmap, true).unwrap();
     assert_eq!(import.duplicates, 1);
-    let a = adjust(
-        &import.block,
-        &AdjustmentSettings {
-            photo_sigma: Some(0.5),
-            ..AdjustmentSettings::default()
-        },
-    )
-    .unwrap();
-    let project = Project {
-        path: dir.join("project.toml"),
-        settings: ProjectSettings {
-            angle_unit: AngleUnit::Rad,
-            rotation: RotationKind::Opk,
-            photo_sigma: Some(0.5),
-            residual_frame: ResidualFrame::Measured,
-        },
-        block: import.block.clone(),
-    };
-    let mut results = results_model(&project, &a, Layout::Inline);
+    let (_, mut results) = adjusted(&import.block, &dir);
     let name = model.images[2].name.clone();
     results.photos.get_mut(&name).unwrap().values.shift_remove("kappa");
     let e = apply_results(&mut model, &results).unwrap_err().to_string();

@@ -720,6 +720,18 @@ fn assert_reproduces(a: &Adjustment, report: &DbatReport, xp: f64, yp: f64, labe
     }
 }
 
+/// The adjustment in the corrected frame, as DBAT forms its residuals.
+fn corrected_frame(b: &ImageBlock) -> Adjustment {
+    adjust(
+        b,
+        &AdjustmentSettings {
+            residual_frame: colinear_photogrammetry::adjust::ResidualFrame::Corrected,
+            ..AdjustmentSettings::default()
+        },
+    )
+    .unwrap()
+}
+
 /// DBAT's report headings of the photogrammetric camera's parameters.
 const DBAT_LABELS: [(&str, &str); 9] = [
     ("c", "Camera Constant"),
@@ -767,18 +779,10 @@ fn the_corrected_frame_reproduces_dbat_s_self_calibration() {
 /// (`camcal-dbatreport-model5.txt`).
 #[test]
 fn the_aspect_reproduces_dbat_s_model_3_and_model_5() {
-    use colinear_photogrammetry::adjust::ResidualFrame;
     let mut estimate = CAMERA_PARAMETERS[..8].to_vec();
     estimate.push("aspect");
     let (b, xp, yp) = dbat_self_calibration_block(&estimate);
-    let a = adjust(
-        &b,
-        &AdjustmentSettings {
-            residual_frame: ResidualFrame::Corrected,
-            ..AdjustmentSettings::default()
-        },
-    )
-    .unwrap();
+    let a = corrected_frame(&b);
     assert_reproduces(&a, &DbatReport::read(3), xp, yp, &DBAT_LABELS);
     let five = DbatReport::read(5);
     assert_eq!(five.number("Sigma0:"), DbatReport::read(3).number("Sigma0:"));
@@ -797,18 +801,10 @@ fn the_aspect_reproduces_dbat_s_model_3_and_model_5() {
 /// 1.61247.)
 #[test]
 fn b1_and_the_aspect_together_are_named_as_hardly_separable() {
-    use colinear_photogrammetry::adjust::ResidualFrame;
     let mut estimate = CAMERA_PARAMETERS[..8].to_vec();
     estimate.extend(["b1", "aspect"]);
     let (b, _, _) = dbat_self_calibration_block(&estimate);
-    let a = adjust(
-        &b,
-        &AdjustmentSettings {
-            residual_frame: ResidualFrame::Corrected,
-            ..AdjustmentSettings::default()
-        },
-    )
-    .unwrap();
+    let a = corrected_frame(&b);
     let said: Vec<String> = a.check.findings.iter().map(|f| f.to_string()).collect();
     assert!(
         said.iter()

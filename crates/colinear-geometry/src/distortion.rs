@@ -162,14 +162,7 @@ impl BrownDistortion {
     /// Brown's terms alone, `[k1, k2, k3, p1, p2]` (b1, b2 and the
     /// aspect zero).
     pub fn brown(a: [f64; 5]) -> Self {
-        BrownDistortion {
-            k1: a[0],
-            k2: a[1],
-            k3: a[2],
-            p1: a[3],
-            p2: a[4],
-            ..Self::default()
-        }
+        Self::from_array([a[0], a[1], a[2], a[3], a[4], 0.0, 0.0, 0.0])
     }
 
     /// From the values in the order of [`DISTORTION_PARAMETERS`].
