@@ -18,7 +18,7 @@ use crate::csv_util::{read_text, Row, Table};
 use crate::project::ProjectSettings;
 use crate::FormatError;
 use colinear_geometry::{RotationKind, RotationMatrix, Vector3};
-use colinear_photogrammetry::{ExteriorOrientation, OrientationPrior, OrientationState};
+use colinear_photogrammetry::{ExteriorOrientation, OrientationPrior, OrientationState, Sigma3};
 use std::path::Path;
 
 /// One row of a photo table, validated.
@@ -174,7 +174,10 @@ fn photo_row(
     };
     if let Some(sig) = centre_sigma {
         let v = values.as_ref().ok_or_else(|| need_values("sX0, sY0, sZ0"))?;
-        prior.centre = Some((Vector3::new(v[0], v[1], v[2]), positive(sig, ["sX0", "sY0", "sZ0"])?));
+        prior.centre = Some((
+            Vector3::new(v[0], v[1], v[2]),
+            Sigma3::axes(positive(sig, ["sX0", "sY0", "sZ0"])?),
+        ));
     }
     let angle_sigma_cols: Vec<Option<usize>> = cols[s + 3..].to_vec();
     if angle_sigma_cols.iter().any(|c| row.text(*c).is_some()) {
@@ -201,7 +204,7 @@ fn photo_row(
         let sig = positive(sig, names)?;
         prior.angles = Some((
             [u.to_rad(v[3]), u.to_rad(v[4]), u.to_rad(v[5])],
-            [u.to_rad(sig.x), u.to_rad(sig.y), u.to_rad(sig.z)],
+            Sigma3::axes(sig.map(|s| u.to_rad(s))),
         ));
     }
     if known && (prior.centre.is_some() || prior.angles.is_some()) {

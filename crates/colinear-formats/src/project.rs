@@ -17,8 +17,9 @@ use colinear_geometry::{
 use colinear_photogrammetry::adjust::ResidualFrame;
 use colinear_photogrammetry::{
     Camera, CameraId, ExteriorOrientation, ImageBlock, ImageObservation, ObjectPoint, ObservationPrecision,
-    OrientationPrior, OrientationState, Photo, PhotoId, PointId, PointRole, Treatment, CAMERA_PARAMETERS,
+    OrientationPrior, OrientationState, Photo, PhotoId, PointId, PointRole, Sigma3, Treatment, CAMERA_PARAMETERS,
 };
+use nalgebra::Matrix3;
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -134,7 +135,8 @@ struct RawGnss {
     X0: f64,
     Y0: f64,
     Z0: f64,
-    sigma: Vec<f64>,
+    sigma: Option<Vec<f64>>,
+    cov: Option<Vec<f64>>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -160,6 +162,7 @@ struct RawPoint {
     Z: Option<f64>,
     role: Option<String>,
     sigma: Option<Vec<f64>>,
+    cov: Option<Vec<f64>>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -527,14 +530,8 @@ fn validate(
             angles: None,
         };
         if let Some(g) = &ph.gnss {
-            if g.sigma.len() != 3 {
-                return Err(e.invalid("gnss.sigma", "must be three numbers [sX0, sY0, sZ0]"));
-            }
-            let s = Vector3::new(
-                e.positive("gnss.sigma", g.sigma[0])?,
-                e.positive("gnss.sigma", g.sigma[1])?,
-                e.positive("gnss.sigma", g.sigma[2])?,
-            );
+            let s = sigma3(&e, "gnss", g.sigma.as_deref(), g.cov.as_deref(), 1.0)?
+                .ok_or_else(|| e.invalid("gnss", "needs sigma = [sX0, sY0, sZ0] or cov = [six numbers]"))?;
             let c = Vector3::new(g.X0, g.Y0, g.Z0);
             if c.iter().any(|v| !v.is_finite()) {
                 return Err(e.invalid("gnss", "coordinates must be finite"));
@@ -599,16 +596,11 @@ fn validate(
         } else if role != PointRole::Tie {
             return Err(e.invalid("X, Y, Z", "are required for control and check points"));
         }
-        let sigma = match &pt.sigma {
-            None => None,
-            Some(s) if s.len() == 3 && s.iter().all(|v| v.is_finite() && *v > 0.0) => {
-                if role != PointRole::Control {
-                    return Err(e.invalid("sigma", "applies to control points only"));
-                }
-                Some(Vector3::new(s[0], s[1], s[2]))
-            }
-            Some(s) => return Err(e.invalid("sigma", format!("{s:?} must be three positive numbers"))),
-        };
+        let sigma = sigma3(&e, "", pt.sigma.as_deref(), pt.cov.as_deref(), 1.0)?;
+        if sigma.is_some() && role != PointRole::Control {
+            let key = if pt.cov.is_some() { "cov" } else { "sigma" };
+            return Err(e.invalid(key, "applies to control points only"));
+        }
         block
             .add_point(ObjectPoint {
                 id: PointId(id.clone()),
@@ -625,7 +617,7 @@ fn validate(
                 id: PointId(row.id),
                 point_in_object: row.point_in_object,
                 role: row.role,
-                sigma: row.sigma,
+                sigma: row.sigma.map(Sigma3::axes),
             };
             block.add_point(point).map_err(|source| FormatError::Block {
                 at: Location {
@@ -994,7 +986,7 @@ fn imu_prior(
     t: &BTreeMap<String, toml::Value>,
     settings: &ProjectSettings,
     e: &Entry<'_>,
-) -> Result<([f64; 3], [f64; 3]), FormatError> {
+) -> Result<([f64; 3], Sigma3), FormatError> {
     if !matches!(settings.rotation, RotationKind::Opk | RotationKind::Pok) {
         return Err(e.invalid(
             "imu",
@@ -1020,22 +1012,84 @@ fn imu_prior(
     if let Some((name, problem)) = implausible_radians(settings.rotation, settings.angle_unit, &angles) {
         return Err(e.invalid(format!("imu.{name}"), problem));
     }
-    let sigma: Vec<f64> = t
-        .get("sigma")
-        .and_then(|v| v.as_array())
-        .map(|a| a.iter().filter_map(num).collect())
-        .unwrap_or_default();
-    if sigma.len() != 3 {
-        return Err(e.invalid("imu.sigma", "must be three numbers"));
-    }
-    let mut s = [0.0; 3];
-    for k in 0..3 {
-        s[k] = settings.angle_unit.to_rad(e.positive("imu.sigma", sigma[k])?);
-    }
-    if let Some(k) = t.keys().find(|k| k.as_str() != "sigma" && !names.contains(&k.as_str())) {
-        return Err(e.invalid(format!("imu.{k}"), format!("is not one of {}, sigma", names.join(", "))));
+    let list = |key: &str| -> Result<Option<Vec<f64>>, FormatError> {
+        let Some(v) = t.get(key) else { return Ok(None) };
+        let a = v
+            .as_array()
+            .ok_or_else(|| e.invalid(format!("imu.{key}"), "must be a list of numbers"))?;
+        a.iter()
+            .map(|x| num(x).ok_or_else(|| e.invalid(format!("imu.{key}"), "must be a list of numbers")))
+            .collect::<Result<Vec<f64>, _>>()
+            .map(Some)
+    };
+    let s = sigma3(
+        e,
+        "imu",
+        list("sigma")?.as_deref(),
+        list("cov")?.as_deref(),
+        settings.angle_unit.to_rad(1.0),
+    )?
+    .ok_or_else(|| e.invalid("imu", "needs sigma = [three angles] or cov = [six numbers]"))?;
+    if let Some(k) = t
+        .keys()
+        .find(|k| !["sigma", "cov"].contains(&k.as_str()) && !names.contains(&k.as_str()))
+    {
+        return Err(e.invalid(
+            format!("imu.{k}"),
+            format!("is not one of {}, sigma, cov", names.join(", ")),
+        ));
     }
     Ok((angles, s))
+}
+
+/// The precision of three values: `sigma = [s1, s2, s3]` (each > 0) or
+/// `cov = [c11, c12, c13, c22, c23, c33]` (the upper triangle, positive
+/// definite), in the file's unit; `unit` converts one file unit to the
+/// internal one. `prefix` names the table (`gnss`, `imu`, or "" for a point).
+fn sigma3(
+    e: &Entry<'_>,
+    prefix: &str,
+    sigma: Option<&[f64]>,
+    cov: Option<&[f64]>,
+    unit: f64,
+) -> Result<Option<Sigma3>, FormatError> {
+    let key = |k: &str| {
+        if prefix.is_empty() {
+            k.to_string()
+        } else {
+            format!("{prefix}.{k}")
+        }
+    };
+    match (sigma, cov) {
+        (None, None) => Ok(None),
+        (Some(_), Some(_)) => Err(e.invalid(key("cov"), "and sigma are both given; give one")),
+        (Some(s), None) => {
+            if s.len() != 3 {
+                return Err(e.invalid(key("sigma"), format!("{s:?} must be three positive numbers")));
+            }
+            let mut v = Vector3::zeros();
+            for k in 0..3 {
+                v[k] = e.positive(&key("sigma"), s[k])? * unit;
+            }
+            Ok(Some(Sigma3::axes(v)))
+        }
+        (None, Some(c)) => {
+            let bad = || {
+                e.invalid(
+                    key("cov"),
+                    format!(
+                        "{c:?} must be six numbers [c11, c12, c13, c22, c23, c33] of a positive definite covariance"
+                    ),
+                )
+            };
+            if c.len() != 6 {
+                return Err(bad());
+            }
+            let u = unit * unit;
+            let m = Matrix3::new(c[0], c[1], c[2], c[1], c[3], c[4], c[2], c[4], c[5]) * u;
+            Sigma3::covariance(m).map(Some).ok_or_else(bad)
+        }
+    }
 }
 
 /// X0, Y0, Z0 and the rotation parameters of `settings.rotation`, in

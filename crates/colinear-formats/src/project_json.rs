@@ -4,7 +4,7 @@
 
 use crate::{FormatError, ProjectSettings};
 use colinear_geometry::CameraModelKind;
-use colinear_photogrammetry::{ImageBlock, ObservationPrecision, OrientationState, PointRole, Treatment};
+use colinear_photogrammetry::{ImageBlock, ObservationPrecision, OrientationState, PointRole, Sigma3, Treatment};
 use serde_json::{json, Map, Value};
 
 /// The project as JSON; an orientation that cannot be written in the
@@ -49,10 +49,13 @@ pub fn project_json(block: &ImageBlock, settings: &ProjectSettings) -> Result<Va
             m.insert("fixed".into(), json!(p.fixed));
             if let Some(prior) = p.prior {
                 if let Some((c, s)) = prior.centre {
-                    m.insert(
-                        "gnss".into(),
-                        json!({"X0": c.x, "Y0": c.y, "Z0": c.z, "sigma": [s.x, s.y, s.z]}),
-                    );
+                    let mut t = Map::new();
+                    t.insert("X0".into(), json!(c.x));
+                    t.insert("Y0".into(), json!(c.y));
+                    t.insert("Z0".into(), json!(c.z));
+                    let (key, values) = sigma3_field(&s, 1.0);
+                    t.insert(key.into(), json!(values));
+                    m.insert("gnss".into(), Value::Object(t));
                 }
                 if let Some((a, s)) = prior.angles {
                     let names = settings.rotation.param_names();
@@ -60,10 +63,8 @@ pub fn project_json(block: &ImageBlock, settings: &ProjectSettings) -> Result<Va
                     for k in 0..3 {
                         t.insert(names[k].into(), json!(unit.from_rad(a[k])));
                     }
-                    t.insert(
-                        "sigma".into(),
-                        json!(s.iter().map(|v| unit.from_rad(*v)).collect::<Vec<_>>()),
-                    );
+                    let (key, values) = sigma3_field(&s, unit.from_rad(1.0));
+                    t.insert(key.into(), json!(values));
                     m.insert("imu".into(), Value::Object(t));
                 }
             }
@@ -81,7 +82,8 @@ pub fn project_json(block: &ImageBlock, settings: &ProjectSettings) -> Result<Va
                 m["Z"] = json!(x.z);
             }
             if let (PointRole::Control, Some(s)) = (p.role, p.sigma) {
-                m["sigma"] = json!([s.x, s.y, s.z]);
+                let (key, values) = sigma3_field(&s, 1.0);
+                m[key] = json!(values);
             }
             m
         })
@@ -159,4 +161,19 @@ pub(crate) fn camera_json(c: &colinear_photogrammetry::Camera) -> Result<Value, 
         m.insert("fix_aspect_ratio".into(), json!(true));
     }
     Ok(Value::Object(m))
+}
+
+/// The file's form of a precision: `sigma` (three values) when diagonal,
+/// else `cov` (the upper triangle, six values); `unit` converts one
+/// internal unit into the file's.
+pub(crate) fn sigma3_field(s: &Sigma3, unit: f64) -> (&'static str, Vec<f64>) {
+    if s.is_diagonal() {
+        ("sigma", s.axis_sigmas().iter().map(|v| v * unit).collect())
+    } else {
+        let c = s.matrix() * (unit * unit);
+        (
+            "cov",
+            vec![c[(0, 0)], c[(0, 1)], c[(0, 2)], c[(1, 1)], c[(1, 2)], c[(2, 2)]],
+        )
+    }
 }

@@ -7,9 +7,10 @@
 //! be said by a table row: then every photo becomes a `[[photo]]` entry of
 //! the TOML file, which keeps their order.
 
+use crate::project_json::sigma3_field;
 use crate::{write_atomic, FormatError, Location, ProjectSettings};
 use colinear_geometry::RotationKind;
-use colinear_photogrammetry::{ImageBlock, ObservationPrecision, OrientationState, Photo, PointRole};
+use colinear_photogrammetry::{ImageBlock, ObjectPoint, ObservationPrecision, OrientationState, Photo, PointRole};
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
@@ -88,9 +89,10 @@ fn row_holds_priors(photo: &Photo, values: Option<&[f64]>, settings: &ProjectSet
     }
     let centre_ok = prior
         .centre
-        .is_none_or(|(c, _)| c.x == v[0] && c.y == v[1] && c.z == v[2]);
-    let angles_ok = prior.angles.is_none_or(|(a, _)| {
-        matches!(settings.rotation, RotationKind::Opk | RotationKind::Pok)
+        .is_none_or(|(c, s)| s.is_diagonal() && c.x == v[0] && c.y == v[1] && c.z == v[2]);
+    let angles_ok = prior.angles.is_none_or(|(a, s)| {
+        s.is_diagonal()
+            && matches!(settings.rotation, RotationKind::Opk | RotationKind::Pok)
             && a.iter()
                 .zip(&v[3..])
                 .all(|(x, y)| (x - settings.angle_unit.to_rad(*y)).abs() <= 1e-12)
@@ -179,13 +181,14 @@ pub fn project_tables(
         );
         match p.prior.and_then(|q| q.centre) {
             Some((_, s)) => {
+                let s = s.axis_sigmas();
                 let _ = write!(photos, ",{:?},{:?},{:?}", s.x, s.y, s.z);
             }
             None => photos.push_str(",,,"),
         }
         match p.prior.and_then(|q| q.angles) {
             Some((_, s)) if angle_priors => {
-                for x in s {
+                for x in s.axis_sigmas().iter().copied() {
                     let _ = write!(photos, ",{:?}", unit.from_rad(x));
                 }
             }
@@ -201,6 +204,11 @@ pub fn project_tables(
         "id,X,Y,Z,role\n"
     });
     for p in block.points() {
+        if p.sigma.is_some_and(|s| !s.is_diagonal()) {
+            // A CSV row holds per-axis sigmas only.
+            write_point_entry(&mut t, p);
+            continue;
+        }
         let _ = write!(points, "{}", field(&p.id.to_string()));
         match p.point_in_object {
             Some(x) => {
@@ -220,6 +228,7 @@ pub fn project_tables(
         if weighted {
             match p.sigma {
                 Some(s) => {
+                    let s = s.axis_sigmas();
                     let _ = write!(points, ",{:?},{:?},{:?}", s.x, s.y, s.z);
                 }
                 None => points.push_str(",,,"),
@@ -305,10 +314,14 @@ fn write_photo_entry(t: &mut String, p: &Photo, values: Option<&[f64]>, settings
         let _ = writeln!(t, "fixed = [{}]", list.join(", "));
     }
     if let Some((c, s)) = p.prior.and_then(|q| q.centre) {
+        let (key, values) = sigma3_field(&s, 1.0);
         let _ = writeln!(
             t,
-            "gnss = {{ X0 = {:?}, Y0 = {:?}, Z0 = {:?}, sigma = [{:?}, {:?}, {:?}] }}",
-            c.x, c.y, c.z, s.x, s.y, s.z
+            "gnss = {{ X0 = {:?}, Y0 = {:?}, Z0 = {:?}, {key} = [{}] }}",
+            c.x,
+            c.y,
+            c.z,
+            numbers(&values)
         );
     }
     if let Some((a, s)) = p.prior.and_then(|q| q.angles) {
@@ -318,9 +331,30 @@ fn write_photo_entry(t: &mut String, p: &Photo, values: Option<&[f64]>, settings
             .zip(a)
             .map(|(n, x)| format!("{n} = {:?}", unit.from_rad(x)))
             .collect();
-        let sig: Vec<String> = s.iter().map(|x| format!("{:?}", unit.from_rad(*x))).collect();
-        let _ = writeln!(t, "imu = {{ {}, sigma = [{}] }}", fields.join(", "), sig.join(", "));
+        let (key, values) = sigma3_field(&s, unit.from_rad(1.0));
+        let _ = writeln!(t, "imu = {{ {}, {key} = [{}] }}", fields.join(", "), numbers(&values));
     }
+}
+
+/// A `[[point]]` entry: for a control point whose covariance is full.
+fn write_point_entry(t: &mut String, p: &ObjectPoint) {
+    let _ = writeln!(
+        t,
+        "\n[[point]]\nid = {}\nrole = {}",
+        quoted(&p.id.to_string()),
+        quoted(p.role.name())
+    );
+    if let Some(x) = p.point_in_object {
+        let _ = writeln!(t, "X = {:?}\nY = {:?}\nZ = {:?}", x.x, x.y, x.z);
+    }
+    if let Some(s) = p.sigma {
+        let (key, values) = sigma3_field(&s, 1.0);
+        let _ = writeln!(t, "{key} = [{}]", numbers(&values));
+    }
+}
+
+fn numbers(v: &[f64]) -> String {
+    v.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(", ")
 }
 
 /// Writes `block` as `dir/STEM.toml` and its three tables (each written

@@ -246,8 +246,8 @@ fn camera_and_photo_adjustment_fields() {
     let ph = &p.block.photos()[0];
     assert_eq!(ph.fixed, vec!["Z0".to_string()]);
     let prior = ph.prior.unwrap();
-    assert!((prior.angles.unwrap().1[2] - AngleUnit::Gon.to_rad(0.02)).abs() < 1e-15);
-    assert_eq!(prior.centre.unwrap().1.z, 0.1);
+    assert!((prior.angles.unwrap().1.axis_sigmas()[2] - AngleUnit::Gon.to_rad(0.02)).abs() < 1e-15);
+    assert_eq!(prior.centre.unwrap().1.axis_sigmas().z, 0.1);
     let bad = GOOD.replace(
         "kappa = 100.0 }",
         "kappa = 100.0 }\ngnss = { X0 = 1.0, Y0 = 2.0, Z0 = 1500.0, sigma = [0.05, 0.1] }",

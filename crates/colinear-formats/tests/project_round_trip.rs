@@ -16,7 +16,7 @@ use colinear_geometry::{
 };
 use colinear_photogrammetry::{
     Camera, CameraId, ExteriorOrientation, ImageBlock, ImageObservation, ObjectPoint, ObservationPrecision,
-    OrientationPrior, OrientationState, Photo, PhotoId, PointId, PointRole, Treatment,
+    OrientationPrior, OrientationState, Photo, PhotoId, PointId, PointRole, Sigma3, Treatment,
 };
 use proptest::prelude::*;
 
@@ -138,13 +138,13 @@ fn project(seed: u64) -> (ImageBlock, ProjectSettings) {
         let centre = g.chance(0.5).then(|| {
             (
                 Vector3::new(g.real(-1e5, 1e5), g.real(-1e5, 1e5), g.real(100.0, 3000.0)),
-                Vector3::new(g.real(0.01, 1.0), g.real(0.01, 1.0), g.real(0.01, 1.0)),
+                precision(&mut g, 0.01, 1.0),
             )
         });
         let angles = (rotation != RotationKind::Quaternion && g.chance(0.5)).then(|| {
             (
                 [g.real(-0.3, 0.3), g.real(-1.2, 1.2), g.real(-3.1, 3.1)],
-                [g.real(1e-4, 1e-2), g.real(1e-4, 1e-2), g.real(1e-4, 1e-2)],
+                precision(&mut g, 1e-4, 1e-2),
             )
         });
         b.add_photo(Photo {
@@ -164,8 +164,7 @@ fn project(seed: u64) -> (ImageBlock, ProjectSettings) {
             id: id.clone(),
             point_in_object: (role != PointRole::Tie || g.chance(0.5)).then_some(xyz),
             role,
-            sigma: (role == PointRole::Control && g.chance(0.5))
-                .then(|| Vector3::new(g.real(0.01, 0.1), g.real(0.01, 0.1), g.real(0.01, 0.1))),
+            sigma: (role == PointRole::Control && g.chance(0.5)).then(|| precision(&mut g, 0.01, 0.1)),
         })
         .unwrap();
     }
@@ -240,8 +239,9 @@ fn round_trip(seed: u64) {
             (Some((a, s)), Some((b, t))) => {
                 for k in 0..3 {
                     assert!((a[k] - b[k]).abs() <= 1e-15 * a[k].abs().max(1.0), "{toml}");
-                    assert!((s[k] - t[k]).abs() <= 1e-15 * s[k], "{toml}");
                 }
+                let (s, t) = (s.matrix(), t.matrix());
+                assert!((s - t).amax() <= 1e-15 * s.amax(), "{toml}");
             }
             other => panic!("photo {}: IMU prior {other:?}\n{toml}", p.id),
         }
@@ -254,4 +254,17 @@ proptest! {
     fn the_writer_is_the_inverse_of_the_reader(seed in any::<u64>()) {
         round_trip(seed);
     }
+}
+
+/// Per-axis sigmas in [lo, hi], or (half the time) a full covariance of
+/// such sigmas with correlations up to 0.5.
+fn precision(g: &mut Gen, lo: f64, hi: f64) -> Sigma3 {
+    let s = Vector3::new(g.real(lo, hi), g.real(lo, hi), g.real(lo, hi));
+    if g.chance(0.5) {
+        return Sigma3::axes(s);
+    }
+    let r = [g.real(-0.5, 0.5), g.real(-0.5, 0.5), g.real(-0.5, 0.5)];
+    let rho = nalgebra::Matrix3::new(1.0, r[0], r[1], r[0], 1.0, r[2], r[1], r[2], 1.0);
+    let d = nalgebra::Matrix3::from_diagonal(&s);
+    Sigma3::covariance(d * rho * d).unwrap_or(Sigma3::axes(s))
 }

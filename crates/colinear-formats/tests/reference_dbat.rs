@@ -106,7 +106,7 @@ fn block_of(c: &Value) -> ImageBlock {
             id: PointId(id(&p["id"])),
             point_in_object: coords,
             role,
-            sigma,
+            sigma: sigma.map(colinear_photogrammetry::Sigma3::axes),
         })
         .unwrap();
     }

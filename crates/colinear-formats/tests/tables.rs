@@ -84,8 +84,9 @@ fn photo_and_point_tables_reach_the_block() {
     assert!(matches!(p1.orientation, Some(OrientationState::Approximate(_))));
     let prior = p1.prior.unwrap();
     let (c, s) = prior.centre.unwrap();
-    assert_eq!((c.z, s.z), (1000.0, 0.1));
+    assert_eq!((c.z, s.axis_sigmas().z), (1000.0, 0.1));
     let (a, sa) = prior.angles.unwrap();
+    let sa = sa.axis_sigmas();
     assert!((a[2] - 90f64.to_radians()).abs() < 1e-15 && (sa[2] - 0.02f64.to_radians()).abs() < 1e-18);
     let p2 = b.photo(&PhotoId("2".into())).unwrap();
     assert_eq!(p2.fixed, vec!["Z0".to_string()]);
@@ -96,7 +97,7 @@ fn photo_and_point_tables_reach_the_block() {
         Some(OrientationState::Known(_))
     ));
     let pt = |id: &str| b.point(&PointId(id.into())).unwrap().clone();
-    assert_eq!(pt("C1").sigma.unwrap().z, 0.04);
+    assert_eq!(pt("C1").sigma.unwrap().axis_sigmas().z, 0.04);
     assert_eq!((pt("C2").role, pt("C2").sigma), (PointRole::Control, None));
     assert_eq!(pt("K1").role, PointRole::Check);
     assert_eq!((pt("T1").role, pt("T1").point_in_object), (PointRole::Tie, None));
@@ -297,9 +298,11 @@ mod round_trip {
             match (pp.angles, qp.angles) {
                 (None, None) => {}
                 (Some((a, s)), Some((b, t))) => {
+                    let (s, t) = (s.matrix(), t.matrix());
                     for k in 0..3 {
-                        assert!((a[k] - b[k]).abs() < 1e-12 && (s[k] - t[k]).abs() < 1e-15 * s[k].max(1.0));
+                        assert!((a[k] - b[k]).abs() < 1e-12);
                     }
+                    assert!((s - t).amax() < 1e-15 * s.amax().max(1.0), "{}", p.id);
                 }
                 _ => panic!("photo {}: IMU prior lost", p.id),
             }
@@ -387,8 +390,18 @@ mod round_trip {
                 1 => p.fixed = vec!["X0".into(), "kappa".into()],
                 2 => {
                     p.prior = Some(OrientationPrior {
-                        centre: Some((Vector3::new(4.0, 0.5, 2.25), Vector3::new(0.01, 0.01, 0.02))),
-                        angles: Some(([0.1, -0.2, 0.3], [1e-3, 1e-3, 2e-3])),
+                        // A full covariance of the centre, as an RTK solution gives it.
+                        centre: Some((
+                            Vector3::new(4.0, 0.5, 2.25),
+                            colinear_photogrammetry::Sigma3::covariance(nalgebra::Matrix3::new(
+                                1e-4, 2e-5, -1e-5, 2e-5, 1e-4, 3e-5, -1e-5, 3e-5, 4e-4,
+                            ))
+                            .unwrap(),
+                        )),
+                        angles: Some((
+                            [0.1, -0.2, 0.3],
+                            colinear_photogrammetry::Sigma3::axes(Vector3::new(1e-3, 1e-3, 2e-3)),
+                        )),
                     })
                 }
                 3 => p.id = colinear_photogrammetry::PhotoId("a,b \"c\"".into()),
@@ -396,10 +409,24 @@ mod round_trip {
             }
             b.add_photo(p).unwrap();
         }
+        let first_control = s
+            .points()
+            .iter()
+            .find(|p| p.role == PointRole::Control)
+            .unwrap()
+            .id
+            .0
+            .clone();
         for p in s.points() {
             let mut p = p.clone();
             if p.role == PointRole::Control {
-                p.sigma = Some(Vector3::new(1e-4, 2e-4, 3e-4));
+                p.sigma = Some(colinear_photogrammetry::Sigma3::axes(Vector3::new(1e-4, 2e-4, 3e-4)));
+            }
+            if p.id.0 == first_control {
+                // A full covariance: the table cannot hold it, a [[point]] can.
+                p.sigma = colinear_photogrammetry::Sigma3::covariance(nalgebra::Matrix3::new(
+                    4e-8, 1e-8, 0.0, 1e-8, 4e-8, -2e-8, 0.0, -2e-8, 9e-8,
+                ));
             }
             b.add_point(p).unwrap();
         }

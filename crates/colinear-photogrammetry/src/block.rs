@@ -1,6 +1,6 @@
 //! The image block: cameras, photos, object points and image observations.
 
-use crate::{CameraId, PhotoId, PhotogrammetryError, PointId};
+use crate::{CameraId, PhotoId, PhotogrammetryError, PointId, Sigma3};
 use colinear_geometry::{CameraModel, InteriorOrientation, RotationMatrix, Vector2, Vector3};
 use nalgebra::Matrix2;
 /// The block's id maps: foldhash (randomly seeded, several times faster
@@ -127,11 +127,11 @@ impl OrientationState {
 /// A prior observation of exterior orientation (GNSS/IMU): values and sigmas.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct OrientationPrior {
-    /// Observed projection centre and its per-axis sigmas (object units).
-    pub centre: Option<(Vector3, Vector3)>,
+    /// Observed projection centre and its precision (object units).
+    pub centre: Option<(Vector3, Sigma3)>,
     /// Observed rotation (the adjustment's parameterisation, radians) and
-    /// sigmas (radians); three angles (opk or pok).
-    pub angles: Option<([f64; 3], [f64; 3])>,
+    /// its precision (radians); three angles (opk or pok).
+    pub angles: Option<([f64; 3], Sigma3)>,
 }
 
 /// A photo taken with a camera.
@@ -195,8 +195,8 @@ pub struct ObjectPoint {
     pub point_in_object: Option<Vector3>,
     /// Its role.
     pub role: PointRole,
-    /// Per-axis sigmas of weighted control; None: fixed control.
-    pub sigma: Option<Vector3>,
+    /// The precision of weighted control; None: fixed control.
+    pub sigma: Option<Sigma3>,
 }
 
 /// The precision of an image observation.

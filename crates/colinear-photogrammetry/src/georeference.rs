@@ -11,7 +11,7 @@
 use crate::tasks::{intersect, IntersectionRay, TaskError};
 use crate::{
     ExteriorOrientation, ImageBlock, ImageObservation, ObjectPoint, OrientationState, Photo, PhotogrammetryError,
-    PointId, PointRole,
+    PointId, PointRole, Sigma3,
 };
 use colinear_geometry::estimate::{similarity_3d, EstimateError};
 use colinear_geometry::{GeometryError, Matrix3, RotationMatrix, Vector3};
@@ -275,7 +275,7 @@ pub fn georeference(
                 id: p.id.clone(),
                 point_in_object: Some(g.point_in_object),
                 role: g.role,
-                sigma: g.sigma,
+                sigma: g.sigma.map(Sigma3::axes),
             },
             None => ObjectPoint {
                 point_in_object: p.point_in_object.as_ref().map(carry),
@@ -290,7 +290,7 @@ pub fn georeference(
                 id: g.id.clone(),
                 point_in_object: Some(g.point_in_object),
                 role: g.role,
-                sigma: g.sigma,
+                sigma: g.sigma.map(Sigma3::axes),
             })?;
         }
     }

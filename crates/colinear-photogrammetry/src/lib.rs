@@ -39,6 +39,7 @@ pub mod error;
 pub mod georeference;
 pub mod ids;
 pub mod projection;
+pub mod sigma3;
 pub mod synthetic;
 pub mod tasks;
 
@@ -49,3 +50,4 @@ pub use block::{
 pub use error::PhotogrammetryError;
 pub use ids::{CameraId, PhotoId, PointId};
 pub use projection::{project_block, BlockProjection, ProjectedPoint};
+pub use sigma3::Sigma3;

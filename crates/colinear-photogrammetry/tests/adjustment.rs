@@ -371,7 +371,7 @@ fn gnss_priors_replace_ground_control() {
     for (p, t) in s.block.photos().iter().zip(&s.truth.photos) {
         let mut p = p.clone();
         p.prior = Some(OrientationPrior {
-            centre: Some((t.centre_in_object, sig)),
+            centre: Some((t.centre_in_object, colinear_photogrammetry::Sigma3::axes(sig))),
             angles: None,
         });
         b.add_photo(p).unwrap();
@@ -463,4 +463,92 @@ fn aerial_block_needs_no_approximations() {
     let a = adjust(&without_approx(&s.block), &settings()).unwrap();
     let b = adjust(&s.block, &settings()).unwrap();
     assert!((a.summary.sigma0.unwrap() - b.summary.sigma0.unwrap()).abs() < 1e-9);
+}
+
+/// Full covariances of control and GNSS centres are weighted rigorously:
+/// the whole block turned by a rotation Q, with every covariance turned
+/// to Q Σ Qᵀ (full), adjusts to the same vᵀPv and to the turned solution.
+/// This is what carrying a CRS's per-axis sigmas into a local frame does.
+#[test]
+fn full_covariances_turn_with_the_block() {
+    use colinear_geometry::{rotation::rot_x, rotation::rot_y, rotation::rot_z, RotationMatrix};
+    use colinear_photogrammetry::{ExteriorOrientation, ImageBlock, OrientationPrior, OrientationState, Sigma3};
+    let cfg = AerialConfig {
+        control_sigma: Some(Vector3::new(0.02, 0.03, 0.06)),
+        noise: 1.0,
+        ..AerialConfig::default()
+    };
+    let s = aerial(&cfg, 11);
+    let q = rot_z(0.4) * rot_y(-0.25) * rot_x(0.3);
+    let turn = |s: &Sigma3| Sigma3::covariance(q * s.matrix() * q.transpose()).unwrap();
+    let gnss = Sigma3::axes(Vector3::new(0.05, 0.04, 0.1));
+    let build = |q: nalgebra::Matrix3<f64>, turned: bool| {
+        let mut b = ImageBlock::new();
+        s.block.cameras().iter().for_each(|c| b.add_camera(c.clone()).unwrap());
+        for (p, t) in s.block.photos().iter().zip(&s.truth.photos) {
+            let mut p = p.clone();
+            p.orientation = p.orientation.map(|o| {
+                let e = o.orientation();
+                OrientationState::Approximate(ExteriorOrientation {
+                    centre_in_object: q * e.centre_in_object,
+                    object_from_photo: RotationMatrix::new(q * e.object_from_photo.as_matrix()).unwrap(),
+                })
+            });
+            p.prior = Some(OrientationPrior {
+                centre: Some((q * t.centre_in_object, if turned { turn(&gnss) } else { gnss })),
+                angles: None,
+            });
+            b.add_photo(p).unwrap();
+        }
+        for p in s.block.points() {
+            let mut p = p.clone();
+            p.point_in_object = p.point_in_object.map(|x| q * x);
+            if turned {
+                p.sigma = p.sigma.map(|s| turn(&s));
+            }
+            b.add_point(p).unwrap();
+        }
+        s.block
+            .observations()
+            .iter()
+            .for_each(|o| b.add_observation(o.clone()).unwrap());
+        b
+    };
+    let plain = adjust(&build(nalgebra::Matrix3::identity(), false), &settings()).unwrap();
+    let turned_block = build(q, true);
+    assert!(turned_block
+        .points()
+        .iter()
+        .any(|p| p.sigma.is_some_and(|s| !s.is_diagonal())));
+    let turned = adjust(&turned_block, &settings()).unwrap();
+    let rel = (turned.summary.vtpv - plain.summary.vtpv).abs() / plain.summary.vtpv;
+    assert!(
+        rel < 1e-8,
+        "vtpv {} against {}",
+        turned.summary.vtpv,
+        plain.summary.vtpv
+    );
+    for (a, b) in plain.points.iter().zip(&turned.points) {
+        let d = (q * a.point_in_object - b.point_in_object).norm();
+        assert!(d < 1e-6, "point {}: {d} m", a.id);
+        let ca: nalgebra::Matrix3<f64> = a.covariance.fixed_view::<3, 3>(0, 0).into();
+        let cb: nalgebra::Matrix3<f64> = b.covariance.fixed_view::<3, 3>(0, 0).into();
+        let dc = (q * ca * q.transpose() - cb).amax();
+        assert!(dc < 1e-6 * ca.amax(), "point {}: covariance differs by {dc}", a.id);
+    }
+    // The untreated weights (diagonal, turned) are not the same model.
+    let mut wrong = ImageBlock::new();
+    let tb = &turned_block;
+    tb.cameras().iter().for_each(|c| wrong.add_camera(c.clone()).unwrap());
+    tb.photos().iter().for_each(|p| wrong.add_photo(p.clone()).unwrap());
+    for p in tb.points() {
+        let mut p = p.clone();
+        p.sigma = p.sigma.map(|s| Sigma3::axes(s.axis_sigmas()));
+        wrong.add_point(p).unwrap();
+    }
+    tb.observations()
+        .iter()
+        .for_each(|o| wrong.add_observation(o.clone()).unwrap());
+    let w = adjust(&wrong, &settings()).unwrap();
+    assert!((w.summary.vtpv - plain.summary.vtpv).abs() / plain.summary.vtpv > 1e-4);
 }

@@ -427,7 +427,7 @@ pub(crate) fn build(block: &ImageBlock, settings: &AdjustmentSettings) -> Result
                 angle: vec![false; 3],
                 block_len: 3,
             };
-            problem.add_residual(Box::new(cost), &[b], inverse_sigmas(&[s.x, s.y, s.z]));
+            problem.add_residual(Box::new(cost), &[b], s.weight());
             residual_owners.push(ResidualOwner::PointPrior(qi));
         }
     }
@@ -467,7 +467,7 @@ pub(crate) fn build(block: &ImageBlock, settings: &AdjustmentSettings) -> Result
                 angle: vec![false; 3],
                 block_len: n,
             };
-            problem.add_residual(Box::new(cost), &[pb], inverse_sigmas(&[s.x, s.y, s.z]));
+            problem.add_residual(Box::new(cost), &[pb], s.weight());
             residual_owners.push(ResidualOwner::CentrePrior(pi));
         }
         if let Some((a, s)) = prior.angles {
@@ -477,7 +477,7 @@ pub(crate) fn build(block: &ImageBlock, settings: &AdjustmentSettings) -> Result
                 angle: vec![true; 3],
                 block_len: n,
             };
-            problem.add_residual(Box::new(cost), &[pb], inverse_sigmas(&s));
+            problem.add_residual(Box::new(cost), &[pb], s.weight());
             residual_owners.push(ResidualOwner::AnglePrior(pi));
         }
     }

@@ -3,7 +3,7 @@
 use super::{add_points_and_observations, perturbed, Rng, Synthetic, Truth};
 use crate::{
     Camera, CameraId, ExteriorOrientation, ImageBlock, ObjectPoint, OrientationState, Photo, PhotoId, PointId,
-    PointRole,
+    PointRole, Sigma3,
 };
 use colinear_geometry::{InteriorOrientation, Opk, Rotation, RotationMatrix, Vector3};
 
@@ -146,7 +146,11 @@ pub fn aerial(cfg: &AerialConfig, seed: u64) -> Synthetic {
             id: PointId(format!("P{n:03}")),
             point_in_object: (role != PointRole::Tie).then_some(*x),
             role,
-            sigma: if control { cfg.control_sigma } else { None },
+            sigma: if control {
+                cfg.control_sigma.map(Sigma3::axes)
+            } else {
+                None
+            },
         };
         // Weighted control gets noisy coordinates of its sigma.
         let point = match (role, cfg.control_sigma) {

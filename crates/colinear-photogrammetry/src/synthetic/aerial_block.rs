@@ -8,7 +8,7 @@
 use super::{Rng, Synthetic, Truth};
 use crate::{
     Camera, CameraId, ExteriorOrientation, ImageBlock, ImageObservation, ObjectPoint, ObservationPrecision,
-    OrientationPrior, OrientationState, Photo, PhotoId, PointId, PointRole, Treatment,
+    OrientationPrior, OrientationState, Photo, PhotoId, PointId, PointRole, Sigma3, Treatment,
 };
 use colinear_geometry::{project_with_matrix, InteriorOrientation, Opk, Rotation, RotationMatrix, Vector2, Vector3};
 use std::f64::consts::PI;
@@ -218,7 +218,7 @@ pub fn aerial_block(cfg: &AerialBlockConfig, seed: u64) -> Synthetic {
                 centre: Some((
                     eo.centre_in_object
                         + Vector3::new(rng.normal() * s.x, rng.normal() * s.y, rng.normal() * s.z) * cfg.noise,
-                    s,
+                    Sigma3::axes(s),
                 )),
                 angles: None,
             });
@@ -288,7 +288,7 @@ pub fn aerial_block(cfg: &AerialBlockConfig, seed: u64) -> Synthetic {
                 point_in_object: known,
                 role,
                 sigma: if role == PointRole::Control {
-                    cfg.control_sigma
+                    cfg.control_sigma.map(Sigma3::axes)
                 } else {
                     None
                 },
