@@ -127,8 +127,10 @@ fn calibrate(
                     rotation: RotationKind::Opk,
                     photo_sigma: None,
                     residual_frame: ResidualFrame::Measured,
+                    crs: None,
                 },
                 block: c.block,
+                frame: None,
             };
             let results = results_model(&project, &c.adjustment, Layout::Inline);
             (results, camera, start, opencv, residual, views, rms)

@@ -176,6 +176,7 @@ pub fn run(args: CalibrateArgs) -> Result<(), Failure> {
         rotation: RotationKind::Opk,
         photo_sigma: None,
         residual_frame: ResidualFrame::Measured,
+        crs: None,
     };
     let comment = format!(
         "colinear calibrate --target {} --marks {}: the camera starts from Zhang's closed form\n{} (distortion zero); adjust it again with colinear adjust",

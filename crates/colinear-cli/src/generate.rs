@@ -154,6 +154,7 @@ pub fn aerial(args: AerialArgs) -> Result<(), Failure> {
         rotation: RotationKind::Opk,
         photo_sigma: Some(cfg.sigma),
         residual_frame: colinear_photogrammetry::adjust::ResidualFrame::Measured,
+        crs: None,
     };
     let comment = format!(
         "A synthetic aerial block written by `colinear generate aerial` (seed {}):\n\

@@ -53,6 +53,7 @@ fn main() -> std::io::Result<()> {
         rotation: RotationKind::Opk,
         photo_sigma: Some(cfg.sigma),
         residual_frame: colinear_photogrammetry::adjust::ResidualFrame::Measured,
+        crs: None,
     };
     let comment = if pair {
         "A synthetic stereo pair (c = 153 mm, 1:10 000, 60 % overlap) with weighted control, check and tie\n\

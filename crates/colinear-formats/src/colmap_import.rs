@@ -158,6 +158,7 @@ pub fn import_colmap(model_dir: &Path, output: &Path, options: &ImportOptions) -
         rotation: RotationKind::Opk,
         photo_sigma: Some(options.sigma),
         residual_frame: ResidualFrame::Measured,
+        crs: None,
     };
     let stem = output
         .file_stem()

@@ -16,6 +16,7 @@ pub mod cameras_csv;
 pub mod colmap_block;
 pub mod colmap_import;
 pub mod colmap_model;
+pub mod crs;
 mod csv_util;
 pub mod error;
 pub mod esri_grid;

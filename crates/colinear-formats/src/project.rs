@@ -35,6 +35,9 @@ pub struct ProjectSettings {
     pub photo_sigma: Option<f64>,
     /// Where photo residuals are formed (`residual_frame`, [measured]).
     pub residual_frame: ResidualFrame,
+    /// The CRS of the object coordinates (`crs`, as PROJ reads it:
+    /// "EPSG:32632"); None: a Cartesian frame of the user's.
+    pub crs: Option<String>,
 }
 
 /// A project read and validated.
@@ -46,6 +49,9 @@ pub struct Project {
     pub settings: ProjectSettings,
     /// Cameras, photos, points and observations.
     pub block: ImageBlock,
+    /// Set when the block's coordinates are those of the local frame of
+    /// `settings.crs` ([`crate::crs::local_project`]); None: as in the file.
+    pub frame: Option<crate::crs::LocalFrame>,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -71,6 +77,7 @@ struct RawHeader {
     rotation: Option<String>,
     photo_sigma: Option<f64>,
     residual_frame: Option<String>,
+    crs: Option<String>,
     observations: Option<String>,
     points: Option<String>,
     photos: Option<String>,
@@ -436,11 +443,16 @@ fn validate(
             .parse()
             .map_err(|_| project_entry.invalid("residual_frame", format!("{f:?} is not measured or corrected")))?,
     };
+    let crs = match &header.crs {
+        Some(c) if c.trim().is_empty() => return Err(project_entry.invalid("crs", "is empty")),
+        c => c.clone(),
+    };
     let settings = ProjectSettings {
         angle_unit,
         rotation,
         photo_sigma,
         residual_frame,
+        crs,
     };
 
     let mut block = ImageBlock::new();
@@ -691,6 +703,7 @@ fn validate(
         path: path.to_path_buf(),
         settings,
         block,
+        frame: None,
     })
 }
 

@@ -18,6 +18,9 @@ pub fn project_json(block: &ImageBlock, settings: &ProjectSettings) -> Result<Va
     if settings.residual_frame != colinear_photogrammetry::adjust::ResidualFrame::Measured {
         header["residual_frame"] = json!(settings.residual_frame.name());
     }
+    if let Some(c) = &settings.crs {
+        header["crs"] = json!(c);
+    }
     let cameras: Vec<Value> = block
         .cameras()
         .iter()

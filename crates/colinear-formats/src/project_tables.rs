@@ -124,6 +124,9 @@ pub fn project_tables(
     if let Some(s) = settings.photo_sigma {
         let _ = writeln!(t, "photo_sigma = {s}");
     }
+    if let Some(c) = &settings.crs {
+        let _ = writeln!(t, "crs = {}", quoted(c));
+    }
     let _ = writeln!(
         t,
         "photos = {}\npoints = {}\nobservations = {}",

@@ -42,8 +42,10 @@ fn adjusted(block: &ImageBlock, dir: &Path) -> (Adjustment, Results) {
             rotation: RotationKind::Opk,
             photo_sigma: Some(0.5),
             residual_frame: ResidualFrame::Measured,
+            crs: None,
         },
         block: block.clone(),
+        frame: None,
     };
     let results = results_model(&project, &a, Layout::Inline);
     (a, results)

@@ -331,6 +331,7 @@ fn writers_refuse_an_orientation_they_cannot_write() {
         rotation: RotationKind::Opk,
         photo_sigma: None,
         residual_frame: colinear_photogrammetry::adjust::ResidualFrame::Measured,
+        crs: None,
     };
     let e = project_texts(&b, &settings, "o.csv", "").unwrap_err().to_string();
     assert!(e.starts_with("photo 7: gimbal lock"), "{e}");

@@ -60,6 +60,7 @@ fn project(seed: u64) -> (ImageBlock, ProjectSettings) {
         } else {
             colinear_photogrammetry::adjust::ResidualFrame::Measured
         },
+        crs: g.chance(0.3).then(|| "EPSG:32632".to_string()),
     };
     let mut b = ImageBlock::new();
     let cameras: Vec<CameraId> = (0..1 + g.below(3) as usize).map(|i| CameraId(g.id("cam", i))).collect();

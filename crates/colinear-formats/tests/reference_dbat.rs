@@ -450,6 +450,7 @@ fn shipped_project_files_are_the_cases_and_adjust_to_the_same_result() {
             rotation: colinear_geometry::RotationKind::Opk,
             photo_sigma: None,
             residual_frame: colinear_photogrammetry::adjust::ResidualFrame::Measured,
+            crs: None,
         };
         let comment = format!(
             "{name}: {}\nConverted from testdata/reference/cases/{name}.json (see testdata/SOURCES.md);\n\

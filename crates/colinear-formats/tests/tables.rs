@@ -359,6 +359,7 @@ mod round_trip {
                 rotation: RotationKind::Opk,
                 photo_sigma: Some(0.003),
                 residual_frame: colinear_photogrammetry::adjust::ResidualFrame::Measured,
+                crs: None,
             };
             round_trip(&s.block, &settings, &format!("aerial{seed}"));
         }
@@ -450,6 +451,7 @@ mod round_trip {
                 rotation,
                 photo_sigma: Some(0.0005),
                 residual_frame: colinear_photogrammetry::adjust::ResidualFrame::Measured,
+                crs: None,
             };
             if rotation == RotationKind::Quaternion {
                 // The table has no IMU prior for quaternions: drop it.
