@@ -95,11 +95,14 @@ fn truth_origin() -> Vector3 {
     Vector3::new(11.0, 48.0, 500.0)
 }
 
+/// A photo's true centre and object_from_photo in the CRS.
+type TruePhoto = (Vector3, Matrix3<f64>);
+
 /// A synthetic aerial block moved into the sphere's geographic CRS:
 /// coordinates by the sphere, rotations relative to east, north, up at
 /// each photo. Returns the project and the truth in the CRS (points and
 /// object_from_photo).
-fn block_in_crs(cfg: &AerialConfig, seed: u64) -> (Project, Vec<Vector3>, Vec<(Vector3, Matrix3<f64>)>) {
+fn block_in_crs(cfg: &AerialConfig, seed: u64) -> (Project, Vec<Vector3>, Vec<TruePhoto>) {
     let s = aerial(cfg, seed);
     let o = truth_origin();
     let to_crs = |v: &Vector3| crs_of(&o, v);
