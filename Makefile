@@ -29,7 +29,7 @@ rust-test:
 $(VPY):
 	$(PYTHON) -m venv $(VENV)
 	$(VPY) -m pip install --quiet --upgrade pip
-	$(VPY) -m pip install --quiet "maturin>=1.9.4,<2" numpy pytest mypy pandas pyarrow hypothesis jsonschema pycolmap "dask[dataframe]" distributed
+	$(VPY) -m pip install --quiet "maturin>=1.9.4,<2" numpy pytest mypy pandas pyarrow hypothesis jsonschema pycolmap "dask[dataframe]" distributed pyproj
 
 venv: $(VPY)
 

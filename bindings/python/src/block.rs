@@ -7,6 +7,7 @@
 
 use crate::errors::{class, geometry_error_as, raise};
 use crate::signals::watching_signals;
+use colinear_formats::crs::{adjustment_in_crs, local_project, CrsError};
 use colinear_formats::project::project_from_value;
 use colinear_formats::project_json::project_json;
 use colinear_formats::results::{check_model, results_model, Layout};
@@ -216,10 +217,29 @@ fn adjust_error(py: Python<'_>, e: AdjustError) -> PyErr {
     }
 }
 
+/// A CRS project's failure: its CRS, PROJ's message or the photo or point.
+fn crs_error(py: Python<'_>, e: CrsError) -> PyErr {
+    raise::<class::InputError>(py, e.to_string(), &[])
+}
+
 /// A validated project: the core's image block and its settings.
 #[pyclass(module = "colinear._native", name = "Project", frozen)]
 pub struct PyProject {
     inner: Arc<colinear_formats::Project>,
+}
+
+impl PyProject {
+    /// The project in the local frame of its CRS, or itself. PROJ (pyproj)
+    /// runs on this, the caller's thread: its contexts belong to Python's
+    /// threads, and the adjustment's worker is not one.
+    fn local(&self, py: Python<'_>) -> PyResult<Arc<colinear_formats::Project>> {
+        let p = Arc::clone(&self.inner);
+        match py.detach(|| local_project(&p)) {
+            Ok(Some(local)) => Ok(Arc::new(local)),
+            Ok(None) => Ok(p),
+            Err(e) => Err(crs_error(py, e)),
+        }
+    }
 }
 
 #[pymethods]
@@ -272,7 +292,7 @@ impl PyProject {
     /// The verdict before solving. Ctrl-C interrupts it.
     fn check(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
         let st = settings(py, &self.inner, 50, "auto", false)?;
-        let p = Arc::clone(&self.inner);
+        let p = self.local(py)?;
         let r = watching_signals(py, None, move || {
             check_with_rank(&p.block, &st).map(|r| check_model(&r))
         })?;
@@ -294,11 +314,14 @@ impl PyProject {
         let stop = Arc::new(AtomicBool::new(false));
         let asked = Arc::clone(&stop);
         st.options.interrupt = Some(Interrupt(Arc::new(move || asked.load(Ordering::Relaxed))));
-        let p = Arc::clone(&self.inner);
-        let r = watching_signals(py, Some(stop), move || {
-            adjust(&p.block, &st).map(|a| results_model(&p, &a, Layout::Inline))
-        })?;
-        model_to_python(py, &r.map_err(|e| adjust_error(py, e))?)
+        // A project in a CRS adjusts in its local frame, and its results
+        // go back into the CRS (docs/formats.md).
+        let p = self.local(py)?;
+        let q = Arc::clone(&p);
+        let a = watching_signals(py, Some(stop), move || adjust(&q.block, &st))?;
+        let mut a = a.map_err(|e| adjust_error(py, e))?;
+        let r = py.detach(|| adjustment_in_crs(&p, &mut a).map(|()| results_model(&p, &a, Layout::Inline)));
+        model_to_python(py, &r.map_err(|e| crs_error(py, e))?)
     }
 
     fn __repr__(&self) -> String {

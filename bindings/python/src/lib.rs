@@ -8,6 +8,7 @@ mod block;
 mod calibrate;
 mod camera;
 mod colmap;
+mod crs;
 mod errors;
 mod examples;
 mod geometry;
@@ -26,6 +27,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     calibrate::register(m)?;
     camera::register(m)?;
     colmap::register(m)?;
+    crs::register(m)?;
     examples::register(m)?;
     geometry::register(m)?;
     tasks::register(m)?;

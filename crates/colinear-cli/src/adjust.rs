@@ -148,8 +148,16 @@ fn first_error(report: &colinear_photogrammetry::adjust::CheckReport) -> String 
         .join("; ")
 }
 
+/// The project in the local frame of its `crs` (docs/formats.md), or as
+/// read when it names none.
+pub fn in_local_frame(project: Project) -> Result<Project, Failure> {
+    let local = colinear_formats::crs::local_project(&project)
+        .map_err(|e| Failure::input(format!("{}: {e}", project.path.display())))?;
+    Ok(local.unwrap_or(project))
+}
+
 pub fn check(path: PathBuf, json: bool) -> Result<(), Failure> {
-    let project = read_project(&path).map_err(Failure::input)?;
+    let project = in_local_frame(read_project(&path).map_err(Failure::input)?)?;
     let st = AdjustmentSettings {
         rotation: adjusted_rotation(&project, &path)?,
         photo_sigma: project.settings.photo_sigma,
@@ -201,6 +209,7 @@ pub fn adjusted(args: AdjustArgs) -> Result<Option<(Project, colinear_photogramm
         read_project(&args.project)
     }
     .map_err(Failure::input)?;
+    let project = in_local_frame(project)?;
     let read_s = started.elapsed().as_secs_f64();
     if watched {
         let b = &project.block;
@@ -220,7 +229,7 @@ pub fn adjusted(args: AdjustArgs) -> Result<Option<(Project, colinear_photogramm
         outln!("{}", summary::config_text(&project, &st));
         return Ok(None);
     }
-    let adjustment = match run_adjustment(&project.block, &st) {
+    let mut adjustment = match run_adjustment(&project.block, &st) {
         Ok(a) => a,
         Err(AdjustError::NotSolvable(report)) => {
             if !args.quiet && !args.json {
@@ -245,6 +254,8 @@ pub fn adjusted(args: AdjustArgs) -> Result<Option<(Project, colinear_photogramm
         }
         Err(e) => return Err(Failure::input(e)),
     };
+    colinear_formats::crs::adjustment_in_crs(&project, &mut adjustment)
+        .map_err(|e| Failure::input(format!("{}: {e}", project.path.display())))?;
     let t_write = std::time::Instant::now();
     let out = args.output.clone().unwrap_or_else(|| default_output(&args.project));
     let parquet = match args.tables {

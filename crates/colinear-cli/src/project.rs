@@ -16,7 +16,7 @@ pub enum OutputFormat {
 }
 
 pub fn run(path: PathBuf, output: Option<PathBuf>, format: OutputFormat) -> Result<(), Failure> {
-    let project = read_project(&path).map_err(Failure::input)?;
+    let project = crate::adjust::in_local_frame(read_project(&path).map_err(Failure::input)?)?;
     let result = project_block(&project.block).map_err(|e| Failure::input(format!("{}: {e}", path.display())))?;
     for (photo, point) in &result.behind {
         errln!("warning: point {point} lies behind photo {photo}; not projected");

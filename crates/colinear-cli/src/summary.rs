@@ -90,10 +90,25 @@ pub fn adjustment_text(project: &Project, a: &Adjustment) -> String {
             if t.passed { "passed" } else { "REJECTED" }
         );
     }
+    if let Some(f) = &project.frame {
+        let [lat, lon, h] = f.geodetic;
+        let _ = writeln!(
+            s,
+            "FRAME     {} ({}): the coordinates, rotations and std below are in it; adjusted in the topocentric frame at {lat:.6}° N {lon:.6}° E {h:.1} m",
+            f.crs, f.name
+        );
+    }
+    // A CRS's coordinates may be degrees: more digits.
+    let (w, d) = if project.frame.is_some() { (16, 8) } else { (14, 4) };
     let angle_names: Vec<&str> = a.rotation.param_names().to_vec();
     let _ = writeln!(
         s,
-        "\nEXTERIOR ORIENTATION  (X0 Y0 Z0 [m], {} [{}], std below)",
+        "\nEXTERIOR ORIENTATION  (X0 Y0 Z0 [{}], {} [{}], std below)",
+        if project.frame.is_some() {
+            "the CRS's units"
+        } else {
+            "m"
+        },
         angle_names.join(" "),
         if a.rotation == AdjustedRotation::Quaternion {
             "-"
@@ -111,13 +126,13 @@ pub fn adjustment_text(project: &Project, a: &Adjustment) -> String {
         };
         let std = p.std();
         let mut line = format!(
-            "  {:<10} {:>14.4} {:>14.4} {:>10.4}",
+            "  {:<10} {:>w$.d$} {:>w$.d$} {:>10.4}",
             p.id.as_str(),
             p.centre_in_object.x,
             p.centre_in_object.y,
             p.centre_in_object.z
         );
-        let mut sline = format!("  {:<10} {:>14.4} {:>14.4} {:>10.4}", "", std[0], std[1], std[2]);
+        let mut sline = format!("  {:<10} {:>w$.d$} {:>w$.d$} {:>10.4}", "", std[0], std[1], std[2]);
         for (i, v) in p.rotation.iter().enumerate() {
             line.push_str(&format!(" {:>12.6}", conv(*v)));
             sline.push_str(&format!(" {:>12.6}", conv(std[3 + i])));
@@ -176,7 +191,15 @@ pub fn adjustment_text(project: &Project, a: &Adjustment) -> String {
     let flagged = a.observations.iter().filter(|o| o.flagged).count();
     let _ = writeln!(s, "  {flagged} observation(s) flagged");
     if let Some(r) = a.check_rmse {
-        let _ = writeln!(s, "\nCHECK POINTS  RMSE X {:.4}  Y {:.4}  Z {:.4} [m]", r.x, r.y, r.z);
+        if project.frame.is_some() {
+            let _ = writeln!(
+                s,
+                "\nCHECK POINTS  RMSE X {:.8}  Y {:.8}  Z {:.4} [the CRS's units]",
+                r.x, r.y, r.z
+            );
+        } else {
+            let _ = writeln!(s, "\nCHECK POINTS  RMSE X {:.4}  Y {:.4}  Z {:.4} [m]", r.x, r.y, r.z);
+        }
     }
     s
 }

@@ -1972,3 +1972,23 @@ fn a_colmap_model_is_brought_onto_ground_control() {
     );
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// The cargo-built binary carries no PROJ: a project in a CRS is refused
+/// before any work, naming the file, the CRS and where PROJ is.
+#[test]
+fn a_crs_project_without_proj_is_refused_by_name() {
+    let dir = copy_example("crs");
+    let p = dir.join("project.toml");
+    let text = std::fs::read_to_string(&p).unwrap();
+    std::fs::write(&p, text.replacen("[project]\n", "[project]\ncrs = \"EPSG:32632\"\n", 1)).unwrap();
+    for cmd in ["adjust", "check"] {
+        let out = colinear().arg(cmd).arg(&p).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{cmd}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains("project.toml") && err.contains("EPSG:32632") && err.contains("pyproj"),
+            "{cmd}: {err}"
+        );
+    }
+    assert!(!dir.join("project.results.json").exists());
+}

@@ -343,6 +343,14 @@ pub fn results_model(project: &Project, a: &Adjustment, layout: Layout<'_>) -> R
         points: IndexMap::new(),
         check_rmse: None,
         datum: datum_of(&project.block),
+        frame: project.frame.as_ref().map(|f| model::Frame {
+            crs: f.crs.clone(),
+            name: f.name.clone(),
+            origin: xyz(f.origin_in_crs),
+            latitude: Real(f.geodetic[0]),
+            longitude: Real(f.geodetic[1]),
+            height: Real(f.geodetic[2]),
+        }),
         observations: Vec::new(),
         covariance: None,
     };

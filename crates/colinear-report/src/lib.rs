@@ -132,6 +132,15 @@ fn summary(r: &Results) -> Markup {
                 th.l { "datum" }
                 td.l #datum { (r.datum.describe()) " (the standard deviations refer to it)" }
             }
+            @if let Some(f) = &r.frame {
+                tr {
+                    th.l { "coordinates" }
+                    td.l #frame {
+                        (f.crs) " (" (f.name) "); adjusted in the topocentric frame at "
+                        (format!("{:.6}° N {:.6}° E {:.1} m", f.latitude.get(), f.longitude.get(), f.height.get()))
+                    }
+                }
+            }
         }
     }
 }

@@ -171,3 +171,22 @@ fn the_report_says_what_holds_the_datum() {
         "{html}"
     );
 }
+
+/// #17 item 3: a project in a CRS says which, and where it was adjusted.
+#[test]
+fn the_report_names_the_crs_of_the_coordinates() {
+    let mut r = fixture();
+    assert!(!html_report(&r, "pair.toml").contains("id=\"frame\""));
+    r["frame"] = serde_json::json!({
+        "crs": "EPSG:32632", "name": "WGS 84 / UTM zone 32N",
+        "origin": {"X": 512000.0, "Y": 5316000.0, "Z": 450.0},
+        "latitude": 47.99, "longitude": 9.16, "height": 450.0
+    });
+    let html = html_report(&r, "pair.toml");
+    assert!(
+        html.contains(
+            "EPSG:32632 (WGS 84 / UTM zone 32N); adjusted in the topocentric frame at 47.990000° N 9.160000° E 450.0 m"
+        ),
+        "{html}"
+    );
+}

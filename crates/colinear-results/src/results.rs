@@ -225,6 +225,26 @@ impl Datum {
     }
 }
 
+/// The coordinate reference system of a project with `crs`: every
+/// coordinate, rotation and covariance of the results is in it (rotations
+/// relative to its axes at the photo); the adjustment ran in the
+/// topocentric east-north-up frame at `origin` (docs/formats.md).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct Frame {
+    /// The CRS as the project names it (`EPSG:32632`).
+    pub crs: String,
+    /// PROJ's name for it.
+    pub name: String,
+    /// The local frame's origin, in the CRS.
+    pub origin: Xyz,
+    /// The origin's geodetic latitude (degrees).
+    pub latitude: Real,
+    /// The origin's geodetic longitude (degrees).
+    pub longitude: Real,
+    /// The origin's ellipsoidal height (metres).
+    pub height: Real,
+}
+
 /// The interior orientation of one camera.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct Camera {
@@ -433,6 +453,10 @@ pub struct Results {
     /// What holds the datum, to which the standard deviations refer.
     #[serde(default)]
     pub datum: Datum,
+    /// The CRS of the coordinates, for a project with `crs`; null: the
+    /// project's own Cartesian frame.
+    #[serde(default)]
+    pub frame: Option<Frame>,
     /// The observations.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub observations: Vec<Observation>,

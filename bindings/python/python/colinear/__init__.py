@@ -7,9 +7,9 @@ unless a function takes an ``angle_unit`` / ``unit`` (rad, deg, gon).
 
 from __future__ import annotations
 
-from . import errors, examples
+from . import crs, errors, examples
 from ._types import AdjustedRotationName, AngleUnitName, RotationKindName
-from .block import Block, Camera, Photo, Point, Result
+from .block import Block, Camera, Frame, Photo, Point, Result
 from ._native import __version__
 from .errors import (
     ColinearError,
@@ -39,6 +39,7 @@ from .tasks import Intersection, Resection, intersect, intersect_many, intersect
 
 __all__ = [
     "__version__",
+    "crs",
     "errors",
     "examples",
     "AdjustedRotationName",
@@ -49,6 +50,7 @@ __all__ = [
     "Photo",
     "Point",
     "Result",
+    "Frame",
     "Verdict",
     "OpenCvCamera",
     "ImageFormat",

@@ -396,6 +396,27 @@ def _read_only(a: np.ndarray) -> np.ndarray:
     return a
 
 
+@dataclass(frozen=True)
+class Frame:
+    """The CRS of a result whose project names one (``[project] crs``):
+    its coordinates, rotations and covariances are in it, and the
+    adjustment ran in the topocentric east-north-up frame at ``origin``
+    (docs/formats.md, "Coordinate reference systems")."""
+
+    crs: str
+    """The CRS as the project names it (``"EPSG:32632"``)."""
+    name: str
+    """PROJ's name for it."""
+    origin: Tuple[float, float, float]
+    """The local frame's origin, in the CRS."""
+    latitude: float
+    """The origin's geodetic latitude (degrees)."""
+    longitude: float
+    """The origin's geodetic longitude (degrees)."""
+    height: float
+    """The origin's ellipsoidal height (metres)."""
+
+
 class Result:
     """The results of an adjustment (``docs/results.md``) as numpy arrays.
 
@@ -440,6 +461,23 @@ class Result:
         doc="What holds the datum (control points, priors, fixed photos and components); the standard deviations refer to it.",
     )
     unknowns = property(lambda self: int(self.data["unknowns"]), doc="u.")
+
+    @property
+    def frame(self) -> Optional[Frame]:
+        """The CRS of the coordinates (a project with ``crs``); None: the
+        project's own Cartesian frame."""
+        f = self.data.get("frame")
+        if not f:
+            return None
+        o = f["origin"]
+        return Frame(
+            crs=str(f["crs"]),
+            name=str(f["name"]),
+            origin=(float(o["X"]), float(o["Y"]), float(o["Z"])),
+            latitude=float(f["latitude"]),
+            longitude=float(f["longitude"]),
+            height=float(f["height"]),
+        )
 
     @property
     def residual_frame(self) -> str:
