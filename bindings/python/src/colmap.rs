@@ -23,7 +23,7 @@ type Imported = (
 /// Writes the COLMAP model in `model` as the project `output`.
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
-#[pyo3(signature = (model, output, sigma, datum, estimate_cameras, control=None, marks=None))]
+#[pyo3(signature = (model, output, sigma, datum, estimate_cameras, control=None, marks=None, crs=None))]
 fn import_colmap_model(
     py: Python<'_>,
     model: PathBuf,
@@ -33,6 +33,7 @@ fn import_colmap_model(
     estimate_cameras: bool,
     control: Option<PathBuf>,
     marks: Option<PathBuf>,
+    crs: Option<String>,
 ) -> PyResult<Imported> {
     let datum = match datum {
         "colmap" => Datum::Colmap,
@@ -45,6 +46,7 @@ fn import_colmap_model(
         estimate_cameras,
         control,
         marks,
+        crs,
     };
     let r = py
         .detach(|| import_colmap(&model, &output, &options).map_err(Box::new))

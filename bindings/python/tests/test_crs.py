@@ -83,18 +83,13 @@ def _write(path: Path, fields: List[str], rows: List[Dict[str, str]]) -> None:
         w.writerows(rows)
 
 
-def _block_in_utm(tmp: Path) -> Tuple[Path, Dict[str, np.ndarray]]:
-    """A 20 km block in UTM 32N, and its true points in UTM by id."""
+def block_in_utm(tmp: Path, strips: int = 7, photos: int = 16) -> Tuple[Path, Dict[str, np.ndarray]]:
+    """A block in UTM 32N (at 1:15000, 7 strips of 16 photos: 20 km), and
+    its true points in UTM by id. bench/crs.py runs larger ones."""
     gen = tmp / "gen"
-    assert (
-        cli(
-            [
-                "generate", "aerial", "-o", str(gen), "--strips", "7", "--photos", "16",
-                "--scale", "15000", "--tie-spacing", "700", "--check", "2", "--seed", "4",
-            ]
-        )
-        == 0
-    )
+    args = ["generate", "aerial", "-o", str(gen), "--strips", str(strips), "--photos", str(photos)]
+    args += ["--scale", "15000", "--tie-spacing", "700", "--check", "2", "--seed", "4"]
+    assert cli(args) == 0
     # The generator's frame is offset to (500000, 4000000): its centre is the truth frame's origin.
     _, truth_rows = _read(gen / "block.truth.csv")
     xyz = np.array([[float(r[k]) for k in "XYZ"] for r in truth_rows])
@@ -118,7 +113,7 @@ def _block_in_utm(tmp: Path) -> Tuple[Path, Dict[str, np.ndarray]]:
     return gen / "block.toml", truth
 
 
-def _errors(results: Path, truth: Dict[str, np.ndarray]) -> Tuple[np.ndarray, np.ndarray]:
+def errors(results: Path, truth: Dict[str, np.ndarray]) -> Tuple[np.ndarray, np.ndarray]:
     """Adjusted minus true, metres, and in the points' standard deviations."""
     pts = json.loads(results.read_text())["points"]
     ids = [i for i, p in pts.items() if i in truth and p["role"] != "control"]
@@ -128,7 +123,7 @@ def _errors(results: Path, truth: Dict[str, np.ndarray]) -> Tuple[np.ndarray, np
 
 
 def test_a_20_km_block_in_utm_adjusts_rigorously_and_the_raw_grid_costs_metres(tmp_path: Path) -> None:
-    project, truth = _block_in_utm(tmp_path)
+    project, truth = block_in_utm(tmp_path)
     grid = project.read_text()
     rigorous = tmp_path / "gen" / "utm.toml"
     rigorous.write_text(grid.replace("[project]\n", '[project]\ncrs = "EPSG:32632"\n', 1))
@@ -137,8 +132,8 @@ def test_a_20_km_block_in_utm_adjusts_rigorously_and_the_raw_grid_costs_metres(t
     r = json.loads(rigorous.with_suffix(".json").read_text())
     assert r["frame"]["crs"] == "EPSG:32632" and "UTM zone 32N" in r["frame"]["name"]
     assert abs(r["frame"]["latitude"] - LAT0) < 0.1 and abs(r["frame"]["longitude"] - LON0) < 0.1
-    good, good_w = _errors(rigorous.with_suffix(".json"), truth)
-    bad, bad_w = _errors(project.with_suffix(".json"), truth)
+    good, good_w = errors(rigorous.with_suffix(".json"), truth)
+    bad, bad_w = errors(project.with_suffix(".json"), truth)
     sigma0 = (r["sigma0"], json.loads(project.with_suffix(".json").read_text())["sigma0"])
     rms = (np.sqrt((good**2).mean(axis=0)), np.sqrt((bad**2).mean(axis=0)))
     print(
@@ -159,7 +154,7 @@ def test_a_20_km_block_in_utm_adjusts_rigorously_and_the_raw_grid_costs_metres(t
 
 
 def test_the_python_block_adjusts_a_crs_project_and_names_its_frame(tmp_path: Path) -> None:
-    project, truth = _block_in_utm(tmp_path)
+    project, truth = block_in_utm(tmp_path)
     rigorous = project.with_name("utm.toml")
     rigorous.write_text(project.read_text().replace("[project]\n", '[project]\ncrs = "EPSG:32632"\n', 1))
     result = colinear.Block.load(str(rigorous)).adjust()
@@ -173,8 +168,38 @@ def test_the_python_block_adjusts_a_crs_project_and_names_its_frame(tmp_path: Pa
 
 
 def test_bad_crs_input_is_named(tmp_path: Path) -> None:
-    project, _ = _block_in_utm(tmp_path)
+    project, _ = block_in_utm(tmp_path)
     bad = project.with_name("bad.toml")
     bad.write_text(project.read_text().replace("[project]\n", '[project]\ncrs = "EPSG:999999"\n', 1))
     with pytest.raises(colinear.InputError, match="EPSG:999999"):
         colinear.Block.load(str(bad)).adjust()
+
+
+def test_a_colmap_model_georeferenced_on_utm_control_adjusts_in_the_crs(tmp_path: Path) -> None:
+    """``import colmap --control --crs``: the similarity brings the model
+    into the grid (approximations), the adjustment runs in the local frame
+    and its results are in UTM."""
+    model = Path(__file__).resolve().parents[3] / "testdata" / "colmap" / "text"
+    rows = [line.split() for line in (model / "points3D.txt").read_text().splitlines() if not line.startswith("#")]
+    ids = [r[0] for r in rows]
+    xyz = np.array([[float(v) for v in r[1:4]] for r in rows])
+    # UTM 32N at 48° N: the model scaled by 40 (a 100 m object) and moved there.
+    world = 40.0 * xyz + np.array([512000.0, 5316000.0, 450.0])
+    with open(tmp_path / "control.csv", "w") as f:
+        f.write("id,X,Y,Z,role,sX,sY,sZ\n")
+        for k, (i, w) in enumerate(zip(ids[:12], world[:12])):
+            role, s = ("check", ",,") if k >= 9 else ("control", "0.005,0.005,0.01")
+            f.write(f"{i},{float(w[0])!r},{float(w[1])!r},{float(w[2])!r},{role},{s}\n")
+    imported = colinear.import_colmap(
+        model, tmp_path / "p.toml", sigma=0.5, control=tmp_path / "control.csv", crs="EPSG:32632"
+    )
+    assert 'crs = "EPSG:32632"' in (tmp_path / "p.toml").read_text()
+    r = imported.block.adjust()
+    assert r.converged and r.frame is not None and r.frame.crs == "EPSG:32632"
+    pts = r.data["points"]
+    for i, w in zip(ids[9:12], world[9:12]):
+        assert pts[i]["role"] == "check"
+        e = (np.array([pts[i][k] for k in "XYZ"]) - w) / [pts[i]["std"][k] for k in "XYZ"]
+        assert np.abs(e).max() < 4.0, i
+    with pytest.raises(colinear.InputError, match="needs control"):
+        colinear.import_colmap(model, tmp_path / "q.toml", crs="EPSG:32632")

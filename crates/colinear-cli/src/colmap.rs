@@ -46,6 +46,11 @@ pub struct ImportArgs {
     /// pixel at 0.5, 0.5).
     #[arg(long, requires = "control")]
     marks: Option<PathBuf>,
+    /// The CRS of the control's coordinates ("EPSG:32632"): written as the
+    /// project's crs, so that it adjusts in a local frame and its results
+    /// are in the CRS (docs/formats.md; needs the Python package's PROJ).
+    #[arg(long, requires = "control")]
+    crs: Option<String>,
     /// Hold the cameras fixed (by default their focal length and the
     /// distortion terms of their COLMAP model are unknowns, as COLMAP's
     /// bundle adjustment refines them; the principal point is fixed).
@@ -64,6 +69,7 @@ pub fn import(args: ImportArgs) -> Result<(), Failure> {
         estimate_cameras: !args.fixed_cameras,
         control: args.control.clone(),
         marks: args.marks.clone(),
+        crs: args.crs.clone(),
     };
     let r = import_colmap(&args.model, &args.output, &options).map_err(Failure::input)?;
     for (rig, sensors) in &r.rigs_not_kept {

@@ -27,6 +27,11 @@ pub struct ImportOptions {
     pub control: Option<PathBuf>,
     /// Their marks, CSV `photo,point,x,y[,sigma]` in COLMAP's pixels.
     pub marks: Option<PathBuf>,
+    /// The CRS of the control's coordinates (`[project] crs` of the
+    /// project written; docs/formats.md): the model is brought onto the
+    /// control in the grid, which serves as approximations, and adjusted
+    /// in the local frame. Needs control.
+    pub crs: Option<String>,
 }
 
 /// What an import did, for its caller to say.
@@ -86,6 +91,18 @@ fn marks_of(path: &Path) -> Result<Vec<ImageObservation>, FormatError> {
 /// Reads the COLMAP model in `model_dir` and writes it as the project
 /// `output` (its observations as `STEM.observations.csv` beside it).
 pub fn import_colmap(model_dir: &Path, output: &Path, options: &ImportOptions) -> Result<ImportReport, FormatError> {
+    if options.crs.is_some() && options.control.is_none() {
+        return Err(FormatError::InvalidValue {
+            at: crate::Location {
+                path: output.to_path_buf(),
+                line: None,
+            },
+            entry: "import",
+            id: model_dir.display().to_string(),
+            field: "crs".into(),
+            problem: "needs control: a COLMAP model's own frame is in no CRS".into(),
+        });
+    }
     if !(options.sigma.is_finite() && options.sigma > 0.0) {
         return Err(FormatError::InvalidValue {
             at: crate::Location::in_memory(),
@@ -158,7 +175,7 @@ pub fn import_colmap(model_dir: &Path, output: &Path, options: &ImportOptions) -
         rotation: RotationKind::Opk,
         photo_sigma: Some(options.sigma),
         residual_frame: ResidualFrame::Measured,
-        crs: None,
+        crs: options.crs.clone(),
     };
     let stem = output
         .file_stem()

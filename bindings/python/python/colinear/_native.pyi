@@ -139,6 +139,7 @@ def import_colmap_model(
     estimate_cameras: bool,
     control: Optional[str] = None,
     marks: Optional[str] = None,
+    crs: Optional[str] = None,
 ) -> Tuple[str, str, List[Tuple[str, float]], List[str], List[Tuple[int, int]], int, int]: ...
 def calibrate(
     target_ids: List[str],

@@ -49,6 +49,7 @@ def import_colmap(
     fixed_cameras: bool = False,
     control: Optional[PathLike] = None,
     marks: Optional[PathLike] = None,
+    crs: Optional[str] = None,
 ) -> ColmapImport:
     """Writes the COLMAP sparse model in ``model`` (text or binary) as the
     project ``project`` and loads it.
@@ -72,6 +73,10 @@ def import_colmap(
         and their marks (CSV ``photo,point,x,y``, COLMAP's pixels): the model
         is brought onto them by a robust 7-parameter similarity and the
         control holds the datum.
+    crs : str, optional
+        The CRS of the control's coordinates (``"EPSG:32632"``), written as
+        the project's ``crs``: it adjusts in a local frame and its results
+        are in the CRS (docs/formats.md). Needs ``control``.
 
     Returns
     -------
@@ -87,5 +92,6 @@ def import_colmap(
         not fixed_cameras,
         None if control is None else str(control),
         None if marks is None else str(marks),
+        crs,
     )
     return ColmapImport(Block.load(str(out)), out, Path(obs), held, tuple(left), tuple(unplaced), tuple(rigs), untracked, duplicates)
