@@ -104,8 +104,8 @@ pub fn import(args: ImportArgs) -> Result<(), Failure> {
 /// The arguments of `colinear export colmap`.
 #[derive(clap::Args)]
 pub struct ExportArgs {
-    /// The results of adjusting an imported model (`colinear adjust`,
-    /// inline tables).
+    /// The results of adjusting an imported model (`colinear adjust`;
+    /// inline, or with the Parquet tables beside them).
     results: PathBuf,
     /// The COLMAP model it was imported from: what colinear does not hold
     /// (image sizes, colours, 2D points without a 3D point) is kept from it.
@@ -123,8 +123,8 @@ pub fn export(args: ExportArgs) -> Result<(), Failure> {
     let results: colinear_results::Results = serde_json::from_str(&text)
         .map_err(|e| Failure::input(format!("{}: not colinear results: {e}", args.results.display())))?;
     let mut model = read_colmap_model(&args.model).map_err(Failure::input)?;
-    let kept =
-        apply_results(&mut model, &results).map_err(|e| Failure::input(format!("{}: {e}", args.results.display())))?;
+    let kept = apply_results(&mut model, &results, &args.results)
+        .map_err(|e| Failure::input(format!("{}: {e}", args.results.display())))?;
     if !kept.is_empty() {
         errln!(
             "warning: {} points are not in the results and keep their COLMAP coordinates (first: {})",

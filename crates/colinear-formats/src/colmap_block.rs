@@ -377,9 +377,9 @@ pub enum ExportError {
     /// The adjustment did not converge: its results hold no values.
     #[error("the adjustment did not converge: its results hold no adjusted values")]
     NotConverged,
-    /// The results keep their photos and points in Parquet tables.
-    #[error("the results keep their photos and points in Parquet tables: adjust with --tables inline to export")]
-    Tables,
+    /// The results' Parquet tables could not be read.
+    #[error("{0}")]
+    Tables(Box<crate::FormatError>),
     /// An image of the model that the results do not have.
     #[error("image {0} is not a photo of the results (are they of this model's import?)")]
     MissingPhoto(String),
@@ -411,16 +411,23 @@ pub enum ExportError {
 /// image's pose from its photo, each camera's parameters from its (OpenCV)
 /// camera, each 3D point's coordinates and its ERROR (the mean length of
 /// its observations' residuals, pixels); the rest of the model (image
-/// sizes, colours, the 2D points without 3D points) as it was. Returns the ids of
-/// the 3D points the results do not have (kept where they were: a tie
-/// point the adjustment left out).
-pub fn apply_results(model: &mut ColmapModel, results: &colinear_results::Results) -> Result<Vec<u64>, ExportError> {
+/// sizes, colours, the 2D points without 3D points) as it was. Results
+/// whose photos, points and observations are in Parquet tables are read
+/// from the tables beside `results_path`. Returns the ids of the 3D points
+/// the results do not have (kept where they were: a tie point the
+/// adjustment left out).
+pub fn apply_results(
+    model: &mut ColmapModel,
+    results: &colinear_results::Results,
+    results_path: &Path,
+) -> Result<Vec<u64>, ExportError> {
     if !results.converged {
         return Err(ExportError::NotConverged);
     }
-    if results.tables.is_some() {
-        return Err(ExportError::Tables);
-    }
+    let adjusted = match &results.tables {
+        None => Adjusted::inline(results),
+        Some(t) => Adjusted::from_tables(results, t, results_path).map_err(|e| ExportError::Tables(Box::new(e)))?,
+    };
     let kind: colinear_geometry::RotationKind = match results.rotation {
         colinear_results::Rotation::Opk => colinear_geometry::RotationKind::Opk,
         colinear_results::Rotation::Pok => colinear_geometry::RotationKind::Pok,
@@ -432,7 +439,7 @@ pub fn apply_results(model: &mut ColmapModel, results: &colinear_results::Result
         colinear_results::AngleUnit::Gon => colinear_geometry::AngleUnit::Gon,
     };
     for im in &mut model.images {
-        let photo = results
+        let photo = adjusted
             .photos
             .get(&im.name)
             .ok_or_else(|| ExportError::MissingPhoto(im.name.clone()))?;
@@ -449,16 +456,14 @@ pub fn apply_results(model: &mut ColmapModel, results: &colinear_results::Result
             });
         }
         let mut v = Vec::with_capacity(names.len());
-        for n in names {
-            match photo.values.get(n).and_then(|v| v.finite()) {
-                Some(x) => v.push(x),
-                None => {
-                    return Err(ExportError::MissingValue {
-                        photo: im.name.clone(),
-                        name: n.clone(),
-                    })
-                }
+        for (n, x) in names.iter().zip(photo) {
+            if !x.is_finite() {
+                return Err(ExportError::MissingValue {
+                    photo: im.name.clone(),
+                    name: n.clone(),
+                });
             }
+            v.push(*x);
         }
         let r = kind.matrix_from_params(&v[3..], unit).map_err(geometry)?;
         let eo = ExteriorOrientation {
@@ -489,28 +494,101 @@ pub fn apply_results(model: &mut ColmapModel, results: &colinear_results::Result
             c.set_from_opencv(&cam);
         }
     }
-    // COLMAP's ERROR: the mean reprojection error of the point's rays,
-    // pixels (the residuals of its observations).
-    let mut reprojection: HashMap<&str, (f64, usize)> = HashMap::new();
-    for o in &results.observations {
-        if let (Some(vx), Some(vy)) = (o.vx.finite(), o.vy.finite()) {
-            let e = reprojection.entry(o.point.as_str()).or_default();
-            e.0 += vx.hypot(vy);
-            e.1 += 1;
-        }
-    }
     let mut kept = Vec::new();
     for p in &mut model.points {
         let id = p.id.to_string();
-        match results.points.get(&id) {
+        match adjusted.points.get(&id) {
             Some(a) => {
-                p.xyz = [a.x.get(), a.y.get(), a.z.get()];
-                p.error = reprojection.get(id.as_str()).map_or(-1.0, |(s, n)| s / *n as f64);
+                p.xyz = *a;
+                p.error = adjusted.reprojection.get(&id).map_or(-1.0, |(s, n)| s / *n as f64);
             }
             None => kept.push(p.id),
         }
     }
     Ok(kept)
+}
+
+/// What an export writes, from inline results or their tables: each
+/// photo's values in `photo_parameters` order (NaN where missing), each
+/// point's coordinates, and per point the sum and count of its residuals'
+/// lengths (COLMAP's ERROR is their mean, pixels).
+struct Adjusted {
+    photos: HashMap<String, Vec<f64>>,
+    points: HashMap<String, [f64; 3]>,
+    reprojection: HashMap<String, (f64, usize)>,
+}
+
+impl Adjusted {
+    fn inline(results: &colinear_results::Results) -> Self {
+        let names = &results.photo_parameters;
+        let photos = results
+            .photos
+            .iter()
+            .map(|(id, p)| {
+                let v = names
+                    .iter()
+                    .map(|n| p.values.get(n).and_then(|v| v.finite()).unwrap_or(f64::NAN))
+                    .collect();
+                (id.clone(), v)
+            })
+            .collect();
+        let points = results
+            .points
+            .iter()
+            .map(|(id, a)| (id.clone(), [a.x.get(), a.y.get(), a.z.get()]))
+            .collect();
+        let mut a = Adjusted {
+            photos,
+            points,
+            reprojection: HashMap::new(),
+        };
+        for o in &results.observations {
+            if let (Some(vx), Some(vy)) = (o.vx.finite(), o.vy.finite()) {
+                a.add_residual(&o.point, vx, vy);
+            }
+        }
+        a
+    }
+
+    fn from_tables(
+        results: &colinear_results::Results,
+        tables: &colinear_results::Tables,
+        results_path: &Path,
+    ) -> Result<Self, crate::FormatError> {
+        use crate::results_tables::for_each_row;
+        let path = |f: &str| results_path.with_file_name(f);
+        let mut a = Adjusted {
+            photos: HashMap::new(),
+            points: HashMap::new(),
+            reprojection: HashMap::new(),
+        };
+        let mut columns = vec!["id"];
+        columns.extend(results.photo_parameters.iter().map(String::as_str));
+        for_each_row(&path(&tables.photos), &columns, |row| {
+            a.photos
+                .insert(row[0].text().to_string(), row[1..].iter().map(|v| v.real()).collect());
+            Ok(())
+        })?;
+        for_each_row(&path(&tables.points), &["id", "X", "Y", "Z"], |row| {
+            a.points
+                .insert(row[0].text().to_string(), [row[1].real(), row[2].real(), row[3].real()]);
+            Ok(())
+        })?;
+        for_each_row(&path(&tables.observations), &["point", "vx", "vy"], |row| {
+            let (vx, vy) = (row[1].real(), row[2].real());
+            if vx.is_finite() && vy.is_finite() {
+                a.add_residual(row[0].text(), vx, vy);
+            }
+            Ok(())
+        })?;
+        Ok(a)
+    }
+
+    fn add_residual(&mut self, point: &str, vx: f64, vy: f64) {
+        let e = self.reprojection.entry(point.to_string()).or_default();
+        e.0 += vx.hypot(vy);
+        e.1 += 1;
+    }
 }
 
 #[cfg(test)]

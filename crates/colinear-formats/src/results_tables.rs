@@ -302,3 +302,81 @@ fn observations_table(path: &Path, a: &Adjustment) -> Result<(), FormatError> {
     ];
     write_table(path, "observations", cols)
 }
+
+/// Calls `row` with the values of `columns` (doubles or text, in the order
+/// asked) of every row of the table at `path`, streaming; a column the
+/// table lacks, or of another type, is an error naming the file.
+pub fn for_each_row(
+    path: &Path,
+    columns: &[&str],
+    mut row: impl FnMut(&[TableValue<'_>]) -> Result<(), FormatError>,
+) -> Result<(), FormatError> {
+    use parquet::file::reader::{FileReader, SerializedFileReader};
+    use parquet::record::Field;
+    let err = parquet_error(path);
+    let file = std::fs::File::open(path).map_err(|source| FormatError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let reader = SerializedFileReader::new(file).map_err(&err)?;
+    let schema = reader.metadata().file_metadata().schema_descr();
+    let names: Vec<String> = (0..schema.num_columns())
+        .map(|i| schema.column(i).name().to_string())
+        .collect();
+    let index: Vec<usize> = columns
+        .iter()
+        .map(|c| {
+            names.iter().position(|n| n == c).ok_or_else(|| FormatError::Parquet {
+                path: path.to_path_buf(),
+                message: format!("no column {c}"),
+            })
+        })
+        .collect::<Result<_, _>>()?;
+    for r in reader.get_row_iter(None).map_err(&err)? {
+        let r = r.map_err(&err)?;
+        let fields: Vec<&Field> = r.get_column_iter().map(|(_, f)| f).collect();
+        let mut values = Vec::with_capacity(columns.len());
+        for (&i, c) in index.iter().zip(columns) {
+            values.push(match fields.get(i) {
+                Some(Field::Double(v)) => TableValue::Real(*v),
+                Some(Field::Null) => TableValue::Real(f64::NAN),
+                Some(Field::Str(s)) => TableValue::Text(s),
+                _ => {
+                    return Err(FormatError::Parquet {
+                        path: path.to_path_buf(),
+                        message: format!("column {c} is not of doubles or text"),
+                    })
+                }
+            });
+        }
+        row(&values)?;
+    }
+    Ok(())
+}
+
+/// A value of a table row ([`for_each_row`]); a null is a NaN.
+#[derive(Debug, Clone, Copy)]
+pub enum TableValue<'a> {
+    /// A double.
+    Real(f64),
+    /// Text (an id, a role).
+    Text(&'a str),
+}
+
+impl TableValue<'_> {
+    /// The double, or NaN for text.
+    pub fn real(&self) -> f64 {
+        match self {
+            TableValue::Real(v) => *v,
+            TableValue::Text(_) => f64::NAN,
+        }
+    }
+
+    /// The text, or "" for a double.
+    pub fn text(&self) -> &str {
+        match self {
+            TableValue::Text(s) => s,
+            TableValue::Real(_) => "",
+        }
+    }
+}

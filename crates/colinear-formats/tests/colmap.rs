@@ -135,7 +135,7 @@ fn the_model_adjusts_as_a_free_network_and_goes_back_adjusted() {
     // 480 observations of 0.5 px noise: σ0 near 1.
     let s0 = a.summary.sigma0.unwrap();
     assert!((s0 - 1.0).abs() < 0.15, "σ0 {s0}");
-    let kept = apply_results(&mut model, &results).unwrap();
+    let kept = apply_results(&mut model, &results, Path::new("unused.json")).unwrap();
     assert!(kept.is_empty());
     for im in &model.images {
         let p = a.photos.iter().find(|p| p.id.0 == im.name).unwrap();
@@ -184,12 +184,67 @@ fn duplicates_missing_values_and_a_binary_model_beside_are_handled() {
     let (_, mut results) = adjusted(&import.block, &dir);
     let name = model.images[2].name.clone();
     results.photos.get_mut(&name).unwrap().values.shift_remove("kappa");
-    let e = apply_results(&mut model, &results).unwrap_err().to_string();
+    let e = apply_results(&mut model, &results, Path::new("unused.json"))
+        .unwrap_err()
+        .to_string();
     assert!(e.contains(&name) && e.contains("kappa"), "{e}");
     let out = std::env::temp_dir().join(format!("colinear-colmap-bin-{}", std::process::id()));
     std::fs::create_dir_all(&out).unwrap();
     std::fs::write(out.join("cameras.bin"), b"").unwrap();
     let e = write_colmap_text(&model, &out).unwrap_err().to_string();
     assert!(e.contains("binary COLMAP model"), "{e}");
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+/// A large block's results keep their photos, points and observations in
+/// Parquet tables (above 20,000 observations by default): the export reads
+/// them, and writes the same model as from inline results.
+#[test]
+fn results_in_tables_export_as_inline_results_do() {
+    use colinear_formats::results_tables::{table_paths, write_result_tables};
+    let dir = data("text");
+    let model = read_colmap_model(&dir).unwrap();
+    let import = block_of_colmap(&model, &dir, Datum::Colmap, true).unwrap();
+    let (a, inline) = adjusted(&import.block, &dir);
+    let out = std::env::temp_dir().join(format!("colinear-colmap-tables-{}", std::process::id()));
+    std::fs::create_dir_all(&out).unwrap();
+    let results_path = out.join("p.results.json");
+    let paths = table_paths(&results_path);
+    write_result_tables(&results_path, &a, AngleUnit::Rad).unwrap();
+    let project = Project {
+        path: dir.join("project.toml"),
+        settings: ProjectSettings {
+            angle_unit: AngleUnit::Rad,
+            rotation: RotationKind::Opk,
+            photo_sigma: Some(0.5),
+            residual_frame: ResidualFrame::Measured,
+            crs: None,
+        },
+        block: import.block.clone(),
+        frame: None,
+    };
+    let mut tabled = results_model(&project, &a, Layout::Tables(&paths));
+    assert!(tabled.tables.is_some());
+    // The JSON's subset is not what the export reads.
+    tabled.photos.clear();
+    tabled.points.clear();
+    tabled.observations.clear();
+    let (mut from_inline, mut from_tables) = (model.clone(), model.clone());
+    apply_results(&mut from_inline, &inline, Path::new("unused.json")).unwrap();
+    apply_results(&mut from_tables, &tabled, &results_path).unwrap();
+    for (x, y) in from_inline.images.iter().zip(&from_tables.images) {
+        assert_eq!((x.rotation, x.translation), (y.rotation, y.translation), "{}", x.name);
+    }
+    for (x, y) in from_inline.points.iter().zip(&from_tables.points) {
+        assert_eq!(x.xyz, y.xyz, "{}", x.id);
+        assert!((x.error - y.error).abs() < 1e-12, "{}", x.id);
+    }
+    assert_eq!(from_inline.cameras[0].params, from_tables.cameras[0].params);
+    // A table that is not there is named.
+    std::fs::remove_file(&paths[1]).unwrap();
+    let e = apply_results(&mut model.clone(), &tabled, &results_path)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains(&paths[1].display().to_string()), "{e}");
     std::fs::remove_dir_all(&out).unwrap();
 }

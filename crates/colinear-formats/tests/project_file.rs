@@ -472,3 +472,74 @@ fn a_camera_can_be_an_opencv_camera() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A full covariance of a control point, a GNSS centre or IMU angles:
+/// `cov`, the upper triangle; a bad one is named with its field.
+#[test]
+fn full_covariances_are_read_and_bad_ones_named() {
+    let text = GOOD
+        .replace("Z = 3.0", "Z = 3.0\ncov = [4e-4, 1e-4, 0.0, 9e-4, -2e-4, 1.6e-3]")
+        .replace(
+            "known = { X0 = 1.0, Y0 = 2.0, Z0 = 1500.0, omega = 0.0, phi = 0.0, kappa = 100.0 }",
+            "approx = { X0 = 1.0, Y0 = 2.0, Z0 = 1500.0, omega = 0.0, phi = 0.0, kappa = 100.0 }\n\
+             gnss = { X0 = 1.0, Y0 = 2.0, Z0 = 1500.0, cov = [0.01, 0.002, 0.0, 0.01, 0.0, 0.04] }\n\
+             imu = { omega = 0.0, phi = 0.0, kappa = 100.0, cov = [1e-4, 0.0, 0.0, 1e-4, 0.0, 4e-4] }",
+        );
+    let p = parse_project(&text, toml_path()).unwrap();
+    let s = p.block.points()[0].sigma.unwrap();
+    assert!(!s.is_diagonal());
+    assert_eq!(s.matrix()[(1, 2)], -2e-4);
+    assert!((s.axis_sigmas().z - 0.04).abs() < 1e-15);
+    let prior = p.block.photos()[0].prior.unwrap();
+    assert_eq!(prior.centre.unwrap().1.matrix()[(0, 1)], 0.002);
+    // IMU in gon², carried to rad².
+    let imu = prior.angles.unwrap().1.axis_sigmas();
+    assert!((imu.z - AngleUnit::Gon.to_rad(0.02)).abs() < 1e-15, "{imu}");
+    let bad = [
+        (
+            "cov = [4e-4, 1e-4, 0.0, 9e-4, -2e-4, 1.6e-3]",
+            "cov = [1.0, 2.0, 0.0, 1.0, 0.0, 1.0]",
+            "cov",
+        ),
+        (
+            "cov = [4e-4, 1e-4, 0.0, 9e-4, -2e-4, 1.6e-3]",
+            "cov = [1.0, 0.0, 1.0]",
+            "cov",
+        ),
+        (
+            "cov = [4e-4, 1e-4, 0.0, 9e-4, -2e-4, 1.6e-3]",
+            "cov = [4e-4, 0.0, 0.0, 9e-4, 0.0, 1.6e-3]\nsigma = [0.1, 0.1, 0.1]",
+            "and sigma are both given",
+        ),
+        (
+            "cov = [0.01, 0.002, 0.0, 0.01, 0.0, 0.04]",
+            "cov = [0.01, 0.02, 0.0, 0.01, 0.0, 0.04]",
+            "gnss.cov",
+        ),
+        (
+            "cov = [1e-4, 0.0, 0.0, 1e-4, 0.0, 4e-4]",
+            "cov = [1e-4, 0.0]",
+            "imu.cov",
+        ),
+    ];
+    for (from, to, what) in bad {
+        let msg = err(&text.replacen(from, to, 1)).to_string();
+        assert!(msg.starts_with("test.toml:") && msg.contains(what), "{what}: {msg}");
+    }
+    // A check point takes no precision.
+    let msg = err(&text.replace("Z = 3.0\n", "Z = 3.0\nrole = \"check\"\n")).to_string();
+    assert!(msg.contains("cov") && msg.contains("control points only"), "{msg}");
+}
+
+/// `crs` is read as given; an empty one is named.
+#[test]
+fn the_crs_is_read_and_an_empty_one_named() {
+    let p = parse_project(
+        &GOOD.replace("rotation = \"opk\"", "rotation = \"opk\"\ncrs = \"EPSG:32632\""),
+        toml_path(),
+    )
+    .unwrap();
+    assert_eq!(p.settings.crs.as_deref(), Some("EPSG:32632"));
+    let msg = err(&GOOD.replace("rotation = \"opk\"", "rotation = \"opk\"\ncrs = \" \"")).to_string();
+    assert!(msg.contains("crs") && msg.contains("empty"), "{msg}");
+}
