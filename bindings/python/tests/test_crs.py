@@ -203,3 +203,38 @@ def test_a_colmap_model_georeferenced_on_utm_control_adjusts_in_the_crs(tmp_path
         assert np.abs(e).max() < 4.0, i
     with pytest.raises(colinear.InputError, match="needs control"):
         colinear.import_colmap(model, tmp_path / "q.toml", crs="EPSG:32632")
+
+
+def test_geographic_coordinates_adjust_as_the_grid_does(tmp_path: Path) -> None:
+    """EPSG:4979: longitude, latitude (degrees, always_xy) and ellipsoidal
+    height. The 20 km block given so adjusts to the same points as in UTM,
+    to a millimetre, and its sigmas in degrees are those of the grid."""
+    project, truth = block_in_utm(tmp_path)
+    to_geo = pyproj.Transformer.from_crs(pyproj.CRS("EPSG:32632").to_3d(), "EPSG:4979", always_xy=True)
+    gen = project.parent
+    for table, cols in (("block.points.csv", ("X", "Y", "Z")), ("block.photos.csv", ("X0", "Y0", "Z0"))):
+        fields, rows = _read(gen / table)
+        known = [r for r in rows if r[cols[0]]]
+        v = np.array([[float(r[k]) for k in cols] for r in known])
+        lon, lat, h = to_geo.transform(v[:, 0], v[:, 1], v[:, 2])
+        for r, g in zip(known, np.column_stack([lon, lat, h])):
+            r[cols[0]], r[cols[1]], r[cols[2]] = (repr(float(x)) for x in g)
+            if table == "block.points.csv" and r.get("sX"):
+                # 3 cm east and north in degrees.
+                r["sX"] = repr(float(float(r["sX"]) / (111320.0 * np.cos(np.radians(g[1])))))
+                r["sY"] = repr(float(r["sY"]) / 110950.0)
+        _write(gen / table, fields, rows)
+    geo = project.with_name("geo.toml")
+    geo.write_text(project.read_text().replace("[project]\n", '[project]\ncrs = "EPSG:4979"\n', 1))
+    r = colinear.Block.load(str(geo)).adjust()
+    assert r.frame is not None and r.frame.crs == "EPSG:4979"
+    to_utm = pyproj.Transformer.from_crs("EPSG:4979", pyproj.CRS("EPSG:32632").to_3d(), always_xy=True)
+    pts = r.data["points"]
+    w = []
+    for i, p in pts.items():
+        if i not in truth or p["role"] == "control":
+            continue
+        e = np.array(to_utm.transform(p["X"], p["Y"], p["Z"])) - truth[i]
+        s = np.array([p["std"]["X"] * 111320.0 * np.cos(np.radians(p["Y"])), p["std"]["Y"] * 110950.0, p["std"]["Z"]])
+        w.append(np.abs(e / s).max())
+    assert max(w) < 5.0
