@@ -17,21 +17,7 @@ use crate::rotation::{skew, AngleAxis, Matrix3, Rotation, Vector3};
 use crate::{GeometryError, Vector2};
 use nalgebra::SMatrix;
 
-/// Below this angle J_r uses its series (the closed form is 0/0 at 0).
-const SMALL_ANGLE: f64 = 1e-4;
-
-/// The right Jacobian of SO(3) at ω.
-pub fn right_jacobian(w: &Vector3) -> Matrix3 {
-    let t2 = w.norm_squared();
-    let t = t2.sqrt();
-    let k = skew(w);
-    let (a, b) = if t < SMALL_ANGLE {
-        (0.5 - t2 / 24.0, 1.0 / 6.0 - t2 / 120.0)
-    } else {
-        ((1.0 - t.cos()) / t2, (t - t.sin()) / (t2 * t))
-    };
-    Matrix3::identity() - k * a + k * k * b
-}
+pub use crate::rotation::right_jacobian;
 
 /// Jacobians of a BAL projection.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -53,6 +53,7 @@ pub mod estimate;
 pub mod interior;
 pub mod limits;
 pub mod linalg;
+pub mod line_scanner;
 pub mod numdiff;
 pub mod opencv;
 pub mod rotation;

@@ -76,3 +76,35 @@ impl Rotation for AngleAxis {
         Ok(AngleAxis::from_vector(axis * t))
     }
 }
+
+/// The right Jacobian of SO(3) at φ: `Exp(φ + δ) ≈ Exp(φ) Exp(J_r(φ) δ)`,
+///
+/// `J_r(φ) = I − ((1 − cos θ)/θ²) [φ]× + ((θ − sin θ)/θ³) [φ]×²`, θ = |φ|.
+/// The left Jacobian is `J_l(φ) = J_r(−φ) = J_r(φ)ᵀ`: `Exp(φ + δ) ≈
+/// Exp(J_l(φ) δ) Exp(φ)` (Sola, Deray, Atchuthan 2018, eqs. 143–146).
+pub fn right_jacobian(phi: &Vector3) -> Matrix3 {
+    let t2 = phi.norm_squared();
+    let t = t2.sqrt();
+    let k = skew(phi);
+    let (a, b) = if t < SMALL_ANGLE {
+        (0.5 - t2 / 24.0, 1.0 / 6.0 - t2 / 120.0)
+    } else {
+        ((1.0 - t.cos()) / t2, (t - t.sin()) / (t2 * t))
+    };
+    Matrix3::identity() - k * a + k * k * b
+}
+
+/// The inverse of [`right_jacobian`]:
+/// `J_r⁻¹(φ) = I + ½ [φ]× + (1/θ² − (1 + cos θ)/(2 θ sin θ)) [φ]×²`,
+/// for θ < π (at π the rotation's logarithm is not differentiable).
+pub fn right_jacobian_inverse(phi: &Vector3) -> Matrix3 {
+    let t2 = phi.norm_squared();
+    let t = t2.sqrt();
+    let k = skew(phi);
+    let b = if t < SMALL_ANGLE {
+        1.0 / 12.0 + t2 / 720.0
+    } else {
+        1.0 / t2 - (1.0 + t.cos()) / (2.0 * t * t.sin())
+    };
+    Matrix3::identity() + k * 0.5 + k * k * b
+}

@@ -22,7 +22,7 @@ mod opk;
 mod pok;
 mod quaternion;
 
-pub use angle_axis::AngleAxis;
+pub use angle_axis::{right_jacobian, right_jacobian_inverse, AngleAxis};
 pub use matrix::RotationMatrix;
 pub use opk::Opk;
 pub use pok::Pok;
