@@ -255,6 +255,14 @@ impl BrownDistortion {
             let corr = self.correction(&xd);
             let residual = xd + corr.delta - xu;
             if residual.norm() <= DISTORT_TOLERANCE * (1.0 + xu.norm()) {
+                // One more Newton step, free at quadratic convergence: the
+                // root to rounding, not to the tolerance (derivatives taken
+                // by differences of this function would read the tolerance).
+                if let Some(s) = corr.d_undistorted_d_distorted.try_inverse().map(|inv| inv * residual) {
+                    if s.iter().all(|v| v.is_finite()) {
+                        xd -= s;
+                    }
+                }
                 // Only the root on the lens' monotone branch is the image:
                 // beyond the fold radius (det ≤ 0) lie spurious roots of the
                 // polynomial, as do "corrections" larger than the point (the
