@@ -320,7 +320,12 @@ impl PyProject {
         let q = Arc::clone(&p);
         let a = watching_signals(py, Some(stop), move || adjust(&q.block, &st))?;
         let mut a = a.map_err(|e| adjust_error(py, e))?;
-        let r = py.detach(|| adjustment_in_crs(&p, &mut a).map(|()| results_model(&p, &a, Layout::Inline)));
+        let r = py.detach(|| match adjustment_in_crs(&p, &mut a) {
+            // A run that did not converge reports no values: where PROJ
+            // refuses its last iterate, its status is the answer.
+            Err(e) if a.converged() => Err(e),
+            _ => Ok(results_model(&p, &a, Layout::Inline)),
+        });
         model_to_python(py, &r.map_err(|e| crs_error(py, e))?)
     }
 

@@ -1,7 +1,7 @@
 //! PROJ for the core's CRS path ([`colinear_formats::crs::Proj`]), done by
 //! a Python object: `colinear.crs`'s pyproj transformations.
 
-use colinear_formats::crs::{register_proj, Proj};
+use colinear_formats::crs::{register_proj, CrsDescription, Proj};
 use pyo3::prelude::*;
 
 /// The Python object's `local_from_crs`, `crs_from_local` and `describe`.
@@ -39,15 +39,19 @@ impl Proj for PythonProj {
         self.transform("crs_from_local", crs, origin, points)
     }
 
-    fn describe(&self, crs: &str, origin: [f64; 3]) -> Result<(String, [f64; 3]), String> {
+    fn describe(&self, crs: &str, origin: [f64; 3]) -> Result<CrsDescription, String> {
         Python::attach(|py| {
             let out = self
                 .0
                 .call_method1(py, "describe", (crs, origin.to_vec()))
                 .map_err(|e| e.to_string())?;
-            let (name, at): (String, Vec<f64>) = out.extract(py).map_err(|e: PyErr| e.to_string())?;
+            let (name, at, geographic): (String, Vec<f64>, bool) = out.extract(py).map_err(|e: PyErr| e.to_string())?;
             match at.as_slice() {
-                [lat, lon, h] => Ok((name, [*lat, *lon, *h])),
+                [lat, lon, h] => Ok(CrsDescription {
+                    name,
+                    geodetic: [*lat, *lon, *h],
+                    geographic,
+                }),
                 _ => Err(format!("describe gave {} numbers for the origin", at.len())),
             }
         })

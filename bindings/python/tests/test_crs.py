@@ -238,3 +238,37 @@ def test_geographic_coordinates_adjust_as_the_grid_does(tmp_path: Path) -> None:
         s = np.array([p["std"]["X"] * 111320.0 * np.cos(np.radians(p["Y"])), p["std"]["Y"] * 110950.0, p["std"]["Z"]])
         w.append(np.abs(e / s).max())
     assert max(w) < 5.0
+
+
+def test_what_a_crs_cannot_take_is_refused_by_name(tmp_path: Path) -> None:
+    project, _ = block_in_utm(tmp_path)
+    gen = project.parent
+    # Metres given as sigmas of a geographic CRS (degrees): 2 km, refused.
+    geo = project.with_name("geo.toml")
+    geo.write_text(project.read_text().replace("[project]\n", '[project]\ncrs = "EPSG:4979"\n', 1))
+    to_geo = pyproj.Transformer.from_crs(pyproj.CRS("EPSG:32632").to_3d(), "EPSG:4979", always_xy=True)
+    for table, cols in (("block.points.csv", ("X", "Y", "Z")), ("block.photos.csv", ("X0", "Y0", "Z0"))):
+        fields, rows = _read(gen / table)
+        for r in rows:
+            if r[cols[0]]:
+                g = to_geo.transform(*(float(r[k]) for k in cols))
+                for k, v in zip(cols, g):
+                    r[k] = repr(float(v))
+        _write(gen / table, fields, rows)
+    with pytest.raises(colinear.InputError, match=r"point C\w+: its sigma is \d+ m .*degrees"):
+        colinear.Block.load(str(geo)).adjust()
+    # A point PROJ cannot place is named.
+    project2, _ = block_in_utm(tmp_path / "b")
+    fields, rows = _read(project2.parent / "block.points.csv")
+    first = next(r for r in rows if r["X"])
+    first["Y"] = "1e12"  # PROJ wraps it to a finite point: the round trip refuses it
+    _write(project2.parent / "block.points.csv", fields, rows)
+    utm = project2.with_name("utm.toml")
+    utm.write_text(project2.read_text().replace("[project]\n", '[project]\ncrs = "EPSG:32632"\n', 1))
+    with pytest.raises(colinear.InputError, match=f"point {first['id']}"):
+        colinear.Block.load(str(utm)).adjust()
+    # Georeferencing a COLMAP model on geographic control is no similarity.
+    model = Path(__file__).resolve().parents[3] / "testdata" / "colmap" / "text"
+    (tmp_path / "c.csv").write_text("id,X,Y,Z\n1,9.3,48.0,400.0\n2,9.31,48.0,400.0\n3,9.3,48.01,400.0\n")
+    with pytest.raises(colinear.InputError, match="geographic"):
+        colinear.import_colmap(model, tmp_path / "p.toml", control=tmp_path / "c.csv", crs="EPSG:4979")

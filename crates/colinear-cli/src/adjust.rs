@@ -209,7 +209,6 @@ pub fn adjusted(args: AdjustArgs) -> Result<Option<(Project, colinear_photogramm
         read_project(&args.project)
     }
     .map_err(Failure::input)?;
-    let project = in_local_frame(project)?;
     let read_s = started.elapsed().as_secs_f64();
     if watched {
         let b = &project.block;
@@ -229,6 +228,7 @@ pub fn adjusted(args: AdjustArgs) -> Result<Option<(Project, colinear_photogramm
         outln!("{}", summary::config_text(&project, &st));
         return Ok(None);
     }
+    let project = in_local_frame(project)?;
     let mut adjustment = match run_adjustment(&project.block, &st) {
         Ok(a) => a,
         Err(AdjustError::NotSolvable(report)) => {
@@ -254,8 +254,15 @@ pub fn adjusted(args: AdjustArgs) -> Result<Option<(Project, colinear_photogramm
         }
         Err(e) => return Err(Failure::input(e)),
     };
-    colinear_formats::crs::adjustment_in_crs(&project, &mut adjustment)
-        .map_err(|e| Failure::input(format!("{}: {e}", project.path.display())))?;
+    // A run that did not converge has no values to report; where PROJ
+    // refuses its last iterate, that is said, not made the failure.
+    if let Err(e) = colinear_formats::crs::adjustment_in_crs(&project, &mut adjustment) {
+        let e = format!("{}: {e}", project.path.display());
+        if adjustment.converged() {
+            return Err(Failure::input(e));
+        }
+        errln!("warning: the last iterate is not carried into the CRS (it stays in the local frame): {e}");
+    }
     let t_write = std::time::Instant::now();
     let out = args.output.clone().unwrap_or_else(|| default_output(&args.project));
     let parquet = match args.tables {

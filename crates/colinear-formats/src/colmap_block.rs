@@ -377,6 +377,9 @@ pub enum ExportError {
     /// The adjustment did not converge: its results hold no values.
     #[error("the adjustment did not converge: its results hold no adjusted values")]
     NotConverged,
+    /// The results are in a CRS, a COLMAP model in a Cartesian frame.
+    #[error("the results are in {0} (a project with crs): a COLMAP model's frame is Cartesian, and grid coordinates or degrees in it would be wrong; adjust the imported project without crs to export")]
+    Crs(String),
     /// The results' Parquet tables could not be read.
     #[error("{0}")]
     Tables(Box<crate::FormatError>),
@@ -423,6 +426,9 @@ pub fn apply_results(
 ) -> Result<Vec<u64>, ExportError> {
     if !results.converged {
         return Err(ExportError::NotConverged);
+    }
+    if let Some(f) = &results.frame {
+        return Err(ExportError::Crs(f.crs.clone()));
     }
     let adjusted = match &results.tables {
         None => Adjusted::inline(results),

@@ -124,8 +124,21 @@ pub fn import_colmap(model_dir: &Path, output: &Path, options: &ImportOptions) -
     let held = match (&options.control, &import.datum) {
         (Some(control), _) => {
             let marks = options.marks.as_deref().map(marks_of).transpose()?.unwrap_or_default();
-            let g =
-                georeference(&block, &ground_points(control)?, &marks).map_err(|source| FormatError::Georeference {
+            let ground = ground_points(control)?;
+            if let (Some(crs), Some(g)) = (&options.crs, ground.first()) {
+                // The similarity is fitted in the CRS's own coordinates.
+                crate::crs::refuse_geographic(crs, g.point_in_object).map_err(|e| FormatError::InvalidValue {
+                    at: crate::Location {
+                        path: control.clone(),
+                        line: None,
+                    },
+                    entry: "import",
+                    id: model_dir.display().to_string(),
+                    field: "crs".into(),
+                    problem: e.to_string(),
+                })?;
+            }
+            let g = georeference(&block, &ground, &marks).map_err(|source| FormatError::Georeference {
                     path: control.clone(),
                     source: Box::new(source),
                 })?;

@@ -40,10 +40,28 @@ pub trait Proj: Send + Sync {
     fn local_from_crs(&self, crs: &str, origin: [f64; 3], points: &[[f64; 3]]) -> Result<Vec<[f64; 3]>, String>;
     /// The inverse of [`Proj::local_from_crs`].
     fn crs_from_local(&self, crs: &str, origin: [f64; 3], points: &[[f64; 3]]) -> Result<Vec<[f64; 3]>, String>;
-    /// PROJ's name of `crs`, and the origin's geodetic latitude and
-    /// longitude (degrees) and ellipsoidal height (metres).
-    fn describe(&self, crs: &str, origin: [f64; 3]) -> Result<(String, [f64; 3]), String>;
+    /// What PROJ says of `crs` and of the origin.
+    fn describe(&self, crs: &str, origin: [f64; 3]) -> Result<CrsDescription, String>;
 }
+
+/// What PROJ says of a CRS and of a point of it ([`Proj::describe`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CrsDescription {
+    /// PROJ's name of the CRS.
+    pub name: String,
+    /// The point's geodetic latitude, longitude (degrees) and ellipsoidal
+    /// height (metres).
+    pub geodetic: [f64; 3],
+    /// Whether its horizontal axes are angles (a geographic CRS: longitude
+    /// and latitude in degrees).
+    pub geographic: bool,
+}
+
+/// The largest standard deviation (metres) a control point's or a GNSS
+/// centre's sigma may have once carried into the local frame: beyond it
+/// the value was almost surely given in the wrong unit (metres read as
+/// degrees of a geographic CRS: 0.02° is 2.2 km).
+pub const MAX_CARRIED_SIGMA: f64 = 1000.0;
 
 static PROJ: OnceLock<Box<dyn Proj>> = OnceLock::new();
 
@@ -78,8 +96,9 @@ pub enum CrsError {
         /// PROJ's (pyproj's) message.
         message: String,
     },
-    /// PROJ returned a non-finite or missing coordinate.
-    #[error("crs = {crs:?}: PROJ gave no finite coordinates for {what} (outside the CRS's area of use?)")]
+    /// PROJ returned a non-finite coordinate, or one that does not
+    /// transform back to the point.
+    #[error("crs = {crs:?}: PROJ cannot place {what} (outside the CRS's domain?)")]
     NotFinite {
         /// The CRS.
         crs: String,
@@ -109,10 +128,28 @@ pub enum CrsError {
         message: String,
     },
     /// A covariance carried into the other frame is not positive definite.
-    #[error("point {point}: its covariance is not positive definite in the other frame")]
+    #[error("{what}: its covariance is not positive definite in the other frame")]
     Covariance {
-        /// The point (or photo) id.
-        point: String,
+        /// The point or photo (`point A`, `photo 12 (GNSS)`, `photo 12 (IMU)`).
+        what: String,
+    },
+    /// A sigma that is metres in the local frame beyond [`MAX_CARRIED_SIGMA`].
+    #[error("{what}: its sigma is {sigma:.0} m in the local frame: sigmas are in the CRS's units ({crs}: {units})")]
+    Sigma {
+        /// The point or photo.
+        what: String,
+        /// The largest standard deviation in the local frame (m).
+        sigma: f64,
+        /// The CRS.
+        crs: String,
+        /// Its horizontal units, in words.
+        units: &'static str,
+    },
+    /// Georeferencing (a similarity) on control in a geographic CRS.
+    #[error("crs = {crs:?} is geographic: a similarity onto longitudes and latitudes is no similarity; give the control in a projected CRS (its UTM zone) or a geocentric one")]
+    GeographicSimilarity {
+        /// The CRS.
+        crs: String,
     },
 }
 
@@ -128,6 +165,8 @@ pub struct LocalFrame {
     /// The origin's geodetic latitude, longitude (degrees) and ellipsoidal
     /// height (metres).
     pub geodetic: [f64; 3],
+    /// Whether the CRS's horizontal axes are degrees.
+    pub geographic: bool,
 }
 
 impl LocalFrame {
@@ -173,7 +212,19 @@ impl LocalFrame {
         let out = proj
             .local_from_crs(&self.crs, self.origin(), &p)
             .map_err(|m| self.err(m))?;
-        self.finite(out, points.len(), what)
+        let local = self.finite(out, points.len(), what)?;
+        // Outside its domain a projection may wrap (a northing of 1e12
+        // comes out finite): what does not come back is refused.
+        let back = self.crs(proj, &local, what)?;
+        for (i, (b, x)) in back.iter().zip(points).enumerate() {
+            if (b - x).amax() > 1e-6 * (1.0 + x.amax()) {
+                return Err(CrsError::NotFinite {
+                    crs: self.crs.clone(),
+                    what: what(i),
+                });
+            }
+        }
+        Ok(local)
     }
 
     /// Local coordinates in the CRS.
@@ -242,6 +293,19 @@ pub fn local_from_crs_axes(j: &Matrix3<f64>) -> Option<Matrix3<f64>> {
     (r.determinant() > 0.0).then_some(r)
 }
 
+/// Refuses a geographic `crs` (by the registered PROJ, at a point of it)
+/// for what needs Cartesian coordinates: a similarity onto control.
+pub fn refuse_geographic(crs: &str, at: Vector3) -> Result<(), CrsError> {
+    let d = proj(crs)?.describe(crs, at.into()).map_err(|message| CrsError::Proj {
+        crs: crs.to_string(),
+        message,
+    })?;
+    if d.geographic {
+        return Err(CrsError::GeographicSimilarity { crs: crs.to_string() });
+    }
+    Ok(())
+}
+
 /// The project in the local frame of its CRS (`frame` set), through the
 /// registered PROJ; None when it names no CRS or is in its frame already.
 pub fn local_project(project: &Project) -> Result<Option<Project>, CrsError> {
@@ -261,39 +325,54 @@ pub fn local_project_with(project: &Project, proj: &dyn Proj) -> Result<Option<P
     }
     let block = &project.block;
     let origin = frame_origin(block).ok_or_else(|| CrsError::NoCoordinates { crs: crs.clone() })?;
-    let (name, geodetic) = proj.describe(&crs, origin.into()).map_err(|message| CrsError::Proj {
+    let d = proj.describe(&crs, origin.into()).map_err(|message| CrsError::Proj {
         crs: crs.clone(),
         message,
     })?;
     let frame = LocalFrame {
         crs,
-        name,
+        name: d.name,
         origin_in_crs: origin,
-        geodetic,
+        geodetic: d.geodetic,
+        geographic: d.geographic,
     };
 
-    // Every coordinate in one call, then every Jacobian in one call.
+    // Every coordinate in one call, then the Jacobians where a sigma or a
+    // rotation needs one (not at tie points' approximations) in another.
     let mut coords: Vec<Vector3> = Vec::new();
     let mut names: Vec<String> = Vec::new();
+    let mut needs: Vec<bool> = Vec::new();
     for p in block.points() {
         if let Some(x) = p.point_in_object {
             coords.push(x);
             names.push(format!("point {}", p.id));
+            needs.push(p.sigma.is_some());
         }
     }
     for ph in block.photos() {
         if let Some(o) = ph.orientation {
             coords.push(o.orientation().centre_in_object);
             names.push(format!("photo {}", ph.id));
+            needs.push(true);
         }
         if let Some((c, _)) = ph.prior.and_then(|p| p.centre) {
             coords.push(c);
             names.push(format!("photo {} (GNSS)", ph.id));
+            needs.push(true);
         }
     }
     let local = frame.local(proj, &coords, &|i| names[i].clone())?;
-    let jac = frame.jacobians(proj, &local, &|i| names[i].clone())?;
-    let mut at = local.iter().zip(&jac);
+    let wanted: Vec<usize> = (0..local.len()).filter(|&i| needs[i]).collect();
+    let probes: Vec<Vector3> = wanted.iter().map(|&i| local[i]).collect();
+    let mut jac: Vec<Option<Matrix3<f64>>> = vec![None; local.len()];
+    for (i, j) in wanted
+        .iter()
+        .zip(frame.jacobians(proj, &probes, &|k| names[wanted[k]].clone())?)
+    {
+        jac[*i] = Some(j);
+    }
+    let missing = || frame.err("a coordinate without its Jacobian".into());
+    let mut at = local.iter().zip(&jac).zip(&names);
 
     let kind = project.settings.rotation;
     let mut out = ImageBlock::new();
@@ -304,11 +383,13 @@ pub fn local_project_with(project: &Project, proj: &dyn Proj) -> Result<Option<P
     for p in block.points() {
         let mut q = p.clone();
         if p.point_in_object.is_some() {
-            let (x, j) = at
+            let ((x, j), what) = at
                 .next()
                 .ok_or_else(|| frame.err("fewer coordinates than asked".into()))?;
             q.point_in_object = Some(*x);
-            q.sigma = p.sigma.map(|s| carried(&s, j, &p.id.0)).transpose()?;
+            if let Some(s) = p.sigma {
+                q.sigma = Some(carried(&frame, &s, &j.ok_or_else(missing)?, what)?);
+            }
         }
         points.push(q);
     }
@@ -325,11 +406,12 @@ pub fn local_project_with(project: &Project, proj: &dyn Proj) -> Result<Option<P
         // else at the approximate centre.
         let mut here: Option<Matrix3<f64>> = None;
         if let Some(o) = ph.orientation {
-            let (x, j) = at
+            let ((x, j), _) = at
                 .next()
                 .ok_or_else(|| frame.err("fewer coordinates than asked".into()))?;
-            here = Some(*j);
-            let r = turned(j, o.orientation().object_from_photo.as_matrix(), &ph.id, true)?;
+            let j = j.ok_or_else(missing)?;
+            here = Some(j);
+            let r = turned(&j, o.orientation().object_from_photo.as_matrix(), &ph.id, true)?;
             let eo = ExteriorOrientation {
                 centre_in_object: *x,
                 object_from_photo: r,
@@ -345,11 +427,12 @@ pub fn local_project_with(project: &Project, proj: &dyn Proj) -> Result<Option<P
                 angles: None,
             };
             if let Some((_, s)) = prior.centre {
-                let (x, j) = at
+                let ((x, j), what) = at
                     .next()
                     .ok_or_else(|| frame.err("fewer coordinates than asked".into()))?;
-                here = Some(*j);
-                pr.centre = Some((*x, carried(&s, j, &ph.id.0)?));
+                let j = j.ok_or_else(missing)?;
+                here = Some(j);
+                pr.centre = Some((*x, carried(&frame, &s, &j, what)?));
             }
             if let Some((a, s)) = prior.angles {
                 let j = here.ok_or_else(|| CrsError::Rotation {
@@ -400,11 +483,26 @@ fn frame_origin(block: &ImageBlock) -> Option<Vector3> {
     mean(known).or_else(|| mean(centres)).or_else(|| mean(any))
 }
 
-/// A CRS covariance in the local frame: `J⁻¹ Σ J⁻ᵀ`.
-fn carried(s: &Sigma3, j: &Matrix3<f64>, id: &str) -> Result<Sigma3, CrsError> {
-    let bad = || CrsError::Covariance { point: id.to_string() };
+/// A CRS covariance in the local frame: `J⁻¹ Σ J⁻ᵀ`, refused above
+/// [`MAX_CARRIED_SIGMA`].
+fn carried(frame: &LocalFrame, s: &Sigma3, j: &Matrix3<f64>, what: &str) -> Result<Sigma3, CrsError> {
+    let bad = || CrsError::Covariance { what: what.to_string() };
     let inv = j.try_inverse().ok_or_else(bad)?;
-    Sigma3::covariance(inv * s.matrix() * inv.transpose()).ok_or_else(bad)
+    let local = Sigma3::covariance(inv * s.matrix() * inv.transpose()).ok_or_else(bad)?;
+    let sigma = local.axis_sigmas().amax();
+    if sigma > MAX_CARRIED_SIGMA {
+        return Err(CrsError::Sigma {
+            what: what.to_string(),
+            sigma,
+            crs: frame.crs.clone(),
+            units: if frame.geographic {
+                "X and Y in degrees, Z in metres"
+            } else {
+                "its axes' units"
+            },
+        });
+    }
+    Ok(local)
 }
 
 /// A rotation `object_from_photo` relative to the CRS's axes turned into
@@ -485,8 +583,9 @@ fn turned_angles(
 ) -> Result<([f64; 3], Sigma3), CrsError> {
     let (v, a) = turned_params(j, kind, &angles, photo, into_local)?;
     let a3 = Matrix3::from_fn(|i, k| a[(i, k)]);
-    let s = Sigma3::covariance(a3 * s.matrix() * a3.transpose())
-        .ok_or_else(|| CrsError::Covariance { point: photo.0.clone() })?;
+    let s = Sigma3::covariance(a3 * s.matrix() * a3.transpose()).ok_or_else(|| CrsError::Covariance {
+        what: format!("photo {photo} (IMU)"),
+    })?;
     Ok(([v[0], v[1], v[2]], s))
 }
 

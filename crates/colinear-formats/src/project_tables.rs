@@ -206,9 +206,11 @@ pub fn project_tables(
     } else {
         "id,X,Y,Z,role\n"
     });
+    // A CSV row holds per-axis sigmas only: with a full covariance among
+    // them, every point is a [[point]] entry (so that their order is kept).
+    let as_entries = block.points().iter().any(|p| p.sigma.is_some_and(|s| !s.is_diagonal()));
     for p in block.points() {
-        if p.sigma.is_some_and(|s| !s.is_diagonal()) {
-            // A CSV row holds per-axis sigmas only.
+        if as_entries {
             write_point_entry(&mut t, p);
             continue;
         }
@@ -339,7 +341,7 @@ fn write_photo_entry(t: &mut String, p: &Photo, values: Option<&[f64]>, settings
     }
 }
 
-/// A `[[point]]` entry: for a control point whose covariance is full.
+/// A `[[point]]` entry (for blocks with a full covariance among the points).
 fn write_point_entry(t: &mut String, p: &ObjectPoint) {
     let _ = writeln!(
         t,

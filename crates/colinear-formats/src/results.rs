@@ -39,6 +39,10 @@ fn footprint(
     extent: Option<&([f64; 4], usize)>,
     z: Option<f64>,
 ) -> Option<Vec<[f64; 2]>> {
+    // A ray in metres from a centre in degrees makes no outline.
+    if project.frame.as_ref().is_some_and(|f| f.geographic) {
+        return None;
+    }
     let ph = project.block.photo(&p.id)?;
     // The adjusted camera, distortion included.
     let model = match a.cameras.iter().find(|c| c.id == ph.camera) {

@@ -248,3 +248,28 @@ fn results_in_tables_export_as_inline_results_do() {
     assert!(e.contains(&paths[1].display().to_string()), "{e}");
     std::fs::remove_dir_all(&out).unwrap();
 }
+
+/// Results in a CRS do not go into a COLMAP model: its frame is Cartesian.
+#[test]
+fn results_in_a_crs_are_not_exported() {
+    let dir = data("text");
+    let mut model = read_colmap_model(&dir).unwrap();
+    let import = block_of_colmap(&model, &dir, Datum::Colmap, true).unwrap();
+    let (_, mut results) = adjusted(&import.block, &dir);
+    results.frame = Some(colinear_results::Frame {
+        crs: "EPSG:32632".into(),
+        name: "WGS 84 / UTM zone 32N".into(),
+        origin: colinear_results::Xyz {
+            x: colinear_results::Real(5e5),
+            y: colinear_results::Real(5.3e6),
+            z: colinear_results::Real(0.0),
+        },
+        latitude: colinear_results::Real(47.8),
+        longitude: colinear_results::Real(9.0),
+        height: colinear_results::Real(0.0),
+    });
+    let e = apply_results(&mut model, &results, Path::new("unused.json"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("EPSG:32632") && e.contains("Cartesian"), "{e}");
+}

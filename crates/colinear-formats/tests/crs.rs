@@ -4,7 +4,9 @@
 //! from Python (bindings/python/tests/test_crs.py), where pyproj is.
 #![allow(clippy::unwrap_used)]
 
-use colinear_formats::crs::{adjustment_in_crs_with, local_project, local_project_with, CrsError, Proj};
+use colinear_formats::crs::{
+    adjustment_in_crs_with, local_project, local_project_with, CrsDescription, CrsError, Proj,
+};
 use colinear_formats::{Project, ProjectSettings};
 use colinear_geometry::{AngleUnit, RotationKind, RotationMatrix, Vector3};
 use colinear_photogrammetry::adjust::{adjust, AdjustmentSettings, ResidualFrame};
@@ -80,8 +82,12 @@ impl Proj for Sphere {
         let o = Vector3::from(origin);
         Ok(points.iter().map(|p| crs_of(&o, &Vector3::from(*p)).into()).collect())
     }
-    fn describe(&self, crs: &str, origin: [f64; 3]) -> Result<(String, [f64; 3]), String> {
-        Ok((format!("sphere {crs}"), [origin[1], origin[0], origin[2]]))
+    fn describe(&self, crs: &str, origin: [f64; 3]) -> Result<CrsDescription, String> {
+        Ok(CrsDescription {
+            name: format!("sphere {crs}"),
+            geodetic: [origin[1], origin[0], origin[2]],
+            geographic: true,
+        })
     }
 }
 

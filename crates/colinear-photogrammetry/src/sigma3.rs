@@ -11,18 +11,22 @@ use nalgebra::Matrix3;
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Sigma3 {
     covariance: Matrix3<f64>,
+    /// `L` with `Lᵀ L = Σ⁻¹`, formed once the covariance is accepted.
+    root: Matrix3<f64>,
 }
 
 impl Sigma3 {
-    /// Per-axis sigmas (each > 0).
+    /// Per-axis sigmas. The readers check each > 0 and finite; a value that
+    /// is not gives infinite or NaN weights, which the engine refuses.
     pub fn axes(sigmas: Vector3) -> Self {
         Sigma3 {
             covariance: Matrix3::from_diagonal(&sigmas.component_mul(&sigmas)),
+            root: Matrix3::from_diagonal(&sigmas.map(|s| 1.0 / s)),
         }
     }
 
     /// A full covariance; None unless finite, symmetric (to 1e-9 of its
-    /// diagonal) and positive definite.
+    /// diagonal) and positive definite, with a finite weight.
     pub fn covariance(c: Matrix3<f64>) -> Option<Self> {
         let scale = c.diagonal().amax();
         let symmetric = (c - c.transpose()).amax() <= 1e-9 * scale;
@@ -30,7 +34,11 @@ impl Sigma3 {
             return None;
         }
         let c = (c + c.transpose()) * 0.5;
-        c.cholesky().map(|_| Sigma3 { covariance: c })
+        // Σ = G Gᵀ (Cholesky): L = G⁻¹ gives Lᵀ L = G⁻ᵀ G⁻¹ = Σ⁻¹.
+        let root = c.cholesky()?.l().try_inverse()?;
+        root.iter()
+            .all(|v| v.is_finite())
+            .then_some(Sigma3 { covariance: c, root })
     }
 
     /// The covariance matrix.
@@ -49,20 +57,12 @@ impl Sigma3 {
         c[(0, 1)] == 0.0 && c[(0, 2)] == 0.0 && c[(1, 2)] == 0.0
     }
 
-    /// The engine's weight `L` with `Lᵀ L = Σ⁻¹`.
+    /// The engine's weight `L` with `Lᵀ L = Σ⁻¹` (row-major when full).
     pub fn weight(&self) -> Weight {
         if self.is_diagonal() {
-            return Weight::Diagonal(self.axis_sigmas().iter().map(|s| 1.0 / s).collect());
+            return Weight::Diagonal(self.root.diagonal().iter().copied().collect());
         }
-        // Σ = G Gᵀ (Cholesky): L = G⁻¹ gives Lᵀ L = G⁻ᵀ G⁻¹ = Σ⁻¹. G is
-        // invertible: `covariance` accepted only positive definite matrices.
-        let g = self
-            .covariance
-            .cholesky()
-            .map(|c| c.l())
-            .unwrap_or_else(Matrix3::identity);
-        let l = g.try_inverse().unwrap_or_else(Matrix3::identity);
-        Weight::Full(l.transpose().iter().copied().collect())
+        Weight::Full(self.root.transpose().iter().copied().collect())
     }
 }
 

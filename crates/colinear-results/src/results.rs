@@ -225,10 +225,13 @@ impl Datum {
     }
 }
 
-/// The coordinate reference system of a project with `crs`: every
-/// coordinate, rotation and covariance of the results is in it (rotations
-/// relative to its axes at the photo); the adjustment ran in the
-/// topocentric east-north-up frame at `origin` (docs/formats.md).
+/// The coordinate reference system of a project with `crs`: the photos'
+/// and points' coordinates, rotations (relative to its axes at the photo),
+/// standard deviations, covariances and check differences are in it, in
+/// its units; the adjustment ran in the topocentric east-north-up frame at
+/// `origin` (docs/formats.md). Two things stay in that local frame: the
+/// full covariance (`--full-covariance`) and the cameras' correlations with
+/// the photos. A geographic CRS's results have no photo footprints.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct Frame {
     /// The CRS as the project names it (`EPSG:32632`).

@@ -97,15 +97,16 @@ def local_from_crs(crs: str, origin: Sequence[float], points: Sequence[float]) -
     """Points of ``crs`` (flat x, y, z, ...) in the topocentric frame at
     ``origin``: x east, y north, z up, metres."""
     to_geodetic, topocentric, _, _ = local_frame(crs, _point(origin))
-    lon, lat, h = to_geodetic.transform(*_columns(points), errcheck=True)
-    return _flat(*topocentric.transform(lon, lat, h, errcheck=True))
+    # A point PROJ cannot transform comes back as inf: the core names it.
+    lon, lat, h = to_geodetic.transform(*_columns(points))
+    return _flat(*topocentric.transform(lon, lat, h))
 
 
 def crs_from_local(crs: str, origin: Sequence[float], points: Sequence[float]) -> List[float]:
     """The inverse of :func:`local_from_crs`."""
     to_geodetic, topocentric, _, _ = local_frame(crs, _point(origin))
-    lon, lat, h = topocentric.transform(*_columns(points), direction="INVERSE", errcheck=True)
-    return _flat(*to_geodetic.transform(lon, lat, h, direction="INVERSE", errcheck=True))
+    lon, lat, h = topocentric.transform(*_columns(points), direction="INVERSE")
+    return _flat(*to_geodetic.transform(lon, lat, h, direction="INVERSE"))
 
 
 class _Transformations:
@@ -117,9 +118,9 @@ class _Transformations:
     def crs_from_local(self, crs: str, origin: List[float], points: List[float]) -> List[float]:
         return crs_from_local(crs, origin, points)
 
-    def describe(self, crs: str, origin: List[float]) -> Tuple[str, List[float]]:
+    def describe(self, crs: str, origin: List[float]) -> Tuple[str, List[float], bool]:
         _, _, name, at = local_frame(crs, _point(origin))
-        return name, list(at)
+        return name, list(at), bool(_pyproj().CRS.from_user_input(crs).is_geographic)
 
 
 _native.register_transformations(_Transformations())
