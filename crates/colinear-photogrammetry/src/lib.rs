@@ -38,6 +38,7 @@ pub mod camera_convert;
 pub mod error;
 pub mod georeference;
 pub mod ids;
+pub mod line_scanner;
 pub mod projection;
 pub mod sigma3;
 pub mod synthetic;

@@ -1,0 +1,378 @@
+//! The adjustment of a line scanner block.
+
+use super::cost::{attitude, AttitudePriorCost, LineCost, FIX};
+use super::LineScannerBlock;
+use crate::adjust::cost::PriorCost;
+use crate::{PointId, PointRole};
+use colinear_geometry::estimate::{intersect_n_rays, RayObservation};
+use colinear_geometry::line_scanner::{project_at, LineScannerError, OrientationFix, Trajectory};
+use colinear_geometry::rotation::{AngleAxis, Rotation, RotationMatrix, UnitQuaternion};
+use colinear_geometry::{Matrix3, Vector2, Vector3};
+use colinear_lsq::{solve, BlockId, LsqError, Manifold, Options, Problem, Summary, Weight};
+use nalgebra::{DMatrix, SMatrix};
+use std::collections::HashMap;
+use std::sync::Arc;
+use thiserror::Error;
+
+/// Why a line scanner block cannot be adjusted.
+#[derive(Debug, Error)]
+pub enum LineScannerAdjustError {
+    /// An observation names a strip, line or point the block lacks, or a
+    /// time outside its strip's trajectory, or a bad sigma.
+    #[error("observation {index} (point {point}): {problem}")]
+    Observation {
+        /// Its index.
+        index: usize,
+        /// Its point.
+        point: PointId,
+        /// What is wrong.
+        problem: String,
+    },
+    /// A strip's GNSS or IMU list does not have one entry per fix.
+    #[error("strip {strip}: {what} has {got} entries for {fixes} fixes")]
+    Priors {
+        /// The strip.
+        strip: String,
+        /// `gnss` or `imu`.
+        what: &'static str,
+        /// Entries given.
+        got: usize,
+        /// Fixes.
+        fixes: usize,
+    },
+    /// A tie point without coordinates that fewer than two rays see, or
+    /// whose rays do not meet.
+    #[error("point {point}: no approximation: {problem}")]
+    TiePoint {
+        /// The point.
+        point: PointId,
+        /// Why.
+        problem: String,
+    },
+    /// An adjusted fix's quaternion has no norm (the iteration diverged).
+    #[error("strip {strip}, fix {fix}: the adjusted quaternion has no norm")]
+    Quaternion {
+        /// The strip.
+        strip: String,
+        /// The fix.
+        fix: usize,
+    },
+    /// The sensor geometry failed.
+    #[error(transparent)]
+    Geometry(#[from] LineScannerError),
+    /// The engine failed (rank defect, no convergence).
+    #[error(transparent)]
+    Engine(#[from] LsqError),
+}
+
+/// An adjusted orientation fix.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FixResult {
+    /// Its time.
+    pub time: f64,
+    /// The adjusted centre.
+    pub centre_in_object: Vector3,
+    /// The adjusted attitude (sensor → object).
+    pub object_from_sensor: RotationMatrix,
+    /// Adjusted minus approximate centre.
+    pub centre_correction: Vector3,
+    /// The attitude correction `Log(R R_approxᵀ)` (object axes, radians).
+    pub attitude_correction: Vector3,
+    /// Covariance (6 × 6) of the centre and of the attitude's left
+    /// increment about the object axes (radians).
+    pub covariance: SMatrix<f64, 6, 6>,
+}
+
+impl FixResult {
+    /// Standard deviations of X0, Y0, Z0 and of the attitude about X, Y, Z.
+    pub fn std(&self) -> [f64; 6] {
+        std::array::from_fn(|i| self.covariance[(i, i)].max(0.0).sqrt())
+    }
+}
+
+/// An adjusted object point of a line scanner block.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinePointResult {
+    /// Its id.
+    pub id: PointId,
+    /// Its role.
+    pub role: PointRole,
+    /// Adjusted coordinates.
+    pub point_in_object: Vector3,
+    /// Covariance.
+    pub covariance: Matrix3,
+    /// Check points: adjusted minus known.
+    pub check_difference: Option<Vector3>,
+}
+
+/// The adjustment of a line scanner block.
+#[derive(Debug)]
+pub struct LineScannerAdjustment {
+    /// n, u, conditions, r, vᵀPv, σ0, iterations.
+    pub summary: Summary,
+    /// Per strip, per fix.
+    pub fixes: Vec<Vec<FixResult>>,
+    /// The points that took part, block order.
+    pub points: Vec<LinePointResult>,
+    /// Per observation: the residuals (x, y) in photo units.
+    pub residuals: Vec<Vector2<f64>>,
+}
+
+/// Adjusts a line scanner block by least squares: the fixes' centres and
+/// attitudes, the points; GNSS/IMU priors and weighted control as
+/// observations. Covariances are σ0²·Qxx (Qxx where r = 0).
+pub fn adjust_line_scanner(
+    block: &LineScannerBlock,
+    options: &Options,
+) -> Result<LineScannerAdjustment, LineScannerAdjustError> {
+    let camera = Arc::new(block.camera.clone());
+    let io = camera.interior().map_err(LineScannerError::from)?;
+    // Coordinates are reduced to the first fix's centre: the engine's
+    // tolerances are relative to |x| + 1.
+    let origin = block
+        .strips
+        .first()
+        .map_or(Vector3::zeros(), |s| s.trajectory.fixes()[0].centre_in_object);
+    let point_index: HashMap<&PointId, usize> = block.points.iter().enumerate().map(|(i, p)| (&p.id, i)).collect();
+    for s in &block.strips {
+        let fixes = s.trajectory.fixes().len();
+        for (what, got) in [("gnss", s.gnss.len()), ("imu", s.imu.len())] {
+            if got != fixes {
+                return Err(LineScannerAdjustError::Priors {
+                    strip: s.id.clone(),
+                    what,
+                    got,
+                    fixes,
+                });
+            }
+        }
+    }
+    let bad = |index: usize, point: &PointId, problem: String| LineScannerAdjustError::Observation {
+        index,
+        point: point.clone(),
+        problem,
+    };
+    let mut rays: Vec<Vec<(usize, usize, f64, f64)>> = vec![Vec::new(); block.points.len()];
+    for (i, o) in block.observations.iter().enumerate() {
+        let strip = block
+            .strips
+            .get(o.strip)
+            .ok_or_else(|| bad(i, &o.point, format!("no strip {}", o.strip)))?;
+        if o.line >= camera.lines.len() {
+            return Err(bad(i, &o.point, format!("no line {}", o.line)));
+        }
+        let &p = point_index
+            .get(&o.point)
+            .ok_or_else(|| bad(i, &o.point, "no such point".into()))?;
+        let (first, last) = strip.trajectory.span();
+        if !(o.time >= first && o.time <= last) {
+            return Err(bad(
+                i,
+                &o.point,
+                format!(
+                    "time {} is outside strip {}'s trajectory [{first}, {last}]",
+                    o.time, strip.id
+                ),
+            ));
+        }
+        if !(o.sigma.is_finite() && o.sigma > 0.0 && o.x.is_finite()) {
+            return Err(bad(i, &o.point, "x and sigma must be finite, sigma > 0".into()));
+        }
+        rays[p].push((i, o.strip, o.time, o.x));
+    }
+
+    let mut problem = Problem::new();
+    let mut fix_blocks: Vec<Vec<BlockId>> = Vec::new();
+    for s in &block.strips {
+        let mut ids = Vec::new();
+        for (k, f) in s.trajectory.fixes().iter().enumerate() {
+            let c = f.centre_in_object - origin;
+            let q = UnitQuaternion::try_from_matrix(f.object_from_sensor.as_matrix())
+                .map_err(LineScannerError::from)?
+                .as_array();
+            let b = problem.add_block(
+                &[c.x, c.y, c.z, q[0], q[1], q[2], q[3]],
+                Manifold::EuclideanQuaternion {
+                    fixed: vec![false; 3],
+                    quaternion_fixed: false,
+                },
+                false,
+            );
+            if let Some((x, s)) = s.gnss[k] {
+                let l = x - origin;
+                let cost = PriorCost {
+                    components: vec![0, 1, 2],
+                    values: vec![l.x, l.y, l.z],
+                    angle: vec![false; 3],
+                    block_len: FIX,
+                };
+                problem.add_residual(Box::new(cost), &[b], s.weight());
+            }
+            if let Some((r, s)) = s.imu[k] {
+                let cost = AttitudePriorCost {
+                    observed: *r.as_matrix(),
+                };
+                problem.add_residual(Box::new(cost), &[b], s.weight());
+            }
+            ids.push(b);
+        }
+        fix_blocks.push(ids);
+    }
+
+    // Points: given coordinates, else intersected from their rays.
+    let mut point_blocks: Vec<Option<BlockId>> = vec![None; block.points.len()];
+    for (pi, pt) in block.points.iter().enumerate() {
+        if rays[pi].is_empty() {
+            continue;
+        }
+        let approx = match pt.point_in_object {
+            Some(x) => x,
+            None => {
+                let poses: Vec<_> = rays[pi]
+                    .iter()
+                    .map(|&(_, s, t, _)| block.strips[s].trajectory.pose(t))
+                    .collect::<Result<_, _>>()?;
+                let obs: Vec<RayObservation<'_>> = rays[pi]
+                    .iter()
+                    .zip(&poses)
+                    .map(|(&(i, _, _, x), pose)| RayObservation {
+                        io: &io,
+                        object_from_photo: &pose.object_from_sensor,
+                        centre: pose.centre_in_object,
+                        xy: Vector2::new(x, camera.lines[block.observations[i].line].y),
+                    })
+                    .collect();
+                intersect_n_rays(&obs).map_err(|e| LineScannerAdjustError::TiePoint {
+                    point: pt.id.clone(),
+                    problem: e.to_string(),
+                })?
+            }
+        };
+        let fixed = pt.role == PointRole::Control && pt.sigma.is_none();
+        let a = approx - origin;
+        let b = problem.add_block(&[a.x, a.y, a.z], Manifold::Euclidean { fixed: vec![fixed; 3] }, true);
+        if let (PointRole::Control, Some(s), Some(x)) = (pt.role, pt.sigma, pt.point_in_object) {
+            let l = x - origin;
+            let cost = PriorCost {
+                components: vec![0, 1, 2],
+                values: vec![l.x, l.y, l.z],
+                angle: vec![false; 3],
+                block_len: 3,
+            };
+            problem.add_residual(Box::new(cost), &[b], s.weight());
+        }
+        point_blocks[pi] = Some(b);
+    }
+
+    for (i, o) in block.observations.iter().enumerate() {
+        let strip = &block.strips[o.strip];
+        let pose = strip.trajectory.pose(o.time)?;
+        let window: Vec<usize> = pose.position_weights.iter().map(|&(k, _)| k).collect();
+        let times: Vec<f64> = window.iter().map(|&k| strip.trajectory.fixes()[k].time).collect();
+        let mut blocks: Vec<BlockId> = window.iter().map(|&k| fix_blocks[o.strip][k]).collect();
+        let Some(pb) = point_blocks[point_index[&o.point]] else {
+            return Err(bad(i, &o.point, "its point takes no part".into()));
+        };
+        blocks.push(pb);
+        // The centre is reduced to the origin; so is the point: the
+        // collinearity equations depend on differences only.
+        let cost = LineCost {
+            camera: Arc::clone(&camera),
+            line_y: camera.lines[o.line].y,
+            x: o.x,
+            time: o.time,
+            times,
+        };
+        problem.add_residual(Box::new(cost), &blocks, Weight::Diagonal(vec![1.0 / o.sigma; 2]));
+    }
+
+    let solution = solve(&mut problem, options)?;
+    let s0 = solution.summary.sigma0;
+    let scale = s0.map_or(1.0, |s| s * s);
+    let cov = |b: BlockId| -> DMatrix<f64> {
+        solution.cofactors.as_ref().map_or_else(
+            || DMatrix::zeros(problem.values(b).len(), problem.values(b).len()),
+            |c| c.block(b) * scale,
+        )
+    };
+
+    let mut fixes = Vec::new();
+    for (si, s) in block.strips.iter().enumerate() {
+        let mut out = Vec::new();
+        for (k, f) in s.trajectory.fixes().iter().enumerate() {
+            let b = fix_blocks[si][k];
+            let v = problem.values(b);
+            let (r, g) = attitude(v).map_err(|_| LineScannerAdjustError::Quaternion {
+                strip: s.id.clone(),
+                fix: k,
+            })?;
+            let c7 = cov(b);
+            // blockdiag(I₃, G) Σ blockdiag(I₃, G)ᵀ: the attitude's covariance
+            // about the object axes.
+            let mut t = SMatrix::<f64, 6, 7>::zeros();
+            t.fixed_view_mut::<3, 3>(0, 0).copy_from(&Matrix3::identity());
+            t.fixed_view_mut::<3, 4>(3, 3).copy_from(&g);
+            let c7 = SMatrix::<f64, 7, 7>::from_fn(|i, j| c7[(i, j)]);
+            let centre = Vector3::new(v[0], v[1], v[2]) + origin;
+            let m = r * f.object_from_sensor.as_matrix().transpose();
+            let svd = m.svd(true, true);
+            let m = match (svd.u, svd.v_t) {
+                (Some(u), Some(v_t)) => u * v_t,
+                _ => m,
+            };
+            out.push(FixResult {
+                time: f.time,
+                centre_in_object: centre,
+                object_from_sensor: RotationMatrix::new(r).map_err(LineScannerError::from)?,
+                centre_correction: centre - f.centre_in_object,
+                attitude_correction: AngleAxis::try_from_matrix(&m).map_or(Vector3::zeros(), |a| a.vector),
+                covariance: t * c7 * t.transpose(),
+            });
+        }
+        fixes.push(out);
+    }
+    let mut points = Vec::new();
+    for (pi, pt) in block.points.iter().enumerate() {
+        let Some(b) = point_blocks[pi] else { continue };
+        let v = problem.values(b);
+        let x = Vector3::new(v[0], v[1], v[2]) + origin;
+        let c = cov(b);
+        points.push(LinePointResult {
+            id: pt.id.clone(),
+            role: pt.role,
+            point_in_object: x,
+            covariance: Matrix3::from_fn(|i, j| c[(i, j)]),
+            check_difference: (pt.role == PointRole::Check)
+                .then_some(pt.point_in_object)
+                .flatten()
+                .map(|k| x - k),
+        });
+    }
+    let adjusted: Vec<Trajectory> = fixes
+        .iter()
+        .map(|fs| {
+            Trajectory::new(
+                fs.iter()
+                    .map(|f| OrientationFix {
+                        time: f.time,
+                        centre_in_object: f.centre_in_object,
+                        object_from_sensor: f.object_from_sensor,
+                    })
+                    .collect(),
+            )
+        })
+        .collect::<Result<_, _>>()?;
+    let adjusted_point: HashMap<&PointId, Vector3> = points.iter().map(|p| (&p.id, p.point_in_object)).collect();
+    let mut residuals = Vec::with_capacity(block.observations.len());
+    for o in &block.observations {
+        let p = adjusted_point[&o.point];
+        let (xy, _) = project_at(&camera, &adjusted[o.strip], o.time, &p, false)?;
+        residuals.push(Vector2::new(xy.x - o.x, xy.y - camera.lines[o.line].y));
+    }
+    Ok(LineScannerAdjustment {
+        summary: solution.summary,
+        fixes,
+        points,
+        residuals,
+    })
+}

@@ -1,0 +1,140 @@
+//! Line scanner triangulation (#18): the adjustment recovers the truth of
+//! a simulated three-line flight, its statistics hold by Monte Carlo, and
+//! control corrects a drifting IMU.
+#![allow(clippy::unwrap_used)]
+
+use colinear_geometry::rotation::{AngleAxis, Rotation};
+use colinear_lsq::Options;
+use colinear_photogrammetry::line_scanner::synthetic::{line_scanner_flight, LineScannerConfig};
+use colinear_photogrammetry::line_scanner::{adjust_line_scanner, LineScannerAdjustment};
+use colinear_photogrammetry::PointRole;
+
+fn attitude_error(a: &colinear_geometry::Matrix3, b: &colinear_geometry::Matrix3) -> f64 {
+    let m = a * b.transpose();
+    let svd = m.svd(true, true);
+    AngleAxis::try_from_matrix(&(svd.u.unwrap() * svd.v_t.unwrap()))
+        .unwrap()
+        .vector
+        .norm()
+}
+
+#[test]
+fn a_noise_free_flight_adjusts_to_its_truth() {
+    let cfg = LineScannerConfig {
+        noise: 0.0,
+        ..LineScannerConfig::default()
+    };
+    let (block, truth) = line_scanner_flight(&cfg, 1).unwrap();
+    assert!(
+        block.observations.len() > 300,
+        "{} observations",
+        block.observations.len()
+    );
+    // Tie points seen in all three lines of a strip, and across strips.
+    let mut lines_of = std::collections::HashMap::<_, std::collections::BTreeSet<(usize, usize)>>::new();
+    for o in &block.observations {
+        lines_of.entry(o.point.clone()).or_default().insert((o.strip, o.line));
+    }
+    assert!(
+        lines_of.values().any(|s| s.len() >= 6),
+        "a point in three lines of both strips"
+    );
+    let a = adjust_line_scanner(&block, &Options::default()).unwrap();
+    assert!(a.summary.sigma0.unwrap() < 1e-6, "σ0 {:?}", a.summary.sigma0);
+    let truth_of: std::collections::HashMap<_, _> = block
+        .points
+        .iter()
+        .zip(&truth.points)
+        .map(|(p, t)| (p.id.clone(), *t))
+        .collect();
+    for p in &a.points {
+        let e = (p.point_in_object - truth_of[&p.id]).norm();
+        assert!(e < 1e-4, "point {}: {e} m", p.id);
+    }
+    for (fs, ts) in a.fixes.iter().zip(&truth.fixes) {
+        for (f, t) in fs.iter().zip(ts) {
+            assert!((f.centre_in_object - t.centre_in_object).norm() < 1e-4);
+            assert!(attitude_error(f.object_from_sensor.as_matrix(), t.object_from_sensor.as_matrix()) < 1e-8);
+        }
+    }
+    // The counts: 2 equations per observation, 3 + 3 per fix's priors,
+    // 7 unknowns and 1 condition per fix, 3 per point (control weighted).
+    let s = &a.summary;
+    let fixes: usize = block.strips.iter().map(|s| s.trajectory.fixes().len()).sum();
+    let control = block.points.iter().filter(|p| p.role == PointRole::Control).count();
+    assert_eq!(s.observations, 2 * block.observations.len() + 6 * fixes + 3 * control);
+    assert_eq!(s.unknowns, 7 * fixes + 3 * a.points.len());
+    assert_eq!(s.conditions, fixes);
+}
+
+fn monte_carlo(runs: u64) -> (f64, f64, usize) {
+    let cfg = LineScannerConfig::default();
+    let (mut s2, mut inside, mut total) = (0.0, 0usize, 0usize);
+    for seed in 0..runs {
+        let (block, truth) = line_scanner_flight(&cfg, 100 + seed).unwrap();
+        let a: LineScannerAdjustment = adjust_line_scanner(&block, &Options::default()).unwrap();
+        let s0 = a.summary.sigma0.unwrap();
+        s2 += s0 * s0;
+        let truth_of: std::collections::HashMap<_, _> = block
+            .points
+            .iter()
+            .zip(&truth.points)
+            .map(|(p, t)| (p.id.clone(), *t))
+            .collect();
+        for p in a.points.iter().filter(|p| p.role != PointRole::Control) {
+            let e = p.point_in_object - truth_of[&p.id];
+            for k in 0..3 {
+                total += 1;
+                if e[k].abs() < 1.96 * p.covariance[(k, k)].sqrt() {
+                    inside += 1;
+                }
+            }
+        }
+    }
+    (s2 / runs as f64, inside as f64 / total as f64, total)
+}
+
+/// σ0² averages 1 and the points' 95 % intervals hold 95 % of their errors.
+#[test]
+fn monte_carlo_sigma0_and_coverage() {
+    let (mean_s2, coverage, n) = monte_carlo(12);
+    assert!((mean_s2 - 1.0).abs() < 0.05, "mean σ0² {mean_s2}");
+    assert!((coverage - 0.95).abs() < 0.02, "coverage {coverage} of {n}");
+}
+
+/// IMU attitudes drifting by 2.4 mrad over the strip (7 m on the ground),
+/// given loose priors: the control brings the trajectory back.
+#[test]
+fn control_corrects_a_drifting_imu() {
+    let cfg = LineScannerConfig {
+        imu_sigma: 5e-5,
+        imu_drift: 4e-5,
+        imu_prior_sigma: Some(5e-3),
+        ..LineScannerConfig::default()
+    };
+    let (block, truth) = line_scanner_flight(&cfg, 7).unwrap();
+    let a = adjust_line_scanner(&block, &Options::default()).unwrap();
+    // Below 1: the loose priors' residuals are far inside their sigmas.
+    let s0 = a.summary.sigma0.unwrap();
+    assert!(s0 > 0.7 && s0 < 1.1, "σ0 {s0}");
+    // Per fix: the attitude's error in its own standard deviations, and
+    // the RMS of the errors before (IMU) and after.
+    let (mut before, mut after, mut worst, mut n) = (0.0f64, 0.0f64, 0.0f64, 0usize);
+    for (si, (fs, ts)) in a.fixes.iter().zip(&truth.fixes).enumerate() {
+        for (k, (f, t)) in fs.iter().zip(ts).enumerate() {
+            let imu = block.strips[si].imu[k].unwrap().0;
+            before += attitude_error(imu.as_matrix(), t.object_from_sensor.as_matrix()).powi(2);
+            let e = attitude_error(f.object_from_sensor.as_matrix(), t.object_from_sensor.as_matrix());
+            after += e * e;
+            let s = f.std();
+            worst = worst.max(e / (s[3] * s[3] + s[4] * s[4] + s[5] * s[5]).sqrt());
+            n += 1;
+        }
+    }
+    let (before, after) = ((before / n as f64).sqrt(), (after / n as f64).sqrt());
+    assert!(
+        before > 1e-3 && after < before / 5.0,
+        "RMS: IMU {before} rad, adjusted {after} rad"
+    );
+    assert!(worst < 4.0, "an attitude error of {worst} σ");
+}
