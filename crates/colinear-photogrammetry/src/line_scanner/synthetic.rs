@@ -182,6 +182,10 @@ pub fn line_scanner_flight(
             let id = PointId(format!("P{i:03}_{j:03}"));
             let mut seen = Vec::new();
             for (si, traj) in truth_fixes.iter().enumerate() {
+                // Only strips whose swath reaches the point can see it.
+                if (x - si as f64 * spacing).abs() > 0.6 * swath {
+                    continue;
+                }
                 for (li, line) in camera.lines.iter().enumerate() {
                     for s in sightings(&camera, line, traj, &ground)? {
                         // Time noise across the line: σ/|dy/dt| of the truth.
