@@ -240,8 +240,10 @@ fn a_line_sees_a_point_at_the_time_and_pixel_it_imaged_it() {
         let traj = flight(20.0, 0.5, turn);
         let mut rng = Lcg(seed);
         let mut times: Vec<f64> = (0..300).map(|_| rng.range(0.0, 20.0)).collect();
-        // The strip's ends, and exactly at fixes.
+        // The strip's ends, exactly and nearly, and exactly at fixes; each
+        // end many times over (rounding decides there).
         times.extend([1e-6, 0.001, 19.999, 20.0 - 1e-6, 5.0, 10.5]);
+        times.extend(std::iter::repeat_n([0.0, 20.0], 60).flatten());
         for (i, &t) in times.iter().enumerate() {
             let line = &cam.lines[i % 3];
             let pixel = rng.range(0.0, 11_999.0);

@@ -67,14 +67,35 @@ fn a_noise_free_flight_adjusts_to_its_truth() {
     assert_eq!(s.conditions, fixes);
 }
 
-fn monte_carlo(runs: u64) -> (f64, f64, usize) {
+/// Over `runs` flights: the mean σ0², the share of the points' coordinate
+/// errors inside their 95 % intervals (and how many), and the mean χ² of
+/// the fixes' centre and attitude errors in their covariances (3 expected).
+fn monte_carlo(runs: u64) -> (f64, f64, usize, [f64; 2]) {
     let cfg = LineScannerConfig::default();
     let (mut s2, mut inside, mut total) = (0.0, 0usize, 0usize);
+    let (mut chi2, mut fixes) = ([0.0f64; 2], 0usize);
     for seed in 0..runs {
         let (block, truth) = line_scanner_flight(&cfg, 100 + seed).unwrap();
         let a: LineScannerAdjustment = adjust_line_scanner(&block, &Options::default()).unwrap();
         let s0 = a.summary.sigma0.unwrap();
         s2 += s0 * s0;
+        for (fs, ts) in a.fixes.iter().zip(&truth.fixes) {
+            for (f, t) in fs.iter().zip(ts) {
+                let c = f.covariance.unwrap();
+                let m = t.object_from_sensor.as_matrix() * f.object_from_sensor.as_matrix().transpose();
+                let svd = m.svd(true, true);
+                // The true attitude as a left increment of the adjusted one.
+                let da = AngleAxis::try_from_matrix(&(svd.u.unwrap() * svd.v_t.unwrap()))
+                    .unwrap()
+                    .vector;
+                let dc = t.centre_in_object - f.centre_in_object;
+                let cc = c.fixed_view::<3, 3>(0, 0).into_owned();
+                let ca = c.fixed_view::<3, 3>(3, 3).into_owned();
+                chi2[0] += (dc.transpose() * cc.try_inverse().unwrap() * dc)[0];
+                chi2[1] += (da.transpose() * ca.try_inverse().unwrap() * da)[0];
+                fixes += 1;
+            }
+        }
         let truth_of: std::collections::HashMap<_, _> = block
             .points
             .iter()
@@ -85,35 +106,84 @@ fn monte_carlo(runs: u64) -> (f64, f64, usize) {
             let e = p.point_in_object - truth_of[&p.id];
             for k in 0..3 {
                 total += 1;
-                if e[k].abs() < 1.96 * p.covariance[(k, k)].sqrt() {
+                if e[k].abs() < 1.96 * p.covariance.unwrap()[(k, k)].sqrt() {
                     inside += 1;
                 }
             }
         }
     }
-    (s2 / runs as f64, inside as f64 / total as f64, total)
+    let f = fixes as f64;
+    (
+        s2 / runs as f64,
+        inside as f64 / total as f64,
+        total,
+        [chi2[0] / f, chi2[1] / f],
+    )
 }
 
 /// σ0² averages 1 and the points' 95 % intervals hold 95 % of their errors.
 #[test]
 fn monte_carlo_sigma0_and_coverage() {
-    let (mean_s2, coverage, n) = monte_carlo(12);
-    assert!((mean_s2 - 1.0).abs() < 0.05, "mean σ0² {mean_s2}");
-    assert!((coverage - 0.95).abs() < 0.02, "coverage {coverage} of {n}");
+    // Over 12 flights (r ≈ 2,600 each) σ0² has a standard error of about
+    // 0.008, and the coverage of ~36,000 coordinates about 0.001.
+    let (mean_s2, coverage, n, chi2) = monte_carlo(12);
+    assert!((mean_s2 - 1.0).abs() < 0.03, "mean σ0² {mean_s2}");
+    assert!((coverage - 0.95).abs() < 0.006, "coverage {coverage} of {n}");
+    // The fixes' covariances: ~740 fixes, a χ² of mean 3 ± 0.09.
+    assert!(
+        (chi2[0] - 3.0).abs() < 0.35 && (chi2[1] - 3.0).abs() < 0.35,
+        "fix χ² {chi2:?}"
+    );
 }
 
 /// IMU attitudes drifting by 2.4 mrad over the strip (7 m on the ground),
-/// given loose priors: the control brings the trajectory back.
+/// with loose IMU and GNSS priors (5 mrad, 2 m): the control brings the
+/// trajectory back, which the priors alone do not.
 #[test]
 fn control_corrects_a_drifting_imu() {
     let cfg = LineScannerConfig {
         imu_sigma: 5e-5,
         imu_drift: 4e-5,
         imu_prior_sigma: Some(5e-3),
+        gnss_prior_sigma: Some(2.0),
         ..LineScannerConfig::default()
     };
     let (block, truth) = line_scanner_flight(&cfg, 7).unwrap();
     let a = adjust_line_scanner(&block, &Options::default()).unwrap();
+    // Without the control (its points as tie points), only the loose
+    // priors hold the datum.
+    let mut free = block.clone();
+    for p in &mut free.points {
+        if p.role == PointRole::Control {
+            p.role = PointRole::Tie;
+            p.point_in_object = None;
+            p.sigma = None;
+        }
+    }
+    let without = adjust_line_scanner(&free, &Options::default()).unwrap();
+    let trend = |a: &LineScannerAdjustment| {
+        // The mean error vector over the strip's last third, where the drift is largest.
+        let mut m = colinear_geometry::Vector3::zeros();
+        let mut n = 0;
+        for (fs, ts) in a.fixes.iter().zip(&truth.fixes) {
+            for (f, t) in fs.iter().zip(ts).skip(2 * fs.len() / 3) {
+                let mm = f.object_from_sensor.as_matrix() * t.object_from_sensor.as_matrix().transpose();
+                let svd = mm.svd(true, true);
+                m += AngleAxis::try_from_matrix(&(svd.u.unwrap() * svd.v_t.unwrap()))
+                    .unwrap()
+                    .vector;
+                n += 1;
+            }
+        }
+        m / n as f64
+    };
+    // The drift's systematic part: IMU 2 mrad there; the control takes it
+    // out far better than the loose priors alone.
+    let (with, without) = (trend(&a).norm(), trend(&without).norm());
+    assert!(
+        with < 1e-4 && with < 0.5 * without,
+        "drift left: {with} rad with control, {without} without"
+    );
     // Below 1: the loose priors' residuals are far inside their sigmas.
     let s0 = a.summary.sigma0.unwrap();
     assert!(s0 > 0.7 && s0 < 1.1, "σ0 {s0}");
@@ -126,15 +196,44 @@ fn control_corrects_a_drifting_imu() {
             before += attitude_error(imu.as_matrix(), t.object_from_sensor.as_matrix()).powi(2);
             let e = attitude_error(f.object_from_sensor.as_matrix(), t.object_from_sensor.as_matrix());
             after += e * e;
-            let s = f.std();
+            let s = f.std().unwrap();
             worst = worst.max(e / (s[3] * s[3] + s[4] * s[4] + s[5] * s[5]).sqrt());
             n += 1;
         }
     }
     let (before, after) = ((before / n as f64).sqrt(), (after / n as f64).sqrt());
     assert!(
-        before > 1e-3 && after < before / 5.0,
+        before > 1e-3 && after < before / 2.5,
         "RMS: IMU {before} rad, adjusted {after} rad"
     );
     assert!(worst < 4.0, "an attitude error of {worst} σ");
+}
+
+/// A tie point seen once, and two points with one id, are refused by name.
+#[test]
+fn undetermined_and_duplicate_points_are_named() {
+    use colinear_photogrammetry::line_scanner::LineScannerAdjustError;
+    let (block, _) = line_scanner_flight(&LineScannerConfig::default(), 3).unwrap();
+    let mut once = block.clone();
+    let tie = once.points.iter().position(|p| p.role == PointRole::Tie).unwrap();
+    let id = once.points[tie].id.clone();
+    let mut kept = false;
+    once.observations.retain(|o| {
+        if o.point != id {
+            return true;
+        }
+        let keep = !kept;
+        kept = true;
+        keep
+    });
+    let e = adjust_line_scanner(&once, &Options::default()).unwrap_err();
+    assert!(
+        matches!(&e, LineScannerAdjustError::TiePoint { point, .. } if *point == id),
+        "{e}"
+    );
+    assert!(e.to_string().contains("one ray"), "{e}");
+    let mut twice = block.clone();
+    twice.points.push(twice.points[0].clone());
+    let e = adjust_line_scanner(&twice, &Options::default()).unwrap_err();
+    assert!(matches!(e, LineScannerAdjustError::DuplicatePoint(_)), "{e}");
 }

@@ -119,10 +119,14 @@ pub fn sightings(
         Ok(Some((xy.y - line.y, dy, xy.x)))
     };
     let times: Vec<f64> = trajectory.fixes().iter().map(|fx| fx.time).collect();
+    let last = times[times.len() - 1];
+    // At the trajectory's ends there is no interval beyond to bracket a
+    // root: an f at rounding level there is one.
+    let at_end = |v: f64| v.abs() <= 64.0 * f64::EPSILON * (io.c + line.y.abs());
     let mut found = Vec::new();
     let mut previous = f(times[0])?;
     if let Some((v, _, x)) = previous {
-        if v == 0.0 {
+        if at_end(v) {
             push(&mut found, line, times[0], x);
         }
     }
@@ -141,7 +145,7 @@ pub fn sightings(
                 }
             }
             for (lo, hi, flo, fhi) in brackets {
-                if fhi == 0.0 {
+                if fhi == 0.0 || (hi == last && at_end(fhi)) {
                     push(&mut found, line, hi, xb);
                 } else if flo * fhi < 0.0 {
                     if let Some((t, x)) = root(&f, lo, hi, flo)? {
@@ -184,9 +188,11 @@ fn extremum(
     Ok(f(t)?.map(|(v, _, _)| (t, v)))
 }
 
+/// Adds a sighting on the line's pixels, once: a root found in an interval
+/// and again at its end is one sighting.
 fn push(found: &mut Vec<(f64, f64, f64)>, line: &CcdLine, t: f64, x: f64) {
     if let Some(p) = line.pixel(x) {
-        if found.last().is_none_or(|l| l.0 != t) {
+        if found.last().is_none_or(|l| (l.0 - t).abs() > 1e-9 * (1.0 + t.abs())) {
             found.push((t, p, x));
         }
     }

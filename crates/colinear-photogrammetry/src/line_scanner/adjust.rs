@@ -49,6 +49,9 @@ pub enum LineScannerAdjustError {
         /// Why.
         problem: String,
     },
+    /// Two points with one id.
+    #[error("point {0}: two points have this id")]
+    DuplicatePoint(PointId),
     /// An adjusted fix's quaternion has no norm (the iteration diverged).
     #[error("strip {strip}, fix {fix}: the adjusted quaternion has no norm")]
     Quaternion {
@@ -79,14 +82,16 @@ pub struct FixResult {
     /// The attitude correction `Log(R R_approxᵀ)` (object axes, radians).
     pub attitude_correction: Vector3,
     /// Covariance (6 × 6) of the centre and of the attitude's left
-    /// increment about the object axes (radians).
-    pub covariance: SMatrix<f64, 6, 6>,
+    /// increment about the object axes (radians); None when the options
+    /// asked for no covariances.
+    pub covariance: Option<SMatrix<f64, 6, 6>>,
 }
 
 impl FixResult {
     /// Standard deviations of X0, Y0, Z0 and of the attitude about X, Y, Z.
-    pub fn std(&self) -> [f64; 6] {
-        std::array::from_fn(|i| self.covariance[(i, i)].max(0.0).sqrt())
+    pub fn std(&self) -> Option<[f64; 6]> {
+        self.covariance
+            .map(|c| std::array::from_fn(|i| c[(i, i)].max(0.0).sqrt()))
     }
 }
 
@@ -99,8 +104,8 @@ pub struct LinePointResult {
     pub role: PointRole,
     /// Adjusted coordinates.
     pub point_in_object: Vector3,
-    /// Covariance.
-    pub covariance: Matrix3,
+    /// Covariance; None when the options asked for no covariances.
+    pub covariance: Option<Matrix3>,
     /// Check points: adjusted minus known.
     pub check_difference: Option<Vector3>,
 }
@@ -133,7 +138,12 @@ pub fn adjust_line_scanner(
         .strips
         .first()
         .map_or(Vector3::zeros(), |s| s.trajectory.fixes()[0].centre_in_object);
-    let point_index: HashMap<&PointId, usize> = block.points.iter().enumerate().map(|(i, p)| (&p.id, i)).collect();
+    let mut point_index: HashMap<&PointId, usize> = HashMap::with_capacity(block.points.len());
+    for (i, p) in block.points.iter().enumerate() {
+        if point_index.insert(&p.id, i).is_some() {
+            return Err(LineScannerAdjustError::DuplicatePoint(p.id.clone()));
+        }
+    }
     for s in &block.strips {
         let fixes = s.trajectory.fixes().len();
         for (what, got) in [("gnss", s.gnss.len()), ("imu", s.imu.len())] {
@@ -179,6 +189,16 @@ pub fn adjust_line_scanner(
             return Err(bad(i, &o.point, "x and sigma must be finite, sigma > 0".into()));
         }
         rays[p].push((i, o.strip, o.time, o.x));
+    }
+
+    // A tie or check point needs two rays (or it is undetermined).
+    for (pt, r) in block.points.iter().zip(&rays) {
+        if pt.role != PointRole::Control && r.len() == 1 {
+            return Err(LineScannerAdjustError::TiePoint {
+                point: pt.id.clone(),
+                problem: "seen by one ray: two are needed".into(),
+            });
+        }
     }
 
     let mut problem = Problem::new();
@@ -289,12 +309,7 @@ pub fn adjust_line_scanner(
     let solution = solve(&mut problem, options)?;
     let s0 = solution.summary.sigma0;
     let scale = s0.map_or(1.0, |s| s * s);
-    let cov = |b: BlockId| -> DMatrix<f64> {
-        solution.cofactors.as_ref().map_or_else(
-            || DMatrix::zeros(problem.values(b).len(), problem.values(b).len()),
-            |c| c.block(b) * scale,
-        )
-    };
+    let cov = |b: BlockId| -> Option<DMatrix<f64>> { solution.cofactors.as_ref().map(|c| c.block(b) * scale) };
 
     let mut fixes = Vec::new();
     for (si, s) in block.strips.iter().enumerate() {
@@ -306,13 +321,15 @@ pub fn adjust_line_scanner(
                 strip: s.id.clone(),
                 fix: k,
             })?;
-            let c7 = cov(b);
             // blockdiag(I₃, G) Σ blockdiag(I₃, G)ᵀ: the attitude's covariance
             // about the object axes.
             let mut t = SMatrix::<f64, 6, 7>::zeros();
             t.fixed_view_mut::<3, 3>(0, 0).copy_from(&Matrix3::identity());
             t.fixed_view_mut::<3, 4>(3, 3).copy_from(&g);
-            let c7 = SMatrix::<f64, 7, 7>::from_fn(|i, j| c7[(i, j)]);
+            let covariance = cov(b).map(|c7| {
+                let c7 = SMatrix::<f64, 7, 7>::from_fn(|i, j| c7[(i, j)]);
+                t * c7 * t.transpose()
+            });
             let centre = Vector3::new(v[0], v[1], v[2]) + origin;
             let m = r * f.object_from_sensor.as_matrix().transpose();
             let svd = m.svd(true, true);
@@ -326,7 +343,7 @@ pub fn adjust_line_scanner(
                 object_from_sensor: RotationMatrix::new(r).map_err(LineScannerError::from)?,
                 centre_correction: centre - f.centre_in_object,
                 attitude_correction: AngleAxis::try_from_matrix(&m).map_or(Vector3::zeros(), |a| a.vector),
-                covariance: t * c7 * t.transpose(),
+                covariance,
             });
         }
         fixes.push(out);
@@ -336,12 +353,11 @@ pub fn adjust_line_scanner(
         let Some(b) = point_blocks[pi] else { continue };
         let v = problem.values(b);
         let x = Vector3::new(v[0], v[1], v[2]) + origin;
-        let c = cov(b);
         points.push(LinePointResult {
             id: pt.id.clone(),
             role: pt.role,
             point_in_object: x,
-            covariance: Matrix3::from_fn(|i, j| c[(i, j)]),
+            covariance: cov(b).map(|c| Matrix3::from_fn(|i, j| c[(i, j)])),
             check_difference: (pt.role == PointRole::Check)
                 .then_some(pt.point_in_object)
                 .flatten()

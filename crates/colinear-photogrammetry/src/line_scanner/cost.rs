@@ -12,9 +12,10 @@ use std::sync::Arc;
 /// A fix block's ambient size: centre, then the quaternion.
 pub(super) const FIX: usize = 7;
 
-/// The attitude R(q) of a fix block (q normalised), and `G(q)` (3 × 4):
-/// `R(q + dq) ≈ Exp(G dq) R(q)` for dq ⟂ q, the left rotation increment of
-/// a change of the quaternion. Column i is the axial vector of the
+/// The attitude R(q) of a fix block (q normalised), and `G(q)` (3 × 4) at
+/// the unit q: `R(q + dq) ≈ Exp(G dq) R(q)` for dq ⟂ q, the left rotation
+/// increment of a change of the quaternion. (The engine's quaternion
+/// manifold keeps q unit, so G is not scaled by 1/|q|.) Column i is the axial vector of the
 /// skew-symmetric `(∂R/∂qᵢ) Rᵀ` (the chapter's `∂R/∂qᵢ`).
 pub(super) fn attitude(v: &[f64]) -> Result<(Matrix3, SMatrix<f64, 3, 4>), EvaluationError> {
     let n = (v[3] * v[3] + v[4] * v[4] + v[5] * v[5] + v[6] * v[6]).sqrt();

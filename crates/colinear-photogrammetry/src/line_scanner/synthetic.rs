@@ -28,6 +28,8 @@ pub struct LineScannerConfig {
     pub wobble: f64,
     /// GNSS noise per axis (m).
     pub gnss_sigma: f64,
+    /// The sigma the GNSS priors are given (m); None: `gnss_sigma`.
+    pub gnss_prior_sigma: Option<f64>,
     /// IMU noise per axis (rad).
     pub imu_sigma: f64,
     /// IMU drift: a rotation growing by this many rad per second, about
@@ -60,6 +62,7 @@ impl Default for LineScannerConfig {
             side_overlap: 0.3,
             wobble: 2e-3,
             gnss_sigma: 0.05,
+            gnss_prior_sigma: None,
             imu_sigma: 1e-4,
             imu_drift: 0.0,
             imu_prior_sigma: None,
@@ -145,7 +148,10 @@ pub fn line_scanner_flight(
             let e = Vector3::new(rng.normal(), rng.normal(), rng.normal()) * (cfg.imu_sigma * cfg.noise)
                 + drift_axis * (cfg.imu_drift * f.time);
             let r = RotationMatrix::new(AngleAxis::from_vector(e).matrix() * f.object_from_sensor.as_matrix())?;
-            gnss.push(Some((c, Sigma3::axes(Vector3::repeat(cfg.gnss_sigma)))));
+            gnss.push(Some((
+                c,
+                Sigma3::axes(Vector3::repeat(cfg.gnss_prior_sigma.unwrap_or(cfg.gnss_sigma))),
+            )));
             imu.push(Some((
                 r,
                 Sigma3::axes(Vector3::repeat(cfg.imu_prior_sigma.unwrap_or(cfg.imu_sigma))),
