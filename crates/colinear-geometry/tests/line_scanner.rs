@@ -314,3 +314,21 @@ fn bad_trajectories_and_lines_are_refused_by_what_is_wrong() {
     assert!(CcdLine::new("bad", 0.0, vec![], 10).is_err());
     assert!(LineScannerCamera::new(0.0, camera().lines).is_err());
 }
+
+/// `pose_in(a, t)`: the interval's own formulas, continuous with `pose` at
+/// a fix, with the left-hand velocities there (the search for a point's
+/// time reads f' at an interval's right end from them).
+#[test]
+fn the_pose_of_an_interval_holds_at_its_ends() {
+    let traj = flight(20.0, 0.5, 0.6);
+    let t = 10.0; // a fix: the end of interval 19, the start of 20
+    let (left, right) = (traj.pose_in(19, t).unwrap(), traj.pose(t).unwrap());
+    assert!((left.centre_in_object - right.centre_in_object).norm() < 1e-9);
+    assert!((left.object_from_sensor - right.object_from_sensor).amax() < 1e-12);
+    let h = 1e-5;
+    let before = traj.pose(t - h).unwrap();
+    let v = (left.centre_in_object - before.centre_in_object) / h;
+    assert!((v - left.velocity).norm() < 1e-3, "{v} vs {}", left.velocity);
+    assert!((left.angular_velocity - right.angular_velocity).norm() > 0.0);
+    assert!(traj.pose_in(19, 10.6).is_err() && traj.pose_in(40, 20.0).is_err());
+}

@@ -105,9 +105,8 @@ pub fn sightings(
     point: &Vector3,
 ) -> Result<Vec<Sighting>, LineScannerError> {
     let io = camera.interior()?;
-    // f and f' at t; None where the point is behind the sensor.
-    let f = |t: f64| -> Result<Option<(f64, f64, f64)>, LineScannerError> {
-        let pose = trajectory.pose(t)?;
+    // f and f' (and x) of a pose; None where the point is behind the sensor.
+    let at = |pose: InterpolatedPose| -> Result<Option<(f64, f64, f64)>, LineScannerError> {
         let r = &pose.object_from_sensor;
         let p = point_in_photo_space(r, &pose.centre_in_object, point);
         if p.z.is_nan() || p.z >= 0.0 {
@@ -118,6 +117,7 @@ pub fn sightings(
         let dy = -io.c * (dp.y * p.z - p.y * dp.z) / (p.z * p.z);
         Ok(Some((xy.y - line.y, dy, xy.x)))
     };
+    let f = |t: f64| at(trajectory.pose(t)?);
     let times: Vec<f64> = trajectory.fixes().iter().map(|fx| fx.time).collect();
     let last = times[times.len() - 1];
     // At the trajectory's ends there is no interval beyond to bracket a
@@ -130,9 +130,12 @@ pub fn sightings(
             push(&mut found, line, times[0], x);
         }
     }
-    for w in times.windows(2) {
+    for (a, w) in times.windows(2).enumerate() {
         let next = f(w[1])?;
-        if let (Some((fa, da, _)), Some((fb, db, xb))) = (previous, next) {
+        // f' at the interval's right end from its own pose: at a fix the
+        // next interval's velocities differ.
+        let own = at(trajectory.pose_in(a, w[1])?)?;
+        if let (Some((fa, da, _)), Some((fb, _, xb)), Some((_, db, _))) = (previous, next, own) {
             // Brackets of one root each: the interval, or, where f turns
             // inside it (f' changes sign: a turn grazing the line's plane),
             // its two halves around the extremum.

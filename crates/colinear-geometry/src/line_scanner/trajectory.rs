@@ -118,7 +118,18 @@ impl Trajectory {
     /// The pose at t, with its Jacobians with respect to the fixes.
     pub fn pose(&self, t: f64) -> Result<InterpolatedPose, LineScannerError> {
         let a = self.interval(t)?;
+        self.pose_in(a, t)
+    }
+
+    /// The pose at t by the formulas of the interval `[t_a, t_a+1]`: the
+    /// same value as [`Trajectory::pose`] there, and at its ends the
+    /// interval's own velocities (at a fix the next interval's differ).
+    pub fn pose_in(&self, a: usize, t: f64) -> Result<InterpolatedPose, LineScannerError> {
         let n = self.fixes.len();
+        if a + 1 >= n || !(t >= self.fixes[a].time && t <= self.fixes[a + 1].time) {
+            let (first, last) = self.span();
+            return Err(LineScannerError::OutsideTrajectory { time: t, first, last });
+        }
         // Four fixes around [t_a, t_a+1], fewer when the trajectory has fewer.
         let width = n.min(4);
         let start = a.saturating_sub(1).min(n - width);
