@@ -208,11 +208,7 @@ impl LocalFrame {
         points: &[Vector3],
         what: &dyn Fn(usize) -> String,
     ) -> Result<Vec<Vector3>, CrsError> {
-        let p: Vec<[f64; 3]> = points.iter().map(|v| (*v).into()).collect();
-        let out = proj
-            .local_from_crs(&self.crs, self.origin(), &p)
-            .map_err(|m| self.err(m))?;
-        let local = self.finite(out, points.len(), what)?;
+        let local = self.transform(proj, points, what, true)?;
         // Outside its domain a projection may wrap (a northing of 1e12
         // comes out finite): what does not come back is refused.
         let back = self.crs(proj, &local, what)?;
@@ -234,10 +230,25 @@ impl LocalFrame {
         points: &[Vector3],
         what: &dyn Fn(usize) -> String,
     ) -> Result<Vec<Vector3>, CrsError> {
+        self.transform(proj, points, what, false)
+    }
+
+    /// PROJ's transformation into the local frame (`into_local`) or out of
+    /// it, its output checked finite.
+    fn transform(
+        &self,
+        proj: &dyn Proj,
+        points: &[Vector3],
+        what: &dyn Fn(usize) -> String,
+        into_local: bool,
+    ) -> Result<Vec<Vector3>, CrsError> {
         let p: Vec<[f64; 3]> = points.iter().map(|v| (*v).into()).collect();
-        let out = proj
-            .crs_from_local(&self.crs, self.origin(), &p)
-            .map_err(|m| self.err(m))?;
+        let out = if into_local {
+            proj.local_from_crs(&self.crs, self.origin(), &p)
+        } else {
+            proj.crs_from_local(&self.crs, self.origin(), &p)
+        }
+        .map_err(|m| self.err(m))?;
         self.finite(out, points.len(), what)
     }
 
@@ -288,9 +299,11 @@ pub fn local_from_crs_axes(j: &Matrix3<f64>) -> Option<Matrix3<f64>> {
         }
         c /= n;
     }
-    let svd = cols.svd(true, true);
-    let r = svd.u? * svd.v_t?;
-    (r.determinant() > 0.0).then_some(r)
+    // Mirrored axes have no rotation.
+    if cols.determinant() <= 0.0 {
+        return None;
+    }
+    colinear_geometry::rotation::nearest_rotation(&cols)
 }
 
 /// Refuses a geographic `crs` (by the registered PROJ, at a point of it)
@@ -652,8 +665,6 @@ pub fn adjustment_in_crs_with(project: &Project, a: &mut Adjustment, proj: &dyn 
         let p = &mut a.points[*i];
         p.check_difference = Some(p.point_in_object - given);
     }
-    let diffs: Vec<Vector3> = a.points.iter().filter_map(|p| p.check_difference).collect();
-    a.check_rmse = (!diffs.is_empty())
-        .then(|| (diffs.iter().map(|d| d.component_mul(d)).sum::<Vector3>() / diffs.len() as f64).map(f64::sqrt));
+    a.check_rmse = colinear_photogrammetry::adjust::check_rmse(&a.points);
     Ok(())
 }

@@ -26,16 +26,9 @@ fn reference() -> Value {
 
 /// The block adjusted with 0.5 px observations, and its results as
 /// `colinear adjust` writes them (the project beside the model).
-fn adjusted(block: &ImageBlock, dir: &Path) -> (Adjustment, Results) {
-    let a = adjust(
-        block,
-        &AdjustmentSettings {
-            photo_sigma: Some(0.5),
-            ..AdjustmentSettings::default()
-        },
-    )
-    .unwrap();
-    let project = Project {
+/// The imported block as the project `dir/project.toml` (0.5 px).
+fn project_of(block: &ImageBlock, dir: &Path) -> Project {
+    Project {
         path: dir.join("project.toml"),
         settings: ProjectSettings {
             angle_unit: AngleUnit::Rad,
@@ -46,8 +39,19 @@ fn adjusted(block: &ImageBlock, dir: &Path) -> (Adjustment, Results) {
         },
         block: block.clone(),
         frame: None,
-    };
-    let results = results_model(&project, &a, Layout::Inline);
+    }
+}
+
+fn adjusted(block: &ImageBlock, dir: &Path) -> (Adjustment, Results) {
+    let a = adjust(
+        block,
+        &AdjustmentSettings {
+            photo_sigma: Some(0.5),
+            ..AdjustmentSettings::default()
+        },
+    )
+    .unwrap();
+    let results = results_model(&project_of(block, dir), &a, Layout::Inline);
     (a, results)
 }
 
@@ -211,19 +215,7 @@ fn results_in_tables_export_as_inline_results_do() {
     let results_path = out.join("p.results.json");
     let paths = table_paths(&results_path);
     write_result_tables(&results_path, &a, AngleUnit::Rad).unwrap();
-    let project = Project {
-        path: dir.join("project.toml"),
-        settings: ProjectSettings {
-            angle_unit: AngleUnit::Rad,
-            rotation: RotationKind::Opk,
-            photo_sigma: Some(0.5),
-            residual_frame: ResidualFrame::Measured,
-            crs: None,
-        },
-        block: import.block.clone(),
-        frame: None,
-    };
-    let mut tabled = results_model(&project, &a, Layout::Tables(&paths));
+    let mut tabled = results_model(&project_of(&import.block, &dir), &a, Layout::Tables(&paths));
     assert!(tabled.tables.is_some());
     // The JSON's subset is not what the export reads.
     tabled.photos.clear();

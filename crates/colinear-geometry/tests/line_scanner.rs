@@ -7,7 +7,7 @@ use colinear_geometry::line_scanner::{
     project_at, sightings, CcdLine, LineScannerCamera, LineScannerError, OrientationFix, Trajectory,
 };
 use colinear_geometry::numdiff::{jacobian, max_relative_error};
-use colinear_geometry::rotation::{AngleAxis, Rotation, RotationMatrix};
+use colinear_geometry::rotation::{rotation_vector_between, AngleAxis, Rotation, RotationMatrix};
 use colinear_geometry::{Matrix3, Vector3};
 use nalgebra::{SVector, Vector2};
 
@@ -152,11 +152,7 @@ fn interpolation_jacobians_match_numerical_differentiation() {
                         RotationMatrix::new(AngleAxis::from_vector(*d).matrix() * f[k].object_from_sensor.as_matrix())
                             .unwrap();
                     let moved = Trajectory::new(f).unwrap().pose(t).unwrap().object_from_sensor;
-                    let m = moved * pose.object_from_sensor.transpose();
-                    let svd = m.svd(true, true);
-                    AngleAxis::try_from_matrix(&(svd.u.unwrap() * svd.v_t.unwrap()))
-                        .unwrap()
-                        .vector
+                    rotation_vector_between(&pose.object_from_sensor, &moved).unwrap()
                 },
                 1e-4,
             );

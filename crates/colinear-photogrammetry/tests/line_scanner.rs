@@ -3,19 +3,14 @@
 //! control corrects a drifting IMU.
 #![allow(clippy::unwrap_used)]
 
-use colinear_geometry::rotation::{AngleAxis, Rotation};
+use colinear_geometry::rotation::rotation_vector_between;
 use colinear_lsq::Options;
 use colinear_photogrammetry::line_scanner::synthetic::{line_scanner_flight, LineScannerConfig};
 use colinear_photogrammetry::line_scanner::{adjust_line_scanner, LineScannerAdjustment};
 use colinear_photogrammetry::PointRole;
 
 fn attitude_error(a: &colinear_geometry::Matrix3, b: &colinear_geometry::Matrix3) -> f64 {
-    let m = a * b.transpose();
-    let svd = m.svd(true, true);
-    AngleAxis::try_from_matrix(&(svd.u.unwrap() * svd.v_t.unwrap()))
-        .unwrap()
-        .vector
-        .norm()
+    rotation_vector_between(b, a).unwrap().norm()
 }
 
 #[test]
@@ -82,12 +77,9 @@ fn monte_carlo(runs: u64) -> (f64, f64, usize, [f64; 2]) {
         for (fs, ts) in a.fixes.iter().zip(&truth.fixes) {
             for (f, t) in fs.iter().zip(ts) {
                 let c = f.covariance.unwrap();
-                let m = t.object_from_sensor.as_matrix() * f.object_from_sensor.as_matrix().transpose();
-                let svd = m.svd(true, true);
                 // The true attitude as a left increment of the adjusted one.
-                let da = AngleAxis::try_from_matrix(&(svd.u.unwrap() * svd.v_t.unwrap()))
-                    .unwrap()
-                    .vector;
+                let da = rotation_vector_between(f.object_from_sensor.as_matrix(), t.object_from_sensor.as_matrix())
+                    .unwrap();
                 let dc = t.centre_in_object - f.centre_in_object;
                 let cc = c.fixed_view::<3, 3>(0, 0).into_owned();
                 let ca = c.fixed_view::<3, 3>(3, 3).into_owned();
@@ -167,11 +159,8 @@ fn control_corrects_a_drifting_imu() {
         let mut n = 0;
         for (fs, ts) in a.fixes.iter().zip(&truth.fixes) {
             for (f, t) in fs.iter().zip(ts).skip(2 * fs.len() / 3) {
-                let mm = f.object_from_sensor.as_matrix() * t.object_from_sensor.as_matrix().transpose();
-                let svd = mm.svd(true, true);
-                m += AngleAxis::try_from_matrix(&(svd.u.unwrap() * svd.v_t.unwrap()))
-                    .unwrap()
-                    .vector;
+                m += rotation_vector_between(t.object_from_sensor.as_matrix(), f.object_from_sensor.as_matrix())
+                    .unwrap();
                 n += 1;
             }
         }

@@ -111,18 +111,9 @@ fn rq(m: &Matrix3) -> (Matrix3, Matrix3) {
     (k, q)
 }
 
-/// Nearest rotation (polar decomposition by SVD), det = +1.
+/// Nearest rotation, det = +1 ([`crate::rotation::nearest_rotation`]).
 fn nearest_rotation(m: &Matrix3) -> Result<Matrix3, EstimateError> {
-    let svd = crate::linalg::svd(*m).ok_or(EstimateError::NotFinite)?;
-    let (u, vt) = (
-        svd.u.ok_or(EstimateError::Degenerate("rotation SVD"))?,
-        svd.v_t.ok_or(EstimateError::Degenerate("rotation SVD"))?,
-    );
-    let mut d = Matrix3::identity();
-    if (u * vt).determinant() < 0.0 {
-        d[(2, 2)] = -1.0;
-    }
-    Ok(u * d * vt)
+    crate::rotation::nearest_rotation(m).ok_or(EstimateError::NotFinite)
 }
 
 /// The DLT from n ≥ 6 non-coplanar control points (object coordinates and

@@ -1,7 +1,9 @@
 //! A trajectory of orientation fixes, and the pose between them.
 
 use super::LineScannerError;
-use crate::rotation::{right_jacobian, right_jacobian_inverse, AngleAxis, Rotation, RotationMatrix};
+use crate::rotation::{
+    right_jacobian, right_jacobian_inverse, rotation_vector_between, AngleAxis, Rotation, RotationMatrix,
+};
 use crate::{Matrix3, Vector3};
 
 /// The largest attitude change between two neighbouring fixes (rad): SLERP
@@ -168,16 +170,10 @@ impl Trajectory {
 
 /// `ω = Log(R_b R_aᵀ)`: the rotation from fix a's attitude to fix b's, in
 /// the object frame.
+/// Infinite where there is none, which [`Trajectory::new`] refuses as a step.
 fn step(a: &OrientationFix, b: &OrientationFix) -> Vector3 {
-    let m = b.object_from_sensor.as_matrix() * a.object_from_sensor.as_matrix().transpose();
-    // A product of rotations is a rotation up to rounding; re-orthonormalise
-    // so that the logarithm's check passes.
-    let svd = m.svd(true, true);
-    let m = match (svd.u, svd.v_t) {
-        (Some(u), Some(v_t)) => u * v_t,
-        _ => m,
-    };
-    AngleAxis::try_from_matrix(&m).map_or_else(|_| Vector3::repeat(f64::INFINITY), |r| r.vector)
+    rotation_vector_between(a.object_from_sensor.as_matrix(), b.object_from_sensor.as_matrix())
+        .unwrap_or(Vector3::repeat(f64::INFINITY))
 }
 
 /// Lagrange's basis polynomial i through `times`, and its derivative, at t.

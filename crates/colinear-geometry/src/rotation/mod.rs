@@ -46,6 +46,31 @@ pub fn skew(v: &Vector3) -> Matrix3 {
     Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
 }
 
+/// The rotation nearest to `m` (polar decomposition by SVD, det = +1): a
+/// DLT's estimate made a rotation, a product of rotations re-orthonormalised
+/// after rounding. None where the SVD fails (a non-finite m).
+pub fn nearest_rotation(m: &Matrix3) -> Option<Matrix3> {
+    let svd = crate::linalg::svd(*m)?;
+    let (u, vt) = (svd.u?, svd.v_t?);
+    let mut d = Matrix3::identity();
+    if (u * vt).determinant() < 0.0 {
+        d[(2, 2)] = -1.0;
+    }
+    Some(u * d * vt)
+}
+
+/// The rotation vector (object axes, radians) of the left rotation that
+/// takes the attitude `from` to `to`: `Log(to · fromᵀ)`, the product
+/// re-orthonormalised first.
+pub fn rotation_vector_between(from: &Matrix3, to: &Matrix3) -> Result<Vector3, GeometryError> {
+    let m = to * from.transpose();
+    let r = nearest_rotation(&m).ok_or(GeometryError::NonFinite {
+        what: "rotation matrix entry",
+        value: m.iter().copied().find(|v| !v.is_finite()).unwrap_or(f64::NAN),
+    })?;
+    Ok(AngleAxis::try_from_matrix(&r)?.vector)
+}
+
 /// `R_x(w)`, right-handed rotation about the x axis.
 pub fn rot_x(w: f64) -> Matrix3 {
     let (s, c) = w.sin_cos();

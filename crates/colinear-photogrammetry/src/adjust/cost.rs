@@ -257,6 +257,19 @@ pub struct PriorCost {
     pub block_len: usize,
 }
 
+impl PriorCost {
+    /// An observation of a block's first three components (a point's
+    /// coordinates, a centre), none of them angles.
+    pub fn xyz(observed: Vector3, block_len: usize) -> Self {
+        PriorCost {
+            components: vec![0, 1, 2],
+            values: vec![observed.x, observed.y, observed.z],
+            angle: vec![false; 3],
+            block_len,
+        }
+    }
+}
+
 impl CostFunction for PriorCost {
     fn num_residuals(&self) -> usize {
         self.components.len()

@@ -22,7 +22,8 @@ pub use check::{check, CheckReport, Finding, Severity};
 pub use rotation::{AdjustedRotation, NotAdjustable};
 
 pub use result::{
-    correlation, Adjustment, AdjustmentTimings, CameraResult, Chi2Test, ObservationResult, PhotoResult, PointResult,
+    check_rmse, correlation, Adjustment, AdjustmentTimings, CameraResult, Chi2Test, ObservationResult, PhotoResult,
+    PointResult,
 };
 
 use crate::{CameraId, ImageBlock, ObservationPrecision, OrientationState, PhotoId, PointId, PointRole, Treatment};
@@ -420,13 +421,7 @@ pub(crate) fn build(block: &ImageBlock, settings: &AdjustmentSettings) -> Result
         point_blocks[qi] = Some(b);
         owners.push(Owner::Point(qi));
         if let (PointRole::Control, Some(s), Some(x)) = (pt.role, pt.sigma, pt.point_in_object) {
-            let l = x - origin;
-            let cost = PriorCost {
-                components: vec![0, 1, 2],
-                values: vec![l.x, l.y, l.z],
-                angle: vec![false; 3],
-                block_len: 3,
-            };
+            let cost = PriorCost::xyz(x - origin, 3);
             problem.add_residual(Box::new(cost), &[b], s.weight());
             residual_owners.push(ResidualOwner::PointPrior(qi));
         }
@@ -460,13 +455,7 @@ pub(crate) fn build(block: &ImageBlock, settings: &AdjustmentSettings) -> Result
         };
         let n = 3 + kind.len();
         if let Some((c, s)) = prior.centre {
-            let l = c - origin;
-            let cost = PriorCost {
-                components: vec![0, 1, 2],
-                values: vec![l.x, l.y, l.z],
-                angle: vec![false; 3],
-                block_len: n,
-            };
+            let cost = PriorCost::xyz(c - origin, n);
             problem.add_residual(Box::new(cost), &[pb], s.weight());
             residual_owners.push(ResidualOwner::CentrePrior(pi));
         }

@@ -82,6 +82,14 @@ pub struct PointResult {
     pub rays: usize,
 }
 
+/// The RMSE per axis of the check points' differences; None without
+/// check points.
+pub fn check_rmse(points: &[PointResult]) -> Option<Vector3> {
+    let diffs: Vec<Vector3> = points.iter().filter_map(|p| p.check_difference).collect();
+    (!diffs.is_empty())
+        .then(|| (diffs.iter().map(|d| d.component_mul(d)).sum::<Vector3>() / diffs.len() as f64).map(f64::sqrt))
+}
+
 /// Residual and statistics of one image observation.
 #[derive(Debug, Clone)]
 pub struct ObservationResult {
@@ -276,9 +284,7 @@ pub(crate) fn assemble(
             })
         })
         .collect();
-    let diffs: Vec<Vector3> = points.iter().filter_map(|p| p.check_difference).collect();
-    let check_rmse = (!diffs.is_empty())
-        .then(|| (diffs.iter().map(|d| d.component_mul(d)).sum::<Vector3>() / diffs.len() as f64).map(f64::sqrt));
+    let check_rmse = check_rmse(&points);
 
     let critical = normal_quantile(1.0 - settings.snooping_alpha / 2.0);
     let mut observations = Vec::with_capacity(block.observations().len());

@@ -6,7 +6,7 @@ use crate::adjust::cost::PriorCost;
 use crate::{PointId, PointRole};
 use colinear_geometry::estimate::{intersect_n_rays, RayObservation};
 use colinear_geometry::line_scanner::{project_at, LineScannerError, OrientationFix, Trajectory};
-use colinear_geometry::rotation::{AngleAxis, Rotation, RotationMatrix, UnitQuaternion};
+use colinear_geometry::rotation::{rotation_vector_between, Rotation, RotationMatrix, UnitQuaternion};
 use colinear_geometry::{Matrix3, Vector2, Vector3};
 use colinear_lsq::{solve, BlockId, LsqError, Manifold, Options, Problem, Summary, Weight};
 use nalgebra::{DMatrix, SMatrix};
@@ -219,13 +219,7 @@ pub fn adjust_line_scanner(
                 false,
             );
             if let Some((x, s)) = s.gnss[k] {
-                let l = x - origin;
-                let cost = PriorCost {
-                    components: vec![0, 1, 2],
-                    values: vec![l.x, l.y, l.z],
-                    angle: vec![false; 3],
-                    block_len: FIX,
-                };
+                let cost = PriorCost::xyz(x - origin, FIX);
                 problem.add_residual(Box::new(cost), &[b], s.weight());
             }
             if let Some((r, s)) = s.imu[k] {
@@ -272,13 +266,7 @@ pub fn adjust_line_scanner(
         let a = approx - origin;
         let b = problem.add_block(&[a.x, a.y, a.z], Manifold::Euclidean { fixed: vec![fixed; 3] }, true);
         if let (PointRole::Control, Some(s), Some(x)) = (pt.role, pt.sigma, pt.point_in_object) {
-            let l = x - origin;
-            let cost = PriorCost {
-                components: vec![0, 1, 2],
-                values: vec![l.x, l.y, l.z],
-                angle: vec![false; 3],
-                block_len: 3,
-            };
+            let cost = PriorCost::xyz(x - origin, 3);
             problem.add_residual(Box::new(cost), &[b], s.weight());
         }
         point_blocks[pi] = Some(b);
@@ -331,18 +319,13 @@ pub fn adjust_line_scanner(
                 t * c7 * t.transpose()
             });
             let centre = Vector3::new(v[0], v[1], v[2]) + origin;
-            let m = r * f.object_from_sensor.as_matrix().transpose();
-            let svd = m.svd(true, true);
-            let m = match (svd.u, svd.v_t) {
-                (Some(u), Some(v_t)) => u * v_t,
-                _ => m,
-            };
             out.push(FixResult {
                 time: f.time,
                 centre_in_object: centre,
                 object_from_sensor: RotationMatrix::new(r).map_err(LineScannerError::from)?,
                 centre_correction: centre - f.centre_in_object,
-                attitude_correction: AngleAxis::try_from_matrix(&m).map_or(Vector3::zeros(), |a| a.vector),
+                attitude_correction: rotation_vector_between(f.object_from_sensor.as_matrix(), &r)
+                    .map_err(LineScannerError::from)?,
                 covariance,
             });
         }

@@ -3,7 +3,7 @@
 //! `PriorCost` on the centre.)
 
 use colinear_geometry::line_scanner::{project_at, LineScannerCamera, OrientationFix, Trajectory};
-use colinear_geometry::rotation::{right_jacobian_inverse, AngleAxis, Rotation, RotationMatrix, UnitQuaternion};
+use colinear_geometry::rotation::{right_jacobian_inverse, rotation_vector_between, RotationMatrix, UnitQuaternion};
 use colinear_geometry::{Matrix3, Vector3};
 use colinear_lsq::{BlockValues, CostFunction, EvaluationError};
 use nalgebra::SMatrix;
@@ -131,14 +131,7 @@ impl CostFunction for AttitudePriorCost {
         jacobians: &mut [Option<&mut [f64]>],
     ) -> Result<(), EvaluationError> {
         let (r, g) = attitude(blocks[0].values)?;
-        let m = r * self.observed.transpose();
-        // Orthonormalised: a product of rotations, up to rounding.
-        let svd = m.svd(true, true);
-        let m = match (svd.u, svd.v_t) {
-            (Some(u), Some(v_t)) => u * v_t,
-            _ => m,
-        };
-        let d = AngleAxis::try_from_matrix(&m)?.vector;
+        let d = rotation_vector_between(&self.observed, &r)?;
         residuals.copy_from_slice(d.as_slice());
         if let Some(j) = jacobians[0].as_deref_mut() {
             j.fill(0.0);
@@ -158,6 +151,7 @@ impl CostFunction for AttitudePriorCost {
 mod tests {
     use super::*;
     use colinear_geometry::numdiff;
+    use colinear_geometry::rotation::{AngleAxis, Rotation};
     use nalgebra::SVector;
 
     /// G(q): the left increment of a change of the quaternion, against
@@ -175,11 +169,7 @@ mod tests {
                     w[3 + i] += d[i];
                 }
                 let (rd, _) = attitude(&w).unwrap();
-                let m = rd * r.transpose();
-                let svd = m.svd(true, true);
-                AngleAxis::try_from_matrix(&(svd.u.unwrap() * svd.v_t.unwrap()))
-                    .unwrap()
-                    .vector
+                rotation_vector_between(&r, &rd).unwrap()
             },
             1e-4,
         );
