@@ -5,6 +5,8 @@
 
 use colinear_geometry::rotation::rotation_vector_between;
 use colinear_lsq::Options;
+use colinear_lsq::Verdict;
+use colinear_photogrammetry::adjust::Finding;
 use colinear_photogrammetry::line_scanner::synthetic::{line_scanner_flight, LineScannerConfig};
 use colinear_photogrammetry::line_scanner::{adjust_line_scanner, LineScannerAdjustment};
 use colinear_photogrammetry::PointRole;
@@ -65,15 +67,27 @@ fn a_noise_free_flight_adjusts_to_its_truth() {
 /// Over `runs` flights: the mean σ0², the share of the points' coordinate
 /// errors inside their 95 % intervals (and how many), and the mean χ² of
 /// the fixes' centre and attitude errors in their covariances (3 expected).
-fn monte_carlo(runs: u64) -> (f64, f64, usize, [f64; 2]) {
+/// Over `runs` flights: mean σ0², the points' 95 % coverage and its count,
+/// the fixes' mean χ² (centre, attitude), Baarda's w (mean w², the share
+/// of observations flagged) and the number of w.
+fn monte_carlo(runs: u64) -> (f64, f64, usize, [f64; 2], [f64; 2], usize) {
     let cfg = LineScannerConfig::default();
     let (mut s2, mut inside, mut total) = (0.0, 0usize, 0usize);
+    let (mut w2, mut flagged, mut ws, mut observations) = (0.0, 0usize, 0usize, 0usize);
     let (mut chi2, mut fixes) = ([0.0f64; 2], 0usize);
     for seed in 0..runs {
         let (block, truth) = line_scanner_flight(&cfg, 100 + seed).unwrap();
         let a: LineScannerAdjustment = adjust_line_scanner(&block, &Options::default()).unwrap();
         let s0 = a.summary.sigma0.unwrap();
         s2 += s0 * s0;
+        observations += a.observations.len();
+        for o in &a.observations {
+            flagged += o.flagged as usize;
+            for w in o.standardized.iter().flatten() {
+                w2 += w * w;
+                ws += 1;
+            }
+        }
         for (fs, ts) in a.fixes.iter().zip(&truth.fixes) {
             for (f, t) in fs.iter().zip(ts) {
                 let c = f.covariance.unwrap();
@@ -110,6 +124,8 @@ fn monte_carlo(runs: u64) -> (f64, f64, usize, [f64; 2]) {
         inside as f64 / total as f64,
         total,
         [chi2[0] / f, chi2[1] / f],
+        [w2 / ws as f64, flagged as f64 / observations as f64],
+        ws,
     )
 }
 
@@ -118,7 +134,7 @@ fn monte_carlo(runs: u64) -> (f64, f64, usize, [f64; 2]) {
 fn monte_carlo_sigma0_and_coverage() {
     // Over 12 flights (r ≈ 2,600 each) σ0² has a standard error of about
     // 0.008, and the coverage of ~36,000 coordinates about 0.001.
-    let (mean_s2, coverage, n, chi2) = monte_carlo(12);
+    let (mean_s2, coverage, n, chi2, w, ws) = monte_carlo(12);
     assert!((mean_s2 - 1.0).abs() < 0.03, "mean σ0² {mean_s2}");
     assert!((coverage - 0.95).abs() < 0.006, "coverage {coverage} of {n}");
     // The fixes' covariances: ~740 fixes, a χ² of mean 3 ± 0.09.
@@ -126,6 +142,12 @@ fn monte_carlo_sigma0_and_coverage() {
         (chi2[0] - 3.0).abs() < 0.35 && (chi2[1] - 3.0).abs() < 0.35,
         "fix χ² {chi2:?}"
     );
+    // Baarda's w is N(0, 1) for each coordinate: E w² = 1 (~68,000 values,
+    // correlated in pairs: a standard error under 0.01), and at α = 0.001
+    // per coordinate about 0.2 % of observations are flagged (of ~34,000:
+    // 68 ± 8).
+    assert!((w[0] - 1.0).abs() < 0.04, "mean w² {} of {ws}", w[0]);
+    assert!((0.001..0.0035).contains(&w[1]), "flagged {} of {}", w[1], ws / 2);
 }
 
 /// IMU attitudes drifting by 2.4 mrad over the strip (7 m on the ground),
@@ -216,13 +238,67 @@ fn undetermined_and_duplicate_points_are_named() {
         keep
     });
     let e = adjust_line_scanner(&once, &Options::default()).unwrap_err();
+    let LineScannerAdjustError::NotSolvable(report) = &e else {
+        panic!("{e}")
+    };
     assert!(
-        matches!(&e, LineScannerAdjustError::TiePoint { point, .. } if *point == id),
+        report
+            .findings
+            .iter()
+            .any(|f| matches!(f, Finding::PointOnFewerThanTwoRays { point, rays: 1 } if *point == id)),
         "{e}"
     );
-    assert!(e.to_string().contains("one ray"), "{e}");
+    assert!(
+        e.to_string().contains(&format!("point {id} is seen by 1 image line")),
+        "{e}"
+    );
     let mut twice = block.clone();
     twice.points.push(twice.points[0].clone());
     let e = adjust_line_scanner(&twice, &Options::default()).unwrap_err();
     assert!(matches!(e, LineScannerAdjustError::DuplicatePoint(_)), "{e}");
+}
+
+/// The check counts as the adjustment does, and names a fix that nothing
+/// reaches (no observation in its window, no prior) before solving.
+#[test]
+fn check_counts_and_names_unreached_fixes() {
+    use colinear_photogrammetry::line_scanner::{check_line_scanner, LineScannerAdjustError};
+    let (block, _) = line_scanner_flight(&LineScannerConfig::default(), 4).unwrap();
+    let report = check_line_scanner(&block);
+    assert_eq!(report.verdict, Verdict::Controllable, "{:?}", report.findings);
+    let a = adjust_line_scanner(&block, &Options::default()).unwrap();
+    assert_eq!(
+        (report.equations, report.unknowns, report.conditions, report.redundancy),
+        (
+            a.summary.observations,
+            a.summary.unknowns,
+            a.summary.conditions,
+            a.summary.redundancy
+        )
+    );
+    assert_eq!(a.check, report);
+    // The strip's last fix without priors, and no observation near it.
+    let mut bare = block.clone();
+    let s = &mut bare.strips[0];
+    let last = s.trajectory.fixes().len() - 1;
+    let t_last = s.trajectory.fixes()[last].time;
+    s.gnss[last] = None;
+    s.imu[last] = None;
+    let spacing = t_last - s.trajectory.fixes()[last - 1].time;
+    bare.observations
+        .retain(|o| o.strip != 0 || o.time < t_last - 2.0 * spacing);
+    let report = check_line_scanner(&bare);
+    assert_eq!(report.verdict, Verdict::NotSolvable);
+    assert!(
+        report.findings.contains(&Finding::FixUndetermined {
+            strip: bare.strips[0].id.clone(),
+            fix: last,
+            time: t_last
+        }),
+        "{:?}",
+        report.findings
+    );
+    let e = adjust_line_scanner(&bare, &Options::default()).unwrap_err();
+    assert!(matches!(e, LineScannerAdjustError::NotSolvable(_)), "{e}");
+    assert!(e.to_string().contains(&format!("fix {last}")), "{e}");
 }

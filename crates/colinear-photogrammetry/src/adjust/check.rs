@@ -37,6 +37,24 @@ pub enum Finding {
         /// How many photos see it.
         photos: usize,
     },
+    /// A line scanner's tie or check point on fewer than two rays cannot
+    /// be intersected.
+    PointOnFewerThanTwoRays {
+        /// The point.
+        point: PointId,
+        /// How many image lines see it.
+        rays: usize,
+    },
+    /// A line scanner's orientation fix that no observation, no GNSS and
+    /// no IMU prior reaches: its 6 degrees of freedom are undetermined.
+    FixUndetermined {
+        /// The strip.
+        strip: String,
+        /// The fix's index in its strip.
+        fix: usize,
+        /// Its time (seconds).
+        time: f64,
+    },
     /// A point no photo measures; it is left out.
     PointNotObserved {
         /// The point.
@@ -132,6 +150,8 @@ impl Finding {
             Finding::NotControllable => "not_controllable",
             Finding::EmptyBlock => "empty_block",
             Finding::PointInFewerThanTwoPhotos { .. } => "point_in_fewer_than_two_photos",
+            Finding::PointOnFewerThanTwoRays { .. } => "point_on_fewer_than_two_rays",
+            Finding::FixUndetermined { .. } => "fix_undetermined",
             Finding::PointNotObserved { .. } => "point_not_observed",
             Finding::PhotoWithTooFewPoints { .. } => "photo_with_too_few_points",
             Finding::PhotoNotObserved { .. } => "photo_not_observed",
@@ -159,6 +179,14 @@ impl fmt::Display for Finding {
             Finding::PointInFewerThanTwoPhotos { point, photos } => {
                 write!(f, "point {point} is measured in {photos} photo(s): it cannot be intersected")
             }
+            Finding::PointOnFewerThanTwoRays { point, rays } => {
+                write!(f, "point {point} is seen by {rays} image line(s): it cannot be intersected")
+            }
+            Finding::FixUndetermined { strip, fix, time } => write!(
+                f,
+                "strip {strip}, fix {fix} (t = {time} s): no observation and no GNSS or IMU prior reach it; \
+                 give priors, or a longer fix spacing"
+            ),
             Finding::PointNotObserved { point } => write!(f, "point {point} is measured in no photo: left out"),
             Finding::PhotoWithTooFewPoints { photo, points } => write!(
                 f,

@@ -22,8 +22,8 @@ pub use check::{check, CheckReport, Finding, Severity};
 pub use rotation::{AdjustedRotation, NotAdjustable};
 
 pub use result::{
-    check_rmse, correlation, Adjustment, AdjustmentTimings, CameraResult, Chi2Test, ObservationResult, PhotoResult,
-    PointResult,
+    check_rmse, correlation, rms_per_axis, Adjustment, AdjustmentTimings, CameraResult, Chi2Test, ObservationResult,
+    PhotoResult, PointResult,
 };
 
 use crate::{CameraId, ImageBlock, ObservationPrecision, OrientationState, PhotoId, PointId, PointRole, Treatment};

@@ -85,7 +85,12 @@ pub struct PointResult {
 /// The RMSE per axis of the check points' differences; None without
 /// check points.
 pub fn check_rmse(points: &[PointResult]) -> Option<Vector3> {
-    let diffs: Vec<Vector3> = points.iter().filter_map(|p| p.check_difference).collect();
+    rms_per_axis(points.iter().filter_map(|p| p.check_difference))
+}
+
+/// Per-axis RMS of differences; None for none.
+pub fn rms_per_axis(diffs: impl Iterator<Item = Vector3>) -> Option<Vector3> {
+    let diffs: Vec<Vector3> = diffs.collect();
     (!diffs.is_empty())
         .then(|| (diffs.iter().map(|d| d.component_mul(d)).sum::<Vector3>() / diffs.len() as f64).map(f64::sqrt))
 }
@@ -126,6 +131,24 @@ pub struct Chi2Test {
     pub alpha: f64,
     /// lower ≤ statistic ≤ upper.
     pub passed: bool,
+}
+
+impl Chi2Test {
+    /// The two-sided test of vᵀPv at level α; None where r = 0.
+    pub(crate) fn of(summary: &Summary, alpha: f64) -> Option<Chi2Test> {
+        (summary.redundancy > 0).then(|| {
+            let dof = summary.redundancy as f64;
+            let (lower, upper) = (chi2_quantile(alpha / 2.0, dof), chi2_quantile(1.0 - alpha / 2.0, dof));
+            Chi2Test {
+                statistic: summary.vtpv,
+                dof,
+                lower,
+                upper,
+                alpha,
+                passed: summary.vtpv >= lower && summary.vtpv <= upper,
+            }
+        })
+    }
 }
 
 /// Seconds spent in the phases of an adjustment (the engine's own phases
@@ -315,19 +338,7 @@ pub(crate) fn assemble(
             flagged,
         });
     }
-    let chi2 = (summary.redundancy > 0).then(|| {
-        let dof = summary.redundancy as f64;
-        let a = settings.test_alpha;
-        let (lower, upper) = (chi2_quantile(a / 2.0, dof), chi2_quantile(1.0 - a / 2.0, dof));
-        Chi2Test {
-            statistic: summary.vtpv,
-            dof,
-            lower,
-            upper,
-            alpha: a,
-            passed: summary.vtpv >= lower && summary.vtpv <= upper,
-        }
-    });
+    let chi2 = Chi2Test::of(&summary, settings.test_alpha);
     let full_covariance = match (&cov, settings.full_covariance) {
         (Some(c), true) => c.full().map(|f| {
             let names = c

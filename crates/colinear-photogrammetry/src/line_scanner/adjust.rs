@@ -1,14 +1,18 @@
 //! The adjustment of a line scanner block.
 
+use super::check::check_line_scanner;
 use super::cost::{attitude, AttitudePriorCost, LineCost, FIX};
 use super::LineScannerBlock;
 use crate::adjust::cost::PriorCost;
+use crate::adjust::rms_per_axis;
+use crate::adjust::{AdjustmentSettings, CheckReport, Chi2Test, Severity};
 use crate::{PointId, PointRole};
 use colinear_geometry::estimate::{intersect_n_rays, RayObservation};
-use colinear_geometry::line_scanner::{project_at, LineScannerError, OrientationFix, Trajectory};
+use colinear_geometry::line_scanner::{project_at, LineScannerCamera, LineScannerError, OrientationFix, Trajectory};
 use colinear_geometry::rotation::{rotation_vector_between, Rotation, RotationMatrix, UnitQuaternion};
 use colinear_geometry::{Matrix3, Vector2, Vector3};
-use colinear_lsq::{solve, BlockId, LsqError, Manifold, Options, Problem, Summary, Weight};
+use colinear_lsq::stats::normal_quantile;
+use colinear_lsq::{solve, BlockId, LsqError, Manifold, Options, Problem, Summary, Verdict, Weight};
 use nalgebra::{DMatrix, SMatrix};
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -63,9 +67,38 @@ pub enum LineScannerAdjustError {
     /// The sensor geometry failed.
     #[error(transparent)]
     Geometry(#[from] LineScannerError),
+    /// The check found the block not solvable (its report says why).
+    #[error("not solvable: {}", first_error(.0))]
+    NotSolvable(Box<CheckReport>),
     /// The engine failed (rank defect, no convergence).
     #[error(transparent)]
     Engine(#[from] LsqError),
+}
+
+fn first_error(r: &CheckReport) -> String {
+    let e: Vec<String> = r
+        .findings
+        .iter()
+        .filter(|f| f.severity() == Severity::Error)
+        .map(|f| f.to_string())
+        .collect();
+    e.join("; ")
+}
+
+/// The residuals of one line observation and their statistics.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LineObservationResult {
+    /// Residual v = computed − measured: x along the line, y across it
+    /// (photo units).
+    pub v: Vector2<f64>,
+    /// Redundancy numbers of x and y (diagonal of Qvv·P); 0 without
+    /// covariances.
+    pub redundancy: [f64; 2],
+    /// Baarda's w (a-priori σ0 = 1); None where uncontrolled or without
+    /// covariances.
+    pub standardized: [Option<f64>; 2],
+    /// |w| above the critical value: a suspected blunder.
+    pub flagged: bool,
 }
 
 /// An adjusted orientation fix.
@@ -119,8 +152,23 @@ pub struct LineScannerAdjustment {
     pub fixes: Vec<Vec<FixResult>>,
     /// The points that took part, block order.
     pub points: Vec<LinePointResult>,
-    /// Per observation: the residuals (x, y) in photo units.
-    pub residuals: Vec<Vector2<f64>>,
+    /// Per observation, in block order: residuals and their statistics.
+    pub observations: Vec<LineObservationResult>,
+    /// The check before solving.
+    pub check: CheckReport,
+    /// The global test of σ0² (r > 0).
+    pub chi2: Option<Chi2Test>,
+    /// Data snooping's level α and critical |w|.
+    pub snooping: (f64, f64),
+    /// Check points: per-axis RMS of adjusted minus known.
+    pub check_rmse: Option<Vector3>,
+}
+
+impl LineScannerAdjustment {
+    /// Whether the iteration converged.
+    pub fn converged(&self) -> bool {
+        self.summary.termination.converged()
+    }
 }
 
 /// Adjusts a line scanner block by least squares: the fixes' centres and
@@ -130,6 +178,10 @@ pub fn adjust_line_scanner(
     block: &LineScannerBlock,
     options: &Options,
 ) -> Result<LineScannerAdjustment, LineScannerAdjustError> {
+    let check = check_line_scanner(block);
+    if check.verdict == Verdict::NotSolvable {
+        return Err(LineScannerAdjustError::NotSolvable(Box::new(check)));
+    }
     let camera = Arc::new(block.camera.clone());
     let io = camera.interior().map_err(LineScannerError::from)?;
     // Coordinates are reduced to the first fix's centre: the engine's
@@ -272,6 +324,7 @@ pub fn adjust_line_scanner(
         point_blocks[pi] = Some(b);
     }
 
+    let mut residual_ids = Vec::with_capacity(block.observations.len());
     for (i, o) in block.observations.iter().enumerate() {
         let strip = &block.strips[o.strip];
         let pose = strip.trajectory.pose(o.time)?;
@@ -291,7 +344,7 @@ pub fn adjust_line_scanner(
             time: o.time,
             times,
         };
-        problem.add_residual(Box::new(cost), &blocks, Weight::Diagonal(vec![1.0 / o.sigma; 2]));
+        residual_ids.push(problem.add_residual(Box::new(cost), &blocks, Weight::Diagonal(vec![1.0 / o.sigma; 2])));
     }
 
     let solution = solve(&mut problem, options)?;
@@ -347,6 +400,51 @@ pub fn adjust_line_scanner(
                 .map(|k| x - k),
         });
     }
+    let defaults = AdjustmentSettings::default();
+    let critical = normal_quantile(1.0 - defaults.snooping_alpha / 2.0);
+    let observations = match &solution.cofactors {
+        Some(c) => residual_ids
+            .iter()
+            .map(|&r| {
+                let s = c.residual(r);
+                let standardized = [s.standardized(0), s.standardized(1)];
+                LineObservationResult {
+                    v: Vector2::new(s.residual[0], s.residual[1]),
+                    redundancy: [s.redundancy[0], s.redundancy[1]],
+                    standardized,
+                    flagged: standardized.iter().flatten().any(|w| w.abs() > critical),
+                }
+            })
+            .collect(),
+        None => adjusted_residuals(block, &camera, &fixes, &points)?
+            .into_iter()
+            .map(|v| LineObservationResult {
+                v,
+                redundancy: [0.0; 2],
+                standardized: [None; 2],
+                flagged: false,
+            })
+            .collect(),
+    };
+    Ok(LineScannerAdjustment {
+        chi2: Chi2Test::of(&solution.summary, defaults.test_alpha),
+        summary: solution.summary,
+        check_rmse: rms_per_axis(points.iter().filter_map(|p| p.check_difference)),
+        fixes,
+        points,
+        observations,
+        check,
+        snooping: (defaults.snooping_alpha, critical),
+    })
+}
+
+/// The residuals at the adjusted values, without the engine's statistics.
+fn adjusted_residuals(
+    block: &LineScannerBlock,
+    camera: &LineScannerCamera,
+    fixes: &[Vec<FixResult>],
+    points: &[LinePointResult],
+) -> Result<Vec<Vector2<f64>>, LineScannerAdjustError> {
     let adjusted: Vec<Trajectory> = fixes
         .iter()
         .map(|fs| {
@@ -365,13 +463,8 @@ pub fn adjust_line_scanner(
     let mut residuals = Vec::with_capacity(block.observations.len());
     for o in &block.observations {
         let p = adjusted_point[&o.point];
-        let (xy, _) = project_at(&camera, &adjusted[o.strip], o.time, &p, false)?;
+        let (xy, _) = project_at(camera, &adjusted[o.strip], o.time, &p, false)?;
         residuals.push(Vector2::new(xy.x - o.x, xy.y - camera.lines[o.line].y));
     }
-    Ok(LineScannerAdjustment {
-        summary: solution.summary,
-        fixes,
-        points,
-        residuals,
-    })
+    Ok(residuals)
 }

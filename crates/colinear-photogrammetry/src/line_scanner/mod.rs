@@ -17,10 +17,15 @@
 //! eliminated by the Schur complement as for frames.
 
 mod adjust;
+mod check;
 mod cost;
 pub mod synthetic;
 
-pub use adjust::{adjust_line_scanner, FixResult, LinePointResult, LineScannerAdjustError, LineScannerAdjustment};
+pub use adjust::{
+    adjust_line_scanner, FixResult, LineObservationResult, LinePointResult, LineScannerAdjustError,
+    LineScannerAdjustment,
+};
+pub use check::check_line_scanner;
 
 use crate::{ObjectPoint, PointId, Sigma3};
 use colinear_geometry::line_scanner::{LineScannerCamera, Trajectory};

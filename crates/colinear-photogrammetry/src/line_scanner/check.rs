@@ -1,0 +1,103 @@
+//! The verdict on a line scanner block before solving: the chapter's
+//! counts and what cannot be determined.
+
+use super::LineScannerBlock;
+use crate::adjust::{CheckReport, Finding};
+use crate::PointRole;
+use colinear_lsq::Verdict;
+use std::collections::HashMap;
+
+/// Counts equations and unknowns, as for frames:
+/// - n: 2 per observation (x along the line, y across it), 3 per GNSS and
+///   3 per IMU prior of a fix, 3 per weighted control point;
+/// - u: 7 per fix (X0, Y0, Z0, q0..q3), 3 per point not held fixed;
+/// - conditions: 1 per fix (the quaternion's unit norm);
+///
+/// and finds what no count shows: tie and check points on fewer than two
+/// rays, fixes nothing reaches, no datum. Observations that name a strip,
+/// line or point the block lacks are the adjustment's errors, not counted.
+pub fn check_line_scanner(block: &LineScannerBlock) -> CheckReport {
+    let mut findings = Vec::new();
+    if block.observations.is_empty() {
+        findings.push(Finding::EmptyBlock);
+    }
+    let index: HashMap<_, usize> = block.points.iter().enumerate().map(|(i, p)| (&p.id, i)).collect();
+    let mut rays = vec![0usize; block.points.len()];
+    // Per strip, per fix: whether an observation's interpolation window
+    // reaches it.
+    let mut reached: Vec<Vec<bool>> = block
+        .strips
+        .iter()
+        .map(|s| vec![false; s.trajectory.fixes().len()])
+        .collect();
+    let mut equations = 0;
+    for o in &block.observations {
+        let (Some(&p), Some(strip)) = (index.get(&o.point), block.strips.get(o.strip)) else {
+            continue;
+        };
+        let Ok(pose) = strip.trajectory.pose(o.time) else {
+            continue;
+        };
+        rays[p] += 1;
+        equations += 2;
+        for &(k, _) in &pose.position_weights {
+            reached[o.strip][k] = true;
+        }
+    }
+    let mut unknowns = 0;
+    let mut conditions = 0;
+    let mut datum = false;
+    for (si, s) in block.strips.iter().enumerate() {
+        for (k, f) in s.trajectory.fixes().iter().enumerate() {
+            unknowns += 7;
+            conditions += 1;
+            let gnss = s.gnss.get(k).is_some_and(Option::is_some);
+            let imu = s.imu.get(k).is_some_and(Option::is_some);
+            equations += 3 * (gnss as usize + imu as usize);
+            datum |= gnss;
+            if !(reached[si][k] || gnss || imu) {
+                findings.push(Finding::FixUndetermined {
+                    strip: s.id.clone(),
+                    fix: k,
+                    time: f.time,
+                });
+            }
+        }
+    }
+    for (p, &n) in block.points.iter().zip(&rays) {
+        if n == 0 {
+            findings.push(Finding::PointNotObserved { point: p.id.clone() });
+            continue;
+        }
+        match (p.role, p.sigma) {
+            (PointRole::Control, None) => datum = true,
+            (PointRole::Control, Some(_)) => {
+                datum = true;
+                equations += 3;
+                unknowns += 3;
+            }
+            _ => {
+                unknowns += 3;
+                if n < 2 {
+                    findings.push(Finding::PointOnFewerThanTwoRays {
+                        point: p.id.clone(),
+                        rays: n,
+                    });
+                }
+            }
+        }
+    }
+    if !datum && !block.observations.is_empty() {
+        findings.push(Finding::NoDatum);
+    }
+    let mut report = CheckReport {
+        verdict: Verdict::Controllable,
+        equations,
+        unknowns,
+        conditions,
+        redundancy: equations as i64 - unknowns as i64 + conditions as i64,
+        findings,
+    };
+    report.settle();
+    report
+}
