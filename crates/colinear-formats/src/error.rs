@@ -128,6 +128,25 @@ pub enum FormatError {
         /// Why (boxed: it carries ids).
         source: Box<colinear_photogrammetry::georeference::GeoreferenceError>,
     },
+    /// A line scanner's camera or trajectory that has no geometry (a line's
+    /// polynomial not monotone, fixes too far apart in attitude).
+    #[error("{at}{}: {source}", named(.entry, .id))]
+    LineScanner {
+        /// The file and, where known, the line.
+        at: Location,
+        /// What kind of entry: `camera`, `strip`.
+        entry: &'static str,
+        /// Its id.
+        id: String,
+        /// What failed.
+        source: colinear_geometry::line_scanner::LineScannerError,
+    },
+    /// A line scanner project given to a command that takes frame photos.
+    #[error(
+        "{0}: a line scanner project (it has strips): colinear check, adjust and project read it, and \
+         colinear.Block; this command takes frame photos"
+    )]
+    LineScannerProject(PathBuf),
     /// The file's extension names no format colinear reads.
     #[error("{0}: unknown file type (expected .toml or .json)")]
     UnknownFileType(PathBuf),

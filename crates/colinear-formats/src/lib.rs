@@ -20,6 +20,10 @@ pub mod crs;
 mod csv_util;
 pub mod error;
 pub mod esri_grid;
+pub mod line_scanner_csv;
+pub mod line_scanner_project;
+pub mod line_scanner_results;
+pub mod line_scanner_writer;
 pub mod observations_csv;
 pub mod orientations_csv;
 pub mod photos_csv;
@@ -33,4 +37,5 @@ pub mod results_tables;
 
 pub use atomic::write_atomic;
 pub use error::{FormatError, Location};
-pub use project::{read_project, read_project_with_progress, Project, ProjectSettings};
+pub use line_scanner_project::LineScannerProject;
+pub use project::{read_any_project, read_project, read_project_with_progress, AnyProject, Project, ProjectSettings};

@@ -56,13 +56,13 @@ pub struct Project {
 
 #[derive(Debug, Clone, Deserialize)]
 #[serde(untagged)]
-enum RawId {
+pub(crate) enum RawId {
     Text(String),
     Integer(i64),
 }
 
 impl RawId {
-    fn into_string(self) -> String {
+    pub(crate) fn into_string(self) -> String {
         match self {
             RawId::Text(s) => s,
             RawId::Integer(i) => i.to_string(),
@@ -72,22 +72,22 @@ impl RawId {
 
 #[derive(Debug, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
-struct RawHeader {
+pub(crate) struct RawHeader {
     angle_unit: Option<String>,
     rotation: Option<String>,
     photo_sigma: Option<f64>,
     residual_frame: Option<String>,
     crs: Option<String>,
-    observations: Option<String>,
+    pub(crate) observations: Option<String>,
     points: Option<String>,
     photos: Option<String>,
 }
 
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct RawCamera {
-    id: RawId,
-    c: Option<f64>,
+pub(crate) struct RawCamera {
+    pub(crate) id: RawId,
+    pub(crate) c: Option<f64>,
     x0: Option<f64>,
     y0: Option<f64>,
     k1: Option<f64>,
@@ -101,8 +101,11 @@ struct RawCamera {
     b2: Option<f64>,
     /// DBAT's and PhotoModeler's aspect (photogrammetric).
     aspect: Option<f64>,
-    /// `photogrammetric` (the default) or `opencv`.
-    model: Option<String>,
+    /// `photogrammetric` (the default), `opencv`, `colmap:NAME` or
+    /// `line_scanner`.
+    pub(crate) model: Option<String>,
+    /// A line scanner's CCD lines.
+    pub(crate) lines: Option<Vec<crate::line_scanner_project::RawLine>>,
     /// OpenCV's `CALIB_FIX_ASPECT_RATIO`: fy moves with fx at their given
     /// ratio (an opencv camera whose fx is an unknown).
     #[serde(default)]
@@ -185,29 +188,83 @@ struct RawObservation {
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct RawProject {
+pub(crate) struct RawProject {
     #[serde(default)]
-    project: RawHeader,
+    pub(crate) project: RawHeader,
     #[serde(default)]
-    camera: Vec<RawCamera>,
+    pub(crate) camera: Vec<RawCamera>,
     #[serde(default)]
     photo: Vec<RawPhoto>,
     #[serde(default)]
     point: Vec<RawPoint>,
     #[serde(default)]
     observation: Vec<RawObservation>,
+    /// A line scanner's strips.
+    #[serde(default)]
+    pub(crate) strip: Vec<crate::line_scanner_project::RawStrip>,
+}
+
+impl RawCamera {
+    /// The first field given that a line scanner camera does not have
+    /// (it has id, model, c and lines).
+    pub(crate) fn frame_field(&self) -> Option<&'static str> {
+        let numbers = [
+            ("x0", self.x0),
+            ("y0", self.y0),
+            ("k1", self.k1),
+            ("k2", self.k2),
+            ("k3", self.k3),
+            ("p1", self.p1),
+            ("p2", self.p2),
+            ("b1", self.b1),
+            ("b2", self.b2),
+            ("aspect", self.aspect),
+            ("fx", self.fx),
+            ("fy", self.fy),
+            ("cx", self.cx),
+            ("cy", self.cy),
+            ("skew", self.skew),
+            ("k4", self.k4),
+            ("k5", self.k5),
+            ("k6", self.k6),
+            ("s1", self.s1),
+            ("s2", self.s2),
+            ("s3", self.s3),
+            ("s4", self.s4),
+            ("f", self.f),
+            ("k", self.k),
+            ("pixel_size", self.pixel_size),
+            ("file_tolerance_px", self.file_tolerance_px),
+        ];
+        numbers
+            .iter()
+            .find(|(_, v)| v.is_some())
+            .map(|(n, _)| *n)
+            .or(self.file.as_ref().map(|_| "file"))
+            .or(self.fix_aspect_ratio.then_some("fix_aspect_ratio"))
+            .or((!self.estimate.is_empty()).then_some("estimate"))
+            .or((!self.sigma.is_empty()).then_some("sigma"))
+    }
+}
+
+impl RawProject {
+    /// A line scanner project: strips, or a camera of that model.
+    fn is_line_scanner(&self) -> bool {
+        !self.strip.is_empty() || self.camera.iter().any(|c| c.model.as_deref() == Some("line_scanner"))
+    }
 }
 
 /// 1-based lines of the `[[camera]]`, `[[photo]]`, `[[point]]` and
 /// `[[observation]]` headers of a TOML text, in order, found in one pass
 /// (searching the text once per entry made reading quadratic).
 #[derive(Default)]
-struct TableLines {
-    project: Option<usize>,
-    camera: Vec<usize>,
+pub(crate) struct TableLines {
+    pub(crate) project: Option<usize>,
+    pub(crate) camera: Vec<usize>,
     photo: Vec<usize>,
     point: Vec<usize>,
     observation: Vec<usize>,
+    pub(crate) strip: Vec<usize>,
 }
 
 impl TableLines {
@@ -226,6 +283,7 @@ impl TableLines {
                 "photo" => &mut t.photo,
                 "point" => &mut t.point,
                 "observation" => &mut t.observation,
+                "strip" => &mut t.strip,
                 _ => continue,
             };
             list.push(i + 1);
@@ -238,7 +296,9 @@ fn line_of_offset(text: &str, offset: usize) -> usize {
     text[..offset.min(text.len())].matches('\n').count() + 1
 }
 
-/// Reads and validates a project file (`.toml` or `.json`).
+/// Reads and validates a project file of frame photos (`.toml` or
+/// `.json`); a line scanner project is refused by name
+/// ([`read_any_project`] reads both).
 pub fn read_project(path: &Path) -> Result<Project, FormatError> {
     read_project_with_progress(path, &|_| ())
 }
@@ -246,18 +306,42 @@ pub fn read_project(path: &Path) -> Result<Project, FormatError> {
 /// [`read_project`], telling `progress` how far the observation table has
 /// come (0..1; the long part of reading a large block).
 pub fn read_project_with_progress(path: &Path, progress: &dyn Fn(f64)) -> Result<Project, FormatError> {
+    parse_with(&read_text(path)?, path, progress)?.frames()
+}
+
+/// Reads and validates a project file of frame photos or of a line scanner.
+pub fn read_any_project(path: &Path, progress: &dyn Fn(f64)) -> Result<AnyProject, FormatError> {
     parse_with(&read_text(path)?, path, progress)
 }
 
+/// A project of frame photos, or of a line scanner's strips.
+#[derive(Debug, Clone)]
+pub enum AnyProject {
+    /// Frame photos.
+    Frames(Box<Project>),
+    /// A line scanner (docs/line-scanner.md).
+    LineScanner(crate::line_scanner_project::LineScannerProject),
+}
+
+impl AnyProject {
+    /// The frame project; a line scanner project is refused by name.
+    pub fn frames(self) -> Result<Project, FormatError> {
+        match self {
+            AnyProject::Frames(p) => Ok(*p),
+            AnyProject::LineScanner(p) => Err(FormatError::LineScannerProject(p.path)),
+        }
+    }
+}
+
 /// The context of one entry being validated: where it is, what it is.
-struct Entry<'a> {
-    at: Location,
-    entry: &'static str,
-    id: &'a str,
+pub(crate) struct Entry<'a> {
+    pub(crate) at: Location,
+    pub(crate) entry: &'static str,
+    pub(crate) id: &'a str,
 }
 
 impl Entry<'_> {
-    fn invalid(&self, field: impl Into<String>, problem: impl Into<String>) -> FormatError {
+    pub(crate) fn invalid(&self, field: impl Into<String>, problem: impl Into<String>) -> FormatError {
         FormatError::InvalidValue {
             at: self.at.clone(),
             entry: self.entry,
@@ -266,7 +350,7 @@ impl Entry<'_> {
             problem: problem.into(),
         }
     }
-    fn geometry(&self, source: colinear_geometry::GeometryError) -> FormatError {
+    pub(crate) fn geometry(&self, source: colinear_geometry::GeometryError) -> FormatError {
         FormatError::Geometry {
             at: self.at.clone(),
             entry: self.entry,
@@ -274,7 +358,7 @@ impl Entry<'_> {
             source,
         }
     }
-    fn positive(&self, field: &str, v: f64) -> Result<f64, FormatError> {
+    pub(crate) fn positive(&self, field: &str, v: f64) -> Result<f64, FormatError> {
         if v.is_finite() && v > 0.0 {
             Ok(v)
         } else {
@@ -286,10 +370,15 @@ impl Entry<'_> {
 /// Parses the text of a project file; `path` names it in errors and
 /// anchors relative file names in it.
 pub fn parse_project(text: &str, path: &Path) -> Result<Project, FormatError> {
+    parse_with(text, path, &|_| ())?.frames()
+}
+
+/// [`parse_project`] for frame or line scanner projects.
+pub fn parse_any_project(text: &str, path: &Path) -> Result<AnyProject, FormatError> {
     parse_with(text, path, &|_| ())
 }
 
-fn parse_with(text: &str, path: &Path, progress: &dyn Fn(f64)) -> Result<Project, FormatError> {
+fn parse_with(text: &str, path: &Path, progress: &dyn Fn(f64)) -> Result<AnyProject, FormatError> {
     let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
     let is_toml = match ext.as_deref() {
         Some("toml") => true,
@@ -330,6 +419,11 @@ fn parse_with(text: &str, path: &Path, progress: &dyn Fn(f64)) -> Result<Project
 /// read on its own so that every error names the entry and its id; there
 /// is no file and no line. CSV files it names are found from `dir`.
 pub fn project_from_value(value: toml::Value, dir: &Path) -> Result<Project, FormatError> {
+    any_project_from_value(value, dir)?.frames()
+}
+
+/// [`project_from_value`] for frame or line scanner projects.
+pub fn any_project_from_value(value: toml::Value, dir: &Path) -> Result<AnyProject, FormatError> {
     let raw = raw_from_value(value)?;
     validate(raw, &TableLines::default(), Path::new(""), dir, &|_| ())
 }
@@ -354,7 +448,7 @@ fn raw_from_value(value: toml::Value) -> Result<RawProject, FormatError> {
         at: Location::in_memory(),
         message,
     };
-    const TABLES: [&str; 5] = ["project", "camera", "photo", "point", "observation"];
+    const TABLES: [&str; 6] = ["project", "camera", "photo", "point", "observation", "strip"];
     let toml::Value::Table(mut top) = value else {
         return Err(syntax(format!("a project is a table of {}", TABLES.join(", "))));
     };
@@ -392,6 +486,7 @@ fn raw_from_value(value: toml::Value) -> Result<RawProject, FormatError> {
         photo: entries(&mut top, "photo")?,
         point: entries(&mut top, "point")?,
         observation: entries(&mut top, "observation")?,
+        strip: entries(&mut top, "strip")?,
     })
 }
 
@@ -403,7 +498,7 @@ fn validate(
     path: &Path,
     dir: &Path,
     progress: &dyn Fn(f64),
-) -> Result<Project, FormatError> {
+) -> Result<AnyProject, FormatError> {
     let at = |line: Option<usize>| Location {
         path: path.to_path_buf(),
         line,
@@ -454,6 +549,37 @@ fn validate(
         residual_frame,
         crs,
     };
+    if raw.is_line_scanner() {
+        if let Some(k) = raw
+            .photo
+            .first()
+            .map(|_| "photo")
+            .or(raw.observation.first().map(|_| "observation"))
+        {
+            return Err(project_entry.invalid(
+                k,
+                "entries are frame photos': a line scanner project has strips and a line observation table",
+            ));
+        }
+        if header.photos.is_some() {
+            return Err(project_entry.invalid("photos", "is a frame table: a line scanner project has strips"));
+        }
+        let points = object_points(raw.point, header, table_lines, path, dir)?;
+        let (header, camera, strip) = (raw.project, raw.camera, raw.strip);
+        return crate::line_scanner_project::validate(
+            crate::line_scanner_project::RawParts {
+                header,
+                camera,
+                strip,
+                points,
+            },
+            settings,
+            table_lines,
+            path,
+            dir,
+        )
+        .map(AnyProject::LineScanner);
+    }
 
     let mut block = ImageBlock::new();
     for (i, cam) in raw.camera.into_iter().enumerate() {
@@ -464,6 +590,9 @@ fn validate(
             entry: "camera",
             id: &id,
         };
+        if cam.lines.is_some() {
+            return Err(e.invalid("lines", "are a line scanner camera's (model = \"line_scanner\")"));
+        }
         let cam = colmap_subset(cam, &e)?;
         let model = camera_model(&cam, &e, dir)?;
         let names = model.parameter_names();
@@ -582,63 +711,11 @@ fn validate(
             })?;
         }
     }
-    for (i, pt) in raw.point.into_iter().enumerate() {
-        let line = lines(&table_lines.point, i);
-        let id = pt.id.into_string();
-        let e = Entry {
-            at: at(line),
-            entry: "point",
-            id: &id,
-        };
-        let role = match pt.role.as_deref() {
-            None | Some("control") => PointRole::Control,
-            Some("check") => PointRole::Check,
-            Some("tie") => PointRole::Tie,
-            Some(other) => return Err(e.invalid("role", format!("{other:?} is not control, check or tie"))),
-        };
-        let coords = match (pt.X, pt.Y, pt.Z) {
-            (Some(x), Some(y), Some(z)) => Some(Vector3::new(x, y, z)),
-            (None, None, None) => None,
-            _ => return Err(e.invalid("X, Y, Z", "must be given all three or none")),
-        };
-        if let Some(c) = coords {
-            if let Some((k, v)) = c.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-                return Err(e.invalid(["X", "Y", "Z"][k], format!("{v} is not finite")));
-            }
-        } else if role != PointRole::Tie {
-            return Err(e.invalid("X, Y, Z", "are required for control and check points"));
-        }
-        let sigma = sigma3(&e, "", pt.sigma.as_deref(), pt.cov.as_deref(), 1.0)?;
-        if sigma.is_some() && role != PointRole::Control {
-            let key = if pt.cov.is_some() { "cov" } else { "sigma" };
-            return Err(e.invalid(key, "applies to control points only"));
-        }
-        block
-            .add_point(ObjectPoint {
-                id: PointId(id.clone()),
-                point_in_object: coords,
-                role,
-                sigma,
-            })
-            .map_err(block_err(line))?;
-    }
-    if let Some(file) = &header.points {
-        let csv_path = dir.join(file);
-        for row in read_points_csv(&csv_path)? {
-            let point = ObjectPoint {
-                id: PointId(row.id),
-                point_in_object: row.point_in_object,
-                role: row.role,
-                sigma: row.sigma.map(Sigma3::axes),
-            };
-            block.add_point(point).map_err(|source| FormatError::Block {
-                at: Location {
-                    path: csv_path.clone(),
-                    line: Some(row.line),
-                },
-                source: Box::new(source),
-            })?;
-        }
+    for (point, at) in object_points(raw.point, header, table_lines, path, dir)? {
+        block.add_point(point).map_err(|source| FormatError::Block {
+            at,
+            source: Box::new(source),
+        })?;
     }
     for (i, o) in raw.observation.into_iter().enumerate() {
         let line = lines(&table_lines.observation, i);
@@ -699,12 +776,87 @@ fn validate(
             progress,
         )?;
     }
-    Ok(Project {
+    Ok(AnyProject::Frames(Box::new(Project {
         path: path.to_path_buf(),
         settings,
         block,
         frame: None,
-    })
+    })))
+}
+
+/// The `[[point]]` entries and the points table, validated, each with
+/// where it was given (ids are checked by the block they go into).
+fn object_points(
+    raw: Vec<RawPoint>,
+    header: &RawHeader,
+    table_lines: &TableLines,
+    path: &Path,
+    dir: &Path,
+) -> Result<Vec<(ObjectPoint, Location)>, FormatError> {
+    let at = |line: Option<usize>| Location {
+        path: path.to_path_buf(),
+        line,
+    };
+    let mut out = Vec::with_capacity(raw.len());
+    for (i, pt) in raw.into_iter().enumerate() {
+        let line = table_lines.point.get(i).copied();
+        let id = pt.id.into_string();
+        let e = Entry {
+            at: at(line),
+            entry: "point",
+            id: &id,
+        };
+        let role = match pt.role.as_deref() {
+            None | Some("control") => PointRole::Control,
+            Some("check") => PointRole::Check,
+            Some("tie") => PointRole::Tie,
+            Some(other) => return Err(e.invalid("role", format!("{other:?} is not control, check or tie"))),
+        };
+        let coords = match (pt.X, pt.Y, pt.Z) {
+            (Some(x), Some(y), Some(z)) => Some(Vector3::new(x, y, z)),
+            (None, None, None) => None,
+            _ => return Err(e.invalid("X, Y, Z", "must be given all three or none")),
+        };
+        if let Some(c) = coords {
+            if let Some((k, v)) = c.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+                return Err(e.invalid(["X", "Y", "Z"][k], format!("{v} is not finite")));
+            }
+        } else if role != PointRole::Tie {
+            return Err(e.invalid("X, Y, Z", "are required for control and check points"));
+        }
+        let sigma = sigma3(&e, "", pt.sigma.as_deref(), pt.cov.as_deref(), 1.0)?;
+        if sigma.is_some() && role != PointRole::Control {
+            let key = if pt.cov.is_some() { "cov" } else { "sigma" };
+            return Err(e.invalid(key, "applies to control points only"));
+        }
+        out.push((
+            ObjectPoint {
+                id: PointId(id.clone()),
+                point_in_object: coords,
+                role,
+                sigma,
+            },
+            at(line),
+        ));
+    }
+    if let Some(file) = &header.points {
+        let csv_path = dir.join(file);
+        for row in read_points_csv(&csv_path)? {
+            out.push((
+                ObjectPoint {
+                    id: PointId(row.id),
+                    point_in_object: row.point_in_object,
+                    role: row.role,
+                    sigma: row.sigma.map(Sigma3::axes),
+                },
+                Location {
+                    path: csv_path.clone(),
+                    line: Some(row.line),
+                },
+            ));
+        }
+    }
+    Ok(out)
 }
 
 /// What is wrong with an observation, before its entry is named (the
@@ -1059,7 +1211,7 @@ fn imu_prior(
 /// `cov = [c11, c12, c13, c22, c23, c33]` (the upper triangle, positive
 /// definite), in the file's unit; `unit` converts one file unit to the
 /// internal one. `prefix` names the table (`gnss`, `imu`, or "" for a point).
-fn sigma3(
+pub(crate) fn sigma3(
     e: &Entry<'_>,
     prefix: &str,
     sigma: Option<&[f64]>,

@@ -120,7 +120,7 @@ pub fn termination(t: Termination) -> model::Termination {
     }
 }
 
-fn angle_unit(u: AngleUnit) -> model::AngleUnit {
+pub(crate) fn angle_unit(u: AngleUnit) -> model::AngleUnit {
     match u {
         AngleUnit::Rad => model::AngleUnit::Rad,
         AngleUnit::Deg => model::AngleUnit::Deg,
@@ -150,6 +150,8 @@ pub const SUBSET_WORST_OBSERVATIONS: usize = 50;
 fn observation(o: &colinear_photogrammetry::adjust::ObservationResult) -> model::Observation {
     model::Observation {
         photo: o.photo.to_string(),
+        line: None,
+        time: None,
         point: o.point.to_string(),
         x: Real(o.xy_in_photo.x),
         y: Real(o.xy_in_photo.y),
@@ -161,7 +163,7 @@ fn observation(o: &colinear_photogrammetry::adjust::ObservationResult) -> model:
     }
 }
 
-fn xyz(v: colinear_geometry::Vector3) -> Xyz {
+pub(crate) fn xyz(v: colinear_geometry::Vector3) -> Xyz {
     Xyz {
         x: Real(v.x),
         y: Real(v.y),
@@ -170,10 +172,20 @@ fn xyz(v: colinear_geometry::Vector3) -> Xyz {
 }
 
 fn point(p: &colinear_photogrammetry::adjust::PointResult) -> model::Point {
-    let x = p.point_in_object;
-    let std = |i: usize| Real(p.covariance[(i, i)].max(0.0).sqrt());
+    point_model(p.role, p.point_in_object, &p.covariance, p.rays, p.check_difference)
+}
+
+/// A point in the results model (frames and line scanners).
+pub(crate) fn point_model(
+    role: colinear_photogrammetry::PointRole,
+    x: colinear_geometry::Vector3,
+    covariance: &nalgebra::DMatrix<f64>,
+    rays: usize,
+    check_difference: Option<colinear_geometry::Vector3>,
+) -> model::Point {
+    let std = |i: usize| Real(covariance[(i, i)].max(0.0).sqrt());
     model::Point {
-        role: match p.role {
+        role: match role {
             colinear_photogrammetry::PointRole::Control => model::Role::Control,
             colinear_photogrammetry::PointRole::Check => model::Role::Check,
             colinear_photogrammetry::PointRole::Tie => model::Role::Tie,
@@ -186,9 +198,35 @@ fn point(p: &colinear_photogrammetry::adjust::PointResult) -> model::Point {
             y: std(1),
             z: std(2),
         },
-        covariance: matrix(&p.covariance),
-        rays: p.rays,
-        check_difference: p.check_difference.map(xyz),
+        covariance: matrix(covariance),
+        rays,
+        check_difference: check_difference.map(xyz),
+    }
+}
+
+/// The iterations in the results model.
+pub(crate) fn history(iterations: &[colinear_lsq::Iteration]) -> Vec<model::Iteration> {
+    iterations
+        .iter()
+        .map(|i| model::Iteration {
+            iteration: i.iteration,
+            vtpv: Real(i.vtpv),
+            max_correction: Real(i.max_correction),
+            lambda: Real(i.lambda),
+            accepted: i.accepted,
+        })
+        .collect()
+}
+
+/// The χ² test in the results model.
+pub(crate) fn chi2_model(t: &colinear_photogrammetry::adjust::Chi2Test) -> model::Chi2Test {
+    model::Chi2Test {
+        statistic: Real(t.statistic),
+        dof: Real(t.dof),
+        alpha: Real(t.alpha),
+        lower: Real(t.lower),
+        upper: Real(t.upper),
+        passed: t.passed,
     }
 }
 
@@ -314,26 +352,8 @@ pub fn results_model(project: &Project, a: &Adjustment, layout: Layout<'_>) -> R
             colinear_photogrammetry::adjust::ResidualFrame::Corrected => model::ResidualFrame::Corrected,
         },
         photo_parameters,
-        history: a
-            .summary
-            .iterations
-            .iter()
-            .map(|i| model::Iteration {
-                iteration: i.iteration,
-                vtpv: Real(i.vtpv),
-                max_correction: Real(i.max_correction),
-                lambda: Real(i.lambda),
-                accepted: i.accepted,
-            })
-            .collect(),
-        chi2_test: a.chi2.map(|t| model::Chi2Test {
-            statistic: Real(t.statistic),
-            dof: Real(t.dof),
-            alpha: Real(t.alpha),
-            lower: Real(t.lower),
-            upper: Real(t.upper),
-            passed: t.passed,
-        }),
+        history: history(&a.summary.iterations),
+        chi2_test: a.chi2.as_ref().map(chi2_model),
         snooping: model::Snooping {
             alpha: Real(a.snooping_alpha),
             critical_w: Real(a.snooping_critical),
@@ -344,6 +364,7 @@ pub fn results_model(project: &Project, a: &Adjustment, layout: Layout<'_>) -> R
         photo_centres: None,
         photos: IndexMap::new(),
         cameras: IndexMap::new(),
+        strips: IndexMap::new(),
         points: IndexMap::new(),
         check_rmse: None,
         datum: datum_of(&project.block),

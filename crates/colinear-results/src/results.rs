@@ -187,10 +187,17 @@ pub struct Datum {
     pub weighted_control_points: usize,
     /// Photos with GNSS/IMU priors on their orientation.
     pub photos_with_priors: usize,
+    /// A line scanner's orientation fixes with GNSS/IMU priors.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub fixes_with_priors: usize,
     /// Photos whose orientation is known (every component fixed).
     pub fixed_photos: Vec<String>,
     /// Components held fixed of photos otherwise adjusted, by photo.
     pub fixed_components: IndexMap<String, Vec<String>>,
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
 }
 
 impl Datum {
@@ -208,6 +215,9 @@ impl Datum {
         }
         if self.photos_with_priors > 0 {
             parts.push(format!("priors on {} photos", self.photos_with_priors));
+        }
+        if self.fixes_with_priors > 0 {
+            parts.push(format!("priors on {} orientation fixes", self.fixes_with_priors));
         }
         match self.fixed_photos.len() {
             0 => {}
@@ -306,11 +316,46 @@ pub struct Point {
     pub check_difference: Option<Xyz>,
 }
 
+/// One strip of a line scanner block (docs/line-scanner.md).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct Strip {
+    /// Its camera's id.
+    pub camera: String,
+    /// Its orientation fixes, in time order.
+    pub fixes: Vec<Fix>,
+}
+
+/// An adjusted orientation fix of a strip.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct Fix {
+    /// Its time (seconds).
+    pub time: Real,
+    /// The values keyed by the names of [`Results::photo_parameters`]: the
+    /// centre X0, Y0, Z0 and the attitude's (sensor → object) parameters.
+    #[serde(flatten)]
+    pub values: IndexMap<String, Real>,
+    /// Adjusted minus approximate, keyed `X0, Y0, Z0` (object units) and
+    /// `about_X, about_Y, about_Z`: the attitude's correction as a small
+    /// rotation about the object axes, `Log(R R_approxᵀ)` (angle_unit).
+    pub correction: IndexMap<String, Real>,
+    /// Standard deviations under the names of `correction`; absent
+    /// without covariances.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub std: Option<IndexMap<String, Real>>,
+}
+
 /// One measured photo point and what the adjustment says of it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct Observation {
-    /// Photo id.
+    /// Photo id; a line scanner's: the strip's.
     pub photo: String,
+    /// A line scanner's: the CCD line (`y` is its focal-plane offset, `vy`
+    /// the residual across it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub line: Option<String>,
+    /// A line scanner's: the time of the image line (seconds).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub time: Option<Real>,
     /// Point id.
     pub point: String,
     /// Measured x in photo units.
@@ -447,6 +492,9 @@ pub struct Results {
     /// Cameras by id.
     #[serde(default, skip_serializing_if = "IndexMap::is_empty")]
     pub cameras: IndexMap<String, Camera>,
+    /// A line scanner's strips by id, in the project's order.
+    #[serde(default, skip_serializing_if = "IndexMap::is_empty")]
+    pub strips: IndexMap<String, Strip>,
     /// Object points by id.
     #[serde(default, skip_serializing_if = "IndexMap::is_empty")]
     pub points: IndexMap<String, Point>,
