@@ -3,7 +3,7 @@
 use crate::{exit, summary, Failure, Solver};
 use colinear_formats::results::{check_model, results_model, Layout};
 use colinear_formats::results_tables::{table_paths, write_result_tables};
-use colinear_formats::{read_project, write_atomic, Project};
+use colinear_formats::{read_any_project, write_atomic, AnyProject, Project};
 use colinear_lsq::{LinearSolver, Options, Verdict};
 use colinear_photogrammetry::adjust::{
     adjust as run_adjustment, check_with_rank, AdjustError, AdjustedRotation, AdjustmentSettings, Severity,
@@ -60,7 +60,7 @@ fn settings(project: &Project, args: &AdjustArgs) -> Result<AdjustmentSettings, 
 }
 
 /// NAME.toml → NAME.SUFFIX beside it.
-fn with_suffix(project: &std::path::Path, suffix: &str) -> PathBuf {
+pub(crate) fn with_suffix(project: &std::path::Path, suffix: &str) -> PathBuf {
     let stem = project
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
@@ -69,7 +69,7 @@ fn with_suffix(project: &std::path::Path, suffix: &str) -> PathBuf {
 }
 
 /// NAME.toml → NAME.results.json beside it.
-fn default_output(project: &std::path::Path) -> PathBuf {
+pub(crate) fn default_output(project: &std::path::Path) -> PathBuf {
     with_suffix(project, "results.json")
 }
 
@@ -138,7 +138,7 @@ pub fn report(results: PathBuf, output: Option<PathBuf>) -> Result<(), Failure> 
     Ok(())
 }
 
-fn first_error(report: &colinear_photogrammetry::adjust::CheckReport) -> String {
+pub(crate) fn first_error(report: &colinear_photogrammetry::adjust::CheckReport) -> String {
     report
         .findings
         .iter()
@@ -157,7 +157,11 @@ pub fn in_local_frame(project: Project) -> Result<Project, Failure> {
 }
 
 pub fn check(path: PathBuf, json: bool) -> Result<(), Failure> {
-    let project = in_local_frame(read_project(&path).map_err(Failure::input)?)?;
+    let project = match read_any_project(&path, &|_| ()).map_err(Failure::input)? {
+        AnyProject::Frames(p) => *p,
+        AnyProject::LineScanner(p) => return crate::line_scanner::check(&p, json),
+    };
+    let project = in_local_frame(project)?;
     let st = AdjustmentSettings {
         rotation: adjusted_rotation(&project, &path)?,
         photo_sigma: project.settings.photo_sigma,
@@ -204,11 +208,18 @@ pub fn adjusted(args: AdjustArgs) -> Result<Option<(Project, colinear_photogramm
     }
     let project = if watched {
         let bar = crate::progress::phases(started);
-        colinear_formats::read_project_with_progress(&args.project, &|f| (bar.0)("reading", f))
+        read_any_project(&args.project, &|f| (bar.0)("reading", f))
     } else {
-        read_project(&args.project)
+        read_any_project(&args.project, &|_| ())
     }
     .map_err(Failure::input)?;
+    let project = match project {
+        AnyProject::Frames(p) => *p,
+        AnyProject::LineScanner(p) => {
+            crate::line_scanner::adjust(p, &args)?;
+            return Ok(None);
+        }
+    };
     let read_s = started.elapsed().as_secs_f64();
     if watched {
         let b = &project.block;

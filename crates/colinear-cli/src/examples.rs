@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 
 /// An example: its name, what it is, and its files (name, text).
 pub struct Example {
-    /// `aerial`, `pair`, `projection`.
+    /// `aerial`, `pair`, `projection`, `line-scanner`.
     pub name: &'static str,
     /// One line for the listing.
     pub about: &'static str,
@@ -47,6 +47,18 @@ pub const EXAMPLES: &[Example] = &[
         name: "projection",
         about: "five ground points projected into a stereo pair (colinear project)",
         files: &[file!("projection", "project.toml"), file!("projection", "points.csv")],
+    },
+    Example {
+        name: "line-scanner",
+        about: "a three-line scanner flight, 2 strips of 40 s with GNSS/IMU records, control, check and tie points, and its truth",
+        files: &[
+            file!("line-scanner", "project.toml"),
+            file!("line-scanner", "project.S1.trajectory.csv"),
+            file!("line-scanner", "project.S2.trajectory.csv"),
+            file!("line-scanner", "project.points.csv"),
+            file!("line-scanner", "project.observations.csv"),
+            file!("line-scanner", "project.truth.csv"),
+        ],
     },
 ];
 

@@ -200,3 +200,119 @@ pub fn aerial(args: AerialArgs) -> Result<(), Failure> {
     );
     Ok(())
 }
+
+/// `colinear generate line-scanner`.
+#[derive(clap::Args, Debug)]
+pub struct LineScannerArgs {
+    /// Output directory.
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// File stem: DIR/STEM.toml and its tables.
+    #[arg(long, default_value = "flight")]
+    pub name: String,
+    /// Number of strips.
+    #[arg(long, default_value_t = 2)]
+    pub strips: usize,
+    /// Seconds per strip.
+    #[arg(long, default_value_t = 60.0)]
+    pub seconds: f64,
+    /// Seconds between orientation fixes.
+    #[arg(long, default_value_t = 2.0)]
+    pub fix_spacing: f64,
+    /// Ground spacing of the points (m).
+    #[arg(long, default_value_t = 150.0)]
+    pub point_spacing: f64,
+    /// IMU drift (degrees per second).
+    #[arg(long, default_value_t = 0.0)]
+    pub imu_drift: f64,
+    /// Control at every N-th point in X and Y (0: none).
+    #[arg(long, default_value_t = 8)]
+    pub control_every: usize,
+    /// Seed of the generator.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+}
+
+/// A seeded three-line scanner flight (the simulator of
+/// `colinear_photogrammetry::line_scanner::synthetic`), written as a
+/// project with its truth beside it.
+pub fn line_scanner(args: LineScannerArgs) -> Result<(), Failure> {
+    use colinear_photogrammetry::line_scanner::synthetic::{line_scanner_flight, LineScannerConfig};
+    if args.strips == 0 || args.strips > 200 {
+        return Err(Failure::input("--strips must be in 1..=200"));
+    }
+    let seconds = positive("seconds", args.seconds)?;
+    let fix_spacing = positive("fix-spacing", args.fix_spacing)?;
+    if seconds / fix_spacing > 100_000.0 || seconds > 36_000.0 {
+        return Err(Failure::input(
+            "more than 100,000 fixes a strip, or over 10 hours: refused",
+        ));
+    }
+    if !args.imu_drift.is_finite() {
+        return Err(Failure::input("--imu-drift must be finite"));
+    }
+    let cfg = LineScannerConfig {
+        strips: args.strips,
+        seconds,
+        fix_spacing,
+        point_spacing: positive("point-spacing", args.point_spacing)?,
+        imu_drift: args.imu_drift.to_radians(),
+        control_every: args.control_every,
+        ..LineScannerConfig::default()
+    };
+    let (block, truth) = line_scanner_flight(&cfg, args.seed).map_err(Failure::input)?;
+    let comment = format!(
+        "A synthetic three-line scanner flight written by `colinear generate line-scanner` (seed {}):\n\
+         {} strips of {} s at {} m/s, {} m above ground, fixes every {} s; {} points, {} observations.\n\
+         The trajectory files hold the GNSS/IMU records (noisy); {}.truth.csv the true fixes and points.",
+        args.seed,
+        cfg.strips,
+        cfg.seconds,
+        cfg.speed,
+        cfg.height,
+        cfg.fix_spacing,
+        block.points.len(),
+        block.observations.len(),
+        args.name
+    );
+    let project = colinear_formats::line_scanner_writer::write_line_scanner_project(
+        &block,
+        "ads40_like",
+        Some(cfg.fix_spacing),
+        &args.output,
+        &args.name,
+        &comment,
+    )
+    .map_err(Failure::input)?;
+    let mut text = String::from(
+        "# the true orientation fixes (omega, phi, kappa in degrees) and points behind the flight\nkind,id,time,X,Y,Z,omega,phi,kappa\n",
+    );
+    for (s, fixes) in block.strips.iter().zip(&truth.fixes) {
+        for f in fixes {
+            let c = f.centre_in_object;
+            let a = RotationKind::Opk
+                .params_from_matrix(f.object_from_sensor.as_matrix(), AngleUnit::Deg)
+                .map_err(|e| Failure::input(format!("strip {}: {e}", s.id)))?;
+            let _ = writeln!(
+                text,
+                "fix,{},{:?},{:?},{:?},{:?},{:?},{:?},{:?}",
+                s.id, f.time, c.x, c.y, c.z, a[0], a[1], a[2]
+            );
+        }
+    }
+    for (p, x) in block.points.iter().zip(&truth.points) {
+        let _ = writeln!(text, "point,{},,{:?},{:?},{:?},,,", p.id, x.x, x.y, x.z);
+    }
+    let truth_path = args.output.join(format!("{}.truth.csv", args.name));
+    write_atomic(&truth_path, text.as_bytes()).map_err(Failure::input)?;
+    outln!(
+        "wrote {} ({} strips, {} fixes, {} points, {} observations) and {}",
+        project.display(),
+        block.strips.len(),
+        block.strips.iter().map(|s| s.trajectory.fixes().len()).sum::<usize>(),
+        block.points.len(),
+        block.observations.len(),
+        truth_path.display()
+    );
+    Ok(())
+}

@@ -26,6 +26,7 @@ mod camera;
 mod colmap;
 pub mod examples;
 mod generate;
+mod line_scanner;
 mod progress;
 mod project;
 mod summary;
@@ -222,7 +223,7 @@ enum Command {
     /// Write a bundled example (its project file and tables) into a
     /// directory; without NAME, list the examples.
     Example {
-        /// aerial, pair or projection.
+        /// aerial, pair, projection or line-scanner.
         name: Option<String>,
         /// Directory to write into.
         #[arg(short, long, default_value = ".")]
@@ -360,6 +361,10 @@ enum GenerateCommand {
     /// terrain, tie points, control and check points, noisy photo
     /// coordinates, GNSS-grade or no approximations; a project of tables.
     Aerial(generate::AerialArgs),
+    /// A three-line scanner flight (ADS40-like): strips with attitude
+    /// wobble, GNSS/IMU records with noise and optional IMU drift, terrain,
+    /// control, check and tie points; a line scanner project with its truth.
+    LineScanner(generate::LineScannerArgs),
 }
 
 /// Output format of the task commands.
@@ -540,6 +545,9 @@ pub fn run(args: Vec<String>) -> u8 {
         Command::Generate {
             what: GenerateCommand::Aerial(args),
         } => generate::aerial(args),
+        Command::Generate {
+            what: GenerateCommand::LineScanner(args),
+        } => generate::line_scanner(args),
         Command::Bal {
             file,
             max_iterations,

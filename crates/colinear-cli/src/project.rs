@@ -2,21 +2,26 @@
 
 use crate::Failure;
 use clap::ValueEnum;
-use colinear_formats::{read_project, write_atomic};
+use colinear_formats::{read_any_project, write_atomic, AnyProject};
 use colinear_photogrammetry::project_block;
 use std::path::PathBuf;
 
 /// Output format of `colinear project`.
 #[derive(Clone, Copy, ValueEnum)]
 pub enum OutputFormat {
-    /// `photo,point,x,y`, photo units, y up.
+    /// `photo,point,x,y`, photo units, y up (a line scanner's:
+    /// `strip,line,point,time,x,pixel`).
     Csv,
     /// `{"projected": [...], "behind": [...]}`.
     Json,
 }
 
 pub fn run(path: PathBuf, output: Option<PathBuf>, format: OutputFormat) -> Result<(), Failure> {
-    let project = crate::adjust::in_local_frame(read_project(&path).map_err(Failure::input)?)?;
+    let project = match read_any_project(&path, &|_| ()).map_err(Failure::input)? {
+        AnyProject::Frames(p) => *p,
+        AnyProject::LineScanner(p) => return crate::line_scanner::project(&p, output, format),
+    };
+    let project = crate::adjust::in_local_frame(project)?;
     let result = project_block(&project.block).map_err(|e| Failure::input(format!("{}: {e}", path.display())))?;
     for (photo, point) in &result.behind {
         errln!("warning: point {point} lies behind photo {photo}; not projected");

@@ -45,51 +45,7 @@ pub fn config_text(project: &Project, st: &AdjustmentSettings) -> String {
 pub fn adjustment_text(project: &Project, a: &Adjustment) -> String {
     let unit = project.settings.angle_unit;
     let mut s = check_text(&a.check);
-    let sum = &a.summary;
-    let _ = writeln!(s, "\nITERATIONS  (vTPv, largest correction |dx|/(|x|+1))");
-    let last = sum.iterations.len();
-    for it in &sum.iterations {
-        let note = match (it.accepted, it.iteration == last && sum.termination.converged()) {
-            (true, _) => "",
-            // The step that met a tolerance raised vTPv at rounding level.
-            (false, true) => "not applied (tolerance met)",
-            (false, false) => "rejected (damping raised)",
-        };
-        // Below 1e-10 a correction is rounding: its digits say nothing.
-        let correction = if it.max_correction < 1e-10 {
-            "< 1e-10".to_string()
-        } else {
-            format!("{:.3e}", it.max_correction)
-        };
-        let _ = writeln!(s, "  {:>3}  {:>16.6}  {correction:>10}  {note}", it.iteration, it.vtpv);
-    }
-    let _ = writeln!(s, "  termination: {}", sum.termination.name());
-    match sum.sigma0 {
-        Some(s0) => {
-            let _ = writeln!(
-                s,
-                "\nSIGMA0    {s0:.6}   (a priori 1; vTPv = {:.6}, r = {})",
-                sum.vtpv, sum.redundancy
-            );
-        }
-        None => {
-            let _ = writeln!(
-                s,
-                "\nSIGMA0    not estimable (r = 0): covariances use the a-priori sigmas"
-            );
-        }
-    }
-    if let Some(t) = a.chi2 {
-        let _ = writeln!(
-            s,
-            "CHI2 TEST vTPv = {:.3} in [{:.3}, {:.3}] (alpha {}): {}",
-            t.statistic,
-            t.lower,
-            t.upper,
-            t.alpha,
-            if t.passed { "passed" } else { "REJECTED" }
-        );
-    }
+    s.push_str(&solution_text(&a.summary, a.chi2.as_ref()));
     if let Some(f) = &project.frame {
         let [lat, lon, h] = f.geodetic;
         let _ = writeln!(
@@ -200,6 +156,59 @@ pub fn adjustment_text(project: &Project, a: &Adjustment) -> String {
         } else {
             let _ = writeln!(s, "\nCHECK POINTS  RMSE X {:.4}  Y {:.4}  Z {:.4} [m]", r.x, r.y, r.z);
         }
+    }
+    s
+}
+
+/// The iterations, σ0 and the χ² test, as `adjust` prints them.
+pub(crate) fn solution_text(
+    sum: &colinear_lsq::Summary,
+    chi2: Option<&colinear_photogrammetry::adjust::Chi2Test>,
+) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "\nITERATIONS  (vTPv, largest correction |dx|/(|x|+1))");
+    let last = sum.iterations.len();
+    for it in &sum.iterations {
+        let note = match (it.accepted, it.iteration == last && sum.termination.converged()) {
+            (true, _) => "",
+            // The step that met a tolerance raised vTPv at rounding level.
+            (false, true) => "not applied (tolerance met)",
+            (false, false) => "rejected (damping raised)",
+        };
+        // Below 1e-10 a correction is rounding: its digits say nothing.
+        let correction = if it.max_correction < 1e-10 {
+            "< 1e-10".to_string()
+        } else {
+            format!("{:.3e}", it.max_correction)
+        };
+        let _ = writeln!(s, "  {:>3}  {:>16.6}  {correction:>10}  {note}", it.iteration, it.vtpv);
+    }
+    let _ = writeln!(s, "  termination: {}", sum.termination.name());
+    match sum.sigma0 {
+        Some(s0) => {
+            let _ = writeln!(
+                s,
+                "\nSIGMA0    {s0:.6}   (a priori 1; vTPv = {:.6}, r = {})",
+                sum.vtpv, sum.redundancy
+            );
+        }
+        None => {
+            let _ = writeln!(
+                s,
+                "\nSIGMA0    not estimable (r = 0): covariances use the a-priori sigmas"
+            );
+        }
+    }
+    if let Some(t) = chi2 {
+        let _ = writeln!(
+            s,
+            "CHI2 TEST vTPv = {:.3} in [{:.3}, {:.3}] (alpha {}): {}",
+            t.statistic,
+            t.lower,
+            t.upper,
+            t.alpha,
+            if t.passed { "passed" } else { "REJECTED" }
+        );
     }
     s
 }

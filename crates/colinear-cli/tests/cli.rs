@@ -619,6 +619,78 @@ fn generate_writes_a_project_of_tables_that_checks() {
     std::fs::remove_dir_all(&d).unwrap();
 }
 
+/// A line scanner flight from the generator: check counts as the chapter
+/// does, adjust writes results whose strips hold every fix, the report and
+/// `project` work, and what is not offered is refused by name.
+#[test]
+fn a_generated_line_scanner_flight_checks_adjusts_and_projects() {
+    let d = tmpdir("line-scanner");
+    let out = colinear()
+        .args([
+            "generate",
+            "line-scanner",
+            "--seconds",
+            "20",
+            "--point-spacing",
+            "300",
+            "-o",
+        ])
+        .arg(&d)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let project = d.join("flight.toml");
+    let out = colinear().arg("check").arg(&project).arg("--json").output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let check: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    // 2 strips of 11 fixes: 7 unknowns and 1 condition each.
+    assert_eq!(check["conditions"], 22);
+    let out = colinear().arg("adjust").arg(&project).output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success() && text.contains("STRIPS"),
+        "{text}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("flight.results.json")).unwrap()).unwrap();
+    assert_eq!(r["strips"]["S1"]["fixes"].as_array().unwrap().len(), 11);
+    assert!(r["strips"]["S2"]["fixes"][3]["std"]["about_Z"].as_f64().unwrap() > 0.0);
+    assert_eq!(r["observations"][0]["photo"], "S1");
+    assert!(r["observations"][0]["line"].is_string() && r["observations"][0]["time"].is_number());
+    let html = std::fs::read_to_string(d.join("flight.report.html")).unwrap();
+    assert!(html.contains("Orientation fixes") && html.contains("strip S1"));
+    let out = colinear()
+        .arg("project")
+        .arg(&project)
+        .args(["--format", "json"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let p: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(!p["projected"].as_array().unwrap().is_empty(), "{p}");
+    for (args, said) in [
+        (vec!["--tables", "parquet"], "--tables parquet is not offered"),
+        (vec!["--full-covariance"], "--full-covariance is not offered"),
+    ] {
+        let out = colinear().arg("adjust").arg(&project).args(&args).output().unwrap();
+        assert_eq!(out.status.code(), Some(2));
+        assert!(
+            String::from_utf8_lossy(&out.stderr).contains(said),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    let out = colinear()
+        .args(["generate", "line-scanner", "--fix-spacing", "0", "-o"])
+        .arg(&d)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--fix-spacing"));
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
 /// The Parquet tables of a large block hold what the inline JSON holds:
 /// the same rows and the same numbers, read back by the parquet reader.
 #[test]

@@ -55,7 +55,7 @@ th{background:#eef}td.l,th.l{text-align:left}.ok{color:#174;font-weight:bold}.ba
 .grid{display:flex;flex-wrap:wrap;gap:12px}.photo{border:1px solid #ccd;padding:4px}.small{font-size:10px;fill:#333}\
 svg{background:#fbfbfe}.tie{fill:#555}.control{fill:#c22}.check{fill:#22c}.centre{fill:#282}.foot{fill:none;stroke:#9ab;stroke-width:0.8}\
 .ell{fill:none;stroke:#c50;stroke-width:0.9}.ellc{fill:none;stroke:#282;stroke-width:0.9}.res{stroke:#248;stroke-width:1;fill:none}\
-.flag{stroke:#d00;stroke-width:1.6;fill:none}.frame{fill:none;stroke:#99a}.bar{stroke:#000;stroke-width:1.2;fill:none}\
+.flag{stroke:#d00;stroke-width:1.6;fill:none}.track{fill:none;stroke-width:1.4}.band{fill:none;stroke-width:0.7;stroke-dasharray:2 2}.axis{stroke:#999;stroke-width:0.6}.frame{fill:none;stroke:#99a}.bar{stroke:#000;stroke-width:1.2;fill:none}\
 @media print{h2{page-break-after:avoid}.photo{page-break-inside:avoid}}";
 
 /// The report of an adjustment's results; `title` names the project.
@@ -215,6 +215,25 @@ fn plan_view(r: &Results) -> Markup {
             ys.push(y);
         }
     }
+    // A line scanner's strips: the fixes' X0, Y0.
+    let tracks: Vec<(&String, Vec<(f64, f64)>)> = r
+        .strips
+        .iter()
+        .map(|(id, s)| {
+            let pts = s
+                .fixes
+                .iter()
+                .filter_map(|f| Some((f.values.get("X0")?.finite()?, f.values.get("Y0")?.finite()?)))
+                .collect();
+            (id, pts)
+        })
+        .collect();
+    for (_, t) in &tracks {
+        for &(x, y) in t {
+            xs.push(x);
+            ys.push(y);
+        }
+    }
     let centres: Vec<(f64, f64)> = r
         .photo_centres
         .iter()
@@ -304,12 +323,23 @@ fn plan_view(r: &Results) -> Markup {
                     }
                 }
             }
+            @for (i, (id, t)) in tracks.iter().enumerate() {
+                @let pts: Vec<String> = t.iter().map(|&(x, y)| { let (a, b) = frame.map(x, y); format!("{a:.1},{b:.1}") }).collect();
+                polyline.track style=(format!("stroke:{}", colour(i))) points=(pts.join(" ")) {}
+                @if let Some(&(x, y)) = t.first() {
+                    @let (cx, cy) = frame.map(x, y);
+                    text.small style=(format!("fill:{}", colour(i))) x=(px(cx + 5.0)) y=(px(cy - 5.0)) { "strip " (id) }
+                }
+            }
             (scale_bar(&frame, bar, &format!("{bar} (object units)")))
         }
         p.small {
             "Projection centres (green dots, labelled), control (red triangles), check (blue squares) and tie points (grey dots); 1σ error ellipses of the points in orange and of the projection centres in green, exaggerated ×"
             (factor)
             "; outlines: the measured part of each photo's footprint at the mean point height, in the colour of the photo's label."
+            @if !tracks.is_empty() {
+                " Strips: the line scanner's track through its orientation fixes, labelled at its start."
+            }
             @if sampled {
                 " All " (centres.len()) " projection centres are dots; the " (r.photos.len()) " photos shown are labelled, with their footprints."
             }
@@ -317,7 +347,91 @@ fn plan_view(r: &Results) -> Markup {
     }
 }
 
+/// A line scanner's fixes: the corrections' plot and the table.
+fn fix_tables(r: &Results) -> Markup {
+    let angle = label(&r.angle_unit);
+    let names = ["X0", "Y0", "Z0", "about_X", "about_Y", "about_Z"];
+    html! {
+        h2 { "Orientation fixes" }
+        p.small { "Per fix: adjusted minus approximate (the GNSS/IMU records) — the centre [m] and the attitude as a small rotation about the object axes [" (angle) "] — with standard deviations." }
+        @for (id, s) in &r.strips {
+            (correction_plot(id, s, &angle))
+            table {
+                tr {
+                    th.l { "strip " (id) } th { "time [s]" }
+                    @for n in &names[..3] { th { "d" (n) } th { "σ" } }
+                    @for n in &names[3..] { th { (n) } th { "σ" } }
+                }
+                @for f in &s.fixes {
+                    tr {
+                        td.l {} td { (fmt(f.time, 3)) }
+                        @for (i, n) in names.iter().enumerate() {
+                            td { (fmt(f.correction.get(*n).copied().unwrap_or(Real(f64::NAN)), if i < 3 { 4 } else { 6 })) }
+                            td { (fmt_std(f.std.as_ref().and_then(|m| m.get(*n).copied()))) }
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// The attitude corrections of a strip's fixes against time, with their
+/// ±1σ band: where an IMU drifts, the line shows it.
+fn correction_plot(id: &str, s: &colinear_results::Strip, angle: &str) -> Markup {
+    const AXES: [(&str, &str); 3] = [("about_X", "#d62728"), ("about_Y", "#2ca02c"), ("about_Z", "#1f77b4")];
+    let t: Vec<f64> = s.fixes.iter().map(|f| f.time.get()).collect();
+    let value = |f: &colinear_results::Fix, n: &str| f.correction.get(n).and_then(|v| v.finite());
+    let sd = |f: &colinear_results::Fix, n: &str| f.std.as_ref().and_then(|m| m.get(n)).and_then(|v| v.finite());
+    let mut lo = 0.0f64;
+    let mut hi = 0.0f64;
+    for f in &s.fixes {
+        for (n, _) in AXES {
+            let v = value(f, n).unwrap_or(0.0);
+            let e = sd(f, n).unwrap_or(0.0);
+            lo = lo.min(v - e);
+            hi = hi.max(v + e);
+        }
+    }
+    let (Some(&t0), Some(&t1)) = (t.first(), t.last()) else {
+        return html! {};
+    };
+    if !(hi > lo && t1 > t0) {
+        return html! {};
+    }
+    let (w, h, m) = (900.0, 180.0, 40.0);
+    let x = |v: f64| m + (v - t0) / (t1 - t0) * (w - 2.0 * m);
+    let y = |v: f64| h - m * 0.5 - (v - lo) / (hi - lo) * (h - m);
+    let line = |n: &str, off: f64| -> String {
+        s.fixes
+            .iter()
+            .filter_map(|f| {
+                Some(format!(
+                    "{:.1},{:.1}",
+                    x(f.time.get()),
+                    y(value(f, n)? + off * sd(f, n).unwrap_or(0.0))
+                ))
+            })
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
+    html! {
+        svg xmlns="http://www.w3.org/2000/svg" width=(w) height=(h) viewBox=(format!("0 0 {w} {h}")) {
+            line.axis x1=(px(m)) x2=(px(w - m)) y1=(px(y(0.0))) y2=(px(y(0.0))) {}
+            @for (n, c) in AXES {
+                polyline.track style=(format!("stroke:{c}")) points=(line(n, 0.0)) {}
+                polyline.band style=(format!("stroke:{c}")) points=(line(n, 1.0)) {}
+                polyline.band style=(format!("stroke:{c}")) points=(line(n, -1.0)) {}
+            }
+            text.small x=(px(m)) y="12" { "strip " (id) ": attitude correction [" (angle) "], " (format!("{lo:.2e}")) " … " (format!("{hi:.2e}")) " against time " (format!("{t0:.1}")) " … " (format!("{t1:.1}")) " s; about X red, Y green, Z blue; dotted ±1σ" }
+        }
+    }
+}
+
 fn orientation_tables(r: &Results) -> Markup {
+    if r.photos.is_empty() && !r.strips.is_empty() {
+        return fix_tables(r);
+    }
     let angle = if r.rotation == colinear_results::Rotation::Quaternion {
         "-".to_string()
     } else {
@@ -409,6 +523,11 @@ fn heat_map(r: &Results) -> Markup {
 }
 
 fn residual_plots(r: &Results) -> Markup {
+    // A line scanner's residuals are along and across lines, not over a
+    // photo's format: its table of the worst is in the snooping section.
+    if r.photos.is_empty() {
+        return html! {};
+    }
     let obs = &r.observations;
     let vmax = obs
         .iter()
@@ -487,12 +606,21 @@ fn snooping(r: &Results) -> Markup {
         }
         table {
             tr {
-                th.l { "photo" } th.l { "point" } th { "vx [photo units]" } th { "vy [photo units]" }
+                @if r.strips.is_empty() {
+                    th.l { "photo" }
+                } @else {
+                    th.l { "strip" } th.l { "line" } th { "time [s]" }
+                }
+                th.l { "point" } th { "vx [photo units]" } th { "vy [photo units]" }
                 th { "r_x" } th { "r_y" } th { "w_x" } th { "w_y" } th.l {}
             }
             @for (_, o) in w.iter().take(15) {
                 tr {
                     td.l { (o.photo) }
+                    @if !r.strips.is_empty() {
+                        td.l { (o.line.as_deref().unwrap_or("")) }
+                        td { (o.time.map(|t| fmt(t, 4)).unwrap_or_default()) }
+                    }
                     td.l { (o.point) }
                     td { (fmt(o.vx, 4)) }
                     td { (fmt(o.vy, 4)) }
