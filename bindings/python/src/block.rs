@@ -8,14 +8,17 @@
 use crate::errors::{class, geometry_error_as, raise};
 use crate::signals::watching_signals;
 use colinear_formats::crs::{adjustment_in_crs, local_project, CrsError};
-use colinear_formats::project::project_from_value;
+use colinear_formats::line_scanner_results::line_scanner_results_model;
+use colinear_formats::project::any_project_from_value;
 use colinear_formats::project_json::project_json;
 use colinear_formats::results::{check_model, results_model, Layout};
-use colinear_formats::{read_project, FormatError};
+use colinear_formats::FormatError;
+use colinear_formats::{read_any_project, AnyProject, LineScannerProject};
 use colinear_lsq::{Interrupt, LinearSolver, LsqError, Options};
 use colinear_photogrammetry::adjust::{
     adjust, check_with_rank, AdjustError, AdjustedRotation, AdjustmentSettings, Severity,
 };
+use colinear_photogrammetry::line_scanner::{adjust_line_scanner, check_line_scanner, LineScannerAdjustError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 use std::path::Path;
@@ -222,10 +225,60 @@ fn crs_error(py: Python<'_>, e: CrsError) -> PyErr {
     raise::<class::InputError>(py, e.to_string(), &[])
 }
 
-/// A validated project: the core's image block and its settings.
+/// A validated project: the core's image block and its settings, or a
+/// line scanner's block (`line_scanner`; then `inner` is an empty frame
+/// project the frame methods refuse).
 #[pyclass(module = "colinear._native", name = "Project", frozen)]
 pub struct PyProject {
     inner: Arc<colinear_formats::Project>,
+    line_scanner: Option<Arc<LineScannerProject>>,
+}
+
+fn from_any(p: AnyProject) -> PyProject {
+    match p {
+        AnyProject::Frames(p) => PyProject {
+            inner: Arc::new(*p),
+            line_scanner: None,
+        },
+        AnyProject::LineScanner(ls) => PyProject {
+            inner: Arc::new(colinear_formats::Project {
+                path: ls.path.clone(),
+                settings: ls.settings.clone(),
+                block: colinear_photogrammetry::ImageBlock::new(),
+                frame: None,
+            }),
+            line_scanner: Some(Arc::new(ls)),
+        },
+    }
+}
+
+fn line_scanner_error(py: Python<'_>, e: LineScannerAdjustError) -> PyErr {
+    match &e {
+        LineScannerAdjustError::NotSolvable(report) => {
+            let findings: Vec<String> = report
+                .findings
+                .iter()
+                .filter(|f| f.severity() == Severity::Error)
+                .map(|f| f.to_string())
+                .collect();
+            let attrs: Vec<(&str, Py<PyAny>)> = match findings.into_pyobject(py) {
+                Ok(o) => vec![("findings", o.into_any().unbind())],
+                Err(_) => Vec::new(),
+            };
+            raise::<class::NotSolvableError>(py, e.to_string(), &attrs)
+        }
+        LineScannerAdjustError::TiePoint { .. } => raise::<class::NotSolvableError>(py, e.to_string(), &[]),
+        LineScannerAdjustError::Engine(LsqError::RankDeficient { .. } | LsqError::EliminatedBlockSingular { .. }) => {
+            raise::<class::NotSolvableError>(py, e.to_string(), &[])
+        }
+        LineScannerAdjustError::Engine(_) | LineScannerAdjustError::Quaternion { .. } => {
+            raise::<class::NotConvergedError>(py, e.to_string(), &[])
+        }
+        LineScannerAdjustError::Geometry(_) => raise::<class::GeometryError>(py, e.to_string(), &[]),
+        LineScannerAdjustError::Observation { .. }
+        | LineScannerAdjustError::Priors { .. }
+        | LineScannerAdjustError::DuplicatePoint(_) => raise::<class::InputError>(py, e.to_string(), &[]),
+    }
 }
 
 impl PyProject {
@@ -248,10 +301,10 @@ impl PyProject {
     #[staticmethod]
     fn load(py: Python<'_>, path: &str) -> PyResult<Self> {
         // The error is boxed to cross the GIL boundary cheaply.
-        let inner = py
-            .detach(|| read_project(Path::new(path)).map_err(Box::new))
+        let p = py
+            .detach(|| read_any_project(Path::new(path), &|_| ()).map_err(Box::new))
             .map_err(|e| input(py, *e))?;
-        Ok(PyProject { inner: Arc::new(inner) })
+        Ok(from_any(p))
     }
 
     /// Validates the project's tables (the project file's structure as
@@ -260,20 +313,46 @@ impl PyProject {
     fn from_tables(py: Python<'_>, tables: &Bound<'_, PyDict>) -> PyResult<Self> {
         let value = to_value(tables.as_any(), "project")?;
         let dir = std::env::current_dir().unwrap_or_default();
-        let inner = py
-            .detach(|| project_from_value(value, &dir).map_err(Box::new))
+        let p = py
+            .detach(|| any_project_from_value(value, &dir).map_err(Box::new))
             .map_err(|e| input(py, *e))?;
-        Ok(PyProject { inner: Arc::new(inner) })
+        Ok(from_any(p))
+    }
+
+    /// `frames` or `line_scanner`.
+    #[getter]
+    fn kind(&self) -> &'static str {
+        if self.line_scanner.is_some() {
+            "line_scanner"
+        } else {
+            "frames"
+        }
     }
 
     /// The project's tables, canonical (observations inline).
     fn tables(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
+        if let Some(ls) = &self.line_scanner {
+            return Err(raise::<class::InputError>(
+                py,
+                format!(
+                    "{}: a line scanner project's tables are its files (trajectories, observations): \
+                     Block.project and pickling are not offered for it; load it from its file",
+                    ls.path.display()
+                ),
+                &[],
+            ));
+        }
         let tables = project_json(&self.inner.block, &self.inner.settings).map_err(|e| input(py, e))?;
         to_python(py, &tables)
     }
 
-    /// Cameras, photos, points and observations: their counts.
+    /// Cameras, photos, points and observations: their counts (a line
+    /// scanner's: its camera, strips, points, observations).
     fn counts(&self) -> (usize, usize, usize, usize) {
+        if let Some(ls) = &self.line_scanner {
+            let b = &ls.block;
+            return (1, b.strips.len(), b.points.len(), b.observations.len());
+        }
         let b = &self.inner.block;
         (
             b.cameras().len(),
@@ -291,6 +370,11 @@ impl PyProject {
 
     /// The verdict before solving. Ctrl-C interrupts it.
     fn check(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
+        if let Some(ls) = &self.line_scanner {
+            let ls = Arc::clone(ls);
+            let r = py.detach(move || check_model(&check_line_scanner(&ls.block)));
+            return model_to_python(py, &r);
+        }
         let st = settings(py, &self.inner, 50, "auto", false)?;
         let p = self.local(py)?;
         let r = watching_signals(py, None, move || {
@@ -310,6 +394,9 @@ impl PyProject {
         solver: &str,
         full_covariance: bool,
     ) -> PyResult<Py<PyAny>> {
+        if let Some(ls) = &self.line_scanner {
+            return self.adjust_line_scanner(py, ls, max_iterations, solver, full_covariance);
+        }
         let mut st = settings(py, &self.inner, max_iterations, solver, full_covariance)?;
         let stop = Arc::new(AtomicBool::new(false));
         let asked = Arc::clone(&stop);
@@ -331,7 +418,50 @@ impl PyProject {
 
     fn __repr__(&self) -> String {
         let (c, ph, pt, o) = self.counts();
+        if self.line_scanner.is_some() {
+            return format!("Project(line scanner: {ph} strips, {pt} points, {o} observations)");
+        }
         format!("Project({c} cameras, {ph} photos, {pt} points, {o} observations)")
+    }
+}
+
+impl PyProject {
+    /// A line scanner's adjustment: the results model (`strips` holds the
+    /// fixes). Ctrl-C as for frames.
+    fn adjust_line_scanner(
+        &self,
+        py: Python<'_>,
+        ls: &Arc<LineScannerProject>,
+        max_iterations: usize,
+        solver: &str,
+        full_covariance: bool,
+    ) -> PyResult<Py<PyAny>> {
+        if full_covariance {
+            return Err(raise::<class::InputError>(
+                py,
+                "full_covariance is not offered for line scanner blocks yet".to_string(),
+                &[],
+            ));
+        }
+        if ls.settings.crs.is_some() {
+            return Err(raise::<class::InputError>(
+                py,
+                format!(
+                    "{}: crs is not offered for line scanner projects yet",
+                    ls.path.display()
+                ),
+                &[],
+            ));
+        }
+        let mut options = settings(py, &self.inner, max_iterations, solver, false)?.options;
+        let stop = Arc::new(AtomicBool::new(false));
+        let asked = Arc::clone(&stop);
+        options.interrupt = Some(Interrupt(Arc::new(move || asked.load(Ordering::Relaxed))));
+        let p = Arc::clone(ls);
+        let a = watching_signals(py, Some(stop), move || {
+            adjust_line_scanner(&p.block, &options).map(|a| line_scanner_results_model(&p, &a))
+        })?;
+        model_to_python(py, &a.map_err(|e| line_scanner_error(py, e))?)
     }
 }
 

@@ -42,6 +42,10 @@ def test_every_example_validates_against_the_published_schemas(name: str, tmp_pa
     for layout in ("inline", "parquet"):
         out = tmp_path / f"{layout}.results.json"
         run = _cli("adjust", project, "--quiet", "--no-report", "--tables", layout, "-o", str(out))
+        if name == "line-scanner" and layout == "parquet":
+            # Not offered yet, and said so.
+            assert run.returncode == 2 and "not offered for line scanner projects" in run.stderr, run.stderr
+            continue
         assert run.returncode == 0, run.stderr
         data = json.loads(out.read_text())
         errors = [f"{'/'.join(map(str, e.path))}: {e.message}" for e in results.iter_errors(data)]

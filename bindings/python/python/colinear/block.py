@@ -264,6 +264,13 @@ class Block:
         return b
 
     @property
+    def kind(self) -> str:
+        """``frames``, or ``line_scanner`` for a project with strips
+        (docs/line-scanner.md): its :meth:`adjust` gives the strips' fixes
+        (:meth:`Result.fix_corrections`, :meth:`Result.fix_std`)."""
+        return str(self._native.kind)
+
+    @property
     def project(self) -> Dict[str, Any]:
         """The block in the project file's structure (a new dict)."""
         tables: Dict[str, Any] = self._native.tables()
@@ -279,6 +286,8 @@ class Block:
 
     def __repr__(self) -> str:
         c, ph, pt, o = self._native.counts()
+        if self.kind == "line_scanner":
+            return f"Block(line scanner: {ph} strips, {pt} points, {o} observations)"
         return f"Block({c} cameras, {ph} photos, {pt} points, {o} observations)"
 
     def __getstate__(self) -> Dict[str, Any]:
@@ -554,7 +563,8 @@ class Result:
     @property
     def observation_ids(self) -> List[Tuple[str, str]]:
         """(photo, point) per observation, in the order of the observation
-        arrays."""
+        arrays (a line scanner's: (strip, point); its ``line`` and ``time``
+        are in ``data["observations"]``)."""
         return [(str(o["photo"]), str(o["point"])) for o in self.data.get("observations", [])]
 
     @property
@@ -582,6 +592,45 @@ class Result:
         in X, Y, Z (object units); None without check points."""
         r = self.data.get("check_rmse")
         return None if r is None else np.array([r["X"], r["Y"], r["Z"]], dtype=np.float64)
+
+    @property
+    def strip_ids(self) -> List[str]:
+        """A line scanner's strip ids, in the project's order (empty for
+        frame photos)."""
+        return list(self.data.get("strips", {}))
+
+    def _strip(self, strip: str) -> Dict[str, Any]:
+        strips: Dict[str, Any] = self.data.get("strips", {})
+        if strip not in strips:
+            raise InputError(f"no strip {strip!r} in the results (strips: {', '.join(strips) or 'none'})")
+        s: Dict[str, Any] = strips[strip]
+        return s
+
+    def fix_times(self, strip: str) -> np.ndarray:
+        """(f,) the times of a strip's orientation fixes (seconds)."""
+        return _read_only(np.array([f["time"] for f in self._strip(strip)["fixes"]], dtype=np.float64))
+
+    def fix_parameters(self, strip: str) -> np.ndarray:
+        """(f, 3 + k) a strip's adjusted fixes: X0, Y0, Z0 and the
+        attitude's parameters (sensor → object; names in
+        ``data["photo_parameters"]``, angles in the block's unit)."""
+        names = self._photo_names()
+        fixes = self._strip(strip)["fixes"]
+        return _read_only(np.array([[f[n] for n in names] for f in fixes], dtype=np.float64).reshape(-1, len(names)))
+
+    def fix_corrections(self, strip: str) -> np.ndarray:
+        """(f, 6) adjusted minus approximate (the GNSS/IMU records) per
+        fix: dX0, dY0, dZ0 (object units) and the attitude's correction as
+        a small rotation about the object X, Y, Z axes (angle unit)."""
+        fixes = self._strip(strip)["fixes"]
+        return _read_only(np.array([list(f["correction"].values()) for f in fixes], dtype=np.float64).reshape(-1, 6))
+
+    def fix_std(self, strip: str) -> np.ndarray:
+        """(f, 6) standard deviations of :meth:`fix_corrections`' six
+        components (NaN where the results hold none)."""
+        fixes = self._strip(strip)["fixes"]
+        rows = [list(f["std"].values()) if f.get("std") else [np.nan] * 6 for f in fixes]
+        return _read_only(np.array(rows, dtype=np.float64).reshape(-1, 6))
 
     @functools.cached_property
     def flagged(self) -> np.ndarray:
