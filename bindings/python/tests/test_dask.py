@@ -10,6 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import colinear
+
 distributed = pytest.importorskip("dask.distributed")
 pytest.importorskip("dask.dataframe")
 
@@ -32,6 +34,7 @@ def test_the_dask_example_equals_the_serial_results(tmp_path: Path) -> None:
     np.testing.assert_allclose(r["resected"].to_numpy(), r["serial_resected"].to_numpy(), rtol=0, atol=1e-9)
     assert (r["resected"].index == r["serial_resected"].index).all()
     np.testing.assert_allclose(r["intersected"].to_numpy(), r["serial_intersected"].to_numpy(), rtol=0, atol=1e-9)
-    assert r["adjusted"] == r["serial_adjusted"] and len(r["adjusted"]) == 4
+    # Two copies of each bundled example but the projection one.
+    assert r["adjusted"] == r["serial_adjusted"] and len(r["adjusted"]) == 2 * (len(colinear.examples.names()) - 1)
     # And right: σ0 of the resections near 1 (0.005 mm noise, sigma 0.005).
     assert 0.7 < float(np.nanmedian(r["resected"]["sigma0"])) < 1.3

@@ -63,7 +63,8 @@ class Resection:
     @property
     def std(self) -> np.ndarray:
         """Standard deviations of [X0, Y0, Z0, rotation]."""
-        return np.sqrt(np.maximum(np.diag(self.covariance), 0.0))
+        s: np.ndarray = np.sqrt(np.maximum(np.diag(self.covariance), 0.0))
+        return s
 
 
 @dataclass(frozen=True)
