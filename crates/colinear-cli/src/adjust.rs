@@ -216,7 +216,7 @@ pub fn adjusted(args: AdjustArgs) -> Result<Option<(Project, colinear_photogramm
     let project = match project {
         AnyProject::Frames(p) => *p,
         AnyProject::LineScanner(p) => {
-            crate::line_scanner::adjust(p, &args)?;
+            crate::line_scanner::adjust(p, &args, started)?;
             return Ok(None);
         }
     };

@@ -49,7 +49,8 @@ fn options(args: &AdjustArgs) -> Options {
 /// `colinear adjust` of a line scanner project: the results (every entity
 /// inline; `--tables` and `--full-covariance` are frame options), the
 /// report, the summary.
-pub fn adjust(project: LineScannerProject, args: &AdjustArgs) -> Result<(), Failure> {
+pub fn adjust(project: LineScannerProject, args: &AdjustArgs, started: std::time::Instant) -> Result<(), Failure> {
+    let read_s = started.elapsed().as_secs_f64();
     if matches!(args.tables, crate::Tables::Parquet) {
         return Err(Failure::input(format!(
             "{}: --tables parquet is not offered for line scanner projects yet (their results are inline)",
@@ -83,6 +84,7 @@ pub fn adjust(project: LineScannerProject, args: &AdjustArgs) -> Result<(), Fail
             project.path.display()
         )));
     }
+    let t_solve = std::time::Instant::now();
     let a = match adjust_line_scanner(&project.block, &options(args)) {
         Ok(a) => a,
         Err(LineScannerAdjustError::NotSolvable(report)) => {
@@ -102,6 +104,8 @@ pub fn adjust(project: LineScannerProject, args: &AdjustArgs) -> Result<(), Fail
         }
         Err(e) => return Err(Failure::input(format!("{}: {e}", project.path.display()))),
     };
+    let solve_s = t_solve.elapsed().as_secs_f64();
+    let t_write = std::time::Instant::now();
     let json = line_scanner_results_model(&project, &a);
     let mut text = serde_json::to_string_pretty(&json).map_err(|e| Failure::input(format!("results: {e}")))?;
     text.push('\n');
@@ -118,6 +122,16 @@ pub fn adjust(project: LineScannerProject, args: &AdjustArgs) -> Result<(), Fail
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_default();
         write_atomic(rp, colinear_report::html_report(&json, &title).as_bytes()).map_err(Failure::input)?;
+    }
+    if args.timings {
+        errln!(
+            "TIMINGS   read {read_s:.3} s, check, build and solve {solve_s:.3} s (Schur {:.3}, statistics {:.3}), \
+             results and report {:.3} s; total {:.3} s",
+            a.summary.timings.schur,
+            a.summary.timings.covariance,
+            t_write.elapsed().as_secs_f64(),
+            started.elapsed().as_secs_f64()
+        );
     }
     if args.json {
         out!("{text}");

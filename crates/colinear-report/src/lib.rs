@@ -282,7 +282,7 @@ fn plan_view(r: &Results) -> Markup {
     };
     let bar = nice(0.2 * (x1 - x0).max(1e-9));
     // A large block's tie points are a sample: dots, no ellipses.
-    let sampled = !centres.is_empty();
+    let sampled = !centres.is_empty() || many_points(r);
     let (w, h) = (format!("{:.0}", frame.width), format!("{:.0}", frame.height));
     html! {
         h2 { "Plan view" }
@@ -340,8 +340,11 @@ fn plan_view(r: &Results) -> Markup {
             @if !tracks.is_empty() {
                 " Strips: the line scanner's track through its orientation fixes, labelled at its start."
             }
-            @if sampled {
+            @if !centres.is_empty() {
                 " All " (centres.len()) " projection centres are dots; the " (r.photos.len()) " photos shown are labelled, with their footprints."
+            }
+            @if many_points(r) {
+                " The " (r.points.len()) " points are many: tie points are dots without ellipses."
             }
         }
     }
@@ -635,10 +638,20 @@ fn snooping(r: &Results) -> Markup {
     }
 }
 
+/// Above this many points inline results (a line scanner's, which has no
+/// tables layout) are drawn and listed as a large block's subset is: tie
+/// points as dots without ellipses, and only control and check points in
+/// the table (the results file holds every one).
+const REPORT_ALL_POINTS: usize = 2000;
+
+fn many_points(r: &Results) -> bool {
+    r.subset.is_none() && r.points.len() > REPORT_ALL_POINTS
+}
+
 fn points_table(r: &Results) -> Markup {
     // A large block lists its control and check points (the ties are in
     // the points table beside).
-    let subset = r.subset.is_some();
+    let subset = r.subset.is_some() || many_points(r);
     html! {
         @if let Some(rmse) = &r.check_rmse {
             h2 { "Check points" }

@@ -190,3 +190,46 @@ fn the_report_names_the_crs_of_the_coordinates() {
         "{html}"
     );
 }
+
+/// #18: a line scanner's strips and fixes render (track, correction plot,
+/// table), and inline results with many points draw their tie points as
+/// dots and list only control and check points.
+#[test]
+fn strips_render_and_many_inline_points_are_summarised() {
+    let mut r = fixture();
+    let fix = |t: f64| {
+        serde_json::json!({
+            "time": t, "X0": 100.0 * t, "Y0": 0.0, "Z0": 1000.0, "omega": 0.0, "phi": 0.0, "kappa": 0.0,
+            "correction": {"X0": 0.01, "Y0": 0.0, "Z0": -0.02, "about_X": 1e-4 * t, "about_Y": 0.0, "about_Z": -1e-4},
+            "std": {"X0": 0.05, "Y0": 0.05, "Z0": 0.05, "about_X": 2e-4, "about_Y": 2e-4, "about_Z": 3e-4}
+        })
+    };
+    r["photos"] = serde_json::json!({});
+    r["strips"] = serde_json::json!({"S7": {"camera": "ads", "fixes": [fix(0.0), fix(2.0), fix(4.0)]}});
+    let html = html_report(&r, "flight.toml");
+    assert!(
+        html.contains("<h2>Orientation fixes</h2>") && html.contains("strip S7: attitude correction"),
+        "{html}"
+    );
+    assert!(html.contains("class=\"track\""));
+    assert!(!html.contains("Residuals per photo"));
+    let points = r["points"].as_object().unwrap().clone();
+    let (id, tie) = points.iter().find(|(_, p)| p["role"] == "tie").unwrap();
+    let ellipses = |h: &str| h.matches("class=\"ell\"").count();
+    let few = html_report(&r, "flight.toml");
+    let mut many = points.clone();
+    for k in 0..2100 {
+        many.insert(format!("{id}_{k}"), tie.clone());
+    }
+    r["points"] = serde_json::Value::Object(many);
+    let html = html_report(&r, "flight.toml");
+    assert!(html.contains("tie points are dots without ellipses"), "{html}");
+    let ties = points.values().filter(|p| p["role"] == "tie").count();
+    assert!(ties > 0 && ellipses(&few) == points.len());
+    assert_eq!(
+        ellipses(&html),
+        points.len() - ties,
+        "every tie point's ellipse is left out"
+    );
+    assert!(html.contains("<h2>Control and check points</h2>") && !html.contains(&format!(">{id}_7<")));
+}
