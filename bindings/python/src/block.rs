@@ -193,7 +193,7 @@ fn adjust_error(py: Python<'_>, e: AdjustError) -> PyErr {
                 Ok(o) => vec![("findings", o.into_any().unbind())],
                 Err(_) => Vec::new(),
             };
-            raise::<class::NotSolvableError>(py, format!("not solvable: {}", findings.join("; ")), &attrs)
+            raise::<class::NotSolvableError>(py, format!("not solvable: {}", report.errors_in_words()), &attrs)
         }
         AdjustError::NoApproximation { .. } => raise::<class::NotSolvableError>(py, e.to_string(), &[]),
         AdjustError::NoPhotoSigma { .. }
@@ -440,16 +440,6 @@ impl PyProject {
             return Err(raise::<class::InputError>(
                 py,
                 "full_covariance is not offered for line scanner blocks yet".to_string(),
-                &[],
-            ));
-        }
-        if ls.settings.crs.is_some() {
-            return Err(raise::<class::InputError>(
-                py,
-                format!(
-                    "{}: crs is not offered for line scanner projects yet",
-                    ls.path.display()
-                ),
                 &[],
             ));
         }

@@ -6,7 +6,7 @@ use colinear_formats::results_tables::{table_paths, write_result_tables};
 use colinear_formats::{read_any_project, write_atomic, AnyProject, Project};
 use colinear_lsq::{LinearSolver, Options, Verdict};
 use colinear_photogrammetry::adjust::{
-    adjust as run_adjustment, check_with_rank, AdjustError, AdjustedRotation, AdjustmentSettings, Severity,
+    adjust as run_adjustment, check_with_rank, AdjustError, AdjustedRotation, AdjustmentSettings,
 };
 use std::path::PathBuf;
 
@@ -139,13 +139,7 @@ pub fn report(results: PathBuf, output: Option<PathBuf>) -> Result<(), Failure> 
 }
 
 pub(crate) fn first_error(report: &colinear_photogrammetry::adjust::CheckReport) -> String {
-    report
-        .findings
-        .iter()
-        .filter(|f| f.severity() == Severity::Error)
-        .map(|f| f.to_string())
-        .collect::<Vec<_>>()
-        .join("; ")
+    report.errors_in_words()
 }
 
 /// The project in the local frame of its `crs` (docs/formats.md), or as

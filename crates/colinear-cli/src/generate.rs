@@ -260,6 +260,13 @@ pub fn line_scanner(args: LineScannerArgs) -> Result<(), Failure> {
         control_every: args.control_every,
         ..LineScannerConfig::default()
     };
+    if cfg.grid_points().is_nan() || cfg.grid_points() > 5e6 {
+        return Err(Failure::input(format!(
+            "--point-spacing {} gives {:.0} terrain points: more than 5 million, refused",
+            cfg.point_spacing,
+            cfg.grid_points()
+        )));
+    }
     let (block, truth) = line_scanner_flight(&cfg, args.seed).map_err(Failure::input)?;
     let comment = format!(
         "A synthetic three-line scanner flight written by `colinear generate line-scanner` (seed {}):\n\

@@ -78,12 +78,6 @@ pub fn adjust(project: LineScannerProject, args: &AdjustArgs, started: std::time
         );
         return Ok(());
     }
-    if project.settings.crs.is_some() {
-        return Err(Failure::input(format!(
-            "{}: crs is not offered for line scanner projects yet: give the trajectory and points in a Cartesian frame",
-            project.path.display()
-        )));
-    }
     let t_solve = std::time::Instant::now();
     let a = match adjust_line_scanner(&project.block, &options(args)) {
         Ok(a) => a,
@@ -95,6 +89,12 @@ pub fn adjust(project: LineScannerProject, args: &AdjustArgs, started: std::time
                 status: exit::NOT_SOLVABLE,
                 message: format!("not solvable: {}", first_error(&report)),
             });
+        }
+        Err(e @ LineScannerAdjustError::TiePoint { .. }) => {
+            return Err(Failure {
+                status: exit::NOT_SOLVABLE,
+                message: format!("{}: not solvable: {e}", project.path.display()),
+            })
         }
         Err(LineScannerAdjustError::Engine(e)) => {
             return Err(Failure {

@@ -681,6 +681,34 @@ fn a_generated_line_scanner_flight_checks_adjusts_and_projects() {
             String::from_utf8_lossy(&out.stderr)
         );
     }
+    // A tie point whose two rays are one (a row given twice): no
+    // intersection, so not solvable (exit 3), naming the point.
+    let obs = d.join("flight.observations.csv");
+    let text = std::fs::read_to_string(&obs).unwrap();
+    let rows: Vec<&str> = text.lines().collect();
+    let ties: std::collections::HashSet<String> = std::fs::read_to_string(d.join("flight.points.csv"))
+        .unwrap()
+        .lines()
+        .filter(|l| l.contains(",tie,"))
+        .map(|l| l.split(',').next().unwrap().to_string())
+        .collect();
+    let point = |r: &str| r.split(',').nth(2).unwrap().to_string();
+    let (k, tie) = rows
+        .iter()
+        .enumerate()
+        .skip(1)
+        .map(|(k, r)| (k, point(r)))
+        .find(|(_, p)| ties.contains(p) && rows.iter().filter(|r| point(r) == *p).count() == 2)
+        .unwrap();
+    let other = rows.iter().rposition(|r| point(r) == tie).unwrap();
+    let mut edited: Vec<&str> = rows.clone();
+    edited[other] = rows[k];
+    std::fs::write(&obs, edited.join("\n") + "\n").unwrap();
+    let out = colinear().arg("adjust").arg(&project).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(3), "{err}");
+    assert!(err.contains(&format!("point {tie}")), "{err}");
+    std::fs::write(&obs, text).unwrap();
     let out = colinear()
         .args(["generate", "line-scanner", "--fix-spacing", "0", "-o"])
         .arg(&d)
@@ -688,6 +716,14 @@ fn a_generated_line_scanner_flight_checks_adjusts_and_projects() {
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--fix-spacing"));
+    // A terrain too fine to simulate is refused before any work.
+    let out = colinear()
+        .args(["generate", "line-scanner", "--point-spacing", "0.01", "-o"])
+        .arg(&d)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("more than 5 million"));
     std::fs::remove_dir_all(&d).unwrap();
 }
 

@@ -84,7 +84,8 @@ pub fn parse_trajectory_csv(
         }
         let mut v = [0.0; 7];
         for k in 0..3 + rot.len() {
-            v[k] = row.required_number(cols[1 + k], entry, &id, &names[1 + k].to_uppercase())?;
+            let name = if k < 3 { ["X0", "Y0", "Z0"][k] } else { rot[k - 3] };
+            v[k] = row.required_number(cols[1 + k], entry, &id, name)?;
         }
         let params = &v[3..3 + rot.len()];
         let r = kind

@@ -13,7 +13,7 @@
 
 use crate::csv_util::read_text;
 use crate::line_scanner_csv::{parse_line_observations_csv, read_trajectory_csv, LineTime, LineX, TrajectoryRow};
-use crate::project::{sigma3, Entry, ProjectSettings, RawCamera, RawHeader, RawId, TableLines};
+use crate::project::{Entry, ProjectSettings, RawCamera, RawHeader, RawId, TableLines};
 use crate::{FormatError, Location};
 use colinear_geometry::line_scanner::{CcdLine, LineScannerCamera, LineScannerError, OrientationFix, Trajectory};
 use colinear_geometry::rotation::{rot_x, rot_y};
@@ -24,8 +24,8 @@ use serde::Deserialize;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-/// The most orientation fixes one strip may have (a fix spacing far below
-/// the trajectory's span is refused, not allocated).
+/// The most orientation fixes a project's strips may have in all (a fix
+/// spacing far below the trajectories' spans is refused, not allocated).
 pub const MAX_FIXES_PER_STRIP: usize = 1_000_000;
 
 /// One CCD line of a line scanner camera.
@@ -95,6 +95,20 @@ pub fn angle_sigmas_about_object_axes(kind: RotationKind, angles: [f64; 3], sigm
     Sigma3::covariance(m * Matrix3::from_diagonal(&sigma.component_mul(&sigma)) * m.transpose())
 }
 
+/// Three positive numbers of a strip (`gnss_sigma`, `imu_sigma`), times
+/// `unit`.
+fn three_positive(e: &Entry<'_>, key: &str, v: Option<&[f64]>, unit: f64) -> Result<Option<Vector3>, FormatError> {
+    let Some(v) = v else { return Ok(None) };
+    if v.len() != 3 {
+        return Err(e.invalid(key, format!("{v:?} must be three positive numbers")));
+    }
+    let mut out = Vector3::zeros();
+    for k in 0..3 {
+        out[k] = e.positive(key, v[k])? * unit;
+    }
+    Ok(Some(out))
+}
+
 fn line_scanner_error(at: Location, entry: &'static str, id: &str, source: LineScannerError) -> FormatError {
     FormatError::LineScanner {
         at,
@@ -120,6 +134,18 @@ pub(crate) fn validate(
         entry: "project",
         id: "",
     };
+    if settings.crs.is_some() {
+        return Err(project_entry.invalid(
+            "crs",
+            "is not offered for line scanner projects yet: give the trajectories and points in a Cartesian frame",
+        ));
+    }
+    if parts.header.residual_frame.is_some() {
+        return Err(project_entry.invalid(
+            "residual_frame",
+            "is a frame camera's option (a line scanner's residuals are formed at the measurement)",
+        ));
+    }
     let camera = match parts.camera.len() {
         1 => parts
             .camera
@@ -166,6 +192,7 @@ pub(crate) fn validate(
     let mut strip_index: HashMap<String, usize> = HashMap::new();
     // Per strip: line rate and the time of line 0, when given.
     let mut clocks: Vec<Option<(f64, f64)>> = Vec::new();
+    let mut total_fixes = 0usize;
     for (i, raw) in parts.strip.into_iter().enumerate() {
         let id = raw.id.into_string();
         let e = Entry {
@@ -180,14 +207,14 @@ pub(crate) fn validate(
         if cam != camera_id {
             return Err(e.invalid("camera", format!("{cam:?} is not the project's camera {camera_id:?}")));
         }
-        let gnss_sigma = sigma3(&e, "gnss", raw.gnss_sigma.as_deref(), None, 1.0)?.map(|s| s.axis_sigmas());
+        let gnss_sigma = three_positive(&e, "gnss_sigma", raw.gnss_sigma.as_deref(), 1.0)?;
         if raw.imu_sigma.is_some() && !matches!(kind, RotationKind::Opk | RotationKind::Pok) {
             return Err(e.invalid(
                 "imu_sigma",
                 format!("is sigmas of angles: IMU priors need rotation = \"opk\" or \"pok\" (the project's is {kind})"),
             ));
         }
-        let imu_sigma = sigma3(&e, "imu", raw.imu_sigma.as_deref(), None, unit.to_rad(1.0))?.map(|s| s.axis_sigmas());
+        let imu_sigma = three_positive(&e, "imu_sigma", raw.imu_sigma.as_deref(), unit.to_rad(1.0))?;
         clocks.push(match (raw.line_rate, raw.first_line_time) {
             (None, None) => None,
             (Some(r), Some(t0)) if t0.is_finite() => Some((e.positive("line_rate", r)?, t0)),
@@ -200,9 +227,6 @@ pub(crate) fn validate(
         });
         let file = dir.join(&raw.trajectory);
         let rows = read_trajectory_csv(&file, &settings)?;
-        if kind == RotationKind::Quaternion && rows.iter().any(|r| r.angle_sigma.is_some()) {
-            return Err(e.invalid("trajectory", "angle sigmas need an opk or pok rotation"));
-        }
         let records = Trajectory::new(
             rows.iter()
                 .map(|r| {
@@ -225,8 +249,22 @@ pub(crate) fn validate(
                     )
                 })?,
         )
-        .map_err(|s| {
-            line_scanner_error(
+        .map_err(|s| match s {
+            // Records' times and centres are checked as they are read; a
+            // turn too fast for the records is named at its record.
+            LineScannerError::AttitudeStep { index, angle, max } => FormatError::InvalidValue {
+                at: Location {
+                    path: file.clone(),
+                    line: rows.get(index + 1).map(|r| r.line),
+                },
+                entry: "trajectory record",
+                id: id.clone(),
+                field: "attitude".into(),
+                problem: format!(
+                    "turns by {angle:.3} rad from the previous record's (at most {max}: records closer in time are needed)"
+                ),
+            },
+            s => line_scanner_error(
                 Location {
                     path: file.clone(),
                     line: None,
@@ -234,9 +272,16 @@ pub(crate) fn validate(
                 "strip",
                 &id,
                 s,
-            )
+            ),
         })?;
         let times = fix_times(&records, raw.fix_spacing, &e)?;
+        total_fixes += times.len();
+        if total_fixes > MAX_FIXES_PER_STRIP {
+            return Err(e.invalid(
+                "fix_spacing",
+                format!("gives the strips more than {MAX_FIXES_PER_STRIP} orientation fixes in all"),
+            ));
+        }
         strips.push(strip_of(
             id.clone(),
             &records,
@@ -245,6 +290,7 @@ pub(crate) fn validate(
             gnss_sigma,
             imu_sigma,
             kind,
+            &file,
             &e,
         )?);
     }
@@ -307,19 +353,24 @@ pub(crate) fn validate(
         if !point_ids.contains_key(&row.point) {
             return Err(e.invalid("point", format!("{:?} is not a point of the project", row.point)));
         }
-        let time = match row.when {
-            LineTime::Time(t) => t,
+        let (time, field) = match row.when {
+            LineTime::Time(t) => (t, "time"),
             LineTime::LineNumber(n) => {
                 let (rate, t0) = clocks[s]
                     .ok_or_else(|| e.invalid("line_number", "needs the strip's line_rate and first_line_time"))?;
-                t0 + n / rate
+                (t0 + n / rate, "line_number")
             }
         };
         let (first, last) = strips[s].trajectory.span();
         if !(time >= first && time <= last) {
+            let span = format!("strip {}'s trajectory [{first:?}, {last:?}]", row.strip);
             return Err(e.invalid(
-                "time",
-                format!("{time} s is outside strip {}'s trajectory [{first}, {last}]", row.strip),
+                field,
+                if field == "time" {
+                    format!("{time:?} s is outside {span}")
+                } else {
+                    format!("gives {time:?} s, outside {span}")
+                },
             ));
         }
         let line = &camera.lines[l];
@@ -359,6 +410,27 @@ pub(crate) fn validate(
             observations,
         },
     })
+}
+
+/// The index among `n` increasing times (`time_of(i)`) nearest to `t`.
+fn nearest(n: usize, time_of: impl Fn(usize) -> f64, t: f64) -> usize {
+    let mut lo = 0;
+    let mut hi = n;
+    // The first index whose time is not below t (a bounded bisection).
+    while lo < hi {
+        let mid = (lo + hi) / 2;
+        if time_of(mid) < t {
+            lo = mid + 1;
+        } else {
+            hi = mid;
+        }
+    }
+    let k = lo.min(n - 1);
+    if k > 0 && (time_of(k - 1) - t).abs() <= (time_of(k) - t).abs() {
+        k - 1
+    } else {
+        k
+    }
 }
 
 /// The fix times: n equal intervals of at most `spacing` over the span,
@@ -402,35 +474,53 @@ fn strip_of(
     gnss_sigma: Option<Vector3>,
     imu_sigma: Option<Vector3>,
     kind: RotationKind,
+    file: &Path,
     e: &Entry<'_>,
 ) -> Result<Strip, FormatError> {
     let geometry = |s: LineScannerError| line_scanner_error(e.at.clone(), "strip", e.id, s);
+    // A fix is informed by the records nearest to it: each record informs
+    // one fix, so that fixes denser than the records do not count a record
+    // twice (their other fixes get no prior; the images hold them).
+    let mut informed = vec![false; times.len()];
+    for r in rows {
+        informed[nearest(times.len(), |k| times[k], r.time)] = true;
+    }
     let mut fixes = Vec::with_capacity(times.len());
     let mut gnss = Vec::with_capacity(times.len());
     let mut imu = Vec::with_capacity(times.len());
-    for &t in times {
+    for (k, &t) in times.iter().enumerate() {
         let pose = records.pose(t).map_err(geometry)?;
         let r = RotationMatrix::new(pose.object_from_sensor).map_err(|g| geometry(g.into()))?;
-        // The record nearest in time gives the sigmas.
-        let k = rows.partition_point(|r| r.time < t).min(rows.len() - 1);
-        let near = if k > 0 && (rows[k - 1].time - t).abs() < (rows[k].time - t).abs() {
-            &rows[k - 1]
-        } else {
-            &rows[k]
+        // The record nearest in time gives the sigmas, and is named in errors.
+        let near = &rows[nearest(rows.len(), |i| rows[i].time, t)];
+        let record = Entry {
+            at: Location {
+                path: file.to_path_buf(),
+                line: Some(near.line),
+            },
+            entry: "trajectory record",
+            id: e.id,
         };
-        gnss.push(
-            near.centre_sigma
-                .or(gnss_sigma)
-                .map(|s| (pose.centre_in_object, Sigma3::axes(s))),
-        );
-        let imu_prior = match near.angle_sigma.or(imu_sigma) {
+        let (centre_sigma, angle_sigma) = if informed[k] {
+            (near.centre_sigma.or(gnss_sigma), near.angle_sigma.or(imu_sigma))
+        } else {
+            (None, None)
+        };
+        gnss.push(centre_sigma.map(|s| (pose.centre_in_object, Sigma3::axes(s))));
+        let imu_prior = match angle_sigma {
             None => None,
             Some(s) => {
                 let a = kind
                     .params_from_matrix(r.as_matrix(), AngleUnit::Rad)
-                    .map_err(|g| geometry(g.into()))?;
-                let sigma = angle_sigmas_about_object_axes(kind, [a[0], a[1], a[2]], s)
-                    .ok_or_else(|| e.invalid("imu_sigma", "gives no positive-definite covariance"))?;
+                    .map_err(|g| record.geometry(g))?;
+                // Of the record's own sigmas, or of the strip's imu_sigma.
+                let named = if near.angle_sigma.is_some() { &record } else { e };
+                let sigma = angle_sigmas_about_object_axes(kind, [a[0], a[1], a[2]], s).ok_or_else(|| {
+                    named.invalid(
+                        "imu sigmas",
+                        format!("{s:?} (rad) give no positive-definite covariance at the fix of t = {t:?} s"),
+                    )
+                })?;
                 Some((r, sigma))
             }
         };

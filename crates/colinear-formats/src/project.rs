@@ -76,7 +76,7 @@ pub(crate) struct RawHeader {
     angle_unit: Option<String>,
     rotation: Option<String>,
     photo_sigma: Option<f64>,
-    residual_frame: Option<String>,
+    pub(crate) residual_frame: Option<String>,
     crs: Option<String>,
     pub(crate) observations: Option<String>,
     points: Option<String>,

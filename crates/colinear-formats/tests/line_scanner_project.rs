@@ -161,7 +161,7 @@ fn bad_input_is_named_by_file_line_and_id() {
                     "\nS1,nadir,P000_000,99.0,",
                 )
             }),
-            "time 99 s is outside strip S1's trajectory [0, 30]",
+            "time 99.0 s is outside strip S1's trajectory [0.0, 30.0]",
         ),
         (
             Box::new(|p| edited(p, "flight.toml", "c = 62.77", "c = 62.77\nk1 = 0.0")),
@@ -199,6 +199,58 @@ fn bad_input_is_named_by_file_line_and_id() {
                 std::fs::write(&f, lines.join("\n")).unwrap();
             }),
             "line_number needs the strip's line_rate and first_line_time",
+        ),
+        (
+            Box::new(|p| edited(p, "flight.toml", "[project]\n", "[project]\ncrs = \"EPSG:32632\"\n")),
+            "crs is not offered for line scanner projects yet",
+        ),
+        (
+            Box::new(|p| {
+                edited(
+                    p,
+                    "flight.toml",
+                    "[project]\n",
+                    "[project]\nresidual_frame = \"corrected\"\n",
+                )
+            }),
+            "residual_frame is a frame camera's option",
+        ),
+        (
+            Box::new(|p| {
+                edited(
+                    p,
+                    "flight.toml",
+                    "fix_spacing = 2.0",
+                    "fix_spacing = 2.0\ngnss_sigma = [0.1, -1.0, 0.1]",
+                )
+            }),
+            "strip S1: gnss_sigma -1 must be finite and > 0",
+        ),
+        (
+            // A record's IMU sigmas no covariance can hold: named at the record.
+            Box::new(|p| {
+                let f = p.with_file_name("flight.S1.trajectory.csv");
+                let text = std::fs::read_to_string(&f).unwrap();
+                let mut lines: Vec<String> = text.lines().map(String::from).collect();
+                let mut fields: Vec<String> = lines[3].split(',').map(String::from).collect();
+                fields[10] = "1e200".into();
+                lines[3] = fields.join(",");
+                std::fs::write(&f, lines.join("\n") + "\n").unwrap();
+            }),
+            "flight.S1.trajectory.csv:4: trajectory record S1: imu sigmas",
+        ),
+        (
+            // A turn the records are too sparse for: named at its record.
+            Box::new(|p| {
+                let f = p.with_file_name("flight.S1.trajectory.csv");
+                let text = std::fs::read_to_string(&f).unwrap();
+                let mut lines: Vec<String> = text.lines().map(String::from).collect();
+                let mut fields: Vec<String> = lines[5].split(',').map(String::from).collect();
+                fields[4] = "150.0".into();
+                lines[5] = fields.join(",");
+                std::fs::write(&f, lines.join("\n") + "\n").unwrap();
+            }),
+            "flight.S1.trajectory.csv:6: trajectory record S1: attitude turns by",
         ),
     ];
     for (edit, expected) in cases {
@@ -256,4 +308,40 @@ fn frame_readers_refuse_a_line_scanner_project_by_name() {
     .unwrap();
     let e = read_project(&frames).unwrap_err().to_string();
     assert!(e.contains("lines are a line scanner camera's"), "{e}");
+}
+
+/// Fixes denser than the records: each record informs one fix (its
+/// nearest), so the GNSS/IMU observations count once, not once per fix
+/// (fixes every 0.1 s on records every 2 s would otherwise weigh each
+/// record 20 times and fail the χ² test). The fixes between hang on the
+/// images alone, and where those are too sparse the check names them.
+#[test]
+fn fixes_denser_than_the_records_count_each_record_once() {
+    let dir = TempDir::new();
+    let (block, path) = written(dir.path());
+    let records = block.strips[0].trajectory.fixes().len();
+    edited(&path, "flight.toml", "fix_spacing = 2.0", "fix_spacing = 0.5");
+    edited(&path, "flight.toml", "fix_spacing = 2.0", "fix_spacing = 0.5");
+    let p = read_ls(&path).unwrap();
+    let s = &p.block.strips[0];
+    assert_eq!(s.trajectory.fixes().len(), 4 * (records - 1) + 1);
+    assert_eq!(s.gnss.iter().flatten().count(), records);
+    assert_eq!(s.imu.iter().flatten().count(), records);
+    // Each prior sits at a record's time.
+    for (f, g) in s.trajectory.fixes().iter().zip(&s.gnss) {
+        assert_eq!(
+            g.is_some(),
+            (f.time / 2.0 - (f.time / 2.0).round()).abs() < 1e-9,
+            "t = {}",
+            f.time
+        );
+    }
+    // This flight's points are 250 m apart (4 s of flight): fixes half a
+    // second apart are not all held by them, and the check says which.
+    let e = adjust_line_scanner(&p.block, &Options::default()).unwrap_err();
+    let message = e.to_string();
+    assert!(
+        message.contains("not solvable") && message.contains("undetermined") && message.contains("more errors"),
+        "{message}"
+    );
 }

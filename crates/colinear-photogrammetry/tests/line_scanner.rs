@@ -293,7 +293,8 @@ fn check_counts_and_names_unreached_fixes() {
         report.findings.contains(&Finding::FixUndetermined {
             strip: bare.strips[0].id.clone(),
             fix: last,
-            time: t_last
+            time: t_last,
+            part: "centre and attitude",
         }),
         "{:?}",
         report.findings
@@ -301,4 +302,41 @@ fn check_counts_and_names_unreached_fixes() {
     let e = adjust_line_scanner(&bare, &Options::default()).unwrap_err();
     assert!(matches!(e, LineScannerAdjustError::NotSolvable(_)), "{e}");
     assert!(e.to_string().contains(&format!("fix {last}")), "{e}");
+
+    // A gap in the observations with GNSS priors only: the attitudes of
+    // the fixes whose two neighbouring intervals hold no observation are
+    // undetermined (the centres are held by GNSS), and the check names
+    // exactly those; IMU priors only: their centres.
+    for (keep_gnss, part) in [(true, "attitude"), (false, "centre")] {
+        let mut gap = block.clone();
+        let s = &mut gap.strips[0];
+        for k in 0..s.gnss.len() {
+            if keep_gnss {
+                s.imu[k] = None;
+            } else {
+                s.gnss[k] = None;
+            }
+        }
+        let times: Vec<f64> = s.trajectory.fixes().iter().map(|f| f.time).collect();
+        let (lo, hi) = (times[8], times[14]);
+        gap.observations.retain(|o| o.strip != 0 || o.time < lo || o.time > hi);
+        let report = check_line_scanner(&gap);
+        let named: Vec<usize> = report
+            .findings
+            .iter()
+            .filter_map(|f| match f {
+                Finding::FixUndetermined { fix, part: p, .. } if *p == part => Some(*fix),
+                _ => None,
+            })
+            .collect();
+        // Centres: the Lagrange window of an interval reaches one fix
+        // further on each side than SLERP's two.
+        let expected: Vec<usize> = if part == "attitude" {
+            (9..=13).collect()
+        } else {
+            (10..=12).collect()
+        };
+        assert_eq!(named, expected, "{part}: {:?}", report.findings);
+        assert_eq!(report.verdict, Verdict::NotSolvable);
+    }
 }

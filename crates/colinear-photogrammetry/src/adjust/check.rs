@@ -45,8 +45,9 @@ pub enum Finding {
         /// How many image lines see it.
         rays: usize,
     },
-    /// A line scanner's orientation fix that no observation, no GNSS and
-    /// no IMU prior reaches: its 6 degrees of freedom are undetermined.
+    /// A line scanner's orientation fix whose centre no observation's
+    /// interpolation window and no GNSS prior reaches, or whose attitude no
+    /// observation's and no IMU prior: undetermined.
     FixUndetermined {
         /// The strip.
         strip: String,
@@ -54,6 +55,8 @@ pub enum Finding {
         fix: usize,
         /// Its time (seconds).
         time: f64,
+        /// `centre`, `attitude`, or `centre and attitude`.
+        part: &'static str,
     },
     /// A point no photo measures; it is left out.
     PointNotObserved {
@@ -182,10 +185,15 @@ impl fmt::Display for Finding {
             Finding::PointOnFewerThanTwoRays { point, rays } => {
                 write!(f, "point {point} is seen by {rays} image line(s): it cannot be intersected")
             }
-            Finding::FixUndetermined { strip, fix, time } => write!(
+            Finding::FixUndetermined { strip, fix, time, part } => write!(
                 f,
-                "strip {strip}, fix {fix} (t = {time} s): no observation and no GNSS or IMU prior reach it; \
-                 give priors, or a longer fix spacing"
+                "strip {strip}, fix {fix} (t = {time:?} s): its {part} undetermined: no observation between its \
+                 neighbouring fixes{} reaches it; give priors, or a longer fix spacing",
+                match *part {
+                    "centre" => " and no GNSS prior",
+                    "attitude" => " and no IMU prior",
+                    _ => ", no GNSS and no IMU prior",
+                }
             ),
             Finding::PointNotObserved { point } => write!(f, "point {point} is measured in no photo: left out"),
             Finding::PhotoWithTooFewPoints { photo, points } => write!(
@@ -238,6 +246,9 @@ impl fmt::Display for Finding {
     }
 }
 
+/// How many errors [`CheckReport::errors_in_words`] names.
+pub const ERRORS_IN_WORDS: usize = 5;
+
 /// The result of the check.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CheckReport {
@@ -257,6 +268,23 @@ pub struct CheckReport {
 }
 
 impl CheckReport {
+    /// The errors among the findings in one line: the first
+    /// [`ERRORS_IN_WORDS`] of them, and how many more (a block with
+    /// thousands of single-ray points says so in a line, not a page).
+    pub fn errors_in_words(&self) -> String {
+        let errors: Vec<String> = self
+            .findings
+            .iter()
+            .filter(|f| f.severity() == Severity::Error)
+            .map(|f| f.to_string())
+            .collect();
+        let mut s = errors[..errors.len().min(ERRORS_IN_WORDS)].join("; ");
+        if errors.len() > ERRORS_IN_WORDS {
+            s.push_str(&format!("; and {} more errors", errors.len() - ERRORS_IN_WORDS));
+        }
+        s
+    }
+
     /// Recomputes the verdict from counts and findings.
     pub(crate) fn settle(&mut self) {
         let dof = self.unknowns - self.conditions;

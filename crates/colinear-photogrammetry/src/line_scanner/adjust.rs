@@ -5,7 +5,7 @@ use super::cost::{attitude, AttitudePriorCost, LineCost, FIX};
 use super::LineScannerBlock;
 use crate::adjust::cost::PriorCost;
 use crate::adjust::rms_per_axis;
-use crate::adjust::{AdjustmentSettings, CheckReport, Chi2Test, Severity};
+use crate::adjust::{AdjustmentSettings, CheckReport, Chi2Test};
 use crate::{PointId, PointRole};
 use colinear_geometry::estimate::{intersect_n_rays, RayObservation};
 use colinear_geometry::line_scanner::{project_at, LineScannerCamera, LineScannerError, OrientationFix, Trajectory};
@@ -68,21 +68,11 @@ pub enum LineScannerAdjustError {
     #[error(transparent)]
     Geometry(#[from] LineScannerError),
     /// The check found the block not solvable (its report says why).
-    #[error("not solvable: {}", first_error(.0))]
+    #[error("not solvable: {}", .0.errors_in_words())]
     NotSolvable(Box<CheckReport>),
     /// The engine failed (rank defect, no convergence).
     #[error(transparent)]
     Engine(#[from] LsqError),
-}
-
-fn first_error(r: &CheckReport) -> String {
-    let e: Vec<String> = r
-        .findings
-        .iter()
-        .filter(|f| f.severity() == Severity::Error)
-        .map(|f| f.to_string())
-        .collect();
-    e.join("; ")
 }
 
 /// The residuals of one line observation and their statistics.

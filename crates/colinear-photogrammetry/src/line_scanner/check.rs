@@ -14,7 +14,10 @@ use std::collections::HashMap;
 /// - conditions: 1 per fix (the quaternion's unit norm);
 ///
 /// and finds what no count shows: tie and check points on fewer than two
-/// rays, fixes nothing reaches, no datum. Observations that name a strip,
+/// rays, fixes whose centre or attitude nothing reaches (no observation
+/// whose interpolation involves it, no GNSS resp. IMU prior), no datum.
+/// What the structure cannot show (a fix reached by one observation only)
+/// the engine's factorisation finds as a rank defect. Observations that name a strip,
 /// line or point the block lacks are the adjustment's errors, not counted.
 pub fn check_line_scanner(block: &LineScannerBlock) -> CheckReport {
     let mut findings = Vec::new();
@@ -24,12 +27,14 @@ pub fn check_line_scanner(block: &LineScannerBlock) -> CheckReport {
     let index: HashMap<_, usize> = block.points.iter().enumerate().map(|(i, p)| (&p.id, i)).collect();
     let mut rays = vec![0usize; block.points.len()];
     // Per strip, per fix: whether an observation's interpolation window
-    // reaches it.
-    let mut reached: Vec<Vec<bool>> = block
+    // reaches its centre (the Lagrange fixes, 2 to 4) and its attitude (the
+    // two fixes SLERP joins).
+    let mut centre_reached: Vec<Vec<bool>> = block
         .strips
         .iter()
         .map(|s| vec![false; s.trajectory.fixes().len()])
         .collect();
+    let mut attitude_reached = centre_reached.clone();
     let mut equations = 0;
     for o in &block.observations {
         let (Some(&p), Some(strip)) = (index.get(&o.point), block.strips.get(o.strip)) else {
@@ -41,7 +46,10 @@ pub fn check_line_scanner(block: &LineScannerBlock) -> CheckReport {
         rays[p] += 1;
         equations += 2;
         for &(k, _) in &pose.position_weights {
-            reached[o.strip][k] = true;
+            centre_reached[o.strip][k] = true;
+        }
+        for (k, _) in &pose.attitude_jacobians {
+            attitude_reached[o.strip][*k] = true;
         }
     }
     let mut unknowns = 0;
@@ -55,11 +63,18 @@ pub fn check_line_scanner(block: &LineScannerBlock) -> CheckReport {
             let imu = s.imu.get(k).is_some_and(Option::is_some);
             equations += 3 * (gnss as usize + imu as usize);
             datum |= gnss;
-            if !(reached[si][k] || gnss || imu) {
+            let part = match (centre_reached[si][k] || gnss, attitude_reached[si][k] || imu) {
+                (true, true) => None,
+                (false, true) => Some("centre"),
+                (true, false) => Some("attitude"),
+                (false, false) => Some("centre and attitude"),
+            };
+            if let Some(part) = part {
                 findings.push(Finding::FixUndetermined {
                     strip: s.id.clone(),
                     fix: k,
                     time: f.time,
+                    part,
                 });
             }
         }

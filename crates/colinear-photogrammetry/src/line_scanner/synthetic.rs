@@ -85,10 +85,13 @@ pub struct LineScannerTruth {
     pub points: Vec<Vector3>,
 }
 
+/// The principal distance of [`ads40_like_camera`] (mm).
+const ADS40_C: f64 = 62.77;
+
 /// An ADS40-like camera: c = 62.77 mm, 12,000 pixels of 6.5 µm, lines at
 /// 28.4° forward, nadir and 14.2° backward.
 pub fn ads40_like_camera() -> Result<LineScannerCamera, LineScannerError> {
-    let c = 62.77;
+    let c = ADS40_C;
     let (n, s) = (12_000, 0.0065);
     let x = vec![-s * (n as f64 - 1.0) / 2.0, s];
     LineScannerCamera::new(
@@ -99,6 +102,21 @@ pub fn ads40_like_camera() -> Result<LineScannerCamera, LineScannerError> {
             CcdLine::new("backward", -c * 14.2f64.to_radians().tan(), x, n)?,
         ],
     )
+}
+
+impl LineScannerConfig {
+    /// The swath (m) of the ADS40-like camera at this height.
+    fn swath(&self, c: f64) -> f64 {
+        self.height * 12_000.0 * 0.0065 / c
+    }
+
+    /// How many grid points the terrain has (before those no line sees are
+    /// dropped): a caller bounds the work with it.
+    pub fn grid_points(&self) -> f64 {
+        let swath = self.swath(ADS40_C);
+        let across = (self.strips as f64 - 1.0) * swath * (1.0 - self.side_overlap) + swath;
+        (across / self.point_spacing + 1.0) * (self.speed * self.seconds / self.point_spacing + 1.0)
+    }
 }
 
 /// A seeded flight: true fixes with a smooth wobble; GNSS and IMU
@@ -112,7 +130,7 @@ pub fn line_scanner_flight(
 ) -> Result<(LineScannerBlock, LineScannerTruth), LineScannerError> {
     let mut rng = Rng::new(seed);
     let camera = ads40_like_camera()?;
-    let swath = cfg.height * 12_000.0 * 0.0065 / camera.c;
+    let swath = cfg.swath(camera.c);
     let spacing = swath * (1.0 - cfg.side_overlap);
     let n = (cfg.seconds / cfg.fix_spacing).round() as usize + 1;
     let drift_axis = Vector3::new(1.0, 1.0, 0.5) / 1.5;
