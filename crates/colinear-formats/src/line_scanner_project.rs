@@ -15,6 +15,7 @@ use crate::csv_util::read_text;
 use crate::line_scanner_csv::{parse_line_observations_csv, read_trajectory_csv, LineTime, LineX, TrajectoryRow};
 use crate::project::{Entry, ProjectSettings, RawCamera, RawHeader, RawId, TableLines};
 use crate::{FormatError, Location};
+use colinear_geometry::limits;
 use colinear_geometry::line_scanner::{CcdLine, LineScannerCamera, LineScannerError, OrientationFix, Trajectory};
 use colinear_geometry::rotation::{rot_x, rot_y};
 use colinear_geometry::{AngleUnit, Matrix3, RotationKind, RotationMatrix, Vector3};
@@ -390,6 +391,9 @@ pub(crate) fn validate(
             .sigma
             .or(settings.photo_sigma)
             .ok_or_else(|| e.invalid("sigma", "is missing: give a sigma column or [project] photo_sigma"))?;
+        // Beyond the geometry's limits a cost overflows: refused by name.
+        limits::within("x", x, limits::MAX_PHOTO_COORDINATE).map_err(|g| e.geometry(g))?;
+        let sigma = limits::sigma("sigma", sigma).map_err(|g| e.geometry(g))?;
         observations.push(LineObservation {
             strip: s,
             line: l,

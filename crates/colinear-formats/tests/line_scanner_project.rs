@@ -201,6 +201,22 @@ fn bad_input_is_named_by_file_line_and_id() {
             "line_number needs the strip's line_rate and first_line_time",
         ),
         (
+            Box::new(|p| {
+                let f = p.with_file_name("flight.observations.csv");
+                let text = std::fs::read_to_string(&f).unwrap();
+                let mut lines: Vec<String> = text.lines().map(String::from).collect();
+                let mut fields: Vec<String> = lines[1].split(',').map(String::from).collect();
+                fields[4] = "1e300".into();
+                lines[1] = fields.join(",");
+                std::fs::write(&f, lines.join("\n") + "\n").unwrap();
+            }),
+            "flight.observations.csv:2: observation S1/nadir/P000_000: x = 1e300 is outside the range",
+        ),
+        (
+            Box::new(|p| edited(p, "flight.toml", "photo_sigma = ", "photo_sigma = 1e-300 #")),
+            "sigma = 1e-300 is outside the range colinear accepts",
+        ),
+        (
             Box::new(|p| edited(p, "flight.toml", "[project]\n", "[project]\ncrs = \"EPSG:32632\"\n")),
             "crs is not offered for line scanner projects yet",
         ),
