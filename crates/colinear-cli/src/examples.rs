@@ -94,8 +94,9 @@ pub fn write_example(name: &str, dir: &Path) -> Result<PathBuf, Failure> {
 /// `colinear example [NAME] [-o DIR]`: lists the examples, or writes one.
 pub fn run(name: Option<String>, output: PathBuf) -> Result<(), Failure> {
     let Some(name) = name else {
+        let width = EXAMPLES.iter().map(|e| e.name.len()).max().unwrap_or(0);
         for e in EXAMPLES {
-            outln!("{:<11} {}", e.name, e.about);
+            outln!("{:<width$}  {}", e.name, e.about);
         }
         return Ok(());
     };

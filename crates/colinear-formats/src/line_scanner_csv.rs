@@ -26,8 +26,6 @@ pub struct TrajectoryRow {
     pub centre_in_object: Vector3,
     /// R (sensor → object).
     pub object_from_sensor: colinear_geometry::Matrix3,
-    /// The rotation's angles (radians) where the rotation is opk or pok.
-    pub angles: Option<[f64; 3]>,
     /// sX0, sY0, sZ0, if given.
     pub centre_sigma: Option<Vector3>,
     /// The angles' sigmas (radians), if given.
@@ -131,7 +129,6 @@ pub fn parse_trajectory_csv(
             time,
             centre_in_object: Vector3::new(v[0], v[1], v[2]),
             object_from_sensor: r,
-            angles: angled.then(|| [unit.to_rad(v[3]), unit.to_rad(v[4]), unit.to_rad(v[5])]),
             centre_sigma,
             angle_sigma,
         });
