@@ -7,7 +7,7 @@
 mod common;
 
 use colinear_geometry::numdiff::{jacobian, max_relative_error};
-use colinear_geometry::rotation::{convert, rot_x, rot_y, rot_z, Matrix3};
+use colinear_geometry::rotation::{convert, nearest_rotation, rot_x, rot_y, rot_z, rotation_vector_between, Matrix3};
 use colinear_geometry::{
     AngleAxis, GeometryError, Opk, Pok, Rotation, RotationMatrix, RotationParameterisation, UnitQuaternion, Vector3,
 };
@@ -103,6 +103,27 @@ proptest! {
         let qb = UnitQuaternion::try_from_matrix(&b).unwrap();
         assert_same_matrix(&(qa * qb).matrix(), &(a * b), 1e-13);
         assert_same_matrix(&qa.conjugate().matrix(), &a.transpose(), 1e-14);
+    }
+
+    /// `rotation_vector_between` takes a product that is a rotation to
+    /// rounding as it is: the same vector as re-orthonormalising it first
+    /// (the SVD path), for any two attitudes; and a product rounding took
+    /// further from a rotation still goes through the SVD.
+    #[test]
+    fn rotation_vector_between_as_is_matches_the_re_orthonormalised(a in random_matrix(), b in random_matrix(), e in -1e-7..1e-7f64) {
+        let svd_path = |m: &Matrix3| AngleAxis::try_from_matrix(&nearest_rotation(m).unwrap()).unwrap().vector;
+        let d = rotation_vector_between(&a, &b).unwrap();
+        prop_assume!(d.norm() < std::f64::consts::PI - 1e-6); // the sign of an axis at π is either
+        prop_assert!((d - svd_path(&(b * a.transpose()))).amax() < 1e-12, "{d}");
+        // b (I + S), S symmetric: not a rotation, and its nearest is b.
+        prop_assume!(e.abs() > 1e-11);
+        let mut s = Matrix3::identity();
+        s[(0, 1)] = e;
+        s[(1, 0)] = e;
+        let off = b * s;
+        let d_off = rotation_vector_between(&a, &off).unwrap();
+        prop_assert!((d_off - svd_path(&(off * a.transpose()))).amax() == 0.0);
+        prop_assert!((d_off - d).amax() < 1e-12, "{d_off} vs {d}");
     }
 
     #[test]

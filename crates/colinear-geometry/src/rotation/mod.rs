@@ -59,11 +59,22 @@ pub fn nearest_rotation(m: &Matrix3) -> Option<Matrix3> {
     Some(u * d * vt)
 }
 
+/// Orthogonality error `max |m mᵀ − I|` below which a product of rotations
+/// is taken as it is: re-orthonormalising it moves its rotation vector by
+/// about this much (rad), far below any photogrammetric precision, and the
+/// SVD it saves dominated the line scanner's residuals.
+pub const ORTHONORMAL_AS_IS: f64 = 1e-12;
+
 /// The rotation vector (object axes, radians) of the left rotation that
 /// takes the attitude `from` to `to`: `Log(to · fromᵀ)`, the product
-/// re-orthonormalised first.
+/// re-orthonormalised first where rounding took it further than
+/// [`ORTHONORMAL_AS_IS`] from a rotation.
 pub fn rotation_vector_between(from: &Matrix3, to: &Matrix3) -> Result<Vector3, GeometryError> {
     let m = to * from.transpose();
+    let error = (m * m.transpose() - Matrix3::identity()).abs().max();
+    if error < ORTHONORMAL_AS_IS && m.determinant() > 0.0 {
+        return Ok(AngleAxis::try_from_matrix(&m)?.vector);
+    }
     let r = nearest_rotation(&m).ok_or(GeometryError::NonFinite {
         what: "rotation matrix entry",
         value: m.iter().copied().find(|v| !v.is_finite()).unwrap_or(f64::NAN),
