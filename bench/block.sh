@@ -30,24 +30,11 @@ for a in "$@"; do
 done
 mkdir -p target/bench
 cargo build -q --release -p colinear-cli
-[ target/bench/ceres_block -nt bench/ceres_block.cc ] ||
+[ target/bench/ceres_block -nt bench/ceres_block.cc ] && [ target/bench/ceres_block -nt bench/ceres_common.h ] ||
     $CXX -O3 -march=native -std=c++17 -I/usr/include/eigen3 bench/ceres_block.cc -o target/bench/ceres_block \
         -lceres -lglog -lgflags -lpthread
 
-now() { date +%s.%N; }
-min() { echo "if ($1 < $2) $1 else $2" | bc -l; }
-# run_timed CMD...: sets WALL (best of REPEAT), PEAK (KiB) and OUT (stdout+stderr of the best run).
-run_timed() {
-    WALL=999999; PEAK=0; OUT=""
-    for _ in $(seq "$REPEAT"); do
-        local t0 t1 o w
-        t0=$(now)
-        o=$(/usr/bin/time -f "gnutime_peak %M" "$@" 2>&1) || true
-        t1=$(now)
-        w=$(echo "$t1 - $t0" | bc -l)
-        if (( $(echo "$w < $WALL" | bc -l) )); then WALL=$w; OUT=$o; PEAK=$(echo "$o" | awk '/gnutime_peak/ {print $2}'); fi
-    done
-}
+. bench/timing.sh
 
 printf "%-7s %8s %-26s %5s %16s %9s %9s %9s %9s\n" photos obs tool iters final_vtpv sigma0 wall_s peak_MiB ratio
 prev_photos=""; prev_wall=""

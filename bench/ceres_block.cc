@@ -21,51 +21,7 @@
 #include <unordered_map>
 #include <vector>
 
-using Row = std::vector<std::string>;
-
-static std::vector<Row> read_csv(const std::string& path, Row& header) {
-  std::ifstream in(path);
-  std::vector<Row> rows;
-  std::string line;
-  bool first = true;
-  while (std::getline(in, line)) {
-    if (line.empty() || line[0] == '#') continue;
-    Row r;
-    std::stringstream ss(line);
-    std::string f;
-    while (std::getline(ss, f, ',')) r.push_back(f);
-    if (!line.empty() && line.back() == ',') r.push_back("");
-    if (first) { header = r; first = false; } else rows.push_back(r);
-  }
-  return rows;
-}
-
-static int col(const Row& h, const std::string& name) {
-  for (size_t i = 0; i < h.size(); ++i) if (h[i] == name) return (int)i;
-  return -1;
-}
-
-static double toml_number(const std::string& path, const std::string& key, double fallback) {
-  std::ifstream in(path);
-  std::string line;
-  while (std::getline(in, line)) {
-    auto p = line.find('=');
-    if (p == std::string::npos) continue;
-    std::string k = line.substr(0, p);
-    k.erase(k.find_last_not_of(" \t") + 1);
-    if (k == key) return std::stod(line.substr(p + 1));
-  }
-  return fallback;
-}
-
-// R = Rx(omega) Ry(phi) Rz(kappa), photo -> object (docs/conventions.md).
-template <typename T>
-static void opk_matrix(const T* a, T R[9]) {
-  T so = sin(a[0]), co = cos(a[0]), sp = sin(a[1]), cp = cos(a[1]), sk = sin(a[2]), ck = cos(a[2]);
-  R[0] = cp * ck;                 R[1] = -cp * sk;                R[2] = sp;
-  R[3] = co * sk + so * sp * ck;  R[4] = co * ck - so * sp * sk;  R[5] = -so * cp;
-  R[6] = so * sk - co * sp * ck;  R[7] = so * ck + co * sp * sk;  R[8] = co * cp;
-}
+#include "ceres_common.h"
 
 struct Collinearity {
   Collinearity(double x, double y, double c, double x0, double y0, double w) : x(x), y(y), c(c), x0(x0), y0(y0), w(w) {}
@@ -82,16 +38,6 @@ struct Collinearity {
     return true;
   }
   double x, y, c, x0, y0, w;
-};
-
-struct Prior {
-  Prior(const double* v, const double* s) { for (int k = 0; k < 3; ++k) { x[k] = v[k]; w[k] = 1.0 / s[k]; } }
-  template <typename T>
-  bool operator()(const T* X, T* r) const {
-    for (int k = 0; k < 3; ++k) r[k] = (X[k] - T(x[k])) * T(w[k]);
-    return true;
-  }
-  double x[3], w[3];
 };
 
 int main(int argc, char** argv) {
@@ -153,24 +99,10 @@ int main(int argc, char** argv) {
     opk_matrix(&P[6 * oph[i] + 3], R);
     double v[3] = {oxy[2 * i] - x0, oxy[2 * i + 1] - y0, -c}, d[3];
     for (int r = 0; r < 3; ++r) d[r] = R[3 * r] * v[0] + R[3 * r + 1] * v[1] + R[3 * r + 2] * v[2];
-    double n = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-    for (auto& e : d) e /= n;
-    for (int r = 0; r < 3; ++r)
-      for (int s = 0; s < 3; ++s) {
-        double m = (r == s ? 1.0 : 0.0) - d[r] * d[s];
-        A[9 * q + 3 * r + s] += m;
-        b[3 * q + r] += m * P[6 * oph[i] + s];
-      }
+    add_ray(&A[9 * q], &b[3 * q], &P[6 * oph[i]], d);
   }
-  for (size_t q = 0; q < points.size(); ++q) {
-    if (role[q] == 0) continue;
-    double* a = &A[9 * q];
-    double det = a[0] * (a[4] * a[8] - a[5] * a[7]) - a[1] * (a[3] * a[8] - a[5] * a[6]) + a[2] * (a[3] * a[7] - a[4] * a[6]);
-    double inv[9] = {a[4] * a[8] - a[5] * a[7], a[2] * a[7] - a[1] * a[8], a[1] * a[5] - a[2] * a[4],
-                     a[5] * a[6] - a[3] * a[8], a[0] * a[8] - a[2] * a[6], a[2] * a[3] - a[0] * a[5],
-                     a[3] * a[7] - a[4] * a[6], a[1] * a[6] - a[0] * a[7], a[0] * a[4] - a[1] * a[3]};
-    for (int r = 0; r < 3; ++r) X[3 * q + r] = (inv[3 * r] * b[3 * q] + inv[3 * r + 1] * b[3 * q + 1] + inv[3 * r + 2] * b[3 * q + 2]) / det;
-  }
+  for (size_t q = 0; q < points.size(); ++q)
+    if (role[q] != 0) solve3(&A[9 * q], &b[3 * q], &X[3 * q]);
   double read_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_read).count();
 
   ceres::Problem problem;
