@@ -133,6 +133,35 @@ impl<'a> Table<'a> {
         parts
     }
 
+    /// The file line of the record the csv crate places at `p`. Its
+    /// position is where the previous record ended: before the blank and
+    /// comment lines it skipped, and, with CRLF line ends, on the `\n` of
+    /// the previous line (it ends a record at the `\r`). The record's own
+    /// line is past those.
+    fn record_line(&self, p: &csv::Position) -> usize {
+        let bytes = self.text.as_bytes();
+        let (mut at, mut line) = (p.byte() as usize, p.line() as usize);
+        while at < bytes.len() {
+            match bytes[at] {
+                b'\n' => line += 1,
+                b'\r' => {}
+                b'#' if at == 0 || bytes[at - 1] == b'\n' || bytes[at - 1] == b'\r' => {
+                    match bytes[at..].iter().position(|&b| b == b'\n') {
+                        Some(k) => {
+                            at += k + 1;
+                            line += 1;
+                            continue;
+                        }
+                        None => break,
+                    }
+                }
+                _ => break,
+            }
+            at += 1;
+        }
+        self.line_offset + line
+    }
+
     /// The position of a column (lower-case name), if the header has it.
     pub fn col(&self, name: &str) -> Option<usize> {
         self.headers.iter().position(|h| h == name)
@@ -147,14 +176,18 @@ impl<'a> Table<'a> {
             .map_err(|e| FormatError::Syntax {
                 at: Location {
                     path: self.path.to_path_buf(),
-                    line: e.position().map(|p| self.line_offset + p.line() as usize),
+                    line: e.position().map(|p| self.record_line(p)),
                 },
                 message: e.to_string(),
             })?;
         if !more {
             return Ok(None);
         }
-        let line = self.line_offset + self.record.position().map(|p| p.line() as usize).unwrap_or(0);
+        let line = self
+            .record
+            .position()
+            .map(|p| self.record_line(p))
+            .unwrap_or(self.line_offset);
         let (got, want) = (self.record.len(), self.headers.len());
         if got != want {
             let hint = if got > want { " (decimal comma?)" } else { "" };

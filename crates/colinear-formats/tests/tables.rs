@@ -210,18 +210,48 @@ const BAD: &[(&str, &str, &str, &str)] = &[
     ),
 ];
 
+/// Every bad row is named by its file and line, with Unix line ends and
+/// with Windows' (CRLF, as a spreadsheet saves them).
 #[test]
 fn bad_table_rows_are_named() {
-    for (photos, points, at, words) in BAD {
+    for crlf in [false, true] {
+        let ends = |t: &str| if crlf { t.replace('\n', "\r\n") } else { t.to_string() };
+        for (photos, points, at, words) in BAD {
+            let e = project(&[
+                ("project.toml", HEAD),
+                ("photos.csv", &ends(photos)),
+                ("points.csv", &ends(points)),
+                ("obs.csv", &ends("photo,point,x,y\n")),
+            ])
+            .unwrap_err()
+            .to_string();
+            assert!(
+                e.contains(at) && e.contains(words),
+                "CRLF {crlf}: want {at} … {words}, got: {e}"
+            );
+        }
+    }
+}
+
+/// A bad row after blank and comment lines is named by its own line, with
+/// either line end (the csv crate places a record where the previous one
+/// ended: both were reported lines too low).
+#[test]
+fn bad_rows_after_gaps_name_their_own_line() {
+    let obs = "# measured\n# twice\nphoto,point,x,y\n1,T1,0,0\n2,T1,0,0\n\n# a gap\n\n1,T2,0,0,9\n";
+    for ends in ["\n", "\r\n"] {
         let e = project(&[
             ("project.toml", HEAD),
-            ("photos.csv", photos),
-            ("points.csv", points),
-            ("obs.csv", "photo,point,x,y\n"),
+            ("photos.csv", PHOTOS),
+            ("points.csv", "id,X,Y,Z,role\nT1,,,,tie\nT2,,,,tie\n"),
+            ("obs.csv", &obs.replace('\n', ends)),
         ])
         .unwrap_err()
         .to_string();
-        assert!(e.contains(at) && e.contains(words), "want {at} … {words}, got: {e}");
+        assert!(
+            e.contains("obs.csv:9") && e.contains("line 9 has 5 fields"),
+            "{ends:?}: got {e}"
+        );
     }
 }
 
