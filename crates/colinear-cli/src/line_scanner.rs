@@ -124,11 +124,18 @@ pub fn adjust(project: LineScannerProject, args: &AdjustArgs, started: std::time
         write_atomic(rp, colinear_report::html_report(&json, &title).as_bytes()).map_err(Failure::input)?;
     }
     if args.timings {
+        let e = &a.summary.timings;
         errln!(
-            "TIMINGS   read {read_s:.3} s, check, build and solve {solve_s:.3} s (Schur {:.3}, statistics {:.3}), \
+            "TIMINGS   read {read_s:.3} s, check, build and solve {solve_s:.3} s (analysis {:.3}, linearise {:.3}, \
+             Schur {:.3}, reduced solve {:.3}, back-substitution {:.3}, trials {:.3}, statistics {:.3}), \
              results and report {:.3} s; total {:.3} s",
-            a.summary.timings.schur,
-            a.summary.timings.covariance,
+            e.analysis,
+            e.linearize,
+            e.schur,
+            e.solve,
+            e.back_substitute,
+            e.trial,
+            e.covariance,
             t_write.elapsed().as_secs_f64(),
             started.elapsed().as_secs_f64()
         );

@@ -645,12 +645,19 @@ fn a_generated_line_scanner_flight_checks_adjusts_and_projects() {
     let check: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     // 2 strips of 11 fixes: 7 unknowns and 1 condition each.
     assert_eq!(check["conditions"], 22);
-    let out = colinear().arg("adjust").arg(&project).output().unwrap();
+    let out = colinear()
+        .arg("adjust")
+        .arg(&project)
+        .arg("--timings")
+        .output()
+        .unwrap();
     let text = String::from_utf8_lossy(&out.stdout);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success() && text.contains("STRIPS"), "{text}{err}");
+    // The engine's parts, as for frames (bench/line_scanner.sh reads them).
     assert!(
-        out.status.success() && text.contains("STRIPS"),
-        "{text}{}",
-        String::from_utf8_lossy(&out.stderr)
+        err.contains("TIMINGS") && err.contains("reduced solve") && err.contains("statistics"),
+        "{err}"
     );
     let r: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(d.join("flight.results.json")).unwrap()).unwrap();
