@@ -9,6 +9,7 @@ use crate::observations_csv::{for_each_located_observation, ObservationRow};
 use crate::photos_csv::read_photos_csv;
 use crate::points_csv::read_points_csv;
 use crate::{FormatError, Location};
+use colinear_geometry::limits;
 use colinear_geometry::opencv::OPENCV_PARAMETERS;
 use colinear_geometry::{
     AngleUnit, BrownDistortion, CameraModel, CameraModelKind, InteriorOrientation, RotationKind, RotationMatrix,
@@ -530,7 +531,10 @@ fn validate(
     };
     let photo_sigma = header
         .photo_sigma
-        .map(|s| project_entry.positive("photo_sigma", s))
+        .map(|s| {
+            project_entry.positive("photo_sigma", s)?;
+            limits::sigma("photo_sigma", s).map_err(|g| project_entry.geometry(g))
+        })
         .transpose()?;
     let residual_frame = match &header.residual_frame {
         None => ResidualFrame::Measured,
@@ -1103,9 +1107,23 @@ fn observation_precision(
     if !(xy.x.is_finite() && xy.y.is_finite()) {
         return invalid("x, y", "must be finite".into());
     }
+    // The documented range (docs/reliability.md): beyond it a weight or a
+    // coordinate overflows the normal equations.
+    let max = limits::MAX_PHOTO_COORDINATE;
+    if xy.x.abs() > max || xy.y.abs() > max {
+        return invalid(
+            "x, y",
+            format!("({:?}, {:?}) is beyond ±{max:e} photo units", xy.x, xy.y),
+        );
+    }
+    let (lo, hi) = limits::SIGMA_RANGE;
+    let out_of_range = |s: f64| !(lo..=hi).contains(&s);
     match (sigma, cov) {
         (Some(_), Some(_)) => invalid("sigma", "and cov are both given; give one".into()),
         (None, None) => Ok(ObservationPrecision::Default),
+        (Some(s), None) if s.is_finite() && s > 0.0 && out_of_range(s) => {
+            invalid("sigma", format!("{s:?} is outside [{lo:e}, {hi:e}] photo units"))
+        }
         (Some(s), None) if s.is_finite() && s > 0.0 => Ok(ObservationPrecision::Sigma(s)),
         (Some(s), None) => invalid("sigma", format!("{s} must be finite and > 0")),
         (None, Some([sxx, sxy, syy])) => {
@@ -1114,6 +1132,12 @@ fn observation_precision(
                 return invalid(
                     "cov",
                     format!("[{sxx}, {sxy}, {syy}] is not a positive definite covariance"),
+                );
+            }
+            if out_of_range(sxx.sqrt()) || out_of_range(syy.sqrt()) {
+                return invalid(
+                    "cov",
+                    format!("[{sxx:?}, {sxy:?}, {syy:?}]: its sigmas are outside [{lo:e}, {hi:e}] photo units"),
                 );
             }
             Ok(ObservationPrecision::Covariance(nalgebra::Matrix2::new(

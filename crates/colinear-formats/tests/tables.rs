@@ -571,3 +571,44 @@ fn large_observation_tables_keep_order_and_line_numbers() {
         "got: {e}"
     );
 }
+
+/// Observations beyond the documented range (docs/reliability.md) are
+/// refused by file, line and id before the normal equations overflow (a
+/// sigma of 1e-300 gave "cost not finite" with no name), as are
+/// `photo_sigma` and a covariance whose sigmas are out of range.
+#[test]
+fn observations_beyond_the_limits_are_named() {
+    let points = "id,X,Y,Z,role\nT1,,,,tie\n";
+    for (obs, words) in [
+        ("photo,point,x,y\n1,T1,0,0\n2,T1,1e300,0\n", "obs.csv:3"),
+        ("photo,point,x,y,sigma\n1,T1,0,0,1e-300\n", "outside"),
+        ("photo,point,x,y,sigma\n1,T1,0,0,1e9\n", "outside"),
+        (
+            "photo,point,x,y,sxx,sxy,syy\n1,T1,0,0,1e-30,0,1e-6\n",
+            "its sigmas are outside",
+        ),
+    ] {
+        let e = project(&[
+            ("project.toml", HEAD),
+            ("photos.csv", PHOTOS),
+            ("points.csv", points),
+            ("obs.csv", obs),
+        ])
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains(words) && e.contains("obs.csv:") && (e.contains("1/T1") || e.contains("2/T1")),
+            "{obs}: {e}"
+        );
+    }
+    let head = HEAD.replace("photo_sigma = 0.003", "photo_sigma = 1e-300");
+    let e = project(&[
+        ("project.toml", &head),
+        ("photos.csv", PHOTOS),
+        ("points.csv", points),
+        ("obs.csv", "photo,point,x,y\n1,T1,0,0\n"),
+    ])
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("photo_sigma") && e.contains("project.toml"), "{e}");
+}
