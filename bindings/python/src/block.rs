@@ -268,9 +268,7 @@ fn line_scanner_error(py: Python<'_>, e: LineScannerAdjustError) -> PyErr {
             raise::<class::NotSolvableError>(py, e.to_string(), &attrs)
         }
         LineScannerAdjustError::TiePoint { .. } => raise::<class::NotSolvableError>(py, e.to_string(), &[]),
-        LineScannerAdjustError::Engine(LsqError::RankDeficient { .. } | LsqError::EliminatedBlockSingular { .. }) => {
-            raise::<class::NotSolvableError>(py, e.to_string(), &[])
-        }
+        LineScannerAdjustError::RankDefect { .. } => raise::<class::NotSolvableError>(py, e.to_string(), &[]),
         LineScannerAdjustError::Engine(_) | LineScannerAdjustError::Quaternion { .. } => {
             raise::<class::NotConvergedError>(py, e.to_string(), &[])
         }

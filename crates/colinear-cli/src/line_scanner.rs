@@ -90,7 +90,7 @@ pub fn adjust(project: LineScannerProject, args: &AdjustArgs, started: std::time
                 message: format!("not solvable: {}", first_error(&report)),
             });
         }
-        Err(e @ LineScannerAdjustError::TiePoint { .. }) => {
+        Err(e @ (LineScannerAdjustError::TiePoint { .. } | LineScannerAdjustError::RankDefect { .. })) => {
             return Err(Failure {
                 status: exit::NOT_SOLVABLE,
                 message: format!("{}: not solvable: {e}", project.path.display()),

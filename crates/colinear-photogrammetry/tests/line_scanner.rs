@@ -340,3 +340,46 @@ fn check_counts_and_names_unreached_fixes() {
         assert_eq!(report.verdict, Verdict::NotSolvable);
     }
 }
+
+/// A defect the check's counting cannot see: one straight strip with GNSS
+/// centres on a line, no IMU and no control leave the roll of the whole
+/// block about that line free. The engine finds it, and the error names
+/// the fixes and points it moves, not the engine's block numbers.
+#[test]
+fn a_datum_defect_beyond_counting_is_named_by_fix_and_point() {
+    use colinear_photogrammetry::line_scanner::{check_line_scanner, LineScannerAdjustError};
+    let cfg = LineScannerConfig {
+        strips: 1,
+        control_every: 0,
+        ..LineScannerConfig::default()
+    };
+    let (mut block, _) = line_scanner_flight(&cfg, 5).unwrap();
+    let s = &mut block.strips[0];
+    let (a, b) = (s.gnss[0].unwrap().0, s.gnss[s.gnss.len() - 1].unwrap().0);
+    let d = (b - a).normalize();
+    // The nearest point on the line a–b: GNSS and the approximations.
+    let on_line = |x: colinear_geometry::Vector3| a + d * (x - a).dot(&d);
+    let mut fixes = s.trajectory.fixes().to_vec();
+    for (k, f) in fixes.iter_mut().enumerate() {
+        s.imu[k] = None;
+        s.gnss[k] = s.gnss[k].map(|(x, sigma)| (on_line(x), sigma));
+        f.centre_in_object = on_line(f.centre_in_object);
+    }
+    s.trajectory = colinear_geometry::line_scanner::Trajectory::new(fixes).unwrap();
+    // Counting finds nothing wrong: every fix is reached.
+    assert_eq!(check_line_scanner(&block).verdict, Verdict::Controllable);
+    let e = adjust_line_scanner(&block, &Options::default()).unwrap_err();
+    let LineScannerAdjustError::RankDefect { directions } = &e else {
+        panic!("{e:?}")
+    };
+    // One direction: every fix's attitude (and the points) turn together.
+    assert_eq!(directions.len(), 1, "{e}");
+    let text = e.to_string();
+    assert!(
+        text.contains("strip S1, fix ")
+            && text.contains("attitude")
+            && text.contains("more")
+            && !text.contains("BlockId"),
+        "{text}"
+    );
+}

@@ -70,9 +70,81 @@ pub enum LineScannerAdjustError {
     /// The check found the block not solvable (its report says why).
     #[error("not solvable: {}", .0.errors_in_words())]
     NotSolvable(Box<CheckReport>),
-    /// The engine failed (rank defect, no convergence).
+    /// The normal equations are singular in directions the check's
+    /// counting cannot see (a datum defect of the geometry): the fixes'
+    /// and points' parameters each direction moves, in words.
+    #[error(
+        "not solvable: the observations and priors leave undetermined: {} (control points or priors fix such a direction)",
+        .directions.join("; ")
+    )]
+    RankDefect {
+        /// Per undetermined direction, the parameters it moves (the
+        /// largest first).
+        directions: Vec<String>,
+    },
+    /// The engine failed (no convergence, a residual that cannot be
+    /// evaluated).
     #[error(transparent)]
     Engine(#[from] LsqError),
+}
+
+/// At most this many parameters are named per undetermined direction, and
+/// this many directions: a block-wide defect moves every fix.
+const NAMED_IN_A_DEFECT: usize = 4;
+
+/// What a parameter block of the problem is, in words.
+enum Owner {
+    /// `strip S1, fix 3 (t = 6.0 s)`: centre, then the quaternion's tangent.
+    Fix(String),
+    /// `point P1`: X, Y, Z.
+    Point(String),
+}
+
+/// An engine error in the block's terms: a rank defect's directions by
+/// fix and point (block ids mean nothing to a user).
+fn name_engine_error(e: LsqError, owners: &HashMap<BlockId, Owner>) -> LineScannerAdjustError {
+    let directions: Vec<Vec<(BlockId, usize)>> = match &e {
+        LsqError::RankDeficient { directions } => directions
+            .iter()
+            .map(|d| d.parameters.iter().map(|&(b, c, _)| (b, c)).collect())
+            .collect(),
+        LsqError::EliminatedBlockSingular { block } => vec![vec![(*block, 0)]],
+        _ => return LineScannerAdjustError::Engine(e),
+    };
+    let words = |params: &[(BlockId, usize)]| -> String {
+        let mut named: Vec<String> = Vec::new();
+        for &(b, c) in params {
+            let w = match owners.get(&b) {
+                None => continue,
+                Some(Owner::Point(p)) => format!("{p} {}", ["X", "Y", "Z"].get(c).copied().unwrap_or("coordinates")),
+                Some(Owner::Fix(f)) => format!("{f} {}", if c < 3 { "centre" } else { "attitude" }),
+            };
+            if !named.contains(&w) {
+                named.push(w);
+            }
+        }
+        let more = named.len().saturating_sub(NAMED_IN_A_DEFECT);
+        named.truncate(NAMED_IN_A_DEFECT);
+        if more > 0 {
+            named.push(format!("and {more} more"));
+        }
+        if named.is_empty() {
+            "a direction of the block as a whole".into()
+        } else {
+            named.join(", ")
+        }
+    };
+    let mut out: Vec<String> = directions.iter().take(NAMED_IN_A_DEFECT).map(|d| words(d)).collect();
+    if directions.len() > NAMED_IN_A_DEFECT {
+        out.push(format!(
+            "and {} more direction(s)",
+            directions.len() - NAMED_IN_A_DEFECT
+        ));
+    }
+    if out.is_empty() {
+        out.push("the engine found no pivot to name".into());
+    }
+    LineScannerAdjustError::RankDefect { directions: out }
 }
 
 /// The residuals of one line observation and their statistics.
@@ -337,7 +409,18 @@ pub fn adjust_line_scanner(
         residual_ids.push(problem.add_residual(Box::new(cost), &blocks, Weight::Diagonal(vec![1.0 / o.sigma; 2])));
     }
 
-    let solution = solve(&mut problem, options)?;
+    let mut owners: HashMap<BlockId, Owner> = HashMap::new();
+    for (s, ids) in block.strips.iter().zip(&fix_blocks) {
+        for (k, (b, f)) in ids.iter().zip(s.trajectory.fixes()).enumerate() {
+            owners.insert(*b, Owner::Fix(format!("strip {}, fix {k} (t = {:?} s)", s.id, f.time)));
+        }
+    }
+    for (pt, b) in block.points.iter().zip(&point_blocks) {
+        if let Some(b) = b {
+            owners.insert(*b, Owner::Point(format!("point {}", pt.id)));
+        }
+    }
+    let solution = solve(&mut problem, options).map_err(|e| name_engine_error(e, &owners))?;
     let s0 = solution.summary.sigma0;
     let scale = s0.map_or(1.0, |s| s * s);
     let cov = |b: BlockId| -> Option<DMatrix<f64>> { solution.cofactors.as_ref().map(|c| c.block(b) * scale) };
