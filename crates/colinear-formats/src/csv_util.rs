@@ -97,8 +97,12 @@ impl<'a> Table<'a> {
     /// for reading the parts in parallel. A text with quotes is one part
     /// (a quoted field may hold a line break).
     pub fn split(self, bytes: usize) -> Vec<Table<'a>> {
-        let body = self.reader.position().byte() as usize;
+        let mut body = self.reader.position().byte() as usize;
         let text = self.text;
+        // With CRLF the header ends at its `\r`: the body starts past the `\n`.
+        if body > 0 && text.as_bytes().get(body - 1) == Some(&b'\r') && text.as_bytes().get(body) == Some(&b'\n') {
+            body += 1;
+        }
         let at_line_start = body == 0 || text.as_bytes().get(body - 1) == Some(&b'\n');
         if text.as_bytes().contains(&b'"') || body > text.len() || !at_line_start {
             return vec![self];
@@ -308,4 +312,34 @@ pub(crate) fn read_text(path: &Path) -> Result<String, FormatError> {
         path: path.to_path_buf(),
         source,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Table;
+    use std::path::Path;
+
+    /// A CRLF table splits into parts as a Unix one does (its header ends
+    /// at the `\r`), and every part's rows keep the file's line numbers.
+    #[test]
+    fn crlf_tables_split_and_keep_their_lines() {
+        for ends in ["\n", "\r\n"] {
+            let mut text = format!("# a comment{ends}a,b{ends}");
+            for i in 0..1000 {
+                text.push_str(&format!("{i},x{ends}"));
+            }
+            let table = Table::open(&text, Path::new("t.csv"), &["a", "b"], &["a"]).unwrap();
+            let mut parts = table.split(1000);
+            assert!(parts.len() > 5, "{ends:?}: {} part(s)", parts.len());
+            let mut next = 0;
+            for part in &mut parts {
+                while let Some(row) = part.next_row().unwrap() {
+                    assert_eq!(row.text(Some(0)), Some(next.to_string().as_str()), "{ends:?}");
+                    assert_eq!(row.line, next + 3, "{ends:?}: row {next}");
+                    next += 1;
+                }
+            }
+            assert_eq!(next, 1000);
+        }
+    }
 }

@@ -510,9 +510,15 @@ mod round_trip {
 /// A large observation table is parsed in parts on several threads: the
 /// rows still reach the block in file order, and a bad row far into the
 /// file is named by its own line (comments before the header counted),
-/// after every row before it — as a serial reader would.
+/// after every row before it — as a serial reader would. With Unix and
+/// with Windows line ends.
 #[test]
 fn large_observation_tables_keep_order_and_line_numbers() {
+    large_table_keeps_order_and_line_numbers("\n");
+    large_table_keeps_order_and_line_numbers("\r\n");
+}
+
+fn large_table_keeps_order_and_line_numbers(ends: &str) {
     let points: String = std::iter::once("id,X,Y,Z,role\n".to_string())
         .chain((0..60_000).map(|i| format!("T{i},,,,tie\n")))
         .collect();
@@ -525,6 +531,7 @@ fn large_observation_tables_keep_order_and_line_numbers() {
             i % 89
         ));
     }
+    let obs = obs.replace('\n', ends);
     assert!(obs.len() > 2 << 20, "the table must span several parts");
     let p = project(&[
         ("project.toml", HEAD),
@@ -548,7 +555,7 @@ fn large_observation_tables_keep_order_and_line_numbers() {
         for &(i, text) in rows {
             bad[3 + i] = text;
         }
-        let text = bad.join("\n") + "\n";
+        let text = bad.join(ends) + ends;
         project(&[
             ("project.toml", HEAD),
             ("photos.csv", PHOTOS),
