@@ -138,6 +138,46 @@ pub fn report(results: PathBuf, output: Option<PathBuf>) -> Result<(), Failure> 
     Ok(())
 }
 
+/// Writes the HTML report of `results` where `--report` asks (beside the
+/// project by default); its path, if written.
+pub(crate) fn write_report(args: &AdjustArgs, results: &colinear_results::Results) -> Result<Option<PathBuf>, Failure> {
+    let Some(path) = args
+        .report
+        .clone()
+        .map(|p| p.unwrap_or_else(|| with_suffix(&args.project, "report.html")))
+    else {
+        return Ok(None);
+    };
+    let title = args
+        .project
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    write_atomic(&path, colinear_report::html_report(results, &title).as_bytes()).map_err(Failure::input)?;
+    Ok(Some(path))
+}
+
+/// The engine's part of `--timings`: analysis, linearise, …, statistics.
+pub(crate) fn engine_timings(e: &colinear_lsq::Timings) -> String {
+    format!(
+        "analysis {:.3}, linearise {:.3}, Schur {:.3}, reduced solve {:.3}, back-substitution {:.3}, trials {:.3}, statistics {:.3}",
+        e.analysis, e.linearize, e.schur, e.solve, e.back_substitute, e.trial, e.covariance
+    )
+}
+
+/// The failure of a run that did not converge (its results are written).
+pub(crate) fn not_converged(summary: &colinear_lsq::Summary, out: &std::path::Path) -> Failure {
+    Failure {
+        status: exit::NOT_CONVERGED,
+        message: format!(
+            "not converged after {} iterations ({}); history in {}",
+            summary.iterations.len(),
+            summary.termination.name(),
+            out.display()
+        ),
+    }
+}
+
 pub(crate) fn first_error(report: &colinear_photogrammetry::adjust::CheckReport) -> String {
     report.errors_in_words()
 }
@@ -304,36 +344,18 @@ pub fn adjusted(args: AdjustArgs) -> Result<Option<(Project, colinear_photogramm
     let text = text.map_err(|e| Failure::input(format!("{}: {e}", out.display())))?;
     write_atomic(&out, text.as_bytes()).map_err(Failure::input)?;
     let write_s = t_write.elapsed().as_secs_f64();
-    let report_path = args
-        .report
-        .clone()
-        .map(|p| p.unwrap_or_else(|| with_suffix(&args.project, "report.html")));
-    if let Some(rp) = &report_path {
-        let title = args
-            .project
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        write_atomic(rp, colinear_report::html_report(&json, &title).as_bytes()).map_err(Failure::input)?;
-    }
+    let report_path = write_report(&args, &json)?;
     if args.timings {
         let t = &adjustment.timings;
         let e = &adjustment.summary.timings;
         errln!(
             "TIMINGS   read {read_s:.3} s, check {:.3} s, approximations {:.3} s, build {:.3} s, solve {:.3} s \
-             (analysis {:.3}, linearise {:.3}, Schur {:.3}, reduced solve {:.3}, back-substitution {:.3}, trials {:.3}, statistics {:.3}), \
-             assemble {:.3} s, results and report {write_s:.3} s (tables {tables_s:.3} s); total {:.3} s",
+             ({}), assemble {:.3} s, results and report {write_s:.3} s (tables {tables_s:.3} s); total {:.3} s",
             t.check,
             t.approximations,
             t.build,
             t.solve,
-            e.analysis,
-            e.linearize,
-            e.schur,
-            e.solve,
-            e.back_substitute,
-            e.trial,
-            e.covariance,
+            engine_timings(e),
             t.assemble,
             started.elapsed().as_secs_f64()
         );
@@ -356,15 +378,7 @@ pub fn adjusted(args: AdjustArgs) -> Result<Option<(Project, colinear_photogramm
         }
     }
     if !adjustment.converged() {
-        return Err(Failure {
-            status: exit::NOT_CONVERGED,
-            message: format!(
-                "not converged after {} iterations ({}); history in {}",
-                adjustment.summary.iterations.len(),
-                adjustment.summary.termination.name(),
-                out.display()
-            ),
-        });
+        return Err(not_converged(&adjustment.summary, &out));
     }
     Ok(Some((project, adjustment)))
 }

@@ -1,7 +1,7 @@
 //! `colinear check`, `adjust` and `project` on a line scanner project
 //! (docs/line-scanner.md).
 
-use crate::adjust::{default_output, first_error, with_suffix, AdjustArgs};
+use crate::adjust::{default_output, engine_timings, first_error, not_converged, write_report, AdjustArgs};
 use crate::project::OutputFormat;
 use crate::{exit, summary, Failure};
 use colinear_formats::line_scanner_results::line_scanner_results_model;
@@ -111,31 +111,11 @@ pub fn adjust(project: LineScannerProject, args: &AdjustArgs, started: std::time
     text.push('\n');
     let out = args.output.clone().unwrap_or_else(|| default_output(&args.project));
     write_atomic(&out, text.as_bytes()).map_err(Failure::input)?;
-    let report_path = args
-        .report
-        .clone()
-        .map(|p| p.unwrap_or_else(|| with_suffix(&args.project, "report.html")));
-    if let Some(rp) = &report_path {
-        let title = args
-            .project
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        write_atomic(rp, colinear_report::html_report(&json, &title).as_bytes()).map_err(Failure::input)?;
-    }
+    let report_path = write_report(args, &json)?;
     if args.timings {
-        let e = &a.summary.timings;
         errln!(
-            "TIMINGS   read {read_s:.3} s, check, build and solve {solve_s:.3} s (analysis {:.3}, linearise {:.3}, \
-             Schur {:.3}, reduced solve {:.3}, back-substitution {:.3}, trials {:.3}, statistics {:.3}), \
-             results and report {:.3} s; total {:.3} s",
-            e.analysis,
-            e.linearize,
-            e.schur,
-            e.solve,
-            e.back_substitute,
-            e.trial,
-            e.covariance,
+            "TIMINGS   read {read_s:.3} s, check, build and solve {solve_s:.3} s ({}), results and report {:.3} s; total {:.3} s",
+            engine_timings(&a.summary.timings),
             t_write.elapsed().as_secs_f64(),
             started.elapsed().as_secs_f64()
         );
@@ -150,15 +130,7 @@ pub fn adjust(project: LineScannerProject, args: &AdjustArgs, started: std::time
         }
     }
     if !a.converged() {
-        return Err(Failure {
-            status: exit::NOT_CONVERGED,
-            message: format!(
-                "not converged after {} iterations ({}); history in {}",
-                a.summary.iterations.len(),
-                a.summary.termination.name(),
-                out.display()
-            ),
-        });
+        return Err(not_converged(&a.summary, &out));
     }
     Ok(())
 }
