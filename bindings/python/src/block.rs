@@ -16,7 +16,7 @@ use colinear_formats::FormatError;
 use colinear_formats::{read_any_project, AnyProject, LineScannerProject};
 use colinear_lsq::{Interrupt, LinearSolver, LsqError, Options};
 use colinear_photogrammetry::adjust::{
-    adjust, check_with_rank, AdjustError, AdjustedRotation, AdjustmentSettings, Severity,
+    adjust, check_with_rank, AdjustError, AdjustedRotation, AdjustmentSettings, CheckReport, Severity,
 };
 use colinear_photogrammetry::line_scanner::{adjust_line_scanner, check_line_scanner, LineScannerAdjustError};
 use pyo3::prelude::*;
@@ -180,21 +180,24 @@ fn settings(
     })
 }
 
+/// `NotSolvableError` of a check's verdict, its errors as `findings`.
+fn not_solvable(py: Python<'_>, report: &CheckReport) -> PyErr {
+    let findings: Vec<String> = report
+        .findings
+        .iter()
+        .filter(|f| f.severity() == Severity::Error)
+        .map(|f| f.to_string())
+        .collect();
+    let attrs: Vec<(&str, Py<PyAny>)> = match findings.into_pyobject(py) {
+        Ok(o) => vec![("findings", o.into_any().unbind())],
+        Err(_) => Vec::new(),
+    };
+    raise::<class::NotSolvableError>(py, format!("not solvable: {}", report.errors_in_words()), &attrs)
+}
+
 fn adjust_error(py: Python<'_>, e: AdjustError) -> PyErr {
     match &e {
-        AdjustError::NotSolvable(report) => {
-            let findings: Vec<String> = report
-                .findings
-                .iter()
-                .filter(|f| f.severity() == Severity::Error)
-                .map(|f| f.to_string())
-                .collect();
-            let attrs: Vec<(&str, Py<PyAny>)> = match findings.clone().into_pyobject(py) {
-                Ok(o) => vec![("findings", o.into_any().unbind())],
-                Err(_) => Vec::new(),
-            };
-            raise::<class::NotSolvableError>(py, format!("not solvable: {}", report.errors_in_words()), &attrs)
-        }
+        AdjustError::NotSolvable(report) => not_solvable(py, report),
         AdjustError::NoApproximation { .. } => raise::<class::NotSolvableError>(py, e.to_string(), &[]),
         AdjustError::NoPhotoSigma { .. }
         | AdjustError::BadCovariance { .. }
@@ -254,19 +257,7 @@ fn from_any(p: AnyProject) -> PyProject {
 
 fn line_scanner_error(py: Python<'_>, e: LineScannerAdjustError) -> PyErr {
     match &e {
-        LineScannerAdjustError::NotSolvable(report) => {
-            let findings: Vec<String> = report
-                .findings
-                .iter()
-                .filter(|f| f.severity() == Severity::Error)
-                .map(|f| f.to_string())
-                .collect();
-            let attrs: Vec<(&str, Py<PyAny>)> = match findings.into_pyobject(py) {
-                Ok(o) => vec![("findings", o.into_any().unbind())],
-                Err(_) => Vec::new(),
-            };
-            raise::<class::NotSolvableError>(py, e.to_string(), &attrs)
-        }
+        LineScannerAdjustError::NotSolvable(report) => not_solvable(py, report),
         LineScannerAdjustError::TiePoint { .. } => raise::<class::NotSolvableError>(py, e.to_string(), &[]),
         LineScannerAdjustError::RankDefect { .. } => raise::<class::NotSolvableError>(py, e.to_string(), &[]),
         LineScannerAdjustError::Engine(_) | LineScannerAdjustError::Quaternion { .. } => {

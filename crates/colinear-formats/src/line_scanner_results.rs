@@ -3,7 +3,9 @@
 //! (an observation's `photo` is its strip, with its `line` and `time`).
 
 use crate::line_scanner_project::LineScannerProject;
-use crate::results::{angle_unit, check_model, chi2_model, history, point_model, termination, xyz};
+use crate::results::{
+    angle_unit, check_model, chi2_model, history, photo_parameter_names, point_model, termination, xyz,
+};
 use colinear_geometry::line_scanner::LineScannerCamera;
 use colinear_geometry::RotationKind;
 use colinear_photogrammetry::line_scanner::LineScannerAdjustment;
@@ -28,11 +30,7 @@ pub fn line_scanner_results_model(project: &LineScannerProject, a: &LineScannerA
     // Trajectory files are opk, pok or quaternion (angle_axis is refused
     // when they are read).
     let kind = project.settings.rotation;
-    let photo_parameters: Vec<String> = ["X0", "Y0", "Z0"]
-        .into_iter()
-        .chain(kind.param_names().iter().copied())
-        .map(String::from)
-        .collect();
+    let photo_parameters = photo_parameter_names(kind.param_names());
     let (alpha, critical) = a.snooping;
     let mut r = Results {
         schema: model::SCHEMA.into(),

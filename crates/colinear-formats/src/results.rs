@@ -318,16 +318,22 @@ fn datum_of(block: &colinear_photogrammetry::ImageBlock) -> model::Datum {
     d
 }
 
+/// The names of a photo's (or fix's) parameters: the centre, then the
+/// rotation's.
+pub(crate) fn photo_parameter_names(rotation: &[&str]) -> Vec<String> {
+    ["X0", "Y0", "Z0"]
+        .iter()
+        .chain(rotation)
+        .map(|s| s.to_string())
+        .collect()
+}
+
 /// The full results of an adjustment (`layout`: everything inline, or the
 /// tables beside and a subset here).
 pub fn results_model(project: &Project, a: &Adjustment, layout: Layout<'_>) -> Results {
     let unit = project.settings.angle_unit;
     let kind = a.rotation;
-    let photo_parameters: Vec<String> = ["X0", "Y0", "Z0"]
-        .into_iter()
-        .chain(kind.param_names().iter().copied())
-        .map(String::from)
-        .collect();
+    let photo_parameters = photo_parameter_names(kind.param_names());
     let mut r = Results {
         schema: model::SCHEMA.into(),
         converged: a.converged(),

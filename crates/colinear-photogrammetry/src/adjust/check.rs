@@ -370,30 +370,12 @@ pub fn check(block: &ImageBlock, kind: AdjustedRotation) -> CheckReport {
     let mut unknowns = 0;
     let mut conditions = 0;
     let mut datum = false;
-    for (i, p) in block.points().iter().enumerate() {
-        let rays = part.point_rays[i];
-        if rays == 0 {
-            findings.push(Finding::PointNotObserved { point: p.id.clone() });
-            continue;
-        }
-        match (p.role, p.sigma) {
-            (PointRole::Control, None) => datum = true,
-            (PointRole::Control, Some(_)) => {
-                datum = true;
-                equations += 3;
-                unknowns += 3;
-            }
-            _ => {
-                unknowns += 3;
-                if rays < 2 {
-                    findings.push(Finding::PointInFewerThanTwoPhotos {
-                        point: p.id.clone(),
-                        photos: rays,
-                    });
-                }
-            }
-        }
-    }
+    let points = count_points(block.points(), &part.point_rays, &mut findings, |point, photos| {
+        Finding::PointInFewerThanTwoPhotos { point, photos }
+    });
+    equations += points.equations;
+    unknowns += points.unknowns;
+    datum |= points.datum;
     equations += 2 * block.observations().len();
     for (i, ph) in block.photos().iter().enumerate() {
         if part.photo_points[i] == 0 {
@@ -465,4 +447,51 @@ pub fn check(block: &ImageBlock, kind: AdjustedRotation) -> CheckReport {
     };
     report.settle();
     report
+}
+
+/// What the object points add to a check's counts.
+pub(crate) struct PointCounts {
+    /// 3 per weighted control point.
+    pub equations: usize,
+    /// 3 per point not held fixed.
+    pub unknowns: usize,
+    /// Whether a control point fixes the datum.
+    pub datum: bool,
+}
+
+/// The chapter's counts of the points seen by `rays[i]` rays each, for
+/// frames and line scanners alike: a point no ray sees is left out (and
+/// named), a tie or check point on one ray is named by `few`.
+pub(crate) fn count_points(
+    points: &[crate::ObjectPoint],
+    rays: &[usize],
+    findings: &mut Vec<Finding>,
+    few: impl Fn(PointId, usize) -> Finding,
+) -> PointCounts {
+    let mut c = PointCounts {
+        equations: 0,
+        unknowns: 0,
+        datum: false,
+    };
+    for (p, &n) in points.iter().zip(rays) {
+        if n == 0 {
+            findings.push(Finding::PointNotObserved { point: p.id.clone() });
+            continue;
+        }
+        match (p.role, p.sigma) {
+            (PointRole::Control, None) => c.datum = true,
+            (PointRole::Control, Some(_)) => {
+                c.datum = true;
+                c.equations += 3;
+                c.unknowns += 3;
+            }
+            _ => {
+                c.unknowns += 3;
+                if n < 2 {
+                    findings.push(few(p.id.clone(), n));
+                }
+            }
+        }
+    }
+    c
 }

@@ -2,8 +2,8 @@
 //! counts and what cannot be determined.
 
 use super::LineScannerBlock;
+use crate::adjust::check::count_points;
 use crate::adjust::{CheckReport, Finding};
-use crate::PointRole;
 use colinear_lsq::Verdict;
 use std::collections::HashMap;
 
@@ -79,29 +79,12 @@ pub fn check_line_scanner(block: &LineScannerBlock) -> CheckReport {
             }
         }
     }
-    for (p, &n) in block.points.iter().zip(&rays) {
-        if n == 0 {
-            findings.push(Finding::PointNotObserved { point: p.id.clone() });
-            continue;
-        }
-        match (p.role, p.sigma) {
-            (PointRole::Control, None) => datum = true,
-            (PointRole::Control, Some(_)) => {
-                datum = true;
-                equations += 3;
-                unknowns += 3;
-            }
-            _ => {
-                unknowns += 3;
-                if n < 2 {
-                    findings.push(Finding::PointOnFewerThanTwoRays {
-                        point: p.id.clone(),
-                        rays: n,
-                    });
-                }
-            }
-        }
-    }
+    let points = count_points(&block.points, &rays, &mut findings, |point, rays| {
+        Finding::PointOnFewerThanTwoRays { point, rays }
+    });
+    equations += points.equations;
+    unknowns += points.unknowns;
+    datum |= points.datum;
     if !datum && !block.observations.is_empty() {
         findings.push(Finding::NoDatum);
     }
