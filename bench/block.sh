@@ -28,13 +28,8 @@ for a in "$@"; do
         *) echo "unknown argument $a" >&2; exit 2 ;;
     esac
 done
-mkdir -p target/bench
-cargo build -q --release -p colinear-cli
-[ target/bench/ceres_block -nt bench/ceres_block.cc ] && [ target/bench/ceres_block -nt bench/ceres_common.h ] ||
-    $CXX -O3 -march=native -std=c++17 -I/usr/include/eigen3 bench/ceres_block.cc -o target/bench/ceres_block \
-        -lceres -lglog -lgflags -lpthread
-
 . bench/timing.sh
+build_tools ceres_block
 
 printf "%-7s %8s %-26s %5s %16s %9s %9s %9s %9s\n" photos obs tool iters final_vtpv sigma0 wall_s peak_MiB ratio
 prev_photos=""; prev_wall=""

@@ -122,19 +122,7 @@ int main(int argc, char** argv) {
       n += 3;
     }
   }
-  ceres::Solver::Options opt_;
-  opt_.linear_solver_type = solver == "DENSE_SCHUR" ? ceres::DENSE_SCHUR : solver == "ITERATIVE_SCHUR" ? ceres::ITERATIVE_SCHUR : ceres::SPARSE_SCHUR;
-  if (solver == "ITERATIVE_SCHUR") opt_.preconditioner_type = ceres::SCHUR_JACOBI;
-  opt_.num_threads = threads;
-  opt_.max_num_iterations = 100;
-  ceres::Solver::Summary sum;
-  auto t0 = std::chrono::steady_clock::now();
-  ceres::Solve(opt_, &problem, &sum);
-  double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  int r = n - u;
-  std::printf("solver %s threads %d\nobservations %d unknowns %d redundancy %d\niterations %d\ninitial vtpv %.9e\nfinal vtpv %.9e\nsigma0 %.6f\nread %.4f\nwall %.4f\ntermination %s\n",
-              solver.c_str(), threads, n, u, r, (int)sum.iterations.size() - 1, 2 * sum.initial_cost, 2 * sum.final_cost,
-              std::sqrt(2 * sum.final_cost / r), read_s, wall, ceres::TerminationTypeToString(sum.termination_type));
+  ceres::Solver::Summary sum = solve_and_print(problem, solver, threads, n, u, read_s);
   if (covariance) {
     ceres::Covariance::Options co;
     co.num_threads = threads;
@@ -149,7 +137,7 @@ int main(int argc, char** argv) {
     double cw = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
     double c0[36];
     if (ok) cov.GetCovarianceBlock(&P[0], &P[0], c0);
-    double s2 = 2 * sum.final_cost / r;
+    double s2 = 2 * sum.final_cost / (n - u);
     std::printf("covariance %s\ncovariance wall %.4f\nphoto 0 sX0 %.6f\n", ok ? "ok" : "failed", cw, ok ? std::sqrt(c0[0] * s2) : 0.0);
   }
   return 0;

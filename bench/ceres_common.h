@@ -3,6 +3,9 @@
 // nearest a set of rays (tie points' starting values, as colinear takes
 // them).
 #pragma once
+#include <ceres/ceres.h>
+#include <chrono>
+#include <cstdio>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -91,3 +94,29 @@ struct Prior {
   }
   double x[3], w[3];
 };
+
+// Solves with Ceres' `solver` (SPARSE_SCHUR, DENSE_SCHUR or
+// ITERATIVE_SCHUR with SCHUR_JACOBI) on `threads`, at most 100 iterations,
+// and prints what the bench scripts read: n observations, u unknowns,
+// iterations, initial and final vᵀPv, σ0, the read and solve times.
+static ceres::Solver::Summary solve_and_print(ceres::Problem& problem, const std::string& solver, int threads, int n,
+                                              int u, double read_s) {
+  ceres::Solver::Options opt;
+  opt.linear_solver_type = solver == "DENSE_SCHUR"       ? ceres::DENSE_SCHUR
+                           : solver == "ITERATIVE_SCHUR" ? ceres::ITERATIVE_SCHUR
+                                                         : ceres::SPARSE_SCHUR;
+  if (solver == "ITERATIVE_SCHUR") opt.preconditioner_type = ceres::SCHUR_JACOBI;
+  opt.num_threads = threads;
+  opt.max_num_iterations = 100;
+  ceres::Solver::Summary sum;
+  auto t0 = std::chrono::steady_clock::now();
+  ceres::Solve(opt, &problem, &sum);
+  double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  int r = n - u;
+  std::printf(
+      "solver %s threads %d\nobservations %d unknowns %d redundancy %d\niterations %d\ninitial vtpv %.9e\nfinal vtpv "
+      "%.9e\nsigma0 %.6f\nread %.4f\nwall %.4f\ntermination %s\n",
+      solver.c_str(), threads, n, u, r, (int)sum.iterations.size() - 1, 2 * sum.initial_cost, 2 * sum.final_cost,
+      std::sqrt(2 * sum.final_cost / r), read_s, wall, ceres::TerminationTypeToString(sum.termination_type));
+  return sum;
+}

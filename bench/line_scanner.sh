@@ -27,13 +27,8 @@ for a in "$@"; do
         *) echo "unknown argument $a" >&2; exit 2 ;;
     esac
 done
-mkdir -p target/bench
-cargo build -q --release -p colinear-cli
-[ target/bench/ceres_line_scanner -nt bench/ceres_line_scanner.cc ] && [ target/bench/ceres_line_scanner -nt bench/ceres_common.h ] ||
-    $CXX -O3 -march=native -std=c++17 -I/usr/include/eigen3 bench/ceres_line_scanner.cc -o target/bench/ceres_line_scanner \
-        -lceres -lglog -lgflags -lpthread
-
 . bench/timing.sh
+build_tools ceres_line_scanner
 
 printf "%-9s %6s %8s %-26s %5s %16s %9s %9s %9s %7s\n" strips fixes obs tool iters final_vtpv sigma0 wall_s peak_MiB ratio
 for s in $sizes; do
