@@ -14,7 +14,7 @@ EXAMPLE := examples/aerial/project.toml
 ## README's `cargo run --release` (no second build).
 example:
 	@echo "make example: building colinear in release first (a fresh clone's first build takes several minutes)"
-	$(CARGO) run --release -q -p colinear-cli -- adjust $(EXAMPLE)
+	$(CARGO) run --release -p colinear-cli -- adjust $(EXAMPLE)
 
 ## The whole test suite: formatting, lints, Rust tests, Python tests.
 test: lint rust-test python-test

@@ -38,7 +38,7 @@ fn input(py: Python<'_>, e: FormatError) -> PyErr {
     };
     match &e {
         FormatError::InvalidValue { entry, id, field, .. } => named(entry, id, Some(field)),
-        FormatError::Geometry { entry, id, .. } => named(entry, id, None),
+        FormatError::Geometry { entry, id, .. } | FormatError::Duplicate { entry, id, .. } => named(entry, id, None),
         _ => {}
     }
     raise::<class::InputError>(py, e.to_string(), &attrs)
@@ -235,6 +235,9 @@ fn crs_error(py: Python<'_>, e: CrsError) -> PyErr {
 pub struct PyProject {
     inner: Arc<colinear_formats::Project>,
     line_scanner: Option<Arc<LineScannerProject>>,
+    /// The files it was read from (none for tables built in memory): what
+    /// its results' writers must not replace.
+    sources: Vec<String>,
 }
 
 fn from_any(p: AnyProject) -> PyProject {
@@ -242,6 +245,7 @@ fn from_any(p: AnyProject) -> PyProject {
         AnyProject::Frames(p) => PyProject {
             inner: Arc::new(*p),
             line_scanner: None,
+            sources: Vec::new(),
         },
         AnyProject::LineScanner(ls) => PyProject {
             inner: Arc::new(colinear_formats::Project {
@@ -251,6 +255,7 @@ fn from_any(p: AnyProject) -> PyProject {
                 frame: None,
             }),
             line_scanner: Some(Arc::new(ls)),
+            sources: Vec::new(),
         },
     }
 }
@@ -290,10 +295,20 @@ impl PyProject {
     #[staticmethod]
     fn load(py: Python<'_>, path: &str) -> PyResult<Self> {
         // The error is boxed to cross the GIL boundary cheaply.
-        let p = py
-            .detach(|| read_any_project(Path::new(path), &|_| ()).map_err(Box::new))
-            .map_err(|e| input(py, *e))?;
-        Ok(from_any(p))
+        let (p, sources) =
+            py.detach(|| colinear_formats::recording(|| read_any_project(Path::new(path), &|_| ()).map_err(Box::new)));
+        let mut project = from_any(p.map_err(|e| input(py, *e))?);
+        project.sources = sources
+            .into_iter()
+            .map(|f| f.path.to_string_lossy().into_owned())
+            .collect();
+        Ok(project)
+    }
+
+    /// The files the project was read from: the project file, its tables
+    /// and camera files (empty for a block built from tables).
+    fn sources(&self) -> Vec<String> {
+        self.sources.clone()
     }
 
     /// Validates the project's tables (the project file's structure as
@@ -478,12 +493,21 @@ fn results_checked(py: Python<'_>, results: &Bound<'_, PyAny>) -> PyResult<Py<Py
 }
 
 /// Writes `text` to `path` atomically (temporary file and rename).
+/// Writes `text` to `path` under colinear's output policy
+/// (docs/reliability.md): never onto one of `inputs` (the files the
+/// results came from), never onto a file colinear did not write unless
+/// `force`; atomically, or as a stream to a device.
 #[pyfunction]
-fn write_atomic(py: Python<'_>, path: &str, text: &str) -> PyResult<()> {
-    colinear_formats::write_atomic(Path::new(path), text.as_bytes()).map_err(|e| input(py, e))
+fn write_output(py: Python<'_>, path: &str, text: &str, inputs: Vec<String>, force: bool) -> PyResult<()> {
+    let inputs = inputs
+        .iter()
+        .filter_map(|p| colinear_formats::InputFile::of(Path::new(p)))
+        .collect();
+    colinear_formats::Outputs::new(inputs, force)
+        .write(Path::new(path), text.as_bytes())
+        .map_err(|e| input(py, e))
 }
 
-/// Runs the `colinear` command line (argv with the program name first).
 #[pyfunction]
 fn run_cli(py: Python<'_>, argv: Vec<String>) -> u8 {
     py.detach(|| colinear_cli::run(argv))
@@ -494,7 +518,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(report_html, m)?)?;
     m.add_function(wrap_pyfunction!(results_checked, m)?)?;
     m.add("RESULTS_SCHEMA", colinear_results::SCHEMA)?;
-    m.add_function(wrap_pyfunction!(write_atomic, m)?)?;
+    m.add_function(wrap_pyfunction!(write_output, m)?)?;
     m.add_function(wrap_pyfunction!(run_cli, m)?)?;
     Ok(())
 }

@@ -23,7 +23,7 @@ type Imported = (
 /// Writes the COLMAP model in `model` as the project `output`.
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
-#[pyo3(signature = (model, output, sigma, datum, estimate_cameras, control=None, marks=None, crs=None))]
+#[pyo3(signature = (model, output, sigma, datum, estimate_cameras, control=None, marks=None, crs=None, force=false))]
 fn import_colmap_model(
     py: Python<'_>,
     model: PathBuf,
@@ -34,6 +34,7 @@ fn import_colmap_model(
     control: Option<PathBuf>,
     marks: Option<PathBuf>,
     crs: Option<String>,
+    force: bool,
 ) -> PyResult<Imported> {
     let datum = match datum {
         "colmap" => Datum::Colmap,
@@ -49,7 +50,10 @@ fn import_colmap_model(
         crs,
     };
     let r = py
-        .detach(|| import_colmap(&model, &output, &options).map_err(Box::new))
+        .detach(|| {
+            let mut outputs = colinear_formats::Outputs::new(Vec::new(), force);
+            import_colmap(&model, &output, &options, &mut outputs).map_err(Box::new)
+        })
         .map_err(|e| input_error(py, e.to_string()))?;
     Ok((
         r.observations.to_string_lossy().to_string(),

@@ -61,7 +61,8 @@ fn geometry_class<'py>(py: Python<'py>, e: &GeometryError) -> (Bound<'py, PyType
         | GeometryError::InvalidPixelSize { .. }
         | GeometryError::UnknownAngleUnit(_)
         | GeometryError::UnknownRotationKind(_)
-        | GeometryError::WrongParameterCount { .. } => (py.get_type::<class::InputError>(), None),
+        | GeometryError::WrongParameterCount { .. }
+        | GeometryError::DistortionCount(_) => (py.get_type::<class::InputError>(), None),
     }
 }
 

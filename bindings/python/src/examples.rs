@@ -16,8 +16,9 @@ fn example_names() -> Vec<(&'static str, &'static str)> {
 
 /// Writes example `name` into `directory`; the path of its project file.
 #[pyfunction]
-fn write_example(py: Python<'_>, name: &str, directory: &str) -> PyResult<String> {
-    colinear_cli::examples::write_example(name, Path::new(directory))
+#[pyo3(signature = (name, directory, force=false))]
+fn write_example(py: Python<'_>, name: &str, directory: &str, force: bool) -> PyResult<String> {
+    colinear_cli::examples::write_example(name, Path::new(directory), force)
         .map(|p| p.to_string_lossy().into_owned())
         .map_err(|f| input_error(py, f.message))
 }

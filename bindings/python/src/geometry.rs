@@ -60,7 +60,9 @@ fn centre(py: Python<'_>, c: &[f64]) -> PyResult<Vector3> {
 }
 
 fn matrix(py: Python<'_>, kind: RotationKind, params: &[f64], unit: &str) -> PyResult<Matrix3> {
-    kind.matrix_from_params(params, parse_unit(py, unit)?)
+    let unit = parse_unit(py, unit)?;
+    crate::rotation::plausible(py, kind, unit, params)?;
+    kind.matrix_from_params(params, unit)
         .map_err(|e| geometry_error(py, &e, None))
 }
 

@@ -46,6 +46,7 @@ fn rotation_matrices<'py>(
     let mut out = Array3::<f64>::zeros((p.nrows(), 3, 3));
     for (i, row) in p.rows().into_iter().enumerate() {
         let row: Vec<f64> = row.iter().copied().collect();
+        plausible(py, kind, unit, &row)?;
         let r = kind
             .matrix_from_params(&row, unit)
             .map_err(|e| geometry_error(py, &e, Some(i)))?;
@@ -93,4 +94,13 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(rotation_params, m)?)?;
     m.add_function(wrap_pyfunction!(radians_per_unit, m)?)?;
     Ok(())
+}
+
+/// The CLI's and the project files' guard on angles read as radians (#29):
+/// a parameter beyond a full turn is refused, naming the likely unit.
+pub(crate) fn plausible(py: Python<'_>, kind: RotationKind, unit: AngleUnit, params: &[f64]) -> PyResult<()> {
+    match colinear_formats::implausible_radians(kind, unit, params) {
+        Some((name, problem)) => Err(input_error(py, format!("{name} {problem}"))),
+        None => Ok(()),
+    }
 }

@@ -3,7 +3,7 @@
 use crate::{exit, summary, Failure, Solver};
 use colinear_formats::results::{check_model, results_model, Layout};
 use colinear_formats::results_tables::{table_paths, write_result_tables};
-use colinear_formats::{read_any_project, write_atomic, AnyProject, Project};
+use colinear_formats::{read_any_project, recording, AnyProject, InputKind, Outputs, Project};
 use colinear_lsq::{LinearSolver, Options, Verdict};
 use colinear_photogrammetry::adjust::{
     adjust as run_adjustment, check_with_rank, AdjustError, AdjustedRotation, AdjustmentSettings,
@@ -26,6 +26,8 @@ pub struct AdjustArgs {
     pub timings: bool,
     /// Where the per-entity results go.
     pub tables: crate::Tables,
+    /// Replace existing files colinear did not write.
+    pub force: bool,
 }
 
 /// Above this many observations `--tables auto` writes Parquet tables.
@@ -40,7 +42,42 @@ fn adjusted_rotation(project: &Project, path: &std::path::Path) -> Result<Adjust
     })
 }
 
+/// The most unknowns `--full-covariance` is offered for: u² entries, 25 M
+/// doubles at this bound (200 MB in memory, several times that as JSON).
+pub const FULL_COVARIANCE_MAX_UNKNOWNS: usize = 5_000;
+
+/// `--full-covariance` given for a block it can be computed for, or refused
+/// by name before any work (#29: a large block's run exited 0 without it).
+/// It needs the dense reduced solve, which `--solver auto` then takes.
+fn full_covariance_solver(project: &Project, args: &AdjustArgs) -> Result<LinearSolver, Failure> {
+    let chosen = LinearSolver::from(args.solver);
+    if !args.full_covariance {
+        return Ok(chosen);
+    }
+    let b = &project.block;
+    let unknowns = 6 * b.photos().len() + 3 * b.points().len();
+    if unknowns > FULL_COVARIANCE_MAX_UNKNOWNS {
+        return Err(Failure::input(format!(
+            "{}: --full-covariance is offered up to {FULL_COVARIANCE_MAX_UNKNOWNS} unknowns, and this block has about \
+             {unknowns} ({} photos, {} points): its u² entries would not fit a results file; every photo's and \
+             point's covariance is in the results without it",
+            args.project.display(),
+            b.photos().len(),
+            b.points().len()
+        )));
+    }
+    match chosen {
+        LinearSolver::Auto | LinearSolver::DenseSchur => Ok(LinearSolver::DenseSchur),
+        LinearSolver::DenseNormal => Ok(LinearSolver::DenseNormal),
+        other => Err(Failure::input(format!(
+            "--full-covariance needs a dense solve (--solver auto, dense-schur or dense-normal), not {}",
+            other.name()
+        ))),
+    }
+}
+
 fn settings(project: &Project, args: &AdjustArgs) -> Result<AdjustmentSettings, Failure> {
+    let linear_solver = full_covariance_solver(project, args)?;
     Ok(AdjustmentSettings {
         rotation: adjusted_rotation(project, &args.project)?,
         photo_sigma: project.settings.photo_sigma,
@@ -51,7 +88,7 @@ fn settings(project: &Project, args: &AdjustArgs) -> Result<AdjustmentSettings, 
                 .time_limit
                 .filter(|t| t.is_finite() && *t >= 0.0)
                 .map(std::time::Duration::from_secs_f64),
-            linear_solver: LinearSolver::from(args.solver),
+            linear_solver,
             ..Options::default()
         },
         full_covariance: args.full_covariance,
@@ -86,33 +123,15 @@ fn default_report(results: &std::path::Path) -> PathBuf {
     }
 }
 
-/// What the first bytes of a file colinear wrote hold.
-const REPORT_MARK: &str = "<title>colinear: ";
-const RESULTS_MARK: &str = "\"schema\": \"colinear.results/";
-
-/// A file at a default path (one the user did not name) is replaced only
-/// if it is missing or colinear wrote it; anything else is refused, never
-/// overwritten silently.
-fn replaceable(path: &std::path::Path, mark: &str) -> Result<(), Failure> {
-    use std::io::Read;
-    let Ok(f) = std::fs::File::open(path) else {
-        return Ok(());
-    };
-    let mut head = Vec::new();
-    let _ = f.take(4096).read_to_end(&mut head);
-    if String::from_utf8_lossy(&head).contains(mark) {
-        return Ok(());
-    }
-    Err(Failure::input(format!(
-        "{}: exists and was not written by colinear; not overwritten (name the output file, or move this one)",
-        path.display()
-    )))
-}
-
 /// `colinear report RESULTS.json`: the HTML report from saved results.
-pub fn report(results: PathBuf, output: Option<PathBuf>) -> Result<(), Failure> {
-    let text = std::fs::read_to_string(&results).map_err(|e| Failure::input(format!("{}: {e}", results.display())))?;
+pub fn report(results: PathBuf, output: Option<PathBuf>, force: bool) -> Result<(), Failure> {
+    let (text, inputs) = recording(|| colinear_formats::read_input_text(&results, InputKind::Results));
+    let text = text.map_err(Failure::input)?;
     let json = colinear_results::Results::from_json(&text).map_err(|e| match e {
+        colinear_results::ReadError::Json(e) if !text.trim_start().starts_with('{') => Failure::input(format!(
+            "{}: not a colinear results file (it is not JSON; `colinear adjust` writes NAME.results.json): {e}",
+            results.display()
+        )),
         colinear_results::ReadError::Json(e) => Failure::input(format!("{}:{}: {e}", results.display(), e.line())),
         colinear_results::ReadError::Schema { found: None } => Failure::input(format!(
             "{}: not a colinear results file (no schema {})",
@@ -121,31 +140,35 @@ pub fn report(results: PathBuf, output: Option<PathBuf>) -> Result<(), Failure> 
         )),
         e => Failure::input(format!("{}: {e}", results.display())),
     })?;
-    let out = match output {
-        Some(p) => p,
-        None => {
-            let p = default_report(&results);
-            replaceable(&p, REPORT_MARK)?;
-            p
-        }
-    };
+    let out = output.unwrap_or_else(|| default_report(&results));
+    let outputs = Outputs::new(inputs, force);
     let title = results
         .file_name()
         .map(|n| n.to_string_lossy().replace(".results.json", ".toml"))
         .unwrap_or_default();
-    write_atomic(&out, colinear_report::html_report(&json, &title).as_bytes()).map_err(Failure::input)?;
+    outputs
+        .write(&out, colinear_report::html_report(&json, &title).as_bytes())
+        .map_err(Failure::input)?;
     outln!("report written to {}", out.display());
     Ok(())
 }
 
-/// Writes the HTML report of `results` where `--report` asks (beside the
-/// project by default); its path, if written.
-pub(crate) fn write_report(args: &AdjustArgs, results: &colinear_results::Results) -> Result<Option<PathBuf>, Failure> {
-    let Some(path) = args
-        .report
+/// Where `--report` asks for the HTML report (beside the project by
+/// default), or `None` without one.
+pub(crate) fn report_path(args: &AdjustArgs) -> Option<PathBuf> {
+    args.report
         .clone()
         .map(|p| p.unwrap_or_else(|| with_suffix(&args.project, "report.html")))
-    else {
+}
+
+/// Writes the HTML report of `results` where `--report` asks; its path, if
+/// written.
+pub(crate) fn write_report(
+    args: &AdjustArgs,
+    results: &colinear_results::Results,
+    outputs: &Outputs,
+) -> Result<Option<PathBuf>, Failure> {
+    let Some(path) = report_path(args) else {
         return Ok(None);
     };
     let title = args
@@ -153,8 +176,33 @@ pub(crate) fn write_report(args: &AdjustArgs, results: &colinear_results::Result
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    write_atomic(&path, colinear_report::html_report(results, &title).as_bytes()).map_err(Failure::input)?;
+    outputs
+        .write(&path, colinear_report::html_report(results, &title).as_bytes())
+        .map_err(Failure::input)?;
     Ok(Some(path))
+}
+
+/// The outputs of an `adjust` run that read `inputs`: the results file,
+/// the report and (`parquet`) the tables, each claimed before any work.
+pub(crate) fn claim_outputs(
+    args: &AdjustArgs,
+    inputs: Vec<colinear_formats::InputFile>,
+    parquet: bool,
+) -> Result<(Outputs, PathBuf), Failure> {
+    let mut outputs = Outputs::new(inputs, args.force);
+    // And whatever else the command read before (calibrate's marks).
+    outputs.add_inputs(colinear_formats::recorded());
+    let out = args.output.clone().unwrap_or_else(|| default_output(&args.project));
+    outputs.claim(&out).map_err(Failure::input)?;
+    if let Some(report) = report_path(args) {
+        outputs.claim(&report).map_err(Failure::input)?;
+    }
+    if parquet {
+        for p in table_paths(&out) {
+            outputs.claim(&p).map_err(Failure::input)?;
+        }
+    }
+    Ok((outputs, out))
 }
 
 /// The engine's part of `--timings`: analysis, linearise, …, statistics.
@@ -228,31 +276,36 @@ pub fn adjust(args: AdjustArgs) -> Result<(), Failure> {
 /// `--show-config`).
 pub fn adjusted(args: AdjustArgs) -> Result<Option<(Project, colinear_photogrammetry::adjust::Adjustment)>, Failure> {
     let started = std::time::Instant::now();
-    // Refused before the work, not after it.
-    if args.output.is_none() && !args.show_config {
-        replaceable(&default_output(&args.project), RESULTS_MARK)?;
-    }
-    if let (Some(None), false) = (&args.report, args.show_config) {
-        replaceable(&with_suffix(&args.project, "report.html"), REPORT_MARK)?;
-    }
     // Progress on long runs, only where a person watches (stderr a terminal).
     let watched = crate::progress::wanted(args.quiet || args.json);
     if watched {
         errln!("reading {} …", args.project.display());
     }
-    let project = if watched {
-        let bar = crate::progress::phases(started);
-        read_any_project(&args.project, &|f| (bar.0)("reading", f))
-    } else {
-        read_any_project(&args.project, &|_| ())
-    }
-    .map_err(Failure::input)?;
-    let project = match project {
+    let (project, inputs) = recording(|| {
+        if watched {
+            let bar = crate::progress::phases(started);
+            read_any_project(&args.project, &|f| (bar.0)("reading", f))
+        } else {
+            read_any_project(&args.project, &|_| ())
+        }
+    });
+    let project = match project.map_err(Failure::input)? {
         AnyProject::Frames(p) => *p,
         AnyProject::LineScanner(p) => {
-            crate::line_scanner::adjust(p, &args, started)?;
+            crate::line_scanner::adjust(p, &args, started, inputs)?;
             return Ok(None);
         }
+    };
+    let parquet = match args.tables {
+        crate::Tables::Inline => false,
+        crate::Tables::Parquet => true,
+        crate::Tables::Auto => project.block.observations().len() > INLINE_LIMIT,
+    };
+    // Refused before the work, not after it.
+    let (outputs, out) = if args.show_config {
+        (Outputs::default(), PathBuf::new())
+    } else {
+        claim_outputs(&args, inputs, parquet)?
     };
     let read_s = started.elapsed().as_secs_f64();
     if watched {
@@ -309,12 +362,6 @@ pub fn adjusted(args: AdjustArgs) -> Result<Option<(Project, colinear_photogramm
         errln!("warning: the last iterate is not carried into the CRS (it stays in the local frame): {e}");
     }
     let t_write = std::time::Instant::now();
-    let out = args.output.clone().unwrap_or_else(|| default_output(&args.project));
-    let parquet = match args.tables {
-        crate::Tables::Inline => false,
-        crate::Tables::Parquet => true,
-        crate::Tables::Auto => adjustment.observations.len() > INLINE_LIMIT,
-    };
     let paths = table_paths(&out);
     let tables = parquet && adjustment.converged();
     let layout = if tables { Layout::Tables(&paths) } else { Layout::Inline };
@@ -324,7 +371,7 @@ pub fn adjusted(args: AdjustArgs) -> Result<Option<(Project, colinear_photogramm
         || {
             let t = std::time::Instant::now();
             let r = if tables {
-                write_result_tables(&out, &adjustment, project.settings.angle_unit).map(|_| ())
+                write_result_tables(&out, &adjustment, project.settings.angle_unit, &outputs).map(|_| ())
             } else {
                 Ok(())
             };
@@ -342,9 +389,9 @@ pub fn adjusted(args: AdjustArgs) -> Result<Option<(Project, colinear_photogramm
     let tables_s = written.1;
     written.0.map_err(Failure::input)?;
     let text = text.map_err(|e| Failure::input(format!("{}: {e}", out.display())))?;
-    write_atomic(&out, text.as_bytes()).map_err(Failure::input)?;
+    outputs.write(&out, text.as_bytes()).map_err(Failure::input)?;
     let write_s = t_write.elapsed().as_secs_f64();
-    let report_path = write_report(&args, &json)?;
+    let report_path = write_report(&args, &json, &outputs)?;
     if args.timings {
         let t = &adjustment.timings;
         let e = &adjustment.summary.timings;

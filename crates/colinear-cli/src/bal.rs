@@ -16,6 +16,8 @@ pub struct BalArgs {
     pub drop_behind: bool,
     pub covariance: Option<PathBuf>,
     pub time_limit: Option<f64>,
+    /// Replace an existing covariance file colinear did not write.
+    pub force: bool,
 }
 
 /// Peak resident memory of this process (Linux), in MiB.
@@ -56,7 +58,14 @@ pub fn run(args: BalArgs) -> Result<(), Failure> {
 
 fn solve(args: &BalArgs) -> Result<(), Failure> {
     let start = std::time::Instant::now();
-    let p = colinear_formats::bal::read_bal(&args.file).map_err(Failure::input)?;
+    // Read on a pool thread: the file is recorded here, and the covariance
+    // output refused before the solve, not after it.
+    let (p, inputs) = colinear_formats::recording(|| colinear_formats::bal::read_bal(&args.file));
+    let p = p.map_err(Failure::input)?;
+    let outputs = colinear_formats::Outputs::new(inputs, args.force);
+    if let Some(out) = &args.covariance {
+        outputs.claim(out).map_err(Failure::input)?;
+    }
     let read = start.elapsed().as_secs_f64();
     let mut options = bal_options(args.max_iterations, LinearSolver::from(args.solver));
     options.time_limit = args
@@ -133,7 +142,7 @@ fn solve(args: &BalArgs) -> Result<(), Failure> {
         );
     }
     if let Some(out) = &args.covariance {
-        write_covariance(out, &p.observations, &sol, behind)?;
+        write_covariance(out, &p.observations, &sol, behind, &outputs)?;
     }
     outln!(
         "behind       {} observations with the point behind the camera at the start, {}",
@@ -164,6 +173,7 @@ fn write_covariance(
     observations: &[(usize, usize, f64, f64)],
     sol: &colinear_photogrammetry::bal::BalSolution,
     behind: BehindCamera,
+    outputs: &colinear_formats::Outputs,
 ) -> Result<(), Failure> {
     let cov =
         bal_covariance(&sol.cameras, &sol.points, observations, behind, sol.summary.sigma0).map_err(|e| Failure {
@@ -194,5 +204,5 @@ fn write_covariance(
         status: exit::BAD_INPUT,
         message: e.to_string(),
     })?;
-    colinear_formats::write_atomic(out, text.as_bytes()).map_err(Failure::input)
+    outputs.write(out, text.as_bytes()).map_err(Failure::input)
 }

@@ -14,7 +14,7 @@ use colinear_formats::camera_files::opencv_storage_yaml;
 use colinear_formats::observations_csv::read_observations_csv;
 use colinear_formats::points_csv::read_points_csv;
 use colinear_formats::project_writer::project_texts;
-use colinear_formats::{write_atomic, ProjectSettings};
+use colinear_formats::{Outputs, ProjectSettings};
 use colinear_geometry::CameraModel;
 use colinear_geometry::{AngleUnit, RotationKind};
 use colinear_photogrammetry::adjust::ResidualFrame;
@@ -38,10 +38,10 @@ pub struct CalibrateArgs {
     #[arg(long)]
     marks: PathBuf,
     /// The image width in pixels (for the OpenCV calibration file).
-    #[arg(long)]
+    #[arg(long, value_parser = crate::pixels)]
     width: Option<f64>,
     /// The image height in pixels.
-    #[arg(long)]
+    #[arg(long, value_parser = crate::pixels)]
     height: Option<f64>,
     /// The unknowns, comma-separated OpenCV names [fx,fy,cx,cy,k1,k2,p1,p2,k3:
     /// what cv2.calibrateCamera estimates by default].
@@ -90,7 +90,7 @@ enum ModelArg {
 }
 
 /// Runs `calibrate`.
-pub fn run(args: CalibrateArgs) -> Result<(), Failure> {
+pub fn run(args: CalibrateArgs, force: bool) -> Result<(), Failure> {
     let target: Vec<(PointId, colinear_geometry::Vector3)> = read_points_csv(&args.target)
         .map_err(Failure::input)?
         .into_iter()
@@ -185,8 +185,28 @@ pub fn run(args: CalibrateArgs) -> Result<(), Failure> {
         named_values(&start)
     );
     let (toml, csv) = project_texts(&block, &project_settings, &observations, &comment).map_err(Failure::input)?;
-    write_atomic(&project.with_file_name(&observations), csv.as_bytes()).map_err(Failure::input)?;
-    write_atomic(&project, toml.as_bytes()).map_err(Failure::input)?;
+    // Every output refused before the first is written: the project and its
+    // observations, the results and report `adjust` writes, the OpenCV file.
+    let outputs = Outputs::new(colinear_formats::recorded(), force);
+    let yaml_path = project.with_file_name(format!("{stem}.opencv.yml"));
+    let mut planned = vec![
+        project.with_file_name(&observations),
+        project.clone(),
+        crate::adjust::default_output(&project),
+    ];
+    if !args.no_report {
+        planned.push(crate::adjust::with_suffix(&project, "report.html"));
+    }
+    if args.width.is_some() && args.height.is_some() {
+        planned.push(yaml_path.clone());
+    }
+    for p in &planned {
+        outputs.claim(p).map_err(Failure::input)?;
+    }
+    outputs
+        .write_text(&project.with_file_name(&observations), &csv)
+        .map_err(Failure::input)?;
+    outputs.write_text(&project, &toml).map_err(Failure::input)?;
     let Some((project_read, adjustment)) = adjusted(AdjustArgs {
         project: project.clone(),
         output: None,
@@ -200,6 +220,7 @@ pub fn run(args: CalibrateArgs) -> Result<(), Failure> {
         report: if args.no_report { None } else { Some(None) },
         timings: false,
         tables: crate::Tables::Inline,
+        force,
     })?
     else {
         return Ok(());
@@ -207,7 +228,7 @@ pub fn run(args: CalibrateArgs) -> Result<(), Failure> {
     let c = calibration_of(project_read.block, start, adjustment, settings.model).map_err(Failure::input)?;
     let yaml = match (args.width, args.height) {
         (Some(w), Some(h)) => {
-            let path = project.with_file_name(format!("{stem}.opencv.yml"));
+            let path = yaml_path;
             let mut comment = format!(
                 "colinear calibrate: RMS reprojection error {:.6} px over {} marks in {} views",
                 c.rms_px,
@@ -220,7 +241,9 @@ pub fn run(args: CalibrateArgs) -> Result<(), Failure> {
                     c.opencv_residual_px
                 ));
             }
-            write_atomic(&path, opencv_storage_yaml(&c.opencv, w, h, &comment).as_bytes()).map_err(Failure::input)?;
+            outputs
+                .write(&path, opencv_storage_yaml(&c.opencv, w, h, &comment).as_bytes())
+                .map_err(Failure::input)?;
             Some(path)
         }
         _ => None,

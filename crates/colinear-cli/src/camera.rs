@@ -5,7 +5,7 @@
 
 use crate::Failure;
 use colinear_formats::camera_files::{opencv_storage_yaml, read_colmap_cameras, read_opencv_storage, CameraRecord};
-use colinear_formats::write_atomic;
+use colinear_formats::Outputs;
 use colinear_geometry::CameraModel;
 use colinear_photogrammetry::camera_convert::{opencv_from_photogrammetric, photogrammetric_from_opencv, ImageFormat};
 use colinear_photogrammetry::CAMERA_PARAMETERS;
@@ -35,10 +35,10 @@ pub struct ConvertArgs {
     #[arg(long)]
     pub camera: Option<String>,
     /// With --to opencv: the image width in pixels.
-    #[arg(long)]
+    #[arg(long, value_parser = crate::pixels)]
     pub width: Option<f64>,
     /// With --to opencv: the image height in pixels.
-    #[arg(long)]
+    #[arg(long, value_parser = crate::pixels)]
     pub height: Option<f64>,
     /// Pixel size in the photo units wanted (e.g. 0.004 for 4 µm pixels in
     /// mm) [default: 1, photo units are pixels].
@@ -47,6 +47,26 @@ pub struct ConvertArgs {
     /// Write the tables to this file (atomically) instead of stdout.
     #[arg(short, long)]
     pub output: Option<PathBuf>,
+    /// The largest residual in pixels a fitted conversion may leave (the
+    /// tolerance of a project's `[[camera]] file =`); above it the
+    /// conversion is refused, naming the camera.
+    #[arg(long, value_name = "PX", default_value_t = 0.1)]
+    pub max_residual: f64,
+}
+
+/// A fitted conversion's residual checked against `--max-residual`.
+fn within_tolerance(args: &ConvertArgs, camera: &str, max_px: f64, rms_px: f64) -> Result<(), Failure> {
+    if max_px > args.max_residual {
+        return Err(Failure::input(format!(
+            "{}: camera {camera}: the converted camera leaves residuals up to {} px (RMS {} px), more than \
+             --max-residual {} px: the other model cannot express this lens (raise --max-residual to accept it)",
+            args.file.display(),
+            px(max_px),
+            px(rms_px),
+            args.max_residual
+        )));
+    }
+    Ok(())
 }
 
 fn records(path: &Path) -> Result<Vec<CameraRecord>, Failure> {
@@ -103,6 +123,7 @@ fn to_opencv(args: &ConvertArgs) -> Result<String, Failure> {
     };
     let c = opencv_from_photogrammetric(&io, &format)
         .map_err(|e| Failure::input(format!("{}: camera {}: {e}", args.file.display(), camera.id)))?;
+    within_tolerance(args, camera.id.as_str(), c.max_residual_px, c.rms_residual_px)?;
     let how = if c.exact {
         "exact (a relabelling)".to_string()
     } else {
@@ -130,12 +151,19 @@ fn px(v: f64) -> String {
 }
 
 /// Runs `camera convert`.
-pub fn convert(args: ConvertArgs) -> Result<(), Failure> {
+pub fn convert(args: ConvertArgs, force: bool) -> Result<(), Failure> {
+    if !(args.max_residual.is_finite() && args.max_residual >= 0.0) {
+        return Err(Failure::input(format!(
+            "--max-residual {} must be finite and >= 0 (pixels)",
+            args.max_residual
+        )));
+    }
     if args.to == Target::Opencv {
         let text = to_opencv(&args)?;
         return match &args.output {
             Some(p) => {
-                write_atomic(p, text.as_bytes()).map_err(Failure::input)?;
+                let outputs = Outputs::new(colinear_formats::recorded(), force);
+                outputs.write(p, text.as_bytes()).map_err(Failure::input)?;
                 outln!("calibration written to {}", p.display());
                 Ok(())
             }
@@ -169,6 +197,7 @@ pub fn convert(args: ConvertArgs) -> Result<(), Failure> {
         };
         let c = photogrammetric_from_opencv(&r.camera, &format)
             .map_err(|e| Failure::input(format!("{}: camera {}: {e}", args.file.display(), r.id)))?;
+        within_tolerance(&args, &r.id, c.max_residual_px, c.rms_residual_px)?;
         let how = if c.exact {
             "exact (a relabelling)".to_string()
         } else {
@@ -199,7 +228,8 @@ pub fn convert(args: ConvertArgs) -> Result<(), Failure> {
     }
     match &args.output {
         Some(p) => {
-            write_atomic(p, t.as_bytes()).map_err(Failure::input)?;
+            let outputs = Outputs::new(colinear_formats::recorded(), force);
+            outputs.write_text(p, &t).map_err(Failure::input)?;
             outln!("cameras written to {}", p.display());
         }
         None => out!("{t}"),

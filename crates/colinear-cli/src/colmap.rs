@@ -59,7 +59,7 @@ pub struct ImportArgs {
 }
 
 /// `colinear import colmap`.
-pub fn import(args: ImportArgs) -> Result<(), Failure> {
+pub fn import(args: ImportArgs, force: bool) -> Result<(), Failure> {
     let options = ImportOptions {
         sigma: args.sigma,
         datum: match args.datum {
@@ -71,7 +71,8 @@ pub fn import(args: ImportArgs) -> Result<(), Failure> {
         marks: args.marks.clone(),
         crs: args.crs.clone(),
     };
-    let r = import_colmap(&args.model, &args.output, &options).map_err(Failure::input)?;
+    let mut outputs = colinear_formats::Outputs::new(colinear_formats::recorded(), force);
+    let r = import_colmap(&args.model, &args.output, &options, &mut outputs).map_err(Failure::input)?;
     for (rig, sensors) in &r.rigs_not_kept {
         errln!("warning: rig {rig} has {sensors} sensors: its images are photos of their own, the rig not kept");
     }
@@ -117,10 +118,12 @@ pub struct ExportArgs {
 }
 
 /// `colinear export colmap`.
-pub fn export(args: ExportArgs) -> Result<(), Failure> {
-    let text = std::fs::read_to_string(&args.results)
-        .map_err(|e| Failure::input(format!("{}: {e}", args.results.display())))?;
-    let results: colinear_results::Results = serde_json::from_str(&text)
+pub fn export(args: ExportArgs, force: bool) -> Result<(), Failure> {
+    let text = colinear_formats::read_input_text(&args.results, colinear_formats::InputKind::Results)
+        .map_err(Failure::input)?;
+    // The schema checked as `report` checks it: an older results file is
+    // refused by name, not read into the wrong fields.
+    let results = colinear_results::Results::from_json(&text)
         .map_err(|e| Failure::input(format!("{}: not colinear results: {e}", args.results.display())))?;
     let mut model = read_colmap_model(&args.model).map_err(Failure::input)?;
     let kept = apply_results(&mut model, &results, &args.results)
@@ -135,7 +138,8 @@ pub fn export(args: ExportArgs) -> Result<(), Failure> {
     if let Some((rig, sensors)) = model.rig_sensors.iter().find(|r| r.1 > 1) {
         errln!("warning: rig {rig} has {sensors} sensors: the model is written with one rig per camera");
     }
-    write_colmap_text(&model, &args.output).map_err(Failure::input)?;
+    let outputs = colinear_formats::Outputs::new(colinear_formats::recorded(), force);
+    write_colmap_text(&model, &args.output, &outputs).map_err(Failure::input)?;
     errln!(
         "{}: {} cameras, {} images, {} points adjusted",
         args.output.display(),

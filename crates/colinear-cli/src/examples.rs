@@ -4,7 +4,6 @@
 //! `colinear example aerial -o DIR`, `colinear.examples.write("aerial", DIR)`.
 
 use crate::Failure;
-use colinear_formats::write_atomic;
 use std::path::{Path, PathBuf};
 
 /// An example: its name, what it is, and its files (name, text).
@@ -65,7 +64,7 @@ pub const EXAMPLES: &[Example] = &[
 /// Writes example `name` into `dir` (created if needed) and returns the
 /// path of its project file. A file there with other content is refused,
 /// never replaced.
-pub fn write_example(name: &str, dir: &Path) -> Result<PathBuf, Failure> {
+pub fn write_example(name: &str, dir: &Path, force: bool) -> Result<PathBuf, Failure> {
     let Some(example) = EXAMPLES.iter().find(|e| e.name == name) else {
         let names: Vec<&str> = EXAMPLES.iter().map(|e| e.name).collect();
         return Err(Failure::input(format!(
@@ -73,26 +72,27 @@ pub fn write_example(name: &str, dir: &Path) -> Result<PathBuf, Failure> {
             names.join(", ")
         )));
     };
+    std::fs::create_dir_all(dir).map_err(|e| Failure::input(format!("{}: {e}", dir.display())))?;
+    // A file that holds the example already is left as it is; any other
+    // goes through the output policy (a foreign one refused).
+    let outputs = colinear_formats::Outputs::new(colinear_formats::recorded(), force);
+    let mut to_write = Vec::new();
     for (file, text) in example.files {
         let path = dir.join(file);
-        if let Ok(old) = std::fs::read(&path) {
-            if old != text.as_bytes() {
-                return Err(Failure::input(format!(
-                    "{}: exists with other content; not overwritten (choose another directory)",
-                    path.display()
-                )));
-            }
+        if std::fs::read(&path).is_ok_and(|old| old == text.as_bytes()) {
+            continue;
         }
+        outputs.claim(&path).map_err(Failure::input)?;
+        to_write.push((path, text));
     }
-    std::fs::create_dir_all(dir).map_err(|e| Failure::input(format!("{}: {e}", dir.display())))?;
-    for (file, text) in example.files {
-        write_atomic(&dir.join(file), text.as_bytes()).map_err(Failure::input)?;
+    for (path, text) in to_write {
+        outputs.write(&path, text.as_bytes()).map_err(Failure::input)?;
     }
     Ok(dir.join(example.files[0].0))
 }
 
 /// `colinear example [NAME] [-o DIR]`: lists the examples, or writes one.
-pub fn run(name: Option<String>, output: PathBuf) -> Result<(), Failure> {
+pub fn run(name: Option<String>, output: PathBuf, force: bool) -> Result<(), Failure> {
     let Some(name) = name else {
         let width = EXAMPLES.iter().map(|e| e.name.len()).max().unwrap_or(0);
         for e in EXAMPLES {
@@ -100,7 +100,7 @@ pub fn run(name: Option<String>, output: PathBuf) -> Result<(), Failure> {
         }
         return Ok(());
     };
-    let project = write_example(&name, &output)?;
+    let project = write_example(&name, &output, force)?;
     outln!(
         "wrote {}; run: colinear adjust {}",
         project.display(),
@@ -116,7 +116,7 @@ mod tests {
     #[test]
     fn the_examples_are_the_repository_files_and_are_never_overwritten() {
         let dir = std::env::temp_dir().join(format!("colinear-example-{}", std::process::id()));
-        let project = write_example("aerial", &dir).ok().unwrap();
+        let project = write_example("aerial", &dir, false).ok().unwrap();
         let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/aerial");
         for f in ["project.toml", "observations.csv", "truth.csv"] {
             assert_eq!(
@@ -127,16 +127,16 @@ mod tests {
         }
         assert!(colinear_formats::read_project(&project).is_ok());
         // Again: the same files, fine. A user's edit: refused and kept.
-        write_example("aerial", &dir).ok().unwrap();
+        write_example("aerial", &dir, false).ok().unwrap();
         std::fs::write(dir.join("truth.csv"), "mine").unwrap();
-        let e = write_example("aerial", &dir).err().unwrap();
+        let e = write_example("aerial", &dir, false).err().unwrap();
         assert!(
-            e.message.contains("truth.csv: exists with other content"),
+            e.message.contains("truth.csv: exists and was not written by colinear"),
             "{}",
             e.message
         );
         assert_eq!(std::fs::read_to_string(dir.join("truth.csv")).unwrap(), "mine");
-        assert!(write_example("nope", &dir)
+        assert!(write_example("nope", &dir, false)
             .err()
             .unwrap()
             .message

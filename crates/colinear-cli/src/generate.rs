@@ -3,7 +3,7 @@
 
 use crate::Failure;
 use colinear_formats::project_tables::write_project_tables;
-use colinear_formats::{write_atomic, ProjectSettings};
+use colinear_formats::{Outputs, ProjectSettings};
 use colinear_geometry::{AngleUnit, RotationKind, Vector3};
 use colinear_photogrammetry::synthetic::{aerial_block, AerialBlockConfig, Approximations};
 use std::fmt::Write;
@@ -95,7 +95,17 @@ fn positive(name: &str, v: f64) -> Result<f64, Failure> {
     }
 }
 
-pub fn aerial(args: AerialArgs) -> Result<(), Failure> {
+/// The outputs of a generator writing into `dir` (created), with its
+/// truth file `dir/NAME.truth.csv` claimed before the project is written.
+fn truth_claimed(dir: &std::path::Path, name: &str, force: bool) -> Result<(Outputs, std::path::PathBuf), Failure> {
+    std::fs::create_dir_all(dir).map_err(|e| Failure::input(format!("{}: {e}", dir.display())))?;
+    let outputs = Outputs::new(colinear_formats::recorded(), force);
+    let truth = dir.join(format!("{name}.truth.csv"));
+    outputs.claim(&truth).map_err(Failure::input)?;
+    Ok((outputs, truth))
+}
+
+pub fn aerial(args: AerialArgs, force: bool) -> Result<(), Failure> {
     for (n, v) in [
         ("forward-overlap", args.forward_overlap),
         ("side-overlap", args.side_overlap),
@@ -170,8 +180,9 @@ pub fn aerial(args: AerialArgs) -> Result<(), Failure> {
         s.block.points().len(),
         s.block.observations().len()
     );
-    let project =
-        write_project_tables(&args.output, &args.name, &s.block, &settings, &comment).map_err(Failure::input)?;
+    let (outputs, truth_path) = truth_claimed(&args.output, &args.name, force)?;
+    let project = write_project_tables(&args.output, &args.name, &s.block, &settings, &comment, &outputs)
+        .map_err(Failure::input)?;
     let mut truth =
         String::from("# the true orientations and points behind the block\nkind,id,X,Y,Z,omega,phi,kappa\n");
     for (p, t) in s.block.photos().iter().zip(&s.truth.photos) {
@@ -188,8 +199,7 @@ pub fn aerial(args: AerialArgs) -> Result<(), Failure> {
     for (p, x) in s.block.points().iter().zip(&s.truth.points) {
         let _ = writeln!(truth, "point,{},{:?},{:?},{:?},,,", p.id, x.x, x.y, x.z);
     }
-    let truth_path = args.output.join(format!("{}.truth.csv", args.name));
-    write_atomic(&truth_path, truth.as_bytes()).map_err(Failure::input)?;
+    outputs.write_text(&truth_path, &truth).map_err(Failure::input)?;
     outln!(
         "wrote {} ({} photos, {} points, {} observations) and {}",
         project.display(),
@@ -236,7 +246,7 @@ pub struct LineScannerArgs {
 /// A seeded three-line scanner flight (the simulator of
 /// `colinear_photogrammetry::line_scanner::synthetic`), written as a
 /// project with its truth beside it.
-pub fn line_scanner(args: LineScannerArgs) -> Result<(), Failure> {
+pub fn line_scanner(args: LineScannerArgs, force: bool) -> Result<(), Failure> {
     use colinear_photogrammetry::line_scanner::synthetic::{line_scanner_flight, LineScannerConfig};
     if args.strips == 0 || args.strips > 200 {
         return Err(Failure::input("--strips must be in 1..=200"));
@@ -282,6 +292,7 @@ pub fn line_scanner(args: LineScannerArgs) -> Result<(), Failure> {
         block.observations.len(),
         args.name
     );
+    let (outputs, truth_path) = truth_claimed(&args.output, &args.name, force)?;
     let project = colinear_formats::line_scanner_writer::write_line_scanner_project(
         &block,
         "ads40_like",
@@ -289,6 +300,7 @@ pub fn line_scanner(args: LineScannerArgs) -> Result<(), Failure> {
         &args.output,
         &args.name,
         &comment,
+        &outputs,
     )
     .map_err(Failure::input)?;
     let mut text = String::from(
@@ -310,8 +322,7 @@ pub fn line_scanner(args: LineScannerArgs) -> Result<(), Failure> {
     for (p, x) in block.points.iter().zip(&truth.points) {
         let _ = writeln!(text, "point,{},,{:?},{:?},{:?},,,", p.id, x.x, x.y, x.z);
     }
-    let truth_path = args.output.join(format!("{}.truth.csv", args.name));
-    write_atomic(&truth_path, text.as_bytes()).map_err(Failure::input)?;
+    outputs.write_text(&truth_path, &text).map_err(Failure::input)?;
     outln!(
         "wrote {} ({} strips, {} fixes, {} points, {} observations) and {}",
         project.display(),

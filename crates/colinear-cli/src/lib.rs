@@ -3,6 +3,9 @@
 //! A library so that the Python package's `colinear` command runs the very
 //! same code ([`run`]).
 #![cfg_attr(test, allow(clippy::unwrap_used))]
+// The readers' errors carry file, line, id and field (colinear-formats
+// allows their size for the same reason): cold paths, nothing to box for.
+#![allow(clippy::result_large_err)]
 
 /// `print!` that survives a closed pipe: see [`emit`].
 macro_rules! out {
@@ -88,6 +91,10 @@ pub mod exit {
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// Let outputs replace existing files that colinear did not write (an
+    /// input of the run is never replaced; docs/reliability.md).
+    #[arg(long, global = true)]
+    force: bool,
 }
 
 /// How each iteration's linear system is solved.
@@ -139,7 +146,7 @@ enum Command {
         #[arg(long, default_value_t = 50)]
         max_iterations: usize,
         /// Wall-clock limit in seconds: no new iteration starts after it.
-        #[arg(long)]
+        #[arg(long, value_name = "SECONDS", value_parser = seconds)]
         time_limit: Option<f64>,
         /// Linear solver.
         #[arg(long, value_enum, default_value_t = Solver::Auto)]
@@ -168,7 +175,7 @@ enum Command {
     /// Levenberg–Marquardt with the Schur complement, Ceres-like stopping
     /// rules; prints cost, step and time per iteration.
     Bal {
-        /// The BAL file (text).
+        /// The BAL file: text, or bzip2-compressed text (.bz2, recognised by its content).
         file: PathBuf,
         /// Iteration limit.
         #[arg(long, default_value_t = 100)]
@@ -185,7 +192,7 @@ enum Command {
         drop_behind: bool,
         /// Wall-clock limit in seconds: no new iteration starts after it
         /// (termination time_limit, exit 4).
-        #[arg(long, value_name = "SECONDS")]
+        #[arg(long, value_name = "SECONDS", value_parser = seconds)]
         time_limit: Option<f64>,
         /// Write σ0 and the covariance blocks of every camera and point
         /// (minimal-constraint datum: camera 0's pose and one translation
@@ -399,9 +406,11 @@ struct TaskArgs {
     /// pok: phi,omega,kappa; quaternion: q0,q1,q2,q3).
     #[arg(long, default_value = "opk")]
     rotation: String,
-    /// Photo-coordinate sigma where the CSV gives none.
-    #[arg(long, default_value_t = 0.005)]
-    sigma: f64,
+    /// Photo-coordinate sigma where the CSV gives none, in the camera's
+    /// units: photo units for the photogrammetric camera [default 0.005],
+    /// pixels for an OpenCV camera [default 1].
+    #[arg(long)]
+    sigma: Option<f64>,
     /// Output format.
     #[arg(long, value_enum, default_value_t = OutputFormat::Csv)]
     format: OutputFormat,
@@ -411,7 +420,7 @@ struct TaskArgs {
 }
 
 impl TaskArgs {
-    fn common(self) -> Result<tasks::Common, Failure> {
+    fn common(self, force: bool) -> Result<tasks::Common, Failure> {
         let camera = self
             .camera
             .as_deref()
@@ -428,8 +437,8 @@ impl TaskArgs {
         };
         let angle_unit = self.angle_unit.parse().map_err(Failure::input)?;
         let rotation = self.rotation.parse().map_err(Failure::input)?;
-        if !(self.sigma.is_finite() && self.sigma > 0.0) {
-            return Err(Failure::input(format!("--sigma {} must be > 0", self.sigma)));
+        if let Some(s) = self.sigma.filter(|s| !(s.is_finite() && *s > 0.0)) {
+            return Err(Failure::input(format!("--sigma {s} must be > 0 (the camera's units)")));
         }
         Ok(tasks::Common {
             camera,
@@ -440,7 +449,25 @@ impl TaskArgs {
             sigma: self.sigma,
             format: self.format,
             output: self.output,
+            force,
         })
+    }
+}
+
+/// A time limit: finite seconds ≥ 0 (`-1` or `nan` is no limit to read as
+/// "none").
+fn seconds(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        _ => Err(format!("{s:?} is not a number of seconds >= 0")),
+    }
+}
+
+/// An image size: finite pixels ≥ 1.
+pub(crate) fn pixels(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 1.0 => Ok(v),
+        _ => Err(format!("{s:?} is not a size in pixels (>= 1)")),
     }
 }
 
@@ -471,12 +498,44 @@ pub fn run(args: Vec<String>) -> u8 {
             return if e.use_stderr() { exit::BAD_INPUT } else { 0 };
         }
     };
-    let result = match cli.command {
+    let force = cli.force;
+    // Every file the command reads is recorded, so that none of its outputs
+    // replaces one (colinear_formats::output_file).
+    let (result, _) = colinear_formats::recording(|| dispatch(cli.command, force));
+    match result {
+        Ok(()) => 0,
+        Err(f) => {
+            errln!("colinear: {}", f.message.replace('\n', " "));
+            f.status
+        }
+    }
+}
+
+/// Writes a command's text output to `path` under `outputs`' policy (a CSV
+/// marked as colinear's in a comment), or prints it on standard output.
+pub(crate) fn emit_output(
+    outputs: &colinear_formats::Outputs,
+    path: Option<&std::path::Path>,
+    text: &str,
+    csv: bool,
+) -> Result<(), Failure> {
+    match path {
+        Some(p) if csv => outputs.write_text(p, text).map_err(Failure::input),
+        Some(p) => outputs.write(p, text.as_bytes()).map_err(Failure::input),
+        None => {
+            out!("{text}");
+            Ok(())
+        }
+    }
+}
+
+fn dispatch(command: Command, force: bool) -> Result<(), Failure> {
+    match command {
         Command::Project {
             project,
             output,
             format,
-        } => project::run(project, output, format),
+        } => project::run(project, output, format, force),
         Command::Check { project, json } => adjust::check(project, json),
         Command::Resect {
             common,
@@ -484,14 +543,14 @@ pub fn run(args: Vec<String>) -> u8 {
             estimate_io,
             approx,
         } => common
-            .common()
+            .common(force)
             .and_then(|c| tasks::run_resect(c, &control, estimate_io, approx.as_deref())),
         Command::Intersect {
             common,
             orientations,
             closed_form,
         } => common
-            .common()
+            .common(force)
             .and_then(|c| tasks::run_intersect(c, &orientations, closed_form)),
         Command::Monoplot {
             common,
@@ -500,7 +559,7 @@ pub fn run(args: Vec<String>) -> u8 {
             dtm,
             dtm_sigma,
         } => common
-            .common()
+            .common(force)
             .and_then(|c| tasks::run_monoplot(c, &orientations, z, dtm, dtm_sigma)),
         Command::Adjust {
             project,
@@ -529,25 +588,26 @@ pub fn run(args: Vec<String>) -> u8 {
             report: if no_report { None } else { Some(report) },
             timings,
             tables,
+            force,
         }),
-        Command::Report { results, output } => adjust::report(results, output),
-        Command::Calibrate(args) => calibrate::run(args),
-        Command::Example { name, output } => examples::run(name, output),
+        Command::Report { results, output } => adjust::report(results, output, force),
+        Command::Calibrate(args) => calibrate::run(args, force),
+        Command::Example { name, output } => examples::run(name, output, force),
         Command::Camera {
             what: CameraCommand::Convert(args),
-        } => camera::convert(args),
+        } => camera::convert(args, force),
         Command::Import {
             what: ImportCommand::Colmap(args),
-        } => colmap::import(args),
+        } => colmap::import(args, force),
         Command::Export {
             what: ExportCommand::Colmap(args),
-        } => colmap::export(args),
+        } => colmap::export(args, force),
         Command::Generate {
             what: GenerateCommand::Aerial(args),
-        } => generate::aerial(args),
+        } => generate::aerial(args, force),
         Command::Generate {
             what: GenerateCommand::LineScanner(args),
-        } => generate::line_scanner(args),
+        } => generate::line_scanner(args, force),
         Command::Bal {
             file,
             max_iterations,
@@ -564,13 +624,7 @@ pub fn run(args: Vec<String>) -> u8 {
             drop_behind,
             covariance,
             time_limit,
+            force,
         }),
-    };
-    match result {
-        Ok(()) => 0,
-        Err(f) => {
-            errln!("colinear: {}", f.message.replace('\n', " "));
-            f.status
-        }
     }
 }

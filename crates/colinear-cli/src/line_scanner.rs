@@ -1,11 +1,11 @@
 //! `colinear check`, `adjust` and `project` on a line scanner project
 //! (docs/line-scanner.md).
 
-use crate::adjust::{default_output, engine_timings, first_error, not_converged, write_report, AdjustArgs};
+use crate::adjust::{claim_outputs, engine_timings, first_error, not_converged, write_report, AdjustArgs};
 use crate::project::OutputFormat;
 use crate::{exit, summary, Failure};
 use colinear_formats::line_scanner_results::line_scanner_results_model;
-use colinear_formats::{write_atomic, LineScannerProject};
+use colinear_formats::{InputFile, LineScannerProject, Outputs};
 use colinear_geometry::line_scanner::sightings;
 use colinear_lsq::{LinearSolver, Options, Verdict};
 use colinear_photogrammetry::line_scanner::{
@@ -49,7 +49,12 @@ fn options(args: &AdjustArgs) -> Options {
 /// `colinear adjust` of a line scanner project: the results (every entity
 /// inline; `--tables` and `--full-covariance` are frame options), the
 /// report, the summary.
-pub fn adjust(project: LineScannerProject, args: &AdjustArgs, started: std::time::Instant) -> Result<(), Failure> {
+pub fn adjust(
+    project: LineScannerProject,
+    args: &AdjustArgs,
+    started: std::time::Instant,
+    inputs: Vec<InputFile>,
+) -> Result<(), Failure> {
     let read_s = started.elapsed().as_secs_f64();
     if matches!(args.tables, crate::Tables::Parquet) {
         return Err(Failure::input(format!(
@@ -78,6 +83,8 @@ pub fn adjust(project: LineScannerProject, args: &AdjustArgs, started: std::time
         );
         return Ok(());
     }
+    // Refused before the work, not after it.
+    let (outputs, out) = claim_outputs(args, inputs, false)?;
     let t_solve = std::time::Instant::now();
     let a = match adjust_line_scanner(&project.block, &options(args)) {
         Ok(a) => a,
@@ -109,9 +116,8 @@ pub fn adjust(project: LineScannerProject, args: &AdjustArgs, started: std::time
     let json = line_scanner_results_model(&project, &a);
     let mut text = serde_json::to_string_pretty(&json).map_err(|e| Failure::input(format!("results: {e}")))?;
     text.push('\n');
-    let out = args.output.clone().unwrap_or_else(|| default_output(&args.project));
-    write_atomic(&out, text.as_bytes()).map_err(Failure::input)?;
-    let report_path = write_report(args, &json)?;
+    outputs.write(&out, text.as_bytes()).map_err(Failure::input)?;
+    let report_path = write_report(args, &json, &outputs)?;
     if args.timings {
         errln!(
             "TIMINGS   read {read_s:.3} s, check, build and solve {solve_s:.3} s ({}), results and report {:.3} s; total {:.3} s",
@@ -152,10 +158,11 @@ fn largest(v: impl Iterator<Item = f64>) -> f64 {
 pub fn adjustment_text(project: &LineScannerProject, a: &LineScannerAdjustment) -> String {
     let unit = project.settings.angle_unit;
     let mut s = summary::check_text(&a.check);
-    s.push_str(&summary::solution_text(&a.summary, a.chi2.as_ref()));
     if !a.converged() {
+        s.push_str(&summary::not_converged_text(&a.summary));
         return s;
     }
+    s.push_str(&summary::solution_text(&a.summary, a.chi2.as_ref()));
     let _ = writeln!(
         s,
         "\nSTRIPS  (orientation fixes: RMS and largest correction, largest std; centre [m], attitude about the object axes [{}])",
@@ -225,7 +232,12 @@ pub fn adjustment_text(project: &LineScannerProject, a: &LineScannerAdjustment) 
 
 /// `colinear project` of a line scanner project: for every point with
 /// coordinates, when and where each line of each strip sees it.
-pub fn project(project: &LineScannerProject, output: Option<PathBuf>, format: OutputFormat) -> Result<(), Failure> {
+pub fn project(
+    project: &LineScannerProject,
+    output: Option<PathBuf>,
+    format: OutputFormat,
+    outputs: &Outputs,
+) -> Result<(), Failure> {
     let b = &project.block;
     let mut rows = Vec::new();
     for p in &b.points {
@@ -261,11 +273,5 @@ pub fn project(project: &LineScannerProject, output: Option<PathBuf>, format: Ou
             t
         }
     };
-    match output {
-        Some(path) => write_atomic(&path, text.as_bytes()).map_err(Failure::input),
-        None => {
-            out!("{text}");
-            Ok(())
-        }
-    }
+    crate::emit_output(outputs, output.as_deref(), &text, matches!(format, OutputFormat::Csv))
 }

@@ -2,7 +2,7 @@
 
 use crate::Failure;
 use clap::ValueEnum;
-use colinear_formats::{read_any_project, write_atomic, AnyProject};
+use colinear_formats::{read_any_project, recording, AnyProject, Outputs};
 use colinear_photogrammetry::project_block;
 use std::path::PathBuf;
 
@@ -16,10 +16,16 @@ pub enum OutputFormat {
     Json,
 }
 
-pub fn run(path: PathBuf, output: Option<PathBuf>, format: OutputFormat) -> Result<(), Failure> {
-    let project = match read_any_project(&path, &|_| ()).map_err(Failure::input)? {
+pub fn run(path: PathBuf, output: Option<PathBuf>, format: OutputFormat, force: bool) -> Result<(), Failure> {
+    let (project, inputs) = recording(|| read_any_project(&path, &|_| ()));
+    let project = project.map_err(Failure::input)?;
+    let outputs = Outputs::new(inputs, force);
+    if let Some(o) = &output {
+        outputs.claim(o).map_err(Failure::input)?;
+    }
+    let project = match project {
         AnyProject::Frames(p) => *p,
-        AnyProject::LineScanner(p) => return crate::line_scanner::project(&p, output, format),
+        AnyProject::LineScanner(p) => return crate::line_scanner::project(&p, output, format, &outputs),
     };
     let project = crate::adjust::in_local_frame(project)?;
     let result = project_block(&project.block).map_err(|e| Failure::input(format!("{}: {e}", path.display())))?;
@@ -54,11 +60,5 @@ pub fn run(path: PathBuf, output: Option<PathBuf>, format: OutputFormat) -> Resu
             s
         }
     };
-    match output {
-        Some(path) => write_atomic(&path, text.as_bytes()).map_err(Failure::input),
-        None => {
-            out!("{text}");
-            Ok(())
-        }
-    }
+    crate::emit_output(&outputs, output.as_deref(), &text, matches!(format, OutputFormat::Csv))
 }

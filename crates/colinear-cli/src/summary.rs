@@ -3,7 +3,7 @@
 
 use colinear_formats::Project;
 use colinear_photogrammetry::adjust::AdjustedRotation;
-use colinear_photogrammetry::adjust::{Adjustment, AdjustmentSettings, CheckReport, Severity};
+use colinear_photogrammetry::adjust::{Adjustment, AdjustmentSettings, CheckReport, Finding, Severity};
 use std::fmt::Write;
 
 pub fn check_text(r: &CheckReport) -> String {
@@ -14,12 +14,52 @@ pub fn check_text(r: &CheckReport) -> String {
         "COUNTS    {} equations, {} unknowns, {} conditions, redundancy {}",
         r.equations, r.unknowns, r.conditions, r.redundancy
     );
-    for f in &r.findings {
+    // Photos without approximations are normal use (README): one line for
+    // them all, not one per photo (#29: 1,000 lines on a large block).
+    let missing: Vec<&str> = r
+        .findings
+        .iter()
+        .filter_map(|f| match f {
+            Finding::MissingApproximation { photo } => Some(photo.as_str()),
+            _ => None,
+        })
+        .collect();
+    if !missing.is_empty() {
+        let more = if missing.len() > 3 { ", …" } else { "" };
+        let _ = writeln!(
+            s,
+            "NOTE      {} photo(s) without approximate orientation ({}{more}): computed from the control and the \
+             intersected points",
+            missing.len(),
+            missing[..missing.len().min(3)].join(", ")
+        );
+    }
+    // Any other kind of finding: its first five, then a count.
+    let mut shown: std::collections::HashMap<&str, usize> = std::collections::HashMap::new();
+    for f in r
+        .findings
+        .iter()
+        .filter(|f| !matches!(f, Finding::MissingApproximation { .. }))
+    {
+        let n = shown.entry(f.code()).or_default();
+        *n += 1;
+        if *n > 5 {
+            continue;
+        }
         let tag = match f.severity() {
             Severity::Error => "ERROR  ",
             Severity::Warning => "WARNING",
         };
         let _ = writeln!(s, "{tag}   {f}");
+    }
+    let mut more: Vec<(&str, usize)> = shown.into_iter().filter(|(_, n)| *n > 5).collect();
+    more.sort();
+    for (code, n) in more {
+        let _ = writeln!(
+            s,
+            "          … and {} more {code} (all in colinear check --json)",
+            n - 5
+        );
     }
     s
 }
@@ -45,6 +85,10 @@ pub fn config_text(project: &Project, st: &AdjustmentSettings) -> String {
 pub fn adjustment_text(project: &Project, a: &Adjustment) -> String {
     let unit = project.settings.angle_unit;
     let mut s = check_text(&a.check);
+    if !a.converged() {
+        s.push_str(&not_converged_text(&a.summary));
+        return s;
+    }
     s.push_str(&solution_text(&a.summary, a.chi2.as_ref()));
     if let Some(f) = &project.frame {
         let [lat, lon, h] = f.geodetic;
@@ -161,10 +205,24 @@ pub fn adjustment_text(project: &Project, a: &Adjustment) -> String {
 }
 
 /// The iterations, σ0 and the χ² test, as `adjust` prints them.
-pub(crate) fn solution_text(
-    sum: &colinear_lsq::Summary,
-    chi2: Option<&colinear_photogrammetry::adjust::Chi2Test>,
-) -> String {
+/// The history of a run that did not converge, and why there is nothing
+/// else: its last iterate is no estimate, so no values, standard
+/// deviations or tests are printed (#29), as the results file holds none.
+pub(crate) fn not_converged_text(sum: &colinear_lsq::Summary) -> String {
+    let mut s = iterations_text(sum);
+    let _ = writeln!(
+        s,
+        "\nNOT CONVERGED after {} iterations ({}): no estimates, standard deviations or tests are reported.\n\
+         Look at the approximations (colinear check), the datum and the weights, or allow more iterations \
+         (--max-iterations).",
+        sum.iterations.len(),
+        sum.termination.name()
+    );
+    s
+}
+
+/// The iteration table and the termination.
+fn iterations_text(sum: &colinear_lsq::Summary) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "\nITERATIONS  (vTPv, largest correction |dx|/(|x|+1))");
     let last = sum.iterations.len();
@@ -181,9 +239,23 @@ pub(crate) fn solution_text(
         } else {
             format!("{:.3e}", it.max_correction)
         };
-        let _ = writeln!(s, "  {:>3}  {:>16.6}  {correction:>10}  {note}", it.iteration, it.vtpv);
+        // A trial whose cost overflowed has no vTPv to print.
+        let vtpv = if it.vtpv.is_finite() {
+            format!("{:>16.6}", it.vtpv)
+        } else {
+            format!("{:>16}", "not evaluable")
+        };
+        let _ = writeln!(s, "  {:>3}  {vtpv}  {correction:>10}  {note}", it.iteration);
     }
     let _ = writeln!(s, "  termination: {}", sum.termination.name());
+    s
+}
+
+pub(crate) fn solution_text(
+    sum: &colinear_lsq::Summary,
+    chi2: Option<&colinear_photogrammetry::adjust::Chi2Test>,
+) -> String {
+    let mut s = iterations_text(sum);
     match sum.sigma0 {
         Some(s0) => {
             let _ = writeln!(

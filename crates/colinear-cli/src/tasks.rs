@@ -7,7 +7,6 @@ use colinear_formats::esri_grid::read_esri_grid;
 use colinear_formats::observations_csv::{read_observations_csv, ObservationRow};
 use colinear_formats::orientations_csv::read_orientations_csv;
 use colinear_formats::points_csv::read_points_csv;
-use colinear_formats::write_atomic;
 use colinear_geometry::{AngleUnit, CameraModel, CameraModelKind, Opk, Rotation, RotationKind, Vector3};
 use colinear_photogrammetry::tasks::{
     intersect, intersect_closed_form, monoplot, resect, IntersectionRay, MonoplotSurface, ResectionOptions,
@@ -47,7 +46,9 @@ pub fn parse_camera(s: &str) -> Result<CameraModel, String> {
         let x: f64 = x
             .parse()
             .map_err(|_| format!("--camera: {k} = {x:?} is not a number"))?;
-        v.insert(k, x);
+        if v.insert(k, x).is_some() {
+            return Err(format!("--camera: {k} is given twice"));
+        }
     }
     let names = kind.parameter_names();
     if let Some(k) = v.keys().find(|k| !names.contains(k)) {
@@ -90,6 +91,7 @@ fn write(
     columns: &[&'static str],
     format: OutputFormat,
     output: Option<PathBuf>,
+    force: bool,
 ) -> Result<(), Failure> {
     let text = match format {
         OutputFormat::Json => {
@@ -115,13 +117,10 @@ fn write(
             s
         }
     };
-    match output {
-        Some(p) => write_atomic(&p, text.as_bytes()).map_err(Failure::input),
-        None => {
-            out!("{text}");
-            Ok(())
-        }
-    }
+    // The run's inputs: every file the command read so far (`run`
+    // records the whole command).
+    let outputs = colinear_formats::Outputs::new(colinear_formats::recorded(), force);
+    crate::emit_output(&outputs, output.as_deref(), &text, matches!(format, OutputFormat::Csv))
 }
 
 /// A number of a CSV row: a value with its standard deviation in column
@@ -175,13 +174,28 @@ pub struct Common {
     pub photo_points: PathBuf,
     pub angle_unit: AngleUnit,
     pub rotation: RotationKind,
-    pub sigma: f64,
+    /// `--sigma`, in the camera's units; `None`: [`Common::sigma_of`]'s
+    /// default.
+    pub sigma: Option<f64>,
     pub format: OutputFormat,
     pub output: Option<PathBuf>,
+    /// Replace an existing output colinear did not write.
+    pub force: bool,
 }
 
 impl Common {
     /// The camera of `photo`: its row in `--cameras`, else `--camera`.
+    /// The photo-coordinate sigma of `camera`'s rows that give none:
+    /// `--sigma`, else 0.005 photo units (5 µm in mm) for the
+    /// photogrammetric camera and 1 px for an OpenCV camera, whose
+    /// coordinates are pixels (as `calibrate` and `import colmap`).
+    pub fn sigma_of(&self, camera: &CameraModel) -> f64 {
+        self.sigma.unwrap_or(match camera {
+            CameraModel::Photogrammetric(_) => 0.005,
+            CameraModel::OpenCv(_) => 1.0,
+        })
+    }
+
     fn camera_of(&self, photo: &str) -> Result<CameraModel, Failure> {
         self.cameras.get(photo).copied().or(self.camera).ok_or_else(|| {
             Failure::input(format!(
@@ -245,10 +259,12 @@ pub fn run_resect(common: Common, control: &Path, estimate_io: bool, approx: Opt
         let xy: Vec<_> = used.iter().map(|o| o.xy).collect();
         // Each row weighted by its own sigma (the first row's weighted
         // every point of the photo before).
-        let point_sigmas: Vec<f64> = used.iter().map(|o| o.sigma.unwrap_or(common.sigma)).collect();
+        let camera = common.camera_of(&photo)?;
+        let sigma = common.sigma_of(&camera);
+        let point_sigmas: Vec<f64> = used.iter().map(|o| o.sigma.unwrap_or(sigma)).collect();
         let opts = ResectionOptions {
             estimate_io,
-            sigma: common.sigma,
+            sigma,
             point_sigmas: Some(point_sigmas),
             approx: approximations.get(&photo).copied(),
             ..Default::default()
@@ -256,7 +272,7 @@ pub fn run_resect(common: Common, control: &Path, estimate_io: bool, approx: Opt
         let mut row: BTreeMap<&'static str, Value> = BTreeMap::new();
         row.insert("photo", json!(photo));
         row.insert("points", json!(x.len()));
-        match resect(&common.camera_of(&photo)?, &x, &xy, &opts) {
+        match resect(&camera, &x, &xy, &opts) {
             Ok(r) => {
                 let v = opk_row(&r.eo, unit);
                 let std = r.adjustment.photos[0].std();
@@ -313,7 +329,7 @@ pub fn run_resect(common: Common, control: &Path, estimate_io: bool, approx: Opt
         cols.extend([n, std_column(n)]);
     }
     cols.extend(["sigma0", "redundancy", "verdict", "approximation", "error"]);
-    write(rows, &cols, common.format, common.output)?;
+    write(rows, &cols, common.format, common.output, common.force)?;
     // The photos that could be resected are written; the status says that
     // some could not (README: 3, not solvable).
     if failed > 0 {
@@ -356,15 +372,17 @@ pub fn run_intersect(common: Common, orient: &Path, closed_form: bool) -> Result
         by_point.entry(o.point.clone()).or_default().push(o);
     }
     let mut rows = Vec::new();
+    let mut failed = 0;
     for (point, list) in by_point {
         let rays: Vec<IntersectionRay> = list
             .iter()
             .map(|o| {
+                let camera = common.camera_of(&o.photo)?;
                 Ok(IntersectionRay {
-                    camera: common.camera_of(&o.photo)?,
+                    camera,
                     eo: eos[&o.photo],
                     xy: o.xy,
-                    sigma: o.sigma.unwrap_or(common.sigma),
+                    sigma: o.sigma.unwrap_or(common.sigma_of(&camera)),
                 })
             })
             .collect::<Result<_, Failure>>()?;
@@ -379,7 +397,10 @@ pub fn run_intersect(common: Common, orient: &Path, closed_form: bool) -> Result
                     }
                 }
                 Err(e) => {
-                    row.insert("error", json!(e.to_string()));
+                    let e = ray_error(&e, &list);
+                    errln!("point {point}: {e}");
+                    failed += 1;
+                    row.insert("error", json!(e));
                 }
             }
             rows.push(row);
@@ -400,11 +421,15 @@ pub fn run_intersect(common: Common, orient: &Path, closed_form: bool) -> Result
                 row.insert("glancing", json!(i.glancing));
             }
             Err(e) => {
-                row.insert("error", json!(e.to_string()));
+                let e = ray_error(&e, &list);
+                errln!("point {point}: {e}");
+                failed += 1;
+                row.insert("error", json!(e));
             }
         }
         rows.push(row);
     }
+    let total = rows.len();
     let cols = [
         "point",
         "rays",
@@ -420,7 +445,39 @@ pub fn run_intersect(common: Common, orient: &Path, closed_form: bool) -> Result
         "glancing",
         "error",
     ];
-    write(rows, &cols, common.format, common.output)
+    write(rows, &cols, common.format, common.output, common.force)?;
+    some_failed(failed, total, "point(s) not intersected")
+}
+
+/// The rows written, the status says whether some failed (README: 3, not
+/// solvable), as `resect`'s does.
+fn some_failed(failed: usize, total: usize, what: &str) -> Result<(), Failure> {
+    if failed == 0 {
+        return Ok(());
+    }
+    Err(Failure {
+        status: crate::exit::NOT_SOLVABLE,
+        message: format!("{failed} of {total} {what} (the reasons are above and in the error column)"),
+    })
+}
+
+/// A failed intersection in the user's words: the photos of its rays by
+/// id, not by their index in the task.
+fn ray_error(e: &colinear_photogrammetry::tasks::TaskError, rays: &[ObservationRow]) -> String {
+    use colinear_geometry::estimate::EstimateError;
+    use colinear_photogrammetry::tasks::TaskError;
+    let photo = |i: usize| rays.get(i).map_or_else(|| format!("#{i}"), |o| o.photo.clone());
+    match e {
+        TaskError::Behind { index, .. } => format!("it lies behind photo {}", photo(*index)),
+        TaskError::BadValue { index, source, .. } => format!("photo {}: {source}", photo(*index)),
+        TaskError::Intersection(EstimateError::BehindPhoto { index }) => {
+            format!(
+                "the rays meet behind photo {} (are the orientations' angles in --angle-unit?)",
+                photo(*index)
+            )
+        }
+        e => e.to_string(),
+    }
 }
 
 pub fn run_monoplot(
@@ -430,6 +487,14 @@ pub fn run_monoplot(
     dtm: Option<PathBuf>,
     dtm_sigma: f64,
 ) -> Result<(), Failure> {
+    if let Some(h) = z.filter(|h| !h.is_finite()) {
+        return Err(Failure::input(format!("--z {h} must be a finite height")));
+    }
+    if !(dtm_sigma.is_finite() && dtm_sigma >= 0.0) {
+        return Err(Failure::input(format!(
+            "--dtm-sigma {dtm_sigma} must be finite and >= 0 (object units)"
+        )));
+    }
     let eos = orientations(orient, common.rotation, common.angle_unit)?;
     let obs = read_observations_csv(&common.photo_points).map_err(Failure::input)?;
     let grid = match (&dtm, z) {
@@ -438,6 +503,7 @@ pub fn run_monoplot(
         _ => return Err(Failure::input("monoplot needs exactly one of --z and --dtm")),
     };
     let mut rows = Vec::new();
+    let mut failed = 0;
     for o in obs {
         let eo = eos.get(&o.photo).ok_or_else(|| {
             Failure::input(format!(
@@ -456,12 +522,13 @@ pub fn run_monoplot(
         let mut row: BTreeMap<&'static str, Value> = BTreeMap::new();
         row.insert("photo", json!(o.photo));
         row.insert("point", json!(o.point));
+        let camera = common.camera_of(&o.photo)?;
         match monoplot(
-            &common.camera_of(&o.photo)?,
+            &camera,
             eo,
             &o.xy,
             &surface,
-            o.sigma.unwrap_or(common.sigma),
+            o.sigma.unwrap_or(common.sigma_of(&camera)),
             None,
         ) {
             Ok(m) => {
@@ -475,13 +542,17 @@ pub fn run_monoplot(
                 row.insert("iterations", json!(m.iterations));
             }
             Err(e) => {
+                errln!("photo {} point {}: {e}", o.photo, o.point);
+                failed += 1;
                 row.insert("error", json!(e.to_string()));
             }
         }
         rows.push(row);
     }
+    let total = rows.len();
     let cols = ["photo", "point", "X", "Y", "Z", "sX", "sY", "sZ", "iterations", "error"];
-    write(rows, &cols, common.format, common.output)
+    write(rows, &cols, common.format, common.output, common.force)?;
+    some_failed(failed, total, "photo point(s) not monoplotted")
 }
 
 #[cfg(test)]

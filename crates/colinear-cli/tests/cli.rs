@@ -688,11 +688,12 @@ fn a_generated_line_scanner_flight_checks_adjusts_and_projects() {
             String::from_utf8_lossy(&out.stderr)
         );
     }
-    // A tie point whose two rays are one (a row given twice): no
-    // intersection, so not solvable (exit 3), naming the point.
+    // A tie point whose two rays are one (a row given twice): refused as
+    // a duplicate by file and line (#29; it was one measurement counted
+    // twice), naming the point.
     let obs = d.join("flight.observations.csv");
     let text = std::fs::read_to_string(&obs).unwrap();
-    let rows: Vec<&str> = text.lines().collect();
+    let rows: Vec<&str> = text.lines().filter(|l| !l.starts_with('#')).collect();
     let ties: std::collections::HashSet<String> = std::fs::read_to_string(d.join("flight.points.csv"))
         .unwrap()
         .lines()
@@ -713,8 +714,11 @@ fn a_generated_line_scanner_flight_checks_adjusts_and_projects() {
     std::fs::write(&obs, edited.join("\n") + "\n").unwrap();
     let out = colinear().arg("adjust").arg(&project).output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(3), "{err}");
-    assert!(err.contains(&format!("point {tie}")), "{err}");
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains(&format!("/{tie} at time")) && err.contains("is given twice"),
+        "{err}"
+    );
     std::fs::write(&obs, text).unwrap();
     let out = colinear()
         .args(["generate", "line-scanner", "--fix-spacing", "0", "-o"])
@@ -931,15 +935,19 @@ fn report_names_its_output_as_the_help_says_and_never_replaces_a_foreign_file() 
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(err.contains("r.html: exists and was not written by colinear"), "{err}");
     assert_eq!(std::fs::read_to_string(d.join("r.html")).unwrap(), "my notes");
-    // Named explicitly, it is the user's choice.
-    let out = colinear()
-        .arg("report")
-        .arg(d.join("r.json"))
-        .arg("-o")
-        .arg(d.join("r.html"))
-        .output()
-        .unwrap();
-    assert!(out.status.success());
+    // Named explicitly too (#29): the user's file is replaced only with
+    // --force.
+    let named = |force: bool| {
+        let mut c = colinear();
+        c.arg("report").arg(d.join("r.json")).arg("-o").arg(d.join("r.html"));
+        if force {
+            c.arg("--force");
+        }
+        c.output().unwrap()
+    };
+    assert_eq!(named(false).status.code(), Some(2));
+    assert_eq!(std::fs::read_to_string(d.join("r.html")).unwrap(), "my notes");
+    assert!(named(true).status.success());
     // adjust refuses before any work when its default output is foreign.
     std::fs::write(d.join("project.report.html"), "my notes").unwrap();
     let out = colinear().args(["adjust", "--quiet"]).arg(&project).output().unwrap();
@@ -1119,7 +1127,11 @@ fn intersect_closed_form_gives_the_chapters_two_ray_point() {
         .arg(d.join("obs.csv"))
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    // The points in three photos are error rows, and the status says so
+    // (#29), as resect's does.
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(3), "{err}");
+    assert!(err.contains("point(s) not intersected"), "{err}");
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let (mut two, mut more) = (0, 0);
     for row in v.as_array().unwrap() {

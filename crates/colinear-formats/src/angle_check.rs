@@ -9,22 +9,22 @@ use std::f64::consts::TAU;
 /// The first rotation parameter of `params` (in `unit`) that cannot be an
 /// angle in radians: its name and the problem, with the likely unit.
 /// Quaternion components are not angles and always pass.
-pub(crate) fn implausible_radians(
-    kind: RotationKind,
-    unit: AngleUnit,
-    params: &[f64],
-) -> Option<(&'static str, String)> {
+pub fn implausible_radians(kind: RotationKind, unit: AngleUnit, params: &[f64]) -> Option<(&'static str, String)> {
     if unit != AngleUnit::Rad || kind == RotationKind::Quaternion {
         return None;
     }
     let names = kind.param_names();
     params.iter().zip(names).find(|(v, _)| v.abs() > TAU).map(|(v, n)| {
-        let likely = if v.abs() <= 400.0 { "deg or gon" } else { "not an angle" };
+        let likely = if v.abs() <= 400.0 {
+            "are they in deg or gon? set angle_unit"
+        } else {
+            "and beyond 400 it is no angle in deg or gon either"
+        };
         (
             *n,
             format!(
                 "= {v} rad is more than a full turn: the angles are read as radians \
-                 (angle_unit = \"rad\", the default); are they in {likely}? set angle_unit"
+                 (angle_unit = \"rad\", the default); {likely}"
             ),
         )
     })

@@ -23,11 +23,7 @@ pub const MAX_BZ2_RATIO: u64 = 100;
 /// Reads a BAL file, plain or bzip2-compressed (recognised by its `BZh`
 /// magic, whatever the name).
 pub fn read_bal(path: &Path) -> Result<BalProblem, FormatError> {
-    let io = |source| FormatError::Io {
-        path: path.to_path_buf(),
-        source,
-    };
-    parse_bal_bytes(std::fs::read(path).map_err(io)?, path)
+    parse_bal_bytes(crate::read_input(path, crate::InputKind::Bal)?, path)
 }
 
 /// Parses the bytes of a BAL file, plain or bzip2-compressed; `path` names

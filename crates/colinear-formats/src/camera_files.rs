@@ -10,8 +10,8 @@
 //!   FULL_OPENCV. COLMAP puts the centre of the top-left pixel at (0.5, 0.5),
 //!   OpenCV at (0, 0): its principal point is moved by half a pixel.
 
-use crate::csv_util::read_text;
 use crate::error::syntax;
+use crate::input_file::{read_input_text, InputKind};
 use crate::{FormatError, Location};
 use colinear_geometry::opencv::OpenCvCamera;
 use std::path::Path;
@@ -49,7 +49,7 @@ fn camera_of(
 
 /// An OpenCV FileStorage calibration (`.yml`, `.yaml` or `.json`).
 pub fn read_opencv_storage(path: &Path) -> Result<CameraRecord, FormatError> {
-    let text = read_text(path)?;
+    let text = read_input_text(path, InputKind::Camera)?;
     let json = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("json"));
     let fields = if json {
         json_fields(path, &text)?
@@ -66,6 +66,10 @@ pub fn read_opencv_storage(path: &Path) -> Result<CameraRecord, FormatError> {
                 format!("no {key} (an OpenCV calibration has camera_matrix, distortion_coefficients, image_width, image_height)"),
             )
         })?;
+        if let Some(again) = fields.iter().filter(|g| g.key == key).nth(1) {
+            let first = f.line.map_or(String::new(), |l| format!(" (first at line {l})"));
+            return Err(syntax(path, again.line, format!("{key} is given twice{first}")));
+        }
         let numbers = numbers(path, f)?;
         if let Some((rows, cols)) = f.shape {
             if rows * cols != numbers.len() {
@@ -234,7 +238,12 @@ fn yaml_fields(path: &Path, text: &str) -> Result<Vec<Field>, FormatError> {
 pub fn opencv_storage_yaml(camera: &OpenCvCamera, width: f64, height: f64, comment: &str) -> String {
     let dist = camera.dist_coeffs();
     let list = |v: &[f64]| v.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(", ");
-    let mut t = String::from("%YAML:1.0\n---\n");
+    // OpenCV wants `%YAML:1.0` first: the mark of the output policy follows.
+    let mut t = format!(
+        "%YAML:1.0\n---\n# {} {}\n",
+        crate::WRITTEN_BY,
+        env!("CARGO_PKG_VERSION")
+    );
     for line in comment.lines() {
         t.push_str(&format!("# {line}\n"));
     }

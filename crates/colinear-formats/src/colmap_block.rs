@@ -33,12 +33,19 @@ fn flip() -> Matrix3 {
     Matrix3::from_diagonal(&Vector3::new(1.0, -1.0, -1.0))
 }
 
-/// The rotation of a quaternion (w, x, y, z), normalised (Hamilton's
-/// convention, as Eigen's and COLMAP's).
-pub fn rotation_of_quaternion(q: [f64; 4]) -> Matrix3 {
+/// The rotation of a quaternion (w, x, y, z) of any finite, non-zero norm,
+/// normalised (Hamilton's convention, as Eigen's and COLMAP's). It is
+/// scaled by its largest component first, so that no square overflows (a
+/// norm of 1e200 read as the identity) or underflows.
+pub fn rotation_of_quaternion(q: [f64; 4]) -> Result<Matrix3, GeometryError> {
+    let m = q.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    if q.iter().any(|v| !v.is_finite()) || m == 0.0 {
+        return Err(GeometryError::ZeroQuaternion);
+    }
+    let q = q.map(|v| v / m);
     let n = q.iter().map(|v| v * v).sum::<f64>().sqrt();
     let [w, x, y, z] = q.map(|v| v / n);
-    Matrix3::new(
+    Ok(Matrix3::new(
         1.0 - 2.0 * (y * y + z * z),
         2.0 * (x * y - w * z),
         2.0 * (x * z + w * y),
@@ -48,7 +55,7 @@ pub fn rotation_of_quaternion(q: [f64; 4]) -> Matrix3 {
         2.0 * (x * z - w * y),
         2.0 * (y * z + w * x),
         1.0 - 2.0 * (x * x + y * y),
-    )
+    ))
 }
 
 /// The unit quaternion (w, x, y, z), w ≥ 0, of a rotation matrix
@@ -99,7 +106,7 @@ pub fn quaternion_of_rotation(r: &Matrix3) -> [f64; 4] {
 
 /// colinear's exterior orientation of a COLMAP pose.
 pub fn orientation_of_pose(rotation: [f64; 4], translation: [f64; 3]) -> Result<ExteriorOrientation, GeometryError> {
-    let r_cw = rotation_of_quaternion(rotation);
+    let r_cw = rotation_of_quaternion(rotation)?;
     let t = Vector3::from(translation);
     Ok(ExteriorOrientation {
         centre_in_object: -(r_cw.transpose() * t),
@@ -398,6 +405,23 @@ pub enum ExportError {
         /// The value's name.
         name: String,
     },
+    /// An adjusted camera value the model's camera type has no parameter
+    /// for (k1 in a SIMPLE_PINHOLE, fy ≠ fx in a SIMPLE_RADIAL): writing it
+    /// would drop it.
+    #[error(
+        "camera {camera}: a {model} camera cannot hold the adjusted {parameter} = {value} (it would be dropped); \
+         export into a model whose camera type has it (OPENCV, FULL_OPENCV), or keep {parameter} fixed"
+    )]
+    CameraCannotHold {
+        /// The camera's id.
+        camera: String,
+        /// Its COLMAP type.
+        model: String,
+        /// The parameter lost.
+        parameter: &'static str,
+        /// Its adjusted value.
+        value: f64,
+    },
     /// A value of the results that does not make an orientation or camera.
     #[error("{what} {id}: {source}")]
     Geometry {
@@ -498,6 +522,26 @@ pub fn apply_results(
         })?;
         if let CameraModel::OpenCv(cam) = cam {
             c.set_from_opencv(&cam);
+            // What the camera type holds, read back: any adjusted value it
+            // does not give back is refused, never dropped.
+            let back = c.opencv().map_err(|source| ExportError::Geometry {
+                what: "camera",
+                id: id.clone(),
+                source,
+            })?;
+            let (want, got) = (cam.values(), back.values());
+            let scale = cam.fx.abs().max(1.0);
+            for (k, name) in OPENCV_PARAMETERS.iter().enumerate() {
+                let tolerance = if k < 4 { 1e-9 * scale } else { 1e-12 };
+                if (want[k] - got[k]).abs() > tolerance {
+                    return Err(ExportError::CameraCannotHold {
+                        camera: id.clone(),
+                        model: c.model.clone(),
+                        parameter: name,
+                        value: want[k],
+                    });
+                }
+            }
         }
     }
     let mut kept = Vec::new();
@@ -619,11 +663,27 @@ mod tests {
         ] {
             let n = q.iter().map(|v: &f64| v * v).sum::<f64>().sqrt();
             let q = q.map(|v| v / n);
-            let back = quaternion_of_rotation(&rotation_of_quaternion(q));
+            let back = quaternion_of_rotation(&rotation_of_quaternion(q).unwrap());
             let s = if q[0] < 0.0 { -1.0 } else { 1.0 };
             for k in 0..4 {
                 assert!((back[k] - s * q[k]).abs() < 1e-15, "{q:?} {back:?}");
             }
+        }
+    }
+
+    /// #29: a quaternion of norm 1e200 (its squares overflow) is the same
+    /// rotation as its unit quaternion, never the identity; zero, NaN and
+    /// ∞ are refused.
+    #[test]
+    fn quaternions_of_any_norm_give_their_rotation() {
+        let q = [0.1, 0.7, -0.6, 0.37];
+        let unit = rotation_of_quaternion(q).unwrap();
+        for scale in [1e-300, 1e-160, 1.0, 1e154, 1e200, 1e300] {
+            let r = rotation_of_quaternion(q.map(|v| v * scale)).unwrap();
+            assert!((r - unit).abs().max() < 1e-15, "scale {scale}: {r}");
+        }
+        for bad in [[0.0; 4], [f64::NAN, 0.0, 0.0, 1.0], [f64::INFINITY, 0.0, 0.0, 0.0]] {
+            assert!(rotation_of_quaternion(bad).is_err(), "{bad:?}");
         }
     }
 
@@ -633,7 +693,7 @@ mod tests {
     fn a_colmap_pose_is_the_same_camera_in_colinear_s_convention() {
         let (q, t) = ([0.9, 0.1, -0.3, 0.2], [0.4, -1.2, 5.0]);
         let x = Vector3::new(0.3, -0.2, 1.0);
-        let r_cw = rotation_of_quaternion(q);
+        let r_cw = rotation_of_quaternion(q).unwrap();
         let cam = r_cw * x + Vector3::from(t);
         assert!(cam.z > 0.0);
         let eo = orientation_of_pose(q, t).unwrap();

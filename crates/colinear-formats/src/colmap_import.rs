@@ -7,7 +7,7 @@
 use crate::colmap_block::{block_of_colmap, Datum};
 use crate::colmap_model::read_colmap_model;
 use crate::project_writer::project_texts;
-use crate::{write_atomic, FormatError, ProjectSettings};
+use crate::{recording, FormatError, Outputs, ProjectSettings};
 use colinear_geometry::{AngleUnit, RotationKind, Vector2};
 use colinear_photogrammetry::adjust::ResidualFrame;
 use colinear_photogrammetry::georeference::{georeference, GroundPoint};
@@ -89,8 +89,32 @@ fn marks_of(path: &Path) -> Result<Vec<ImageObservation>, FormatError> {
 }
 
 /// Reads the COLMAP model in `model_dir` and writes it as the project
-/// `output` (its observations as `STEM.observations.csv` beside it).
-pub fn import_colmap(model_dir: &Path, output: &Path, options: &ImportOptions) -> Result<ImportReport, FormatError> {
+/// `output` (its observations as `STEM.observations.csv` beside it) under
+/// `outputs`' policy, which learns every file the import read (the
+/// model's, the control's, the marks'), so that none is replaced.
+pub fn import_colmap(
+    model_dir: &Path,
+    output: &Path,
+    options: &ImportOptions,
+    outputs: &mut Outputs,
+) -> Result<ImportReport, FormatError> {
+    let (prepared, inputs) = recording(|| prepare_import(model_dir, output, options));
+    outputs.add_inputs(inputs);
+    let (report, toml, csv) = prepared?;
+    outputs.check(&report.observations)?;
+    outputs.check(output)?;
+    outputs.write_text(&report.observations, &csv)?;
+    outputs.write_text(output, &toml)?;
+    Ok(report)
+}
+
+/// Everything [`import_colmap`] does but writing: the report, the project's
+/// text and its observations'.
+fn prepare_import(
+    model_dir: &Path,
+    output: &Path,
+    options: &ImportOptions,
+) -> Result<(ImportReport, String, String), FormatError> {
     if options.crs.is_some() && options.control.is_none() {
         return Err(FormatError::InvalidValue {
             at: crate::Location {
@@ -206,9 +230,7 @@ pub fn import_colmap(model_dir: &Path, output: &Path, options: &ImportOptions) -
     );
     let (toml, csv) = project_texts(&block, &settings, &observations, &comment)?;
     let observations = output.with_file_name(&observations);
-    write_atomic(&observations, csv.as_bytes())?;
-    write_atomic(output, toml.as_bytes())?;
-    Ok(ImportReport {
+    let report = ImportReport {
         block,
         observations,
         datum: held,
@@ -217,5 +239,6 @@ pub fn import_colmap(model_dir: &Path, output: &Path, options: &ImportOptions) -
         rigs_not_kept: import.rigs_not_kept,
         untracked: import.untracked,
         duplicates: import.duplicates,
-    })
+    };
+    Ok((report, toml, csv))
 }

@@ -21,8 +21,8 @@
 //! (its images are photos of their own) and [`ColmapModel::rig_sensors`]
 //! says how many it has.
 
-use crate::csv_util::read_text;
 use crate::error::syntax;
+use crate::input_file::{read_input_text, InputKind};
 use crate::{FormatError, Location};
 use std::path::{Path, PathBuf};
 
@@ -127,17 +127,116 @@ fn parameter_count(path: &Path, line: Option<usize>, id: u32, model: &str) -> Re
 /// Reads the model in `dir`: the binary files where `cameras.bin` is
 /// there, else the text ones (COLMAP's order).
 pub fn read_colmap_model(dir: &Path) -> Result<ColmapModel, FormatError> {
-    if dir.join("cameras.bin").exists() {
-        read_binary_model(dir)
+    let (model, ext) = if dir.join("cameras.bin").exists() {
+        (read_binary_model(dir)?, "bin")
     } else if dir.join("cameras.txt").exists() {
-        read_text_model(dir)
+        (read_text_model(dir)?, "txt")
     } else {
-        Err(syntax(
+        return Err(syntax(
             dir,
             None,
             "no COLMAP model here (cameras.txt, images.txt, points3D.txt or their .bin)",
-        ))
+        ));
+    };
+    consistent(&model, dir, ext)?;
+    Ok(model)
+}
+
+/// The model's parts agree (#29): ids unique, every image's camera known,
+/// and the tracks both ways: each track element names an image that has
+/// that 2D point and says it sees this 3D point, and each 2D point with a
+/// 3D point is in that point's track. COLMAP writes them so; a model that
+/// disagrees was cut or edited, and reading on would drop or invent
+/// observations.
+fn consistent(model: &ColmapModel, dir: &Path, ext: &str) -> Result<(), FormatError> {
+    use std::collections::{HashMap, HashSet};
+    let file = |name: &str| dir.join(format!("{name}.{ext}"));
+    let bad = |name: &str, message: String| syntax(&file(name), None, message);
+    let mut cameras = HashSet::new();
+    for c in &model.cameras {
+        if !cameras.insert(c.id) {
+            return Err(bad("cameras", format!("camera {} is given twice", c.id)));
+        }
     }
+    let mut images: HashMap<u32, &ColmapImage> = HashMap::new();
+    for im in &model.images {
+        if images.insert(im.id, im).is_some() {
+            return Err(bad("images", format!("image {} is given twice", im.id)));
+        }
+        if !cameras.contains(&im.camera) {
+            return Err(bad(
+                "images",
+                format!(
+                    "image {} ({}): camera {} is not in cameras.{ext}",
+                    im.id, im.name, im.camera
+                ),
+            ));
+        }
+    }
+    let mut tracked: HashSet<(u32, usize)> = HashSet::new();
+    let mut points = HashSet::new();
+    for p in &model.points {
+        if !points.insert(p.id) {
+            return Err(bad("points3D", format!("point {} is given twice", p.id)));
+        }
+        for &(image, idx) in &p.track {
+            let Some(im) = images.get(&image) else {
+                return Err(bad(
+                    "points3D",
+                    format!(
+                        "point {}: its track names image {image}, which is not in images.{ext}",
+                        p.id
+                    ),
+                ));
+            };
+            match im.points2d.get(idx as usize) {
+                None => {
+                    return Err(bad(
+                        "points3D",
+                        format!(
+                            "point {}: its track names 2D point {idx} of image {image} ({}), which has {}",
+                            p.id,
+                            im.name,
+                            im.points2d.len()
+                        ),
+                    ))
+                }
+                Some((_, seen)) if *seen != Some(p.id) => {
+                    return Err(bad(
+                        "points3D",
+                        format!(
+                            "point {}: its track names 2D point {idx} of image {image} ({}), which images.{ext} \
+                             gives to {}",
+                            p.id,
+                            im.name,
+                            seen.map_or("no 3D point".to_string(), |q| format!("point {q}"))
+                        ),
+                    ))
+                }
+                Some(_) => {}
+            }
+            tracked.insert((image, idx as usize));
+        }
+    }
+    for im in &model.images {
+        for (idx, (_, seen)) in im.points2d.iter().enumerate() {
+            if let Some(q) = seen {
+                if !tracked.contains(&(im.id, idx)) {
+                    return Err(bad(
+                        "images",
+                        format!(
+                            "image {} ({}): 2D point {idx} sees point {q}, whose track in points3D.{ext} does not \
+                             hold it{}",
+                            im.id,
+                            im.name,
+                            if points.contains(q) { "" } else { " (no such point)" }
+                        ),
+                    ));
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Lines that are neither empty nor comments, with their 1-based numbers.
@@ -170,7 +269,7 @@ fn finite(path: &Path, line: usize, f: &[&str], i: usize, what: &str) -> Result<
 
 /// `cameras.txt`.
 pub fn read_cameras_text(path: &Path) -> Result<Vec<ColmapCamera>, FormatError> {
-    let text = read_text(path)?;
+    let text = read_input_text(path, InputKind::ColmapModel)?;
     let mut out = Vec::new();
     for (n, line) in data_lines(&text) {
         let f: Vec<&str> = line.split_whitespace().collect();
@@ -220,7 +319,7 @@ fn checked(path: &Path, line: Option<usize>, c: &ColmapCamera) -> Result<(), For
 }
 
 fn read_images_text(path: &Path) -> Result<Vec<ColmapImage>, FormatError> {
-    let text = read_text(path)?;
+    let text = read_input_text(path, InputKind::ColmapModel)?;
     let lines: Vec<&str> = text.lines().collect();
     let mut out = Vec::new();
     let mut i = 0;
@@ -243,8 +342,15 @@ fn read_images_text(path: &Path) -> Result<Vec<ColmapImage>, FormatError> {
         let v: Vec<f64> = (1..8)
             .map(|k| finite(path, n, &f, k, &what))
             .collect::<Result<_, _>>()?;
-        // The next line, empty or not, holds the 2D points.
-        let points_line = lines.get(i).copied().unwrap_or("");
+        // The next line, empty or not, holds the 2D points; a file that
+        // ends without it was cut.
+        let Some(points_line) = lines.get(i).copied() else {
+            return Err(syntax(
+                path,
+                Some(n),
+                format!("image {id}: the file ends before its line of 2D points (cut short?)"),
+            ));
+        };
         let pn = i + 1;
         i += 1;
         let p: Vec<&str> = points_line.split_whitespace().collect();
@@ -262,7 +368,19 @@ fn read_images_text(path: &Path) -> Result<Vec<ColmapImage>, FormatError> {
                 finite(path, pn, &p, 3 * k + 1, &what)?,
             ];
             let point: i64 = field(path, pn, &p, 3 * k + 2, "POINT3D_ID")?;
-            points2d.push((xy, u64::try_from(point).ok()));
+            // −1 is COLMAP's "no 3D point"; another negative id is no id.
+            let point = match point {
+                -1 => None,
+                p if p >= 0 => Some(p as u64),
+                p => {
+                    return Err(syntax(
+                        path,
+                        Some(pn),
+                        format!("image {id}: POINT3D_ID {p} (−1 or an id ≥ 0)"),
+                    ))
+                }
+            };
+            points2d.push((xy, point));
         }
         out.push(ColmapImage {
             id,
@@ -277,7 +395,7 @@ fn read_images_text(path: &Path) -> Result<Vec<ColmapImage>, FormatError> {
 }
 
 fn read_points_text(path: &Path) -> Result<Vec<ColmapPoint>, FormatError> {
-    let text = read_text(path)?;
+    let text = read_input_text(path, InputKind::ColmapModel)?;
     let mut out = Vec::new();
     for (n, line) in data_lines(&text) {
         let f: Vec<&str> = line.split_whitespace().collect();
@@ -320,7 +438,7 @@ fn read_rigs_text(path: &Path) -> Result<Vec<(u32, u32)>, FormatError> {
     if !path.exists() {
         return Ok(Vec::new());
     }
-    let text = read_text(path)?;
+    let text = read_input_text(path, InputKind::ColmapModel)?;
     data_lines(&text)
         .map(|(n, line)| {
             let f: Vec<&str> = line.split_whitespace().collect();
@@ -348,10 +466,7 @@ struct Bytes {
 
 impl Bytes {
     fn open(path: &Path) -> Result<Self, FormatError> {
-        let data = std::fs::read(path).map_err(|source| FormatError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let data = crate::read_input(path, InputKind::ColmapModel)?;
         Ok(Bytes {
             path: path.to_path_buf(),
             data,
@@ -536,9 +651,10 @@ fn num(v: f64) -> String {
 
 /// Writes `model` as COLMAP's text files in `dir` (created if need be),
 /// in the current layout: one rig per camera, one frame per image, each
-/// file written atomically. Every number is written with the digits that
+/// file written atomically under `outputs`' policy (all five claimed before
+/// the first is written). Every number is written with the digits that
 /// read back to the same `f64`.
-pub fn write_colmap_text(model: &ColmapModel, dir: &Path) -> Result<(), FormatError> {
+pub fn write_colmap_text(model: &ColmapModel, dir: &Path, outputs: &crate::Outputs) -> Result<(), FormatError> {
     use std::fmt::Write;
     if dir.join("cameras.bin").exists() {
         // COLMAP reads a binary model before the text one beside it.
@@ -560,7 +676,7 @@ pub fn write_colmap_text(model: &ColmapModel, dir: &Path) -> Result<(), FormatEr
         let params: Vec<String> = c.params.iter().map(|v| num(*v)).collect();
         let _ = writeln!(t, "{} {} {} {} {}", c.id, c.model, c.width, c.height, params.join(" "));
     }
-    crate::write_atomic(&dir.join("cameras.txt"), t.as_bytes())?;
+    let cameras = t;
     let mut t = String::from(
         "# Image list with two lines of data per image:\n#   IMAGE_ID, QW, QX, QY, QZ, TX, TY, TZ, CAMERA_ID, NAME\n#   POINTS2D[] as (X, Y, POINT3D_ID)\n",
     );
@@ -590,8 +706,7 @@ pub fn write_colmap_text(model: &ColmapModel, dir: &Path) -> Result<(), FormatEr
             im.id
         );
     }
-    crate::write_atomic(&dir.join("images.txt"), t.as_bytes())?;
-    crate::write_atomic(&dir.join("frames.txt"), frames.as_bytes())?;
+    let images = t;
     let mut t = String::from(
         "# 3D point list with one line of data per point:\n#   POINT3D_ID, X, Y, Z, R, G, B, ERROR, TRACK[] as (IMAGE_ID, POINT2D_IDX)\n",
     );
@@ -612,7 +727,7 @@ pub fn write_colmap_text(model: &ColmapModel, dir: &Path) -> Result<(), FormatEr
             track.join(" ")
         );
     }
-    crate::write_atomic(&dir.join("points3D.txt"), t.as_bytes())?;
+    let points3d = t;
     let mut rigs = String::from(
         "# Rig calib list with one line of data per calib:\n#   RIG_ID, NUM_SENSORS, REF_SENSOR_TYPE, REF_SENSOR_ID, SENSORS[] as (SENSOR_TYPE, SENSOR_ID, HAS_POSE, [QW, QX, QY, QZ, TX, TY, TZ])\n",
     );
@@ -620,6 +735,19 @@ pub fn write_colmap_text(model: &ColmapModel, dir: &Path) -> Result<(), FormatEr
     for c in &model.cameras {
         let _ = writeln!(rigs, "{} 1 CAMERA {}", c.id, c.id);
     }
-    crate::write_atomic(&dir.join("rigs.txt"), rigs.as_bytes())?;
+    let files = [
+        ("cameras.txt", cameras),
+        ("images.txt", images),
+        ("frames.txt", frames),
+        ("points3D.txt", points3d),
+        ("rigs.txt", rigs),
+    ];
+    for (name, _) in &files {
+        outputs.check(&dir.join(name))?;
+    }
+    for (name, text) in &files {
+        // COLMAP skips comment lines: the mark stays out of its way.
+        outputs.write_text(&dir.join(name), text)?;
+    }
     Ok(())
 }

@@ -61,12 +61,21 @@ impl<'a> Table<'a> {
             line: Some(header_line),
         };
         if let Some(missing) = required.iter().find(|r| !headers.iter().any(|h| h == *r)) {
+            // Say what the header is: nothing, or one column that holds
+            // another separator (#29: "found photo;point;x;y").
+            let found = match headers.as_slice() {
+                [] => "the file holds no header (it is empty or only comments)".to_string(),
+                [one] if one.contains(';') || one.contains('\t') => format!(
+                    "found one column {one:?}: the separator is {}, and colinear's tables are comma-separated",
+                    if one.contains(';') { "';'" } else { "a tab" }
+                ),
+                _ => format!("found {}", headers.join(", ")),
+            };
             return Err(FormatError::Syntax {
                 at,
                 message: format!(
-                    "header must name the columns {} (column {missing} missing; found {})",
+                    "header must name the columns {} (column {missing} missing; {found})",
                     required.join(", "),
-                    headers.join(", ")
                 ),
             });
         }
@@ -187,6 +196,14 @@ impl<'a> Table<'a> {
         if !more {
             return Ok(None);
         }
+        // The csv crate gives a last line that is a comment without its
+        // line end as a record of one empty field: it is the comment it is.
+        if self.record.len() == 1 && self.record[0].trim().is_empty() {
+            let mut next = csv::StringRecord::new();
+            if !self.reader.read_record(&mut next).unwrap_or(true) {
+                return Ok(None);
+            }
+        }
         let line = self
             .record
             .position()
@@ -306,18 +323,47 @@ impl Row<'_> {
     }
 }
 
-/// Reads a whole file as text, the error naming it.
-pub(crate) fn read_text(path: &Path) -> Result<String, FormatError> {
-    std::fs::read_to_string(path).map_err(|source| FormatError::Io {
-        path: path.to_path_buf(),
-        source,
-    })
+/// The ids of a table seen so far and their lines: an id given twice is
+/// an error naming both lines, never a row that silently wins.
+#[derive(Default)]
+pub(crate) struct UniqueIds {
+    seen: std::collections::HashMap<String, usize>,
+}
+
+impl UniqueIds {
+    /// Notes `id` of `entry` at `row`; an error if it was given before.
+    pub fn insert(&mut self, row: &Row<'_>, entry: &'static str, id: &str) -> Result<(), FormatError> {
+        match self.seen.insert(id.to_string(), row.line) {
+            Some(first) => {
+                self.seen.insert(id.to_string(), first);
+                Err(FormatError::Duplicate {
+                    at: row.at(),
+                    entry,
+                    id: id.to_string(),
+                    first_line: first,
+                })
+            }
+            None => Ok(()),
+        }
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::Table;
     use std::path::Path;
+
+    /// A last line that is a comment without its line end (a table edited
+    /// by hand after colinear wrote its mark) ends the table.
+    #[test]
+    fn a_last_comment_without_its_line_end_is_a_comment() {
+        let path = Path::new("t.csv");
+        for text in ["a,b\n1,2\n# written by colinear", "a,b\n1,2\n# note\n", "a,b\n1,2"] {
+            let mut t = Table::open(text, path, &["a", "b"], &["a", "b"]).unwrap();
+            assert_eq!(t.next_row().unwrap().unwrap().line, 2, "{text:?}");
+            assert!(t.next_row().unwrap().is_none(), "{text:?}");
+        }
+    }
 
     /// A CRLF table splits into parts as a Unix one does (its header ends
     /// at the `\r`), and every part's rows keep the file's line numbers.

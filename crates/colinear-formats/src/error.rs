@@ -50,6 +50,15 @@ pub(crate) fn syntax(path: &std::path::Path, line: Option<usize>, message: impl 
     }
 }
 
+/// A size in words: `5.4 GB`, `64.0 MB`, `812 bytes`.
+fn bytes(n: u64) -> String {
+    match n {
+        n if n >= 1_000_000_000 => format!("{:.1} GB", n as f64 / 1e9),
+        n if n >= 1_000_000 => format!("{:.1} MB", n as f64 / 1e6),
+        n => format!("{n} bytes"),
+    }
+}
+
 /// `photo 101`, or `project` for the one entry without an id.
 fn named(entry: &str, id: &str) -> String {
     if id.is_empty() {
@@ -91,6 +100,18 @@ pub enum FormatError {
         field: String,
         /// What is wrong with it.
         problem: String,
+    },
+    /// An id given twice in one table or file: neither row may silently win.
+    #[error("{at}{entry} {id} is given twice (first at line {first_line})")]
+    Duplicate {
+        /// The file and line of the second.
+        at: Location,
+        /// What kind of entry: `point`, `photo`, `camera`, …
+        entry: &'static str,
+        /// Its id.
+        id: String,
+        /// The line of the first.
+        first_line: usize,
     },
     /// A geometric impossibility in one entry (c ≤ 0, a bad rotation, ...).
     #[error("{at}{}: {source}", named(.entry, .id))]
@@ -147,6 +168,60 @@ pub enum FormatError {
          colinear.Block; this command takes frame photos"
     )]
     LineScannerProject(PathBuf),
+    /// An input that is not a regular file (a FIFO would block, a device
+    /// never end).
+    #[error("{path}: is {node}, not a regular file; colinear reads {kind} from regular files only")]
+    NotARegularFile {
+        /// The file.
+        path: PathBuf,
+        /// What it is instead: `a FIFO`, `a character device`, …
+        node: &'static str,
+        /// What the run read it as.
+        kind: &'static str,
+    },
+    /// An input larger than its kind's limit (docs/reliability.md).
+    #[error("{path}: {} is more than {kind} may hold ({}; docs/reliability.md)", bytes(*.size), bytes(*.limit))]
+    TooLarge {
+        /// The file.
+        path: PathBuf,
+        /// Its size in bytes.
+        size: u64,
+        /// The limit in bytes.
+        limit: u64,
+        /// What the run read it as.
+        kind: &'static str,
+    },
+    /// An output that would replace an input of the same run.
+    #[error("{path}: is an input of this run ({input}); not replaced (name another output)", input = .input.display())]
+    WouldReplaceInput {
+        /// The output as named.
+        path: PathBuf,
+        /// The input it is.
+        input: PathBuf,
+    },
+    /// An output onto an existing file that colinear did not write.
+    #[error(
+        "{0}: exists and was not written by colinear; not replaced (name another output, move this file, \
+         or allow it: --force, Python force=True)"
+    )]
+    ForeignOutput(PathBuf),
+    /// One run naming a file for two of its outputs.
+    #[error("{0}: named for two outputs of this run")]
+    OutputTwice(PathBuf),
+    /// An output whose directory does not exist.
+    #[error("{path}: the output's directory {dir} does not exist", dir = .dir.display())]
+    NoOutputDirectory {
+        /// The output.
+        path: PathBuf,
+        /// Its directory.
+        dir: PathBuf,
+    },
+    /// An output path that is a directory.
+    #[error("{0}: is a directory; name a file to write")]
+    OutputIsDirectory(PathBuf),
+    /// An output path that is a symbolic link to nothing.
+    #[error("{0}: a symbolic link to a file that does not exist; not followed")]
+    DanglingLink(PathBuf),
     /// The file's extension names no format colinear reads.
     #[error("{0}: unknown file type (expected .toml or .json)")]
     UnknownFileType(PathBuf),

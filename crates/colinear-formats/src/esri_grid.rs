@@ -20,10 +20,7 @@ const MAX_CELLS: usize = 400_000_000;
 
 /// Reads an ESRI ASCII grid.
 pub fn read_esri_grid(path: &Path) -> Result<GridDtm, FormatError> {
-    let text = std::fs::read_to_string(path).map_err(|source| FormatError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let text = crate::read_input_text(path, crate::InputKind::Grid)?;
     parse_esri_grid(&text, path)
 }
 
@@ -110,6 +107,12 @@ pub fn parse_esri_grid(text: &str, path: &Path) -> Result<GridDtm, FormatError> 
         return Err(syntax(
             text.lines().count(),
             format!("{} values, the header announces {cells}", heights.len()),
+        ));
+    }
+    if heights.iter().all(Option::is_none) {
+        return Err(syntax(
+            text.lines().count(),
+            "every cell is NODATA: the grid has no height to monoplot on".to_string(),
         ));
     }
     Ok(GridDtm {

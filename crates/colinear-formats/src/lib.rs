@@ -9,7 +9,7 @@
 #![allow(clippy::result_large_err)]
 
 mod angle_check;
-pub mod atomic;
+pub use angle_check::implausible_radians;
 pub mod bal;
 pub mod camera_files;
 pub mod cameras_csv;
@@ -20,12 +20,14 @@ pub mod crs;
 mod csv_util;
 pub mod error;
 pub mod esri_grid;
+pub mod input_file;
 pub mod line_scanner_csv;
 pub mod line_scanner_project;
 pub mod line_scanner_results;
 pub mod line_scanner_writer;
 pub mod observations_csv;
 pub mod orientations_csv;
+pub mod output_file;
 pub mod photos_csv;
 pub mod points_csv;
 pub mod project;
@@ -35,7 +37,8 @@ pub mod project_writer;
 pub mod results;
 pub mod results_tables;
 
-pub use atomic::write_atomic;
 pub use error::{FormatError, Location};
+pub use input_file::{read_input, read_input_text, recorded, recording, InputFile, InputKind};
 pub use line_scanner_project::LineScannerProject;
+pub use output_file::{Outputs, WRITTEN_BY};
 pub use project::{read_any_project, read_project, read_project_with_progress, AnyProject, Project, ProjectSettings};

@@ -9,7 +9,8 @@
 //!   `line_rate`; the focal-plane x (photo units), or the pixel position
 //!   the line's `x(pixel)` turns into x.
 
-use crate::csv_util::{read_text, Table};
+use crate::csv_util::{Table, UniqueIds};
+use crate::input_file::{read_input_text, InputKind};
 use crate::project::ProjectSettings;
 use crate::FormatError;
 use colinear_geometry::{RotationKind, Vector3};
@@ -34,7 +35,7 @@ pub struct TrajectoryRow {
 
 /// Reads a trajectory file; every bad row is an error with its line.
 pub fn read_trajectory_csv(path: &Path, settings: &ProjectSettings) -> Result<Vec<TrajectoryRow>, FormatError> {
-    parse_trajectory_csv(&read_text(path)?, path, settings)
+    parse_trajectory_csv(&read_input_text(path, InputKind::Table)?, path, settings)
 }
 
 /// Parses the text of a trajectory file (`path` names it in errors).
@@ -184,7 +185,7 @@ const OBSERVATION_COLUMNS: [&str; 8] = ["strip", "line", "point", "time", "line_
 
 /// Reads a line observation table; every bad row is an error with its line.
 pub fn read_line_observations_csv(path: &Path) -> Result<Vec<LineObservationRow>, FormatError> {
-    parse_line_observations_csv(&read_text(path)?, path)
+    parse_line_observations_csv(&read_input_text(path, InputKind::Table)?, path)
 }
 
 /// Parses the text of a line observation table (`path` names it in errors).
@@ -193,6 +194,9 @@ pub fn parse_line_observations_csv(text: &str, path: &Path) -> Result<Vec<LineOb
     let [cs, cl, cp, ct, cn, cx, cpx, csig] = OBSERVATION_COLUMNS.map(|c| table.col(c));
     let entry = "observation";
     let mut rows = Vec::new();
+    // A row repeated (the same strip, line, point and time) would count
+    // one measurement twice, as a frame photo's point measured twice.
+    let mut ids = UniqueIds::default();
     while let Some(row) = table.next_row()? {
         let strip = row.required(cs, "strip")?.to_string();
         let ccd_line = row.required(cl, "line")?.to_string();
@@ -225,6 +229,11 @@ pub fn parse_line_observations_csv(text: &str, path: &Path) -> Result<Vec<LineOb
                 return Err(row.invalid(entry, &id, "sigma", format!("{s} must be > 0")));
             }
         }
+        let at = match when {
+            LineTime::Time(t) => format!("time {t:?}"),
+            LineTime::LineNumber(n) => format!("line_number {n:?}"),
+        };
+        ids.insert(&row, entry, &format!("{id} at {at}"))?;
         rows.push(LineObservationRow {
             line: row.line,
             strip,

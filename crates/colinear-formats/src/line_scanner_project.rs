@@ -11,7 +11,7 @@
 //! line-scanner.md); where sigmas are given, that value is also the fix's
 //! GNSS and IMU observation, with the sigmas of the record nearest in time.
 
-use crate::csv_util::read_text;
+use crate::input_file::{read_input_text, InputKind};
 use crate::line_scanner_csv::{parse_line_observations_csv, read_trajectory_csv, LineTime, LineX, TrajectoryRow};
 use crate::project::{Entry, ProjectSettings, RawCamera, RawHeader, RawId, TableLines};
 use crate::{FormatError, Location};
@@ -321,7 +321,7 @@ pub(crate) fn validate(
         ));
     };
     let obs_path = dir.join(file);
-    let text = read_text(&obs_path)?;
+    let text = read_input_text(&obs_path, InputKind::Table)?;
     let mut observations = Vec::new();
     for row in parse_line_observations_csv(&text, &obs_path)? {
         let id = format!("{}/{}/{}", row.strip, row.ccd_line, row.point);

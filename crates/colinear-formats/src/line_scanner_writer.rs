@@ -3,7 +3,7 @@
 //! the observations, every number in the shortest text that reads back to
 //! the same f64.
 
-use crate::{write_atomic, FormatError};
+use crate::{FormatError, Outputs};
 use colinear_geometry::{AngleUnit, RotationKind};
 use colinear_photogrammetry::line_scanner::LineScannerBlock;
 use colinear_photogrammetry::PointRole;
@@ -24,6 +24,7 @@ pub fn write_line_scanner_project(
     dir: &Path,
     stem: &str,
     comment: &str,
+    outputs: &Outputs,
 ) -> Result<PathBuf, FormatError> {
     std::fs::create_dir_all(dir).map_err(|source| FormatError::Io {
         path: dir.to_path_buf(),
@@ -31,6 +32,7 @@ pub fn write_line_scanner_project(
     })?;
     let unit = AngleUnit::Deg;
     let sigma = block.observations.first().map_or(0.001, |o| o.sigma);
+    let mut files: Vec<(PathBuf, String)> = Vec::new();
     let mut toml = String::new();
     for l in comment.lines() {
         let _ = writeln!(toml, "# {l}");
@@ -107,7 +109,7 @@ pub fn write_line_scanner_project(
                 None => csv.push_str(",,,\n"),
             }
         }
-        write_atomic(&dir.join(&file), csv.as_bytes())?;
+        files.push((dir.join(&file), csv));
     }
     let mut points = String::from("id,X,Y,Z,role,sX,sY,sZ\n");
     for p in &block.points {
@@ -132,7 +134,7 @@ pub fn write_line_scanner_project(
             None => points.push_str(",,,\n"),
         }
     }
-    write_atomic(&dir.join(format!("{stem}.points.csv")), points.as_bytes())?;
+    files.push((dir.join(format!("{stem}.points.csv")), points));
     let mut obs = String::from("strip,line,point,time,x,sigma\n");
     for o in &block.observations {
         let _ = write!(
@@ -146,8 +148,14 @@ pub fn write_line_scanner_project(
             let _ = writeln!(obs, ",{:?}", o.sigma);
         }
     }
-    write_atomic(&dir.join(format!("{stem}.observations.csv")), obs.as_bytes())?;
+    files.push((dir.join(format!("{stem}.observations.csv")), obs));
     let path = dir.join(format!("{stem}.toml"));
-    write_atomic(&path, toml.as_bytes())?;
+    files.push((path.clone(), toml));
+    for (p, _) in &files {
+        outputs.check(p)?;
+    }
+    for (p, text) in &files {
+        outputs.write_text(p, text)?;
+    }
     Ok(path)
 }

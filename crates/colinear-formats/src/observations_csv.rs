@@ -2,7 +2,8 @@
 //! `photo,point,x,y,sxx,sxy,syy` (a 2×2 covariance; any case, any order),
 //! one measured photo point a line (photo units, y up).
 
-use crate::csv_util::{parse_finite, read_text, Row, Table};
+use crate::csv_util::{parse_finite, Row, Table};
+use crate::input_file::{read_input_text, InputKind};
 use crate::FormatError;
 use colinear_geometry::Vector2;
 use std::path::Path;
@@ -30,7 +31,7 @@ const COLUMNS: [&str; 8] = ["photo", "point", "x", "y", "sigma", "sxx", "sxy", "
 /// Reads an observation table; every bad row is an error with its line.
 pub fn read_observations_csv(path: &Path) -> Result<Vec<ObservationRow>, FormatError> {
     let mut rows = Vec::new();
-    for_each_observation(&read_text(path)?, path, |r| {
+    for_each_observation(&read_input_text(path, InputKind::Table)?, path, |r| {
         rows.push(r);
         Ok(())
     })?;

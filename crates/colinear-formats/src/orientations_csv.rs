@@ -3,7 +3,8 @@
 //! case), angles in the unit given by the caller.
 
 use crate::angle_check::implausible_radians;
-use crate::csv_util::{read_text, Table};
+use crate::csv_util::{Table, UniqueIds};
+use crate::input_file::{read_input_text, InputKind};
 use crate::FormatError;
 use colinear_geometry::{AngleUnit, RotationKind, RotationMatrix, Vector3};
 use colinear_photogrammetry::ExteriorOrientation;
@@ -15,14 +16,16 @@ pub fn read_orientations_csv(
     kind: RotationKind,
     unit: AngleUnit,
 ) -> Result<Vec<(usize, String, ExteriorOrientation)>, FormatError> {
-    let text = read_text(path)?;
+    let text = read_input_text(path, InputKind::Table)?;
     let mut names = vec!["photo", "x0", "y0", "z0"];
     names.extend(kind.param_names());
     let mut table = Table::open(&text, path, &names, &names)?;
     let cols: Vec<Option<usize>> = names.iter().map(|n| table.col(n)).collect();
     let mut out = Vec::new();
+    let mut ids = UniqueIds::default();
     while let Some(row) = table.next_row()? {
         let id = row.required(cols[0], "photo")?.to_string();
+        ids.insert(&row, "photo", &id)?;
         let mut v = Vec::with_capacity(names.len() - 1);
         for (c, n) in cols.iter().zip(&names).skip(1) {
             v.push(row.required_number(*c, "photo", &id, n)?);

@@ -14,7 +14,8 @@
 //!   make the row's angles an IMU observation (angle unit of the project).
 
 use crate::angle_check::implausible_radians;
-use crate::csv_util::{read_text, Row, Table};
+use crate::csv_util::{Row, Table};
+use crate::input_file::{read_input_text, InputKind};
 use crate::project::ProjectSettings;
 use crate::FormatError;
 use colinear_geometry::{RotationKind, RotationMatrix, Vector3};
@@ -57,7 +58,7 @@ fn columns(kind: RotationKind) -> Vec<String> {
 
 /// Reads a photo table; every bad row is an error with its line and id.
 pub fn read_photos_csv(path: &Path, settings: &ProjectSettings) -> Result<Vec<PhotoRow>, FormatError> {
-    parse_photos_csv(&read_text(path)?, path, settings)
+    parse_photos_csv(&read_input_text(path, InputKind::Table)?, path, settings)
 }
 
 /// Parses the text of a photo table (`path` names it in errors).
@@ -151,6 +152,9 @@ fn photo_row(
                 format!("names {f:?}, not a parameter of a {kind} orientation"),
             ));
         }
+    }
+    if !fixed.is_empty() && orientation.is_none() {
+        return Err(row.invalid("photo", &id, "fixed", crate::project::FIXED_WITHOUT_VALUE));
     }
     let positive = |v: [f64; 3], names: [&str; 3]| -> Result<Vector3, FormatError> {
         match v.iter().zip(names).find(|(x, _)| **x <= 0.0) {

@@ -5,7 +5,8 @@
 //! may leave X, Y, Z empty (it is intersected) or give them as
 //! approximations. The same rules as `[[point]]` in the project file.
 
-use crate::csv_util::{read_text, Table};
+use crate::csv_util::{Table, UniqueIds};
+use crate::input_file::{read_input_text, InputKind};
 use crate::FormatError;
 use colinear_geometry::Vector3;
 use colinear_photogrammetry::PointRole;
@@ -31,7 +32,7 @@ const COLUMNS: [&str; 8] = ["id", "x", "y", "z", "role", "sx", "sy", "sz"];
 
 /// Reads a point table; every bad row is an error with its line and id.
 pub fn read_points_csv(path: &Path) -> Result<Vec<PointRow>, FormatError> {
-    parse_points_csv(&read_text(path)?, path)
+    parse_points_csv(&read_input_text(path, InputKind::Table)?, path)
 }
 
 /// Parses the text of a point table (`path` only names it in errors).
@@ -39,8 +40,10 @@ pub fn parse_points_csv(text: &str, path: &Path) -> Result<Vec<PointRow>, Format
     let mut table = Table::open(text, path, &COLUMNS, &["id", "x", "y", "z"])?;
     let [ci, cx, cy, cz, cr, csx, csy, csz] = COLUMNS.map(|c| table.col(c));
     let mut rows = Vec::new();
+    let mut ids = UniqueIds::default();
     while let Some(row) = table.next_row()? {
         let id = row.required(ci, "id")?.to_string();
+        ids.insert(&row, "point", &id)?;
         let role = match row.text(cr) {
             None | Some("control") => PointRole::Control,
             Some("check") => PointRole::Check,

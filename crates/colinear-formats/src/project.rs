@@ -4,7 +4,7 @@
 //! naming file, line and id.
 
 use crate::angle_check::implausible_radians;
-use crate::csv_util::read_text;
+use crate::input_file::{read_input_text, InputKind};
 use crate::observations_csv::{for_each_located_observation, ObservationRow};
 use crate::photos_csv::read_photos_csv;
 use crate::points_csv::read_points_csv;
@@ -55,11 +55,45 @@ pub struct Project {
     pub frame: Option<crate::crs::LocalFrame>,
 }
 
-#[derive(Debug, Clone, Deserialize)]
-#[serde(untagged)]
+#[derive(Debug, Clone)]
 pub(crate) enum RawId {
     Text(String),
     Integer(i64),
+}
+
+/// An id is text or a whole number; anything else is named for what it
+/// is (#29: serde's untagged enum said "did not match any variant of
+/// untagged enum RawId" for `id = 1.5`).
+impl<'de> Deserialize<'de> for RawId {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Visitor;
+        impl serde::de::Visitor<'_> for Visitor {
+            type Value = RawId;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("an id: text or a whole number")
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<RawId, E> {
+                Ok(RawId::Text(v.to_string()))
+            }
+            fn visit_string<E: serde::de::Error>(self, v: String) -> Result<RawId, E> {
+                Ok(RawId::Text(v))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<RawId, E> {
+                Ok(RawId::Integer(v))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<RawId, E> {
+                i64::try_from(v)
+                    .map(RawId::Integer)
+                    .map_err(|_| E::custom(format!("id {v} is too large a number (give it as text)")))
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<RawId, E> {
+                Err(E::custom(format!(
+                    "id {v} is not a whole number: an id is text or a whole number (quote it: \"{v}\")"
+                )))
+            }
+        }
+        d.deserialize_any(Visitor)
+    }
 }
 
 impl RawId {
@@ -307,13 +341,18 @@ pub fn read_project(path: &Path) -> Result<Project, FormatError> {
 /// [`read_project`], telling `progress` how far the observation table has
 /// come (0..1; the long part of reading a large block).
 pub fn read_project_with_progress(path: &Path, progress: &dyn Fn(f64)) -> Result<Project, FormatError> {
-    parse_with(&read_text(path)?, path, progress)?.frames()
+    parse_with(&read_input_text(path, InputKind::Project)?, path, progress)?.frames()
 }
 
 /// Reads and validates a project file of frame photos or of a line scanner.
 pub fn read_any_project(path: &Path, progress: &dyn Fn(f64)) -> Result<AnyProject, FormatError> {
-    parse_with(&read_text(path)?, path, progress)
+    parse_with(&read_input_text(path, InputKind::Project)?, path, progress)
 }
+
+/// Why `fixed` needs a given orientation (#29: a component held at
+/// colinear's own approximation had σ 0 and no finding).
+pub(crate) const FIXED_WITHOUT_VALUE: &str =
+    "holds components at their given value, and this photo gives none (give approx = {…}, or leave fixed out)";
 
 /// A project of frame photos, or of a line scanner's strips.
 #[derive(Debug, Clone)]
@@ -670,6 +709,9 @@ fn validate(
                 ));
             }
         }
+        if !ph.fixed.is_empty() && orientation.is_none() {
+            return Err(e.invalid("fixed", FIXED_WITHOUT_VALUE));
+        }
         let mut prior = OrientationPrior {
             centre: None,
             angles: None,
@@ -741,7 +783,7 @@ fn validate(
     }
     if let Some(file) = &header.observations {
         let csv_path = dir.join(file);
-        let text = read_text(&csv_path)?;
+        let text = read_input_text(&csv_path, InputKind::Table)?;
         // Rows are a line each (a few comment lines aside).
         block.reserve_observations(text.bytes().filter(|&b| b == b'\n').count());
         let locate = |block: &ImageBlock, row: &ObservationRow| {

@@ -8,7 +8,7 @@
 //! the TOML file, which keeps their order.
 
 use crate::project_json::sigma3_field;
-use crate::{write_atomic, FormatError, Location, ProjectSettings};
+use crate::{FormatError, Location, Outputs, ProjectSettings};
 use colinear_geometry::RotationKind;
 use colinear_photogrammetry::{ImageBlock, ObjectPoint, ObservationPrecision, OrientationState, Photo, PointRole};
 use std::fmt::Write;
@@ -362,14 +362,16 @@ fn numbers(v: &[f64]) -> String {
     v.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(", ")
 }
 
-/// Writes `block` as `dir/STEM.toml` and its three tables (each written
-/// atomically); returns the project file's path.
+/// Writes `block` as `dir/STEM.toml` and its three tables under `outputs`'
+/// policy (all four claimed before the first is written); returns the
+/// project file's path.
 pub fn write_project_tables(
     dir: &Path,
     stem: &str,
     block: &ImageBlock,
     settings: &ProjectSettings,
     comment: &str,
+    outputs: &Outputs,
 ) -> Result<PathBuf, FormatError> {
     let texts = project_tables(block, settings, stem, comment)?;
     let [photos, points, observations] = table_names(stem);
@@ -377,10 +379,18 @@ pub fn write_project_tables(
         path: dir.to_path_buf(),
         source,
     })?;
-    write_atomic(&dir.join(photos), texts.photos.as_bytes())?;
-    write_atomic(&dir.join(points), texts.points.as_bytes())?;
-    write_atomic(&dir.join(observations), texts.observations.as_bytes())?;
     let project = dir.join(format!("{stem}.toml"));
-    write_atomic(&project, texts.toml.as_bytes())?;
+    let files = [
+        (dir.join(photos), &texts.photos),
+        (dir.join(points), &texts.points),
+        (dir.join(observations), &texts.observations),
+        (project.clone(), &texts.toml),
+    ];
+    for (path, _) in &files {
+        outputs.check(path)?;
+    }
+    for (path, text) in &files {
+        outputs.write_text(path, text)?;
+    }
     Ok(project)
 }

@@ -6,7 +6,7 @@
 //! Written with the `parquet` crate of arrow-rs (no compression codecs: the
 //! values are doubles that barely compress), each file atomically.
 
-use crate::{write_atomic, FormatError};
+use crate::{FormatError, Outputs};
 use colinear_geometry::AngleUnit;
 use colinear_photogrammetry::adjust::AdjustedRotation;
 use colinear_photogrammetry::adjust::Adjustment;
@@ -80,7 +80,7 @@ fn parquet_error(path: &Path) -> impl Fn(parquet::errors::ParquetError) -> Forma
 }
 
 /// Writes the columns as one Parquet file (row groups of a million rows).
-fn write_table(path: &Path, name: &str, columns: Vec<Column>) -> Result<(), FormatError> {
+fn write_table(path: &Path, name: &str, columns: Vec<Column>, outputs: &Outputs) -> Result<(), FormatError> {
     let err = parquet_error(path);
     let mut message = format!("message {name} {{\n");
     for c in &columns {
@@ -104,6 +104,11 @@ fn write_table(path: &Path, name: &str, columns: Vec<Column>) -> Result<(), Form
     // statistics per column chunk only.
     let mut props = WriterProperties::builder()
         .set_created_by(format!("colinear {}", env!("CARGO_PKG_VERSION")))
+        // The mark the output policy looks for in the footer.
+        .set_key_value_metadata(Some(vec![parquet::file::metadata::KeyValue::new(
+            crate::WRITTEN_BY.to_string(),
+            env!("CARGO_PKG_VERSION").to_string(),
+        )]))
         .set_dictionary_enabled(false)
         .set_statistics_enabled(EnabledStatistics::Chunk);
     for c in &columns {
@@ -170,7 +175,7 @@ fn write_table(path: &Path, name: &str, columns: Vec<Column>) -> Result<(), Form
         }
     }
     writer.close().map_err(&err)?;
-    write_atomic(path, &buf)
+    outputs.write(path, &buf)
 }
 
 /// The file names of the three tables of `RESULTS` (`NAME.results.json` →
@@ -194,12 +199,21 @@ pub fn write_result_tables(
     results: &Path,
     a: &Adjustment,
     unit: AngleUnit,
+    outputs: &Outputs,
 ) -> Result<[std::path::PathBuf; 3], FormatError> {
     let paths = table_paths(results);
+    for p in &paths {
+        outputs.check(p)?;
+    }
     // The three files are independent: written side by side.
     let (photos, (points, observations)) = rayon::join(
-        || photos_table(&paths[0], a, unit),
-        || rayon::join(|| points_table(&paths[1], a), || observations_table(&paths[2], a)),
+        || photos_table(&paths[0], a, unit, outputs),
+        || {
+            rayon::join(
+                || points_table(&paths[1], a, outputs),
+                || observations_table(&paths[2], a, outputs),
+            )
+        },
     );
     photos?;
     points?;
@@ -207,7 +221,7 @@ pub fn write_result_tables(
     Ok(paths)
 }
 
-fn photos_table(path: &Path, a: &Adjustment, unit: AngleUnit) -> Result<(), FormatError> {
+fn photos_table(path: &Path, a: &Adjustment, unit: AngleUnit, outputs: &Outputs) -> Result<(), FormatError> {
     let kind = a.rotation;
     let names: Vec<&str> = ["X0", "Y0", "Z0"]
         .into_iter()
@@ -244,10 +258,10 @@ fn photos_table(path: &Path, a: &Adjustment, unit: AngleUnit) -> Result<(), Form
             ));
         }
     }
-    write_table(path, "photos", cols)
+    write_table(path, "photos", cols, outputs)
 }
 
-fn points_table(path: &Path, a: &Adjustment) -> Result<(), FormatError> {
+fn points_table(path: &Path, a: &Adjustment, outputs: &Outputs) -> Result<(), FormatError> {
     let pts = &a.points;
     let axis = ["X", "Y", "Z"];
     let mut cols = vec![
@@ -279,10 +293,10 @@ fn points_table(path: &Path, a: &Adjustment) -> Result<(), FormatError> {
             pts.iter().map(|p| p.check_difference.map(|d| d[k])),
         ));
     }
-    write_table(path, "points", cols)
+    write_table(path, "points", cols, outputs)
 }
 
-fn observations_table(path: &Path, a: &Adjustment) -> Result<(), FormatError> {
+fn observations_table(path: &Path, a: &Adjustment, outputs: &Outputs) -> Result<(), FormatError> {
     let obs = &a.observations;
     let cols = vec![
         text("photo", obs.iter().map(|o| o.photo.as_str())),
@@ -300,7 +314,7 @@ fn observations_table(path: &Path, a: &Adjustment) -> Result<(), FormatError> {
             values: Values::Flag(obs.iter().map(|o| o.flagged).collect()),
         },
     ];
-    write_table(path, "observations", cols)
+    write_table(path, "observations", cols, outputs)
 }
 
 /// Calls `row` with the values of `columns` (doubles or text, in the order
@@ -314,10 +328,7 @@ pub fn for_each_row(
     use parquet::file::reader::{FileReader, SerializedFileReader};
     use parquet::record::Field;
     let err = parquet_error(path);
-    let file = std::fs::File::open(path).map_err(|source| FormatError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let (file, _) = crate::input_file::open_input(path, crate::InputKind::Results)?;
     let reader = SerializedFileReader::new(file).map_err(&err)?;
     let schema = reader.metadata().file_metadata().schema_descr();
     let names: Vec<String> = (0..schema.num_columns())

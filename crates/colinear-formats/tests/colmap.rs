@@ -115,7 +115,7 @@ fn the_imported_block_is_pycolmap_s_reconstruction_in_colinear_s_conventions() {
 fn a_model_written_reads_back_exactly() {
     let model = read_colmap_model(&data("bin")).unwrap();
     let dir = std::env::temp_dir().join(format!("colinear-colmap-{}", std::process::id()));
-    write_colmap_text(&model, &dir).unwrap();
+    write_colmap_text(&model, &dir, &colinear_formats::Outputs::default()).unwrap();
     let back = read_colmap_model(&dir).unwrap();
     assert_eq!(back, model);
     std::fs::remove_dir_all(&dir).unwrap();
@@ -195,7 +195,9 @@ fn duplicates_missing_values_and_a_binary_model_beside_are_handled() {
     let out = std::env::temp_dir().join(format!("colinear-colmap-bin-{}", std::process::id()));
     std::fs::create_dir_all(&out).unwrap();
     std::fs::write(out.join("cameras.bin"), b"").unwrap();
-    let e = write_colmap_text(&model, &out).unwrap_err().to_string();
+    let e = write_colmap_text(&model, &out, &colinear_formats::Outputs::default())
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("binary COLMAP model"), "{e}");
     std::fs::remove_dir_all(&out).unwrap();
 }
@@ -214,7 +216,7 @@ fn results_in_tables_export_as_inline_results_do() {
     std::fs::create_dir_all(&out).unwrap();
     let results_path = out.join("p.results.json");
     let paths = table_paths(&results_path);
-    write_result_tables(&results_path, &a, AngleUnit::Rad).unwrap();
+    write_result_tables(&results_path, &a, AngleUnit::Rad, &colinear_formats::Outputs::default()).unwrap();
     let mut tabled = results_model(&project_of(&import.block, &dir), &a, Layout::Tables(&paths));
     assert!(tabled.tables.is_some());
     // The JSON's subset is not what the export reads.

@@ -43,8 +43,16 @@ fn written(dir: &Path) -> (colinear_photogrammetry::line_scanner::LineScannerBlo
         ..LineScannerConfig::default()
     };
     let (block, _) = line_scanner_flight(&cfg, 7).unwrap();
-    let path =
-        write_line_scanner_project(&block, "ads", Some(cfg.fix_spacing), dir, "flight", "a test flight").unwrap();
+    let path = write_line_scanner_project(
+        &block,
+        "ads",
+        Some(cfg.fix_spacing),
+        dir,
+        "flight",
+        "a test flight",
+        &colinear_formats::Outputs::new(Vec::new(), true),
+    )
+    .unwrap();
     (block, path)
 }
 

@@ -3,7 +3,7 @@
 #![allow(clippy::unwrap_used, clippy::needless_range_loop)]
 
 use colinear_formats::project::parse_project;
-use colinear_formats::{read_project, write_atomic, FormatError};
+use colinear_formats::{read_project, FormatError, Outputs};
 use colinear_geometry::{AngleUnit, GeometryError, RotationKind};
 use colinear_photogrammetry::{PhotoId, PhotogrammetryError, Treatment};
 use std::path::{Path, PathBuf};
@@ -197,11 +197,13 @@ fn atomic_write_replaces_whole_files_only() {
     let dir = std::env::temp_dir().join(format!("colinear-atomic-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let target = dir.join("out.csv");
-    write_atomic(&target, b"first\n").unwrap();
-    write_atomic(&target, b"second\n").unwrap();
-    assert_eq!(std::fs::read_to_string(&target).unwrap(), "second\n");
+    Outputs::default().write_text(&target, "first\n").unwrap();
+    Outputs::default().write_text(&target, "second\n").unwrap();
+    assert!(std::fs::read_to_string(&target)
+        .unwrap()
+        .starts_with("second\n# written by colinear"));
     // A failed write (directory missing) leaves no temporary file behind.
-    assert!(write_atomic(&dir.join("missing/out.csv"), b"x").is_err());
+    assert!(Outputs::default().write(&dir.join("missing/out.csv"), b"x").is_err());
     let leftovers: Vec<_> = std::fs::read_dir(&dir)
         .unwrap()
         .filter_map(|e| e.ok())

@@ -200,7 +200,7 @@ const BAD: &[(&str, &str, &str, &str)] = &[
         "id,camera\n",
         "id,X,Y,Z\nA,1,2,3\nA,1,2,3\n",
         "points.csv:3",
-        "duplicate point id A",
+        "point A is given twice (first at line 2)",
     ),
     (
         "id,camera\n",
@@ -343,7 +343,15 @@ mod round_trip {
 
     fn round_trip(block: &ImageBlock, settings: &ProjectSettings, name: &str) {
         let dir = std::env::temp_dir().join(format!("colinear-roundtrip-{name}-{}", std::process::id()));
-        let path = write_project_tables(&dir, "block", block, settings, "a comment\nover two lines").unwrap();
+        let path = write_project_tables(
+            &dir,
+            "block",
+            block,
+            settings,
+            "a comment\nover two lines",
+            &colinear_formats::Outputs::new(Vec::new(), true),
+        )
+        .unwrap();
         let read = read_project(&path).unwrap();
         assert_eq!(&read.settings, settings);
         assert_same(block, &read.block);

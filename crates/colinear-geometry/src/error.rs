@@ -115,4 +115,7 @@ pub enum GeometryError {
         /// The number given.
         got: usize,
     },
+    /// OpenCV's distCoeffs of a length OpenCV does not define.
+    #[error("OpenCV distCoeffs has 4, 5, 8, 12 or 14 values, got {0}")]
+    DistortionCount(usize),
 }

@@ -119,11 +119,7 @@ impl OpenCvCamera {
     /// model is not represented.
     pub fn from_opencv(k_matrix: &[f64; 9], dist: &[f64]) -> Result<Self, GeometryError> {
         if ![4, 5, 8, 12, 14].contains(&dist.len()) {
-            return Err(GeometryError::WrongParameterCount {
-                kind: "OpenCV distCoeffs (4, 5, 8, 12 or 14)",
-                expected: 14,
-                got: dist.len(),
-            });
+            return Err(GeometryError::DistortionCount(dist.len()));
         }
         if dist.len() == 14 && (dist[12] != 0.0 || dist[13] != 0.0) {
             return Err(GeometryError::OutOfRange {

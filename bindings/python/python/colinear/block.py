@@ -340,6 +340,8 @@ class Block:
             raise InputError(f"max_iterations = {max_iterations!r} must be a whole number in 1..100000")
         data = self._native.adjust(int(max_iterations), solver, bool(full_covariance))
         result = Result._of_model(data, name=self.name)
+        # What save() and report() must never replace.
+        result.sources = list(self._native.sources())
         if not result.converged:
             err = NotConvergedError(f"not converged ({result.data.get('termination')}) after {len(result.data.get('history', []))} iterations")
             err.result = result  # type: ignore[attr-defined]
@@ -441,21 +443,25 @@ class Result:
         # Checked field by field against the results model (docs/results.schema.json).
         self.data: Dict[str, Any] = _native.results_checked(dict(data))
         self.name = name
+        #: The files the results came from (Block.load's project and
+        #: tables): :meth:`save` and :meth:`report` never replace them.
+        self.sources: List[str] = []
 
     @classmethod
     def _of_model(cls, data: Dict[str, Any], name: str) -> "Result":
         """A Result of what the core's results model just wrote (checking it
         again would convert every value twice: 1.6 s at 150k observations)."""
         r = cls.__new__(cls)
-        r.data, r.name = data, name
+        r.data, r.name, r.sources = data, name, []
         return r
 
     def __getstate__(self) -> Dict[str, Any]:
-        return {"data": self.data, "name": self.name}
+        return {"data": self.data, "name": self.name, "sources": self.sources}
 
     def __setstate__(self, state: Dict[str, Any]) -> None:
         self.data = state["data"]
         self.name = state.get("name", "block")
+        self.sources = list(state.get("sources", []))
 
     def __repr__(self) -> str:
         return f"Result({self.verdict}, sigma0={self.sigma0}, r={self.redundancy}, converged={self.converged})"
@@ -674,11 +680,16 @@ class Result:
             )
         raise InputError(f"what must be photos, points or observations, not {what!r}")
 
-    def save(self, path: str) -> None:
-        """Writes the results JSON (atomically)."""
-        _native.write_atomic(str(path), json.dumps(self.data, indent=2) + "\n")
+    def save(self, path: str, force: bool = False) -> None:
+        """Writes the results JSON (atomically). Never onto a file the
+        results came from (:attr:`sources`), nor onto an existing file
+        colinear did not write unless ``force`` (docs/reliability.md);
+        either raises :class:`InputError`."""
+        _native.write_output(str(path), json.dumps(self.data, indent=2) + "\n", self.sources, bool(force))
 
-    def report(self, path: str, title: Optional[str] = None) -> None:
+    def report(self, path: str, title: Optional[str] = None, force: bool = False) -> None:
         """Writes the self-contained HTML report (atomically), titled
-        ``title`` or the block's name (its project file's name)."""
-        _native.write_atomic(str(path), _native.report_html(self.data, self.name if title is None else title))
+        ``title`` or the block's name (its project file's name); the
+        output policy as :meth:`save`'s."""
+        html = _native.report_html(self.data, self.name if title is None else title)
+        _native.write_output(str(path), html, self.sources, bool(force))

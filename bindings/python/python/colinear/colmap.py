@@ -50,6 +50,7 @@ def import_colmap(
     control: Optional[PathLike] = None,
     marks: Optional[PathLike] = None,
     crs: Optional[str] = None,
+    force: bool = False,
 ) -> ColmapImport:
     """Writes the COLMAP sparse model in ``model`` (text or binary) as the
     project ``project`` and loads it.
@@ -77,6 +78,10 @@ def import_colmap(
         The CRS of the control's coordinates (``"EPSG:32632"``), written as
         the project's ``crs``: it adjusts in a local frame and its results
         are in the CRS (docs/formats.md). Needs ``control``.
+    force : bool, default False
+        Let the project and its observations replace existing files that
+        colinear did not write; a file of the model, the control or the
+        marks is never replaced (docs/reliability.md).
 
     Returns
     -------
@@ -93,5 +98,6 @@ def import_colmap(
         None if control is None else str(control),
         None if marks is None else str(marks),
         crs,
+        bool(force),
     )
     return ColmapImport(Block.load(str(out)), out, Path(obs), held, tuple(left), tuple(unplaced), tuple(rigs), untracked, duplicates)

@@ -22,8 +22,9 @@ def names() -> Dict[str, str]:
     return dict(_native.example_names())
 
 
-def write(name: str, directory: Union[str, "os.PathLike[str]"] = ".") -> str:
+def write(name: str, directory: Union[str, "os.PathLike[str]"] = ".", force: bool = False) -> str:
     """Writes example ``name`` (its project file and tables) into
     ``directory`` and returns the project file's path. A file there with
-    other content is never replaced (``InputError``)."""
-    return _native.write_example(name, os.fspath(directory))
+    other content that colinear did not write is never replaced
+    (``InputError``) unless ``force``."""
+    return _native.write_example(name, os.fspath(directory), bool(force))
