@@ -31,6 +31,35 @@ fn project_readers_never_panic_on_replayed_inputs() {
     }
 }
 
+/// #29: a line scanner camera's `pixels` (4611686018427387904 panicked with
+/// "capacity overflow", 1e9 asked for 16 GB) and the trajectory and line
+/// observation readers.
+#[test]
+fn line_scanner_readers_never_panic_or_allocate_by_the_text() {
+    let settings = colinear_formats::ProjectSettings {
+        angle_unit: colinear_geometry::AngleUnit::Deg,
+        rotation: colinear_geometry::RotationKind::Opk,
+        photo_sigma: None,
+        residual_frame: colinear_photogrammetry::adjust::ResidualFrame::Measured,
+        crs: None,
+    };
+    let mut refused = 0;
+    for (path, data) in inputs("line_scanner") {
+        let Ok(text) = std::str::from_utf8(&data) else { continue };
+        let p = Path::new("/nonexistent/fuzz.toml");
+        let started = std::time::Instant::now();
+        if let Err(e) = colinear_formats::project::parse_any_project(text, p) {
+            if e.to_string().contains("at most 1,000,000 pixels") {
+                refused += 1;
+            }
+        }
+        let _ = colinear_formats::line_scanner_csv::parse_trajectory_csv(text, p, &settings);
+        let _ = colinear_formats::line_scanner_csv::parse_line_observations_csv(text, p);
+        assert!(started.elapsed().as_secs() < 5, "{}", path.display());
+    }
+    assert!(refused >= 2, "the two pixel findings are refused by name");
+}
+
 #[test]
 fn csv_and_grid_readers_never_panic_on_replayed_inputs() {
     for (_, data) in inputs("csv_inputs") {

@@ -22,6 +22,11 @@ pub struct CcdLine {
     pub pixels: usize,
 }
 
+/// The most pixels a CCD line may have: far above any sensor built (the
+/// ADS100's lines have 20,000), low enough that a file's `pixels` cannot
+/// make the checks run for minutes.
+pub const MAX_LINE_PIXELS: usize = 1_000_000;
+
 impl CcdLine {
     /// A line, checked: finite values, a polynomial whose derivative keeps
     /// one sign over the pixels (each x is seen by one pixel).
@@ -39,6 +44,9 @@ impl CcdLine {
         if pixels < 2 {
             return Err(bad("a line needs 2 pixels or more"));
         }
+        if pixels > MAX_LINE_PIXELS {
+            return Err(bad("a line has at most 1,000,000 pixels (docs/reliability.md)"));
+        }
         let line = CcdLine {
             name: name.to_string(),
             y,
@@ -46,8 +54,9 @@ impl CcdLine {
             pixels,
         };
         // The derivative at every pixel and half-pixel keeps its sign.
-        let d: Vec<f64> = (0..2 * pixels - 1).map(|k| line.dx_dpixel(0.5 * k as f64)).collect();
-        if !(d.iter().all(|v| *v > 0.0) || d.iter().all(|v| *v < 0.0)) {
+        let d = (0..2 * pixels - 1).map(|k| line.dx_dpixel(0.5 * k as f64));
+        let (rising, falling) = d.fold((true, true), |(r, f), v| (r && v > 0.0, f && v < 0.0));
+        if !(rising || falling) {
             return Err(bad("x(pixel) is not monotone over the line's pixels"));
         }
         Ok(line)
