@@ -107,13 +107,53 @@ pub fn intersect_n_rays(rays: &[RayObservation<'_>]) -> Result<Vector3, Estimate
             needed: 2,
         });
     }
+    let x = nearest_to_lines(
+        rays.iter()
+            .map(|r| photo_ray(r.io, r.object_from_photo, &r.centre, &r.xy))
+            .map(|ray| (ray.origin, ray.direction)),
+    )?;
+    check_in_front(&x, rays)?;
+    Ok(x)
+}
+
+/// The projection centre of a photo whose rotation is known, from n ≥ 2
+/// points of known coordinates: the centre lies on every ray drawn back
+/// from a point, `Xᵢ − t dᵢ` with `dᵢ = R (x'ᵢ, y'ᵢ, −c)ᵀ`, so it is the
+/// point nearest to those lines, `Σ (I − dᵢdᵢᵀ)(C − Xᵢ) = 0` (the n-ray
+/// intersection's normal equations). Every point must come out in front of
+/// the photo.
+pub fn centre_from_rotation(
+    io: &InteriorOrientation,
+    object_from_photo: &Matrix3,
+    points: &[Vector3],
+    xy: &[Vector2<f64>],
+) -> Result<Vector3, EstimateError> {
+    let n = points.len().min(xy.len());
+    if n < 2 {
+        return Err(EstimateError::TooFewPoints { got: n, needed: 2 });
+    }
+    let directions: Vec<Vector3> = xy[..n]
+        .iter()
+        .map(|q| photo_ray(io, object_from_photo, &Vector3::zeros(), q).direction)
+        .collect();
+    let c = nearest_to_lines(points[..n].iter().zip(&directions).map(|(x, d)| (*x, *d)))?;
+    for (i, (x, d)) in points[..n].iter().zip(&directions).enumerate() {
+        if (x - c).dot(d) <= 0.0 {
+            return Err(EstimateError::BehindPhoto { index: i });
+        }
+    }
+    Ok(c)
+}
+
+/// The point nearest (least squares of perpendicular distances) to lines
+/// given as (point, unit direction): `Σ (I − dᵢdᵢᵀ)(X − Pᵢ) = 0`.
+fn nearest_to_lines(lines: impl Iterator<Item = (Vector3, Vector3)>) -> Result<Vector3, EstimateError> {
     let mut a = Matrix3::zeros();
     let mut b = Vector3::zeros();
-    for r in rays {
-        let ray = photo_ray(r.io, r.object_from_photo, &r.centre, &r.xy);
-        let p = Matrix3::identity() - ray.direction * ray.direction.transpose();
+    for (origin, direction) in lines {
+        let p = Matrix3::identity() - direction * direction.transpose();
         a += p;
-        b += p * r.centre;
+        b += p * origin;
     }
     let eig = crate::linalg::symmetric_eigen(a).ok_or(EstimateError::NotFinite)?;
     let (min, max) = eig
@@ -125,9 +165,7 @@ pub fn intersect_n_rays(rays: &[RayObservation<'_>]) -> Result<Vector3, Estimate
     if min < 1e-8 * max.max(1.0) {
         return Err(EstimateError::RaysParallel);
     }
-    let x = a.try_inverse().ok_or(EstimateError::RaysParallel)? * b;
-    check_in_front(&x, rays)?;
-    Ok(x)
+    Ok(a.try_inverse().ok_or(EstimateError::RaysParallel)? * b)
 }
 
 /// The largest angle (radians) between any two of the rays from their

@@ -145,3 +145,19 @@ pub fn intersect_n_rays(rays: &[RayObservation<'_>]) -> Result<Vector3, Estimate
     finite(x.iter())?;
     Ok(x)
 }
+
+/// The centre of a photo of known rotation from n ≥ 2 known points; the
+/// method is documented at `intersection::centre_from_rotation`.
+pub fn centre_from_rotation(
+    io: &InteriorOrientation,
+    object_from_photo: &Matrix3,
+    points: &[Vector3],
+    xy: &[Vector2<f64>],
+) -> Result<Vector3, EstimateError> {
+    finite_points(points)?;
+    finite_xy(xy)?;
+    finite(object_from_photo.iter())?;
+    let c = intersection::centre_from_rotation(io, object_from_photo, points, xy)?;
+    finite(c.iter())?;
+    Ok(c)
+}

@@ -5,21 +5,25 @@
 //! coordinates they measure — DLT with ≥ 6 non-coplanar points, Grunert's
 //! P3P with ≥ 3 (a fourth choosing among its solutions), the planar
 //! homography with ≥ 4, the 2D similarity of a near-vertical photo — and
-//! refined by a single-photo adjustment; tie points seen by two oriented
-//! photos are intersected; and the two alternate until nothing more can be
-//! oriented. Photos that see too little control are oriented through a
-//! model: relative orientation of the best pair (essential matrix), grown by
-//! the same alternation, brought onto the control by a 3D similarity.
+//! refined by a single-photo adjustment, and kept only where it fits its
+//! points; tie points seen by two oriented photos are intersected; and the
+//! two alternate until nothing more can be oriented. Photos that see too
+//! little control are oriented through a model: relative orientation of
+//! the best-connected pair, then photo by photo along and across the strips
+//! (each next photo resected from the model's intersected points, or
+//! rotated by its relative orientation to an oriented neighbour and placed
+//! by ≥ 2 model points), and the whole model brought onto the control it
+//! intersects, wherever that is, by a 3D similarity.
 
 use super::{adjust, AdjustError, AdjustmentSettings};
 use crate::{
     Camera, ExteriorOrientation, ImageBlock, ImageObservation, ObjectPoint, OrientationState, Photo, PointRole,
 };
 use colinear_geometry::estimate::{
-    dlt, homography_resection, intersect_n_rays, p3p, p3p_resection, relative_orientation, similarity_3d,
-    vertical_photo_similarity, RayObservation,
+    centre_from_rotation, dlt, homography_resection, intersect_n_rays, p3p, p3p_resection, relative_orientation,
+    similarity_3d, vertical_photo_similarity, RayObservation,
 };
-use colinear_geometry::{InteriorOrientation, Matrix3, RotationMatrix, Vector2, Vector3};
+use colinear_geometry::{project_with_matrix, InteriorOrientation, Matrix3, RotationMatrix, Vector2, Vector3};
 
 /// How a photo's approximate orientation was found.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -81,7 +85,9 @@ fn grow(
             if pts.len() < min_points.max(3) {
                 continue;
             }
-            if let Some((e, m)) = resect_approximately(&io, &pts, &xy) {
+            // Only an orientation that fits its points is built on: one bad
+            // photo would carry its error into every point it intersects.
+            if let Some((e, m)) = resect_approximately(&io, &pts, &xy).filter(|(e, _)| acceptable(&io, e, &pts, &xy)) {
                 eo[pi] = Some(e);
                 method[pi] = Some(m);
                 progress = true;
@@ -121,63 +127,513 @@ fn grow(
     }
 }
 
-/// Orientations of every photo the model reaches, in the object frame.
-fn model_approximations(ctx: &Context<'_>) -> Option<Vec<Option<ExteriorOrientation>>> {
-    let block = ctx.block;
-    let n = block.photos().len();
-    // The seed: the pair sharing the most points (≥ 8).
-    let mut common = std::collections::HashMap::<(usize, usize), Vec<(usize, usize)>>::new();
-    for obs in ctx.per_point {
-        let photos: Vec<(usize, usize)> = obs.iter().map(|&oi| (block.observation_links()[oi].0, oi)).collect();
-        for (i, &(pa, oa)) in photos.iter().enumerate() {
-            for &(pb, ob) in &photos[i + 1..] {
-                let key = if pa < pb { (pa, pb) } else { (pb, pa) };
-                let pair = if pa < pb { (oa, ob) } else { (ob, oa) };
-                common.entry(key).or_default().push(pair);
+/// A resected photo is accepted when the RMS of its reprojection errors
+/// over the points it was resected from is below this fraction of c
+/// (5e-3: 0.5 mm at c = 100 mm, an angle of about 0.3°). A wrong P3P branch
+/// or a DLT of near-flat ground misses by far more; a right solution in a
+/// model that drifts slowly along a chain of photos by far less.
+const ACCEPT_RMS_OVER_C: f64 = 2e-2;
+
+/// The fewest points two photos share for their relative orientation (the
+/// 8-point essential matrix).
+const RELATIVE_ORIENTATION_POINTS: usize = 8;
+
+/// How many of the best-connected pairs are tried as a model's seed.
+const SEED_PAIRS_TRIED: usize = 5;
+
+/// RMS of the reprojection errors `|xy − x(R, C, X)|` (photo units);
+/// infinite when a point is behind the photo.
+fn reprojection_rms(
+    io: &InteriorOrientation,
+    eo: &ExteriorOrientation,
+    points: &[Vector3],
+    xy: &[Vector2<f64>],
+) -> f64 {
+    let n = points.len().min(xy.len());
+    if n == 0 {
+        return f64::INFINITY;
+    }
+    let r = eo.object_from_photo.as_matrix();
+    let sum: f64 = points[..n]
+        .iter()
+        .zip(xy)
+        .map(|(x, q)| {
+            project_with_matrix(io, r, &eo.centre_in_object, x)
+                .map(|p| (p - q).norm_squared())
+                .unwrap_or(f64::INFINITY)
+        })
+        .sum();
+    (sum / n as f64).sqrt()
+}
+
+/// Is the orientation's fit to its points good enough to build on
+/// ([`ACCEPT_RMS_OVER_C`])?
+fn acceptable(io: &InteriorOrientation, eo: &ExteriorOrientation, points: &[Vector3], xy: &[Vector2<f64>]) -> bool {
+    reprojection_rms(io, eo, points, xy) < ACCEPT_RMS_OVER_C * io.c
+}
+
+/// Single-photo resection by Gauss–Newton, IO and points fixed: the
+/// collinearity equations linearised in the centre and in the local update
+/// of the rotation `R ⊕ δ = Exp(δ) R` (the adjustment's own parameters and
+/// derivatives, [`colinear_geometry::project`]); a step is halved (at most
+/// 8 times) until vᵀv decreases; at most 20 iterations, stopping once vᵀv
+/// changes by less than 1e-12 relatively. Needs ≥ 3 points; `None` where
+/// the normal equations are singular or a point falls behind the photo.
+fn refine_pose(
+    io: &InteriorOrientation,
+    points: &[Vector3],
+    xy: &[Vector2<f64>],
+    eo: &ExteriorOrientation,
+) -> Option<ExteriorOrientation> {
+    use colinear_geometry::{project, ProjectionJacobians, RotationParameterisation};
+    use nalgebra::{SMatrix, SVector};
+    let n = points.len().min(xy.len());
+    if n < 3 {
+        return None;
+    }
+    let cost = |rot: &RotationMatrix, c: &Vector3| -> Option<f64> {
+        let mut sum = 0.0;
+        for (x, q) in points[..n].iter().zip(xy) {
+            sum += (q - project(io, rot, c, x, None).ok()?).norm_squared();
+        }
+        Some(sum)
+    };
+    let (mut rot, mut centre) = (eo.object_from_photo, eo.centre_in_object);
+    let mut f = cost(&rot, &centre)?;
+    for _ in 0..20 {
+        let mut normal = SMatrix::<f64, 6, 6>::zeros();
+        let mut rhs = SVector::<f64, 6>::zeros();
+        for (x, q) in points[..n].iter().zip(xy) {
+            let mut j = ProjectionJacobians::<3>::default();
+            let p = project(io, &rot, &centre, x, Some(&mut j)).ok()?;
+            let mut a = SMatrix::<f64, 2, 6>::zeros();
+            a.fixed_view_mut::<2, 3>(0, 0).copy_from(&j.d_xy_d_centre);
+            a.fixed_view_mut::<2, 3>(0, 3).copy_from(&j.d_xy_d_rotation);
+            normal += a.transpose() * a;
+            rhs += a.transpose() * (q - p);
+        }
+        let step = normal.cholesky()?.solve(&rhs);
+        let mut scale = 1.0;
+        let mut improved = None;
+        for _ in 0..8 {
+            let d = step * scale;
+            let c = centre + Vector3::new(d[0], d[1], d[2]);
+            let r = rot.plus(&Vector3::new(d[3], d[4], d[5]));
+            if let Some(g) = cost(&r, &c).filter(|g| *g <= f) {
+                improved = Some((r, c, g));
+                break;
+            }
+            scale *= 0.5;
+        }
+        let Some((r, c, g)) = improved else { break };
+        let change = f - g;
+        (rot, centre, f) = (r, c, g);
+        if change <= 1e-12 * f.max(f64::MIN_POSITIVE) {
+            break;
+        }
+    }
+    Some(ExteriorOrientation {
+        centre_in_object: centre,
+        object_from_photo: RotationMatrix::new(*rot.as_matrix()).ok()?,
+    })
+}
+
+/// The observations two photos share, as (observation in a, observation in b).
+fn shared_observations(ctx: &Context<'_>, pa: usize, pb: usize) -> Vec<(usize, usize)> {
+    let links = ctx.block.observation_links();
+    ctx.per_photo[pa]
+        .iter()
+        .filter_map(|&oa| {
+            let q = links[oa].1;
+            let ob = ctx.per_point[q].iter().copied().find(|&ob| links[ob].0 == pb)?;
+            Some((oa, ob))
+        })
+        .collect()
+}
+
+/// Relative orientation of photo `pb` with respect to photo `pa`
+/// ([`relative_orientation`]): R_b in a's photo frame and the unit base.
+fn relative_pair(ctx: &Context<'_>, pa: usize, pb: usize) -> Option<(Matrix3, Vector3)> {
+    let shared = shared_observations(ctx, pa, pb);
+    let (mut xa, mut xb) = (Vec::with_capacity(shared.len()), Vec::with_capacity(shared.len()));
+    for (oa, ob) in shared {
+        if let (Some(a), Some(b)) = (ctx.xy[oa], ctx.xy[ob]) {
+            xa.push(a);
+            xb.push(b);
+        }
+    }
+    relative_orientation(&ctx.io[pa]?, &xa, &ctx.io[pb]?, &xb).ok()
+}
+
+/// The relative orientation of a seed pair made rigorous: the linear
+/// essential matrix is poor over nearly flat ground (a plane is its
+/// degenerate case) and every later photo is built on the pair, so the
+/// pair is adjusted as a block of its own: photo `pa` known (at the origin,
+/// R = I), photo `pb` from `(r2, base)` with the base's largest component
+/// held (the model's scale), the shared points as tie points. `None`
+/// unless that adjustment converges.
+fn adjust_pair(ctx: &Context<'_>, pa: usize, pb: usize, r2: &Matrix3, base: &Vector3) -> Option<ExteriorOrientation> {
+    use crate::{CameraId, ObservationPrecision, PhotoId, PointId};
+    let links = ctx.block.observation_links();
+    let mut b = ImageBlock::new();
+    let ids = [PhotoId("a".into()), PhotoId("b".into())];
+    let held = ["X0", "Y0", "Z0"][base.iamax()];
+    for (k, (p, e)) in [
+        (
+            pa,
+            OrientationState::Known(ExteriorOrientation {
+                centre_in_object: Vector3::zeros(),
+                object_from_photo: RotationMatrix::identity(),
+            }),
+        ),
+        (
+            pb,
+            OrientationState::Approximate(ExteriorOrientation {
+                centre_in_object: *base,
+                object_from_photo: RotationMatrix::new(*r2).ok()?,
+            }),
+        ),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let camera = CameraId(format!("{k}"));
+        b.add_camera(Camera::calibrated(camera.clone(), ctx.io[p]?)).ok()?;
+        b.add_photo(Photo {
+            id: ids[k].clone(),
+            camera,
+            orientation: Some(e),
+            fixed: if k == 1 { vec![held.to_string()] } else { Vec::new() },
+            prior: None,
+        })
+        .ok()?;
+    }
+    for (oa, ob) in shared_observations(ctx, pa, pb) {
+        let (Some(xa), Some(xb)) = (ctx.xy[oa], ctx.xy[ob]) else {
+            continue;
+        };
+        let id = PointId(format!("{}", links[oa].1));
+        b.add_point(ObjectPoint {
+            id: id.clone(),
+            point_in_object: None,
+            role: PointRole::Tie,
+            sigma: None,
+        })
+        .ok()?;
+        for (k, xy) in [xa, xb].into_iter().enumerate() {
+            b.add_observation(ImageObservation {
+                photo: ids[k].clone(),
+                point: id.clone(),
+                xy_in_photo: xy,
+                precision: ObservationPrecision::Sigma(1.0),
+            })
+            .ok()?;
+        }
+    }
+    let settings = AdjustmentSettings {
+        options: colinear_lsq::Options {
+            compute_covariance: false,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let a = adjust(&b, &settings).ok().filter(|a| a.converged())?;
+    let p = a.photos.get(1)?;
+    Some(ExteriorOrientation {
+        centre_in_object: p.centre_in_object,
+        object_from_photo: RotationMatrix::new(settings.rotation.matrix(&p.rotation).ok()?).ok()?,
+    })
+}
+
+/// A model: photos oriented and points intersected in one frame of its own.
+struct Model {
+    eo: Vec<Option<ExteriorOrientation>>,
+    xyz: Vec<Option<Vector3>>,
+}
+
+impl Model {
+    /// Intersects point `q` from its oriented photos (≥ 2 rays); true when
+    /// it was not known before and is now.
+    fn intersect(&mut self, ctx: &Context<'_>, q: usize) -> bool {
+        let links = ctx.block.observation_links();
+        let rays: Vec<(InteriorOrientation, ExteriorOrientation, Vector2<f64>)> = ctx.per_point[q]
+            .iter()
+            .filter_map(|&oi| {
+                let pi = links[oi].0;
+                Some((ctx.io[pi]?, self.eo[pi]?, ctx.xy[oi]?))
+            })
+            .collect();
+        if rays.len() < 2 {
+            return false;
+        }
+        let inputs: Vec<RayObservation<'_>> = rays
+            .iter()
+            .map(|(io, e, xy)| RayObservation {
+                io,
+                object_from_photo: e.object_from_photo.as_matrix(),
+                centre: e.centre_in_object,
+                xy: *xy,
+            })
+            .collect();
+        match intersect_n_rays(&inputs) {
+            Ok(x) => {
+                let new = self.xyz[q].is_none();
+                self.xyz[q] = Some(x);
+                new
+            }
+            Err(_) => false,
+        }
+    }
+
+    /// The points of photo `pi` the model knows, and their photo coordinates.
+    /// With `shared_with`, only the points that photo also sees.
+    fn known_points(
+        &self,
+        ctx: &Context<'_>,
+        pi: usize,
+        shared_with: Option<usize>,
+    ) -> (Vec<Vector3>, Vec<Vector2<f64>>) {
+        let links = ctx.block.observation_links();
+        let (mut pts, mut xy) = (Vec::new(), Vec::new());
+        for &oi in &ctx.per_photo[pi] {
+            let q = links[oi].1;
+            if shared_with.is_some_and(|nb| !ctx.per_point[q].iter().any(|&o| links[o].0 == nb)) {
+                continue;
+            }
+            if let (Some(x), Some(q)) = (self.xyz[q], ctx.xy[oi]) {
+                pts.push(x);
+                xy.push(q);
+            }
+        }
+        (pts, xy)
+    }
+
+    /// Orients photo `pi` in the model from the points it knows: resection
+    /// (P3P with ≥ 4 points, the plane homography with ≥ 4, the DLT with
+    /// ≥ 6) and the relative orientation to the oriented photo it shares
+    /// most points with, whose rotation then needs only ≥ 2 known points
+    /// for the centre ([`centre_from_rotation`]). The candidates are ranked
+    /// by their reprojection error, the best refined ([`refine_pose`]) and
+    /// taken if it fits ([`acceptable`]).
+    ///
+    /// Where branches of the model that grew apart meet, the points a photo
+    /// sees disagree by more than any one orientation fits; the photo is
+    /// then oriented from the points it shares with that neighbour alone
+    /// (locally consistent), and the adjustment reconciles the branches.
+    fn orient(&self, ctx: &Context<'_>, pi: usize) -> Option<ExteriorOrientation> {
+        let nb = self.best_oriented_neighbour(ctx, pi);
+        self.orient_from(ctx, pi, nb, None)
+            .or_else(|| nb.and_then(|nb| self.orient_from(ctx, pi, Some(nb), Some(nb))))
+    }
+
+    fn orient_from(
+        &self,
+        ctx: &Context<'_>,
+        pi: usize,
+        nb: Option<usize>,
+        shared_with: Option<usize>,
+    ) -> Option<ExteriorOrientation> {
+        let io = ctx.io[pi]?;
+        let (pts, xy) = self.known_points(ctx, pi, shared_with);
+        if pts.len() < 2 {
+            return None;
+        }
+        let mut candidates: Vec<(Matrix3, Vector3)> = Vec::new();
+        if pts.len() >= 4 {
+            candidates.extend(p3p_resection(&io, &pts, &xy).ok());
+            candidates.extend(homography_resection(&pts, &xy, &io).ok());
+        }
+        if pts.len() >= 6 {
+            candidates.extend(dlt(&pts, &xy).ok().map(|d| (d.object_from_photo, d.centre)));
+        }
+        if let Some(nb) = nb {
+            if let (Some(e), Some((r_rel, _))) = (self.eo[nb], relative_pair(ctx, nb, pi)) {
+                let r = e.object_from_photo.as_matrix() * r_rel;
+                if let Ok(c) = centre_from_rotation(&io, &r, &pts, &xy) {
+                    candidates.push((r, c));
+                }
+            }
+        }
+        let mut ranked: Vec<(f64, ExteriorOrientation)> = candidates
+            .into_iter()
+            .filter_map(|(r, c)| {
+                let e = ExteriorOrientation {
+                    centre_in_object: c,
+                    object_from_photo: RotationMatrix::new(r).ok()?,
+                };
+                let rms = reprojection_rms(&io, &e, &pts, &xy);
+                rms.is_finite().then_some((rms, e))
+            })
+            .collect();
+        ranked.sort_by(|a, b| a.0.total_cmp(&b.0));
+        ranked.into_iter().take(2).find_map(|(_, e)| {
+            let e = if pts.len() >= 3 {
+                refine_pose(&io, &pts, &xy, &e)?
+            } else {
+                e
+            };
+            acceptable(&io, &e, &pts, &xy).then_some(e)
+        })
+    }
+
+    /// The oriented photo sharing the most points with `pi` (at least
+    /// [`RELATIVE_ORIENTATION_POINTS`]).
+    fn best_oriented_neighbour(&self, ctx: &Context<'_>, pi: usize) -> Option<usize> {
+        let links = ctx.block.observation_links();
+        let mut counts: Vec<(usize, usize)> = Vec::new();
+        for &oi in &ctx.per_photo[pi] {
+            for &oj in &ctx.per_point[links[oi].1] {
+                let pj = links[oj].0;
+                if pj == pi || self.eo[pj].is_none() {
+                    continue;
+                }
+                match counts.iter_mut().find(|(p, _)| *p == pj) {
+                    Some((_, k)) => *k += 1,
+                    None => counts.push((pj, 1)),
+                }
+            }
+        }
+        counts
+            .into_iter()
+            .filter(|&(_, k)| k >= RELATIVE_ORIENTATION_POINTS)
+            .max_by_key(|&(p, k)| (k, std::cmp::Reverse(p)))
+            .map(|(p, _)| p)
+    }
+}
+
+/// The pairs of photos still free (not oriented) sharing the most points
+/// (≥ [`RELATIVE_ORIENTATION_POINTS`]), best first, at most `keep`.
+fn seed_pairs(ctx: &Context<'_>, free: &[bool], keep: usize) -> Vec<(usize, usize)> {
+    let links = ctx.block.observation_links();
+    let mut best: Vec<(usize, usize, usize)> = Vec::new();
+    let mut counts: Vec<(usize, usize)> = Vec::new();
+    for pa in (0..free.len()).filter(|&p| free[p]) {
+        counts.clear();
+        for &oa in &ctx.per_photo[pa] {
+            for &ob in &ctx.per_point[links[oa].1] {
+                let pb = links[ob].0;
+                if pb <= pa || !free[pb] {
+                    continue;
+                }
+                match counts.iter_mut().find(|(p, _)| *p == pb) {
+                    Some((_, k)) => *k += 1,
+                    None => counts.push((pb, 1)),
+                }
+            }
+        }
+        for &(pb, k) in &counts {
+            if k >= RELATIVE_ORIENTATION_POINTS {
+                best.push((k, pa, pb));
+            }
+        }
+        best.sort_by(|a, b| b.0.cmp(&a.0).then((a.1, a.2).cmp(&(b.1, b.2))));
+        best.truncate(keep);
+    }
+    best.into_iter().map(|(_, a, b)| (a, b)).collect()
+}
+
+/// A model of the free photos: relative orientation of a seed pair, then
+/// photo by photo, always the free photo that sees the most model points
+/// next ([`Model::orient`]), each new photo's points intersected (and
+/// those known intersected again with the new ray). A photo that cannot be
+/// oriented yet is tried again once it sees more model points; every photo
+/// is oriented once and queued once per point it gains, so the growth is
+/// bounded by the observations.
+fn chain_model(ctx: &Context<'_>, free: &[bool]) -> Option<Model> {
+    use std::cmp::Reverse;
+    use std::collections::BinaryHeap;
+    let n = free.len();
+    let links = ctx.block.observation_links();
+    let mut seeded = None;
+    for (pa, pb) in seed_pairs(ctx, free, SEED_PAIRS_TRIED) {
+        let Some((r2, base)) = relative_pair(ctx, pa, pb) else {
+            continue;
+        };
+        let Some(eb) = adjust_pair(ctx, pa, pb, &r2, &base) else {
+            continue;
+        };
+        let mut model = Model {
+            eo: vec![None; n],
+            xyz: vec![None; ctx.block.points().len()],
+        };
+        model.eo[pa] = Some(ExteriorOrientation {
+            centre_in_object: Vector3::zeros(),
+            object_from_photo: RotationMatrix::identity(),
+        });
+        model.eo[pb] = Some(eb);
+        for (oa, _) in shared_observations(ctx, pa, pb) {
+            model.intersect(ctx, links[oa].1);
+        }
+        let fits = [pa, pb].iter().all(|&p| {
+            let (pts, xy) = model.known_points(ctx, p, None);
+            pts.len() >= RELATIVE_ORIENTATION_POINTS
+                && ctx.io[p].is_some_and(|io| model.eo[p].is_some_and(|e| acceptable(&io, &e, &pts, &xy)))
+        });
+        if fits {
+            seeded = Some(model);
+            break;
+        }
+    }
+    let mut model = seeded?;
+    let mut known = vec![0usize; n];
+    let mut queue = BinaryHeap::new();
+    let gain = |model: &Model, q: usize, known: &mut Vec<usize>, queue: &mut BinaryHeap<(usize, Reverse<usize>)>| {
+        for &oi in &ctx.per_point[q] {
+            let pi = links[oi].0;
+            if free[pi] && model.eo[pi].is_none() {
+                known[pi] += 1;
+                queue.push((known[pi], Reverse(pi)));
+            }
+        }
+    };
+    for q in 0..model.xyz.len() {
+        if model.xyz[q].is_some() {
+            gain(&model, q, &mut known, &mut queue);
+        }
+    }
+    while let Some((k, Reverse(pi))) = queue.pop() {
+        if model.eo[pi].is_some() || k != known[pi] {
+            continue;
+        }
+        let Some(e) = model.orient(ctx, pi) else { continue };
+        model.eo[pi] = Some(e);
+        for &oi in &ctx.per_photo[pi] {
+            let q = links[oi].1;
+            if model.intersect(ctx, q) {
+                gain(&model, q, &mut known, &mut queue);
             }
         }
     }
-    let ((pa, pb), pairs) = common
-        .into_iter()
-        .filter(|(_, v)| v.len() >= 8)
-        .max_by_key(|(k, v)| (v.len(), std::cmp::Reverse(*k)))?;
-    let (ioa, iob) = (ctx.io[pa]?, ctx.io[pb]?);
-    let xa: Vec<Vector2<f64>> = pairs.iter().map(|&(oa, _)| ctx.xy[oa]).collect::<Option<_>>()?;
-    let xb: Vec<Vector2<f64>> = pairs.iter().map(|&(_, ob)| ctx.xy[ob]).collect::<Option<_>>()?;
-    let (r2, base) = relative_orientation(&ioa, &xa, &iob, &xb).ok()?;
-    let mut eo: Vec<Option<ExteriorOrientation>> = vec![None; n];
-    eo[pa] = Some(ExteriorOrientation {
-        centre_in_object: Vector3::zeros(),
-        object_from_photo: RotationMatrix::identity(),
-    });
-    eo[pb] = Some(ExteriorOrientation {
-        centre_in_object: base,
-        object_from_photo: RotationMatrix::new(r2).ok()?,
-    });
-    let mut method = vec![None; n];
-    let mut xyz: Vec<Option<Vector3>> = vec![None; block.points().len()];
-    grow(ctx, &mut eo, &mut method, &mut xyz, 6);
-    // The similarity onto the control points the model reached.
+    Some(model)
+}
+
+/// Brings a model onto the object frame by the 3D similarity through the
+/// points known in both (control anywhere in the model, and points already
+/// intersected in the object frame): the photos' orientations and the
+/// model's points in object coordinates, or None with fewer than 3 such
+/// points (or all on a line).
+fn place_model(model: &Model, xyz_object: &[Option<Vector3>]) -> Option<Model> {
     let (mut from, mut to) = (Vec::new(), Vec::new());
-    for (qi, p) in block.points().iter().enumerate() {
-        if let (PointRole::Control, Some(x), Some(m)) = (p.role, p.point_in_object, xyz[qi]) {
-            from.push(m);
-            to.push(x);
+    for (m, x) in model.xyz.iter().zip(xyz_object) {
+        if let (Some(m), Some(x)) = (m, x) {
+            from.push(*m);
+            to.push(*x);
         }
     }
     let (s, r, t) = similarity_3d(&from, &to).ok()?;
-    Some(
-        eo.into_iter()
-            .map(|e| {
-                let e = e?;
-                let rot = RotationMatrix::new(r * e.object_from_photo.as_matrix()).ok()?;
-                Some(ExteriorOrientation {
-                    centre_in_object: r * e.centre_in_object * s + t,
-                    object_from_photo: rot,
-                })
+    let eo = model
+        .eo
+        .iter()
+        .map(|e| {
+            let e = e.as_ref()?;
+            Some(ExteriorOrientation {
+                centre_in_object: r * e.centre_in_object * s + t,
+                object_from_photo: RotationMatrix::new(r * e.object_from_photo.as_matrix()).ok()?,
             })
-            .collect(),
-    )
+        })
+        .collect();
+    let xyz = model.xyz.iter().map(|m| m.map(|m| r * m * s + t)).collect();
+    Some(Model { eo, xyz })
 }
 
 /// The approximate exterior orientation of one photo from points of known
@@ -343,21 +799,39 @@ pub fn complete_approximations(
     // A: resection from ≥ 6 known points (DLT or homography: reliable at
     // any attitude), alternating with intersection.
     grow(&ctx, &mut eo, &mut method, &mut xyz, 6);
-    // B: photos left over are oriented through a model: relative
-    // orientation of the best pair, grown by resection and intersection in
-    // the model frame, brought onto the control by a 3D similarity.
-    if (0..n_photos).any(|pi| eo[pi].is_none() && !per_photo[pi].is_empty()) {
-        if let Some(model) = model_approximations(&ctx) {
-            for pi in 0..n_photos {
-                if eo[pi].is_none() {
-                    if let Some(e) = model[pi] {
-                        eo[pi] = Some(e);
-                        method[pi] = Some(ApproximationMethod::RelativeOrientation);
-                    }
-                }
-            }
-            grow(&ctx, &mut eo, &mut method, &mut xyz, 6);
+    // B: photos left over are oriented through models: relative
+    // orientation of the best pair, chained photo by photo in the model
+    // frame, brought onto the control (and what is already oriented) by a
+    // 3D similarity through every point known in both. A block in several
+    // parts takes one model per part; each round orients at least one
+    // photo or ends the loop.
+    for _ in 0..n_photos {
+        let free: Vec<bool> = (0..n_photos)
+            .map(|pi| eo[pi].is_none() && !per_photo[pi].is_empty())
+            .collect();
+        if !free.iter().any(|&f| f) {
+            break;
         }
+        let Some(placed) = chain_model(&ctx, &free).and_then(|m| place_model(&m, &xyz)) else {
+            break;
+        };
+        let mut progress = false;
+        for pi in 0..n_photos {
+            if let (true, Some(e)) = (free[pi], placed.eo[pi]) {
+                eo[pi] = Some(e);
+                method[pi] = Some(ApproximationMethod::RelativeOrientation);
+                progress = true;
+            }
+        }
+        for (q, x) in placed.xyz.iter().enumerate() {
+            if xyz[q].is_none() && block.points()[q].role != PointRole::Check {
+                xyz[q] = *x;
+            }
+        }
+        if !progress {
+            break;
+        }
+        grow(&ctx, &mut eo, &mut method, &mut xyz, 6);
     }
     // C: whatever is left, from ≥ 3 points (the similarity of a
     // near-vertical photo included).
