@@ -478,3 +478,113 @@ fn a_flat_field_seen_squarely_with_interior_unknowns_is_named_before_solving() {
         }
     }
 }
+
+/// The chapter's own pair (#29 item 6, `shared/repro/flat_pair_3control_6tie_io3.toml`
+/// built here): two near-vertical photos, c = 98, 1000 above flat ground
+/// at Z = 100 with a 600 base, 6 tie points, c, x0, y0 unknown. With 3, 4
+/// or 6 control points and exact or ~1° / 10 m approximations, the field is
+/// named flat before solving (it was `controllable` with 3 control points
+/// and poor approximations: the test needed four points of given
+/// coordinates); over 60 m of relief it is not.
+#[test]
+fn the_chapters_flat_pair_is_named_whatever_the_control_count_and_approximations() {
+    use colinear_photogrammetry::adjust::check_with_rank;
+    let io = InteriorOrientation::new(98.0, 0.0, 0.0).unwrap();
+    let truth = [
+        (Vector3::new(0.0, 0.0, 1100.0), Opk::new(0.004, -0.003, 0.01)),
+        (Vector3::new(600.0, 10.0, 1098.0), Opk::new(-0.002, 0.005, -0.004)),
+    ];
+    let grid: Vec<(f64, f64)> = vec![
+        (50.0, -200.0),
+        (550.0, -180.0),
+        (300.0, 220.0),
+        (60.0, 210.0),
+        (540.0, 190.0),
+        (300.0, -10.0),
+        (150.0, 0.0),
+        (450.0, 20.0),
+        (300.0, -220.0),
+        (120.0, 120.0),
+        (480.0, -100.0),
+        (200.0, -120.0),
+    ];
+    let mut rng = 20261225u64;
+    let mut noise = move || {
+        // xorshift, two uniforms summed: a rough normal of sigma ≈ 0.41.
+        let mut u = || {
+            rng ^= rng << 13;
+            rng ^= rng >> 7;
+            rng ^= rng << 17;
+            (rng >> 11) as f64 / (1u64 << 53) as f64
+        };
+        u() + u() - 1.0
+    };
+    for relief in [0.0, 60.0] {
+        for control in [3, 4, 6] {
+            for (centre_off, angle_off) in [(0.0, 0.0), (10.0, 0.0175)] {
+                let mut b = ImageBlock::new();
+                let mut t = [Treatment::Fixed; CAMERA_PARAMETERS.len()];
+                t[..3].fill(Treatment::Free);
+                b.add_camera(Camera {
+                    id: CameraId("k".into()),
+                    model: io.into(),
+                    treatment: t.to_vec(),
+                })
+                .unwrap();
+                for (k, (c, o)) in truth.iter().enumerate() {
+                    let approx = ExteriorOrientation {
+                        centre_in_object: c + Vector3::new(centre_off, -centre_off, 0.5 * centre_off),
+                        object_from_photo: RotationMatrix::new(
+                            Opk::new(o.omega + angle_off, o.phi - angle_off, o.kappa + angle_off).matrix(),
+                        )
+                        .unwrap(),
+                    };
+                    b.add_photo(Photo {
+                        id: PhotoId(format!("P{k}")),
+                        camera: CameraId("k".into()),
+                        orientation: Some(OrientationState::Approximate(approx)),
+                        fixed: Vec::new(),
+                        prior: None,
+                    })
+                    .unwrap();
+                }
+                for (i, (x, y)) in grid.iter().enumerate().take(control + 6) {
+                    let z = 100.0 + relief * ((0.013 * x).sin() * (0.011 * y).cos());
+                    let xyz = Vector3::new(*x, *y, z);
+                    let is_control = i < control;
+                    b.add_point(ObjectPoint {
+                        id: PointId(format!("Q{i}")),
+                        point_in_object: is_control.then_some(xyz),
+                        role: if is_control { PointRole::Control } else { PointRole::Tie },
+                        sigma: None,
+                    })
+                    .unwrap();
+                    for (k, (c, o)) in truth.iter().enumerate() {
+                        let xy = project_with_matrix(&io, &o.matrix(), c, &xyz).unwrap();
+                        b.add_observation(ImageObservation {
+                            photo: PhotoId(format!("P{k}")),
+                            point: PointId(format!("Q{i}")),
+                            xy_in_photo: xy + 0.003 * colinear_geometry::Vector2::new(noise(), noise()),
+                            precision: ObservationPrecision::Sigma(0.003),
+                        })
+                        .unwrap();
+                    }
+                }
+                let r = check_with_rank(&b, &AdjustmentSettings::default()).unwrap();
+                let flat = r.findings.iter().any(flat_field_of_k);
+                let what = format!("relief {relief}, {control} control, approximations {angle_off} rad off");
+                assert_eq!(flat, relief == 0.0, "{what}: {:?}", r.findings);
+                if relief == 0.0 {
+                    assert_eq!(r.verdict, colinear_lsq::Verdict::NotSolvable, "{what}");
+                    assert!(
+                        matches!(
+                            adjust(&b, &AdjustmentSettings::default()),
+                            Err(AdjustError::NotSolvable(_))
+                        ),
+                        "{what}: adjust refuses as check does"
+                    );
+                }
+            }
+        }
+    }
+}

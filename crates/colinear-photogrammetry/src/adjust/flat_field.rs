@@ -5,12 +5,23 @@
 //! Jacobian is rank-deficient whatever the approximations, while the
 //! factorisation finds it only when they happen to be exact.
 //!
-//! The test depends on the geometry only: the points each camera's photos
-//! measure (those of given coordinates where there are four or more, else
-//! the tie points as intersected from the approximations too), their spread off a fitted plane against the distance
-//! of the projection centres from it, and the angle of the optical axes to
-//! its normal. A convergent network over a flat target (the planar
-//! calibration sheet) is not flat in this sense: its axes are tilted.
+//! The test depends on the geometry only, not on the quality of the
+//! approximations nor on the number of control points:
+//! - the relief: with four or more points of given coordinates, their
+//!   spread off their plane; with fewer (the chapter's pair has three),
+//!   the photo coordinates themselves. Photos of a plane are related by a
+//!   homography, and a point off the plane by Δh breaks it by its
+//!   parallax `c·B·Δh/d²` (base B, distance d), so each pair of photos
+//!   sharing five or more points gives its relief as `δ·d²/(c·B)` from the
+//!   RMS misfit δ of its homography; the field's relief is the largest.
+//!   Tie points intersected from approximations 1° off are tens of metres
+//!   off any plane, which is no relief (#29);
+//! - the distance of the projection centres from the plane, and the angle
+//!   of the optical axes to its normal, from the approximations (1° or
+//!   metres off change neither test).
+//!
+//! A convergent network over a flat target (the planar calibration sheet)
+//! is not flat in this sense: its axes are tilted.
 
 use super::check::Finding;
 use super::AdjustedRotation;
@@ -73,13 +84,32 @@ pub(crate) fn flat_field_findings(block: &ImageBlock, built: &Built, kind: Adjus
                 .map(|v| Vector3::new(v[0], v[1], v[2]))
                 .collect()
         };
+        // The plane through the given points where there are three (exact
+        // through three), else through all as intersected.
         let given = of(true);
-        let points = if given.len() >= 4 { given } else { of(false) };
+        let enough_given = given.len() >= 4;
+        let points = if given.len() >= 3 { given } else { of(false) };
         if points.len() < 3 {
             continue;
         }
-        let Some((centroid, normal, relief)) = plane(&points) else {
+        let Some((centroid, normal, plane_relief)) = plane(&points) else {
             continue;
+        };
+        let centres: Vec<Option<Vector3>> = photos
+            .iter()
+            .map(|&p| built.photo_blocks[p].map(|b| Vector3::from_column_slice(&built.problem.values(b)[..3])))
+            .collect();
+        let relief = if enough_given {
+            plane_relief
+        } else {
+            match pair_relief(block, photos, &centres, &centroid, &normal, focal(&cam.model)) {
+                Some(r) => r,
+                // No pair shares five points: the intersected points'.
+                None => match plane(&of(false)) {
+                    Some((_, _, r)) => r,
+                    None => continue,
+                },
+            }
         };
         let mut distance = 0.0f64;
         let mut tilt = 0.0f64;
@@ -103,6 +133,82 @@ pub(crate) fn flat_field_findings(block: &ImageBlock, built: &Built, kind: Adjus
         }
     }
     out
+}
+
+/// The focal length in the units of the camera's photo coordinates (c, or
+/// fx in pixels).
+fn focal(model: &colinear_geometry::CameraModel) -> f64 {
+    match model {
+        colinear_geometry::CameraModel::Photogrammetric(io) => io.c,
+        colinear_geometry::CameraModel::OpenCv(cam) => cam.fx,
+    }
+}
+
+/// The relief the photo coordinates show, without any object coordinates:
+/// for every pair of `photos` that share five or more points, the RMS
+/// misfit δ of the homography between their coordinates, as relief
+/// `δ·d²/(c·B)` (d the pair's distance from the plane, B its base); the
+/// largest over the pairs, or `None` where no pair has five points.
+fn pair_relief(
+    block: &ImageBlock,
+    photos: &[usize],
+    centres: &[Option<Vector3>],
+    centroid: &Vector3,
+    normal: &Vector3,
+    c: f64,
+) -> Option<f64> {
+    use colinear_geometry::Vector2;
+    use std::collections::HashMap;
+    let obs = block.observations();
+    let mut xy_of: Vec<HashMap<usize, Vector2<f64>>> = vec![HashMap::new(); photos.len()];
+    let index: HashMap<usize, usize> = photos.iter().enumerate().map(|(k, &p)| (p, k)).collect();
+    for (o, &(p, q)) in obs.iter().zip(block.observation_links()) {
+        if let Some(&k) = index.get(&p) {
+            xy_of[k].insert(q, o.xy_in_photo);
+        }
+    }
+    let mut worst: Option<f64> = None;
+    // Each photo with its nearest neighbours along the list (the strips'
+    // order): a bounded number of pairs however large the block.
+    const NEIGHBOURS: usize = 3;
+    for a in 0..photos.len() {
+        for b in a + 1..(a + 1 + NEIGHBOURS).min(photos.len()) {
+            let (Some(ca), Some(cb)) = (centres[a], centres[b]) else {
+                continue;
+            };
+            let shared: Vec<(Vector2<f64>, Vector2<f64>)> = xy_of[a]
+                .iter()
+                .filter_map(|(q, xa)| xy_of[b].get(q).map(|xb| (*xa, *xb)))
+                .collect();
+            if shared.len() < 5 {
+                continue;
+            }
+            let (from, to): (Vec<_>, Vec<_>) = shared.into_iter().unzip();
+            let Ok(h) = colinear_geometry::estimate::plane_to_image_homography(&from, &to) else {
+                continue;
+            };
+            let misfit = from
+                .iter()
+                .zip(&to)
+                .map(|(f, t)| {
+                    let m = h * Vector3::new(f.x, f.y, 1.0);
+                    if m.z.abs() < f64::MIN_POSITIVE {
+                        return f64::INFINITY;
+                    }
+                    (Vector2::new(m.x / m.z, m.y / m.z) - t).norm_squared()
+                })
+                .sum::<f64>();
+            let delta = (misfit / from.len() as f64).sqrt();
+            let base = (ca - cb).norm();
+            let d = 0.5 * ((ca - centroid).dot(normal).abs() + (cb - centroid).dot(normal).abs());
+            if !(base > 0.0 && c > 0.0 && delta.is_finite()) {
+                continue;
+            }
+            let relief = delta * d * d / (c * base);
+            worst = Some(worst.map_or(relief, |w: f64| w.max(relief)));
+        }
+    }
+    worst
 }
 
 /// The least-squares plane of `points`: its centroid, unit normal and the
