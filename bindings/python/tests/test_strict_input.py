@@ -33,3 +33,16 @@ def test_a_point_listed_twice_in_a_table_is_refused(tmp_path: pathlib.Path) -> N
     obs.write_text("\n".join(lines + [lines[1]]) + "\n")
     with pytest.raises(colinear.InputError, match="measured twice|given twice"):
         colinear.Block.load(str(tmp_path / "project.toml"))
+
+
+def test_bad_arguments_are_the_documented_input_error() -> None:
+    with pytest.raises(colinear.InputError, match="every field is a number"):
+        colinear.OpenCvCamera("abc", 100.0, 50.0, 50.0)  # type: ignore[arg-type]
+    with pytest.raises(colinear.InputError, match="opencv must be an OpenCvCamera"):
+        colinear.Camera("k", opencv={"fx": 1.0})  # type: ignore[arg-type]
+    with pytest.raises(colinear.InputError, match="start must be an OpenCvCamera"):
+        colinear.calibrate(np.zeros((4, 3)), [], start="x")  # type: ignore[arg-type]
+    loop: dict = {"project": {}}
+    loop["project"]["self"] = loop
+    with pytest.raises(colinear.InputError, match="nests deeper"):
+        colinear.Block.from_project(loop)

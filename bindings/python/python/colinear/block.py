@@ -84,6 +84,10 @@ class Camera:
     fix_aspect_ratio: bool = False
 
     def __post_init__(self) -> None:
+        from .opencv import OpenCvCamera  # noqa: F811 (at run time; opencv imports this module)
+
+        if self.opencv is not None and not isinstance(self.opencv, OpenCvCamera):
+            raise InputError(f"camera {self.id}: opencv must be an OpenCvCamera, not {type(self.opencv).__name__}")
         _native_check("camera", self._table())
 
     def _table(self) -> Dict[str, Any]:
@@ -166,14 +170,18 @@ class Point:
         _native_check("point", _clean(asdict(self)))
 
 
-def _plain(v: Any) -> Any:
-    """Tuples, numpy arrays and mappings as lists and dicts."""
+def _plain(v: Any, depth: int = 0) -> Any:
+    """Tuples, numpy arrays and mappings as lists and dicts; no project is
+    deeper than a few levels, so a structure that refers to itself is an
+    InputError, not a RecursionError (#29)."""
+    if depth > 32:
+        raise InputError("the project nests deeper than 32 levels (does a dict or list contain itself?)")
     if isinstance(v, Mapping):
-        return {str(k): _plain(x) for k, x in v.items()}
+        return {str(k): _plain(x, depth + 1) for k, x in v.items()}
     if isinstance(v, (tuple, list)):
-        return [_plain(x) for x in v]
+        return [_plain(x, depth + 1) for x in v]
     if isinstance(v, np.ndarray):
-        return _plain(v.tolist())
+        return _plain(v.tolist(), depth + 1)
     return v
 
 

@@ -94,7 +94,12 @@ class OpenCvCamera:
         guard_panics(_native.opencv_project)(self._values(), np.zeros((0, 3)))
 
     def _values(self) -> np.ndarray:
-        return np.ascontiguousarray(astuple(self), dtype=np.float64)
+        # A field that is no number is the documented InputError (#29:
+        # OpenCvCamera('abc', ...) raised numpy's ValueError).
+        try:
+            return np.ascontiguousarray(astuple(self), dtype=np.float64)
+        except (TypeError, ValueError) as e:
+            raise InputError(f"OpenCvCamera: every field is a number (fx, fy, cx, cy, ...): {e}") from None
 
     @classmethod
     def from_opencv(cls, camera_matrix: npt.ArrayLike, dist_coeffs: Sequence[float]) -> "OpenCvCamera":
@@ -289,6 +294,7 @@ def calibrate(
     """
     from .block import Result, _observations
 
+    start_values = None if start is None else _start_values(start)
     if isinstance(target, Mapping):
         ids = [str(k) for k in target]
         xyz = rows(np.asarray(list(target.values()), dtype=np.float64).reshape(-1, 3), 3, "target")[0]
@@ -314,7 +320,7 @@ def calibrate(
         sig,
         [str(n) for n in names],
         bool(fix_aspect_ratio),
-        None if start is None else start._values(),
+        start_values,
         float(sigma),
         fmt,
     )
@@ -335,3 +341,11 @@ def calibrate(
         tvecs=np.array([v[2] for v in views], dtype=np.float64).reshape(-1, 3),
         rms_px=float(rms),
     )
+
+
+def _start_values(start: Any) -> np.ndarray:
+    """The values of calibrate's start camera, which must be an
+    OpenCvCamera (#29: another value raised AttributeError)."""
+    if not isinstance(start, OpenCvCamera):
+        raise InputError(f"start must be an OpenCvCamera, not {type(start).__name__}")
+    return start._values()
