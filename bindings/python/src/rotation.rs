@@ -99,7 +99,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
 /// The CLI's and the project files' guard on angles read as radians (#29):
 /// a parameter beyond a full turn is refused, naming the likely unit.
 pub(crate) fn plausible(py: Python<'_>, kind: RotationKind, unit: AngleUnit, params: &[f64]) -> PyResult<()> {
-    match colinear_formats::implausible_radians(kind, unit, params) {
+    match colinear_formats::implausible_angles(kind, unit, params) {
         Some((name, problem)) => Err(input_error(py, format!("{name} {problem}"))),
         None => Ok(()),
     }

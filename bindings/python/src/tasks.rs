@@ -148,6 +148,7 @@ fn resect_photo<'py>(
         rotation,
         approx: None,
         point_sigmas: None,
+        photo: None,
     };
     // The general engine: long for many points, so under Ctrl-C.
     let r = crate::signals::watching_signals(py, None, move || resect(&cam, &pts, &q, &opts))?

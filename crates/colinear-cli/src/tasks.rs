@@ -267,6 +267,7 @@ pub fn run_resect(common: Common, control: &Path, estimate_io: bool, approx: Opt
             sigma,
             point_sigmas: Some(point_sigmas),
             approx: approximations.get(&photo).copied(),
+            photo: Some(photo.clone()),
             ..Default::default()
         };
         let mut row: BTreeMap<&'static str, Value> = BTreeMap::new();
@@ -297,7 +298,14 @@ pub fn run_resect(common: Common, control: &Path, estimate_io: bool, approx: Opt
                 row.insert("sigma0", r.adjustment.summary.sigma0.map(num).unwrap_or(Value::Null));
                 row.insert("redundancy", json!(r.adjustment.summary.redundancy));
                 row.insert("verdict", json!(r.adjustment.check.verdict.name()));
-                let method = format!("{:?}", r.method).to_lowercase();
+                let mut method = format!("{:?}", r.method).to_lowercase();
+                if r.given_replaced {
+                    errln!(
+                        "warning: photo {photo}: the approximation given in --approx led to no solution or a poor \
+                         one; replaced by colinear's own ({method})"
+                    );
+                    method = format!("{method}, replacing the given one");
+                }
                 if r.alternatives.is_empty() {
                     row.insert("approximation", json!(method));
                 } else {

@@ -285,3 +285,53 @@ fn export_refuses_a_camera_type_that_cannot_hold_the_adjusted_values() {
     fails_with(&o, 2, "not colinear results");
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// #29: `resect --approx` with a poor approximation (the README: poor
+/// approximations are replaced) gives the right photo, saying so; an angle
+/// beyond a full turn in its unit is refused.
+#[test]
+fn a_poor_given_approximation_is_replaced_and_a_turn_too_far_refused() {
+    let d = tmpdir("approx");
+    let (control, xy) = resection_inputs(&d);
+    let approx = d.join("approx.csv");
+    // Below the ground, looking down: every point behind the photo.
+    std::fs::write(&approx, "photo,X0,Y0,Z0,omega,phi,kappa\n1,200,200,-1000,0,0,0\n").unwrap();
+    let o = run(&[
+        &"resect",
+        &"--camera",
+        &"c=100",
+        &"--control",
+        &control,
+        &"--photo-points",
+        &xy,
+        &"--approx",
+        &approx,
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("photo 1: the approximation given in --approx led to no solution"),
+        "{}",
+        stderr(&o)
+    );
+    let out = String::from_utf8_lossy(&o.stdout).into_owned();
+    let row: Vec<&str> = out.lines().nth(1).unwrap().split(',').collect();
+    let x0: f64 = row[2].parse().unwrap();
+    assert!((x0 - 200.0).abs() < 1e-3, "{out}");
+    assert!(out.contains("replacing the given one"), "{out}");
+    std::fs::write(&approx, "photo,X0,Y0,Z0,omega,phi,kappa\n1,200,200,1000,1000,0,0\n").unwrap();
+    let o = run(&[
+        &"resect",
+        &"--camera",
+        &"c=100",
+        &"--angle-unit",
+        &"gon",
+        &"--control",
+        &control,
+        &"--photo-points",
+        &xy,
+        &"--approx",
+        &approx,
+    ]);
+    fails_with(&o, 2, "omega = 1000 gon is more than a full turn (400 gon)");
+    std::fs::remove_dir_all(&d).unwrap();
+}

@@ -159,9 +159,27 @@ fn consistent(model: &ColmapModel, dir: &Path, ext: &str) -> Result<(), FormatEr
         }
     }
     let mut images: HashMap<u32, &ColmapImage> = HashMap::new();
+    let mut names: HashSet<&str> = HashSet::new();
     for im in &model.images {
         if images.insert(im.id, im).is_some() {
             return Err(bad("images", format!("image {} is given twice", im.id)));
+        }
+        // The name becomes a photo id: one a project can hold (#29: a
+        // leading space or a NUL made a project adjust could not read).
+        if im.name.is_empty() || im.name.trim() != im.name || im.name.chars().any(char::is_control) {
+            return Err(bad(
+                "images",
+                format!(
+                    "image {}: its name {:?} is empty, padded or holds control characters",
+                    im.id, im.name
+                ),
+            ));
+        }
+        if !names.insert(im.name.as_str()) {
+            return Err(bad(
+                "images",
+                format!("image {}: the name {:?} is another image's too", im.id, im.name),
+            ));
         }
         if !cameras.contains(&im.camera) {
             return Err(bad(

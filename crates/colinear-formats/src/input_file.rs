@@ -248,10 +248,16 @@ pub fn read_input(path: &Path, kind: InputKind) -> Result<Vec<u8>, FormatError> 
     Ok(bytes)
 }
 
-/// The text of `path`, a `kind` input (see [`open_input`]); not UTF-8 is an
-/// error naming the file and the byte.
+/// The text of `path`, a `kind` input (see [`open_input`]), without a
+/// leading UTF-8 byte-order mark (which editors on Windows write, and which
+/// TOML and CSV took while JSON and YAML refused it); not UTF-8 is an error
+/// naming the file and the byte.
 pub fn read_input_text(path: &Path, kind: InputKind) -> Result<String, FormatError> {
-    String::from_utf8(read_input(path, kind)?).map_err(|e| FormatError::Io {
+    let mut bytes = read_input(path, kind)?;
+    if bytes.starts_with(b"\xEF\xBB\xBF") {
+        bytes.drain(..3);
+    }
+    String::from_utf8(bytes).map_err(|e| FormatError::Io {
         path: path.to_path_buf(),
         source: std::io::Error::new(
             std::io::ErrorKind::InvalidData,
@@ -291,6 +297,14 @@ mod tests {
             assert!(e.contains("/dev/zero: is a character device"), "{e}");
         }
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_byte_order_mark_is_no_part_of_the_text() {
+        let p = std::env::temp_dir().join(format!("colinear-bom-{}.json", std::process::id()));
+        std::fs::write(&p, b"\xEF\xBB\xBF{\"a\": 1}").unwrap();
+        assert_eq!(read_input_text(&p, InputKind::Results).unwrap(), "{\"a\": 1}");
+        std::fs::remove_file(&p).unwrap();
     }
 
     #[test]

@@ -9,7 +9,7 @@
 #![allow(clippy::result_large_err)]
 
 mod angle_check;
-pub use angle_check::implausible_radians;
+pub use angle_check::implausible_angles;
 pub mod bal;
 pub mod camera_files;
 pub mod cameras_csv;

@@ -2,7 +2,7 @@
 //! `Z0` and the rotation's parameters (`omega, phi, kappa` for opk; any
 //! case), angles in the unit given by the caller.
 
-use crate::angle_check::implausible_radians;
+use crate::angle_check::implausible_angles;
 use crate::csv_util::{Table, UniqueIds};
 use crate::input_file::{read_input_text, InputKind};
 use crate::FormatError;
@@ -36,7 +36,7 @@ pub fn read_orientations_csv(
             id: id.clone(),
             source,
         };
-        if let Some((name, problem)) = implausible_radians(kind, unit, &v[3..]) {
+        if let Some((name, problem)) = implausible_angles(kind, unit, &v[3..]) {
             return Err(row.invalid("photo", &id, name, problem));
         }
         let r = kind.matrix_from_params(&v[3..], unit).map_err(geo)?;

@@ -13,7 +13,7 @@
 //!   centre with those sigmas (object units); `somega, sphi, skappa` (opk/pok)
 //!   make the row's angles an IMU observation (angle unit of the project).
 
-use crate::angle_check::implausible_radians;
+use crate::angle_check::implausible_angles;
 use crate::csv_util::{Row, Table};
 use crate::input_file::{read_input_text, InputKind};
 use crate::project::ProjectSettings;
@@ -122,7 +122,7 @@ fn photo_row(
         }
         None => None,
         Some(v) => {
-            if let Some((name, problem)) = implausible_radians(kind, settings.angle_unit, &v[3..]) {
+            if let Some((name, problem)) = implausible_angles(kind, settings.angle_unit, &v[3..]) {
                 return Err(row.invalid("photo", &id, name, problem));
             }
             let r = kind

@@ -27,6 +27,30 @@ pub struct PointRow {
     pub sigma: Option<Vector3>,
 }
 
+/// What is out of the documented range (docs/reliability.md) in a point's
+/// coordinates or its control sigmas: the field and the problem, for the
+/// caller to name with the file, line and id (#29: X = 1e300 was blamed on
+/// another point's intersection, a sigma of 1e-300 on parallel rays).
+pub(crate) fn point_out_of_range(
+    point_in_object: Option<&Vector3>,
+    axis_sigmas: Option<&Vector3>,
+) -> Option<(&'static str, String)> {
+    use colinear_geometry::limits::{sigma, within, MAX_OBJECT_COORDINATE};
+    for (k, name) in ["X", "Y", "Z"].into_iter().enumerate() {
+        if let Some(v) = point_in_object.map(|p| p[k]) {
+            if let Err(e) = within("object coordinate", v, MAX_OBJECT_COORDINATE) {
+                return Some((name, e.to_string()));
+            }
+        }
+        if let Some(s) = axis_sigmas.map(|s| s[k]) {
+            if let Err(e) = sigma("control point sigma", s) {
+                return Some((["sX", "sY", "sZ"][k], e.to_string()));
+            }
+        }
+    }
+    None
+}
+
 /// The columns a point table may have.
 const COLUMNS: [&str; 8] = ["id", "x", "y", "z", "role", "sx", "sy", "sz"];
 
@@ -67,12 +91,16 @@ pub fn parse_points_csv(text: &str, path: &Path) -> Result<Vec<PointRow>, Format
                 return Err(row.invalid("point", &id, ["sX", "sY", "sZ"][k], format!("{v} must be > 0")));
             }
         }
+        let sigma = sigma.map(Vector3::from);
+        if let Some((field, problem)) = point_out_of_range(point_in_object.as_ref(), sigma.as_ref()) {
+            return Err(row.invalid("point", &id, field, problem));
+        }
         rows.push(PointRow {
             line: row.line,
             id,
             point_in_object,
             role,
-            sigma: sigma.map(Vector3::from),
+            sigma,
         });
     }
     Ok(rows)

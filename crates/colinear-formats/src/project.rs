@@ -3,7 +3,7 @@
 //! fields), then validation into the image block (values, ids), every error
 //! naming file, line and id.
 
-use crate::angle_check::implausible_radians;
+use crate::angle_check::implausible_angles;
 use crate::input_file::{read_input_text, InputKind};
 use crate::observations_csv::{for_each_located_observation, ObservationRow};
 use crate::photos_csv::read_photos_csv;
@@ -875,6 +875,10 @@ fn object_points(
             let key = if pt.cov.is_some() { "cov" } else { "sigma" };
             return Err(e.invalid(key, "applies to control points only"));
         }
+        let axes = sigma.as_ref().map(Sigma3::axis_sigmas);
+        if let Some((field, problem)) = crate::points_csv::point_out_of_range(coords.as_ref(), axes.as_ref()) {
+            return Err(e.invalid(field, problem));
+        }
         out.push((
             ObjectPoint {
                 id: PointId(id.clone()),
@@ -1240,7 +1244,7 @@ fn imu_prior(
         }
         angles[k] = settings.angle_unit.to_rad(v);
     }
-    if let Some((name, problem)) = implausible_radians(settings.rotation, settings.angle_unit, &angles) {
+    if let Some((name, problem)) = implausible_angles(settings.rotation, settings.angle_unit, &angles) {
         return Err(e.invalid(format!("imu.{name}"), problem));
     }
     let list = |key: &str| -> Result<Option<Vec<f64>>, FormatError> {
@@ -1354,7 +1358,7 @@ fn orientation_from_table(
     };
     let centre = Vector3::new(get("X0")?, get("Y0")?, get("Z0")?);
     let params = names.iter().map(|n| get(n)).collect::<Result<Vec<_>, _>>()?;
-    if let Some((name, problem)) = implausible_radians(settings.rotation, settings.angle_unit, &params) {
+    if let Some((name, problem)) = implausible_angles(settings.rotation, settings.angle_unit, &params) {
         return Err(e.invalid(name, problem));
     }
     let r = settings

@@ -184,6 +184,27 @@ fn a_colmap_model_whose_parts_disagree_is_refused_by_name() {
         e.contains("sees point 1, whose track in points3D.txt does not hold it"),
         "{e}"
     );
+    // Two images of one name would be one photo twice.
+    let e = model_error("same-name", "images.txt", |t| {
+        let first = t
+            .lines()
+            .find(|l| l.starts_with("1 "))
+            .unwrap()
+            .split_whitespace()
+            .last()
+            .unwrap()
+            .to_string();
+        map_data_lines(t, |k, l| {
+            if k == 2 {
+                let mut f: Vec<&str> = l.split_whitespace().collect();
+                *f.last_mut().unwrap() = &first;
+                f.join(" ")
+            } else {
+                l.to_string()
+            }
+        })
+    });
+    assert!(e.contains("is another image's too"), "{e}");
 }
 
 #[test]
@@ -219,4 +240,24 @@ fn a_colmap_quaternion_of_any_norm_is_its_rotation() {
     let huge = orientation_of_pose(q.map(|v| v * 1e200), t).unwrap();
     assert!((unit.centre_in_object - huge.centre_in_object).norm() < 1e-12);
     assert!(orientation_of_pose([0.0; 4], t).is_err());
+}
+
+/// #29: coordinates and control sigmas outside the documented range are
+/// named by file, line and id, not blamed on another point or on rays.
+#[test]
+fn coordinates_and_sigmas_out_of_range_are_named_where_they_are() {
+    let e = parse_points_csv("id,X,Y,Z\nA,1,2,3\nB,1e300,2,3\n", Path::new("pts.csv"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.starts_with("pts.csv:3: point B: X "), "{e}");
+    assert!(e.contains("1e300"), "{e}");
+    let e = parse_points_csv("id,X,Y,Z,sX,sY,sZ\nA,1,2,3,0.01,1e-300,0.01\n", Path::new("pts.csv"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.starts_with("pts.csv:2: point A: sY "), "{e}");
+    let toml = "[[point]]\nid = \"A\"\nX = 1.0\nY = 2.0\nZ = 3.0\nsigma = [0.01, 0.01, 1e-300]\n";
+    let e = colinear_formats::project::parse_project(toml, Path::new("p.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.starts_with("p.toml:1: point A: sZ "), "{e}");
 }

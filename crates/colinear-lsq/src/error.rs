@@ -17,7 +17,7 @@ pub struct NullDirection {
 #[derive(Debug, Error)]
 pub enum LsqError {
     /// A residual block's cost function failed (e.g. a point behind a photo).
-    #[error("residual block {residual:?}: {source}")]
+    #[error("residual block {}: {source}", residual.0)]
     Evaluation {
         /// The residual block.
         residual: ResidualId,
@@ -26,7 +26,7 @@ pub enum LsqError {
     },
     /// A residual block couples two eliminated blocks: the Schur complement
     /// cannot handle it.
-    #[error("residual block {residual:?} couples two eliminated blocks")]
+    #[error("residual block {} couples two eliminated blocks", residual.0)]
     TwoEliminatedBlocks {
         /// The residual block.
         residual: ResidualId,
@@ -40,7 +40,7 @@ pub enum LsqError {
     },
     /// An eliminated block (object point) is not determined by its
     /// observations alone (e.g. rays all parallel, a single ray).
-    #[error("eliminated block {block:?} is undetermined")]
+    #[error("eliminated block {} is undetermined", block.0)]
     EliminatedBlockSingular {
         /// The block.
         block: BlockId,
@@ -52,7 +52,7 @@ pub enum LsqError {
         what: String,
     },
     /// A residual block names a parameter block the problem does not have.
-    #[error("residual block {residual:?} refers to parameter block {block:?}, beyond the problem")]
+    #[error("residual block {} refers to parameter block {}, beyond the problem", residual.0, block.0)]
     UnknownBlock {
         /// The residual block.
         residual: ResidualId,
@@ -61,7 +61,7 @@ pub enum LsqError {
     },
     /// The eliminated blocks must all have one tangent size of at most 3
     /// (the Schur complement's point blocks).
-    #[error("eliminated block {block:?} has {size} unknowns, the others {expected} (at most 3)")]
+    #[error("eliminated block {} has {size} unknowns, the others {expected} (at most 3)", block.0)]
     EliminatedBlockSizes {
         /// The block.
         block: BlockId,
@@ -84,7 +84,7 @@ pub enum LsqError {
         limit: usize,
     },
     /// A block's preparation failed (its values outside the model's domain).
-    #[error("parameter block {block:?}: {source}")]
+    #[error("parameter block {}: {source}", block.0)]
     Preparation {
         /// The block.
         block: BlockId,

@@ -673,10 +673,16 @@ fn rank_findings(block: &ImageBlock, built: &Built, e: &LsqError, kind: Adjusted
 fn map_engine_error(block: &ImageBlock, built: &Built, e: LsqError) -> AdjustError {
     match e {
         LsqError::Evaluation { residual, source } => {
-            let (photo, point) = match built.residual_owners[residual.0] {
-                ResidualOwner::Observation(o) => {
+            // The residual named by what it belongs to, never by the
+            // engine's number (#29: "ResidualId(89)").
+            let (photo, point) = match built.residual_owners.get(residual.0) {
+                Some(&ResidualOwner::Observation(o)) => {
                     let o = &block.observations()[o];
                     (Some(o.photo.clone()), Some(o.point.clone()))
+                }
+                Some(&ResidualOwner::PointPrior(q)) => (None, block.points().get(q).map(|p| p.id.clone())),
+                Some(&ResidualOwner::CentrePrior(p) | &ResidualOwner::AnglePrior(p)) => {
+                    (block.photos().get(p).map(|p| p.id.clone()), None)
                 }
                 _ => (None, None),
             };

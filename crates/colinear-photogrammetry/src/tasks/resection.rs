@@ -28,6 +28,9 @@ pub struct ResectionOptions {
     pub point_sigmas: Option<Vec<f64>>,
     /// Rotation parameterisation of the result [opk].
     pub rotation: AdjustedRotation,
+    /// The photo's id in messages [`photo`]: the caller's, so that a
+    /// reason names it ("photo 101 …", not "photo photo …").
+    pub photo: Option<String>,
 }
 
 impl Default for ResectionOptions {
@@ -38,6 +41,7 @@ impl Default for ResectionOptions {
             sigma: 0.005,
             point_sigmas: None,
             rotation: AdjustedRotation::Opk,
+            photo: None,
         }
     }
 }
@@ -59,7 +63,15 @@ pub struct Resection {
     pub alternatives: Vec<ExteriorOrientation>,
     /// The full adjustment: counts, verdict, sigma0, covariances, residuals.
     pub adjustment: Adjustment,
+    /// An approximation was given, led to no solution or a poor one, and
+    /// colinear's own gave a better one (`method` says which).
+    pub given_replaced: bool,
 }
+
+/// A solution from a given approximation whose σ0 exceeds this is
+/// suspect: the photo is resected from colinear's own approximation too,
+/// and the better solution (lower vᵀPv, converged) is kept.
+pub const SUSPECT_SIGMA0: f64 = 3.0;
 
 /// Resects one photo from control points and their measured coordinates
 /// (photo coordinates of the photogrammetric camera, pixels of the OpenCV
@@ -69,7 +81,49 @@ pub struct Resection {
 /// adjustment in the camera's own model. The DLT's c, x0, y0 start a
 /// photogrammetric camera's interior; an OpenCV camera starts from its
 /// given values.
+///
+/// A given approximation that is poor (a rough flight plan, angles in
+/// another unit) is replaced, as the README promises: where it leads to
+/// no solution, one that did not converge, or σ0 above [`SUSPECT_SIGMA0`],
+/// the photo is resected from colinear's own approximation as well, and
+/// that solution is kept when it converged to a lower vᵀPv
+/// ([`Resection::given_replaced`]).
 pub fn resect(
+    camera: &CameraModel,
+    points: &[Vector3],
+    xy: &[Vector2<f64>],
+    options: &ResectionOptions,
+) -> Result<Resection, TaskError> {
+    let given = resect_from(camera, points, xy, options);
+    if options.approx.is_none() {
+        return given;
+    }
+    let vtpv = match &given {
+        // The input itself is wrong: no approximation helps.
+        Err(TaskError::BadValue { .. } | TaskError::LengthMismatch { .. } | TaskError::TooFewPoints { .. }) => {
+            return given
+        }
+        Ok(r) if r.adjustment.converged() && r.adjustment.summary.sigma0.is_none_or(|s| s <= SUSPECT_SIGMA0) => {
+            return given
+        }
+        Ok(r) => r.adjustment.summary.vtpv,
+        Err(_) => f64::INFINITY,
+    };
+    let own_options = ResectionOptions {
+        approx: None,
+        ..options.clone()
+    };
+    match resect_from(camera, points, xy, &own_options) {
+        Ok(mut own) if own.adjustment.converged() && own.adjustment.summary.vtpv < vtpv => {
+            own.given_replaced = true;
+            Ok(own)
+        }
+        _ => given,
+    }
+}
+
+/// [`resect`] from the approximation `options` give, or colinear's own.
+fn resect_from(
     camera: &CameraModel,
     points: &[Vector3],
     xy: &[Vector2<f64>],
@@ -153,7 +207,7 @@ pub fn resect(
     }
     let mut b = ImageBlock::new();
     let cam = CameraId("camera".into());
-    let photo = PhotoId("photo".into());
+    let photo = PhotoId(options.photo.clone().unwrap_or_else(|| "photo".into()));
     let internal = TaskError::Block;
     b.add_camera(Camera {
         id: cam.clone(),
@@ -217,6 +271,7 @@ pub fn resect(
         method,
         alternatives,
         adjustment: a,
+        given_replaced: false,
     })
 }
 
