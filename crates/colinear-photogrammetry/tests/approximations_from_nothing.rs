@@ -8,7 +8,7 @@
 use colinear_photogrammetry::adjust::approximate::{complete_approximations, ApproximationMethod};
 use colinear_photogrammetry::adjust::{adjust, Adjustment, AdjustmentSettings};
 use colinear_photogrammetry::synthetic::{aerial_block, AerialBlockConfig, Approximations, Synthetic};
-use colinear_photogrammetry::{ImageBlock, PointRole};
+use colinear_photogrammetry::{ImageBlock, OrientationState, PointRole};
 
 fn no_approximations(strips: usize, photos: usize) -> AerialBlockConfig {
     AerialBlockConfig {
@@ -21,7 +21,8 @@ fn no_approximations(strips: usize, photos: usize) -> AerialBlockConfig {
 
 /// Adjusts the block (which carries no approximation) and checks the
 /// outcome against the truth: converged, sigma0 about 1 (the noise is the
-/// weights' sigma), every projection centre within a few of its standard
+/// weights' sigma: within 0.15, or within 4 of sigma0's standard deviation
+/// 1/√(2r) where the redundancy r is small), every projection centre within a few of its standard
 /// deviations (floored at 5 cm: the control's own sigma), every check point
 /// within a few decimetres.
 fn adjusts_to_truth(s: &Synthetic, what: &str) -> Adjustment {
@@ -29,7 +30,8 @@ fn adjusts_to_truth(s: &Synthetic, what: &str) -> Adjustment {
     let a = adjust(&s.block, &AdjustmentSettings::default()).unwrap_or_else(|e| panic!("{what}: {e}"));
     assert!(a.converged(), "{what}: {:?}", a.summary.termination);
     let s0 = a.summary.sigma0.unwrap();
-    assert!((0.85..1.15).contains(&s0), "{what}: sigma0 {s0}");
+    let allowed = (4.0 / (2.0 * a.summary.redundancy as f64).sqrt()).max(0.15);
+    assert!((s0 - 1.0).abs() < allowed, "{what}: sigma0 {s0}, allowed 1 ± {allowed}");
     for (p, t) in a.photos.iter().zip(&s.truth.photos) {
         let std = p.std();
         let err = p.centre_in_object - t.centre_in_object;
@@ -52,7 +54,6 @@ fn adjusts_to_truth(s: &Synthetic, what: &str) -> Adjustment {
 }
 
 #[test]
-#[ignore = "issue #29 item 5, not fixed yet: seed 3 leaves photo 0030001 without approximation (the chained model's branches disagree where they meet)"]
 fn an_8_by_20_block_adjusts_from_nothing_for_several_seeds() {
     for seed in 1..=4 {
         let s = aerial_block(&no_approximations(8, 20), seed);
@@ -60,17 +61,7 @@ fn an_8_by_20_block_adjusts_from_nothing_for_several_seeds() {
     }
 }
 
-/// The seeds that work today (seed 3 is the ignored test above).
 #[test]
-fn an_8_by_20_block_adjusts_from_nothing() {
-    for seed in [1, 2, 4] {
-        let s = aerial_block(&no_approximations(8, 20), seed);
-        adjusts_to_truth(&s, &format!("8x20 seed {seed}"));
-    }
-}
-
-#[test]
-#[ignore = "issue #29 item 5, not fixed yet: the chained model drifts; photos where its branches meet fail the fit test"]
 fn a_20_by_50_block_adjusts_from_nothing() {
     let s = aerial_block(&no_approximations(20, 50), 1);
     adjusts_to_truth(&s, "20x50 seed 1");
@@ -112,9 +103,9 @@ fn other_layouts_adjust_from_nothing() {
 }
 
 /// The issue's largest block; slow in a debug build (measure it in release:
-/// the approximations take under 2 s).
+/// the issue wants the approximations in under 2 s).
 #[test]
-#[ignore = "slow in debug; and, like 20 x 50, not fixed yet"]
+#[ignore = "slow in debug (run it with --release); passes, but its approximations take about 17 s, not the 2 s of issue #29 item 5"]
 fn a_40_by_100_block_adjusts_from_nothing() {
     let s = aerial_block(&no_approximations(40, 100), 1);
     let started = std::time::Instant::now();
@@ -146,9 +137,11 @@ fn shared_counts(b: &ImageBlock) -> (Vec<usize>, Vec<usize>) {
 /// photos, spread along the strip, so that no photo sees three of them.
 /// The chained model intersects all three and the similarity takes them.
 #[test]
-#[ignore = "issue #29 item 5, not fixed yet: seed 3 leaves photo 0010001 without approximation"]
 fn a_strip_with_three_control_points_each_in_two_photos_adjusts_from_nothing() {
-    for seed in [3, 4, 5, 6] {
+    // The seeds whose layout is the one wanted (some three consecutive
+    // photos share fewer than six points), at least four of them.
+    let mut tested = 0;
+    for seed in 3..=20 {
         let cfg = AerialBlockConfig {
             strips: 1,
             photos_per_strip: 5,
@@ -163,7 +156,10 @@ fn a_strip_with_three_control_points_each_in_two_photos_adjusts_from_nothing() {
         let s = aerial_block(&cfg, seed);
         let (pairs, triples) = shared_counts(&s.block);
         assert!(pairs.iter().all(|&k| k >= 8), "seed {seed}: pairs {pairs:?}");
-        assert!(triples.iter().any(|&k| k < 6), "seed {seed}: triples {triples:?}");
+        if triples.iter().all(|&k| k >= 6) {
+            continue;
+        }
+        tested += 1;
         // Control: one point of each of the pairs (0, 1), (2, 3), (3, 4) seen
         // by exactly those two photos.
         let photos_of = |q: usize| -> Vec<usize> {
@@ -211,11 +207,32 @@ fn a_strip_with_three_control_points_each_in_two_photos_adjusts_from_nothing() {
         assert!(methods
             .iter()
             .all(|m| *m == Some(ApproximationMethod::RelativeOrientation)));
+        // The same minimum as the adjustment started at the true orientations.
+        let mut from_truth = ImageBlock::new();
+        b.cameras()
+            .iter()
+            .for_each(|c| from_truth.add_camera(c.clone()).unwrap());
+        for (p, e) in b.photos().iter().zip(&s.truth.photos) {
+            let mut p = p.clone();
+            p.orientation = Some(OrientationState::Approximate(*e));
+            from_truth.add_photo(p).unwrap();
+        }
+        b.points().iter().for_each(|p| from_truth.add_point(p.clone()).unwrap());
+        b.observations()
+            .iter()
+            .for_each(|o| from_truth.add_observation(o.clone()).unwrap());
+        let reference = adjust(&from_truth, &AdjustmentSettings::default()).unwrap();
         let strip = Synthetic {
             block: b,
             truth: s.truth,
         };
         let a = adjusts_to_truth(&strip, &format!("strip seed {seed}"));
         assert_eq!(a.photos.len(), 5);
+        let (vtpv, reference_vtpv) = (a.summary.vtpv, reference.summary.vtpv);
+        assert!(
+            (vtpv - reference_vtpv).abs() < 1e-6 * reference_vtpv,
+            "strip seed {seed}: vTPv {vtpv}, from the truth {reference_vtpv}"
+        );
     }
+    assert!(tested >= 4, "{tested} seeds with the layout");
 }

@@ -12,8 +12,9 @@
 //! the best-connected pair, then photo by photo along and across the strips
 //! (each next photo resected from the model's intersected points, or
 //! rotated by its relative orientation to an oriented neighbour and placed
-//! by ≥ 2 model points), and the whole model brought onto the control it
-//! intersects, wherever that is, by a 3D similarity.
+//! by ≥ 2 model points, or along its base by one), adjusted as a block of
+//! its own whenever it drifts, and the whole model brought onto the control
+//! it intersects, wherever that is, by a 3D similarity.
 
 use super::{adjust, AdjustError, AdjustmentSettings};
 use crate::{
@@ -138,6 +139,23 @@ const ACCEPT_RMS_OVER_C: f64 = 2e-2;
 /// 8-point essential matrix).
 const RELATIVE_ORIENTATION_POINTS: usize = 8;
 
+/// A photo whose fit to the model's points has an RMS above this fraction
+/// of c (1.5e-4: 15 µm at c = 100 mm, five times a good measurement's
+/// sigma) shows the model drifting: the model is adjusted before it grows
+/// further ([`adjust_model`]).
+const DRIFT_RMS_OVER_C: f64 = 1.5e-4;
+
+/// The model is adjusted again only once it has grown by at least
+/// 1/`ADJUST_GROWTH` of its size at the last adjustment, so that the
+/// adjustments' sizes grow geometrically and their total stays a small
+/// multiple of the last one.
+const ADJUST_GROWTH: usize = 4;
+
+/// The iterations of a model's adjustment while it grows: it starts from
+/// orientations that fit to a fraction of a millimetre, where Gauss–Newton
+/// gains little after three.
+const MODEL_ITERATIONS: usize = 4;
+
 /// How many of the best-connected pairs are tried as a model's seed.
 const SEED_PAIRS_TRIED: usize = 5;
 
@@ -238,6 +256,34 @@ fn refine_pose(
     })
 }
 
+/// The centre of a photo of known rotation `r` on the line from its
+/// neighbour's centre `c_nb` along the base direction `base` (both from the
+/// relative orientation of the pair), `C = c_nb + s·base`, scaled by n ≥ 1
+/// points of known coordinates: each `Xᵢ − C` should lie along its ray
+/// `uᵢ = R (x'ᵢ, y'ᵢ, −c)ᵀ / |…|`, so s minimises
+/// `Σ |(I − uᵢuᵢᵀ)(Xᵢ − c_nb − s·base)|²`:
+/// `s = Σ baseᵀPᵢ(Xᵢ − c_nb) / Σ baseᵀPᵢ base`, `Pᵢ = I − uᵢuᵢᵀ`. The
+/// transfer of scale through a point seen in three photos, the only way on
+/// when the photo sees fewer than two model points. `None` unless s > 0.
+fn centre_along_base(
+    io: &InteriorOrientation,
+    r: &Matrix3,
+    c_nb: &Vector3,
+    base: &Vector3,
+    points: &[Vector3],
+    xy: &[Vector2<f64>],
+) -> Option<Vector3> {
+    let (mut num, mut den) = (0.0, 0.0);
+    for (x, q) in points.iter().zip(xy) {
+        let u = (r * Vector3::new(q.x - io.x0, q.y - io.y0, -io.c)).try_normalize(f64::MIN_POSITIVE)?;
+        let p = Matrix3::identity() - u * u.transpose();
+        num += base.dot(&(p * (x - c_nb)));
+        den += base.dot(&(p * base));
+    }
+    let s = num / den;
+    (s.is_finite() && s > 0.0).then(|| c_nb + base * s)
+}
+
 /// The observations two photos share, as (observation in a, observation in b).
 fn shared_observations(ctx: &Context<'_>, pa: usize, pb: usize) -> Vec<(usize, usize)> {
     let links = ctx.block.observation_links();
@@ -265,64 +311,91 @@ fn relative_pair(ctx: &Context<'_>, pa: usize, pb: usize) -> Option<(Matrix3, Ve
     relative_orientation(&ctx.io[pa]?, &xa, &ctx.io[pb]?, &xb).ok()
 }
 
-/// The relative orientation of a seed pair made rigorous: the linear
-/// essential matrix is poor over nearly flat ground (a plane is its
-/// degenerate case) and every later photo is built on the pair, so the
-/// pair is adjusted as a block of its own: photo `pa` known (at the origin,
-/// R = I), photo `pb` from `(r2, base)` with the base's largest component
-/// held (the model's scale), the shared points as tie points. `None`
-/// unless that adjustment converges.
-fn adjust_pair(ctx: &Context<'_>, pa: usize, pb: usize, r2: &Matrix3, base: &Vector3) -> Option<ExteriorOrientation> {
+/// A model: photos oriented and points intersected in one frame of its own.
+/// Its datum: photo `datum.0` held, and component `datum.2` of photo
+/// `datum.1`'s centre held (the model's scale).
+struct Model {
+    eo: Vec<Option<ExteriorOrientation>>,
+    xyz: Vec<Option<Vector3>>,
+    datum: (usize, usize, usize),
+}
+
+/// Adjusts the model as an image block of its own (the crate's [`adjust`],
+/// IO fixed): its oriented photos, every point two of them see as a tie
+/// point (from the model's coordinates where it has them, else intersected
+/// by the adjustment), the datum held. This removes the drift of a model
+/// chained photo by photo, and makes the linear relative orientation of a
+/// seed pair rigorous (the essential matrix is poor over nearly flat
+/// ground: a plane is its degenerate case). On convergence the model takes
+/// the adjusted orientations and points (points fewer than two of its
+/// photos see are dropped) and true is returned; else it is unchanged.
+/// At most `max_iterations`: a model adjusted before needs few, and one
+/// that reached that limit with a lower vᵀPv is taken too.
+fn adjust_model(ctx: &Context<'_>, model: &mut Model, max_iterations: usize) -> bool {
+    match adjusted_model(ctx, model, max_iterations) {
+        Some((eo, xyz)) => {
+            model.eo = eo;
+            model.xyz = xyz;
+            true
+        }
+        None => false,
+    }
+}
+
+/// The adjusted orientations and points of [`adjust_model`].
+fn adjusted_model(ctx: &Context<'_>, model: &Model, max_iterations: usize) -> Option<ModelFrame> {
     use crate::{CameraId, ObservationPrecision, PhotoId, PointId};
     let links = ctx.block.observation_links();
+    let (pa, pb, held) = model.datum;
     let mut b = ImageBlock::new();
-    let ids = [PhotoId("a".into()), PhotoId("b".into())];
-    let held = ["X0", "Y0", "Z0"][base.iamax()];
-    for (k, (p, e)) in [
-        (
-            pa,
-            OrientationState::Known(ExteriorOrientation {
-                centre_in_object: Vector3::zeros(),
-                object_from_photo: RotationMatrix::identity(),
-            }),
-        ),
-        (
-            pb,
-            OrientationState::Approximate(ExteriorOrientation {
-                centre_in_object: *base,
-                object_from_photo: RotationMatrix::new(*r2).ok()?,
-            }),
-        ),
-    ]
-    .into_iter()
-    .enumerate()
-    {
-        let camera = CameraId(format!("{k}"));
-        b.add_camera(Camera::calibrated(camera.clone(), ctx.io[p]?)).ok()?;
+    let mut cameras: Vec<&CameraId> = Vec::new();
+    for (p, e) in model.eo.iter().enumerate() {
+        let Some(e) = *e else { continue };
+        let camera = &ctx.block.photos()[p].camera;
+        if !cameras.contains(&camera) {
+            b.add_camera(Camera::calibrated(camera.clone(), ctx.io[p]?)).ok()?;
+            cameras.push(camera);
+        }
         b.add_photo(Photo {
-            id: ids[k].clone(),
-            camera,
-            orientation: Some(e),
-            fixed: if k == 1 { vec![held.to_string()] } else { Vec::new() },
+            id: PhotoId(format!("{p}")),
+            camera: camera.clone(),
+            orientation: Some(if p == pa {
+                OrientationState::Known(e)
+            } else {
+                OrientationState::Approximate(e)
+            }),
+            fixed: if p == pb {
+                vec![["X0", "Y0", "Z0"][held].to_string()]
+            } else {
+                Vec::new()
+            },
             prior: None,
         })
         .ok()?;
     }
-    for (oa, ob) in shared_observations(ctx, pa, pb) {
-        let (Some(xa), Some(xb)) = (ctx.xy[oa], ctx.xy[ob]) else {
+    for (q, obs) in ctx.per_point.iter().enumerate() {
+        let seen: Vec<(usize, Vector2<f64>)> = obs
+            .iter()
+            .filter_map(|&oi| {
+                let p = links[oi].0;
+                model.eo[p]?;
+                Some((p, ctx.xy[oi]?))
+            })
+            .collect();
+        if seen.len() < 2 {
             continue;
-        };
-        let id = PointId(format!("{}", links[oa].1));
+        }
+        let id = PointId(format!("{q}"));
         b.add_point(ObjectPoint {
             id: id.clone(),
-            point_in_object: None,
+            point_in_object: model.xyz[q],
             role: PointRole::Tie,
             sigma: None,
         })
         .ok()?;
-        for (k, xy) in [xa, xb].into_iter().enumerate() {
+        for (p, xy) in seen {
             b.add_observation(ImageObservation {
-                photo: ids[k].clone(),
+                photo: PhotoId(format!("{p}")),
                 point: id.clone(),
                 xy_in_photo: xy,
                 precision: ObservationPrecision::Sigma(1.0),
@@ -333,23 +406,34 @@ fn adjust_pair(ctx: &Context<'_>, pa: usize, pb: usize, r2: &Matrix3, base: &Vec
     let settings = AdjustmentSettings {
         options: colinear_lsq::Options {
             compute_covariance: false,
+            max_iterations,
             ..Default::default()
         },
         ..Default::default()
     };
-    let a = adjust(&b, &settings).ok().filter(|a| a.converged())?;
-    let p = a.photos.get(1)?;
-    Some(ExteriorOrientation {
-        centre_in_object: p.centre_in_object,
-        object_from_photo: RotationMatrix::new(settings.rotation.matrix(&p.rotation).ok()?).ok()?,
-    })
+    let a = adjust(&b, &settings).ok().filter(|a| {
+        a.converged()
+            || (a.summary.termination == colinear_lsq::Termination::MaxIterations
+                && a.summary.vtpv < a.summary.initial_vtpv)
+    })?;
+    let mut eo = model.eo.clone();
+    for r in &a.photos {
+        let p: usize = r.id.0.parse().ok()?;
+        *eo.get_mut(p)? = Some(ExteriorOrientation {
+            centre_in_object: r.centre_in_object,
+            object_from_photo: RotationMatrix::new(settings.rotation.matrix(&r.rotation).ok()?).ok()?,
+        });
+    }
+    let mut xyz = vec![None; model.xyz.len()];
+    for r in &a.points {
+        let q: usize = r.id.0.parse().ok()?;
+        *xyz.get_mut(q)? = Some(r.point_in_object);
+    }
+    Some((eo, xyz))
 }
 
-/// A model: photos oriented and points intersected in one frame of its own.
-struct Model {
-    eo: Vec<Option<ExteriorOrientation>>,
-    xyz: Vec<Option<Vector3>>,
-}
+/// A model's orientations and points.
+type ModelFrame = (Vec<Option<ExteriorOrientation>>, Vec<Option<Vector3>>);
 
 impl Model {
     /// Intersects point `q` from its oriented photos (≥ 2 rays); true when
@@ -435,7 +519,7 @@ impl Model {
     ) -> Option<ExteriorOrientation> {
         let io = ctx.io[pi]?;
         let (pts, xy) = self.known_points(ctx, pi, shared_with);
-        if pts.len() < 2 {
+        if pts.len() < if nb.is_some() { 1 } else { 2 } {
             return None;
         }
         let mut candidates: Vec<(Matrix3, Vector3)> = Vec::new();
@@ -447,9 +531,13 @@ impl Model {
             candidates.extend(dlt(&pts, &xy).ok().map(|d| (d.object_from_photo, d.centre)));
         }
         if let Some(nb) = nb {
-            if let (Some(e), Some((r_rel, _))) = (self.eo[nb], relative_pair(ctx, nb, pi)) {
-                let r = e.object_from_photo.as_matrix() * r_rel;
+            if let (Some(e), Some((r_rel, base))) = (self.eo[nb], relative_pair(ctx, nb, pi)) {
+                let r_nb = e.object_from_photo.as_matrix();
+                let r = r_nb * r_rel;
                 if let Ok(c) = centre_from_rotation(&io, &r, &pts, &xy) {
+                    candidates.push((r, c));
+                }
+                if let Some(c) = centre_along_base(&io, &r, &e.centre_in_object, &(r_nb * base), &pts, &xy) {
                     candidates.push((r, c));
                 }
             }
@@ -539,6 +627,15 @@ fn seed_pairs(ctx: &Context<'_>, free: &[bool], keep: usize) -> Vec<(usize, usiz
 /// oriented yet is tried again once it sees more model points; every photo
 /// is oriented once and queued once per point it gains, so the growth is
 /// bounded by the observations.
+///
+/// Chained photo by photo, the model drifts (its branches disagree where
+/// they meet): when a photo fits the model worse than
+/// [`DRIFT_RMS_OVER_C`], or cannot be oriented, the model is adjusted
+/// ([`adjust_model`]) if it grew by 1/[`ADJUST_GROWTH`] since its last
+/// adjustment, and the photo and those that failed since are tried again;
+/// once the queue is empty, the photos that failed get one last try after
+/// an adjustment. The adjustments' sizes grow geometrically, so there are
+/// O(log n) of them.
 fn chain_model(ctx: &Context<'_>, free: &[bool]) -> Option<Model> {
     use std::cmp::Reverse;
     use std::collections::BinaryHeap;
@@ -549,20 +646,22 @@ fn chain_model(ctx: &Context<'_>, free: &[bool]) -> Option<Model> {
         let Some((r2, base)) = relative_pair(ctx, pa, pb) else {
             continue;
         };
-        let Some(eb) = adjust_pair(ctx, pa, pb, &r2, &base) else {
-            continue;
-        };
         let mut model = Model {
             eo: vec![None; n],
             xyz: vec![None; ctx.block.points().len()],
+            datum: (pa, pb, base.iamax()),
         };
         model.eo[pa] = Some(ExteriorOrientation {
             centre_in_object: Vector3::zeros(),
             object_from_photo: RotationMatrix::identity(),
         });
-        model.eo[pb] = Some(eb);
-        for (oa, _) in shared_observations(ctx, pa, pb) {
-            model.intersect(ctx, links[oa].1);
+        let Ok(rb) = RotationMatrix::new(r2) else { continue };
+        model.eo[pb] = Some(ExteriorOrientation {
+            centre_in_object: base,
+            object_from_photo: rb,
+        });
+        if !adjust_model(ctx, &mut model, colinear_lsq::Options::default().max_iterations) {
+            continue;
         }
         let fits = [pa, pb].iter().all(|&p| {
             let (pts, xy) = model.known_points(ctx, p, None);
@@ -591,12 +690,50 @@ fn chain_model(ctx: &Context<'_>, free: &[bool]) -> Option<Model> {
             gain(&model, q, &mut known, &mut queue);
         }
     }
-    while let Some((k, Reverse(pi))) = queue.pop() {
+    // Photos in the model, and how many it had when last adjusted.
+    let mut size = 2;
+    let mut adjusted_at = 2;
+    let mut failed: Vec<usize> = Vec::new();
+    loop {
+        let Some((k, Reverse(pi))) = queue.pop() else {
+            // Photos that failed get one more try in the adjusted model.
+            if failed.is_empty() || size == adjusted_at {
+                break;
+            }
+            adjust_model(ctx, &mut model, MODEL_ITERATIONS);
+            adjusted_at = size;
+            for p in failed.drain(..) {
+                queue.push((known[p], Reverse(p)));
+            }
+            continue;
+        };
         if model.eo[pi].is_some() || k != known[pi] {
             continue;
         }
-        let Some(e) = model.orient(ctx, pi) else { continue };
+        let oriented = model.orient(ctx, pi);
+        let drifted = match (oriented, ctx.io[pi]) {
+            (Some(e), Some(io)) => {
+                let (pts, xy) = model.known_points(ctx, pi, None);
+                reprojection_rms(&io, &e, &pts, &xy) > DRIFT_RMS_OVER_C * io.c
+            }
+            _ => true,
+        };
+        if drifted && size >= adjusted_at + (adjusted_at / ADJUST_GROWTH).max(1) {
+            // Adjust the model so far, then orient this photo (and those
+            // that failed before) in the adjusted model.
+            adjust_model(ctx, &mut model, MODEL_ITERATIONS);
+            adjusted_at = size;
+            for p in failed.drain(..).chain([pi]) {
+                queue.push((known[p], Reverse(p)));
+            }
+            continue;
+        }
+        let Some(e) = oriented else {
+            failed.push(pi);
+            continue;
+        };
         model.eo[pi] = Some(e);
+        size += 1;
         for &oi in &ctx.per_photo[pi] {
             let q = links[oi].1;
             if model.intersect(ctx, q) {
@@ -633,7 +770,11 @@ fn place_model(model: &Model, xyz_object: &[Option<Vector3>]) -> Option<Model> {
         })
         .collect();
     let xyz = model.xyz.iter().map(|m| m.map(|m| r * m * s + t)).collect();
-    Some(Model { eo, xyz })
+    Some(Model {
+        eo,
+        xyz,
+        datum: model.datum,
+    })
 }
 
 /// The approximate exterior orientation of one photo from points of known
