@@ -335,3 +335,36 @@ fn a_poor_given_approximation_is_replaced_and_a_turn_too_far_refused() {
     fails_with(&o, 2, "omega = 1000 gon is more than a full turn (400 gon)");
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// #29: a mark on an image the COLMAP model does not have is refused by
+/// file and line, not dropped with a warning that blames its point.
+#[test]
+fn a_mark_on_an_unknown_image_is_named() {
+    let d = tmpdir("marks");
+    let model = colmap_text_model(&d);
+    let (control, marks) = (d.join("control.csv"), d.join("marks.csv"));
+    std::fs::write(&control, "id,X,Y,Z\nG1,0,0,0\nG2,1,0,0\nG3,0,1,0\n").unwrap();
+    let name = "camera000001_frame000000.png";
+    std::fs::write(
+        &marks,
+        format!("photo,point,x,y\n{name},G1,100,100\nnope.png,G1,200,200\n"),
+    )
+    .unwrap();
+    let o = run(&[
+        &"import",
+        &"colmap",
+        &model,
+        &"-o",
+        &d.join("p.toml"),
+        &"--control",
+        &control,
+        &"--marks",
+        &marks,
+    ]);
+    fails_with(
+        &o,
+        2,
+        "marks.csv:3: mark G1: photo \"nope.png\" is no image of the COLMAP model",
+    );
+    std::fs::remove_dir_all(&d).unwrap();
+}

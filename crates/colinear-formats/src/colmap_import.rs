@@ -73,9 +73,24 @@ fn ground_points(control: &Path) -> Result<Vec<GroundPoint>, FormatError> {
         .collect())
 }
 
-/// Marks in COLMAP's pixels as observations in OpenCV's (half a pixel less).
-fn marks_of(path: &Path) -> Result<Vec<ImageObservation>, FormatError> {
-    Ok(crate::observations_csv::read_observations_csv(path)?
+/// Marks in COLMAP's pixels as observations in OpenCV's (half a pixel
+/// less). A mark on an image the model does not have is refused by file
+/// and line (#29: it was dropped, and the warning blamed its point).
+fn marks_of(path: &Path, block: &ImageBlock) -> Result<Vec<ImageObservation>, FormatError> {
+    let rows = crate::observations_csv::read_observations_csv(path)?;
+    if let Some(o) = rows.iter().find(|o| block.photo(&PhotoId(o.photo.clone())).is_none()) {
+        return Err(FormatError::InvalidValue {
+            at: crate::Location {
+                path: path.to_path_buf(),
+                line: Some(o.line),
+            },
+            entry: "mark",
+            id: o.point.clone(),
+            field: "photo".into(),
+            problem: format!("{:?} is no image of the COLMAP model (its NAME in images.txt)", o.photo),
+        });
+    }
+    Ok(rows
         .into_iter()
         .map(|o| ImageObservation {
             photo: PhotoId(o.photo),
@@ -147,7 +162,12 @@ fn prepare_import(
     let (mut left_out, mut unplaced) = (Vec::new(), Vec::new());
     let held = match (&options.control, &import.datum) {
         (Some(control), _) => {
-            let marks = options.marks.as_deref().map(marks_of).transpose()?.unwrap_or_default();
+            let marks = options
+                .marks
+                .as_deref()
+                .map(|m| marks_of(m, &block))
+                .transpose()?
+                .unwrap_or_default();
             let ground = ground_points(control)?;
             if let (Some(crs), Some(g)) = (&options.crs, ground.first()) {
                 // The similarity is fitted in the CRS's own coordinates.
