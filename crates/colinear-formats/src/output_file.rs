@@ -114,11 +114,6 @@ impl Outputs {
         }
     }
 
-    /// The inputs the outputs protect.
-    pub fn inputs(&self) -> &[InputFile] {
-        &self.inputs
-    }
-
     /// Checks that `path` may be written by this run and claims it: a front
     /// end claims each output it plans before any work, so that a run
     /// refused for its third output has not written its first two, and two

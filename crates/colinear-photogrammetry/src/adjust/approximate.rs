@@ -44,6 +44,27 @@ pub enum ApproximationMethod {
     RelativeOrientation,
 }
 
+/// The point where the rays (camera, orientation, photo coordinates in
+/// that camera) meet, from two or more of them; `None` where they do not.
+fn intersect_rays(
+    rays: impl Iterator<Item = (InteriorOrientation, ExteriorOrientation, Vector2<f64>)>,
+) -> Option<Vector3> {
+    let rays: Vec<_> = rays.collect();
+    if rays.len() < 2 {
+        return None;
+    }
+    let inputs: Vec<RayObservation<'_>> = rays
+        .iter()
+        .map(|(io, e, xy)| RayObservation {
+            io,
+            object_from_photo: e.object_from_photo.as_matrix(),
+            centre: e.centre_in_object,
+            xy: *xy,
+        })
+        .collect();
+    intersect_n_rays(&inputs).ok()
+}
+
 /// The block's observations indexed by photo and by point.
 struct Context<'a> {
     block: &'a ImageBlock,
@@ -98,26 +119,11 @@ fn grow(
             if xyz[qi].is_some() {
                 continue;
             }
-            let rays: Vec<(InteriorOrientation, ExteriorOrientation, Vector2<f64>)> = obs
-                .iter()
-                .filter_map(|&oi| {
-                    let pi = block.observation_links()[oi].0;
-                    Some((io_of(pi)?, eo[pi]?, ctx.xy[oi]?))
-                })
-                .collect();
-            if rays.len() < 2 {
-                continue;
-            }
-            let inputs: Vec<RayObservation<'_>> = rays
-                .iter()
-                .map(|(io, e, xy)| RayObservation {
-                    io,
-                    object_from_photo: e.object_from_photo.as_matrix(),
-                    centre: e.centre_in_object,
-                    xy: *xy,
-                })
-                .collect();
-            if let Ok(x) = intersect_n_rays(&inputs) {
+            let rays = obs.iter().filter_map(|&oi| {
+                let pi = block.observation_links()[oi].0;
+                Some((io_of(pi)?, eo[pi]?, ctx.xy[oi]?))
+            });
+            if let Some(x) = intersect_rays(rays) {
                 xyz[qi] = Some(x);
                 progress = true;
             }
@@ -440,32 +446,17 @@ impl Model {
     /// it was not known before and is now.
     fn intersect(&mut self, ctx: &Context<'_>, q: usize) -> bool {
         let links = ctx.block.observation_links();
-        let rays: Vec<(InteriorOrientation, ExteriorOrientation, Vector2<f64>)> = ctx.per_point[q]
-            .iter()
-            .filter_map(|&oi| {
-                let pi = links[oi].0;
-                Some((ctx.io[pi]?, self.eo[pi]?, ctx.xy[oi]?))
-            })
-            .collect();
-        if rays.len() < 2 {
-            return false;
-        }
-        let inputs: Vec<RayObservation<'_>> = rays
-            .iter()
-            .map(|(io, e, xy)| RayObservation {
-                io,
-                object_from_photo: e.object_from_photo.as_matrix(),
-                centre: e.centre_in_object,
-                xy: *xy,
-            })
-            .collect();
-        match intersect_n_rays(&inputs) {
-            Ok(x) => {
+        let rays = ctx.per_point[q].iter().filter_map(|&oi| {
+            let pi = links[oi].0;
+            Some((ctx.io[pi]?, self.eo[pi]?, ctx.xy[oi]?))
+        });
+        match intersect_rays(rays) {
+            Some(x) => {
                 let new = self.xyz[q].is_none();
                 self.xyz[q] = Some(x);
                 new
             }
-            Err(_) => false,
+            None => false,
         }
     }
 
